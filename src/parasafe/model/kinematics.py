@@ -64,6 +64,14 @@ class ChainGeometry:
         self.l1 = np.asarray(p.l1)
         self.l2 = np.asarray(p.l2)
         self.elbow = np.asarray(p.elbow)
+        # Assembly mode: sign of det(d delta_red / d x) at the home pose x = 0. It changes only
+        # across a type-II singularity; 0 = unknown (home pose unreachable, no check).
+        try:
+            x0 = np.zeros(3)
+            _, d_dx, _ = reduced_constraints(self, inverse_kinematics(self, x0)[0::3], x0)
+            self.assembly = float(np.sign(np.linalg.det(d_dx)))
+        except (WorkspaceError, SingularityError):
+            self.assembly = 0.0
 
 
 class ChainState:
@@ -189,12 +197,16 @@ def forward_kinematics(g: ChainGeometry, qa, q_guess=None, x_guess=None) -> tupl
         raise ConvergenceError(
             f"forward kinematics did not converge in {FK_MAX_ITER} iterations for qa={qa.tolist()} "
             f"(last step {np.max(np.abs(step)):.3e}); the guess is too far from the pose or the pose is unreachable")
-    delta, _, _ = reduced_constraints(g, qa, x)
+    delta, d_dx, _ = reduced_constraints(g, qa, x)
     q = passive_from_pose(g, qa, x)
     if np.max(np.abs(delta)) > 1e-10 or np.any(np.sign(q[1::3]) != g.elbow):
         raise ConvergenceError(
             f"forward kinematics converged to a pose that is not in the working mode (qp={q[1::3].tolist()}, "
             f"residual {np.max(np.abs(delta)):.2e}) for qa={qa.tolist()}")
+    if g.assembly and np.sign(np.linalg.det(d_dx)) != g.assembly:
+        raise ConvergenceError(
+            f"forward kinematics converged to another assembly mode (x={x.tolist()}, across a type-II "
+            f"singularity from the home pose) for qa={qa.tolist()}")
     x[2] = float(wrap(x[2]))
     return x, q, it
 

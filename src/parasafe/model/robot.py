@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError, WorkspaceError
+from ..errors import ConfigError, InputError, SingularityError, WorkspaceError
 from . import dynamics as dyn
 from . import kinematics as kin
 from .kinematics import ChainGeometry, ChainState, as_vector
@@ -50,8 +50,7 @@ class Robot:
         self.home_x.setflags(write=False)
         try:
             self.home_q = self.inverse_kinematics(self.home_x)
-        except WorkspaceError as exc:
-            from ..errors import ConfigError
+        except (WorkspaceError, SingularityError) as exc:
             raise ConfigError(params.source, "geometry", "<home pose x = 0>",
                               f"the home pose has no inverse kinematics ({exc})") from None
         self.home_q.setflags(write=False)

@@ -1,0 +1,39 @@
+"""Velocity estimation as on the bench: finite difference of the encoders and a
+first-order low-pass at 30 Hz (DESIGN.md, test bench facts)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+VELOCITY_CUTOFF_HZ = 30.0
+
+
+class VelocityEstimator:
+    """Backward difference followed by a discrete first-order low-pass.
+
+    The low-pass is the exact (zero-order-hold) discretisation of
+    1 / (1 + s / (2 pi f_c)): y += alpha (u - y), alpha = 1 - exp(-2 pi f_c dt).
+    """
+
+    def __init__(self, n: int, dt: float = 1e-3, cutoff_hz: float = VELOCITY_CUTOFF_HZ):
+        if not (dt > 0 and np.isfinite(dt)):
+            raise ValueError(f"dt must be > 0, got {dt!r}")
+        if not (cutoff_hz > 0 and np.isfinite(cutoff_hz)):
+            raise ValueError(f"cutoff_hz must be > 0, got {cutoff_hz!r}")
+        self.dt = dt
+        self.alpha = 1.0 - np.exp(-2.0 * np.pi * cutoff_hz * dt)
+        self.n = n
+        self.reset()
+
+    def reset(self, q: np.ndarray | None = None) -> None:
+        self._last = None if q is None else np.array(q, dtype=float)
+        self.value = np.zeros(self.n)
+
+    def update(self, q: np.ndarray) -> np.ndarray:
+        """New encoder sample -> filtered velocity (the first sample gives zero)."""
+        q = np.asarray(q, dtype=float)
+        if self._last is not None:
+            raw = (q - self._last) / self.dt
+            self.value = self.value + self.alpha * (raw - self.value)
+        self._last = q.copy()
+        return self.value

@@ -1,0 +1,72 @@
+"""Cartesian impedance control in operational space, eq. (6), with factorization damping, eq. (7)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model.kinematics import wrap
+from ..model.robot import ModelState
+
+# A stiffness change is blended linearly over this time: the commanded force
+# K(t) e stays continuous although K jumps (e.g. the softer reaction stiffness),
+# and 10 ms is short against the ~30 ms a contact force needs to peak.
+STIFFNESS_BLEND_S = 0.010
+
+
+def sqrtm_spd(M: np.ndarray) -> np.ndarray:
+    """Symmetric square root of a symmetric positive definite matrix (M = S S)."""
+    w, V = np.linalg.eigh(M)
+    return (V * np.sqrt(w)) @ V.T
+
+
+def factorization_damping(M: np.ndarray, K: np.ndarray, D_xi: np.ndarray) -> np.ndarray:
+    """D_d = M~ D_xi K~ + K~ D_xi M~ with M = M~ M~, K = K~ K~ (eq. 7); K and D_xi diagonal (3,)."""
+    Ms = sqrtm_spd(M)
+    Ks = np.sqrt(K)
+    A = Ms * (D_xi * Ks)          # M~ diag(D_xi K~)
+    return A + A.T                # K~ D_xi M~ is its transpose (both factors symmetric/diagonal)
+
+
+def pose_error(x_d: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """e_x = x_d - x with the orientation difference wrapped to (-pi, pi]."""
+    e = x_d - x
+    e[2] = wrap(e[2])
+    return e
+
+
+class StiffnessSchedule:
+    """Diagonal stiffness K(t) that moves to a new value by a linear blend (see STIFFNESS_BLEND_S)."""
+
+    def __init__(self, K: np.ndarray, blend: float = STIFFNESS_BLEND_S):
+        self._from = np.array(K, float)
+        self._to = np.array(K, float)
+        self._t0 = -np.inf
+        self.blend = blend
+
+    def set(self, K_new: np.ndarray, t: float) -> None:
+        self._from = self.at(t)
+        self._to = np.array(K_new, float)
+        self._t0 = t
+
+    def at(self, t: float) -> np.ndarray:
+        if self.blend <= 0:
+            return self._to.copy()
+        s = min(max((t - self._t0) / self.blend, 0.0), 1.0)
+        return self._from + s * (self._to - self._from)
+
+    @property
+    def target(self) -> np.ndarray:
+        return self._to.copy()
+
+
+def impedance_force(st: ModelState, K: np.ndarray, D_xi: np.ndarray,
+                    x_d: np.ndarray, xd_d: np.ndarray, xdd_d: np.ndarray) -> np.ndarray:
+    """F_m of eq. (6): c_x + g_x + M_x xdd_d + F_fr,x + K_d e_x + D_d e_x_dot (model quantities)."""
+    D = factorization_damping(st.M, K, D_xi)
+    return (st.C @ st.xd + st.g + st.M @ xdd_d + st.F_fr
+            + K * pose_error(x_d, st.x) + D @ (xd_d - st.xd))
+
+
+def zero_g_force(st: ModelState) -> np.ndarray:
+    """Zero-g mode, Algorithm 1 line 2: F_m = g_x."""
+    return st.g.copy()

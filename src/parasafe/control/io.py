@@ -1,0 +1,31 @@
+"""What crosses the boundary between the robot (or its twin) and the controller, once per cycle."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class Measurement:
+    """Raw sensor readings of one 1 kHz cycle, as the bench's EtherCAT bus delivers them.
+
+    Velocities are not measured: the controller differentiates the encoders
+    (control.filters.VelocityEstimator), as on the bench.
+    """
+
+    t: float              # s, time stamp of the sample
+    seq: int              # sample counter; a repeated value means no new data arrived
+    qa: np.ndarray        # (3,) rad, active joint encoders
+    qp: np.ndarray        # (3,) rad, passive elbow encoders
+    tau: np.ndarray       # (3,) Nm, motor torque read back from the drive currents
+
+
+@dataclass
+class Command:
+    """The controller's output of one cycle."""
+
+    tau: np.ndarray                      # (3,) Nm, motor torques (always finite and within limits)
+    mode: str = "task"                   # task | reaction | zero_g | safe_stop | ...
+    info: dict = field(default_factory=dict)

@@ -1,0 +1,49 @@
+"""Generalized-momentum observer in operational space, eq. (9)-(10), discrete at the control rate.
+
+    F_ext^ = K_o ( M_x xd - p_0 - int_0^t (F_m - beta + F_ext^) dt )
+    beta   = g_x + F_fr,x - C_x^T xd
+
+With a well identified model the estimate follows F_ext with the first-order
+error dynamics K_o^-1 dF^/dt + F^ = F_ext (time constant 1/k_o per axis).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model.robot import ModelState
+
+OBSERVER_GAIN_DEFAULT = 20.0  # 1/s, k_o = 1 / (50 ms) as on the bench (paper Sec. IV-A)
+
+
+class MomentumObserver:
+    """Discrete momentum observer; call ``update`` once per cycle with the model state and F_m."""
+
+    def __init__(self, gain=OBSERVER_GAIN_DEFAULT, dt: float = 1e-3):
+        gain = np.broadcast_to(np.asarray(gain, float), (3,)).copy()
+        if not np.all(np.isfinite(gain)) or np.any(gain <= 0):
+            raise ValueError(f"observer gain must be > 0 per axis, got {gain.tolist()}")
+        if gain.max() * dt >= 1.0:
+            raise ValueError(f"observer gain {gain.max()} 1/s is too high for dt = {dt} s (k_o dt must be < 1)")
+        self.K_o = gain
+        self.dt = dt
+        self.F_hat = np.zeros(3)
+        self._integral = None
+        self._p0 = None
+
+    def reset(self) -> None:
+        self.F_hat = np.zeros(3)
+        self._integral = None
+
+    def update(self, st: ModelState, F_m: np.ndarray) -> np.ndarray:
+        """One step: st holds M_x, C_x, g_x, F_fr,x and xd of this cycle; F_m the motor wrench
+        (from the measured motor torques, F_m = J_xqa^-T tau). Returns the new estimate."""
+        p = st.M @ st.xd
+        if self._integral is None:                   # start: no external wrench assumed
+            self._p0 = p
+            self._integral = np.zeros(3)
+            return self.F_hat
+        beta = st.g + st.F_fr - st.C.T @ st.xd
+        self._integral += (F_m - beta + self.F_hat) * self.dt
+        self.F_hat = self.K_o * (p - self._p0 - self._integral)
+        return self.F_hat

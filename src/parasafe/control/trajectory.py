@@ -1,0 +1,390 @@
+"""Jerk-limited platform trajectories: the preplanned task motion and the
+smooth reaction trajectory of Algorithm 1, line 21.
+
+The paper (Sec. III-E, footnote 5) specifies the reaction trajectory as
+"jerk-limited ... consisting of trapezoidal acceleration profiles". Such
+profiles are exactly what Ruckig computes (time-optimal, third order), so every
+trajectory here is a Ruckig trajectory computed once and then sampled.
+
+Platform coordinates are ``x = [x (m), y (m), phi (rad)]``. A
+:class:`PlannedTrajectory` is sampled with absolute time by the 1 kHz control
+loop: ``p, v, a = traj.at(t)``. Before its start it holds the initial state,
+after its end the final state (at rest at ``target``).
+
+Three constructors:
+
+- :func:`plan_point_to_point` -- the preplanned task: rest to rest along the
+  straight line in (x, y, phi), peak translational speed = ``speed``.
+- :func:`plan_reaction` -- from the current (desired) state, which may be
+  moving, to rest at the reaction target; per-axis limits, synchronized.
+- :func:`hold` -- ``x_d = x``, ``xd_d = 0``, ``xdd_d = 0`` (zero-g, Algorithm 1
+  line 3).
+
+No MuJoCo here: this runs on the robot's real-time computer.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import ruckig
+
+from parasafe.errors import InputError
+
+__all__ = [
+    "MotionLimits",
+    "PlannedTrajectory",
+    "REACTION_LIMITS_DEFAULT",
+    "TASK_LIMITS_DEFAULT",
+    "hold",
+    "plan_point_to_point",
+    "plan_reaction",
+]
+
+_AXES = ("x", "y", "phi")
+_OK = (ruckig.Result.Working, ruckig.Result.Finished)
+
+
+# --------------------------------------------------------------------------- validation
+
+
+def _positive(name: str, value: object) -> float:
+    """``value`` as a finite float > 0, else InputError naming ``name``."""
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InputError(f"{name} = {value!r}: must be a finite number > 0") from None
+    if not (math.isfinite(v) and v > 0.0):
+        raise InputError(f"{name} = {value!r}: must be a finite number > 0")
+    return v
+
+
+def _finite(name: str, value: object) -> float:
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InputError(f"{name} = {value!r}: must be a finite number") from None
+    if not math.isfinite(v):
+        raise InputError(f"{name} = {value!r}: must be a finite number")
+    return v
+
+
+def _vec3(name: str, value: object) -> np.ndarray:
+    """``value`` as a new float array of shape (3,) with finite entries."""
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} = {value!r}: must be 3 finite numbers [x, y, phi]") from None
+    if arr.shape != (3,):
+        raise InputError(f"{name} = {value!r}: must have shape (3,) [x, y, phi], got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name} = {value!r}: entries must be finite")
+    return arr
+
+
+# --------------------------------------------------------------------------- limits
+
+
+@dataclass(frozen=True)
+class MotionLimits:
+    """Per-axis limits ``(x, y, phi)``: velocity (m/s, m/s, rad/s), acceleration
+    (m/s^2, m/s^2, rad/s^2) and jerk (m/s^3, m/s^3, rad/s^3). Every entry must be
+    finite and > 0. Stored as tuples of floats (the object is immutable)."""
+
+    velocity: tuple[float, float, float]
+    acceleration: tuple[float, float, float]
+    jerk: tuple[float, float, float]
+
+    def __post_init__(self) -> None:
+        for field in ("velocity", "acceleration", "jerk"):
+            raw = getattr(self, field)
+            try:
+                entries = [float(e) for e in np.asarray(raw, dtype=float).reshape(-1)]
+                shape = np.shape(raw)
+            except (TypeError, ValueError):
+                raise InputError(f"MotionLimits.{field} = {raw!r}: must be 3 finite numbers > 0") from None
+            if shape != (3,):
+                raise InputError(
+                    f"MotionLimits.{field} = {raw!r}: must hold 3 per-axis limits (x, y, phi), got shape {shape}"
+                )
+            for axis, e in zip(_AXES, entries):
+                if not (math.isfinite(e) and e > 0.0):
+                    raise InputError(
+                        f"MotionLimits.{field} = {raw!r}: the {axis} entry {e!r} must be finite and > 0"
+                    )
+            object.__setattr__(self, field, tuple(entries))
+
+
+# The preplanned task. Acceleration and jerk are fixed here; the translational
+# speed is given per plan (plan_point_to_point's `speed`; the paper's experiments
+# use 0.05-0.42 m/s, the 0.42 below is that upper end and only documents it).
+# The phi velocity (3 rad/s) is the default rotational speed limit of a task.
+TASK_LIMITS_DEFAULT = MotionLimits(
+    velocity=(0.42, 0.42, 3.0),
+    acceleration=(2.0, 2.0, 20.0),
+    jerk=(40.0, 40.0, 400.0),
+)
+
+# The reaction trajectory. The paper gives no limits: these are a choice, about
+# what the bench's gearless direct drives can follow. A reaction should be much
+# quicker than the task: with these, a 50 mm retraction takes 0.16 s from rest
+# and 0.19 s when it reverses a 0.25 m/s motion. Harder limits move away from a
+# contact sooner but ask more of the impedance controller; the README shows the
+# trade-off.
+REACTION_LIMITS_DEFAULT = MotionLimits(
+    velocity=(0.5, 0.5, 3.0),
+    acceleration=(10.0, 10.0, 60.0),
+    jerk=(1000.0, 1000.0, 6000.0),
+)
+
+
+# --------------------------------------------------------------------------- trajectory
+
+
+class PlannedTrajectory:
+    """A computed platform trajectory, sampled with absolute time.
+
+    Built by :func:`plan_point_to_point`, :func:`plan_reaction` or :func:`hold`;
+    not meant to be constructed directly. Sampling never re-plans: it evaluates
+    the stored Ruckig trajectory (``ruckig.Trajectory.at_time``) and, for a
+    path-parameter motion, maps the scalar parameter onto the line.
+
+    Attributes (read-only): ``start_time`` (s, absolute), ``duration`` (s),
+    ``end_time`` (s), ``target`` ((3,), the final pose, reached at rest).
+    """
+
+    __slots__ = ("_traj", "_origin", "_delta", "_start_time", "_duration", "_end_time", "_initial", "_final")
+
+    def __init__(
+        self,
+        *,
+        start_time: float,
+        duration: float,
+        initial: tuple[np.ndarray, np.ndarray, np.ndarray],
+        target: np.ndarray,
+        trajectory: ruckig.Trajectory | None = None,
+        origin: np.ndarray | None = None,
+        delta: np.ndarray | None = None,
+    ):
+        # trajectory has 3 DOFs (sampled directly) or 1 DOF, a parameter
+        # sigma in [0, 1] with pose = origin + delta * sigma.
+        self._traj = trajectory
+        self._origin = origin
+        self._delta = delta
+        self._start_time = float(start_time)
+        self._duration = float(duration)
+        self._end_time = self._start_time + self._duration
+        self._initial = tuple(np.array(s, dtype=float) for s in initial)
+        self._final = (np.array(target, dtype=float), np.zeros(3), np.zeros(3))
+
+    @property
+    def start_time(self) -> float:
+        return self._start_time
+
+    @property
+    def duration(self) -> float:
+        return self._duration
+
+    @property
+    def end_time(self) -> float:
+        return self._end_time
+
+    @property
+    def target(self) -> np.ndarray:
+        return self._final[0].copy()
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Desired ``(position, velocity, acceleration)``, each (3,), at absolute
+        time ``t``. Holds the initial state for ``t <= start_time`` and the final
+        state (``target``, at rest) for ``t >= end_time``. Returns new arrays."""
+        # compare absolute times, so that at(end_time) is the final state exactly
+        if not t > self._start_time:
+            if t != t:  # NaN
+                raise InputError(f"t = {t!r}: must be a time, not NaN")
+            p, v, a = self._initial
+            return p.copy(), v.copy(), a.copy()
+        if t >= self._end_time:
+            p, v, a = self._final
+            return p.copy(), v.copy(), a.copy()
+        p, v, a = self._traj.at_time(t - self._start_time)  # type: ignore[union-attr]
+        if self._delta is None:
+            return np.array(p), np.array(v), np.array(a)
+        d = self._delta
+        return self._origin + d * p[0], d * v[0], d * a[0]
+
+    def __repr__(self) -> str:
+        return (
+            f"PlannedTrajectory(start_time={self._start_time!r}, duration={self._duration!r}, "
+            f"target={self._final[0].tolist()!r})"
+        )
+
+
+def _solve(inp: ruckig.InputParameter, what: str) -> ruckig.Trajectory:
+    """Run Ruckig on ``inp``; InputError (with the input) unless it succeeds."""
+    n = inp.degrees_of_freedom
+    traj = ruckig.Trajectory(n)
+    try:
+        result = ruckig.Ruckig(n).calculate(inp, traj)
+    except ruckig.RuckigError as exc:
+        raise InputError(f"{what}: ruckig found no trajectory: {str(exc).strip()}") from None
+    if result not in _OK:
+        raise InputError(f"{what}: ruckig returned {result!s} for the input:{inp!r}")
+    return traj
+
+
+# --------------------------------------------------------------------------- planners
+
+
+def hold(p, t0: float = 0.0) -> PlannedTrajectory:
+    """Stand still at ``p`` from ``t0`` on: ``x_d = p``, zero velocity and
+    acceleration, duration 0 (zero-g, Algorithm 1 line 3: ``x_d = x``)."""
+    p = _vec3("p", p)
+    t0 = _finite("t0", t0)
+    zero = np.zeros(3)
+    return PlannedTrajectory(start_time=t0, duration=0.0, initial=(p, zero, zero), target=p)
+
+
+def plan_point_to_point(
+    start,
+    goal,
+    speed: float,
+    t0: float = 0.0,
+    accel: float = TASK_LIMITS_DEFAULT.acceleration[0],
+    jerk: float = TASK_LIMITS_DEFAULT.jerk[0],
+    rot_speed: float | None = None,
+    *,
+    rot_accel: float | None = None,
+    rot_jerk: float | None = None,
+) -> PlannedTrajectory:
+    """Rest-to-rest motion from ``start`` to ``goal`` (each ``[x, y, phi]``)
+    along the straight line in (x, y, phi), starting at absolute time ``t0``.
+
+    ``speed`` (m/s), ``accel`` (m/s^2) and ``jerk`` (m/s^3) limit the
+    translational path: the peak ``||xd_t||`` equals ``speed`` whenever the
+    path is long enough to reach it. The rotation follows the same path
+    parameter proportionally, limited by ``rot_speed`` / ``rot_accel`` /
+    ``rot_jerk`` (rad/s, rad/s^2, rad/s^3; None = the phi entries of
+    ``TASK_LIMITS_DEFAULT``). If those bind first (a large rotation over a short
+    distance), the whole motion slows down and the peak speed stays below
+    ``speed``. A pure rotation uses the rotational limits only.
+
+    Implementation: one-DOF Ruckig on the path fraction ``sigma`` in [0, 1]
+    (path length / L, or rotation angle / |dphi| for a pure rotation, scaled so
+    that one parameter serves both and Ruckig always works on an O(1) range);
+    its limits are the tightest of ``limit_i / |displacement_i|`` over the
+    translation (length L) and the rotation. The path is straight by
+    construction.
+    """
+    start = _vec3("start", start)
+    goal = _vec3("goal", goal)
+    speed = _positive("speed", speed)
+    accel = _positive("accel", accel)
+    jerk = _positive("jerk", jerk)
+    t0 = _finite("t0", t0)
+    rv = TASK_LIMITS_DEFAULT.velocity[2] if rot_speed is None else _positive("rot_speed", rot_speed)
+    ra = TASK_LIMITS_DEFAULT.acceleration[2] if rot_accel is None else _positive("rot_accel", rot_accel)
+    rj = TASK_LIMITS_DEFAULT.jerk[2] if rot_jerk is None else _positive("rot_jerk", rot_jerk)
+
+    delta = goal - start
+    length = math.hypot(delta[0], delta[1])
+    angle = abs(delta[2])
+    if length == 0.0 and angle == 0.0:
+        return hold(goal, t0)
+
+    vmax = amax = jmax = math.inf
+    if length > 0.0:
+        vmax, amax, jmax = speed / length, accel / length, jerk / length
+    if angle > 0.0:
+        vmax, amax, jmax = min(vmax, rv / angle), min(amax, ra / angle), min(jmax, rj / angle)
+
+    inp = ruckig.InputParameter(1)
+    inp.current_position = [0.0]
+    inp.current_velocity = [0.0]
+    inp.current_acceleration = [0.0]
+    inp.target_position = [1.0]
+    inp.target_velocity = [0.0]
+    inp.target_acceleration = [0.0]
+    inp.max_velocity = [vmax]
+    inp.max_acceleration = [amax]
+    inp.max_jerk = [jmax]
+    traj = _solve(inp, f"plan_point_to_point(start={start.tolist()}, goal={goal.tolist()}, speed={speed})")
+    zero = np.zeros(3)
+    return PlannedTrajectory(
+        start_time=t0,
+        duration=traj.duration,
+        initial=(start, zero, zero),
+        target=goal,
+        trajectory=traj,
+        origin=start,
+        delta=delta,
+    )
+
+
+def plan_reaction(
+    p0,
+    v0,
+    a0,
+    target,
+    limits: MotionLimits = REACTION_LIMITS_DEFAULT,
+    t0: float = 0.0,
+) -> PlannedTrajectory:
+    """Time-optimal jerk-limited motion from the state ``(p0, v0, a0)`` at
+    absolute time ``t0`` to rest at ``target`` (Algorithm 1, line 21), with the
+    per-axis ``limits``. Continuous in position, velocity and acceleration at
+    ``t0``.
+
+    The start state may exceed ``limits`` (e.g. the interrupted task moved
+    faster than the reaction may). Ruckig then prepends a braking phase: jerk
+    at ``-jerk`` until the acceleration reaches ``-acceleration``, held until
+    the velocity is back within its limit, then the normal profile. During that
+    phase the velocity is above its limit (decreasing; it can still rise by
+    ``a0^2 / (2 jerk)`` first when ``a0`` points along ``v0``), while
+    acceleration and jerk stay within theirs (an over-limit ``a0`` is likewise
+    brought back at full jerk). That is the fastest a jerk-limited motion can
+    return within limits, so it is used as is.
+
+    Synchronization: ``Phase`` -- when the start state is at rest or moving
+    along the line to the target, all axes share one profile shape and the
+    path is the straight line in (x, y, phi); otherwise Ruckig falls back to
+    ``Time`` synchronization (all axes finish together) by itself. Should the
+    phase calculation nonetheless fail, ``Time`` is tried explicitly.
+
+    Raises InputError if Ruckig finds no trajectory (the message holds the input).
+    """
+    p0 = _vec3("p0", p0)
+    v0 = _vec3("v0", v0)
+    a0 = _vec3("a0", a0)
+    target = _vec3("target", target)
+    if not isinstance(limits, MotionLimits):
+        raise InputError(f"limits = {limits!r}: must be a MotionLimits")
+    t0 = _finite("t0", t0)
+
+    inp = ruckig.InputParameter(3)
+    inp.current_position = p0.tolist()
+    inp.current_velocity = v0.tolist()
+    inp.current_acceleration = a0.tolist()
+    inp.target_position = target.tolist()
+    inp.target_velocity = [0.0, 0.0, 0.0]
+    inp.target_acceleration = [0.0, 0.0, 0.0]
+    inp.max_velocity = list(limits.velocity)
+    inp.max_acceleration = list(limits.acceleration)
+    inp.max_jerk = list(limits.jerk)
+    inp.synchronization = ruckig.Synchronization.Phase
+    what = (
+        f"plan_reaction(p0={p0.tolist()}, v0={v0.tolist()}, a0={a0.tolist()}, "
+        f"target={target.tolist()}, limits={limits})"
+    )
+    try:
+        traj = _solve(inp, what)
+    except InputError:
+        inp.synchronization = ruckig.Synchronization.Time
+        traj = _solve(inp, what)
+    return PlannedTrajectory(
+        start_time=t0,
+        duration=traj.duration,
+        initial=(p0, v0, a0),
+        target=target,
+        trajectory=traj,
+    )

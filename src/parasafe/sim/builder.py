@@ -1,0 +1,174 @@
+"""The MuJoCo model of the planar 3-RRR test bench, built in code (MjSpec) from the robot file.
+
+Structure: three legs are kinematic trees from the base (hinge qa_i at A_i,
+hinge qp_i at the elbow); the platform is a separate body on planar joints
+(slide x, slide y, hinge phi) closed to every leg by a `connect` equality at
+the coupling joint C_i (a point constraint: it leaves the rotation free, which
+is the passive coupling joint qc_i). 6 + 3 joints, 3 x 2 closing constraints
+in the plane: 3 degrees of freedom, as the robot has.
+
+Obstacles are vertical capsules on two slide joints with a spring of the
+obstacle's stiffness to their anchor: the compliance is modelled physically,
+and the robot-obstacle contact itself is made hard (see CONTACT_SOLIMP), so
+the contact force at rest equals stiffness x deflection.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from ..model.params import N_CHAINS, RobotParams
+
+# Physics at 0.5 ms, two substeps per 1 kHz control cycle.
+TIMESTEP = 5e-4
+# Loop closure: a constraint time constant of 2 timesteps (MuJoCo's stability
+# limit) and an impedance close to 1 make the connect constraints nearly rigid:
+# the closure error is (1-d)/d of the load-induced acceleration over k.
+EQUALITY_SOLREF = (2 * TIMESTEP, 1.0)
+EQUALITY_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
+# Robot-obstacle contacts: hard (stiffness >> any obstacle spring), so the
+# compliance a contact sees is the obstacle's physical spring.
+CONTACT_SOLREF = (2 * TIMESTEP, 1.0)
+CONTACT_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
+
+LINK_RADIUS = 0.02        # m, capsule radius of the links (bench: 40 mm profiles)
+# The platform collides as a disc of this radius (a sphere, whose cross-section
+# in the robot's plane is the disc: sphere-capsule contacts are analytic in
+# MuJoCo). It covers the coupling joints (0.107 m) with a 43 mm rim, so a platform
+# contact does not touch the ends of the links (capsule radius 20 mm).
+PLATFORM_COLLISION_RADIUS = 0.15
+OBSTACLE_HALF_HEIGHT = 0.08
+
+ROBOT_CONTYPE, ROBOT_CONAFFINITY = 1, 0      # robot geoms never collide with each other
+OBSTACLE_CONTYPE, OBSTACLE_CONAFFINITY = 0, 1  # obstacles collide with the robot only
+
+
+@dataclass(frozen=True)
+class ObstacleBody:
+    """Physical description of one obstacle for the builder (see sim.obstacles for the semantics)."""
+
+    name: str
+    position: tuple[float, float]     # anchor = rest position of its centre, m
+    radius: float                     # m
+    stiffness: float                  # N/m, spring to the anchor in x and y
+    mass: float = 0.02                # kg, small against the robot's reflected mass (~3.9 kg)
+    damping_ratio: float = 0.3        # of the obstacle's own spring-mass mode
+    friction: float = 0.0             # Coulomb coefficient of the robot-obstacle contact (0: frictionless)
+
+
+def _quat_z(angle: float) -> list[float]:
+    return [np.cos(angle / 2), 0.0, 0.0, np.sin(angle / 2)]
+
+
+def _body_inertia(mass: float, inertia_z: float) -> list[float]:
+    # Only the z inertia acts (every joint is about z or in the plane); x and y
+    # get the same value so the inertia is valid (triangle inequality).
+    return [inertia_z, inertia_z, inertia_z]
+
+
+def build_spec(p: RobotParams, obstacles: tuple[ObstacleBody, ...] = ()) -> mujoco.MjSpec:
+    spec = mujoco.MjSpec()
+    spec.modelname = p.name
+    spec.option.timestep = TIMESTEP
+    spec.option.gravity = list(p.gravity)
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.solver = mujoco.mjtSolver.mjSOL_NEWTON
+    spec.option.iterations = 100
+    spec.option.tolerance = 1e-12
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.visual.global_.offwidth = 1280
+    spec.visual.global_.offheight = 960
+    world = spec.worldbody
+    world.add_light(pos=[0, 0, 3], dir=[0, 0, -1], diffuse=[0.8, 0.8, 0.8])
+    world.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1.2, 1.2, 0.01], pos=[0, 0, -0.1],
+                   rgba=[0.93, 0.93, 0.93, 1], contype=0, conaffinity=0)
+    world.add_camera(name="top", pos=[0, 0, 2.6], quat=[1, 0, 0, 0], fovy=45)
+
+    A = p.base_joints
+    colors = ([0.85, 0.33, 0.1, 1], [0.1, 0.45, 0.8, 1], [0.2, 0.65, 0.3, 1])
+    for i in range(N_CHAINS):
+        k = i + 1
+        world.add_geom(name=f"base{k}", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.04, 0.02, 0],
+                       pos=[A[i, 0], A[i, 1], -0.03], rgba=[0.3, 0.3, 0.3, 1], contype=0, conaffinity=0)
+        l1 = p.l1[i]
+        link1 = world.add_body(name=f"link1_{k}", pos=[A[i, 0], A[i, 1], 0.0], quat=_quat_z(p.base_frame_angle[i]))
+        link1.mass = p.m1[i]
+        link1.ipos = [p.c1[i], 0, 0]
+        link1.inertia = _body_inertia(p.m1[i], p.i1[i])
+        link1.explicitinertial = True
+        link1.add_joint(name=f"qa{k}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1],
+                        damping=p.active_viscous[i], frictionloss=p.active_coulomb[i])
+        link1.add_geom(name=f"geom_link1_{k}", type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, 0, 0, l1, 0, 0],
+                       size=[LINK_RADIUS, 0, 0], rgba=colors[i], contype=ROBOT_CONTYPE,
+                       conaffinity=ROBOT_CONAFFINITY, mass=0)
+        link2 = link1.add_body(name=f"link2_{k}", pos=[l1, 0, 0])
+        link2.mass = p.m2[i]
+        link2.ipos = [p.c2[i], 0, 0]
+        link2.inertia = _body_inertia(p.m2[i], p.i2[i])
+        link2.explicitinertial = True
+        link2.add_joint(name=f"qp{k}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1],
+                        damping=p.passive_viscous[i], frictionloss=p.passive_coulomb[i])
+        link2.add_geom(name=f"geom_link2_{k}", type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+                       fromto=[0, 0, 0, p.l2[i], 0, 0], size=[LINK_RADIUS, 0, 0],
+                       rgba=[c * 0.8 for c in colors[i][:3]] + [1], contype=ROBOT_CONTYPE,
+                       conaffinity=ROBOT_CONAFFINITY, mass=0)
+        link2.add_site(name=f"leg_end{k}", pos=[p.l2[i], 0, 0], size=[0.01, 0, 0])
+
+    platform = world.add_body(name="platform", pos=[0, 0, 0])
+    platform.mass = p.m_platform
+    platform.ipos = [0, 0, 0]
+    platform.inertia = _body_inertia(p.m_platform, p.i_platform)
+    platform.explicitinertial = True
+    platform.add_joint(name="px", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
+    platform.add_joint(name="py", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0])
+    platform.add_joint(name="pphi", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1])
+    b = p.platform_joints_local
+    platform.add_geom(name="geom_platform", type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                      size=[PLATFORM_COLLISION_RADIUS, 0, 0], rgba=[0.5, 0.5, 0.55, 0.0], group=3,
+                      contype=ROBOT_CONTYPE, conaffinity=ROBOT_CONAFFINITY, mass=0)
+    platform.add_geom(name="visual_platform", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                      size=[PLATFORM_COLLISION_RADIUS, 0.01, 0], pos=[0, 0, 0.03], rgba=[0.5, 0.5, 0.55, 1],
+                      contype=0, conaffinity=0, mass=0)
+    for i in range(N_CHAINS):
+        platform.add_site(name=f"coupling{i + 1}", pos=[b[i, 0], b[i, 1], 0.0], size=[0.012, 0, 0])
+    platform.add_site(name="platform_origin", pos=[0, 0, 0], size=[0.008, 0, 0])
+
+    for i in range(N_CHAINS):
+        eq = spec.add_equality(name=f"close{i + 1}", type=mujoco.mjtEq.mjEQ_CONNECT,
+                               objtype=mujoco.mjtObj.mjOBJ_SITE, name1=f"leg_end{i + 1}", name2=f"coupling{i + 1}")
+        eq.solref = list(EQUALITY_SOLREF)
+        eq.solimp = list(EQUALITY_SOLIMP)
+        spec.add_actuator(name=f"motor{i + 1}", target=f"qa{i + 1}", trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                          gear=[1, 0, 0, 0, 0, 0], ctrllimited=True,
+                          ctrlrange=[-p.torque_limit, p.torque_limit])
+
+    for ob in obstacles:
+        body = world.add_body(name=ob.name, pos=[ob.position[0], ob.position[1], 0.0])
+        body.mass = ob.mass
+        body.inertia = [1e-5, 1e-5, 1e-5]
+        body.explicitinertial = True
+        damping = 2.0 * ob.damping_ratio * np.sqrt(ob.stiffness * ob.mass)
+        for axis, ax in (("x", [1, 0, 0]), ("y", [0, 1, 0])):
+            body.add_joint(name=f"{ob.name}_{axis}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=ax,
+                           stiffness=ob.stiffness, damping=damping)
+        geom = body.add_geom(name=f"geom_{ob.name}", type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+                             fromto=[0, 0, -OBSTACLE_HALF_HEIGHT, 0, 0, OBSTACLE_HALF_HEIGHT],
+                             size=[ob.radius, 0, 0], rgba=[0.9, 0.7, 0.2, 0.9],
+                             contype=OBSTACLE_CONTYPE, conaffinity=OBSTACLE_CONAFFINITY, mass=0)
+        geom.solref = list(CONTACT_SOLREF)
+        geom.solimp = list(CONTACT_SOLIMP)
+        geom.condim = 3 if ob.friction > 0 else 1
+        geom.friction = [ob.friction, 0.005, 0.0001]
+    # A contact's parameters are mixed from both geoms; robot geoms carry the same hard values.
+    for g in spec.geoms:
+        if g.contype == ROBOT_CONTYPE and g.conaffinity == ROBOT_CONAFFINITY and g.name.startswith("geom_"):
+            g.solref = list(CONTACT_SOLREF)
+            g.solimp = list(CONTACT_SOLIMP)
+    return spec
+
+
+def build_model(p: RobotParams, obstacles: tuple[ObstacleBody, ...] = ()) -> mujoco.MjModel:
+    return build_spec(p, obstacles).compile()

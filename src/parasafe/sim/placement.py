@@ -1,0 +1,102 @@
+"""Place an obstacle where a body of the robot passes during a planned motion, and check it.
+
+Works on the kinematics only (no physics): the motion is the planned platform
+trajectory, the robot follows it through inverse kinematics.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..control.trajectory import PlannedTrajectory
+from ..errors import InputError
+from ..model.robot import Robot
+from .builder import LINK_RADIUS, PLATFORM_COLLISION_RADIUS
+
+CLEARANCE = 1e-4  # m: the obstacle starts just out of contact
+
+
+def _pose(motion: PlannedTrajectory, at: float) -> tuple[np.ndarray, np.ndarray]:
+    if not 0.0 <= at <= 1.0:
+        raise InputError(f"at must be in [0, 1] (fraction of the motion's duration), got {at!r}")
+    p, v, _ = motion.at(motion.start_time + at * motion.duration)
+    return p, v
+
+
+def place_collision(robot: Robot, motion: PlannedTrajectory, body: str, radius: float,
+                    chain: int = 1, link: int = 1, s: float = 0.5, at: float = 0.5) -> np.ndarray:
+    """Centre (2,) of an obstacle of ``radius`` that ``body`` ("platform" or "link") touches at
+    fraction ``at`` of the motion's duration, approached along that body's velocity there."""
+    x, xd = _pose(motion, at)
+    q = robot.inverse_kinematics(x)
+    if body == "platform":
+        v = xd[:2]
+        if np.linalg.norm(v) < 1e-9:
+            raise InputError(f"the platform does not move at at={at}; choose another fraction")
+        n = v / np.linalg.norm(v)
+        return x[:2] + (PLATFORM_COLLISION_RADIUS + radius + CLEARANCE) * n
+    if body != "link":
+        raise InputError(f"body must be 'platform' or 'link', got {body!r}")
+    point = robot.contact_point(q, x, chain, link, s)
+    v = robot.contact_jacobian(q, x, chain, link, s) @ xd
+    if link == 1:
+        axis = point - robot.base_joints()[chain - 1]
+    else:
+        axis = point - robot.elbows(q)[chain - 1]
+    if np.linalg.norm(axis) < 1e-9:  # s = 0: use the whole link's direction
+        tip = robot.contact_point(q, x, chain, link, 1.0)
+        axis = tip - point
+    axis = axis / np.linalg.norm(axis)
+    normal = np.array([-axis[1], axis[0]])
+    vn = float(normal @ v)
+    if abs(vn) < 1e-6:
+        raise InputError(f"chain {chain} link {link} at s={s} moves along its own axis at at={at}; "
+                         "no obstacle can be hit there")
+    return point + np.sign(vn) * (LINK_RADIUS + radius + CLEARANCE) * normal
+
+
+def place_clamping(robot: Robot, motion: PlannedTrajectory, chain: int, radius: float, at: float = 0.5) -> np.ndarray:
+    """Centre (2,) of an object in the elbow wedge of ``chain`` that link 1 and link 2 both touch at
+    fraction ``at`` of the motion: the point at distance (radius + link radius) from both link axes."""
+    x, _ = _pose(motion, at)
+    q = robot.inverse_kinematics(x)
+    A = robot.base_joints()[chain - 1]
+    B = robot.elbows(q)[chain - 1]
+    C = robot.coupling_joints(q)[chain - 1]
+    e1, e2 = (A - B) / np.linalg.norm(A - B), (C - B) / np.linalg.norm(C - B)
+    # inward normals of the two link axes (pointing into the wedge between them)
+    n1 = np.array([-e1[1], e1[0]])
+    n1 = n1 if n1 @ e2 > 0 else -n1
+    n2 = np.array([-e2[1], e2[0]])
+    n2 = n2 if n2 @ e1 > 0 else -n2
+    r = radius + LINK_RADIUS + CLEARANCE
+    return B + np.linalg.solve(np.array([n1, n2]), np.array([r, r]))
+
+
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    ab = b - a
+    t = np.clip((p - a) @ ab / (ab @ ab), 0.0, 1.0)
+    return float(np.linalg.norm(p - a - t * ab))
+
+
+def body_gaps(robot: Robot, x: np.ndarray, centre: np.ndarray, radius: float) -> dict[str, float]:
+    """Surface gap (m, negative = overlap) between an obstacle and every robot body at pose x."""
+    q = robot.inverse_kinematics(x)
+    A, B, C = robot.base_joints(), robot.elbows(q), robot.coupling_joints(q)
+    gaps = {"platform": float(np.linalg.norm(centre - x[:2]) - PLATFORM_COLLISION_RADIUS - radius)}
+    for i in range(3):
+        gaps[f"chain{i + 1}_link1"] = _segment_distance(centre, A[i], B[i]) - LINK_RADIUS - radius
+        gaps[f"chain{i + 1}_link2"] = _segment_distance(centre, B[i], C[i]) - LINK_RADIUS - radius
+    return gaps
+
+
+def first_contact(robot: Robot, motion: PlannedTrajectory, centre, radius: float, dt: float = 1e-3):
+    """(time, [bodies touching]) of the first contact along the motion, or (None, []) if none."""
+    centre = np.asarray(centre, float)
+    t = motion.start_time
+    while t <= motion.start_time + motion.duration + dt:
+        touching = [b for b, g in body_gaps(robot, motion.at(t)[0], centre, radius).items() if g <= 0]
+        if touching:
+            return t, touching
+        t += dt
+    return None, []

@@ -1,0 +1,222 @@
+"""The digital twin: MuJoCo physics of the test bench, its sensors and its obstacles."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from ..control.io import Measurement
+from ..model.params import N_CHAINS, RobotParams
+from ..model.robot import Robot
+from .builder import TIMESTEP, build_model
+from .obstacles import Obstacle
+from .sensors import SensorSettings, Sensors
+
+CONTROL_DT = 1e-3  # s, the bench's 1 kHz cycle
+
+
+@dataclass
+class ContactReading:
+    """Ground truth of the robot's contacts at one instant (the bench's force-torque sensor, and more).
+
+    Forces are those the robot exerts on the obstacles (N, world frame).
+    """
+
+    force: np.ndarray        # (n_obstacles,) f_C: |total force| (collision) or squeeze force (clamping)
+    total: np.ndarray        # (n_obstacles, 2) total force on each obstacle
+    points: np.ndarray       # (k, 2) contact points
+    forces: np.ndarray       # (k, 2) force of each contact point
+    bodies: list             # (k,) robot body of each contact: "platform" or "chain{i}_link{k}"
+    obstacle: np.ndarray     # (k,) obstacle index of each contact
+    wrench_x: np.ndarray     # (3,) true external wrench the environment exerts on the platform coordinates
+
+    @property
+    def max_force(self) -> float:
+        return float(self.force.max()) if self.force.size else 0.0
+
+
+class Twin:
+    """MuJoCo twin of the bench driven at 1 kHz by motor torques.
+
+    ``params`` are the twin's *true* parameters (see sim.model_error); the
+    controller may use different ones.
+    """
+
+    def __init__(self, params: RobotParams, obstacles: tuple[Obstacle, ...] | list = (),
+                 sensors: SensorSettings = SensorSettings(), x0=None, control_dt: float = CONTROL_DT,
+                 torque_scale: float = 1.0):
+        n_sub = control_dt / TIMESTEP
+        if abs(n_sub - round(n_sub)) > 1e-9 or round(n_sub) < 1:
+            raise ValueError(f"control_dt must be a multiple of the physics timestep {TIMESTEP}, got {control_dt!r}")
+        self.params = params
+        self.robot = Robot(params)
+        self.obstacles = tuple(obstacles)
+        self.model = build_model(params, tuple(ob.body(i) for i, ob in enumerate(self.obstacles)))
+        self.data = mujoco.MjData(self.model)
+        self.n_sub = int(round(n_sub))
+        self.control_dt = control_dt
+        self.sensor_settings = sensors
+        self.torque_scale = float(torque_scale)   # actual / commanded torque (torque-constant error)
+        m = self.model
+        jid = lambda name: m.joint(name).id  # noqa: E731
+        self._qa_adr = np.array([m.jnt_qposadr[jid(f"qa{i + 1}")] for i in range(N_CHAINS)])
+        self._qp_adr = np.array([m.jnt_qposadr[jid(f"qp{i + 1}")] for i in range(N_CHAINS)])
+        self._x_adr = np.array([m.jnt_qposadr[jid(n)] for n in ("px", "py", "pphi")])
+        self._qa_dof = np.array([m.jnt_dofadr[jid(f"qa{i + 1}")] for i in range(N_CHAINS)])
+        self._qp_dof = np.array([m.jnt_dofadr[jid(f"qp{i + 1}")] for i in range(N_CHAINS)])
+        self._x_dof = np.array([m.jnt_dofadr[jid(n)] for n in ("px", "py", "pphi")])
+        self._robot_dofs = np.concatenate([np.stack([self._qa_dof, self._qp_dof], 1).reshape(-1), self._x_dof])
+        self._site_leg = [m.site(f"leg_end{i + 1}").id for i in range(N_CHAINS)]
+        self._site_cpl = [m.site(f"coupling{i + 1}").id for i in range(N_CHAINS)]
+        # geom id -> robot body label, and obstacle geom ids
+        self._robot_geom: dict[int, str] = {}
+        self._label_body: dict[str, int] = {"platform": m.body("platform").id}
+        for i in range(N_CHAINS):
+            for k in (1, 2):
+                label = f"chain{i + 1}_link{k}"
+                self._robot_geom[m.geom(f"geom_link{k}_{i + 1}").id] = label
+                self._label_body[label] = m.body(f"link{k}_{i + 1}").id
+        self._robot_geom[m.geom("geom_platform").id] = "platform"
+        self._obstacle_geom = {m.geom(f"geom_obstacle{j}").id: j for j in range(len(self.obstacles))}
+        self._obstacle_adr = [(m.jnt_qposadr[jid(f"obstacle{j}_x")], m.jnt_qposadr[jid(f"obstacle{j}_y")])
+                              for j in range(len(self.obstacles))]
+        self._f6 = np.zeros(6)
+        self._jacp = np.zeros((3, m.nv))
+        self.reset(np.zeros(3) if x0 is None else x0)
+
+    # ---------------------------------------------------------------- state
+    def reset(self, x0) -> Measurement:
+        """Put the robot at rest at pose x0 (inverse kinematics with the twin's geometry)."""
+        q = self.robot.inverse_kinematics(x0)
+        d = self.data
+        mujoco.mj_resetData(self.model, d)
+        d.qpos[self._qa_adr] = q[0::3]
+        d.qpos[self._qp_adr] = q[1::3]
+        d.qpos[self._x_adr] = np.asarray(x0, float)
+        mujoco.mj_forward(self.model, d)
+        self.sensors = Sensors(self.sensor_settings)
+        self.tau_applied = np.zeros(3)
+        self.last_measurement = self._measure()
+        return self.last_measurement
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def true_q(self) -> np.ndarray:
+        """(9,) true joint angles [qa, qp, qc] per chain (qc from the platform angle)."""
+        qa, qp = self.data.qpos[self._qa_adr], self.data.qpos[self._qp_adr]
+        phi = self.data.qpos[self._x_adr[2]]
+        qc = phi - (self.params.base_frame_angle + qa + qp)
+        qc = np.pi - np.mod(np.pi - qc, 2 * np.pi)
+        return np.stack([qa, qp, qc], 1).reshape(-1)
+
+    def true_x(self) -> np.ndarray:
+        return self.data.qpos[self._x_adr].copy()
+
+    def true_xd(self) -> np.ndarray:
+        return self.data.qvel[self._x_dof].copy()
+
+    def true_qd_a(self) -> np.ndarray:
+        return self.data.qvel[self._qa_dof].copy()
+
+    def loop_closure_error(self) -> float:
+        """m, largest distance between a leg's end and its coupling joint on the platform."""
+        d = self.data
+        return float(max(np.linalg.norm(d.site_xpos[a] - d.site_xpos[b]) for a, b in zip(self._site_leg, self._site_cpl)))
+
+    def joint_mass_matrix(self) -> np.ndarray:
+        """Joint-space mass matrix of the robot dofs [qa1, qp1, ..., qa3, qp3, x, y, phi] (9, 9)."""
+        M = np.zeros((self.model.nv, self.model.nv))
+        mujoco.mj_fullM(self.model, self.data, M)
+        idx = self._robot_dofs
+        return M[np.ix_(idx, idx)]
+
+    def obstacle_displacement(self, j: int) -> np.ndarray:
+        """(2,) displacement of obstacle j from its anchor, m."""
+        a = self._obstacle_adr[j]
+        return self.data.qpos[list(a)].copy()
+
+    # ----------------------------------------------------------------- step
+    def step(self, tau_cmd) -> Measurement:
+        """Apply motor torques for one control cycle and return the sensors' reading at its end.
+
+        Torques are saturated at the motor limit (MuJoCo ctrlrange), like a drive does.
+        """
+        tau_cmd = np.asarray(tau_cmd, float)
+        if tau_cmd.shape != (3,) or not np.all(np.isfinite(tau_cmd)):
+            raise ValueError(f"tau_cmd must be 3 finite torques, got {tau_cmd!r}")
+        lim = self.params.torque_limit
+        self.tau_applied = np.clip(tau_cmd * self.torque_scale, -lim, lim)
+        self.data.ctrl[:] = self.tau_applied
+        mujoco.mj_step(self.model, self.data, nstep=self.n_sub)
+        self.last_measurement = self._measure()
+        return self.last_measurement
+
+    def _measure(self) -> Measurement:
+        d = self.data
+        return self.sensors.read(float(d.time), d.qpos[self._qa_adr], d.qpos[self._qp_adr], self.tau_applied)
+
+    # -------------------------------------------------------------- contact
+    def contact(self) -> ContactReading:
+        """Ground-truth contact forces and the true external wrench on the platform coordinates."""
+        m, d = self.model, self.data
+        n_ob = len(self.obstacles)
+        pts, frc, bodies, obs = [], [], [], []
+        for c in range(d.ncon):
+            con = d.contact[c]
+            g1, g2 = int(con.geom[0]), int(con.geom[1])
+            if g1 in self._obstacle_geom and g2 in self._robot_geom:
+                j, label, sign = self._obstacle_geom[g1], self._robot_geom[g2], -1.0
+            elif g2 in self._obstacle_geom and g1 in self._robot_geom:
+                j, label, sign = self._obstacle_geom[g2], self._robot_geom[g1], 1.0
+            else:
+                continue
+            mujoco.mj_contactForce(m, d, c, self._f6)
+            # contact frame rows: normal (from geom1 to geom2), then tangents; the
+            # force acts on geom2 along +normal. sign=+1: geom2 is the obstacle.
+            f = sign * (con.frame.reshape(3, 3).T @ self._f6[:3])
+            pts.append(con.pos[:2].copy())
+            frc.append(f[:2])
+            bodies.append(label)
+            obs.append(j)
+        points = np.array(pts).reshape(-1, 2)
+        forces = np.array(frc).reshape(-1, 2)
+        obstacle = np.array(obs, dtype=int)
+        total = np.zeros((n_ob, 2))
+        f_c = np.zeros(n_ob)
+        for j, ob in enumerate(self.obstacles):
+            sel = obstacle == j
+            total[j] = forces[sel].sum(axis=0)
+            if ob.kind == "clamping":
+                f_c[j] = self._squeeze(ob, [b for b, s in zip(bodies, sel) if s], forces[sel])
+            else:
+                f_c[j] = np.linalg.norm(total[j])
+        wrench = self._projected_wrench(points, forces, bodies) if len(bodies) else np.zeros(3)
+        return ContactReading(f_c, total, points, forces, bodies, obstacle, wrench)
+
+    @staticmethod
+    def _squeeze(ob: Obstacle, bodies: list, forces: np.ndarray) -> float:
+        """Squeeze force of a clamped object: the smaller of the forces from link 1 and link 2
+        of its chain (a squeeze needs both sides; one-sided contact is a collision)."""
+        per_link = []
+        for k in (1, 2):
+            sel = [b == f"chain{ob.chain}_link{k}" for b in bodies]
+            per_link.append(np.linalg.norm(forces[sel].sum(axis=0)) if any(sel) else 0.0)
+        return float(min(per_link))
+
+    def _projected_wrench(self, points, forces, bodies) -> np.ndarray:
+        """sum_k J_xC,x^T f_k with f_k the force on the robot (minus the force on the obstacle):
+        virtual work through the twin's own Jacobian of each contact point."""
+        m, d = self.model, self.data
+        q, x = self.true_q(), self.true_x()
+        J = self.robot.jacobian_q_x(q, x)
+        # robot dofs from platform velocity: rows [qa1, qp1, ..., qa3, qp3, x, y, phi]
+        J_tw = np.vstack([J.reshape(3, 3, 3)[:, :2, :].reshape(6, 3), np.eye(3)])
+        tau = np.zeros(9)
+        for p, f, label in zip(points, forces, bodies):
+            mujoco.mj_jac(m, d, self._jacp, None, np.array([p[0], p[1], 0.0]), self._label_body[label])
+            tau += self._jacp[:2, self._robot_dofs].T @ (-f)
+        return J_tw.T @ tau

@@ -1,0 +1,56 @@
+"""Test helpers shared by the test modules: pose sampling and finite differences."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import parasafe
+
+
+def random_poses(robot, n: int, seed: int = 0, xy: float = 0.15, phi_deg: float = 20.0,
+                 min_sin_qp: float = 0.2, max_tries: int | None = None):
+    """``n`` pairs (x, q) with x uniform in [-xy, xy]^2 x [-phi_deg, phi_deg] (deg) whose inverse
+    kinematics succeeds, whose elbows satisfy |sin qp_i| > min_sin_qp and whose active joints are
+    inside the limits. Deterministic for a given seed."""
+    rng = np.random.default_rng(seed)
+    out = []
+    tries = 0
+    max_tries = max_tries if max_tries is not None else 50 * n
+    while len(out) < n:
+        tries += 1
+        if tries > max_tries:
+            raise RuntimeError(f"only {len(out)} of {n} poses accepted after {max_tries} draws")
+        x = np.array([rng.uniform(-xy, xy), rng.uniform(-xy, xy), np.deg2rad(rng.uniform(-phi_deg, phi_deg))])
+        try:
+            q = robot.inverse_kinematics(x)
+        except parasafe.ParasafeError:
+            continue
+        if np.min(np.abs(np.sin(q[1::3]))) <= min_sin_qp or np.any(robot.active_limit_margin(q) < 0):
+            continue
+        out.append((x, q))
+    return out
+
+
+def wrap(a):
+    """Angles wrapped to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - np.asarray(a, dtype=float), 2.0 * np.pi)
+
+
+def central_difference(f, x0, h: float = 1e-6, angles=None):
+    """Jacobian of f at x0 by central differences; ``angles`` = boolean mask of the outputs
+    that are angles (their differences are wrapped)."""
+    x0 = np.asarray(x0, dtype=float)
+    cols = []
+    for j in range(x0.size):
+        e = np.zeros_like(x0)
+        e[j] = h
+        d = np.asarray(f(x0 + e), dtype=float) - np.asarray(f(x0 - e), dtype=float)
+        if angles is not None:
+            d = np.where(angles, wrap(d), d)
+        cols.append(d / (2.0 * h))
+    return np.stack(cols, axis=-1)
+
+
+def rel_err(a, b) -> float:
+    """||a - b|| / ||b|| (Frobenius)."""
+    return float(np.linalg.norm(np.asarray(a) - np.asarray(b)) / np.linalg.norm(b))

@@ -1,0 +1,447 @@
+"""Specification of parasafe.control.trajectory: jerk-limited task and reaction
+trajectories (paper Sec. III-E, footnote 5), sampled with absolute time."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from parasafe.control.trajectory import (
+    REACTION_LIMITS_DEFAULT,
+    TASK_LIMITS_DEFAULT,
+    MotionLimits,
+    PlannedTrajectory,
+    hold,
+    plan_point_to_point,
+    plan_reaction,
+)
+from parasafe.errors import InputError
+
+REL = 1e-6  # relative slack on sampled velocity and acceleration
+
+
+def sample(traj: PlannedTrajectory, dt: float = 1e-4):
+    """Times and states on a uniform grid over [start_time, end_time] (both included)."""
+    n = max(2, int(math.ceil(traj.duration / dt)) + 1)
+    ts = np.linspace(traj.start_time, traj.end_time, n)
+    states = [traj.at(t) for t in ts]
+    P = np.array([s[0] for s in states])
+    V = np.array([s[1] for s in states])
+    A = np.array([s[2] for s in states])
+    return ts, P, V, A
+
+
+def fd_jerk(ts, A):
+    """Finite-difference jerk. Each entry is the mean jerk over one interval, so a
+    profile whose jerk never exceeds j_max gives |entry| <= j_max up to rounding."""
+    return np.diff(A, axis=0) / np.diff(ts)[:, None]
+
+
+def jerk_ok(value, limit):
+    # rounding of a difference of accelerations divided by dt ~ 1e-4 s: ~1e-10 relative
+    return np.all(np.abs(value) <= limit * (1.0 + 1e-6) + 1e-9)
+
+
+def assert_state(state, p, v, a, atol=1e-12):
+    np.testing.assert_allclose(state[0], p, rtol=0, atol=atol)
+    np.testing.assert_allclose(state[1], v, rtol=0, atol=atol)
+    np.testing.assert_allclose(state[2], a, rtol=0, atol=atol)
+
+
+def assert_derivatives_consistent(ts, P, V, A):
+    """The velocity is the derivative of the position, the acceleration that of
+    the velocity (central differences, O(dt^2) error)."""
+    dt = ts[1] - ts[0]
+    np.testing.assert_allclose((P[2:] - P[:-2]) / (2 * dt), V[1:-1], rtol=0, atol=1e-5 * max(1.0, np.abs(V).max()))
+    np.testing.assert_allclose((V[2:] - V[:-2]) / (2 * dt), A[1:-1], rtol=0, atol=1e-2 * max(1.0, np.abs(A).max()))
+
+
+def random_state_within_limits(rng, lim: MotionLimits):
+    """A moving state from which the limits can be kept: |v0|, |a0| within, and
+    the velocity at which a0 can be brought to zero (v0 + a0|a0|/2j) within too."""
+    vmax, amax, jmax = (np.array(x) for x in (lim.velocity, lim.acceleration, lim.jerk))
+    while True:
+        v0 = rng.uniform(-0.9, 0.9, 3) * vmax
+        a0 = rng.uniform(-0.9, 0.9, 3) * amax
+        if np.all(np.abs(v0 + a0 * np.abs(a0) / (2 * jmax)) <= 0.95 * vmax):
+            return v0, a0
+
+
+# --------------------------------------------------------------------------- MotionLimits
+
+
+def test_motion_limits_are_stored_as_float_tuples():
+    lim = MotionLimits(velocity=np.array([1, 2, 3]), acceleration=[4.0, 5.0, 6.0], jerk=(7, 8, 9))
+    assert lim.velocity == (1.0, 2.0, 3.0) and lim.acceleration == (4.0, 5.0, 6.0) and lim.jerk == (7.0, 8.0, 9.0)
+    assert all(isinstance(e, float) for e in lim.jerk)
+    with pytest.raises(AttributeError):
+        lim.velocity = (1.0, 1.0, 1.0)  # type: ignore[misc]
+
+
+def test_default_limits():
+    assert TASK_LIMITS_DEFAULT.acceleration == (2.0, 2.0, 20.0)
+    assert TASK_LIMITS_DEFAULT.jerk == (40.0, 40.0, 400.0)
+    assert REACTION_LIMITS_DEFAULT == MotionLimits(
+        velocity=(0.5, 0.5, 3.0), acceleration=(10.0, 10.0, 60.0), jerk=(1000.0, 1000.0, 6000.0)
+    )
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("velocity", (0.5, 0.0, 3.0)),
+        ("velocity", (0.5, -1.0, 3.0)),
+        ("acceleration", (10.0, 10.0, float("nan"))),
+        ("jerk", (float("inf"), 1.0, 1.0)),
+        ("jerk", (1.0, 1.0)),
+        ("acceleration", "fast"),
+    ],
+)
+def test_motion_limits_reject_bad_entries_naming_field_and_value(field, value):
+    kwargs = dict(velocity=(0.5, 0.5, 3.0), acceleration=(10.0, 10.0, 60.0), jerk=(1e3, 1e3, 6e3))
+    kwargs[field] = value
+    with pytest.raises(InputError, match=field) as info:
+        MotionLimits(**kwargs)
+    assert repr(value) in str(info.value)
+    assert isinstance(info.value, ValueError)
+
+
+# --------------------------------------------------------------------------- point to point
+
+
+def test_point_to_point_starts_and_ends_at_rest_and_holds_outside():
+    start, goal, t0 = np.array([0.0, -0.10, 0.02]), np.array([0.03, 0.15, -0.05]), 2.5
+    traj = plan_point_to_point(start, goal, speed=0.25, t0=t0)
+    assert traj.start_time == t0 and traj.duration > 0 and traj.end_time == t0 + traj.duration
+    np.testing.assert_array_equal(traj.target, goal)
+    zero = np.zeros(3)
+    assert_state(traj.at(t0), start, zero, zero, atol=0)
+    assert_state(traj.at(t0 - 1.0), start, zero, zero, atol=0)
+    assert_state(traj.at(-math.inf), start, zero, zero, atol=0)
+    assert_state(traj.at(traj.end_time), goal, zero, zero, atol=0)
+    assert_state(traj.at(traj.end_time + 10.0), goal, zero, zero, atol=0)
+    # continuous at both ends: eps inside, the state differs by at most what the
+    # jerk limit allows (|a| <= j eps, |v| <= j eps^2 / 2, |p| <= j eps^3 / 6)
+    eps, j = 1e-6, TASK_LIMITS_DEFAULT.jerk[0]
+    for t, end in ((t0 + eps, start), (traj.end_time - eps, goal)):
+        p, v, a = traj.at(t)
+        assert np.linalg.norm(a[:2]) <= j * eps * (1 + REL)
+        assert np.linalg.norm(v[:2]) <= j * eps**2 / 2 * (1 + REL)
+        assert np.linalg.norm((p - end)[:2]) <= j * eps**3 / 6 * (1 + REL) + 1e-15
+
+
+@pytest.mark.parametrize(
+    "length, speed, accel, jerk",
+    [(0.25, 0.25, 2.0, 40.0), (0.40, 0.42, 2.0, 40.0), (0.10, 0.10, 1.0, 40.0), (1.0, 0.5, 1.0, 5.0)],
+)
+def test_point_to_point_long_motion_reaches_speed_with_minimal_duration(length, speed, accel, jerk):
+    # a long motion: a_max is reached (v >= a^2/j) and v_max is reached (L >= v (v/a + a/j))
+    assert speed >= accel**2 / jerk and length >= speed * (speed / accel + accel / jerk)
+    direction = np.array([math.cos(0.7), math.sin(0.7)])
+    start = np.array([0.01, -0.02, 0.1])
+    goal = start + np.r_[length * direction, 0.05]
+    traj = plan_point_to_point(start, goal, speed, accel=accel, jerk=jerk)
+    # symmetric jerk-limited rest-to-rest profile: each speed-up takes v/a + a/j and
+    # covers v (v/a + a/j) / 2, the cruise makes up the rest
+    assert traj.duration == pytest.approx(length / speed + speed / accel + accel / jerk, abs=1e-6)
+
+    ts, P, V, A = sample(traj, dt=2e-4)
+    speed_t = np.linalg.norm(V[:, :2], axis=1)
+    assert abs(speed_t.max() - speed) < 1e-6
+    mid = traj.at(traj.start_time + traj.duration / 2)  # in the cruise phase
+    assert abs(np.linalg.norm(mid[1][:2]) - speed) < 1e-9
+    assert np.all(np.linalg.norm(A[:, :2], axis=1) <= accel * (1 + REL))
+    assert np.linalg.norm(A[:, :2], axis=1).max() == pytest.approx(accel, rel=1e-3)
+    jt = np.linalg.norm(fd_jerk(ts, A)[:, :2], axis=1)
+    assert jerk_ok(jt, jerk) and jt.max() > 0.95 * jerk  # the limit is used, the check not vacuous
+    assert_derivatives_consistent(ts, P, V, A)
+
+
+def test_point_to_point_path_is_a_straight_line_in_pose_space():
+    start, goal = np.array([-0.05, 0.02, 0.3]), np.array([0.12, -0.07, -0.1])
+    traj = plan_point_to_point(start, goal, speed=0.3)
+    ts, P, V, A = sample(traj, dt=1e-3)
+    u = (goal - start) / np.linalg.norm(goal - start)
+    rel = P - start
+    along = rel @ u
+    perpendicular = rel - np.outer(along, u)
+    assert np.abs(perpendicular).max() < 1e-9
+    # moves monotonically from start to goal, never beyond
+    assert np.all(np.diff(along) >= -1e-12)
+    assert along.min() >= -1e-12 and along.max() <= np.linalg.norm(goal - start) + 1e-12
+    # velocity and acceleration along the line too
+    for X in (V, A):
+        assert np.abs(X - np.outer(X @ u, u)).max() < 1e-9
+
+
+def test_point_to_point_random_motions_respect_limits():
+    rng = np.random.default_rng(1)
+    rv, ra, rj = TASK_LIMITS_DEFAULT.velocity[2], TASK_LIMITS_DEFAULT.acceleration[2], TASK_LIMITS_DEFAULT.jerk[2]
+    for _ in range(12):
+        start = np.r_[rng.uniform(-0.15, 0.15, 2), rng.uniform(-0.5, 0.5)]
+        goal = np.r_[rng.uniform(-0.15, 0.15, 2), rng.uniform(-0.5, 0.5)]
+        speed, accel, jerk = rng.uniform(0.05, 0.42), rng.uniform(0.5, 3.0), rng.uniform(10.0, 60.0)
+        traj = plan_point_to_point(start, goal, speed, t0=rng.uniform(0, 3), accel=accel, jerk=jerk)
+        ts, P, V, A = sample(traj, dt=2e-4)
+        J = fd_jerk(ts, A)
+        assert np.all(np.linalg.norm(V[:, :2], axis=1) <= speed * (1 + REL))
+        assert np.all(np.linalg.norm(A[:, :2], axis=1) <= accel * (1 + REL))
+        assert jerk_ok(np.linalg.norm(J[:, :2], axis=1), jerk)
+        assert np.all(np.abs(V[:, 2]) <= rv * (1 + REL))
+        assert np.all(np.abs(A[:, 2]) <= ra * (1 + REL))
+        assert jerk_ok(J[:, 2], rj)
+        assert_state(traj.at(traj.end_time), goal, np.zeros(3), np.zeros(3), atol=0)
+        np.testing.assert_allclose(P[-2], goal, atol=1e-6)  # no jump onto the goal at the end
+
+
+def test_pure_rotation_uses_rotational_limits():
+    start, goal = np.array([0.01, 0.02, 0.0]), np.array([0.01, 0.02, 1.5])
+    v, a, j = 1.0, 20.0, 400.0
+    traj = plan_point_to_point(start, goal, speed=0.25, rot_speed=v, rot_accel=a, rot_jerk=j)
+    assert traj.duration == pytest.approx(1.5 / v + v / a + a / j, abs=1e-6)
+    ts, P, V, A = sample(traj, dt=1e-4)
+    assert np.all(P[:, :2] == start[:2]) and np.all(V[:, :2] == 0.0)
+    assert abs(V[:, 2].max() - v) < 1e-6
+    assert np.all(np.abs(A[:, 2]) <= a * (1 + REL))
+    assert jerk_ok(fd_jerk(ts, A)[:, 2], j)
+
+
+def test_rotation_limits_slow_a_short_translation_with_a_large_rotation():
+    start, goal = np.array([0.0, 0.0, 0.0]), np.array([0.01, 0.0, 1.0])
+    traj = plan_point_to_point(start, goal, speed=0.4, rot_speed=0.5)
+    ts, P, V, A = sample(traj, dt=1e-4)
+    assert np.abs(V[:, 2]).max() <= 0.5 * (1 + REL)
+    assert np.abs(A[:, 2]).max() <= TASK_LIMITS_DEFAULT.acceleration[2] * (1 + REL)
+    assert np.linalg.norm(V[:, :2], axis=1).max() < 0.4  # the rotation binds first
+
+
+def test_point_to_point_to_the_start_is_a_hold():
+    p = np.array([0.02, -0.01, 0.1])
+    traj = plan_point_to_point(p, p.copy(), speed=0.2, t0=1.0)
+    assert traj.duration == 0.0
+    assert_state(traj.at(0.0), p, np.zeros(3), np.zeros(3), atol=0)
+    assert_state(traj.at(2.0), p, np.zeros(3), np.zeros(3), atol=0)
+
+
+def test_start_time_only_shifts_the_trajectory():
+    start, goal = [0.0, -0.1, 0.0], [0.0, 0.15, 0.1]
+    a, b = plan_point_to_point(start, goal, 0.25, t0=0.0), plan_point_to_point(start, goal, 0.25, t0=7.25)
+    assert a.duration == b.duration
+    for tau in np.linspace(-0.1, a.duration + 0.1, 37):
+        for x, y in zip(a.at(tau), b.at(tau + 7.25)):
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-9)
+
+
+def test_at_returns_fresh_arrays():
+    traj = plan_point_to_point([0, 0, 0], [0.1, 0, 0], 0.2)
+    for t in (-1.0, 0.2, 10.0):
+        p, v, a = traj.at(t)
+        expected = [x.copy() for x in traj.at(t)]
+        p += 1.0
+        v += 1.0
+        a += 1.0
+        for x, y in zip(traj.at(t), expected):
+            np.testing.assert_array_equal(x, y)
+    target = traj.target
+    target += 1.0
+    np.testing.assert_array_equal(traj.target, [0.1, 0, 0])
+
+
+# --------------------------------------------------------------------------- reaction
+
+
+def test_reaction_starts_at_the_given_state_and_ends_at_rest_at_the_target():
+    p0, v0, a0 = np.array([0.0, 0.05, 0.01]), np.array([0.0, 0.25, 0.0]), np.array([0.0, -1.5, 0.3])
+    target, t0 = np.array([0.0, 0.0, 0.0873]), 0.731
+    traj = plan_reaction(p0, v0, a0, target, t0=t0)
+    assert traj.start_time == t0 and traj.duration > 0
+    np.testing.assert_array_equal(traj.target, target)
+    zero = np.zeros(3)
+    assert_state(traj.at(t0), p0, v0, a0, atol=0)
+    assert_state(traj.at(t0 - 0.5), p0, v0, a0, atol=0)  # holds the initial state before
+    assert_state(traj.at(traj.end_time), target, zero, zero, atol=0)
+    assert_state(traj.at(traj.end_time + 3.0), target, zero, zero, atol=0)
+    eps, j = 1e-6, np.array(REACTION_LIMITS_DEFAULT.jerk)
+    p, v, a = traj.at(traj.end_time - eps)  # continuous at the end
+    assert np.all(np.abs(a) <= j * eps * (1 + REL))
+    assert np.all(np.abs(v) <= j * eps**2 / 2 * (1 + REL))
+    assert np.all(np.abs(p - target) <= j * eps**3 / 6 * (1 + REL) + 1e-15)
+
+
+def test_reaction_random_moving_states_respect_limits():
+    rng = np.random.default_rng(2)
+    cases = [REACTION_LIMITS_DEFAULT] * 8 + [
+        MotionLimits(
+            velocity=rng.uniform(0.1, 0.6, 3), acceleration=rng.uniform(1.0, 15.0, 3), jerk=rng.uniform(20.0, 2000.0, 3)
+        )
+        for _ in range(8)
+    ]
+    for lim in cases:
+        vmax, amax, jmax = (np.array(x) for x in (lim.velocity, lim.acceleration, lim.jerk))
+        p0 = np.r_[rng.uniform(-0.1, 0.1, 2), rng.uniform(-0.3, 0.3)]
+        target = p0 + np.r_[rng.uniform(-0.06, 0.06, 2), rng.uniform(-0.1, 0.1)]
+        v0, a0 = random_state_within_limits(rng, lim)
+        traj = plan_reaction(p0, v0, a0, target, limits=lim, t0=rng.uniform(0, 2))
+        ts, P, V, A = sample(traj, dt=1e-4)
+        assert np.all(np.abs(V) <= vmax * (1 + REL))
+        assert np.all(np.abs(A) <= amax * (1 + REL))
+        assert jerk_ok(fd_jerk(ts, A), jmax)
+        assert_state((P[0], V[0], A[0]), p0, v0, a0, atol=0)
+        np.testing.assert_allclose(P[-2], target, atol=1e-6)
+        assert_derivatives_consistent(ts, P, V, A)
+
+
+def test_reaction_from_rest_is_a_straight_line():
+    # Phase synchronization: all axes share one profile shape
+    p0, target = np.array([0.0, 0.0, 0.0]), np.array([0.04, -0.03, 0.0873])
+    traj = plan_reaction(p0, np.zeros(3), np.zeros(3), target)
+    ts, P, V, A = sample(traj, dt=1e-4)
+    u = (target - p0) / np.linalg.norm(target - p0)
+    assert np.abs((P - p0) - np.outer((P - p0) @ u, u)).max() < 1e-9
+    # time-optimal: the slowest axis alone would take as long (phi: 0.0873 rad at 3 rad/s ...)
+    solo = [plan_reaction(p0, np.zeros(3), np.zeros(3), np.where(np.arange(3) == i, target, 0.0)).duration for i in range(3)]
+    assert traj.duration == pytest.approx(max(solo), abs=1e-9)
+
+
+def test_reaction_along_the_motion_continues_on_the_line():
+    # moving towards the target along the line: still a straight path
+    p0, u = np.array([0.0, 0.0, 0.0]), np.array([0.6, 0.8, 0.0])
+    traj = plan_reaction(p0, 0.2 * u, 1.0 * u, 0.05 * u)
+    ts, P, V, A = sample(traj, dt=1e-4)
+    assert np.abs(P - np.outer(P @ u, u)).max() < 1e-9
+
+
+@pytest.mark.parametrize(
+    "v0, a0",
+    [
+        ([0.9, -0.6, 0.0], [0.0, 0.0, 0.0]),  # faster than 0.5 m/s per axis, coasting
+        ([1.2, 0.3, -5.0], [3.0, -2.0, 10.0]),  # faster and still accelerating outwards
+        ([-0.7, 0.0, 4.0], [-9.0, 0.0, 50.0]),  # near the acceleration limit, outwards
+        ([0.2, 0.0, 0.0], [30.0, 0.0, 0.0]),  # acceleration beyond its limit
+    ],
+)
+def test_reaction_from_a_state_beyond_the_limits(v0, a0):
+    """Ruckig brakes at full jerk / acceleration until the state is within the
+    limits (velocity above its limit only during that phase), then reaches the
+    target at rest. The trajectory is continuous at t0."""
+    lim = REACTION_LIMITS_DEFAULT
+    vmax, amax, jmax = (np.array(x) for x in (lim.velocity, lim.acceleration, lim.jerk))
+    v0, a0 = np.array(v0), np.array(a0)
+    p0, target, t0 = np.array([0.0, 0.1, 0.0]), np.array([-0.05, 0.12, 0.05]), 1.0
+    traj = plan_reaction(p0, v0, a0, target, limits=lim, t0=t0)
+    zero = np.zeros(3)
+    assert_state(traj.at(traj.end_time), target, zero, zero, atol=0)
+
+    # continuous in position, velocity and acceleration at t0
+    assert_state(traj.at(t0), p0, v0, a0, atol=0)
+    eps = 1e-7
+    p, v, a = traj.at(t0 + eps)
+    assert np.all(np.abs(p - p0) <= (np.abs(v0) + np.abs(a0) * eps) * eps + 1e-15)
+    assert np.all(np.abs(v - v0) <= (np.abs(a0) + jmax * eps) * eps + 1e-15)
+    assert np.all(np.abs(a - a0) <= jmax * eps * (1 + 1e-6) + 1e-12)
+
+    ts, P, V, A = sample(traj, dt=1e-4)
+    np.testing.assert_allclose(P[-2], target, atol=1e-6)
+    assert_derivatives_consistent(ts, P, V, A)
+    assert jerk_ok(fd_jerk(ts, A), jmax)
+    # acceleration: within its limit, or coming down from an over-limit a0
+    assert np.all(np.abs(A) <= np.maximum(amax, np.abs(a0)) * (1 + REL))
+    # velocity: at most |v0| plus what it gains while an outward a0 is brought to
+    # zero at full jerk ...
+    a_out = np.maximum(a0 * np.sign(v0), 0.0)  # the part of a0 pointing along v0
+    v_peak = np.abs(v0) + a_out**2 / (2 * jmax)
+    assert np.all(np.abs(V) <= np.maximum(vmax, v_peak) * (1 + REL))
+    # ... and back within the limit once the brake is over (bound on its length)
+    t_brake = (a_out + amax) / jmax + np.maximum(v_peak - vmax, 0) / amax + amax / jmax
+    after = ts - t0 > t_brake.max()
+    assert np.all(np.abs(V[after]) <= vmax * (1 + REL))
+
+
+def test_reaction_within_limits_after_task_motion_interrupted():
+    """The use in Algorithm 1: interrupt the task at its desired state, retract 50 mm."""
+    task = plan_point_to_point([0.0, -0.10, 0.0], [0.0, 0.15, 0.0], speed=0.25)
+    t_c = task.start_time + 0.5 * task.duration
+    p, v, a = task.at(t_c)
+    target = p + np.array([0.0, -0.05, 0.0])
+    reaction = plan_reaction(p, v, a, target, t0=t_c)
+    assert_state(reaction.at(t_c), p, v, a, atol=0)
+    ts, P, V, A = sample(reaction, dt=1e-4)
+    assert np.all(np.abs(V) <= np.array(REACTION_LIMITS_DEFAULT.velocity) * (1 + REL))
+    assert reaction.duration < 0.25
+
+
+# --------------------------------------------------------------------------- hold
+
+
+def test_hold_is_constant_with_zero_duration():
+    p = np.array([0.03, -0.02, 0.2])
+    traj = hold(p, t0=4.0)
+    assert traj.duration == 0.0 and traj.start_time == 4.0 and traj.end_time == 4.0
+    np.testing.assert_array_equal(traj.target, p)
+    for t in (-1.0, 4.0, 4.0005, 1e6):
+        assert_state(traj.at(t), p, np.zeros(3), np.zeros(3), atol=0)
+    p[0] = 9.0  # the trajectory keeps its own copy
+    assert traj.at(5.0)[0][0] == 0.03
+
+
+# --------------------------------------------------------------------------- invalid input
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        (dict(speed=0.0), "speed"),
+        (dict(speed=-0.1), "speed"),
+        (dict(speed=float("nan")), "speed"),
+        (dict(speed="fast"), "speed"),
+        (dict(start=[0.0, 0.0]), "start"),
+        (dict(goal=[0.0, float("nan"), 0.0]), "goal"),
+        (dict(goal=[[0.0, 0.1, 0.0]]), "goal"),
+        (dict(accel=0.0), "accel"),
+        (dict(jerk=float("inf")), "jerk"),
+        (dict(rot_speed=-1.0), "rot_speed"),
+        (dict(t0=float("nan")), "t0"),
+    ],
+)
+def test_point_to_point_rejects_bad_input(kwargs, field):
+    args = dict(start=[0.0, 0.0, 0.0], goal=[0.0, 0.1, 0.0], speed=0.2)
+    args.update(kwargs)
+    with pytest.raises(InputError, match=rf"\b{field}\b") as info:
+        plan_point_to_point(**args)
+    assert repr(kwargs[field]) in str(info.value) or str(kwargs[field]) in str(info.value)
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        (dict(p0=[0.0, 0.0]), "p0"),
+        (dict(v0=[0.0, float("inf"), 0.0]), "v0"),
+        (dict(a0=None), "a0"),
+        (dict(target=[0.0, 0.0, 0.0, 0.0]), "target"),
+        (dict(limits=(0.5, 10.0, 1000.0)), "limits"),
+        (dict(t0=float("inf")), "t0"),
+    ],
+)
+def test_reaction_rejects_bad_input(kwargs, field):
+    args = dict(p0=[0.0, 0.0, 0.0], v0=[0.0, 0.0, 0.0], a0=[0.0, 0.0, 0.0], target=[0.0, 0.05, 0.0])
+    args.update(kwargs)
+    with pytest.raises(InputError, match=rf"\b{field}\b"):
+        plan_reaction(**args)
+
+
+def test_reaction_ruckig_failure_is_an_input_error_with_the_input():
+    with pytest.raises(InputError, match="plan_reaction") as info:
+        plan_reaction([0.0, 0.0, 0.0], [1e10, 0.0, 0.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0])
+    assert "10000000000" in str(info.value)
+
+
+def test_hold_and_at_reject_bad_input():
+    with pytest.raises(InputError, match="p"):
+        hold([0.0, float("nan"), 0.0], 0.0)
+    with pytest.raises(InputError, match="t0"):
+        hold([0.0, 0.0, 0.0], float("nan"))
+    traj = plan_point_to_point([0, 0, 0], [0.1, 0, 0], 0.2)
+    with pytest.raises(InputError, match="NaN"):
+        traj.at(float("nan"))
