@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -24,8 +24,11 @@ class Measurement:
 
 @dataclass
 class Command:
-    """The controller's output of one cycle."""
+    """The controller's output of one cycle, and what it knew when it computed it."""
 
-    tau: np.ndarray                      # (3,) Nm, motor torques (always finite and within limits)
-    mode: str = "task"                   # task | reaction | zero_g | safe_stop | ...
-    info: dict = field(default_factory=dict)
+    tau: np.ndarray               # (3,) Nm motor torques: always finite and within the motor limit
+    mode: str                     # task | reaction | zero_g | safe_brake | safe_torque_off
+    x: np.ndarray                 # (3,) platform pose from the forward kinematics
+    x_d: np.ndarray               # (3,) desired pose
+    F_hat: np.ndarray             # (3,) estimated external wrench (environment on robot)
+    fault: str | None = None      # supervisor reason code, once tripped

@@ -10,15 +10,18 @@ kinetic energy gives
     g_x = g_P + sum_i J_i^T g_i
     F_fr,x = J_qx^T tau_fr                          (active and passive joints)
 
-where C_i is the Christoffel-form Coriolis matrix of the leg (dM_i/dt = C_i + C_i^T).
+where M_i = [[a + 2 b cos qp, d + b cos qp], [d + b cos qp, d]] and C_i is its
+Christoffel-form Coriolis matrix (dM_i/dt = C_i + C_i^T). Kernels are compiled
+with numba for the 1 kHz loop (see kinematics.py).
 """
 
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
-from .kinematics import ChainGeometry, ChainState
-from .params import N_CHAINS, RobotParams
+from .kinematics import JIT
+from .params import RobotParams
 
 # Coulomb friction in the model uses tanh(qd / v) instead of sign(qd): the
 # measured velocity is noisy around zero and a discontinuous compensation would
@@ -27,80 +30,97 @@ COULOMB_SMOOTHING = 0.02  # rad/s
 
 
 class LegInertia:
-    """Constant inertia terms of the three two-link legs (vectorised)."""
+    """Constant inertia, gravity and friction terms of the legs and the platform."""
 
     def __init__(self, p: RobotParams):
-        self.m1, self.m2 = np.asarray(p.m1), np.asarray(p.m2)
-        self.c1, self.c2 = np.asarray(p.c1), np.asarray(p.c2)
-        l1 = np.asarray(p.l1)
-        # M_i = [[a + 2 b cos qp, d + b cos qp], [d + b cos qp, d]]
-        self.a = p.i1 + self.m1 * self.c1**2 + p.i2 + self.m2 * (l1**2 + self.c2**2)
-        self.b = self.m2 * l1 * self.c2
-        self.d = p.i2 + self.m2 * self.c2**2
-        self.l1 = l1
-        self.m_platform = p.m_platform
+        self.m1, self.m2 = np.array(p.m1, float), np.array(p.m2, float)
+        self.c1, self.c2 = np.array(p.c1, float), np.array(p.c2, float)
+        self.l1 = np.array(p.l1, float)
+        self.a = np.asarray(p.i1 + self.m1 * self.c1**2 + p.i2 + self.m2 * (self.l1**2 + self.c2**2), float)
+        self.b = np.asarray(self.m2 * self.l1 * self.c2, float)
+        self.d = np.asarray(p.i2 + self.m2 * self.c2**2, float)
+        self.m_platform = float(p.m_platform)
         self.M_platform = np.diag([p.m_platform, p.m_platform, p.i_platform])
-        self.g_plane = np.asarray(p.gravity)[:2]
-        self.fv = np.stack([p.active_viscous, p.passive_viscous], axis=1)   # (3, 2)
-        self.fc = np.stack([p.active_coulomb, p.passive_coulomb], axis=1)
+        self.g_plane = np.array(p.gravity[:2], float)
+        self.fv = np.ascontiguousarray(np.stack([p.active_viscous, p.passive_viscous], axis=1))   # (3, 2)
+        self.fc = np.ascontiguousarray(np.stack([p.active_coulomb, p.passive_coulomb], axis=1))
 
 
-def leg_mass(L: LegInertia, qp: np.ndarray) -> np.ndarray:
-    """(3, 2, 2) joint-space inertia of each leg."""
-    bc = L.b * np.cos(qp)
-    M = np.empty((N_CHAINS, 2, 2))
-    M[:, 0, 0] = L.a + 2.0 * bc
-    M[:, 0, 1] = M[:, 1, 0] = L.d + bc
-    M[:, 1, 1] = L.d
+@njit(**JIT)
+def _mass_matrix(a, b, d, M_platform, qp, J):
+    M = M_platform.copy()
+    for i in range(3):
+        bc = b[i] * np.cos(qp[i])
+        m00, m01, m11 = a[i] + 2.0 * bc, d[i] + bc, d[i]
+        r = 3 * i
+        for j in range(3):
+            for k in range(3):
+                M[j, k] += (J[r, j] * (m00 * J[r, k] + m01 * J[r + 1, k])
+                            + J[r + 1, j] * (m01 * J[r, k] + m11 * J[r + 1, k]))
     return M
 
 
-def leg_coriolis(L: LegInertia, qp: np.ndarray, qad: np.ndarray, qpd: np.ndarray) -> np.ndarray:
-    """(3, 2, 2) Christoffel-form Coriolis matrix of each leg."""
-    h = -L.b * np.sin(qp)
-    C = np.empty((N_CHAINS, 2, 2))
-    C[:, 0, 0] = h * qpd
-    C[:, 0, 1] = h * (qad + qpd)
-    C[:, 1, 0] = -h * qad
-    C[:, 1, 1] = 0.0
+@njit(**JIT)
+def _coriolis_matrix(a, b, d, qp, J, Jd, xd):
+    C = np.zeros((3, 3))
+    for i in range(3):
+        r = 3 * i
+        qad = J[r, 0] * xd[0] + J[r, 1] * xd[1] + J[r, 2] * xd[2]
+        qpd = J[r + 1, 0] * xd[0] + J[r + 1, 1] * xd[1] + J[r + 1, 2] * xd[2]
+        bc = b[i] * np.cos(qp[i])
+        m00, m01, m11 = a[i] + 2.0 * bc, d[i] + bc, d[i]
+        h = -b[i] * np.sin(qp[i])
+        c00, c01, c10 = h * qpd, h * (qad + qpd), -h * qad
+        for k in range(3):
+            # row k of (M_i J_i_dot + C_i J_i), a (2, 3) matrix
+            t0 = m00 * Jd[r, k] + m01 * Jd[r + 1, k] + c00 * J[r, k] + c01 * J[r + 1, k]
+            t1 = m01 * Jd[r, k] + m11 * Jd[r + 1, k] + c10 * J[r, k]
+            for j in range(3):
+                C[j, k] += J[r, j] * t0 + J[r + 1, j] * t1
     return C
 
 
-def leg_rows(J: np.ndarray) -> np.ndarray:
-    """(3, 2, 3): the qa_i, qp_i rows of J_qx for each chain."""
-    return J.reshape(N_CHAINS, 3, 3)[:, :2, :]
+@njit(**JIT)
+def _gravity(m1, m2, c1, c2, l1, m_platform, g_plane, n1, n2, J):
+    """g_x: dU/dx with U = -sum m r_com . g (zero on the horizontal bench)."""
+    g = np.zeros(3)
+    g[0] = -m_platform * g_plane[0]
+    g[1] = -m_platform * g_plane[1]
+    for i in range(3):
+        n1g = n1[i, 0] * g_plane[0] + n1[i, 1] * g_plane[1]
+        n2g = n2[i, 0] * g_plane[0] + n2[i, 1] * g_plane[1]
+        ga = -(m1[i] * c1[i] + m2[i] * l1[i]) * n1g - m2[i] * c2[i] * n2g
+        gp = -m2[i] * c2[i] * n2g
+        for k in range(3):
+            g[k] += J[3 * i, k] * ga + J[3 * i + 1, k] * gp
+    return g
 
 
-def mass_matrix(L: LegInertia, cs: ChainState, J: np.ndarray) -> np.ndarray:
-    Ji = leg_rows(J)
-    Mi = leg_mass(L, cs.qp)
-    return L.M_platform + np.einsum("kia,kij,kjb->ab", Ji, Mi, Ji)
+@njit(**JIT)
+def _friction(fv, fc, J, xd, smoothing):
+    """F_fr,x = J_qx^T tau_fr with viscous + smoothed Coulomb friction at (qa_i, qp_i)."""
+    F = np.zeros(3)
+    for i in range(3):
+        for j in range(2):
+            r = 3 * i + j
+            qd = J[r, 0] * xd[0] + J[r, 1] * xd[1] + J[r, 2] * xd[2]
+            tau = fv[i, j] * qd + fc[i, j] * np.tanh(qd / smoothing)
+            for k in range(3):
+                F[k] += J[r, k] * tau
+    return F
 
 
-def coriolis_matrix(L: LegInertia, cs: ChainState, J: np.ndarray, Jd: np.ndarray, xd: np.ndarray) -> np.ndarray:
-    Ji, Jdi = leg_rows(J), leg_rows(Jd)
-    qd = Ji @ xd                                   # (3, 2)
-    Mi = leg_mass(L, cs.qp)
-    Ci = leg_coriolis(L, cs.qp, qd[:, 0], qd[:, 1])
-    return np.einsum("kia,kib->ab", Ji, Mi @ Jdi + Ci @ Ji)
+def mass_matrix(L: LegInertia, cs, J: np.ndarray) -> np.ndarray:
+    return _mass_matrix(L.a, L.b, L.d, L.M_platform, cs.qp, J)
 
 
-def gravity(L: LegInertia, g: ChainGeometry, cs: ChainState, J: np.ndarray) -> np.ndarray:
-    """g_x (3,): derivative of the potential energy w.r.t. x (zero on the horizontal bench)."""
-    gv = L.g_plane
-    # dU/dqa = -(m1 c1 n1 + m2 (l1 n1 + c2 n2)) . g ; dU/dqp = -m2 c2 n2 . g
-    n1g, n2g = cs.n1 @ gv, cs.n2 @ gv
-    g_leg = np.stack([-(L.m1 * L.c1 + L.m2 * L.l1) * n1g - L.m2 * L.c2 * n2g, -L.m2 * L.c2 * n2g], axis=1)
-    g_platform = np.array([-L.m_platform * gv[0], -L.m_platform * gv[1], 0.0])
-    return g_platform + np.einsum("kia,ki->a", leg_rows(J), g_leg)
+def coriolis_matrix(L: LegInertia, cs, J: np.ndarray, Jd: np.ndarray, xd: np.ndarray) -> np.ndarray:
+    return _coriolis_matrix(L.a, L.b, L.d, cs.qp, J, Jd, xd)
 
 
-def joint_friction(L: LegInertia, qd_leg: np.ndarray, smoothing: float = COULOMB_SMOOTHING) -> np.ndarray:
-    """(3, 2) friction torques at (qa_i, qp_i): viscous + smoothed Coulomb."""
-    return L.fv * qd_leg + L.fc * np.tanh(qd_leg / smoothing)
+def gravity(L: LegInertia, g, cs, J: np.ndarray) -> np.ndarray:
+    return _gravity(L.m1, L.m2, L.c1, L.c2, L.l1, L.m_platform, L.g_plane, cs.n1, cs.n2, J)
 
 
 def friction(L: LegInertia, J: np.ndarray, xd: np.ndarray, smoothing: float = COULOMB_SMOOTHING) -> np.ndarray:
-    """F_fr,x = J_qx^T tau_fr (3,), with the joint velocities of x_dot."""
-    Ji = leg_rows(J)
-    return np.einsum("kia,ki->a", Ji, joint_friction(L, Ji @ xd, smoothing))
+    return _friction(L.fv, L.fc, J, xd, smoothing)

@@ -12,6 +12,7 @@ from . import dynamics as dyn
 from . import kinematics as kin
 from .kinematics import ChainGeometry, ChainState, as_vector
 from .params import N_CHAINS, RobotParams, read_params
+from .update import model_update_kernel
 
 LOOP_CLOSURE_TOL = 1e-6  # m: q and x passed together must close the loops to this
 
@@ -73,8 +74,8 @@ class Robot:
         q = as_vector(q, 9, "q")
         x = as_vector(x, 3, "x")
         cs = ChainState(self._g, q, x[2])
-        gap = np.max(np.linalg.norm(cs.C - (x[:2] + cs.Rb), axis=1))
-        ang = np.max(np.abs(kin.wrap(cs.th2 + cs.qc - x[2])))
+        gap = np.max(np.linalg.norm(cs.C - (x[:2] + self._g.b @ kin.rot(x[2]).T), axis=1))
+        ang = np.max(np.abs(kin.wrap(self._g.psi + cs.qa + cs.qp + cs.qc - x[2])))
         if gap > LOOP_CLOSURE_TOL or ang > LOOP_CLOSURE_TOL:
             raise InputError(f"q and x do not close the kinematic loops (gap {gap:.2e} m, {ang:.2e} rad); "
                              "pass q from inverse_kinematics(x) or forward_kinematics")
@@ -226,24 +227,39 @@ class Robot:
     def update(self, qa, qd_a, x_guess=None, q_guess=None) -> ModelState:
         """FK, Jacobians, M_x, C_x, g_x, F_fr,x for one control cycle from the measured active joints.
 
-        ``qd_a`` is the measured active joint velocity; x_dot = J_xqa qd_a.
-        Raises like the individual calls (singularity, no convergence, bad input).
+        ``qd_a`` is the measured active joint velocity; x_dot = J_xqa qd_a. The FK is
+        seeded from the measured passive joints in ``q_guess`` or from ``x_guess``
+        (the previous cycle's pose). Raises like the individual calls.
         """
-        x, q, it = kin.forward_kinematics(self._g, qa, q_guess, x_guess)
+        qa = as_vector(qa, 3, "qa")
         qd_a = as_vector(qd_a, 3, "qd_a")
-        J_xqa, measure2 = kin.jacobian_x_qa(self._g, q[0::3], x)
-        xd = J_xqa @ qd_a
-        cs = ChainState(self._g, q, x[2])
-        J = kin.jacobian_q_x(self._g, cs)
-        Jd = kin.jacobian_q_x_dot(self._g, cs, J, xd)
-        L = self._L
-        return ModelState(
-            qa=q[0::3], q=q, x=x, xd=xd, J_qx=J, J_xqa=J_xqa,
-            M=dyn.mass_matrix(L, cs, J),
-            C=dyn.coriolis_matrix(L, cs, J, Jd, xd),
-            g=dyn.gravity(L, self._g, cs, J),
-            F_fr=dyn.friction(L, J, xd),
-            type1=kin.type1_measure(cs.qp), type2=measure2, fk_iterations=it, chains=cs)
+        if q_guess is not None:
+            qg = as_vector(q_guess, 9, "q_guess").copy()
+            qg[0::3] = qa
+            x0 = kin.pose_from_points(self._g, ChainState(self._g, qg, 0.0).C)
+        else:
+            x0 = as_vector(x_guess, 3, "x_guess") if x_guess is not None else np.zeros(3)
+        return self.update_unchecked(qa, qd_a, x0)
+
+    def update_unchecked(self, qa: np.ndarray, qd_a: np.ndarray, x0: np.ndarray) -> ModelState:
+        """``update`` without input validation, for a caller that validated the measurement
+        (the controller's supervisor): float arrays of shape (3,), finite."""
+        g, L = self._g, self._L
+        (status, step, it, x, q, J_xqa, xd, J, M, C, grav, F_fr, type1, type2,
+         u1, u2, n1, n2, B, Cpts) = model_update_kernel(
+            g.A, g.b, g.psi, g.l1, g.l2, g.elbow, g.assembly, g.b_norm, L.a, L.b, L.d, L.M_platform,
+            L.m1, L.m2, L.c1, L.c2, L.m_platform, L.g_plane, L.fv, L.fc, dyn.COULOMB_SMOOTHING, qa, qd_a, x0)
+        if status != kin.OK:
+            if status == kin.SINGULAR2:
+                raise SingularityError(f"type-II singularity at x={x.tolist()} (measure {type2:.2e})")
+            if status == kin.SINGULAR1:
+                raise SingularityError(f"type-I singularity (|sin qp| = {type1:.2e}) at x={x.tolist()}")
+            kin.raise_fk_status(status, qa, x, q, step)
+        cs = ChainState.__new__(ChainState)
+        qa, qp, qc = q[0::3], q[1::3], q[2::3]
+        cs.q, cs.qa, cs.qp, cs.qc = q, qa, qp, qc
+        cs.u1, cs.u2, cs.n1, cs.n2, cs.B, cs.C, cs.phi = u1, u2, n1, n2, B, Cpts, x[2]
+        return ModelState(qa, q, x, xd, J, J_xqa, M, C, grav, F_fr, np.abs(np.sin(qp)), type2, it, cs)
 
 
 def load_robot(path: str | Path | None = None) -> Robot:

@@ -1,0 +1,133 @@
+"""One 1 kHz control cycle: sensors -> model -> observer -> Algorithm 1 -> impedance law -> torques.
+
+No MuJoCo here: ``Controller.step`` is what runs on the robot's real-time
+computer; the twin is one backend that calls it.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..contact.classify import Classifier
+from ..errors import InputError, ParasafeError, SingularityError
+from ..model.robot import ModelState, Robot
+from .filters import VelocityEstimator
+from .impedance import impedance_force, zero_g_force
+from .io import Command, Measurement
+from .observer import OBSERVER_GAIN_DEFAULT, MomentumObserver
+from .planner import ReactionSettings, ReactivePlanner
+from .supervisor import Supervisor, SupervisorSettings
+from .trajectory import PlannedTrajectory
+
+log = logging.getLogger("parasafe.control")
+
+STIFFNESS_DEFAULT = (2000.0, 2000.0, 85.0)   # N/m, N/m, Nm/rad: the bench (paper Sec. IV-A)
+
+
+def _positive3(name: str, value) -> np.ndarray:
+    a = np.broadcast_to(np.asarray(value, float), (3,)).copy()
+    if not np.all(np.isfinite(a)) or np.any(a <= 0):
+        raise InputError(f"controller {name} must be 3 finite values > 0, got {np.asarray(value).tolist()}")
+    return a
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    stiffness: tuple = STIFFNESS_DEFAULT
+    damping_ratio: tuple = (1.0, 1.0, 1.0)          # D_xi of eq. (7)
+    observer_gain: tuple = (OBSERVER_GAIN_DEFAULT,) * 3
+    dt: float = 1e-3
+    reaction: ReactionSettings = ReactionSettings()
+    supervisor: SupervisorSettings = SupervisorSettings()
+
+    def __post_init__(self):
+        _positive3("stiffness", self.stiffness)
+        _positive3("damping_ratio", self.damping_ratio)
+        _positive3("observer_gain", self.observer_gain)
+        if not (np.isfinite(self.dt) and self.dt > 0):
+            raise InputError(f"controller dt must be > 0, got {self.dt!r}")
+
+
+@dataclass
+class CycleState:
+    """What the last cycle computed (for logging and the supervisor)."""
+
+    model: ModelState | None = None
+    F_hat: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    x_d: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    duration_s: float = 0.0
+
+
+class Controller:
+    """Cartesian impedance control with a momentum observer and the reactive motion planner."""
+
+    def __init__(self, robot: Robot, task: PlannedTrajectory, settings: ControllerSettings = ControllerSettings(),
+                 classifier: Classifier | None = None):
+        self.robot = robot
+        self.settings = settings
+        self.K = _positive3("stiffness", settings.stiffness)
+        self.D_xi = _positive3("damping_ratio", settings.damping_ratio)
+        self.velocity = VelocityEstimator(3, settings.dt)
+        self.observer = MomentumObserver(settings.observer_gain, settings.dt)
+        self.planner = ReactivePlanner(robot, task, self.K, settings.reaction, classifier)
+        self.supervisor = Supervisor(robot, settings.supervisor, settings.dt)
+        self.cycle = CycleState(x_d=task.at(task.start_time)[0])
+        self._x_guess: np.ndarray | None = None
+
+    @property
+    def events(self):
+        return self.planner.events
+
+    @property
+    def mode(self) -> str:
+        return self.supervisor.safe_state or self.planner.mode
+
+    def step(self, meas: Measurement) -> Command:
+        """One cycle. Never raises for bad data: a fault puts the robot into a safe state."""
+        t_start = time.perf_counter()
+        sup = self.supervisor
+        status = sup.check_measurement(meas)
+        if status == "stale" and sup.last_command is not None:
+            return sup.last_command            # bridge a lost frame with the last command
+        st = None
+        if status is None and not sup.tripped:
+            qd_a = self.velocity.update(meas.qa)
+            try:
+                if self._x_guess is None:       # first cycle: seed from the measured passive joints
+                    q_guess = np.stack([meas.qa, meas.qp, np.zeros(3)], 1).reshape(-1)
+                    st = self.robot.update(meas.qa, qd_a, q_guess=q_guess)
+                else:                           # measurement checked by the supervisor above
+                    st = self.robot.update_unchecked(meas.qa, qd_a, self._x_guess)
+            except SingularityError as exc:
+                sup.trip("singularity", meas.t, str(exc))
+            except ParasafeError as exc:
+                sup.trip("fk_failed", meas.t, str(exc))
+            if st is not None:
+                self._x_guess = st.x
+                sup.check_state(st, meas.t)
+        if sup.tripped:
+            tau = sup.safe_torque(st if st is not None else self.cycle.model, self.velocity.value)
+            x = st.x if st is not None else (self._x_guess if self._x_guess is not None else np.full(3, np.nan))
+            return self._finish(Command(tau, sup.safe_state, x, self.cycle.x_d, self.cycle.F_hat, sup.reason),
+                                st, t_start)
+        F_m_measured = np.linalg.solve(st.J_xqa.T, meas.tau)
+        F_hat = self.observer.update(st, F_m_measured)
+        out = self.planner.step(meas.t, F_hat, st)
+        if out.zero_g:
+            F_m = zero_g_force(st)
+        else:
+            F_m = impedance_force(st, out.K, self.D_xi, out.x_d, out.xd_d, out.xdd_d)
+        tau = st.J_xqa.T @ F_m
+        tau = sup.check_torque(tau, st, meas.t, self.velocity.value)
+        self.cycle.F_hat, self.cycle.x_d = F_hat, out.x_d
+        return self._finish(Command(tau, self.mode, st.x, out.x_d, F_hat, sup.reason), st, t_start)
+
+    def _finish(self, cmd: Command, st: ModelState | None, t_start: float) -> Command:
+        self.cycle.model = st if st is not None else self.cycle.model
+        self.cycle.duration_s = time.perf_counter() - t_start
+        self.supervisor.check_overrun(self.cycle.duration_s, cmd)
+        return cmd

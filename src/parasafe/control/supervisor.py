@@ -1,0 +1,189 @@
+"""Safety supervisor: every fault leads to a defined safe state and a reason code, never a bad torque.
+
+Safe states:
+- ``safe_zero_g``: F_m = g_x, the robot yields to any force (the model is still valid);
+- ``safe_brake``: joint-space damping to standstill, tau = g + (-D_brake qd_a); used where
+  zero-g is unsafe because the robot would coast on into a singularity, a limit or
+  another chain;
+- ``safe_torque_off``: tau = 0, when the sensors themselves cannot be trusted (a brake
+  would act on garbage). On the horizontal bench this equals zero-g.
+
+A trip latches until ``reset``. Reason codes are the keys of SAFE_STATE.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import kinematics as kin
+from ..model.robot import ModelState, Robot
+from .io import Command, Measurement
+
+log = logging.getLogger("parasafe.supervisor")
+
+SAFE_STATE = {
+    "measurement_nonfinite": "safe_torque_off",
+    "measurement_range": "safe_torque_off",
+    "encoder_jump": "safe_torque_off",
+    "stale_measurement": "safe_torque_off",
+    "fk_failed": "safe_brake",
+    "singularity": "safe_brake",
+    "singularity_type1": "safe_brake",
+    "singularity_type2": "safe_brake",
+    "joint_limit": "safe_brake",
+    "workspace_limit": "safe_brake",
+    "self_collision": "safe_brake",
+    "torque_limit": "safe_zero_g",
+    "torque_nonfinite": "safe_zero_g",
+    "overrun": "safe_zero_g",
+}
+
+
+@dataclass(frozen=True)
+class SupervisorSettings:
+    """Thresholds. The bench has such limits on its constraint Jacobians; the values here are ours:
+
+    - type1_min: |sin qp_i| below 0.2 (qp within 11.5 deg of stretched/folded); the
+      workspace used here stays above 0.4;
+    - type2_min: inverse condition number 0.05 (about phi = 47.5 deg at the centre,
+      1.5 deg before the singularity at 49 deg);
+    - joint_limit_margin: trip 2 deg before the +-150 deg limits;
+    - workspace: |x|, |y| <= 0.25 m, |phi| <= 40 deg;
+    - chain_distance_min: 5 cm between links of different chains (self-collision);
+    - encoder_jump: 0.05 rad in one cycle is 50 rad/s, beyond any physical joint speed here;
+    - max_stale_cycles: cycles without new data that are bridged by repeating the last
+      command (EtherCAT loses single frames); one more trips;
+    - overrun: "trip" on a real-time target; "count" in simulation, where the wall
+      time of a cycle on a shared machine says nothing about the robot.
+    """
+
+    type1_min: float = 0.2
+    type2_min: float = 0.05
+    joint_limit_margin: float = np.deg2rad(2.0)
+    workspace_xy: float = 0.25
+    workspace_phi: float = np.deg2rad(40.0)
+    chain_distance_min: float = 0.05
+    encoder_jump: float = 0.05
+    max_stale_cycles: int = 3
+    torque_readback_factor: float = 1.5
+    brake_damping: float = 5.0            # Nm s/rad per active joint
+    cycle_budget_s: float = 1e-3
+    overrun: str = "count"                # "trip" | "count"
+
+    def __post_init__(self):
+        if self.overrun not in ("trip", "count"):
+            raise ValueError(f"SupervisorSettings.overrun must be 'trip' or 'count', got {self.overrun!r}")
+
+
+class Supervisor:
+    def __init__(self, robot: Robot, settings: SupervisorSettings = SupervisorSettings(), dt: float = 1e-3):
+        self.robot = robot
+        self.s = settings
+        self.dt = dt
+        self.lo, self.hi = robot.params.active_limits
+        self.reset()
+
+    def reset(self) -> None:
+        self.reason: str | None = None
+        self.safe_state: str | None = None
+        self.trip_s: float | None = None
+        self.message = ""
+        self.overruns = 0
+        self.stale = 0
+        self._last_seq: int | None = None
+        self._last_qa: np.ndarray | None = None
+        self.last_command: Command | None = None
+
+    @property
+    def tripped(self) -> bool:
+        return self.reason is not None
+
+    def trip(self, reason: str, t: float, message: str = "") -> str:
+        if self.reason is None:
+            self.reason, self.safe_state, self.trip_s, self.message = reason, SAFE_STATE[reason], t, message
+            log.warning("supervisor trip at t=%.3f s: %s -> %s. %s", t, reason, self.safe_state, message)
+        return self.reason
+
+    # -------------------------------------------------------------- checks
+    def check_measurement(self, m: Measurement) -> str | None:
+        """Stale, non-finite, out-of-range or jumping sensor data."""
+        s = self.s
+        if self._last_seq is not None and m.seq == self._last_seq:
+            self.stale += 1
+            if self.stale > s.max_stale_cycles:
+                return self.trip("stale_measurement", m.t, f"{self.stale} cycles without new data")
+            return "stale"
+        self.stale = 0
+        self._last_seq = m.seq
+        try:
+            v = np.concatenate((m.qa, m.qp, m.tau)).astype(float)
+        except (TypeError, ValueError):
+            v = None
+        if v is None or v.shape != (9,) or np.shape(m.qa) != (3,) or np.shape(m.qp) != (3,):
+            return self.trip("measurement_range", m.t, "measurement arrays must have shape (3,)")
+        if not (np.isfinite(m.t) and np.isfinite(v).all()):
+            return self.trip("measurement_nonfinite", m.t, f"qa={m.qa}, qp={m.qp}, tau={m.tau}")
+        a = np.abs(v)
+        if a[:6].max() > np.pi or a[6:].max() > s.torque_readback_factor * self.robot.params.torque_limit:
+            return self.trip("measurement_range", m.t, f"qa={m.qa}, qp={m.qp}, tau={m.tau}")
+        if self._last_qa is not None:
+            jump = np.abs(v[:3] - self._last_qa).max()
+            if jump > s.encoder_jump:
+                return self.trip("encoder_jump", m.t, f"qa jumped by {jump:.4f} rad")
+        self._last_qa = v[:3]
+        return None
+
+    def check_state(self, st: ModelState, t: float) -> str | None:
+        """Singularities, joint and workspace limits, distance between chains."""
+        s = self.s
+        if st.type1.min() < s.type1_min:
+            return self.trip("singularity_type1", t, f"|sin qp| = {st.type1.min():.3f} < {s.type1_min}")
+        if st.type2 < s.type2_min:
+            return self.trip("singularity_type2", t, f"type-II measure {st.type2:.3f} < {s.type2_min}")
+        qa = st.qa
+        if np.any(qa < self.lo + s.joint_limit_margin) or np.any(qa > self.hi - s.joint_limit_margin):
+            return self.trip("joint_limit", t, f"qa = {np.rad2deg(qa).round(2).tolist()} deg")
+        if abs(st.x[0]) > s.workspace_xy or abs(st.x[1]) > s.workspace_xy or abs(st.x[2]) > s.workspace_phi:
+            return self.trip("workspace_limit", t, f"x = {st.x.round(4).tolist()}")
+        d = self.chain_distance(st)
+        if d < s.chain_distance_min:
+            return self.trip("self_collision", t, f"chains {d * 100:.1f} cm apart")
+        return None
+
+    def chain_distance(self, st: ModelState) -> float:
+        """Smallest distance (m) between link axes of two different chains."""
+        return kin.min_chain_distance(self.robot._g, st.chains)
+
+    def check_torque(self, tau: np.ndarray, st: ModelState, t: float, qd_a: np.ndarray) -> np.ndarray:
+        """The commanded torque, or the safe state's torque when it is non-finite or beyond the limit."""
+        lim = self.robot.params.torque_limit
+        if not np.all(np.isfinite(tau)):
+            self.trip("torque_nonfinite", t, f"tau = {tau}")
+        elif np.any(np.abs(tau) > lim):
+            self.trip("torque_limit", t, f"tau = {np.round(tau, 2).tolist()} Nm beyond {lim} Nm")
+        if self.tripped:
+            return self.safe_torque(st, qd_a)
+        return tau
+
+    def check_overrun(self, duration_s: float, cmd: Command) -> None:
+        self.last_command = cmd
+        if duration_s > self.s.cycle_budget_s:
+            self.overruns += 1
+            if self.s.overrun == "trip":
+                self.trip("overrun", float("nan"), f"cycle took {duration_s * 1e6:.0f} us")
+
+    # ------------------------------------------------------------ actions
+    def safe_torque(self, st: ModelState | None, qd_a: np.ndarray) -> np.ndarray:
+        """Torque of the current safe state; finite and within the motor limit by construction."""
+        lim = self.robot.params.torque_limit
+        tau = np.zeros(3)
+        gravity_ok = st is not None and np.all(np.isfinite(st.g)) and np.all(np.isfinite(st.J_xqa))
+        if self.safe_state in ("safe_zero_g", "safe_brake") and gravity_ok:
+            tau = st.J_xqa.T @ st.g
+        if self.safe_state == "safe_brake" and np.all(np.isfinite(qd_a)):
+            tau = tau - self.s.brake_damping * qd_a
+        tau = np.where(np.isfinite(tau), tau, 0.0)
+        return np.clip(tau, -lim, lim)
