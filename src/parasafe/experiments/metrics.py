@@ -54,6 +54,13 @@ def run_metrics(log: dict, events: PlannerEvents, obstacle: dict | None, fault: 
     t = log["t"]
     f = log["f_contact"].max(axis=1) if log["f_contact"].shape[1] else np.zeros_like(t)
     start, end, terminated = contact_interval(t, f)
+    clamping = obstacle is not None and obstacle["kind"] == "clamping"
+    # the release of a clamping is the moment the squeeze is gone (a link may still touch the hand)
+    if clamping:
+        _, squeeze_end, squeeze_released = contact_interval(t, log["squeeze"].max(axis=1))
+        release, released = squeeze_end, squeeze_released
+    else:
+        release, released = end, terminated
     det = events.detection_s
     cls = events.classification
     m = {
@@ -68,8 +75,12 @@ def run_metrics(log: dict, events: PlannerEvents, obstacle: dict | None, fault: 
         "classified_chain": None if cls is None else cls.chain,
         "reaction_start_s": events.reaction_start_s,
         "contact_end_s": end,
-        "reaction_to_release_ms": ms(events.reaction_start_s, end) if terminated else None,
+        "release_s": release,
+        "released": released,
+        "reaction_to_release_ms": ms(events.reaction_start_s, release) if released else None,
+        "reaction_to_contact_end_ms": ms(events.reaction_start_s, end) if terminated else None,
         "contact_total_ms": ms(start, end),
+        "max_squeeze_N": round(float(log["squeeze"].max()), 3) if clamping else None,
         "max_contact_force_N": round(float(f.max()), 3) if f.size else 0.0,
         "max_force_after_reaction_N": None,
         "terminated": terminated,

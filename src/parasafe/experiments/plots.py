@@ -18,8 +18,8 @@ def _markers(ax, t, f, m, t0=0.0, color=None):
         i = int(np.searchsorted(t, m["detection_s"]))
         i = min(i, len(t) - 1)
         ax.plot((t[i] - t0) * 1e3, f[i], "o", color=DETECT_COLOR, ms=6, zorder=5)
-    if m.get("contact_end_s") is not None:
-        ax.plot((m["contact_end_s"] - t0) * 1e3, 0.0, "o", color=RELEASE_COLOR, ms=6, zorder=5)
+    if m.get("release_s") is not None:
+        ax.plot((m["release_s"] - t0) * 1e3, 0.0, "o", color=RELEASE_COLOR, ms=6, zorder=5)
 
 
 def contact_plot(result, path: Path) -> None:
@@ -33,6 +33,8 @@ def contact_plot(result, path: Path) -> None:
     fig, axes = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True, constrained_layout=True)
     ax = axes[0]
     ax.plot(tt, f[window], color="k", lw=1.6, label="true contact force $f_C$ (force sensor)")
+    if m.get("max_squeeze_N") is not None:
+        ax.plot(tt, log["squeeze"].max(axis=1)[window], color="tab:brown", lw=1.0, label="squeeze (both links)")
     ax.plot(tt, np.linalg.norm(log["F_true"][window, :2], axis=1), color="tab:orange", lw=1.0, ls="--",
             label=r"true wrench on platform, $\|F_{ext,t}\|$")
     ax.plot(tt, np.linalg.norm(log["F_hat"][window, :2], axis=1), color=DETECT_COLOR, lw=1.2,
@@ -43,9 +45,9 @@ def contact_plot(result, path: Path) -> None:
     ax.set_ylabel("force (N)")
     ax.legend(loc="upper right", fontsize=8)
     title = f"{m.get('scenario', '')}: reaction {m['reaction']}"
-    if m["terminated"] and m["reaction_to_release_ms"] is not None:
+    if m["released"] and m["reaction_to_release_ms"] is not None:
         title += f", released {m['reaction_to_release_ms']:.0f} ms after reaction start"
-    elif m["contact_start_s"] is not None and not m["terminated"]:
+    elif m["contact_start_s"] is not None and not m["released"]:
         title += ", contact NOT released"
     ax.set_title(title, fontsize=10)
     ax = axes[1]

@@ -47,7 +47,11 @@ def make_classifier(scenario: Scenario, model_dir: str | Path | None = None):
         if ob is None:
             return OracleClassifier("collision")
         return OracleClassifier(ob["kind"], ob["chain"] if ob["kind"] == "clamping" else None)
-    from ..contact.fnn import load_classifier
+    try:
+        from ..contact.fnn import load_classifier
+    except ImportError:  # until the classifier issue lands
+        log.warning("no trained classifier available: using the scenario's ground truth (oracle)")
+        return make_classifier(scenario.replace(reaction={"classifier": "oracle"}))
     return load_classifier(None if kind == "default" else kind)
 
 
@@ -64,15 +68,18 @@ def build(scenario: Scenario, model_dir: str | Path | None = None):
     obstacle, check = None, None
     ob = scenario.obstacle
     if ob is not None:
-        if ob["position"] is not None:
-            pos = np.array(ob["position"], float)
-        elif ob["kind"] == "clamping":
-            pos = place_clamping(twin_robot, task, ob["chain"], ob["radius"], ob["at"])
+        pads = None
+        if ob["kind"] == "clamping":
+            pos, pads = place_clamping(twin_robot, task, ob["chain"], ob["radius"], ob["at"])
+            pads = tuple(map(tuple, pads))
         else:
             pos = place_collision(twin_robot, task, ob["body"], ob["radius"], ob["chain"], ob["link"], ob["s"], ob["at"])
+        if ob["position"] is not None:
+            pos = np.array(ob["position"], float)
         obstacle = Obstacle(ob["kind"], (float(pos[0]), float(pos[1])), ob["radius"], ob["stiffness"],
                             chain=ob["chain"] if ob["kind"] == "clamping" else None, mass=ob["mass"],
-                            friction=ob["friction"])
+                            damping_ratio=ob["damping_ratio"], friction=ob["friction"], pad_directions=pads,
+                            anchor_stiffness=ob["anchor_stiffness"])
         t_first, bodies = first_contact(twin_robot, task, pos, ob["radius"])
         check = {"planned_first_contact_s": t_first, "planned_bodies": bodies}
     sensors = SensorSettings(noise_scale=tw["noise_scale"], seed=scenario.seed)

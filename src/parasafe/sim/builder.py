@@ -54,9 +54,16 @@ class ObstacleBody:
     position: tuple[float, float]     # anchor = rest position of its centre, m
     radius: float                     # m
     stiffness: float                  # N/m, spring to the anchor in x and y
-    mass: float = 0.02                # kg, small against the robot's reflected mass (~3.9 kg)
+    mass: float = 0.02                # kg (see sim.obstacles.KIND_DEFAULTS)
     damping_ratio: float = 0.3        # of the obstacle's own spring-mass mode
     friction: float = 0.0             # Coulomb coefficient of the robot-obstacle contact (0: frictionless)
+    # Compressible object (clamping): the body above is the core on its anchor spring
+    # (no collision geometry) and carries pads, each on its own planar spring of
+    # pad_stiffness to the core: pad = (direction (2,) from the centre, pad radius).
+    pads: tuple = ()
+    pad_stiffness: float = 0.0        # N/m
+    pad_mass: float = 0.01            # kg
+    pad_damping_ratio: float = 0.5
 
 
 def _quat_z(angle: float) -> list[float]:
@@ -154,20 +161,41 @@ def build_spec(p: RobotParams, obstacles: tuple[ObstacleBody, ...] = ()) -> mujo
         for axis, ax in (("x", [1, 0, 0]), ("y", [0, 1, 0])):
             body.add_joint(name=f"{ob.name}_{axis}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=ax,
                            stiffness=ob.stiffness, damping=damping)
-        geom = body.add_geom(name=f"geom_{ob.name}", type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-                             fromto=[0, 0, -OBSTACLE_HALF_HEIGHT, 0, 0, OBSTACLE_HALF_HEIGHT],
-                             size=[ob.radius, 0, 0], rgba=[0.9, 0.7, 0.2, 0.9],
-                             contype=OBSTACLE_CONTYPE, conaffinity=OBSTACLE_CONAFFINITY, mass=0)
-        geom.solref = list(CONTACT_SOLREF)
-        geom.solimp = list(CONTACT_SOLIMP)
-        geom.condim = 3 if ob.friction > 0 else 1
-        geom.friction = [ob.friction, 0.005, 0.0001]
+        if not ob.pads:
+            _obstacle_geom(body, f"geom_{ob.name}", ob.radius, ob.friction)
+        else:
+            body.add_geom(name=f"visual_{ob.name}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                          size=[ob.radius * 0.5, OBSTACLE_HALF_HEIGHT * 0.5, 0], rgba=[0.85, 0.55, 0.45, 0.5],
+                          contype=0, conaffinity=0, mass=0)
+            pad_damping = 2.0 * ob.pad_damping_ratio * np.sqrt(ob.pad_stiffness * ob.pad_mass)
+            for k, (direction, r_pad) in enumerate(ob.pads):
+                offset = (ob.radius - r_pad) * np.asarray(direction, float)
+                pad = body.add_body(name=f"{ob.name}_pad{k}", pos=[offset[0], offset[1], 0.0])
+                pad.mass = ob.pad_mass
+                pad.inertia = [1e-6, 1e-6, 1e-6]
+                pad.explicitinertial = True
+                for axis, ax in (("x", [1, 0, 0]), ("y", [0, 1, 0])):
+                    pad.add_joint(name=f"{ob.name}_pad{k}_{axis}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=ax,
+                                  stiffness=ob.pad_stiffness, damping=pad_damping)
+                _obstacle_geom(pad, f"geom_{ob.name}_pad{k}", r_pad, ob.friction)
     # A contact's parameters are mixed from both geoms; robot geoms carry the same hard values.
     for g in spec.geoms:
         if g.contype == ROBOT_CONTYPE and g.conaffinity == ROBOT_CONAFFINITY and g.name.startswith("geom_"):
             g.solref = list(CONTACT_SOLREF)
             g.solimp = list(CONTACT_SOLIMP)
     return spec
+
+
+def _obstacle_geom(body, name: str, radius: float, friction: float):
+    geom = body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+                         fromto=[0, 0, -OBSTACLE_HALF_HEIGHT, 0, 0, OBSTACLE_HALF_HEIGHT],
+                         size=[radius, 0, 0], rgba=[0.9, 0.7, 0.2, 0.9],
+                         contype=OBSTACLE_CONTYPE, conaffinity=OBSTACLE_CONAFFINITY, mass=0)
+    geom.solref = list(CONTACT_SOLREF)
+    geom.solimp = list(CONTACT_SOLIMP)
+    geom.condim = 3 if friction > 0 else 1
+    geom.friction = [friction, 0.005, 0.0001]
+    return geom
 
 
 def build_model(p: RobotParams, obstacles: tuple[ObstacleBody, ...] = ()) -> mujoco.MjModel:

@@ -55,9 +55,11 @@ def place_collision(robot: Robot, motion: PlannedTrajectory, body: str, radius: 
     return point + np.sign(vn) * (LINK_RADIUS + radius + CLEARANCE) * normal
 
 
-def place_clamping(robot: Robot, motion: PlannedTrajectory, chain: int, radius: float, at: float = 0.5) -> np.ndarray:
-    """Centre (2,) of an object in the elbow wedge of ``chain`` that link 1 and link 2 both touch at
-    fraction ``at`` of the motion: the point at distance (radius + link radius) from both link axes."""
+def place_clamping(robot: Robot, motion: PlannedTrajectory, chain: int, radius: float,
+                   at: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+    """(centre (2,), pad directions (2, 2)) of an object in the elbow wedge of ``chain`` that link 1
+    and link 2 both touch at fraction ``at`` of the motion: the centre is at distance
+    (radius + link radius) from both link axes; the pads face link 1 and link 2."""
     x, _ = _pose(motion, at)
     q = robot.inverse_kinematics(x)
     A = robot.base_joints()[chain - 1]
@@ -70,7 +72,7 @@ def place_clamping(robot: Robot, motion: PlannedTrajectory, chain: int, radius: 
     n2 = np.array([-e2[1], e2[0]])
     n2 = n2 if n2 @ e1 > 0 else -n2
     r = radius + LINK_RADIUS + CLEARANCE
-    return B + np.linalg.solve(np.array([n1, n2]), np.array([r, r]))
+    return B + np.linalg.solve(np.array([n1, n2]), np.array([r, r])), np.array([-n1, -n2])
 
 
 def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:

@@ -47,13 +47,15 @@ def run_closed_loop(twin: Twin, controller: Controller, duration: float, channel
 
     Logged: t, x (true pose), x_est (controller's FK), x_d, F_hat, F_true (true external
     wrench on the platform coordinates), f_contact (per obstacle: the force sensor's
-    reading), tau, mode (index into MODES), closure (loop-closure error, m).
+    reading), squeeze (per clamped object), tau, mode (index into MODES), closure
+    (loop-closure error, m).
     """
     n = int(round(duration / twin.control_dt))
     n_ob = len(twin.obstacles)
     log = {k: np.zeros((n, 3)) for k in ("x", "x_est", "x_d", "F_hat", "F_true", "tau", "xd")}
     log["t"] = np.zeros(n)
     log["f_contact"] = np.zeros((n, n_ob))
+    log["squeeze"] = np.zeros((n, n_ob))
     log["mode"] = np.zeros(n, dtype=np.int8)
     log["closure"] = np.zeros(n)
     touched: dict[str, float] = {}
@@ -69,6 +71,7 @@ def run_closed_loop(twin: Twin, controller: Controller, duration: float, channel
         if n_ob and twin.data.ncon:
             c = twin.contact()
             log["f_contact"][k] = c.force
+            log["squeeze"][k] = c.squeeze
             log["F_true"][k] = c.wrench_x
             for b in c.bodies:
                 touched.setdefault(b, twin.time)

@@ -8,6 +8,7 @@ import mujoco
 import numpy as np
 
 from ..control.io import Measurement
+from ..model import kinematics as kin
 from ..model.params import N_CHAINS, RobotParams
 from ..model.robot import Robot
 from .builder import TIMESTEP, build_model
@@ -24,7 +25,9 @@ class ContactReading:
     Forces are those the robot exerts on the obstacles (N, world frame).
     """
 
-    force: np.ndarray        # (n_obstacles,) f_C: |total force| (collision) or squeeze force (clamping)
+    force: np.ndarray        # (n_obstacles,) f_C, the sensor's reading: |total force| (collision),
+                             # the larger of the two link forces on the object (clamping)
+    squeeze: np.ndarray      # (n_obstacles,) clamping: the smaller of the two link forces (0 unless both touch)
     total: np.ndarray        # (n_obstacles, 2) total force on each obstacle
     points: np.ndarray       # (k, 2) contact points
     forces: np.ndarray       # (k, 2) force of each contact point
@@ -79,7 +82,11 @@ class Twin:
                 self._robot_geom[m.geom(f"geom_link{k}_{i + 1}").id] = label
                 self._label_body[label] = m.body(f"link{k}_{i + 1}").id
         self._robot_geom[m.geom("geom_platform").id] = "platform"
-        self._obstacle_geom = {m.geom(f"geom_obstacle{j}").id: j for j in range(len(self.obstacles))}
+        self._obstacle_geom = {}
+        for j, ob in enumerate(self.obstacles):
+            names = [f"geom_obstacle{j}"] if ob.kind == "collision" else [f"geom_obstacle{j}_pad{k}" for k in (0, 1)]
+            for name in names:
+                self._obstacle_geom[m.geom(name).id] = j
         self._obstacle_adr = [(m.jnt_qposadr[jid(f"obstacle{j}_x")], m.jnt_qposadr[jid(f"obstacle{j}_y")])
                               for j in range(len(self.obstacles))]
         self._f6 = np.zeros(6)
@@ -187,32 +194,37 @@ class Twin:
         obstacle = np.array(obs, dtype=int)
         total = np.zeros((n_ob, 2))
         f_c = np.zeros(n_ob)
+        squeeze = np.zeros(n_ob)
         for j, ob in enumerate(self.obstacles):
             sel = obstacle == j
             total[j] = forces[sel].sum(axis=0)
             if ob.kind == "clamping":
-                f_c[j] = self._squeeze(ob, [b for b, s in zip(bodies, sel) if s], forces[sel])
+                per_body = self._per_body(bodies, sel, forces)
+                f_c[j] = max(per_body.values(), default=0.0)
+                squeeze[j] = min(per_body.get(f"chain{ob.chain}_link1", 0.0), per_body.get(f"chain{ob.chain}_link2", 0.0))
             else:
                 f_c[j] = np.linalg.norm(total[j])
         wrench = self._projected_wrench(points, forces, bodies) if len(bodies) else np.zeros(3)
-        return ContactReading(f_c, total, points, forces, bodies, obstacle, wrench)
+        return ContactReading(f_c, squeeze, total, points, forces, bodies, obstacle, wrench)
 
     @staticmethod
-    def _squeeze(ob: Obstacle, bodies: list, forces: np.ndarray) -> float:
-        """Squeeze force of a clamped object: the smaller of the forces from link 1 and link 2
-        of its chain (a squeeze needs both sides; one-sided contact is a collision)."""
-        per_link = []
-        for k in (1, 2):
-            sel = [b == f"chain{ob.chain}_link{k}" for b in bodies]
-            per_link.append(np.linalg.norm(forces[sel].sum(axis=0)) if any(sel) else 0.0)
-        return float(min(per_link))
+    def _per_body(bodies: list, sel: np.ndarray, forces: np.ndarray) -> dict:
+        """|force| each robot body exerts on one object. A squeeze needs link 1 and link 2 of the
+        clamping chain both pressing; one-sided contact is a collision with the object."""
+        out: dict[str, np.ndarray] = {}
+        for b, s, f in zip(bodies, sel, forces):
+            if s:
+                out[b] = out.get(b, 0.0) + f
+        return {b: float(np.linalg.norm(f)) for b, f in out.items()}
 
     def _projected_wrench(self, points, forces, bodies) -> np.ndarray:
         """sum_k J_xC,x^T f_k with f_k the force on the robot (minus the force on the obstacle):
         virtual work through the twin's own Jacobian of each contact point."""
         m, d = self.model, self.data
-        q, x = self.true_q(), self.true_x()
-        J = self.robot.jacobian_q_x(q, x)
+        # The twin's loops close only to the constraint solver's tolerance (~1e-6 m under
+        # large loads), so the Jacobian is built from the joint angles without the API's check.
+        g = self.robot._g
+        J = kin.jacobian_q_x(g, kin.ChainState(g, self.true_q(), self.true_x()[2]))
         # robot dofs from platform velocity: rows [qa1, qp1, ..., qa3, qp3, x, y, phi]
         J_tw = np.vstack([J.reshape(3, 3, 3)[:, :2, :].reshape(6, 3), np.eye(3)])
         tau = np.zeros(9)

@@ -1,0 +1,111 @@
+"""Author the shipped scenario library (src/parasafe/experiments/scenarios/*.toml).
+
+For each contact the task motion is chosen so that the intended body is the
+first to touch the obstacle (checked kinematically with sim.placement), with
+the contact point moving as squarely as possible into the obstacle:
+  - link collisions: the straight platform motion (from the home pose, 0.12 m)
+    whose direction maximises the normal speed of the link point at s;
+  - clampings: the motion that closes the elbow of the chain while its link 1
+    stays nearly still (platform velocity in the null space of the qa_i row of
+    J_qx), so the object resting against link 1 is squeezed by link 2.
+Run: python scripts/make_scenarios.py  (rewrites the files; review the diff)
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+import parasafe
+from parasafe.control.trajectory import plan_point_to_point
+from parasafe.sim.placement import body_gaps, first_contact, place_collision
+
+OUT = Path(__file__).resolve().parents[1] / "src" / "parasafe" / "experiments" / "scenarios"
+robot = parasafe.load_robot()
+HOME = np.zeros(3)
+
+
+def fmt(v):
+    return "[" + ", ".join(f"{x:.4f}" for x in v) + "]"
+
+
+def write(name, description, start, goal, speed, duration, obstacle: dict | None, reaction: dict):
+    lines = [f'description = "{description}"', f"duration = {duration}", "", "[motion]",
+             f"start = {fmt(start)}", f"goal = {fmt(goal)}", f"speed = {speed}"]
+    if obstacle:
+        lines += ["", "[obstacle]"] + [f"{k} = {v!r}".replace("'", '"') for k, v in obstacle.items()]
+    lines += ["", "[reaction]"] + [f"{k} = {v!r}".replace("'", '"') for k, v in reaction.items()]
+    (OUT / f"{name}.toml").write_text("\n".join(lines) + "\n")
+    print("wrote", name)
+
+
+def link_motion(chain, link, s, speed, length=0.12, at=0.5):
+    best = None
+    q = robot.inverse_kinematics(HOME)
+    for ang in np.deg2rad(np.arange(0, 360, 10)):
+        d = np.array([np.cos(ang), np.sin(ang), 0.0])
+        goal = HOME + length * d
+        try:
+            robot.inverse_kinematics(goal)
+            task = plan_point_to_point(HOME, goal, speed)
+            pos = place_collision(robot, task, "link", 0.02, chain, link, s, at)
+        except parasafe.ParasafeError:
+            continue
+        t, bodies = first_contact(robot, task, pos, 0.02)
+        if bodies != [f"chain{chain}_link{link}"] or t is None:
+            continue
+        x_at = task.at(task.start_time + at * task.duration)[0]
+        gaps = body_gaps(robot, x_at, pos, 0.02)
+        others = min(g for b, g in gaps.items() if b != f"chain{chain}_link{link}")
+        if others < 0.03:   # another body within 3 cm at the contact: ambiguous
+            continue
+        qx = robot.inverse_kinematics(x_at)
+        v = robot.contact_jacobian(qx, x_at, chain, link, s) @ (d * speed)
+        score = np.linalg.norm(v)
+        if best is None or score > best[0]:
+            best = (score, goal)
+    if best is None:
+        raise RuntimeError(f"no motion found for chain {chain} link {link}")
+    return best[1]
+
+
+def clamping_motion(chain, length):
+    q = robot.inverse_kinematics(HOME)
+    J = robot.jacobian_q_x(q, HOME)
+    a, p = J[3 * (chain - 1), :2], J[3 * (chain - 1) + 1, :2]
+    d = np.array([-a[1], a[0]]) / np.linalg.norm(a)
+    if p @ d < 0:
+        d = -d
+    return HOME + length * np.array([d[0], d[1], 0.0])
+
+
+if __name__ == "__main__":
+    for f in OUT.glob("*.toml"):
+        f.unlink()
+    for speed in (0.05, 0.25, 0.42):
+        write(f"free_motion_{speed}", f"Free motion at {speed} m/s: no contact, no detection allowed",
+              [0, -0.10, 0], [0, 0.15, 0], speed, 1.0 + 0.25 / speed, None, {"strategy": "auto"})
+    write("free_motion_diagonal_0.42", "Free diagonal motion with rotation at 0.42 m/s",
+          [-0.10, -0.10, -10.0], [0.12, 0.10, 10.0], 0.42, 1.8, None, {"strategy": "auto"})
+    for speed in (0.25, 0.4):
+        write(f"platform_collision_{speed}", f"Platform collision at {speed} m/s against 10 N/mm (paper Fig. 8a, 10a, 11a)",
+              [0, -0.10, 0], [0, 0.15, 0], speed, 1.0 + 0.25 / speed,
+              {"kind": "collision", "body": "platform", "at": 0.5, "region": "hand_fingers"},
+              {"strategy": "retraction"})
+    for chain in (1, 2, 3):
+        for link in (1, 2):
+            s = 0.6 if link == 1 else 0.5
+            goal = link_motion(chain, link, s, 0.4)
+            write(f"link{link}_collision_chain{chain}_0.4",
+                  f"Collision of link {link} of chain {chain} at s={s}, platform at 0.4 m/s (paper Fig. 10b/c, 11b/c)",
+                  HOME, goal, 0.4, 1.2,
+                  {"kind": "collision", "body": "link", "chain": chain, "link": link, "s": s, "at": 0.5,
+                   "region": "lower_arm_wrist"}, {"strategy": "retraction"})
+        for speed, duration in ((0.05, 3.5), (0.4, 1.2)):
+            goal = clamping_motion(chain, 0.12)
+            write(f"clamping_chain{chain}_{speed}",
+                  f"Clamping of a hand in the elbow of chain {chain} at {speed} m/s (paper Fig. 8b, 10d, 11d)",
+                  HOME, goal, speed, duration,
+                  {"kind": "clamping", "chain": chain, "at": 0.3, "region": "hand_fingers"},
+                  {"strategy": "auto"})
