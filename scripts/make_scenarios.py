@@ -70,6 +70,17 @@ def link_motion(chain, link, s, speed, length=0.12, at=0.5):
     return best[1]
 
 
+def fraction_before_goal(start, goal, speed, remaining):
+    """Fraction of the motion's duration at which the platform is ``remaining`` m before the goal."""
+    task = plan_point_to_point(start, goal, speed)
+    ts = np.linspace(task.start_time, task.start_time + task.duration, 4001)
+    left = np.array([np.linalg.norm(goal[:2] - task.at(t)[0][:2]) for t in ts])
+    k = int(np.argmax(left <= remaining))
+    speed_there = np.linalg.norm(task.at(ts[k])[1][:2])
+    assert speed_there > 0.99 * speed, "contact would not happen at full speed"
+    return float((ts[k] - task.start_time) / task.duration)
+
+
 def clamping_motion(chain, length):
     q = robot.inverse_kinematics(HOME)
     J = robot.jacobian_q_x(q, HOME)
@@ -89,9 +100,14 @@ if __name__ == "__main__":
     write("free_motion_diagonal_0.42", "Free diagonal motion with rotation at 0.42 m/s",
           [-0.10, -0.10, -10.0], [0.12, 0.10, 10.0], 0.42, 1.8, None, {"strategy": "auto"})
     for speed in (0.25, 0.4):
+        # contact at full speed, 40 mm (60 mm at 0.4 m/s, which needs 50 mm to brake) before the
+        # goal: without a reaction the impedance then presses with ~60 N (~100 N) (2 N/mm in
+        # series with the obstacle), within the motors' torque
+        start, goal = np.array([0, -0.10, 0.0]), np.array([0, 0.15, 0.0])
         write(f"platform_collision_{speed}", f"Platform collision at {speed} m/s against 10 N/mm (paper Fig. 8a, 10a, 11a)",
-              [0, -0.10, 0], [0, 0.15, 0], speed, 1.0 + 0.25 / speed,
-              {"kind": "collision", "body": "platform", "at": 0.5, "region": "hand_fingers"},
+              start, goal, speed, 1.0 + 0.25 / speed,
+              {"kind": "collision", "body": "platform", "at": round(fraction_before_goal(start, goal, speed, 0.04 if speed < 0.3 else 0.06), 3),
+               "region": "hand_fingers"},
               {"strategy": "retraction"})
     for chain in (1, 2, 3):
         for link in (1, 2):

@@ -15,6 +15,9 @@ class ConfigError(ParasafeError):
         self.file, self.key, self.value, self.problem = file, key, value, problem
         super().__init__(f"{file}: key '{key}' = {value!r}: {problem}")
 
+    def __reduce__(self):  # picklable, so errors cross process pools intact
+        return (type(self), (self.file, self.key, self.value, self.problem))
+
 
 class InputError(ParasafeError):
     """An argument to the public API has the wrong shape or a non-finite entry."""

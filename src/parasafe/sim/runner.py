@@ -45,7 +45,7 @@ def run_closed_loop(twin: Twin, controller: Controller, duration: float, channel
                     progress=None) -> dict[str, np.ndarray]:
     """Run for ``duration`` s of simulated time; returns the time series (one row per cycle).
 
-    Logged: t, x (true pose), x_est (controller's FK), x_d, F_hat, F_true (true external
+    Logged: t, x (true pose), x_est and q_est (controller's FK), x_d, F_hat, F_true (true external
     wrench on the platform coordinates), f_contact (per obstacle: the force sensor's
     reading), squeeze (per clamped object), tau, mode (index into MODES), closure
     (loop-closure error, m).
@@ -53,6 +53,7 @@ def run_closed_loop(twin: Twin, controller: Controller, duration: float, channel
     n = int(round(duration / twin.control_dt))
     n_ob = len(twin.obstacles)
     log = {k: np.zeros((n, 3)) for k in ("x", "x_est", "x_d", "F_hat", "F_true", "tau", "xd")}
+    log["q_est"] = np.zeros((n, 9))
     log["t"] = np.zeros(n)
     log["f_contact"] = np.zeros((n, n_ob))
     log["squeeze"] = np.zeros((n, n_ob))
@@ -77,6 +78,9 @@ def run_closed_loop(twin: Twin, controller: Controller, duration: float, channel
                 touched.setdefault(b, twin.time)
         cmd = controller.step(meas)
         log["x_est"][k] = cmd.x
+        st = controller.cycle.model
+        if st is not None:
+            log["q_est"][k] = st.q
         log["x_d"][k] = cmd.x_d
         log["F_hat"][k] = cmd.F_hat
         log["mode"][k] = mode_index.get(cmd.mode, -1)

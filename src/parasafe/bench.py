@@ -1,0 +1,99 @@
+"""``parasafe bench``: how fast the pieces that must run at 1 kHz are, on one core of this machine.
+
+Medians and 99th percentiles of many timed calls (never a single timing); the
+machines here are shared, so compare ratios measured in one run.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .experiments.run import build, run
+from .experiments.scenario import load_scenario
+from .sim.runner import Channel, MeasurementChannel
+
+
+def _stats(samples_s: list[float]) -> dict:
+    a = np.asarray(samples_s) * 1e6
+    return {"median": round(float(np.median(a)), 2), "p99": round(float(np.percentile(a, 99)), 2), "n": int(a.size)}
+
+
+def bench_model_update(n: int = 5000) -> dict:
+    """Robot.update (validated FK + Jacobians + M_x + C_x + g_x + F_fr,x) along a recorded motion."""
+    res = run("free_motion_0.42")
+    sc = res.scenario
+    twin, controller, _, _ = build(sc)
+    robot = controller.robot
+    xs = res.log["x_est"]
+    qas = [robot.inverse_kinematics(x)[0::3] for x in xs[:: max(1, len(xs) // 200)]]
+    rng = np.random.default_rng(0)
+    times = []
+    for k in range(n):
+        i = k % len(qas)
+        qa, guess = qas[i], xs[min(i * max(1, len(xs) // 200), len(xs) - 1)] + rng.normal(0, 1e-5, 3)
+        qd = rng.normal(0, 0.2, 3)
+        t0 = time.perf_counter()
+        robot.update(qa, qd, x_guess=guess)
+        times.append(time.perf_counter() - t0)
+    return _stats(times[50:])
+
+
+def bench_controller(scenario: str = "platform_collision_0.25") -> dict:
+    """Controller.step replayed on the measurements of a recorded run (task, detection, reaction)."""
+    sc = load_scenario(scenario)
+    twin, controller, _, _ = build(sc)
+    bus = MeasurementChannel(Channel())
+    meas = [bus.pass_on(twin.last_measurement)]
+    n = int(sc.duration / twin.control_dt)
+    for _ in range(n):
+        meas.append(bus.pass_on(twin.step(controller.step(meas[-1]).tau)))
+    _, fresh, _, _ = build(sc)
+    times = []
+    for m in meas[:-1]:
+        t0 = time.perf_counter()
+        fresh.step(m)
+        times.append(time.perf_counter() - t0)
+    return _stats(times[10:])
+
+
+def bench_twin(seconds: float = 2.0) -> float:
+    """Real-time factor of the twin (2 physics substeps per 1 ms cycle) under a joint-space PD."""
+    sc = load_scenario("free_motion_0.25")
+    twin, _, _, _ = build(sc)
+    q0 = twin.true_q()[0::3].copy()
+    n = int(seconds / twin.control_dt)
+    t0 = time.perf_counter()
+    m = twin.last_measurement
+    for k in range(n):
+        target = q0 + 0.05 * np.sin(2 * np.pi * 0.5 * k * twin.control_dt)
+        m = twin.step(200.0 * (target - m.qa) - 5.0 * twin.true_qd_a())
+    return round(seconds / (time.perf_counter() - t0), 2)
+
+
+def bench_classifier(n: int = 5000) -> dict | None:
+    try:
+        from .contact.fnn import load_classifier
+    except ImportError:
+        return None
+    clf = load_classifier()
+    rng = np.random.default_rng(0)
+    feats = rng.normal(0, 10, (n, 6))
+    times = []
+    for f in feats:
+        t0 = time.perf_counter()
+        clf.classify(f[:3], np.abs(f[3:]) * 0.01)
+        times.append(time.perf_counter() - t0)
+    return _stats(times[50:])
+
+
+def run_bench(progress=None) -> dict:
+    steps = [("model_update_us", bench_model_update), ("controller_cycle_us", bench_controller),
+             ("classifier_us", bench_classifier), ("twin_realtime_factor", bench_twin)]
+    out = {}
+    for name, fn in steps:
+        if progress:
+            progress(name)
+        out[name] = fn()
+    return out

@@ -1,0 +1,154 @@
+"""The ``parasafe`` command line."""
+
+from __future__ import annotations
+
+import functools
+import json
+import logging
+import sys
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from .errors import ParasafeError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Safe collision and clamping reaction for parallel robots, on a MuJoCo twin of the 3-RRR bench.")
+# wide enough for the result tables also when the output is not a terminal (CI logs, pipes)
+console = Console(width=None if sys.stdout.isatty() else 150)
+err_console = Console(stderr=True, width=None if sys.stderr.isatty() else 150)
+
+
+def _friendly(fn):
+    """Bad input ends with a one-line error and exit status 2, not a traceback."""
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        try:
+            return fn(*args, **kwargs)
+        except (ParasafeError, ValueError, FileNotFoundError) as exc:
+            err_console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+            raise typer.Exit(code=2) from None
+    return wrapper
+
+
+def _setup_logging(verbose: bool) -> None:
+    logging.basicConfig(level=logging.INFO if verbose else logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+
+
+def _fmt(v, digits=1):
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.{digits}f}"
+    return str(v)
+
+
+def results_table(rows: list, title: str) -> Table:
+    t = Table(title=title)
+    for col in ("scenario", "reaction", "detected", "detection delay ms", "max force N", "reaction to release ms",
+                "released", "zero-g", "fault"):
+        t.add_column(col, justify="right" if "ms" in col or "N" in col else "left")
+    for m in rows:
+        t.add_row(m["scenario"], m["reaction"], _fmt(m["detected"]), _fmt(m["detection_delay_ms"], 0),
+                  _fmt(m["max_contact_force_N"]), _fmt(m["reaction_to_release_ms"], 0),
+                  _fmt(m["released"]) if m["contact_start_s"] is not None else "-", _fmt(m["zero_g_triggered"]),
+                  m["fault"] or "")
+    return t
+
+
+@app.command()
+@_friendly
+def demo(out: Path = typer.Option(Path("out/demo"), help="output directory"),
+         model: Optional[Path] = typer.Option(None, help="classifier model directory (default: shipped)"),
+         workers: Optional[int] = typer.Option(None, help="parallel workers (default: all cores)"),
+         verbose: bool = False):
+    """Free motion at 0.4 m/s, a platform collision at 0.25 m/s (no reaction, zero-g, retraction) and a
+    clamping at 0.05 m/s (zero-g, retraction, structure opening, both): table and plots."""
+    _setup_logging(verbose)
+    from .experiments.demo import run_demo
+    results = run_demo(out, model, workers)
+    free = results[0][1].metrics
+    console.print(f"free motion at 0.4 m/s: max tracking error {free['max_tracking_error_mm']:.2f} mm, "
+                  f"max loop-closure error {free['max_loop_closure_error_mm'] * 1e3:.3f} um, "
+                  f"false detections: {'yes' if free['detected'] else 'none'}")
+    console.print(results_table([r.metrics for _, r in results[1:]], "reactions on the twin"))
+    console.print(f"plots and logs in {out}/ (platform_collision.png, clamping.png, */contact.png)")
+
+
+@app.command("run")
+@_friendly
+def run_cmd(scenario: str = typer.Argument(..., help="scenario file, or the name of a shipped scenario"),
+            out: Optional[Path] = typer.Option(None, help="output directory (default: out/<scenario name>)"),
+            model: Optional[Path] = typer.Option(None, help="classifier model directory for strategy auto"),
+            strategy: Optional[str] = typer.Option(None, help="override [reaction] strategy"),
+            verbose: bool = False):
+    """Run one scenario on the twin; writes metrics.json, log.npz and contact.png."""
+    _setup_logging(verbose)
+    from .experiments.run import run, write
+    from .experiments.scenario import load_scenario
+    sc = load_scenario(scenario)
+    if strategy is not None:
+        sc = sc.replace(reaction={"strategy": strategy})
+    res = run(sc, model_dir=model)
+    out = out or Path("out") / sc.name
+    write(res, out)
+    console.print(results_table([res.metrics], sc.name))
+    console.print(f"wrote {out}/metrics.json, log.npz, contact.png")
+
+
+@app.command()
+@_friendly
+def scenarios(keys: bool = typer.Option(False, "--keys", help="list every scenario key with its default")):
+    """List the shipped scenarios (or the scenario file's keys)."""
+    from .experiments.scenario import library, load_scenario, schema_rows
+    if keys:
+        t = Table(title="scenario keys")
+        for c in ("key", "default", "meaning"):
+            t.add_column(c)
+        for k, d, doc in schema_rows():
+            t.add_row(k, d, doc)
+        console.print(t)
+        return
+    t = Table(title="shipped scenarios (parasafe run NAME)")
+    t.add_column("name")
+    t.add_column("description")
+    for name in library():
+        t.add_row(name, load_scenario(name).description)
+    console.print(t)
+
+
+@app.command()
+@_friendly
+def bench(json_out: Optional[Path] = typer.Option(None, "--json", help="also write the figures as JSON")):
+    """Timing of the 1 kHz pieces on one core: model update, controller cycle, classifier, twin."""
+    from .bench import run_bench
+    with console.status("benchmarking") as status:
+        res = run_bench(lambda name: status.update(f"benchmarking {name}"))
+    t = Table(title="parasafe bench (one core, this machine)")
+    for c in ("quantity", "median", "p99", "target"):
+        t.add_column(c)
+    targets = {"model_update_us": "<= 100 us median", "controller_cycle_us": "<= 200 us median, <= 500 us p99",
+               "classifier_us": "<= 20 us", "twin_realtime_factor": ">= 20x", "reproduce_quick_s": "<= 300 s"}
+    for k, v in res.items():
+        if isinstance(v, dict):
+            t.add_row(k, f"{v['median']:.1f}", f"{v['p99']:.1f}", targets.get(k, ""))
+        else:
+            t.add_row(k, "-" if v is None else f"{v}", "", targets.get(k, ""))
+    console.print(t)
+    if json_out:
+        json_out.parent.mkdir(parents=True, exist_ok=True)
+        json_out.write_text(json.dumps(res, indent=2) + "\n")
+        console.print(f"wrote {json_out}")
+
+
+def main() -> None:  # pragma: no cover
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
