@@ -1,0 +1,182 @@
+"""Impedance law, factorization damping, stiffness blending and Algorithm 1 on synthetic inputs."""
+
+import numpy as np
+import pytest
+
+import parasafe
+from parasafe.contact.classify import Classification, OracleClassifier
+from parasafe.control.impedance import (StiffnessSchedule, factorization_damping, impedance_force, sqrtm_spd,
+                                        zero_g_force)
+from parasafe.control.planner import ReactionSettings, ReactivePlanner
+from parasafe.control.trajectory import hold, plan_point_to_point
+
+K = np.array([2000.0, 2000.0, 85.0])
+
+
+@pytest.fixture(scope="module")
+def state(robot):
+    x = np.array([0.02, -0.03, 0.05])
+    q = robot.inverse_kinematics(x)
+    return robot.update(q[0::3], np.array([0.1, -0.2, 0.05]), x_guess=x)
+
+
+def test_sqrtm_and_factorization_damping(state):
+    M = state.M
+    S = sqrtm_spd(M)
+    np.testing.assert_allclose(S @ S, M, rtol=1e-12, atol=1e-14)
+    D = factorization_damping(M, K, np.ones(3))
+    Ks = np.diag(np.sqrt(K))
+    np.testing.assert_allclose(D, S @ Ks + Ks @ S, rtol=1e-12)          # eq. (7) with D_xi = I
+    np.testing.assert_allclose(D, D.T, atol=1e-12)
+    assert np.all(np.linalg.eigvalsh(D) > 0)
+
+
+def test_factorization_damping_is_modal_for_diagonal_inertia():
+    """With diagonal M the design gives D_i = 2 xi_i sqrt(k_i m_i): damping ratio xi per axis."""
+    M = np.diag([3.9, 3.9, 0.052])
+    xi = np.array([1.0, 0.7, 0.5])
+    D = factorization_damping(M, K, xi)
+    np.testing.assert_allclose(np.diag(D), 2 * xi * np.sqrt(K * np.diag(M)), rtol=1e-12)
+    np.testing.assert_allclose(D - np.diag(np.diag(D)), 0, atol=1e-12)
+
+
+def test_impedance_force_terms(state):
+    """eq. (6): with x_d = x and xd_d = xd only the model terms remain; a pose error adds K e."""
+    z = np.zeros(3)
+    base = state.C @ state.xd + state.g + state.F_fr
+    np.testing.assert_allclose(impedance_force(state, K, np.ones(3), state.x, state.xd, z), base, atol=1e-12)
+    e = np.array([0.01, -0.02, 0.03])
+    F = impedance_force(state, K, np.ones(3), state.x + e, state.xd, z)
+    np.testing.assert_allclose(F - base, K * e, atol=1e-10)
+    np.testing.assert_allclose(zero_g_force(state), state.g)
+
+
+def test_stiffness_change_is_continuous():
+    """The softer reaction stiffness is blended in: K(t) e has no jump at the switch."""
+    s = StiffnessSchedule(K)
+    s.set(np.array([100.0, 100.0, 85.0]), t=1.0)
+    ks = np.array([s.at(t)[0] for t in np.arange(0.99, 1.03, 1e-3)])
+    assert ks[0] == K[0] and ks[-1] == 100.0
+    assert np.max(np.abs(np.diff(ks))) <= (K[0] - 100.0) / 10 + 1e-9   # <= 1/10 of the step per ms (10 ms blend)
+    # a second change during the blend starts from the current value
+    s.set(np.array([50.0, 50.0, 85.0]), t=1.005)
+    assert s.at(1.005)[0] == pytest.approx(K[0] + 0.5 * (100.0 - K[0]))
+
+
+class FixedClassifier:
+    name = "fixed"
+
+    def __init__(self, clamping, chain):
+        self.c = Classification(clamping, chain)
+        self.calls = 0
+
+    def classify(self, F, d):
+        self.calls += 1
+        assert F.shape == (3,) and d.shape == (3,)
+        return self.c
+
+
+def _planner(robot, strategy="auto", classifier=None, start_from="desired"):
+    task = plan_point_to_point(np.array([0.0, -0.05, 0.0]), np.array([0.0, 0.05, 0.0]), 0.25)
+    return ReactivePlanner(robot, task, K, ReactionSettings(strategy=strategy, start_from=start_from),
+                           classifier or FixedClassifier(False, None))
+
+
+def test_no_contact_follows_the_task(robot, state):
+    p = _planner(robot)
+    out = p.step(0.2, np.array([9.0, -9.0, 0.9]), state)       # just below eps_r on every axis
+    np.testing.assert_allclose(out.x_d, p.task.at(0.2)[0])
+    assert p.mode == "task" and not out.zero_g and p.events.detection_s is None
+
+
+def test_detection_starts_the_retraction_with_softer_stiffness(robot, state):
+    clf = FixedClassifier(False, None)
+    p = _planner(robot, classifier=clf)
+    F = np.array([0.0, -12.0, 0.0])
+    p.step(0.2, F, state)
+    assert p.mode == "reaction" and p.events.detection_s == 0.2 and p.events.reaction == "retraction"
+    assert clf.calls == 1
+    target = p.events.target
+    np.testing.assert_allclose(target[:2], state.x[:2] + 0.05 * np.array([0.0, -1.0]), atol=1e-12)
+    assert target[2] == pytest.approx(p.task.at(0.2)[0][2])           # line 19: preplanned orientation
+    # the trajectory starts at the desired state of the task (paper) and ends at rest at the target
+    np.testing.assert_allclose(p.trajectory.at(0.2)[0], p.task.at(0.2)[0], atol=1e-12)
+    end = p.trajectory.at(0.2 + p.trajectory.duration + 0.01)
+    np.testing.assert_allclose(end[0], target, atol=1e-9)
+    np.testing.assert_allclose(end[1], 0, atol=1e-9)
+    # stiffness blends to the reaction value in translation, rotation unchanged
+    assert p.step(0.25, np.zeros(3), state).K == pytest.approx([2000.0, 2000.0, 85.0])
+    # later cycles do not re-plan even above eps_r (lines 4-21 run once)
+    traj = p.trajectory
+    p.step(0.26, F * 2, state)
+    assert p.trajectory is traj and clf.calls == 1
+
+
+def test_eps_g_switches_to_zero_g_and_latches(robot, state):
+    p = _planner(robot)
+    p.step(0.2, np.array([0.0, -12.0, 0.0]), state)
+    out = p.step(0.21, np.array([0.0, -41.0, 0.0]), state)         # > eps_g = 4 eps_r
+    assert out.zero_g and p.mode == "zero_g" and p.events.reaction == "retraction->zero_g"
+    np.testing.assert_allclose(out.x_d, state.x)
+    np.testing.assert_allclose(out.xd_d, 0)
+    out = p.step(0.3, np.zeros(3), state)
+    assert out.zero_g                                                # latched
+
+
+def test_zero_g_directly_above_eps_g(robot, state):
+    p = _planner(robot)
+    out = p.step(0.2, np.array([0.0, 0.0, 4.5]), state)             # moment beyond eps_g,3 = 4 Nm
+    assert out.zero_g and p.events.reaction == "zero_g"
+
+
+def test_strategy_zero_g_and_none(robot, state):
+    p = _planner(robot, strategy="zero_g")
+    assert p.step(0.2, np.array([11.0, 0.0, 0.0]), state).zero_g
+    p = _planner(robot, strategy="none")
+    out = p.step(0.2, np.array([100.0, 0.0, 0.0]), state)
+    assert not out.zero_g and p.mode == "task" and p.events.detection_s == 0.2
+
+
+def test_clamping_classification_opens_the_classified_chain(robot):
+    x = np.array([0.03, 0.09, 0.2])
+    q = robot.inverse_kinematics(x)
+    st = robot.update(q[0::3], np.zeros(3), x_guess=x)
+    for chain in (1, 2, 3):
+        p = _planner(robot, classifier=FixedClassifier(True, chain))
+        p.step(0.2, np.array([5.0, -11.0, 0.2]), st)
+        assert p.events.reaction == "retraction+structure_opening"
+        target = p.events.target
+        grad = robot.elbow_angle_gradient(q, x)[chain - 1]
+        assert np.sign(target[2] - x[2]) == -np.sign(grad)
+        assert abs(target[2] - x[2]) == pytest.approx(np.deg2rad(5.0))
+        # holding the translation, the new orientation opens the clamping angle pi - qp_i
+        q_open = robot.inverse_kinematics(np.array([x[0], x[1], target[2]]))
+        assert (np.pi - q_open[3 * chain - 2]) > (np.pi - q[3 * chain - 2])
+
+
+def test_structure_opening_alone_holds_the_measured_translation(robot, state):
+    p = _planner(robot, strategy="structure_opening", classifier=OracleClassifier("clamping", 2))
+    p.step(0.2, np.array([0.0, -12.0, 0.0]), state)
+    np.testing.assert_allclose(p.events.target[:2], state.x[:2])
+    assert p.events.reaction == "structure_opening"
+
+
+def test_start_from_actual_uses_the_measured_state(robot, state):
+    p = _planner(robot, strategy="retraction", start_from="actual")
+    p.step(0.2, np.array([0.0, -12.0, 0.0]), state)
+    pos, vel, _ = p.trajectory.at(0.2)
+    np.testing.assert_allclose(pos, state.x, atol=1e-12)
+    np.testing.assert_allclose(vel, state.xd, atol=1e-12)
+
+
+@pytest.mark.parametrize("bad", [dict(strategy="fly"), dict(start_from="somewhere"), dict(eps_r=(1.0, -1.0, 1.0)),
+                                 dict(eps_g_factor=0.5), dict(distance=float("nan")), dict(stiffness=-1.0)])
+def test_reaction_settings_reject_bad_values(bad):
+    with pytest.raises(parasafe.ParasafeError) as exc:
+        ReactionSettings(**bad)
+    assert next(iter(bad)) in str(exc.value).replace("eps_g_factor", "eps_g_factor")
+
+
+def test_auto_needs_a_classifier(robot):
+    with pytest.raises(parasafe.ParasafeError):
+        ReactivePlanner(robot, hold(np.zeros(3)), K, ReactionSettings(strategy="auto"), None)
