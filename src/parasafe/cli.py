@@ -146,6 +146,18 @@ def bench(json_out: Optional[Path] = typer.Option(None, "--json", help="also wri
         console.print(f"wrote {json_out}")
 
 
+@app.command()
+@_friendly
+def reproduce(out: Path = typer.Option(Path("out/reproduce"), help="output directory"),
+              quick: bool = typer.Option(False, "--quick", help="fewer seeds and grid points (~minutes)"),
+              workers: Optional[int] = typer.Option(None, help="parallel workers (default: all cores)")):
+    """The paper's experiments on the twin: Figs. 5, 7, 8a, 8b, 10, 11, tables and report.md."""
+    from .experiments.reproduce import reproduce as run_reproduce
+    s = run_reproduce(out, quick, workers)
+    console.print((out / "report.md").read_text())
+    console.print(f"{s['runs']} runs in {s['wall_time_s']:.0f} s; figures, CSV tables and report.md in {out}/")
+
+
 def main() -> None:  # pragma: no cover
     app()
 
