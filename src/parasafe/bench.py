@@ -88,9 +88,22 @@ def bench_classifier(n: int = 5000) -> dict | None:
     return _stats(times[50:])
 
 
-def run_bench(progress=None) -> dict:
+def bench_reproduce_quick() -> float:
+    """Wall time (s) of ``parasafe reproduce --quick`` with all cores."""
+    import tempfile
+
+    from .experiments.reproduce import reproduce
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        reproduce(tmp, quick=True)
+        return round(time.perf_counter() - t0, 1)
+
+
+def run_bench(progress=None, with_reproduce: bool = True) -> dict:
     steps = [("model_update_us", bench_model_update), ("controller_cycle_us", bench_controller),
              ("classifier_us", bench_classifier), ("twin_realtime_factor", bench_twin)]
+    if with_reproduce:
+        steps.append(("reproduce_quick_s", bench_reproduce_quick))
     out = {}
     for name, fn in steps:
         if progress:
