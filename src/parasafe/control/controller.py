@@ -77,6 +77,7 @@ class Controller:
         self.supervisor = Supervisor(robot, settings.supervisor, settings.dt)
         self.cycle = CycleState(x_d=task.at(task.start_time)[0])
         self._x_guess: np.ndarray | None = None
+        self._t_last: float | None = None          # time stamp of the last new sample
 
     @property
     def events(self):
@@ -95,7 +96,10 @@ class Controller:
             return sup.last_command            # bridge a lost frame with the last command
         st = None
         if status is None and not sup.tripped:
-            qd_a = self.velocity.update(meas.qa)
+            # time since the last new sample: 1 ms, or more after lost frames (bridged above);
+            # differentiating and integrating over 1 ms would double the velocity after a lost frame
+            h = self._elapsed(meas.t)
+            qd_a = self.velocity.update(meas.qa, h)
             try:
                 if self._x_guess is None:       # first cycle: seed from the measured passive joints
                     q_guess = np.stack([meas.qa, meas.qp, np.zeros(3)], 1).reshape(-1)
@@ -115,7 +119,7 @@ class Controller:
             return self._finish(Command(tau, sup.safe_state, x, self.cycle.x_d, self.cycle.F_hat, sup.reason),
                                 st, t_start)
         F_m_measured = np.linalg.solve(st.J_xqa.T, meas.tau)
-        F_hat = self.observer.update(st, F_m_measured)
+        F_hat = self.observer.update(st, F_m_measured, h)
         out = self.planner.step(meas.t, F_hat, st)
         if out.zero_g:
             F_m = zero_g_force(st)
@@ -125,6 +129,16 @@ class Controller:
         tau = sup.check_torque(tau, st, meas.t, self.velocity.value)
         self.cycle.F_hat, self.cycle.x_d = F_hat, out.x_d
         return self._finish(Command(tau, self.mode, st.x, out.x_d, F_hat, sup.reason), st, t_start)
+
+    def _elapsed(self, t: float) -> float:
+        """s since the previous new sample, from the time stamps; the nominal cycle for the
+        first sample, and within [dt, (max_stale_cycles + 1) dt] (the supervisor trips beyond)."""
+        dt = self.settings.dt
+        last, self._t_last = self._t_last, float(t)
+        if last is None:
+            return dt
+        n_max = self.settings.supervisor.max_stale_cycles + 1
+        return float(min(max(t - last, dt), n_max * dt))
 
     def _finish(self, cmd: Command, st: ModelState | None, t_start: float) -> Command:
         self.cycle.model = st if st is not None else self.cycle.model

@@ -21,6 +21,7 @@ class VelocityEstimator:
         if not (cutoff_hz > 0 and np.isfinite(cutoff_hz)):
             raise ValueError(f"cutoff_hz must be > 0, got {cutoff_hz!r}")
         self.dt = dt
+        self.cutoff_hz = cutoff_hz
         self.alpha = 1.0 - np.exp(-2.0 * np.pi * cutoff_hz * dt)
         self.n = n
         self.reset()
@@ -29,11 +30,16 @@ class VelocityEstimator:
         self._last = None if q is None else np.array(q, dtype=float)
         self.value = np.zeros(self.n)
 
-    def update(self, q: np.ndarray) -> np.ndarray:
-        """New encoder sample -> filtered velocity (the first sample gives zero)."""
+    def update(self, q: np.ndarray, dt: float | None = None) -> np.ndarray:
+        """New encoder sample -> filtered velocity (the first sample gives zero).
+
+        ``dt``: time since the previous sample when it is not the nominal cycle (a lost
+        frame in between makes it 2 dt); the difference quotient and the filter use it."""
         q = np.asarray(q, dtype=float)
         if self._last is not None:
-            raw = (q - self._last) / self.dt
-            self.value = self.value + self.alpha * (raw - self.value)
+            h = self.dt if dt is None else dt
+            raw = (q - self._last) / h
+            alpha = self.alpha if h == self.dt else 1.0 - np.exp(-2.0 * np.pi * self.cutoff_hz * h)
+            self.value = self.value + alpha * (raw - self.value)
         self._last = q.copy()
         return self.value

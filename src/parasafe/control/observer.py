@@ -35,15 +35,16 @@ class MomentumObserver:
         self.F_hat = np.zeros(3)
         self._integral = None
 
-    def update(self, st: ModelState, F_m: np.ndarray) -> np.ndarray:
+    def update(self, st: ModelState, F_m: np.ndarray, dt: float | None = None) -> np.ndarray:
         """One step: st holds M_x, C_x, g_x, F_fr,x and xd of this cycle; F_m the motor wrench
-        (from the measured motor torques, F_m = J_xqa^-T tau). Returns the new estimate."""
+        (from the measured motor torques, F_m = J_xqa^-T tau). ``dt``: time since the previous
+        update when it is not the nominal cycle (lost frames). Returns the new estimate."""
         p = st.M @ st.xd
         if self._integral is None:                   # start: no external wrench assumed
             self._p0 = p
             self._integral = np.zeros(3)
             return self.F_hat
         beta = st.g + st.F_fr - st.C.T @ st.xd
-        self._integral += (F_m - beta + self.F_hat) * self.dt
+        self._integral += (F_m - beta + self.F_hat) * (self.dt if dt is None else dt)
         self.F_hat = self.K_o * (p - self._p0 - self._integral)
         return self.F_hat
