@@ -158,6 +158,64 @@ def reproduce(out: Path = typer.Option(Path("out/reproduce"), help="output direc
     console.print(f"{s['runs']} runs in {s['wall_time_s']:.0f} s; figures, CSV tables and report.md in {out}/")
 
 
+@app.command()
+@_friendly
+def render(scenario: str = typer.Argument(..., help="scenario file, or the name of a shipped scenario"),
+           out: Path = typer.Option(..., "--out", help="video file: .mp4 (H.264) or .gif"),
+           fps: float = typer.Option(50.0, help="frames per second of the video"),
+           slowmo: float = typer.Option(0.25, help="slow-motion factor: simulated seconds per second of video"),
+           width: int = typer.Option(640, help="pixels"),
+           height: int = typer.Option(480, help="pixels"),
+           start: Optional[float] = typer.Option(None, help="s, window start (default: 0.3 s before the planned contact)"),
+           end: Optional[float] = typer.Option(None, help="s, window end (default: max(0.7 s, 0.1 m / task speed) after the planned contact)"),
+           model: Optional[Path] = typer.Option(None, help="classifier model directory for strategy auto"),
+           strategy: Optional[str] = typer.Option(None, help="override the scenario's reaction strategy"),
+           verbose: bool = False):
+    """Offscreen video of a run (top view, obstacle, contact force arrow, controller mode); headless."""
+    _setup_logging(verbose)
+    from .sim.render import prepare_gl_env
+    prepare_gl_env()                      # before anything imports mujoco: a headless OpenGL backend
+    from .experiments.scenario import load_scenario
+    from .sim.render import render_scenario
+    sc = load_scenario(scenario)
+    if strategy is not None:
+        sc = sc.replace(reaction={"strategy": strategy})
+    with console.status(f"rendering {sc.name}") as status:
+        def progress(done, total):
+            if done % 10 == 0 or done == total:
+                status.update(f"rendering {sc.name}: frame {done}/{total}")
+        res = render_scenario(sc, out, fps=fps, speed=slowmo, width=width, height=height, t_start=start, t_end=end,
+                              model_dir=model, progress=progress)
+    console.print(f"wrote {res.path}: {res.frames} frames {width}x{height}, t = {res.t_start:.3f} to {res.t_end:.3f} s "
+                  f"at x{slowmo:g} speed ({res.frames_per_s:.1f} frames/s rendered, {res.wall_s:.1f} s in all)",
+                  highlight=False)
+
+
+@app.command()
+@_friendly
+def view(scenario: str = typer.Argument(..., help="scenario file, or the name of a shipped scenario"),
+         model: Optional[Path] = typer.Option(None, help="classifier model directory for strategy auto"),
+         strategy: Optional[str] = typer.Option(None, help="override the scenario's reaction strategy"),
+         realtime: float = typer.Option(1.0, help="speed of the live run relative to the wall clock"),
+         verbose: bool = False):
+    """Interactive MuJoCo viewer with the controller running live: push the robot with the mouse
+    (double-click a body, then Ctrl + right-drag) and watch detection and reaction."""
+    _setup_logging(verbose)
+    from .sim.viewer import display_problem
+    problem = display_problem()
+    if problem:
+        raise ParasafeError(problem)
+    from .experiments.scenario import load_scenario
+    from .sim.viewer import view as run_viewer
+    sc = load_scenario(scenario)
+    if strategy is not None:
+        sc = sc.replace(reaction={"strategy": strategy})
+    try:
+        run_viewer(sc, model_dir=model, realtime=realtime, report=lambda msg: console.print(msg, highlight=False))
+    except KeyboardInterrupt:
+        pass
+
+
 def main() -> None:  # pragma: no cover
     app()
 

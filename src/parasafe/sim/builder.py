@@ -66,6 +66,22 @@ class ObstacleBody:
     pad_damping_ratio: float = 0.5
 
 
+TOP_CAMERA_FOVY = 45.0                 # deg
+TOP_CAMERA_HEIGHT = 0.8 / np.tan(np.deg2rad(TOP_CAMERA_FOVY / 2))   # m: +-0.8 m visible at z = 0
+
+
+def _visual(spec: mujoco.MjSpec) -> None:
+    """Rendering settings only (offscreen buffer, lighting, antialiasing): no effect on the physics."""
+    v = spec.visual
+    v.global_.offwidth = 1280
+    v.global_.offheight = 960
+    v.headlight.ambient = [0.35, 0.35, 0.35]
+    v.headlight.diffuse = [0.35, 0.35, 0.35]
+    v.headlight.specular = [0.05, 0.05, 0.05]
+    v.quality.offsamples = 4
+    v.map.stiffness = 300.0           # mouse perturbation spring (viewer): a firmer push per cm of drag
+
+
 def _quat_z(angle: float) -> list[float]:
     return [np.cos(angle / 2), 0.0, 0.0, np.sin(angle / 2)]
 
@@ -86,13 +102,17 @@ def build_spec(p: RobotParams, obstacles: tuple[ObstacleBody, ...] = ()) -> mujo
     spec.option.iterations = 100
     spec.option.tolerance = 1e-12
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    spec.visual.global_.offwidth = 1280
-    spec.visual.global_.offheight = 960
+    _visual(spec)
     world = spec.worldbody
-    world.add_light(pos=[0, 0, 3], dir=[0, 0, -1], diffuse=[0.8, 0.8, 0.8])
-    world.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1.2, 1.2, 0.01], pos=[0, 0, -0.1],
+    # Seen from above: one directional light straight down, no shadows (they fall under the
+    # bodies in a top view and cost most of a software renderer's frame time).
+    world.add_light(type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, pos=[0, 0, 3], dir=[0, 0, -1],
+                    diffuse=[0.55, 0.55, 0.55], specular=[0.1, 0.1, 0.1], castshadow=False)
+    world.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2.0, 2.0, 0.01], pos=[0, 0, -0.1],
                    rgba=[0.93, 0.93, 0.93, 1], contype=0, conaffinity=0)
-    world.add_camera(name="top", pos=[0, 0, 2.6], quat=[1, 0, 0, 0], fovy=45)
+    # Top view framing the whole robot (base joints at ~0.69 m, motors 0.04 m): the vertical
+    # field of view covers +-0.8 m at z = 0, wider images see more on the sides.
+    world.add_camera(name="top", pos=[0, 0, TOP_CAMERA_HEIGHT], quat=[1, 0, 0, 0], fovy=TOP_CAMERA_FOVY)
 
     A = p.base_joints
     colors = ([0.85, 0.33, 0.1, 1], [0.1, 0.45, 0.8, 1], [0.2, 0.65, 0.3, 1])

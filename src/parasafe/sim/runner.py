@@ -42,13 +42,17 @@ class MeasurementChannel:
 
 
 def run_closed_loop(twin: Twin, controller: Controller, duration: float, channel: Channel = Channel(),
-                    progress=None) -> dict[str, np.ndarray]:
+                    progress=None, on_step=None) -> dict[str, np.ndarray]:
     """Run for ``duration`` s of simulated time; returns the time series (one row per cycle).
 
     Logged: t, x (true pose), x_est and q_est (controller's FK), x_d, F_hat, F_true (true external
     wrench on the platform coordinates), f_contact (per obstacle: the force sensor's
     reading), squeeze (per clamped object), tau, mode (index into MODES), closure
     (loop-closure error, m).
+
+    ``on_step(k, twin, cmd)``, if given, is called at the end of every cycle: the twin has
+    applied ``cmd`` (computed from the sample at t_k) and stands at t_k + dt (sim.render
+    draws its frames from it). It must not step the twin.
     """
     n = int(round(duration / twin.control_dt))
     n_ob = len(twin.obstacles)
@@ -86,6 +90,8 @@ def run_closed_loop(twin: Twin, controller: Controller, duration: float, channel
         log["mode"][k] = mode_index.get(cmd.mode, -1)
         meas = bus.pass_on(twin.step(cmd.tau))
         log["tau"][k] = twin.tau_applied
+        if on_step is not None:
+            on_step(k, twin, cmd)
         if progress is not None and k % 100 == 0:
             progress(k, n)
     log["touched_bodies"] = np.array(sorted(touched, key=touched.get))
