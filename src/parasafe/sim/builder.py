@@ -199,10 +199,14 @@ def build_spec(p: RobotParams, obstacles: tuple[ObstacleBody, ...] = ()) -> mujo
                                   stiffness=ob.pad_stiffness, damping=pad_damping)
                 _obstacle_geom(pad, f"geom_{ob.name}_pad{k}", r_pad, ob.friction)
     # A contact's parameters are mixed from both geoms; robot geoms carry the same hard values.
+    # MuJoCo takes the larger condim and the larger friction of the two geoms: robot geoms are
+    # frictionless (condim 1, friction 0) so that the obstacle's own friction setting decides.
     for g in spec.geoms:
         if g.contype == ROBOT_CONTYPE and g.conaffinity == ROBOT_CONAFFINITY and g.name.startswith("geom_"):
             g.solref = list(CONTACT_SOLREF)
             g.solimp = list(CONTACT_SOLIMP)
+            g.condim = 1
+            g.friction = [0.0, 0.005, 0.0001]
     return spec
 
 
