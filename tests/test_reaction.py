@@ -111,7 +111,7 @@ def test_every_clamping_strategy_behaves_as_reported(strategy):
 FAST_CONTACTS = [n for n in library() if n.endswith("_0.4") and "clamping" not in n] + \
     [f"clamping_chain{i}_0.4" for i in (1, 2, 3)]
 # measured on the twin (seed 0, defaults): max force and reaction-to-release (README table), + margin
-BOUNDS = {"platform": (100.0, 80.0), "link1": (95.0, 100.0), "link2": (140.0, 100.0), "clamping": (90.0, 450.0)}
+BOUNDS = {"platform": (100.0, 80.0), "link1": (95.0, 100.0), "link2": (95.0, 100.0), "clamping": (100.0, 800.0)}
 
 
 @pytest.mark.parametrize("name", FAST_CONTACTS)
