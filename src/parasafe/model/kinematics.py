@@ -46,8 +46,11 @@ def _wrap(a: float) -> float:
 
 
 def as_vector(value, n: int, name: str) -> np.ndarray:
-    """``value`` as a finite float array of shape (n,), else ``InputError``."""
+    """``value`` as a finite float array of shape (n,), else ``InputError``. Strings are not
+    numbers: ``["0", "0", "0"]`` is rejected, not converted."""
     try:
+        if isinstance(value, (str, bytes)) or np.asarray(value).dtype.kind in "USO":
+            raise TypeError
         a = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
         raise InputError(f"{name} must be a numeric array of shape ({n},), got {value!r}") from None
@@ -517,6 +520,8 @@ def check_chain_link(chain, link, s) -> tuple[int, int, float]:
     if isinstance(link, bool) or link not in (1, 2):
         raise InputError(f"link must be 1 or 2, got {link!r}")
     try:
+        if isinstance(s, (str, bytes, bool)):
+            raise TypeError
         s = float(s)
     except (TypeError, ValueError):
         raise InputError(f"s must be a number in [0, 1], got {s!r}") from None

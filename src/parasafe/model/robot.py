@@ -194,7 +194,8 @@ class Robot:
         cs = self._state(q, x)
         xd = as_vector(xd, 3, "xd")
         J = kin.jacobian_q_x(self._g, cs)
-        return dyn.coriolis_matrix(self._L, cs, J, kin.jacobian_q_x_dot(self._g, cs, J, xd), xd)
+        return _finite_result(dyn.coriolis_matrix(self._L, cs, J, kin.jacobian_q_x_dot(self._g, cs, J, xd), xd),
+                              "coriolis_matrix", f"xd = {xd.tolist()}")
 
     def gravity(self, q, x) -> np.ndarray:
         """g_x (3,)."""
@@ -204,7 +205,9 @@ class Robot:
     def friction(self, q, x, xd, smoothing: float = dyn.COULOMB_SMOOTHING) -> np.ndarray:
         """F_fr,x (3,): viscous and (smoothed) Coulomb friction of active and passive joints."""
         cs = self._state(q, x)
-        return dyn.friction(self._L, kin.jacobian_q_x(self._g, cs), as_vector(xd, 3, "xd"), smoothing)
+        xd = as_vector(xd, 3, "xd")
+        return _finite_result(dyn.friction(self._L, kin.jacobian_q_x(self._g, cs), xd, smoothing), "friction",
+                              f"xd = {xd.tolist()}")
 
     def motor_torques(self, q, x, F_m) -> np.ndarray:
         """tau_a = J_xqa^T F_m (3,)."""
@@ -239,7 +242,10 @@ class Robot:
             x0 = kin.pose_from_points(self._g, ChainState(self._g, qg, 0.0).C)
         else:
             x0 = as_vector(x_guess, 3, "x_guess") if x_guess is not None else np.zeros(3)
-        return self.update_unchecked(qa, qd_a, x0)
+        st = self.update_unchecked(qa, qd_a, x0)
+        for a in (st.xd, st.C, st.F_fr):
+            _finite_result(a, "update", f"qd_a = {qd_a.tolist()}")
+        return st
 
     def update_unchecked(self, qa: np.ndarray, qd_a: np.ndarray, x0: np.ndarray) -> ModelState:
         """``update`` without input validation, for a caller that validated the measurement
@@ -260,6 +266,14 @@ class Robot:
         cs.q, cs.qa, cs.qp, cs.qc = q, qa, qp, qc
         cs.u1, cs.u2, cs.n1, cs.n2, cs.B, cs.C, cs.phi = u1, u2, n1, n2, B, Cpts, x[2]
         return ModelState(qa, q, x, xd, J, J_xqa, M, C, grav, F_fr, np.abs(np.sin(qp)), type2, it, cs)
+
+
+def _finite_result(a: np.ndarray, what: str, inputs: str) -> np.ndarray:
+    """``a``, or InputError when finite but absurdly large inputs overflowed it to inf/NaN."""
+    if not np.all(np.isfinite(a)):
+        raise InputError(f"{what}: the result overflows (not finite) for {inputs}; velocities this large "
+                         "are beyond any robot")
+    return a
 
 
 def load_robot(path: str | Path | None = None) -> Robot:
