@@ -79,6 +79,15 @@ class SupervisorSettings:
             raise ValueError(f"SupervisorSettings.overrun must be 'trip' or 'count', got {self.overrun!r}")
 
 
+def _is_real(x) -> bool:
+    """A real scalar (Python or NumPy number, not bool)."""
+    return not isinstance(x, (bool, np.bool_)) and isinstance(x, (int, float, np.integer, np.floating))
+
+
+def _is_integer(x) -> bool:
+    return not isinstance(x, (bool, np.bool_)) and isinstance(x, (int, np.integer))
+
+
 class Supervisor:
     def __init__(self, robot: Robot, settings: SupervisorSettings = SupervisorSettings(), dt: float = 1e-3):
         self.robot = robot
@@ -112,24 +121,33 @@ class Supervisor:
     def check_measurement(self, m: Measurement) -> str | None:
         """Stale, non-finite, out-of-range or jumping sensor data."""
         s = self.s
+        # time stamp and sequence number first: they decide what the sample is (a non-number
+        # here must trip, not raise, and the trip is logged at a number or NaN)
+        t = float(m.t) if _is_real(m.t) else float("nan")
+        if not _is_integer(m.seq):
+            return self.trip("measurement_range", t, f"sequence number must be an integer, got {m.seq!r}")
+        if not _is_real(m.t):
+            return self.trip("measurement_range", t, f"time stamp must be a number, got {m.t!r}")
         if self._last_seq is not None and m.seq == self._last_seq:
             self.stale += 1
             if self.stale > s.max_stale_cycles:
-                return self.trip("stale_measurement", m.t, f"{self.stale} cycles without new data")
+                return self.trip("stale_measurement", t, f"{self.stale} cycles without new data")
             return "stale"
         self.stale = 0
         self._last_seq = m.seq
         try:
-            v = np.concatenate((m.qa, m.qp, m.tau)).astype(float)
+            parts = [np.asarray(a) for a in (m.qa, m.qp, m.tau)]
+            ok = all(p.shape == (3,) and p.dtype.kind in "iuf" for p in parts)
+            v = np.concatenate(parts).astype(float) if ok else None
         except (TypeError, ValueError):
             v = None
-        if v is None or v.shape != (9,) or np.shape(m.qa) != (3,) or np.shape(m.qp) != (3,):
-            return self.trip("measurement_range", m.t, "measurement arrays must have shape (3,)")
-        if not (np.isfinite(m.t) and np.isfinite(v).all()):
-            return self.trip("measurement_nonfinite", m.t, f"qa={m.qa}, qp={m.qp}, tau={m.tau}")
+        if v is None:
+            return self.trip("measurement_range", t, "measurement arrays must be numbers of shape (3,)")
+        if not (np.isfinite(t) and np.isfinite(v).all()):
+            return self.trip("measurement_nonfinite", t, f"t={m.t}, qa={m.qa}, qp={m.qp}, tau={m.tau}")
         a = np.abs(v)
         if a[:6].max() > np.pi or a[6:].max() > s.torque_readback_factor * self.robot.params.torque_limit:
-            return self.trip("measurement_range", m.t, f"qa={m.qa}, qp={m.qp}, tau={m.tau}")
+            return self.trip("measurement_range", t, f"qa={m.qa}, qp={m.qp}, tau={m.tau}")
         if self._last_qa is not None:
             jump = np.abs(v[:3] - self._last_qa).max()
             if jump > s.encoder_jump:
