@@ -216,6 +216,39 @@ def view(scenario: str = typer.Argument(..., help="scenario file, or the name of
         pass
 
 
+def robustness_table(summary: list, title: str) -> Table:
+    t = Table(title=title)
+    for col in ("fault", "false det. (free)", "missed", "max force N", "max release ms collision / clamping",
+                "unreleased", "max |F^|/eps_r before contact", "trips"):
+        t.add_column(col, justify="left" if col in ("fault", "trips") else "right")
+    for s in summary:
+        t.add_row(s["fault"] + (" (stress)" if s["level"] == "stress" else ""),
+                  f"{s['false_detections_free']}/{s['free_runs']}",
+                  f"{s['missed_contacts']}/{s['contact_runs']}", _fmt(s["max_contact_force_N"]),
+                  f"{_fmt(s['max_collision_release_ms'], 0)} / {_fmt(s['max_clamping_release_ms'], 0)}",
+                  str(s["unreleased"]), _fmt(s["max_free_F_hat_ratio"], 2), s["trip_codes"] or "0")
+    return t
+
+
+@app.command()
+@_friendly
+def robustness(out: Path = typer.Option(Path("out/robustness"), help="output directory"),
+               quick: bool = typer.Option(False, "--quick", help="3 contact scenarios and 1 free motion per fault"),
+               workers: Optional[int] = typer.Option(None, help="parallel workers (default: all cores)"),
+               fault: Optional[list[str]] = typer.Option(None, "--fault",
+                                                         help="run only this fault (repeatable; default: all)")):
+    """Contact scenarios and free motions under seeded faults (sensor noise, torque constant, mass and
+    friction error, delay, lost frames): table, robustness.csv/.json, robustness.png and report.md."""
+    from .experiments.robustness import robustness as run_robustness
+    res = run_robustness(out, quick=quick, workers=workers, faults=fault or None)
+    console.print(robustness_table(res["summary"], f"robustness sweep ({len(res['runs'])} runs, "
+                                                   f"{res['wall_time_s']:.0f} s)"))
+    for f, found in res["findings"].items():
+        if found["breaks"]:
+            console.print(f"[bold]{f}[/]: " + "; ".join(found["breaks"]), highlight=False)
+    console.print(f"wrote {out}/robustness.csv, robustness_runs.csv, robustness.json, robustness.png, report.md")
+
+
 def main() -> None:  # pragma: no cover
     app()
 
