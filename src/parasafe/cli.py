@@ -249,6 +249,49 @@ def robustness(out: Path = typer.Option(Path("out/robustness"), help="output dir
     console.print(f"wrote {out}/robustness.csv, robustness_runs.csv, robustness.json, robustness.png, report.md")
 
 
+@app.command()
+@_friendly
+def soak(minutes: float = typer.Option(10.0, help="simulated minutes (10 = 600k cycles at 1 kHz)"),
+         seed: int = typer.Option(0, help="seeds the motions, contacts, sensor noise and model error"),
+         out: Optional[Path] = typer.Option(None, help="write soak.json (summary and every episode) here")):
+    """Endurance: random task motions with random contacts on one continuously running twin. Exit
+    status 1 if the supervisor tripped, F^ drifted beyond eps_r/2 in free motion, or a contact was
+    missed or not released."""
+    from .experiments.soak import soak as run_soak
+    s = run_soak(minutes, seed, out)
+    t = Table(title=f"parasafe soak: {s['minutes']:g} simulated minutes, seed {s['seed']}")
+    t.add_column("quantity")
+    t.add_column("value", justify="right")
+    rows = [
+        ("cycles", f"{s['cycles']}"), ("wall time", f"{s['wall_s']:.1f} s"),
+        ("cycles per second", f"{s['cycles_per_s']:.0f} (x{s['realtime_factor']:.2f} real time)"),
+        ("episodes (contact-free)", f"{s['episodes']} ({s['contact_free_episodes']})"),
+        ("contacts placed / touched / detectable / detected / released",
+         f"{s['contacts_placed']} / {s['contacts_touched']} / {s['contacts_detectable']} / "
+         f"{s['contacts_detected']} / {s['contacts_released']}"),
+        ("gentle contacts (below eps_r by design): count, max force",
+         f"{s['gentle_contacts']}, " + _fmt(s["gentle_contacts_max_force_N"]) + " N"),
+        ("false detections", f"{s['false_detections']}"),
+        ("zero-g episodes", f"{s['zero_g_episodes']}"),
+        ("max contact force", _fmt(s["max_contact_force_N"]) + " N"),
+        ("max reaction to release", _fmt(s["max_reaction_to_release_ms"], 0) + " ms"),
+        ("supervisor trips", f"{s['supervisor_trips']}" + "".join(f"; {x['reason']} (episode {x['episode']})"
+                                                                   for x in s["trips"])),
+        ("max |F^| contact-free (N, N, Nm)", ", ".join(f"{v:.2f}" for v in s["max_free_F_hat"])),
+        ("max |F^| / eps_r contact-free", f"{s['max_free_F_hat_ratio']:.3f} (limit 0.5)"),
+        ("RSS start / after warm-up / end", f"{s['rss_start_MB']:.1f} / {s['rss_after_warmup_MB']:.1f} / "
+                                            f"{s['rss_end_MB']:.1f} MB"),
+        ("cycles over 1 ms (counted)", f"{s['overruns']}"),
+    ]
+    for k, v in rows:
+        t.add_row(k, v)
+    console.print(t)
+    console.print("soak " + ("[bold green]passed[/]" if s["ok"] else "[bold red]FAILED[/]")
+                  + (f"; wrote {out}/soak.json" if out else ""))
+    if not s["ok"]:
+        raise typer.Exit(code=1)
+
+
 def main() -> None:  # pragma: no cover
     app()
 

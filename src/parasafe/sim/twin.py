@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import mujoco
@@ -145,6 +146,31 @@ class Twin:
         """(2,) displacement of obstacle j from its anchor, m."""
         a = self._obstacle_adr[j]
         return self.data.qpos[list(a)].copy()
+
+    def move_obstacle(self, j: int, position) -> None:
+        """Move obstacle j's anchor to ``position`` (2,) m and put it there at rest (its spring
+        relaxed), without rebuilding the model; the robot's state is untouched. Park an
+        obstacle far from the robot (e.g. 2 m away) for a contact-free stretch. Moving an
+        obstacle that is in contact makes the contact vanish (or appear) in one step: move it
+        only while the robot stays clear of its old and new places."""
+        if isinstance(j, bool) or not isinstance(j, (int, np.integer)) or not 0 <= j < len(self.obstacles):
+            raise ValueError(f"obstacle index must be an integer in [0, {len(self.obstacles)}), got {j!r}")
+        pos = np.asarray(position, float)
+        if pos.shape != (2,) or not np.all(np.isfinite(pos)):
+            raise ValueError(f"obstacle position must be 2 finite numbers (m), got {position!r}")
+        m, d = self.model, self.data
+        body = m.body(f"obstacle{j}")
+        m.body_pos[body.id, :2] = pos
+        # the obstacle's slide joints (and its clamping pads' ones) are relative to the anchor
+        for jnt in range(m.njnt):
+            b = int(m.jnt_bodyid[jnt])
+            if b == body.id or int(m.body_parentid[b]) == body.id:
+                d.qpos[m.jnt_qposadr[jnt]] = 0.0
+                d.qvel[m.jnt_dofadr[jnt]] = 0.0
+        obs = list(self.obstacles)
+        obs[j] = dataclasses.replace(obs[j], position=(float(pos[0]), float(pos[1])))
+        self.obstacles = tuple(obs)
+        mujoco.mj_forward(m, d)
 
     # ----------------------------------------------------------------- step
     def step(self, tau_cmd) -> Measurement:

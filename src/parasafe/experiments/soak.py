@@ -1,0 +1,351 @@
+"""``parasafe soak``: an endurance run of random task motions with random contacts on ONE twin.
+
+The twin is built once and runs continuously (no reset between episodes): one
+physics, one set of sensors, one noise stream for the whole soak, like the
+bench's real-time computer running for minutes. Each episode
+
+1. settles for ``settle_s`` under a hold trajectory at the measured pose (a new
+   controller, so the observer starts from rest);
+2. plans a random rest-to-rest task from the measured pose (forward kinematics
+   of the encoders) to a random goal with |x|, |y| <= ``xy_limit`` and
+   |phi| <= ``phi_limit_deg`` at a random peak speed in ``speed_range``;
+3. with probability ``contact_probability`` relocates a collision obstacle onto
+   the path (``sim.placement.place_collision`` on a random body at a random
+   fraction of the motion; ``Twin.move_obstacle``), otherwise parks it 2 m away;
+4. runs a new controller (retraction strategy, fresh observer and planner) for the
+   task and a tail, until the robot is at rest and clear of the obstacle.
+
+Recorded: supervisor trips (there must be none: every motion is inside the
+limits), the largest |F^| in contact-free stretches relative to eps_r (the
+settle phases, contact-free episodes, and contact episodes before their first
+contact), contacts placed / touched / detected / released, RSS, cycles per second.
+
+A contact must be detected and released if it is *detectable*: if the true
+external wrench on the platform coordinates, passed through the observer's own
+first-order lag (what a perfect model would estimate), exceeds
+``detectable_margin`` x eps_r on some axis. A contact below that ("gentle": a body
+that barely moves on after touching presses a few N) is below the method's
+thresholds by design; it is counted and its force reported. The placement asks
+for a planned penetration of ``min_depth`` so that most contacts are firm.
+"""
+
+from __future__ import annotations
+
+import gc
+import json
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..control.controller import Controller, ControllerSettings
+from ..control.planner import ReactionSettings
+from ..control.trajectory import hold, plan_point_to_point
+from ..errors import ParasafeError
+from ..model.params import read_params
+from ..model.robot import Robot
+from ..sim.model_error import ModelError
+from ..sim.obstacles import Obstacle
+from ..sim.placement import body_gaps, first_contact, place_collision
+from ..sim.runner import run_closed_loop
+from ..sim.sensors import SensorSettings
+from ..sim.twin import CONTROL_DT, Twin
+from .metrics import CONTACT_EPS_N, run_metrics
+
+BODIES = ("platform", "link")
+
+
+@dataclass(frozen=True)
+class SoakSettings:
+    minutes: float = 10.0                  # simulated minutes (10 -> 600k cycles at 1 kHz)
+    seed: int = 0
+    xy_limit: float = 0.10                 # m, |x|, |y| of the random goals
+    phi_limit_deg: float = 15.0            # deg, |phi| of the random goals
+    speed_range: tuple = (0.05, 0.42)      # m/s, peak platform speed of a task
+    min_path: float = 0.03                 # m, shortest translation of a task
+    contact_probability: float = 0.6       # share of episodes with an obstacle on the path
+    at_range: tuple = (0.3, 0.6)           # fraction of the motion at which the obstacle is met
+    s_range: tuple = (0.3, 0.9)            # where along a link
+    obstacle_radius: float = 0.02          # m
+    obstacle_stiffness: float = 10.0       # N/mm (DESIGN.md: calibrated to the paper)
+    other_body_clearance: float = 0.06     # m, gap of the other bodies at the first contact (> d_react)
+    min_depth: float = 0.005               # m, how far the planned motion would press into the obstacle
+    detectable_margin: float = 1.2         # a contact must be detected if an ideal observer's estimate
+                                           # (the true wrench through the observer's lag) exceeds this x eps_r
+    n_obstacles: int = 2                   # relocated in turn; the others stay parked
+    park_distance: float = 2.0             # m from the base centre: out of any reach
+    settle_s: float = 0.3                  # s under a hold trajectory before each task
+    tail_s: float = 0.4                    # s after the task's end (reaction, release)
+    max_extra_s: float = 1.5               # s more while the robot still moves or touches
+    rest_speed: float = 2e-3               # m/s (and rad/s): "at rest"
+
+    def __post_init__(self):
+        if not (np.isfinite(self.minutes) and self.minutes > 0):
+            raise ValueError(f"minutes must be > 0, got {self.minutes!r}")
+        if not (isinstance(self.seed, int) and self.seed >= 0):
+            raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
+        lo, hi = self.speed_range
+        if not 0 < lo <= hi:
+            raise ValueError(f"speed_range must be 0 < low <= high, got {self.speed_range!r}")
+        if not 0 <= self.contact_probability <= 1:
+            raise ValueError(f"contact_probability must be in [0, 1], got {self.contact_probability!r}")
+        if not (isinstance(self.n_obstacles, int) and self.n_obstacles >= 1):
+            raise ValueError(f"n_obstacles must be an integer >= 1, got {self.n_obstacles!r}")
+
+
+def _lag(F: np.ndarray, gain, dt: float) -> np.ndarray:
+    """F (n, 3) through the observer's error dynamics K_o^-1 dy/dt + y = F (exact discretisation)."""
+    a = 1.0 - np.exp(-np.asarray(gain, float) * dt)
+    y = np.zeros_like(F)
+    acc = np.zeros(F.shape[1]) if F.ndim == 2 else 0.0
+    for k in range(len(F)):
+        acc = acc + a * (F[k] - acc)
+        y[k] = acc
+    return y
+
+
+def rss_mb() -> float:
+    import psutil
+    return psutil.Process().memory_info().rss / 2**20
+
+
+class Soak:
+    """State of one soak run; ``run()`` returns the summary (see module docstring)."""
+
+    def __init__(self, settings: SoakSettings = SoakSettings()):
+        self.s = settings
+        self.rng = np.random.default_rng(settings.seed)
+        true_params, nominal_params = ModelError(seed=settings.seed).apply(read_params())
+        angles = 2 * np.pi * np.arange(settings.n_obstacles) / settings.n_obstacles
+        self.parked = [settings.park_distance * np.array([np.cos(a), np.sin(a)]) for a in angles + np.pi / 4]
+        obstacles = [Obstacle("collision", tuple(p), settings.obstacle_radius, settings.obstacle_stiffness)
+                     for p in self.parked]
+        self.twin = Twin(true_params, obstacles, SensorSettings(seed=settings.seed), x0=np.zeros(3))
+        self.robot = Robot(nominal_params)            # the controller's model
+        self.settings = ControllerSettings(reaction=ReactionSettings(strategy="retraction"))
+        self.eps_r = np.asarray(self.settings.reaction.eps_r, float)
+        self.cycles = 0
+        self.episodes: list[dict] = []
+        self.trips: list[dict] = []
+        self.overruns = 0
+        self.free_F_hat = np.zeros(3)                # largest |F^| per axis in contact-free stretches
+
+    # ------------------------------------------------------------- pieces
+    def measured_pose(self) -> np.ndarray:
+        m = self.twin.last_measurement
+        q_guess = np.stack([m.qa, m.qp, np.zeros(3)], 1).reshape(-1)
+        return self.robot.forward_kinematics(m.qa, q_guess=q_guess)
+
+    def _run(self, controller: Controller, duration: float, episode: int, phase: str) -> dict:
+        log = run_closed_loop(self.twin, controller, duration)
+        self.cycles += len(log["t"])
+        sup = controller.supervisor
+        self.overruns += sup.overruns
+        if sup.reason is not None:
+            self.trips.append({"episode": episode, "phase": phase, "t": sup.trip_s, "reason": sup.reason,
+                               "message": sup.message})
+        return log
+
+    def _free(self, F_hat: np.ndarray) -> None:
+        if len(F_hat):
+            self.free_F_hat = np.maximum(self.free_F_hat, np.abs(F_hat).max(axis=0))
+
+    def _at_rest(self) -> bool:
+        xd = self.twin.true_xd()
+        return bool(np.linalg.norm(xd[:2]) < self.s.rest_speed and abs(xd[2]) < self.s.rest_speed)
+
+    def _touching(self) -> bool:
+        return bool(self.twin.data.ncon and self.twin.contact().max_force > CONTACT_EPS_N)
+
+    def random_task(self, start: np.ndarray):
+        s = self.s
+        for _ in range(1000):
+            goal = np.array([self.rng.uniform(-s.xy_limit, s.xy_limit), self.rng.uniform(-s.xy_limit, s.xy_limit),
+                             np.deg2rad(self.rng.uniform(-s.phi_limit_deg, s.phi_limit_deg))])
+            if np.linalg.norm(goal[:2] - start[:2]) >= s.min_path:
+                break
+        speed = float(self.rng.uniform(*s.speed_range))
+        return goal, speed, plan_point_to_point(start, goal, speed, t0=self.twin.time)
+
+    def place(self, task) -> dict | None:
+        """A collision obstacle on the task's path: where, against which body, when planned."""
+        s = self.s
+        for _ in range(20):
+            body = str(self.rng.choice(BODIES))
+            chain, link = int(self.rng.integers(1, 4)), int(self.rng.integers(1, 3))
+            sl = float(self.rng.uniform(*s.s_range))
+            at = float(self.rng.uniform(*s.at_range))
+            try:
+                pos = place_collision(self.twin.robot, task, body, s.obstacle_radius, chain, link, sl, at)
+            except ParasafeError:
+                continue
+            t_first, bodies = first_contact(self.twin.robot, task, pos, s.obstacle_radius, dt=2e-3)
+            if t_first is None or t_first - task.start_time < 0.05:
+                continue                     # touching from the start, or never: draw again
+            # other bodies clear by more than the retraction distance: a retraction that drives
+            # another body into the obstacle makes a second contact that Algorithm 1 (one reaction,
+            # then hold) leaves standing when it stays below eps_r (see README, soak)
+            gaps = body_gaps(self.twin.robot, task.at(t_first)[0], pos, s.obstacle_radius)
+            if min(g for b, g in gaps.items() if b not in bodies) < s.other_body_clearance:
+                continue
+            # a firm contact: without a reaction the planned motion would press this deep into the
+            # obstacle (a body that barely moves on after touching makes a contact of a few N, below
+            # eps_r by design; see the "detectable" criterion in episode())
+            depth = -min(min(body_gaps(self.twin.robot, task.at(t)[0], pos, s.obstacle_radius)[b] for b in bodies)
+                         for t in np.arange(t_first, task.end_time + 1e-9, 5e-3))
+            if depth < s.min_depth:
+                continue
+            target = "platform" if body == "platform" else f"chain{chain}_link{link}"
+            return {"position": pos, "body": target, "at": at, "planned_first_contact_s": t_first,
+                    "planned_bodies": bodies, "planned_depth_m": depth}
+        return None
+
+    # ------------------------------------------------------------- episode
+    def episode(self, k: int) -> dict:
+        s = self.s
+        # 1. settle under a hold at the measured pose (the previous episode ended at rest)
+        ctl = Controller(self.robot, hold(self.measured_pose(), self.twin.time), self.settings)
+        log = self._run(ctl, s.settle_s, k, "settle")
+        self._free(log["F_hat"])
+        settle_ratio = float((np.abs(log["F_hat"]).max(axis=0) / self.eps_r).max())
+        # 2. a random task from the measured pose
+        start = self.measured_pose()
+        goal, speed, task = self.random_task(start)
+        # 3. an obstacle on its path, or none
+        j = k % s.n_obstacles
+        placed = self.place(task) if self.rng.random() < s.contact_probability else None
+        if placed is not None:
+            self.twin.move_obstacle(j, placed["position"])
+        # 4. the task with a new controller, then until at rest and clear
+        ctl = Controller(self.robot, task, self.settings)
+        logs = [self._run(ctl, task.duration + s.tail_s, k, "task")]
+        extra = 0.0
+        while extra < s.max_extra_s - 1e-9 and ctl.supervisor.reason is None \
+                and (not self._at_rest() or self._touching()):
+            logs.append(self._run(ctl, 0.1, k, "task"))
+            extra += 0.1
+        log = {key: np.concatenate([lg[key] for lg in logs]) for key in ("t", "F_hat", "F_true", "f_contact", "squeeze",
+                                                                           "x_d", "x", "closure")}
+        log["touched_bodies"] = logs[0]["touched_bodies"]
+        self.last_log, self.last_events = log, ctl.events      # the latest episode, for inspection
+        ob = {"kind": "collision", "region": "hand_fingers"} if placed is not None else None
+        m = run_metrics(log, ctl.events, ob)
+        t0 = m["contact_start_s"]
+        # what a perfect model would let the observer see: the true wrench through its first-order lag
+        ideal = _lag(log["F_true"], self.settings.observer_gain, CONTROL_DT)
+        visible = float((np.abs(ideal).max(axis=0) / self.eps_r).max()) if len(ideal) else 0.0
+        free = log["t"] < t0 if t0 is not None else np.ones(len(log["t"]), dtype=bool)
+        self._free(log["F_hat"][free])
+        free_ratio = float((np.abs(log["F_hat"][free]).max(axis=0) / self.eps_r).max()) if free.any() else 0.0
+        still_touching = self._touching()
+        if placed is not None:
+            self.twin.move_obstacle(j, self.parked[j])
+        return {
+            "episode": k, "start": np.round(start, 5).tolist(), "goal": np.round(goal, 5).tolist(),
+            "speed_m_s": round(speed, 4), "duration_s": round(float(log["t"][-1] - log["t"][0]) + CONTROL_DT, 3),
+            "obstacle": None if placed is None else {"index": j, "body": placed["body"], "at": round(placed["at"], 3),
+                                                     "position": np.round(placed["position"], 5).tolist(),
+                                                     "planned_bodies": placed["planned_bodies"]},
+            "touched": t0 is not None, "visible_ratio": round(visible, 3),
+            "detectable": t0 is not None and visible >= s.detectable_margin,
+            "detected": m["detected"], "false_detection": m["false_detection"],
+            "detection_delay_ms": m["detection_delay_ms"], "reaction": m["reaction"],
+            "released": bool(m["released"] and not still_touching) if t0 is not None else None,
+            "reaction_to_release_ms": m["reaction_to_release_ms"], "max_contact_force_N": m["max_contact_force_N"],
+            "zero_g": m["zero_g_triggered"], "fault": ctl.supervisor.reason,
+            "free_F_hat_ratio": round(max(free_ratio, settle_ratio), 4),
+        }
+
+    # ---------------------------------------------------------------- run
+    def run(self, progress=None) -> dict:
+        s = self.s
+        total = int(round(s.minutes * 60.0 / CONTROL_DT))
+        gc.collect()
+        rss_start = rss_mb()
+        wall0 = time.perf_counter()
+        rss_warm = None
+        k = 0
+        while self.cycles < total:
+            self.episodes.append(self.episode(k))
+            k += 1
+            if k == 1:                                  # after the warm-up episode (JIT, caches)
+                gc.collect()
+                rss_warm = rss_mb()
+            if progress is not None:
+                progress(min(self.cycles, total), total)
+        wall = time.perf_counter() - wall0
+        gc.collect()
+        rss_end = rss_mb()
+        return self.summary(total, wall, rss_start, rss_warm, rss_end)
+
+    def summary(self, total: int, wall: float, rss_start: float, rss_warm: float, rss_end: float) -> dict:
+        eps = self.episodes
+        placed = [e for e in eps if e["obstacle"] is not None]
+        touched = [e for e in eps if e["touched"]]
+        detectable = [e for e in touched if e["detectable"]]
+        gentle = [e for e in touched if not e["detectable"]]     # below eps_r by design: reported only
+        free_eps = [e for e in eps if e["obstacle"] is None]
+        forces = [e["max_contact_force_N"] for e in touched]
+        release = [e["reaction_to_release_ms"] for e in touched if e["reaction_to_release_ms"] is not None]
+        ratio = float((self.free_F_hat / self.eps_r).max())
+        out = {
+            "minutes": self.s.minutes, "seed": self.s.seed, "cycles": self.cycles, "target_cycles": total,
+            "simulated_s": round(self.cycles * CONTROL_DT, 3), "wall_s": round(wall, 2),
+            "cycles_per_s": round(self.cycles / wall, 1) if wall > 0 else None,
+            "realtime_factor": round(self.cycles * CONTROL_DT / wall, 2) if wall > 0 else None,
+            "episodes": len(eps), "contact_free_episodes": len(free_eps), "contacts_placed": len(placed),
+            "contacts_touched": len(touched),
+            "contacts_detectable": len(detectable),
+            "contacts_detected": sum(1 for e in detectable if e["detected"] and not e["false_detection"]),
+            "contacts_released": sum(1 for e in detectable if e["released"]),
+            "missed_contacts": sum(1 for e in detectable if not e["detected"]),
+            "gentle_contacts": len(gentle),
+            "gentle_contacts_max_force_N": max((e["max_contact_force_N"] for e in gentle), default=None),
+            "gentle_contacts_detected": sum(1 for e in gentle if e["detected"]),
+            "placed_not_touched": sum(1 for e in placed if not e["touched"]),
+            "false_detections": sum(1 for e in eps if e["false_detection"]),
+            "zero_g_episodes": sum(1 for e in eps if e["zero_g"]),
+            "max_contact_force_N": max(forces) if forces else None,
+            "max_reaction_to_release_ms": max(release) if release else None,
+            "supervisor_trips": len(self.trips), "trips": self.trips, "overruns": self.overruns,
+            "eps_r": self.eps_r.tolist(), "max_free_F_hat": np.round(self.free_F_hat, 4).tolist(),
+            "max_free_F_hat_ratio": round(ratio, 4),
+            "rss_start_MB": round(rss_start, 1), "rss_after_warmup_MB": round(rss_warm, 1),
+            "rss_end_MB": round(rss_end, 1), "rss_growth_after_warmup_MB": round(rss_end - rss_warm, 1),
+            "settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self.s).items()},
+        }
+        out["ok"] = bool(out["supervisor_trips"] == 0 and ratio < 0.5 and out["false_detections"] == 0
+                         and out["contacts_detected"] == out["contacts_detectable"]
+                         and out["contacts_released"] == out["contacts_detectable"]
+                         and out["placed_not_touched"] == 0)
+        return out
+
+
+def soak(minutes: float = 10.0, seed: int = 0, out: str | Path | None = None, show: bool = True,
+         **settings) -> dict:
+    """Run a soak of ``minutes`` simulated minutes; writes ``out``/soak.json (summary and episodes)."""
+    s = SoakSettings(minutes=minutes, seed=seed, **settings)
+    runner = Soak(s)
+    if show:
+        from .batch import progress_bar
+        with progress_bar() as bar:
+            task = bar.add_task("soak (simulated cycles)", total=int(round(minutes * 60.0 / CONTROL_DT)))
+            summary = runner.run(lambda done, total: bar.update(task, completed=done))
+    else:
+        summary = runner.run()
+    if out is not None:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "soak.json").write_text(json.dumps({"summary": summary, "episodes": runner.episodes}, indent=2,
+                                                  default=_json_default) + "\n")
+    summary["episode_log"] = runner.episodes
+    return summary
+
+
+def _json_default(o):
+    if isinstance(o, (np.floating, np.integer, np.bool_)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o)}")

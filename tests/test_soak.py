@@ -1,0 +1,73 @@
+"""Endurance: a short soak (random motions, random contacts, one continuously running twin) and
+the obstacle relocation it relies on."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from parasafe.experiments.soak import SoakSettings, soak
+from parasafe.model.params import read_params
+from parasafe.sim.obstacles import Obstacle
+from parasafe.sim.twin import Twin
+
+pytestmark = pytest.mark.slow
+
+# RSS bound after the warm-up episode (JIT compilation, MuJoCo and NumPy caches happen in it).
+# An episode's logs are ~1 MB (1-3 s x 1000 cycles x ~45 floats) and are freed after it; the
+# allocator may keep a few such blocks. 20 MB over ~25k cycles would be a leak of ~800 bytes per
+# cycle, which a 10-minute soak (600k cycles) would turn into ~0.5 GB; flat memory stays far below.
+RSS_GROWTH_MAX_MB = 20.0
+
+
+def test_move_obstacle_relocates_it_at_rest_and_parks_it():
+    twin = Twin(read_params(), [Obstacle("collision", (2.0, 0.0)), Obstacle("collision", (-2.0, 0.0))])
+    body = twin.model.body("obstacle1").id
+    twin.move_obstacle(1, (0.0, 0.17))
+    np.testing.assert_allclose(twin.data.xpos[body][:2], [0.0, 0.17])
+    assert twin.obstacles[1].position == (0.0, 0.17)
+    np.testing.assert_allclose(twin.obstacle_displacement(1), 0.0)
+    assert twin.data.ncon == 0                             # the platform's rim is at 0.15 m
+    twin.move_obstacle(1, (0.0, 0.16))                     # 1 cm into the platform's rim
+    for _ in range(30):
+        twin.step(np.zeros(3))
+    assert twin.contact().force[1] > 10.0 and twin.contact().force[0] == 0.0
+    assert np.linalg.norm(twin.obstacle_displacement(1)) > 1e-3
+    twin.move_obstacle(1, (2.0, 2.0))                      # parked: out of reach, spring relaxed
+    assert twin.data.ncon == 0
+    np.testing.assert_allclose(twin.obstacle_displacement(1), 0.0)
+    np.testing.assert_allclose(twin.data.qvel[twin.model.jnt_dofadr[twin.model.joint("obstacle1_x").id]], 0.0)
+    for bad_j in (2, -1, 0.5, True):
+        with pytest.raises(ValueError, match="obstacle index"):
+            twin.move_obstacle(bad_j, (0.0, 0.0))
+    with pytest.raises(ValueError, match="obstacle position"):
+        twin.move_obstacle(0, (np.nan, 0.0))
+
+
+def test_short_soak_no_trip_no_drift_every_contact_detected_and_released(tmp_path):
+    """25 simulated seconds of random tasks with random contacts on one twin."""
+    s = soak(minutes=25 / 60, seed=3, out=tmp_path, show=False)
+    episodes = s.pop("episode_log")
+    assert s["cycles"] >= 25_000 and s["episodes"] >= 8
+    assert s["supervisor_trips"] == 0, s["trips"]             # every motion is inside the limits
+    assert s["max_free_F_hat_ratio"] < 0.5, s["max_free_F_hat"]  # no drift beyond eps_r / 2
+    assert s["contacts_detectable"] >= 3 and s["contact_free_episodes"] >= 2, s
+    assert s["placed_not_touched"] == 0
+    assert s["contacts_detected"] == s["contacts_detectable"], [e for e in episodes if e["detectable"]]
+    assert s["contacts_released"] == s["contacts_detectable"], [e for e in episodes if e["detectable"]]
+    assert s["false_detections"] == 0
+    # only a contact an ideal observer would not see clearly above eps_r may go undetected
+    assert all(e["detected"] or not e["detectable"] for e in episodes if e["touched"])
+    assert s["rss_growth_after_warmup_MB"] < RSS_GROWTH_MAX_MB, s
+    assert s["ok"]
+    saved = json.loads((tmp_path / "soak.json").read_text())
+    assert saved["summary"]["cycles"] == s["cycles"] and len(saved["episodes"]) == s["episodes"]
+
+
+def test_soak_settings_are_validated():
+    for bad in (dict(minutes=0.0), dict(minutes=float("nan")), dict(seed=-1), dict(speed_range=(0.0, 0.4)),
+                dict(contact_probability=1.5), dict(n_obstacles=0)):
+        with pytest.raises(ValueError):
+            SoakSettings(**bad)
