@@ -1,0 +1,121 @@
+"""Held-out evaluation of the two FNNs: row-normalised confusion matrices (paper Fig. 7) as PNG
+and JSON, accuracy per class.
+
+``classification_report`` is the one place the figures are computed (training stores its
+result in model.json); ``evaluate(model_dir)`` writes ``confusion.png`` and
+``evaluation.json`` from it, or, given a data set, recomputes them on that data set's held-out
+configuration with the NumPy inference the planner runs (``contact.fnn``).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+LABELS = {"clamping": {0: "collision", 1: "clamping"}, "chain": {1: "chain 1", 2: "chain 2", 3: "chain 3"}}
+TITLES = {"clamping": "collision vs clamping", "chain": "clamped chain"}
+
+
+def classification_report(y_true, y_pred, classes) -> dict:
+    """Confusion matrix (rows: true class, columns: predicted), its row-normalised form, the
+    accuracy per class (the diagonal of the latter), overall and balanced accuracy."""
+    y_true, y_pred = np.asarray(y_true), np.asarray(y_pred)
+    classes = [int(c) for c in classes]
+    cm = np.array([[int(np.sum((y_true == a) & (y_pred == b))) for b in classes] for a in classes])
+    rows = cm.sum(axis=1, keepdims=True)
+    norm = np.divide(cm, rows, out=np.full(cm.shape, np.nan), where=rows > 0)
+    per_class = {str(c): (None if rows[i, 0] == 0 else round(float(norm[i, i]), 4)) for i, c in enumerate(classes)}
+    present = [v for v in per_class.values() if v is not None]
+    return {"classes": classes, "n": int(y_true.size), "confusion": cm.tolist(),
+            "confusion_normalized": [[None if np.isnan(v) else round(float(v), 4) for v in r] for r in norm],
+            "accuracy_per_class": per_class,
+            "accuracy": round(float(np.mean(y_true == y_pred)), 4) if y_true.size else None,
+            "balanced_accuracy": round(float(np.mean(present)), 4) if present else None}
+
+
+def heldout_reports(model_dir: str | Path, dataset) -> dict:
+    """Both networks' reports on the held-out configuration of ``dataset``, with contact.fnn."""
+    from ..contact.fnn import load_classifier
+    from ..errors import InputError
+
+    clf = load_classifier(model_dir)
+    h = clf.meta["holdout_configuration"]
+    test = dataset.config == h
+    missing = [f for f in clf.input_names if f not in dataset.feature_names]
+    if missing:
+        raise InputError(f"the data set has no feature(s) {', '.join(missing)}: regenerate it with this version")
+    cols = [list(dataset.feature_names).index(f) for f in clf.input_names]
+    p_clamp, p_chain = clf.predict_proba_batch(dataset.X[test][:, cols])
+    out = {}
+    pred_c = (p_clamp > 0.5).astype(int)
+    out["clamping"] = classification_report(dataset.clamping[test].astype(int), pred_c, [0, 1])
+    sel = dataset.clamping[test] == 1
+    pred_chain = np.asarray(clf.meta["networks"]["chain"]["classes"])[np.argmax(p_chain[sel], axis=1)]
+    out["chain"] = classification_report(dataset.chain[test][sel].astype(int), pred_chain, [1, 2, 3])
+    return out
+
+
+def confusion_figure(reports: dict, path: str | Path, subtitle: str = "") -> Path:
+    """Fig. 7 style: one row-normalised confusion matrix per network."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(reports), figsize=(4.6 * len(reports), 4.2))
+    axes = np.atleast_1d(axes)
+    for ax, (name, rep) in zip(axes, reports.items()):
+        m = np.array([[np.nan if v is None else v for v in r] for r in rep["confusion_normalized"]], float)
+        labels = [LABELS[name].get(c, str(c)) for c in rep["classes"]]
+        ax.imshow(m, vmin=0, vmax=1, cmap="Blues")
+        for i in range(m.shape[0]):
+            for j in range(m.shape[1]):
+                v = m[i, j]
+                ax.text(j, i, "-" if np.isnan(v) else f"{100 * v:.1f} %", ha="center", va="center",
+                        color="white" if (not np.isnan(v) and v > 0.6) else "black", fontsize=11)
+        ax.set_xticks(range(len(labels)), labels)
+        ax.set_yticks(range(len(labels)), labels)
+        ax.set_xlabel("predicted")
+        ax.set_ylabel("true")
+        ax.set_title(f"{TITLES.get(name, name)}\n(n = {rep['n']}, balanced acc. {100 * rep['balanced_accuracy']:.1f} %)",
+                     fontsize=10)
+    if subtitle:
+        fig.suptitle(subtitle, fontsize=10)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def evaluate(model_dir: str | Path, dataset=None, out: str | Path | None = None) -> dict:
+    """Write ``confusion.png`` and ``evaluation.json`` (into ``out``, default the model directory):
+    the held-out figures stored at training, or recomputed on ``dataset`` (a ContactDataset)."""
+    model_dir = Path(model_dir)
+    meta_path = model_dir / "model.json"
+    if not meta_path.is_file():
+        raise FileNotFoundError(f"{model_dir} is not a model directory (no model.json; make one with `parasafe train`)")
+    meta = json.loads(meta_path.read_text())
+    if dataset is not None:
+        reports, source = heldout_reports(model_dir, dataset), "recomputed with contact.fnn on the data set given"
+    else:
+        reports = {name: meta["networks"][name]["held_out"] for name in ("clamping", "chain")}
+        source = "stored at training (scikit-learn on the held-out configuration)"
+    h = meta["holdout_configuration"]
+    names = {c["index"]: c["name"] for c in (meta.get("dataset") or {}).get("configurations") or []}
+    out = Path(out) if out is not None else model_dir
+    out.mkdir(parents=True, exist_ok=True)
+    sub = (f"held-out configuration {h} ({names.get(h, '?')}), trained on {meta['train_configurations']}; "
+           f"features: {meta['feature_set']}")
+    png = confusion_figure(reports, out / "confusion.png", sub)
+    result = {"model": str(model_dir), "source": source, "feature_set": meta["feature_set"],
+              "holdout_configuration": h, "holdout_name": names.get(h),
+              "train_configurations": meta["train_configurations"], "networks": reports,
+              "first_detection_per_run": {n: meta["networks"][n]["held_out"].get("first_detection_per_run")
+                                          for n in ("clamping", "chain")} if dataset is None else None,
+              "outer_cv": meta.get("outer_cv"), "png": str(png)}
+    (out / "evaluation.json").write_text(json.dumps(result, indent=1) + "\n")
+    return result
