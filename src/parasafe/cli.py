@@ -292,6 +292,100 @@ def soak(minutes: float = typer.Option(10.0, help="simulated minutes (10 = 600k 
         raise typer.Exit(code=1)
 
 
+@app.command()
+@_friendly
+def dataset(out: Path = typer.Option(..., "--out", help="data set file (.npz)"),
+            size: str = typer.Option("full", help="small (seconds, for tests) | full (>= 80k samples, minutes)"),
+            seed: int = typer.Option(0, help="seeds every run's draws, sensor noise and model error"),
+            workers: Optional[int] = typer.Option(None, help="parallel workers (default: all cores, at most 8)"),
+            backend: str = typer.Option("joblib", help="joblib | ray (the ray extra; RAY_ADDRESS for a cluster)")):
+    """Generate the classifiers' data set on the twin (observer in the loop): collisions on all seven
+    bodies and clampings of each chain at several robot configurations."""
+    from .learn.dataset import generate, summary
+    ds = generate(size, seed=seed, workers=workers, backend=backend)
+    ds.metadata["file"] = str(out)
+    path = ds.save(out)
+    s = summary(ds)
+    t = Table(title=f"data set {path} (size {size}, seed {seed})")
+    for c in ("configuration", "collision samples", "clamping samples"):
+        t.add_column(c, justify="left" if c == "configuration" else "right")
+    for name, v in s["per_configuration"].items():
+        t.add_row(name, str(v["collision"]), str(v["clamping"]))
+    t.add_row("all", str(s["collision"]), str(s["clamping"]))
+    console.print(t)
+    console.print(f"{s['samples']} samples (chains 1/2/3: {s['chain']['1']}/{s['chain']['2']}/{s['chain']['3']}) from "
+                  f"{s['runs_with_samples']} of {s['runs']} runs ({s['runs_discarded']} discarded: wrong body hit "
+                  f"first) in {ds.metadata['generation_wall_s']:.0f} s", highlight=False)
+
+
+@app.command()
+@_friendly
+def train(dataset_file: Path = typer.Argument(..., metavar="FILE", help="data set from `parasafe dataset`"),
+          out: Path = typer.Option(..., "--out", help="model directory to write"),
+          features: str = typer.Option("extended", help="paper (F_ext, d) | extended (+ link-2 angles, normalised d)"),
+          holdout: Optional[int] = typer.Option(None, help="configuration held out for the test (default: the last)"),
+          seed: int = typer.Option(0, help="seeds the subsampling and the networks' initial weights"),
+          grid: str = typer.Option("full", help="full (minutes) | quick (two points, seconds: smoke tests)"),
+          outer_cv: bool = typer.Option(False, "--outer-cv", help="also hold out every configuration in turn "
+                                                                   "(one training each), recorded in model.json"),
+          workers: Optional[int] = typer.Option(None, help="parallel grid-search fits (default: all cores)")):
+    """Grid search, training and held-out test of the two FNNs (collision vs clamping, clamped chain)."""
+    from .learn.dataset import load_dataset
+    from .learn.evaluate import evaluate
+    from .learn.train import grid_settings
+    from .learn.train import train as train_model
+    ds = load_dataset(dataset_file)
+    command = " ".join(["parasafe"] + sys.argv[1:]) if sys.argv and sys.argv[0].endswith("parasafe") else \
+        f"parasafe train {dataset_file} --out {out} --features {features} --seed {seed} --grid {grid}"
+    settings = grid_settings(grid, features=features, holdout=holdout, seed=seed, workers=workers)
+    path, nets = train_model(ds, out, settings, command=command, outer_cv=outer_cv)
+    res = evaluate(path)
+    _print_evaluation(res)
+    for name, n in nets.items():
+        console.print(f"{name} network: {n.best['layers']} x {n.best['neurons']} tanh, alpha {n.best['alpha']:g} "
+                      f"(grid-search score {n.best['score']:.3f})", highlight=False)
+    cv = res.get("outer_cv")
+    if cv:
+        for h, fold in cv["folds"].items():
+            console.print(f"held out configuration {h}: balanced accuracy collision/clamping "
+                          f"{100 * fold['clamping']['balanced_accuracy']:.1f} %, chain "
+                          f"{100 * fold['chain']['balanced_accuracy']:.1f} %", highlight=False)
+    console.print(f"wrote {path}/weights.npz, model.json, confusion.png, evaluation.json")
+
+
+@app.command()
+@_friendly
+def evaluate(model_dir: Path = typer.Argument(..., metavar="DIR", help="model directory from `parasafe train`"),
+             dataset_file: Optional[Path] = typer.Option(None, "--dataset",
+                                                         help="recompute on this data set's held-out configuration"),
+             out: Optional[Path] = typer.Option(None, help="output directory (default: the model directory)")):
+    """Row-normalised confusion matrices (paper Fig. 7) of both networks on the held-out configuration."""
+    from .learn.evaluate import evaluate as evaluate_model
+    ds = None
+    if dataset_file is not None:
+        from .learn.dataset import load_dataset
+        ds = load_dataset(dataset_file)
+    res = evaluate_model(model_dir, ds, out)
+    _print_evaluation(res)
+    console.print(f"wrote {res['png']} and evaluation.json")
+
+
+def _print_evaluation(res: dict) -> None:
+    from .learn.evaluate import LABELS, TITLES
+    for name, rep in res["networks"].items():
+        labels = [LABELS[name].get(c, str(c)) for c in rep["classes"]]
+        t = Table(title=f"{TITLES[name]} (row-normalised)", caption=f"held-out configuration "
+                  f"{res['holdout_configuration']} ({res.get('holdout_name')}), n = {rep['n']}")
+        t.add_column("true \\ predicted")
+        for lab in labels:
+            t.add_column(lab, justify="right")
+        for lab, row in zip(labels, rep["confusion_normalized"]):
+            t.add_row(lab, *["-" if v is None else f"{100 * v:.1f} %" for v in row])
+        console.print(t)
+        console.print(f"accuracy {100 * rep['accuracy']:.1f} %, balanced {100 * rep['balanced_accuracy']:.1f} %",
+                      highlight=False)
+
+
 def main() -> None:  # pragma: no cover
     app()
 
