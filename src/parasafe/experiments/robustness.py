@@ -80,7 +80,7 @@ ISSUE_FAULTS = tuple(f for f in FAULTS if FAULTS[f].level == "issue")
 # one row per run (robustness_runs.csv) and one per fault (robustness.csv)
 RUN_KEYS = ["fault", "scenario", "kind", "strategy", "detected", "false_detection", "contact", "missed",
             "detection_delay_ms", "reaction", "max_contact_force_N", "reaction_to_release_ms", "released",
-            "zero_g_triggered", "supervisor_fault", "free_F_hat_ratio"]
+            "zero_g_triggered", "final_force_N", "supervisor_fault", "trip_s", "tripped_before_contact", "free_F_hat_ratio"]
 SUMMARY_KEYS = ["fault", "level", "description", "runs", "free_runs", "false_detections_free", "early_detections",
                 "contact_runs", "no_contact", "missed_contacts", "max_contact_force_N", "max_reaction_to_release_ms",
                 "max_collision_release_ms", "max_clamping_release_ms", "unreleased", "zero_g_runs",
@@ -144,7 +144,11 @@ def run_case(case: Case) -> dict:
         "detection_delay_ms": m["detection_delay_ms"], "reaction": m["reaction"],
         "max_contact_force_N": m["max_contact_force_N"], "reaction_to_release_ms": m["reaction_to_release_ms"],
         "released": m["released"] if contact else None, "zero_g_triggered": m["zero_g_triggered"],
-        "supervisor_fault": m["fault"], "free_F_hat_ratio": round(ratio, 3),
+        "final_force_N": round(float(log["f_contact"][-1].max()), 2) if log["f_contact"].size else 0.0,
+        "supervisor_fault": m["fault"], "trip_s": m["fault_s"],
+        "tripped_before_contact": m["fault"] is not None and m["fault_s"] is not None
+        and (not contact or m["fault_s"] <= m["contact_start_s"]),
+        "free_F_hat_ratio": round(ratio, 3),
     }
 
 
@@ -181,9 +185,19 @@ def summarize(rows: list[dict]) -> list[dict]:
             "max_collision_detection_ms": max(coll_det) if coll_det else None,
             "max_free_F_hat_ratio": max((r["free_F_hat_ratio"] for r in rs), default=None),
             "supervisor_trips": len(trips),
-            "trip_codes": "; ".join(f"{r['supervisor_fault']} ({r['scenario']})" for r in trips),
+            "trip_codes": _trip_codes(trips, len(rs)),
         })
     return out
+
+
+def _trip_codes(trips: list[dict], n: int) -> str:
+    """'workspace_limit (clamping_chain1_0.4)', or 'stale_measurement in 10/10 runs' when many."""
+    out = []
+    for code in dict.fromkeys(r["supervisor_fault"] for r in trips):
+        rs = [r for r in trips if r["supervisor_fault"] == code]
+        out.append(f"{code} ({', '.join(r['scenario'] for r in rs)})" if len(rs) <= 2
+                   else f"{code} in {len(rs)}/{n} runs")
+    return "; ".join(out)
 
 
 def _names(rows, pred) -> str:
@@ -205,16 +219,25 @@ def findings(summary: list[dict], rows: list[dict]) -> dict[str, dict]:
             breaks.append(f"{s['early_detections']} detection(s) before the contact "
                           f"({_names(rs, lambda r: r['kind'] != 'free' and r['false_detection'])})")
         if s["missed_contacts"]:
-            breaks.append(f"{s['missed_contacts']} missed contact(s) "
-                          f"({_names(rs, lambda r: r['missed'])})")
+            after_trip = sum(1 for r in rs if r["missed"] and r["tripped_before_contact"])
+            why = "" if not after_trip else (
+                f"; {'all' if after_trip == s['missed_contacts'] else after_trip} after the supervisor had tripped "
+                "into its safe state before the contact (no observer, no reaction: the robot coasts into it)")
+            breaks.append(f"{s['missed_contacts']} missed contact(s) ({_names(rs, lambda r: r['missed'])}){why}")
         if s["unreleased"]:
-            breaks.append(f"{s['unreleased']} contact(s) never released "
-                          f"({_names(rs, lambda r: r['contact'] and r['kind'] != 'free' and not r['released'])})")
+            un = [r for r in rs if r["contact"] and r["kind"] != "free" and not r["released"]]
+            breaks.append(f"{s['unreleased']} contact(s) never released ("
+                          + ", ".join(f"{r['scenario']}: {r['final_force_N']:.1f} N at the end" for r in un) + ")")
         if s["no_contact"]:
             breaks.append(f"{s['no_contact']} contact scenario(s) without any contact "
                           f"({_names(rs, lambda r: r['kind'] != 'free' and not r['contact'])})")
         if s["supervisor_trips"]:
-            breaks.append(f"supervisor trip(s): {s['trip_codes']}")
+            zg = sum(1 for r in rs if r["supervisor_fault"] and r["zero_g_triggered"]
+                     and not r["tripped_before_contact"])
+            where = "" if not zg else (" (in zero-g after the contact: the robot yields and drifts on)"
+                                       if zg == s["supervisor_trips"] else
+                                       f" ({zg} of them in zero-g after the contact: the robot yields and drifts on)")
+            breaks.append(f"supervisor trip(s): {s['trip_codes']}{where}")
         if nominal is not None and s is not nominal:
             fn, f = nominal["max_contact_force_N"], s["max_contact_force_N"]
             if fn and f and f > 1.1 * fn:
@@ -299,8 +322,8 @@ def _plot(summary: list[dict], rows: list[dict], path: Path) -> None:
     groups = [g for g in ("platform", "link", "clamping") if any(_group(r) == g for r in rows if r["kind"] != "free")]
     x = np.arange(len(faults))
     w = 0.8 / max(len(groups), 1)
-    fig, axes = plt.subplots(2, 1, figsize=(max(7.0, 0.9 * len(faults) + 2), 7), sharex=True,
-                             constrained_layout=True)
+    fig, axes = plt.subplots(2, 1, figsize=(max(7.0, 0.75 * len(faults) + 2), 7), sharex=True,
+                             layout="constrained")
     for k, (key, label) in enumerate((("max_contact_force_N", "max contact force (N)"),
                                       ("reaction_to_release_ms", "max reaction to release (ms)"))):
         ax = axes[k]
@@ -325,9 +348,17 @@ def _plot(summary: list[dict], rows: list[dict], path: Path) -> None:
         bad = s["unreleased"] or s["supervisor_trips"]
         axes[1].text(x[i], top * 1.03, f"U {s['unreleased']}\nT {s['supervisor_trips']}",
                      ha="center", va="bottom", fontsize=7, color="red" if bad else "black")
-    axes[0].legend(fontsize=8, loc="upper left", ncols=len(groups))
-    axes[0].set_title("Robustness sweep: FD false detections in free motion, M missed contacts, "
-                      "U unreleased, T supervisor trips", fontsize=9)
+    levels = [s["level"] for s in summary]
+    if "stress" in levels and "issue" in levels:            # the stress tier right of a line
+        b = levels.index("stress") - 0.5
+        for ax in axes:
+            ax.axvline(b, color="0.4", ls="--", lw=0.8)
+        axes[1].text(b + 0.1, axes[1].get_ylim()[1] * 0.8, "stress: beyond the issue's levels", fontsize=7,
+                     color="0.3")
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside upper right", fontsize=8, ncols=len(groups))
+    fig.suptitle("Robustness sweep: FD false detections in free motion, M missed contacts, "
+                 "U unreleased, T supervisor trips (red: the method breaks)", fontsize=9, x=0.02, ha="left")
     axes[1].set_xticks(x, faults, rotation=35, ha="right", fontsize=8)
     fig.savefig(path, dpi=120)
     plt.close(fig)
