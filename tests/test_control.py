@@ -72,7 +72,7 @@ class FixedClassifier:
 
     def classify(self, F, d):
         self.calls += 1
-        assert F.shape == (3,) and d.shape == (3,)
+        assert F.shape == (3,) and d.shape[0] >= 3          # d of eq. (16), then any extra features
         return self.c
 
 
@@ -121,6 +121,18 @@ def test_eps_g_switches_to_zero_g_and_latches(robot, state):
     np.testing.assert_allclose(out.xd_d, 0)
     out = p.step(0.3, np.zeros(3), state)
     assert out.zero_g                                                # latched
+
+
+def test_contact_persisting_after_the_reaction_falls_back_to_zero_g(robot, state):
+    p = _planner(robot)
+    F = np.array([0.0, -12.0, 0.0])
+    p.step(0.2, F, state)
+    end = p.trajectory.end_time
+    assert not p.step(end + 0.1, F, state).zero_g                  # within persist_s: keep holding
+    assert not p.step(end + 0.2, np.zeros(3), state).zero_g        # released: no fallback
+    out = p.step(end + 0.21, F, state)                             # still in contact after persist_s
+    assert out.zero_g and p.events.reaction == "retraction->zero_g"
+    assert "persists" in p.events.notes[-1]
 
 
 def test_zero_g_directly_above_eps_g(robot, state):

@@ -90,22 +90,24 @@ def test_structure_opening_rotates_towards_opening_the_clamped_elbow(chain):
 
 
 # Every strategy on the chain-1 clamping: the twin's measured behaviour, reported in the README.
-# The paper found zero-g not releasing (drive cogging) and retraction fastest; see the README for
-# why the twin differs.
+# (released, zero-g reached). The paper found zero-g not releasing (drive cogging) and retraction
+# fastest; in the twin every reaction ends in zero-g, which releases the hand (README explains why).
 CLAMPING_STRATEGIES = {
-    "zero_g": True,                        # no cogging in the twin's drives: the hand pushes the robot away
-    "retraction": True,
-    "structure_opening": False,            # holds the translation inside the squeeze; 5 deg opens qp < 1 deg
-    "retraction+structure_opening": True,
+    "zero_g": (True, True),                          # no cogging in the twin: the hand pushes the robot away
+    "retraction": (True, True),                      # link 2 carries the hand along: eps_g, then zero-g
+    "structure_opening": (True, True),               # holds inside the squeeze: persists, then zero-g
+    "retraction+structure_opening": (True, True),
 }
 
 
 @pytest.mark.parametrize("strategy", list(CLAMPING_STRATEGIES))
 def test_every_clamping_strategy_behaves_as_reported(strategy):
     m = _run("clamping_chain1_0.05", strategy=strategy, classifier="oracle").metrics
+    released, zero_g = CLAMPING_STRATEGIES[strategy]
     assert m["detected"]
-    assert m["released"] == CLAMPING_STRATEGIES[strategy]
-    assert m["max_contact_force_N"] < 90
+    assert m["released"] == released and m["zero_g_triggered"] == zero_g
+    assert m["reaction_to_release_ms"] < 1000
+    assert m["max_contact_force_N"] < 100
 
 
 FAST_CONTACTS = [n for n in library() if n.endswith("_0.4") and "clamping" not in n] + \

@@ -15,7 +15,11 @@ Re-planning every cycle while |F^| > eps_r would chase the estimate's
 direction while the contact unloads, and would restart the trajectory from a
 new state each millisecond. Zero-g (lines 1-3) is checked every cycle, also
 during a reaction, and latches: a reaction the estimate says is
-disadvantageous is never resumed.
+disadvantageous is never resumed. For the same reason (our addition, the
+paper is silent): a contact still above eps_r ``persist_s`` after the reaction
+trajectory has ended was not resolved by it, and the robot goes to zero-g.
+The default 0.15 s is three observer time constants, so the estimate of a
+contact released at the end of the reaction has decayed below eps_r by then.
 
 The strategies other than "auto" fix what lines 4-21 do, for the experiments
 that compare them (paper Sec. IV-C): "retraction" skips the classifiers and
@@ -52,13 +56,14 @@ class ReactionSettings:
     eps_r: tuple = (10.0, 10.0, 1.0)           # N, N, Nm
     eps_g_factor: float = 4.0
     limits: MotionLimits = REACTION_LIMITS_DEFAULT
+    persist_s: float = 0.15                    # s after the reaction's end: zero-g if still in contact
 
     def __post_init__(self):
         if self.strategy not in STRATEGIES:
             raise InputError(f"reaction strategy must be one of {', '.join(STRATEGIES)}, got {self.strategy!r}")
         if self.start_from not in START_FROM:
             raise InputError(f"start_from must be one of {', '.join(START_FROM)}, got {self.start_from!r}")
-        for name in ("distance", "opening_angle", "eps_g_factor"):
+        for name in ("distance", "opening_angle", "eps_g_factor", "persist_s"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise InputError(f"reaction {name} must be finite and >= 0, got {v!r}")
@@ -131,6 +136,8 @@ class ReactivePlanner:
                     self._enter_zero_g(t, st, "strategy zero_g")
                 else:
                     self._react(t, F_hat, st)
+            elif self.mode == "reaction" and detected and t >= self.trajectory.end_time + s.persist_s:
+                self._enter_zero_g(t, st, "contact persists after the reaction")
         if self.mode == "zero_g":
             z = np.zeros(3)
             return PlannerOutput(st.x.copy(), z, z.copy(), True, self.stiffness.at(t))
