@@ -72,18 +72,30 @@ def bench_twin(seconds: float = 2.0) -> float:
     return round(seconds / (time.perf_counter() - t0), 2)
 
 
-def bench_classifier(n: int = 5000) -> dict | None:
-    try:
-        from .contact.fnn import load_classifier
-    except ImportError:
-        return None
+def bench_classifier(n: int = 5000) -> dict:
+    """Both FNNs of the shipped model on one input, as at detection (Algorithm 1, lines 14-16):
+    ``classify_both`` (both networks, both outputs' probabilities: the worst case of ``classify``)
+    on contact_features of random wrenches at random poses."""
+    from .contact.classify import contact_features
+    from .contact.fnn import load_classifier
+    from .model.robot import load_robot
+
     clf = load_classifier()
+    robot = load_robot()
     rng = np.random.default_rng(0)
-    feats = rng.normal(0, 10, (n, 6))
+    feats = []
+    while len(feats) < 200:
+        x = np.array([rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-0.3, 0.3)])
+        try:
+            q = robot.inverse_kinematics(x)
+        except ValueError:
+            continue
+        feats.append(contact_features(robot, rng.normal(0, 20, 3) * [1.0, 1.0, 0.1], q, x))
     times = []
-    for f in feats:
+    for k in range(n):
+        f = feats[k % len(feats)]
         t0 = time.perf_counter()
-        clf.classify(f[:3], np.abs(f[3:]) * 0.01)
+        clf.classify_both(f[:3], f[3:])
         times.append(time.perf_counter() - t0)
     return _stats(times[50:])
 

@@ -26,6 +26,7 @@ run). Runs go through ``experiments.batch.parallel_map`` (joblib, or Ray with ba
 from __future__ import annotations
 
 import json
+import logging
 import time
 from dataclasses import asdict, dataclass, field
 from functools import lru_cache
@@ -317,7 +318,15 @@ def simulate_run(spec: RunSpec) -> dict:
     goal, t_first = motion
     scenario = scenario_for(spec, goal, t_first)
     record.update(goal=goal.tolist(), planned_first_contact_s=t_first, duration=scenario.duration)
-    res = run(scenario)
+    # without a reaction the impedance keeps pushing and the supervisor may trip (torque limit):
+    # expected here, recorded in the run's record (fault, fault_s), not worth a warning per run
+    sup_log = logging.getLogger("parasafe.supervisor")
+    level = sup_log.level
+    sup_log.setLevel(logging.ERROR)
+    try:
+        res = run(scenario)
+    finally:
+        sup_log.setLevel(level)
     m, log = res.metrics, res.log
     touched = list(m["touched_bodies"])
     planned = list(m["obstacle"]["planned_bodies"])

@@ -119,3 +119,27 @@ def evaluate(model_dir: str | Path, dataset=None, out: str | Path | None = None)
               "outer_cv": meta.get("outer_cv"), "png": str(png)}
     (out / "evaluation.json").write_text(json.dumps(result, indent=1) + "\n")
     return result
+
+
+def plot_confusion_from_model(model_dir: str | Path | None, path: str | Path) -> dict:
+    """Fig. 7 of a model directory (None: the shipped default model) from its stored held-out
+    results, as PNG at ``path``. Returns the figures: ``clamping_accuracy`` and
+    ``chain_accuracy`` (fraction of held-out samples classified correctly), their balanced
+    forms, the accuracy per class, the held-out configuration."""
+    from ..contact.fnn import default_model_dir
+
+    model_dir = Path(default_model_dir() if model_dir is None else model_dir)
+    meta_path = model_dir / "model.json"
+    if not meta_path.is_file():
+        raise FileNotFoundError(f"{model_dir} is not a model directory (no model.json; make one with `parasafe train`)")
+    meta = json.loads(meta_path.read_text())
+    reports = {name: meta["networks"][name]["held_out"] for name in ("clamping", "chain")}
+    h = meta["holdout_configuration"]
+    png = confusion_figure(reports, path, f"held-out configuration {h}, trained on {meta['train_configurations']}; "
+                                          f"features: {meta['feature_set']}")
+    return {"png": str(png), "holdout_configuration": h, "feature_set": meta["feature_set"],
+            "clamping_accuracy": reports["clamping"]["accuracy"], "chain_accuracy": reports["chain"]["accuracy"],
+            "clamping_balanced_accuracy": reports["clamping"]["balanced_accuracy"],
+            "chain_balanced_accuracy": reports["chain"]["balanced_accuracy"],
+            "clamping_accuracy_per_class": reports["clamping"]["accuracy_per_class"],
+            "chain_accuracy_per_class": reports["chain"]["accuracy_per_class"]}
