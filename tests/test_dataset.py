@@ -1,0 +1,134 @@
+"""The classifiers' data set (learn.dataset): what a run and a sample are, reproducibility, the file."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import parasafe
+from parasafe.contact.classify import FEATURE_NAMES, contact_features
+from parasafe.learn.dataset import (BODIES, CLAMPING_BODIES, COLLISION_BODIES, CONFIGURATIONS, SIZES,
+                                    GenerationParameters, clamping_direction, generate, load_dataset, run_specs,
+                                    start_pose, summary)
+
+
+def _pick(specs, bodies):
+    """The first spec of configuration 0 for each body in ``bodies``."""
+    return [next(s for s in specs if s.config == 0 and s.body == b) for b in bodies]
+
+
+@pytest.fixture(scope="module")
+def two_runs():
+    """A link collision and a clamping of the small data set (seed 0): a few seconds."""
+    specs = _pick(run_specs(SIZES["small"], seed=0), ["chain2_link2", "chain3_elbow"])
+    return specs, generate("small", seed=0, workers=1, show=False, specs=specs)
+
+
+def test_specs_cover_every_body_at_every_configuration_and_are_seeded():
+    p = SIZES["full"]
+    specs = run_specs(p, seed=0)
+    assert p.configurations >= 3 and len(CONFIGURATIONS) >= 3
+    for c in range(p.configurations):
+        counts = {b: sum(1 for s in specs if s.config == c and s.body == b) for b in BODIES}
+        assert all(counts[b] == p.collision_runs for b in COLLISION_BODIES)
+        assert all(counts[b] == p.clamping_runs for b in CLAMPING_BODIES)
+    assert len(COLLISION_BODIES) == 7 and len(CLAMPING_BODIES) == 3
+    assert run_specs(p, seed=0) == specs
+    other = run_specs(p, seed=1)
+    assert [s.seed for s in other] != [s.seed for s in specs]
+    # drawn within the ranges, the runs vary
+    speeds = np.array([s.speed for s in specs])
+    assert speeds.min() >= p.speed[0] and speeds.max() <= p.speed[1] and speeds.std() > 0.05
+    k = np.array([s.stiffness for s in specs if s.kind == "collision"])
+    assert k.min() >= p.collision_stiffness[0] and k.max() <= p.collision_stiffness[1] and k.max() / k.min() > 5
+    # a run's draws do not depend on what else the data set holds
+    fewer = run_specs(GenerationParameters(configurations=1, collision_runs=1, clamping_runs=1), seed=0)
+    first: dict = {}
+    for s in specs:
+        first.setdefault((s.config, s.body), s)       # repetition 0
+    for s in fewer:
+        ref = first[(s.config, s.body)]
+        assert (s.seed, s.speed, s.at, s.radius) == (ref.seed, ref.speed, ref.at, ref.radius)
+
+
+def test_configurations_have_distinct_joint_angles(robot):
+    qs = np.array([robot.inverse_kinematics(start_pose(i)) for i in range(len(CONFIGURATIONS))])
+    for i in range(len(qs)):
+        for j in range(i):
+            assert np.max(np.abs(qs[i][0::3] - qs[j][0::3])) > np.deg2rad(5.0)
+
+
+def test_clamping_direction_closes_the_elbow_and_keeps_link1(robot):
+    for c in range(len(CONFIGURATIONS)):
+        x0 = start_pose(c)
+        q0 = robot.inverse_kinematics(x0)
+        for chain in (1, 2, 3):
+            d = clamping_direction(robot, x0, chain)
+            q1 = robot.inverse_kinematics(x0 + 0.005 * np.array([d[0], d[1], 0.0]))
+            dqa, dqp = q1[3 * (chain - 1)] - q0[3 * (chain - 1)], q1[3 * (chain - 1) + 1] - q0[3 * (chain - 1) + 1]
+            assert dqp > 1e-3 and abs(dqa) < 0.02 * dqp
+
+
+def test_samples_are_true_contacts_above_eps_r_with_planner_features(two_runs, robot):
+    specs, ds = two_runs
+    runs = ds.metadata["runs"]
+    assert [r["status"] for r in runs] == ["ok", "ok"], runs
+    for spec, r in zip(specs, runs):
+        assert r["touched_bodies"][0] in spec.intended and r["samples"] > 50
+        sel = ds.run == spec.run
+        assert sel.sum() == r["samples"]
+        assert np.all(ds.body[sel] == BODIES.index(spec.body))
+        assert np.all(ds.clamping[sel] == (spec.kind == "clamping"))
+        assert np.all(ds.chain[sel] == (spec.chain if spec.kind == "clamping" else 0))
+    assert np.all(np.any(np.abs(ds.F_hat) > np.array([10.0, 10.0, 1.0]), axis=1))
+    assert np.all(ds.f_contact > 0.0)
+    assert np.all(ds.t_since_detection >= 0.0)
+    # the features are contact_features of the controller's estimate (geometry = the robot file's)
+    assert ds.X.shape == (len(ds), len(FEATURE_NAMES))
+    for k in np.linspace(0, len(ds) - 1, 7).astype(int):
+        assert np.allclose(ds.X[k], contact_features(robot, ds.F_hat[k], ds.q[k], ds.x[k]), atol=1e-12)
+    # a clamping's line of action passes (nearly) through the clamped chain's coupling joint
+    clamp = ds.clamping == 1
+    assert np.median(np.argmin(ds.X[clamp, 3:6], axis=1) + 1) == specs[1].chain
+
+
+def test_same_seed_same_samples_and_file_metadata(two_runs, tmp_path):
+    specs, ds = two_runs
+    again = generate("small", seed=0, workers=1, show=False, specs=specs[:1])
+    sel = ds.run == specs[0].run
+    assert np.array_equal(again.X, ds.X[sel]) and np.array_equal(again.t, ds.t[sel])
+    path = ds.save(tmp_path / "ds.npz")
+    back = load_dataset(path)
+    for col in ("X", "F_hat", "q", "x", "clamping", "chain", "config", "body", "run", "t"):
+        assert np.array_equal(getattr(back, col), getattr(ds, col)), col
+    m = back.metadata
+    assert m["parasafe_version"] == parasafe.__version__
+    assert m["seed"] == 0 and m["size"] == "small"
+    assert [c["name"] for c in m["configurations"]] == [n for n, _ in CONFIGURATIONS[:SIZES["small"].configurations]]
+    assert len(m["configurations"][1]["q_deg"]) == 9
+    assert m["parameters"]["eps_r"] == [10.0, 10.0, 1.0]
+    assert m["feature_names"] == list(FEATURE_NAMES) and m["bodies"] == list(BODIES)
+    assert [r["seed"] for r in m["runs"]] == [s.seed for s in specs]
+    s = summary(back)
+    assert s["samples"] == len(ds) == s["collision"] + s["clamping"]
+    assert s["chain"][str(specs[1].chain)] == s["clamping"]
+
+
+def test_bad_requests_are_rejected(tmp_path):
+    with pytest.raises(parasafe.InputError, match="size"):
+        generate("huge")
+    with pytest.raises(parasafe.InputError, match="configurations"):
+        run_specs(GenerationParameters(configurations=9))
+    with pytest.raises(FileNotFoundError, match="parasafe dataset"):
+        load_dataset(tmp_path / "missing.npz")
+    np.savez(tmp_path / "other.npz", a=np.zeros(3))
+    with pytest.raises(parasafe.InputError, match="not a parasafe data set"):
+        load_dataset(tmp_path / "other.npz")
+
+
+def test_ray_backend_gives_the_same_samples(two_runs):
+    pytest.importorskip("ray")          # the optional `ray` extra; everything else runs without it
+    specs, ds = two_runs
+    on_ray = generate("small", seed=0, workers=2, backend="ray", show=False, specs=specs)
+    assert [r["status"] for r in on_ray.metadata["runs"]] == ["ok", "ok"]
+    assert np.array_equal(on_ray.X, ds.X) and np.array_equal(on_ray.run, ds.run)
