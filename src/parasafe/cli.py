@@ -124,11 +124,13 @@ def scenarios(keys: bool = typer.Option(False, "--keys", help="list every scenar
 
 @app.command()
 @_friendly
-def bench(json_out: Optional[Path] = typer.Option(None, "--json", help="also write the figures as JSON")):
-    """Timing of the 1 kHz pieces on one core: model update, controller cycle, classifier, twin."""
+def bench(json_out: Optional[Path] = typer.Option(None, "--json", help="also write the figures as JSON"),
+          reproduce: bool = typer.Option(True, help="also time `parasafe reproduce --quick` (~1-2 min)")):
+    """Timing of the 1 kHz pieces on one core (model update, controller cycle, classifier, twin) and the
+    wall time of `reproduce --quick`."""
     from .bench import run_bench
     with console.status("benchmarking") as status:
-        res = run_bench(lambda name: status.update(f"benchmarking {name}"))
+        res = run_bench(lambda name: status.update(f"benchmarking {name}"), with_reproduce=reproduce)
     t = Table(title="parasafe bench (one core, this machine)")
     for c in ("quantity", "median", "p99", "target"):
         t.add_column(c)
