@@ -20,7 +20,8 @@ the twin after the run) is discarded and recorded as such in the metadata.
 
 ``generate(size, seed)`` returns a ``ContactDataset``; ``save``/``load`` keep it in one .npz
 file with its metadata (configurations, seeds, package version, generation parameters, every
-run). Runs go through ``experiments.batch.parallel_map`` (joblib, or Ray with backend="ray").
+run). Runs go through ``experiments.batch.parallel_map`` (joblib) with its progress bar, or,
+with backend="ray", through Ray's task API with the same bar (``_ray_map``).
 """
 
 from __future__ import annotations
