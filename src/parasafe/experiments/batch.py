@@ -17,28 +17,21 @@ def default_workers() -> int:
 
 
 @contextlib.contextmanager
-def backend_context(backend: str, workers: int):
-    """joblib's default process pool, or the same job on a Ray cluster (``ray`` extra)."""
-    if backend not in BACKENDS:
-        raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
-    if backend == "joblib":
-        with parallel_config(backend="loky", n_jobs=workers):
-            yield
-        return
+def ray_session(workers: int):
+    """A Ray cluster when RAY_ADDRESS is set, else a local Ray instance with ``workers`` CPUs
+    (shut down afterwards). Ray is the optional ``ray`` extra."""
     try:
         import ray
-        from ray.util.joblib import register_ray
     except ImportError:
         raise ValueError("backend 'ray' needs the ray extra: pip install 'parasafe[ray]'") from None
     started = False
     if not ray.is_initialized():
-        ray.init(address=os.environ.get("RAY_ADDRESS"), num_cpus=None if os.environ.get("RAY_ADDRESS") else workers,
-                 include_dashboard=False, log_to_driver=False)
+        address = os.environ.get("RAY_ADDRESS")
+        ray.init(address=address, num_cpus=None if address else workers, include_dashboard=False,
+                 log_to_driver=False)
         started = True
-    register_ray()
     try:
-        with parallel_config(backend="ray", n_jobs=workers):
-            yield
+        yield ray
     finally:
         if started:
             ray.shutdown()
@@ -54,21 +47,41 @@ def parallel_map(fn: Callable, items: Sequence | Iterable, description: str = "r
     """[fn(item) for item in items], in parallel, in order, with a progress bar."""
     items = list(items)
     workers = workers or default_workers()
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+    runner = _serial if workers == 1 or len(items) <= 1 else \
+        (_ray_unordered if backend == "ray" else _joblib_unordered)
     out: list = [None] * len(items)
-    if workers == 1 or len(items) <= 1:
-        with progress_bar() as bar:
-            task = bar.add_task(description, total=len(items), visible=show)
-            for i, it in enumerate(items):
-                out[i] = fn(it)
-                bar.advance(task)
-        return out
-    with backend_context(backend, workers), progress_bar() as bar:
+    with progress_bar() as bar:
         task = bar.add_task(description, total=len(items), visible=show)
-        gen = Parallel(return_as="generator_unordered")(delayed(_indexed)(fn, i, it) for i, it in enumerate(items))
-        for i, result in gen:
+        for i, result in runner(fn, items, workers):
             out[i] = result
             bar.advance(task)
     return out
+
+
+def _serial(fn, items, workers):
+    for i, it in enumerate(items):
+        yield i, fn(it)
+
+
+def _joblib_unordered(fn, items, workers):
+    with parallel_config(backend="loky", n_jobs=workers):
+        yield from Parallel(return_as="generator_unordered")(delayed(_indexed)(fn, i, it) for i, it in enumerate(items))
+
+
+def _ray_unordered(fn, items, workers):
+    # Ray's joblib backend returns nothing before every task is done, so the runs go to Ray's
+    # own task API: results arrive as they finish and the progress bar moves.
+    with ray_session(workers) as ray:
+        task = ray.remote(num_cpus=1)(fn)
+        refs = [task.remote(it) for it in items]
+        index = {r: i for i, r in enumerate(refs)}
+        pending = list(refs)
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            for r in done:
+                yield index[r], ray.get(r)
 
 
 def _indexed(fn, i, item):

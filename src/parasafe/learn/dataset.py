@@ -20,8 +20,8 @@ the twin after the run) is discarded and recorded as such in the metadata.
 
 ``generate(size, seed)`` returns a ``ContactDataset``; ``save``/``load`` keep it in one .npz
 file with its metadata (configurations, seeds, package version, generation parameters, every
-run). Runs go through ``experiments.batch.parallel_map`` (joblib) with its progress bar, or,
-with backend="ray", through Ray's task API with the same bar (``_ray_map``).
+run). Runs go through ``experiments.batch.parallel_map`` with its progress bar: joblib, or
+Ray's task API with backend="ray".
 """
 
 from __future__ import annotations
@@ -430,11 +430,8 @@ def generate(size: str | GenerationParameters = "full", seed: int = 0, workers: 
     if specs is None:
         specs = run_specs(params, seed)
     t0 = time.perf_counter()
-    if backend == "ray":
-        results = _ray_map(simulate_run, specs, "data set runs", workers, show)
-    else:
-        results = parallel_map(simulate_run, specs, description="data set runs", workers=workers, backend=backend,
-                               show=show)
+    results = parallel_map(simulate_run, specs, description="data set runs", workers=workers, backend=backend,
+                           show=show)
     wall = time.perf_counter() - t0
     parts = [r["samples"] for r in results if r["samples"] is not None]
     if parts:
@@ -460,45 +457,6 @@ def generate(size: str | GenerationParameters = "full", seed: int = 0, workers: 
         "runs": [r["record"] for r in results],
     }
     return ContactDataset(**cols, metadata=metadata)
-
-
-def _ray_map(fn, items: list, description: str, workers: int | None, show: bool) -> list:
-    """[fn(item) for item in items] as Ray tasks, in order, with the progress bar of parallel_map.
-
-    A Ray cluster when RAY_ADDRESS is set, else a local Ray instance with ``workers`` CPUs (shut
-    down afterwards). Ray's joblib backend returns no results before all are done, so the runs go
-    to Ray's own task API here."""
-    import os
-
-    from ..experiments.batch import default_workers, progress_bar
-
-    try:
-        import ray
-    except ImportError:
-        raise ValueError("backend 'ray' needs the ray extra: pip install 'parasafe[ray]'") from None
-    started = False
-    if not ray.is_initialized():
-        address = os.environ.get("RAY_ADDRESS")
-        ray.init(address=address, num_cpus=None if address else (workers or default_workers()),
-                 include_dashboard=False, log_to_driver=False)
-        started = True
-    try:
-        task = ray.remote(num_cpus=1)(fn)
-        refs = [task.remote(it) for it in items]
-        index = {r: i for i, r in enumerate(refs)}
-        out: list = [None] * len(items)
-        pending = list(refs)
-        with progress_bar() as bar:
-            bar_task = bar.add_task(description, total=len(items), visible=show)
-            while pending:
-                done, pending = ray.wait(pending, num_returns=1)
-                for r in done:
-                    out[index[r]] = ray.get(r)
-                    bar.advance(bar_task)
-        return out
-    finally:
-        if started:
-            ray.shutdown()
 
 
 def summary(ds: ContactDataset) -> dict:
