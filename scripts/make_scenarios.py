@@ -118,7 +118,7 @@ if __name__ == "__main__":
                   HOME, goal, 0.4, 1.2,
                   {"kind": "collision", "body": "link", "chain": chain, "link": link, "s": s, "at": 0.5,
                    "region": "lower_arm_wrist"}, {"strategy": "retraction"})
-        for speed, duration in ((0.05, 3.5), (0.4, 1.2)):
+        for speed, duration in ((0.05, 4.0), (0.4, 2.0)):
             goal = clamping_motion(chain, 0.12)
             write(f"clamping_chain{chain}_{speed}",
                   f"Clamping of a hand in the elbow of chain {chain} at {speed} m/s (paper Fig. 8b, 10d, 11d)",

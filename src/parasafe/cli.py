@@ -52,7 +52,7 @@ def results_table(rows: list, title: str) -> Table:
     t = Table(title=title)
     for col in ("scenario", "reaction", "detected", "detection delay ms", "max force N", "reaction to release ms",
                 "released", "zero-g", "fault"):
-        t.add_column(col, justify="right" if "ms" in col or "N" in col else "left")
+        t.add_column(col, justify="right" if "ms" in col or "N" in col else "left", overflow="fold")
     for m in rows:
         t.add_row(m["scenario"], m["reaction"], _fmt(m["detected"]), _fmt(m["detection_delay_ms"], 0),
                   _fmt(m["max_contact_force_N"]), _fmt(m["reaction_to_release_ms"], 0),

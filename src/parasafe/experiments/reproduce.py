@@ -57,7 +57,7 @@ def _with_speed(sc: Scenario, speed: float, clamping: bool) -> Scenario:
     task = plan_point_to_point(sc.start, sc.goal, speed)
     at = sc.obstacle["at"]
     # long enough for the contact, its (slow, for a clamping) detection and the reaction
-    duration = min(task.duration, at * task.duration) + (2.0 if clamping else 0.6)
+    duration = min(task.duration, at * task.duration) + (3.0 if clamping else 0.6)
     return sc.replace(duration=round(duration, 3))
 
 
