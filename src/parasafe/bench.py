@@ -58,18 +58,22 @@ def bench_controller(scenario: str = "platform_collision_0.25") -> dict:
     return _stats(times[10:])
 
 
-def bench_twin(seconds: float = 2.0) -> float:
-    """Real-time factor of the twin (2 physics substeps per 1 ms cycle) under a joint-space PD."""
+def bench_twin(seconds: float = 1.0, repeats: int = 5) -> float:
+    """Real-time factor of the twin (2 physics substeps per 1 ms cycle) under a joint-space PD:
+    the median of ``repeats`` runs of ``seconds`` simulated time each."""
     sc = load_scenario("free_motion_0.25")
     twin, _, _, _ = build(sc)
     q0 = twin.true_q()[0::3].copy()
     n = int(seconds / twin.control_dt)
-    t0 = time.perf_counter()
-    m = twin.last_measurement
-    for k in range(n):
-        target = q0 + 0.05 * np.sin(2 * np.pi * 0.5 * k * twin.control_dt)
-        m = twin.step(200.0 * (target - m.qa) - 5.0 * twin.true_qd_a())
-    return round(seconds / (time.perf_counter() - t0), 2)
+    factors = []
+    for _ in range(repeats):
+        m = twin.reset(sc.start)
+        t0 = time.perf_counter()
+        for k in range(n):
+            target = q0 + 0.05 * np.sin(2 * np.pi * 0.5 * k * twin.control_dt)
+            m = twin.step(200.0 * (target - m.qa) - 5.0 * twin.true_qd_a())
+        factors.append(seconds / (time.perf_counter() - t0))
+    return round(float(np.median(factors)), 2)
 
 
 def bench_classifier(n: int = 5000) -> dict:

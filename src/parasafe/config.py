@@ -140,3 +140,16 @@ def describe(schema: dict, prefix: str = "") -> list[tuple[str, str, str]]:
             default = "required" if spec.default is REQUIRED else repr(spec.default)
             rows.append((prefix + key, default, spec.doc))
     return rows
+
+
+def json_default(o):
+    """``json.dumps(..., default=json_default)``: NumPy scalars and arrays as plain JSON."""
+    import numpy as np
+
+    if isinstance(o, np.bool_):
+        return bool(o)
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o)}")

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..config import json_default
 from ..contact.classify import OracleClassifier
 from ..control.controller import Controller, ControllerSettings
 from ..control.planner import ReactionSettings
@@ -179,17 +180,10 @@ def run(scenario: Scenario | str | Path, model_dir=None, progress=None) -> RunRe
 def write(result: RunResult, out: str | Path, plot: bool = True) -> Path:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "metrics.json").write_text(json.dumps(result.metrics, indent=2, default=_json_default) + "\n")
+    (out / "metrics.json").write_text(json.dumps(result.metrics, indent=2, default=json_default) + "\n")
     np.savez_compressed(out / "log.npz", **result.log)
     if plot:
         from .plots import contact_plot
         contact_plot(result, out / "contact.png")
     return out
 
-
-def _json_default(o):
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON serialisable: {type(o)}")

@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..config import json_default
 from ..control.controller import Controller, ControllerSettings
 from ..control.planner import ReactionSettings
 from ..control.trajectory import hold, plan_point_to_point
@@ -338,14 +339,7 @@ def soak(minutes: float = 10.0, seed: int = 0, out: str | Path | None = None, sh
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         (out / "soak.json").write_text(json.dumps({"summary": summary, "episodes": runner.episodes}, indent=2,
-                                                  default=_json_default) + "\n")
+                                                  default=json_default) + "\n")
     summary["episode_log"] = runner.episodes
     return summary
 
-
-def _json_default(o):
-    if isinstance(o, (np.floating, np.integer, np.bool_)):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON serialisable: {type(o)}")

@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..config import json_default
 from ..contact.classify import FEATURE_NAMES, contact_features
 from ..control.trajectory import plan_point_to_point
 from ..errors import InputError, ParasafeError
@@ -395,7 +396,7 @@ class ContactDataset:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         arrays = {c: getattr(self, c) for c in COLUMNS}
-        np.savez_compressed(path, metadata=np.array(json.dumps(self.metadata, default=_json_default)), **arrays)
+        np.savez_compressed(path, metadata=np.array(json.dumps(self.metadata, default=json_default)), **arrays)
         return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
 
     def subset(self, mask: np.ndarray) -> "ContactDataset":
@@ -480,12 +481,3 @@ def summary(ds: ContactDataset) -> dict:
                                           "clamping": int((sel & (ds.clamping == 1)).sum())}
     return out
 
-
-def _json_default(o):
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, np.bool_):
-        return bool(o)
-    raise TypeError(f"not JSON serialisable: {type(o)}")

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..config import json_default
 from ..contact.classify import FEATURE_NAMES, FEATURE_SETS
 from ..errors import InputError
 from .dataset import ContactDataset
@@ -292,7 +293,7 @@ def export(nets: dict[str, Network], info: dict, out_dir: str | Path, dataset_me
                                                               "n_samples", "generation_wall_s", "configurations",
                                                               "parameters")}
         meta["dataset"]["file"] = dataset_meta.get("file")
-    (out / "model.json").write_text(json.dumps(meta, indent=1, default=_json_default) + "\n")
+    (out / "model.json").write_text(json.dumps(meta, indent=1, default=json_default) + "\n")
     return out
 
 
@@ -305,10 +306,3 @@ def train(ds: ContactDataset, out_dir: str | Path, settings: TrainSettings = Tra
         info["outer_cv"] = outer_cross_validation(ds, settings, show)
     return export(nets, info, out_dir, ds.metadata, command), nets
 
-
-def _json_default(o):
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON serialisable: {type(o)}")

@@ -92,6 +92,22 @@ def _body_inertia(mass: float, inertia_z: float) -> list[float]:
     return [inertia_z, inertia_z, inertia_z]
 
 
+def _add_link(parent, name: str, pos, quat, mass: float, com: float, inertia: float, length: float,
+              joint: str, viscous: float, coulomb: float, rgba):
+    """A link body on a hinge about z at its proximal end, its centre of mass on its x axis, and
+    a capsule from the hinge to the distal joint as collision geometry (geom_<name>)."""
+    body = parent.add_body(name=name, pos=pos, quat=quat)
+    body.mass = mass
+    body.ipos = [com, 0, 0]
+    body.inertia = _body_inertia(mass, inertia)
+    body.explicitinertial = True
+    body.add_joint(name=joint, type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1], damping=viscous,
+                   frictionloss=coulomb)
+    body.add_geom(name=f"geom_{name}", type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, 0, 0, length, 0, 0],
+                  size=[LINK_RADIUS, 0, 0], rgba=rgba, contype=ROBOT_CONTYPE, conaffinity=ROBOT_CONAFFINITY, mass=0)
+    return body
+
+
 def build_spec(p: RobotParams, obstacles: tuple[ObstacleBody, ...] = ()) -> mujoco.MjSpec:
     spec = mujoco.MjSpec()
     spec.modelname = p.name
@@ -120,28 +136,12 @@ def build_spec(p: RobotParams, obstacles: tuple[ObstacleBody, ...] = ()) -> mujo
         k = i + 1
         world.add_geom(name=f"base{k}", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.04, 0.02, 0],
                        pos=[A[i, 0], A[i, 1], -0.03], rgba=[0.3, 0.3, 0.3, 1], contype=0, conaffinity=0)
-        l1 = p.l1[i]
-        link1 = world.add_body(name=f"link1_{k}", pos=[A[i, 0], A[i, 1], 0.0], quat=_quat_z(p.base_frame_angle[i]))
-        link1.mass = p.m1[i]
-        link1.ipos = [p.c1[i], 0, 0]
-        link1.inertia = _body_inertia(p.m1[i], p.i1[i])
-        link1.explicitinertial = True
-        link1.add_joint(name=f"qa{k}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1],
-                        damping=p.active_viscous[i], frictionloss=p.active_coulomb[i])
-        link1.add_geom(name=f"geom_link1_{k}", type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, 0, 0, l1, 0, 0],
-                       size=[LINK_RADIUS, 0, 0], rgba=colors[i], contype=ROBOT_CONTYPE,
-                       conaffinity=ROBOT_CONAFFINITY, mass=0)
-        link2 = link1.add_body(name=f"link2_{k}", pos=[l1, 0, 0])
-        link2.mass = p.m2[i]
-        link2.ipos = [p.c2[i], 0, 0]
-        link2.inertia = _body_inertia(p.m2[i], p.i2[i])
-        link2.explicitinertial = True
-        link2.add_joint(name=f"qp{k}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1],
-                        damping=p.passive_viscous[i], frictionloss=p.passive_coulomb[i])
-        link2.add_geom(name=f"geom_link2_{k}", type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-                       fromto=[0, 0, 0, p.l2[i], 0, 0], size=[LINK_RADIUS, 0, 0],
-                       rgba=[c * 0.8 for c in colors[i][:3]] + [1], contype=ROBOT_CONTYPE,
-                       conaffinity=ROBOT_CONAFFINITY, mass=0)
+        link1 = _add_link(world, f"link1_{k}", [A[i, 0], A[i, 1], 0.0], _quat_z(p.base_frame_angle[i]),
+                          p.m1[i], p.c1[i], p.i1[i], p.l1[i], f"qa{k}", p.active_viscous[i], p.active_coulomb[i],
+                          colors[i])
+        link2 = _add_link(link1, f"link2_{k}", [p.l1[i], 0, 0], [1, 0, 0, 0], p.m2[i], p.c2[i], p.i2[i], p.l2[i],
+                          f"qp{k}", p.passive_viscous[i], p.passive_coulomb[i],
+                          [c * 0.8 for c in colors[i][:3]] + [1])
         link2.add_site(name=f"leg_end{k}", pos=[p.l2[i], 0, 0], size=[0.01, 0, 0])
 
     platform = world.add_body(name="platform", pos=[0, 0, 0])

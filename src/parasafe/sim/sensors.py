@@ -44,6 +44,8 @@ def quantize(angle: np.ndarray, counts: int) -> np.ndarray:
 class Sensors:
     """Turns the twin's true joint state into what the bench's sensors report."""
 
+    NOISE_BLOCK = 1024  # cycles of torque noise drawn at once (the stream is the same as drawn per cycle)
+
     def __init__(self, settings: SensorSettings):
         self.settings = settings
         self.rng = np.random.default_rng(settings.seed)
@@ -53,13 +55,22 @@ class Sensors:
         scale = max(s.noise_scale, 1e-12)
         self._active_counts = max(1, int(round(s.active_counts / max(scale, 1.0))))
         self._passive_counts = max(1, int(round(s.passive_counts / max(scale, 1.0))))
+        self._step = np.repeat(2.0 * np.pi / np.array([self._active_counts, self._passive_counts]), 3)
         self._tau_sigma = s.torque_noise * s.noise_scale
+        self._noise = np.zeros((0, 3))
+        self._k = 0
+
+    def _torque_noise(self) -> np.ndarray:
+        if self._k >= len(self._noise):
+            self._noise = self.rng.normal(0.0, self._tau_sigma, (self.NOISE_BLOCK, 3))
+            self._k = 0
+        self._k += 1
+        return self._noise[self._k - 1]
 
     def read(self, t: float, qa: np.ndarray, qp: np.ndarray, tau_applied: np.ndarray) -> Measurement:
         self.seq += 1
-        return Measurement(
-            t=t, seq=self.seq,
-            qa=quantize(qa, self._active_counts),
-            qp=quantize(qp, self._passive_counts),
-            tau=np.asarray(tau_applied, float) + self.rng.normal(0.0, self._tau_sigma, 3) if self._tau_sigma > 0
-            else np.array(tau_applied, float))
+        q = np.round(np.concatenate((qa, qp)) / self._step) * self._step    # quantize(), both encoders at once
+        tau = np.array(tau_applied, float)
+        if self._tau_sigma > 0:
+            tau += self._torque_noise()
+        return Measurement(t=t, seq=self.seq, qa=q[:3], qp=q[3:], tau=tau)

@@ -179,10 +179,10 @@ class Twin:
         Torques are saturated at the motor limit (MuJoCo ctrlrange), like a drive does.
         """
         tau_cmd = np.asarray(tau_cmd, float)
-        if tau_cmd.shape != (3,) or not np.all(np.isfinite(tau_cmd)):
+        if tau_cmd.shape != (3,) or not np.isfinite(tau_cmd).all():
             raise ValueError(f"tau_cmd must be 3 finite torques, got {tau_cmd!r}")
         lim = self.params.torque_limit
-        self.tau_applied = np.clip(tau_cmd * self.torque_scale, -lim, lim)
+        self.tau_applied = (tau_cmd * self.torque_scale).clip(-lim, lim)
         self.data.ctrl[:] = self.tau_applied
         mujoco.mj_step(self.model, self.data, nstep=self.n_sub)
         self.last_measurement = self._measure()
