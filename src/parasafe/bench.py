@@ -115,8 +115,22 @@ def bench_reproduce_quick() -> float:
         return round(time.perf_counter() - t0, 1)
 
 
+def bench_reference(n: int = 20000) -> dict:
+    """A yardstick measured in the same run: numpy.linalg.solve of a 3x3 system. The shared
+    machines here change speed by up to 2x from minute to minute; ratios to this stay put."""
+    rng = np.random.default_rng(0)
+    A, b = rng.normal(size=(3, 3)) + 3 * np.eye(3), rng.normal(size=3)
+    times = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        np.linalg.solve(A, b)
+        times.append(time.perf_counter() - t0)
+    return _stats(times[100:])
+
+
 def run_bench(progress=None, with_reproduce: bool = True) -> dict:
-    steps = [("model_update_us", bench_model_update), ("controller_cycle_us", bench_controller),
+    steps = [("reference_numpy_solve3_us", bench_reference), ("model_update_us", bench_model_update),
+             ("controller_cycle_us", bench_controller),
              ("classifier_us", bench_classifier), ("twin_realtime_factor", bench_twin)]
     if with_reproduce:
         steps.append(("reproduce_quick_s", bench_reproduce_quick))

@@ -129,8 +129,8 @@ def bench(json_out: Optional[Path] = typer.Option(None, "--json", help="also wri
     """Timing of the 1 kHz pieces on one core (model update, controller cycle, classifier, twin) and the
     wall time of `reproduce --quick`."""
     from .bench import run_bench
-    with console.status("benchmarking") as status:
-        res = run_bench(lambda name: status.update(f"benchmarking {name}"), with_reproduce=reproduce)
+    # plain progress lines, no live spinner: its refresh thread would take the GIL from the timed loops
+    res = run_bench(lambda name: console.print(f"benchmarking {name} ..."), with_reproduce=reproduce)
     t = Table(title="parasafe bench (one core, this machine)")
     for c in ("quantity", "median", "p99", "target"):
         t.add_column(c)

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..contact.classify import Classifier
 from ..errors import InputError, ParasafeError, SingularityError
+from ..model import kinematics as kin
 from ..model.robot import ModelState, Robot
 from .filters import VelocityEstimator
 from .impedance import impedance_force, zero_g_force
@@ -118,7 +119,7 @@ class Controller:
             x = st.x if st is not None else (self._x_guess if self._x_guess is not None else np.full(3, np.nan))
             return self._finish(Command(tau, sup.safe_state, x, self.cycle.x_d, self.cycle.F_hat, sup.reason),
                                 st, t_start)
-        F_m_measured = np.linalg.solve(st.J_xqa.T, meas.tau)
+        F_m_measured = kin.solve3(np.ascontiguousarray(st.J_xqa.T), np.asarray(meas.tau, float))  # J_xqa^-T tau
         F_hat = self.observer.update(st, F_m_measured, h)
         out = self.planner.step(meas.t, F_hat, st)
         if out.zero_g:

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
-from ..model.kinematics import wrap
+from ..model.jit import JIT
+from ..model.kinematics import _wrap, wrap
 from ..model.robot import ModelState
 
 # A stiffness change is blended linearly over this time: the commanded force
@@ -13,18 +15,26 @@ from ..model.robot import ModelState
 STIFFNESS_BLEND_S = 0.010
 
 
+@njit(**JIT)
 def sqrtm_spd(M: np.ndarray) -> np.ndarray:
     """Symmetric square root of a symmetric positive definite matrix (M = S S)."""
     w, V = np.linalg.eigh(M)
     return (V * np.sqrt(w)) @ V.T
 
 
+@njit(**JIT)
 def factorization_damping(M: np.ndarray, K: np.ndarray, D_xi: np.ndarray) -> np.ndarray:
     """D_d = M~ D_xi K~ + K~ D_xi M~ with M = M~ M~, K = K~ K~ (eq. 7); K and D_xi diagonal (3,)."""
-    Ms = sqrtm_spd(M)
-    Ks = np.sqrt(K)
-    A = Ms * (D_xi * Ks)          # M~ diag(D_xi K~)
-    return A + A.T                # K~ D_xi M~ is its transpose (both factors symmetric/diagonal)
+    A = sqrtm_spd(M) * (D_xi * np.sqrt(K))   # M~ diag(D_xi K~)
+    return A + A.T                           # K~ D_xi M~ is its transpose (both factors symmetric/diagonal)
+
+
+@njit(**JIT)
+def _impedance_force(M, C, g, F_fr, x, xd, K, D_xi, x_d, xd_d, xdd_d):
+    D = factorization_damping(M, K, D_xi)
+    e = x_d - x
+    e[2] = _wrap(e[2])
+    return C @ xd + g + M @ xdd_d + F_fr + K * e + D @ (xd_d - xd)
 
 
 def pose_error(x_d: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -61,10 +71,10 @@ class StiffnessSchedule:
 
 def impedance_force(st: ModelState, K: np.ndarray, D_xi: np.ndarray,
                     x_d: np.ndarray, xd_d: np.ndarray, xdd_d: np.ndarray) -> np.ndarray:
-    """F_m of eq. (6): c_x + g_x + M_x xdd_d + F_fr,x + K_d e_x + D_d e_x_dot (model quantities)."""
-    D = factorization_damping(st.M, K, D_xi)
-    return (st.C @ st.xd + st.g + st.M @ xdd_d + st.F_fr
-            + K * pose_error(x_d, st.x) + D @ (xd_d - st.xd))
+    """F_m of eq. (6): c_x + g_x + M_x xdd_d + F_fr,x + K_d e_x + D_d e_x_dot (model quantities),
+    with the pose error of ``pose_error`` (orientation wrapped)."""
+    return _impedance_force(st.M, st.C, st.g, st.F_fr, st.x, st.xd, np.asarray(K, float), np.asarray(D_xi, float),
+                            np.asarray(x_d, float), np.asarray(xd_d, float), np.asarray(xdd_d, float))
 
 
 def zero_g_force(st: ModelState) -> np.ndarray:

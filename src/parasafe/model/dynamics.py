@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .kinematics import JIT
+from .jit import JIT
 from .params import RobotParams
 
 # Coulomb friction in the model uses tanh(qd / v) instead of sign(qd): the

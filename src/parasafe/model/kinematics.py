@@ -18,9 +18,8 @@ import numpy as np
 from numba import njit
 
 from ..errors import ConvergenceError, InputError, SingularityError, WorkspaceError
+from .jit import JIT
 from .params import N_CHAINS, RobotParams
-
-JIT = dict(cache=True, nogil=True)
 
 # A configuration is treated as numerically singular below these measures; the
 # supervisor uses larger, physically chosen margins (see control.supervisor).
@@ -224,6 +223,12 @@ def _det3(M):
     return (M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
             - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
             + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
+
+
+@njit(**JIT)
+def solve3(M, b):
+    """x with M x = b for a 3x3 M far from singular (cofactor inverse, see _inv3)."""
+    return _inv3(M) @ b
 
 
 @njit(**JIT)

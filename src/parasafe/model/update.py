@@ -11,9 +11,10 @@ from numba import njit
 
 from . import dynamics as dyn
 from . import kinematics as kin
+from .jit import JIT
 
 
-@njit(**kin.JIT)
+@njit(**JIT)
 def model_update_kernel(A, b, psi, l1, l2, elbow, assembly, b_norm, la, lb, ld, M_platform,
                         m1, m2, c1, c2, m_platform, g_plane, fv, fc, smoothing, qa, qd_a, x0):
     x, q, it, status, step = kin._forward_kinematics(A, b, psi, l1, l2, elbow, assembly, qa, x0,
