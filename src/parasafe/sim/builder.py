@@ -172,6 +172,8 @@ def build_spec(p: RobotParams, obstacles: tuple[ObstacleBody, ...] = ()) -> mujo
                           gear=[1, 0, 0, 0, 0, 0], ctrllimited=True,
                           ctrlrange=[-p.torque_limit, p.torque_limit])
 
+    if not obstacles:  # nothing the robot can touch (its own geoms never collide): skip collision detection
+        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
     for ob in obstacles:
         body = world.add_body(name=ob.name, pos=[ob.position[0], ob.position[1], 0.0])
         body.mass = ob.mass
