@@ -64,7 +64,8 @@ ROBOT_EDITS = [  # (id, line to replace (prefix), replacement, key, value)
     ("robot missing key", "torque", "", "limits.torque", "None"),
     ("robot com beyond link", "link2_com", "link2_com = 0.9", "inertia.link2_com", "0.9"),
     # link 1 far longer than link 2: no chain can fold back to the platform, not even at home
-    ("robot geometry without inverse kinematics", "link1_length", "link1_length = 2.0", "geometry", "home pose"),
+    ("robot geometry without inverse kinematics", "link1_length", "link1_length = 2.0",
+     "geometry.link1_length / link2_length", "[2.0, 0.62002]"),
 ]
 
 
@@ -132,3 +133,21 @@ def test_obstacle_inside_the_base_from_a_real_process(tmp_path):
     assert proc.returncode == 2
     line = _check_one_line(proc.stderr, bad, "obstacle.position", "[0.6877, 0.0]")
     assert "base joint of chain 1" in line
+
+
+def test_error_line_prints_values_literally(capsys):
+    """A value that looks like Rich markup (``[bold]``, ``[np.float64(..)]``) is printed as it is."""
+    import typer
+
+    from parasafe.cli import _friendly
+    from parasafe.errors import ConfigError
+
+    @_friendly
+    def fails():
+        raise ConfigError("robot.toml", "geometry.name", "[bold]x[/bold]", "a problem")
+
+    with pytest.raises(typer.Exit) as info:
+        fails()
+    assert info.value.exit_code == 2
+    err = capsys.readouterr().err
+    assert "'[bold]x[/bold]'" in err, err

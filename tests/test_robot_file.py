@@ -170,8 +170,9 @@ def test_home_pose_without_inverse_kinematics_raises_config_error(tmp_path):
         parasafe.load_robot(path)
     msg = str(info.value)
     assert str(path) in msg
-    assert info.value.key == "geometry" and "'geometry'" in msg
-    assert "home pose" in msg and "no inverse kinematics" in msg
+    assert info.value.key == "geometry.link1_length / link2_length"
+    assert info.value.value == [0.2, 0.2] and "[0.2, 0.2]" in msg   # chain 1's lengths, as in the file
+    assert "home pose" in msg and "no inverse kinematics" in msg and "chain 1" in msg
     assert "0.4000 m" in msg                                   # the reach l1 + l2 of the bad geometry
 
 
