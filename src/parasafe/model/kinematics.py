@@ -401,15 +401,18 @@ def inverse_kinematics(g: ChainGeometry, x) -> np.ndarray:
     """Closed-form inverse kinematics for the working mode ``elbow``: x -> q (9,)."""
     x = as_vector(x, 3, "x")
     q, status, i = _inverse_kinematics(g.A, g.b, g.psi, g.l1, g.l2, g.elbow, x)
+    if status == OK:
+        return q
     if status == UNREACHABLE:
         C = x[:2] + rot(x[2]) @ g.b[i]
         dist = float(np.linalg.norm(C - g.A[i]))
-        raise WorkspaceError(
+        exc = WorkspaceError(
             f"pose x={x.tolist()} is outside the workspace: chain {i + 1} cannot reach its coupling joint "
             f"(distance {dist:.4f} m, reachable {abs(g.l1[i] - g.l2[i]):.4f}..{g.l1[i] + g.l2[i]:.4f} m)")
-    if status == SINGULAR1:
-        raise SingularityError(f"pose x={x.tolist()} is a type-I singularity of chain {i + 1} (leg stretched or folded)")
-    return q
+    else:  # SINGULAR1
+        exc = SingularityError(f"pose x={x.tolist()} is a type-I singularity of chain {i + 1} (leg stretched or folded)")
+    exc.chain = int(i)
+    raise exc
 
 
 def passive_from_pose(g: ChainGeometry, qa: np.ndarray, x: np.ndarray) -> np.ndarray:

@@ -53,9 +53,8 @@ class Robot:
             self.home_q = self.inverse_kinematics(self.home_x)
         except (WorkspaceError, SingularityError) as exc:
             # Name the failing chain's lengths: they are what a user edits to fix the file.
-            i = kin._inverse_kinematics(*self._g.arrays, self._g.elbow, self.home_x)[2]
             raise ConfigError(params.source, "geometry.link1_length / link2_length",
-                              [float(params.l1[i]), float(params.l2[i])],
+                              [float(params.l1[exc.chain]), float(params.l2[exc.chain])],
                               f"the home pose x = 0 has no inverse kinematics ({exc})") from None
         self.home_q.setflags(write=False)
         self._frozen = True
