@@ -533,3 +533,39 @@ def test_hold_and_at_reject_bad_input():
     traj = plan_point_to_point([0, 0, 0], [0.1, 0, 0], 0.2)
     with pytest.raises(InputError, match="NaN"):
         traj.at(float("nan"))
+
+
+# --------------------------------------------------------------------------- segments
+
+
+def test_segments_sample_as_ruckig_does():
+    """PlannedTrajectory samples the phases of constant jerk of Ruckig's profiles (``segments``, the form
+    the controller core samples): the same states as Ruckig's own ``at_time``, to rounding, in the brake
+    pre-phase, every phase and after the end; and a trajectory rebuilt from its segments samples the same."""
+    import ruckig
+
+    rng = np.random.default_rng(3)
+    lim = REACTION_LIMITS_DEFAULT
+    worst = 0.0
+    for _ in range(20):
+        p0 = rng.uniform(-0.05, 0.05, 3)
+        v0 = rng.choice([-1.0, 1.0], 3) * rng.uniform(0.6, 0.9, 3) * np.array([1.0, 1.0, 4.0])  # beyond: a brake
+        a0 = rng.uniform(-50, 50, 3)
+        target = rng.uniform(-0.05, 0.05, 3)
+        traj = plan_reaction(p0, v0, a0, target, lim, t0=0.3)
+        inp = ruckig.InputParameter(3)
+        inp.current_position, inp.current_velocity, inp.current_acceleration = p0.tolist(), v0.tolist(), a0.tolist()
+        inp.target_position, inp.target_velocity, inp.target_acceleration = target.tolist(), [0.0] * 3, [0.0] * 3
+        inp.max_velocity, inp.max_acceleration, inp.max_jerk = lim.velocity, lim.acceleration, lim.jerk
+        inp.synchronization = ruckig.Synchronization.Time
+        ref = ruckig.Trajectory(3)
+        ruckig.Ruckig(3).calculate(inp, ref)
+        assert traj.segments.brake_duration.max() > 0.0
+        rebuilt = PlannedTrajectory.from_segments(traj.segments)
+        for tau in np.linspace(0.0, ref.duration, 400, endpoint=False):
+            t = 0.3 + tau
+            expected = np.array(ref.at_time(t - 0.3))  # the same time as the trajectory's, to the last bit
+            for tr in (traj, rebuilt):
+                err = np.abs(np.array(tr.at(t)) - expected) / (1.0 + np.abs(expected))
+                worst = max(worst, float(err.max()))
+    assert worst < 1e-14, worst  # relative to the state's size (accelerations reach 100 m/s^2)

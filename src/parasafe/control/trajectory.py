@@ -37,6 +37,7 @@ from parasafe.errors import InputError
 __all__ = [
     "MotionLimits",
     "PlannedTrajectory",
+    "Segments",
     "REACTION_LIMITS_DEFAULT",
     "TASK_LIMITS_DEFAULT",
     "hold",
@@ -152,41 +153,140 @@ REACTION_LIMITS_DEFAULT = MotionLimits(
 # --------------------------------------------------------------------------- trajectory
 
 
+BRAKE_PHASES = 2  # Ruckig's brake pre-phase: at most two phases of constant jerk
+PROFILE_PHASES = 7  # Ruckig's profile: seven phases of constant jerk
+
+
+@dataclass(frozen=True)
+class Segments:
+    """A trajectory as the phases of constant jerk of Ruckig's profiles: the form the controller
+    core samples (``PlannedTrajectory.at``), exact at any time.
+
+    ``n`` degrees of freedom: 0 (``hold``), 1 (a path parameter s mapped onto the line
+    ``origin + delta * s``) or 3 (x, y, phi). Per degree of freedom d: the brake pre-phase of
+    ``brake_duration[d]`` s (two phases of ``brake_t[d]`` s, start state and jerk ``brake_pvaj[d]``
+    (2, 4): p, v, a, j), then seven phases of ``t[d]`` s (start states and jerks ``pvaj[d]`` (7, 4)),
+    then the final state ``final[d]`` (p, v, a) integrated with zero jerk. Times are relative to
+    ``start_time``; before it the trajectory holds ``initial`` (3, 3: rows p, v, a), from
+    ``start_time + duration`` on it rests at ``target``."""
+
+    start_time: float
+    duration: float
+    initial: np.ndarray
+    target: np.ndarray
+    origin: np.ndarray
+    delta: np.ndarray
+    brake_duration: np.ndarray
+    brake_t: np.ndarray
+    brake_pvaj: np.ndarray
+    t: np.ndarray
+    pvaj: np.ndarray
+    final: np.ndarray
+
+    @property
+    def n_dof(self) -> int:
+        return int(self.t.shape[0])
+
+    @property
+    def line(self) -> bool:
+        return self.n_dof == 1
+
+
+def _segments(
+    start_time: float,
+    duration: float,
+    initial: tuple[np.ndarray, np.ndarray, np.ndarray],
+    target: np.ndarray,
+    trajectory: ruckig.Trajectory | None,
+    origin: np.ndarray | None = None,
+    delta: np.ndarray | None = None,
+) -> Segments:
+    """The phases of ``trajectory``'s profiles (one section: a trajectory without waypoints)."""
+    profiles = [] if trajectory is None else list(trajectory.profiles[0])
+    n = len(profiles)
+    brake_duration, brake_t = np.zeros(n), np.zeros((n, BRAKE_PHASES))
+    brake_pvaj, t = np.zeros((n, BRAKE_PHASES, 4)), np.zeros((n, PROFILE_PHASES))
+    pvaj, final = np.zeros((n, PROFILE_PHASES, 4)), np.zeros((n, 3))
+    for d, pr in enumerate(profiles):
+        b = pr.brake
+        brake_duration[d] = b.duration
+        if b.duration > 0.0:
+            brake_t[d] = b.t
+            brake_pvaj[d] = np.column_stack([b.p, b.v, b.a, b.j])
+        t[d] = pr.t
+        pvaj[d] = np.column_stack([pr.p[:PROFILE_PHASES], pr.v[:PROFILE_PHASES], pr.a[:PROFILE_PHASES], pr.j])
+        final[d] = (pr.pf, pr.vf, pr.af)
+    zero = np.zeros(3)
+    return Segments(
+        start_time=float(start_time),
+        duration=float(duration),
+        initial=np.array(initial, dtype=float),
+        target=np.array(target, dtype=float),
+        origin=zero if origin is None else np.array(origin, dtype=float),
+        delta=zero if delta is None else np.array(delta, dtype=float),
+        brake_duration=brake_duration,
+        brake_t=brake_t,
+        brake_pvaj=brake_pvaj,
+        t=t,
+        pvaj=pvaj,
+        final=final,
+    )
+
+
+def _integrate(tau: float, p: float, v: float, a: float, j: float) -> tuple[float, float, float]:
+    """State after ``tau`` s of constant jerk ``j`` from (p, v, a) (Ruckig's integration)."""
+    return p + tau * (v + tau * (a / 2 + tau * j / 6)), v + tau * (a + tau * j / 2), a + tau * j
+
+
+def _sample_dof(seg: Segments, d: int, tau: float) -> tuple[float, float, float]:
+    """(p, v, a) of degree of freedom ``d`` at ``tau`` s after the start (Ruckig's ``at_time``)."""
+    bd = seg.brake_duration[d]
+    if bd > 0.0:
+        if tau < bd:
+            i = 0 if tau < seg.brake_t[d, 0] else 1
+            if i:
+                tau -= seg.brake_t[d, 0]
+            return _integrate(tau, *seg.brake_pvaj[d, i])
+        tau -= bd
+    t_sum = 0.0
+    for i in range(PROFILE_PHASES):
+        t_next = t_sum + seg.t[d, i]
+        if tau < t_next:
+            return _integrate(tau - t_sum if i else tau, *seg.pvaj[d, i])
+        t_sum = t_next
+    p, v, a = seg.final[d]
+    return _integrate(tau - t_sum, p, v, a, 0.0)
+
+
 class PlannedTrajectory:
     """A computed platform trajectory, sampled with absolute time.
 
-    Built by :func:`plan_point_to_point`, :func:`plan_reaction` or :func:`hold`;
-    not meant to be constructed directly. Sampling never re-plans: it evaluates
-    the stored Ruckig trajectory (``ruckig.Trajectory.at_time``) and, for a
-    path-parameter motion, maps the scalar parameter onto the line.
+    Built by :func:`plan_point_to_point`, :func:`plan_reaction`, :func:`hold` or
+    :meth:`from_segments`; not meant to be constructed directly. Sampling never re-plans: it
+    evaluates the phases of the Ruckig trajectory (``segments``) and, for a path-parameter
+    motion, maps the scalar parameter onto the line.
 
     Attributes (read-only): ``start_time`` (s, absolute), ``duration`` (s),
-    ``end_time`` (s), ``target`` ((3,), the final pose, reached at rest).
+    ``end_time`` (s), ``target`` ((3,), the final pose, reached at rest), ``segments``.
     """
 
-    __slots__ = ("_traj", "_origin", "_delta", "_start_time", "_duration", "_end_time", "_initial", "_final")
+    __slots__ = ("_seg", "_start_time", "_end_time", "_initial", "_final")
 
-    def __init__(
-        self,
-        *,
-        start_time: float,
-        duration: float,
-        initial: tuple[np.ndarray, np.ndarray, np.ndarray],
-        target: np.ndarray,
-        trajectory: ruckig.Trajectory | None = None,
-        origin: np.ndarray | None = None,
-        delta: np.ndarray | None = None,
-    ):
-        # trajectory has 3 DOFs (sampled directly) or 1 DOF, a parameter
-        # sigma in [0, 1] with pose = origin + delta * sigma.
-        self._traj = trajectory
-        self._origin = origin
-        self._delta = delta
-        self._start_time = float(start_time)
-        self._duration = float(duration)
-        self._end_time = self._start_time + self._duration
-        self._initial = tuple(np.array(s, dtype=float) for s in initial)
-        self._final = (np.array(target, dtype=float), np.zeros(3), np.zeros(3))
+    def __init__(self, segments: Segments):
+        self._seg = segments
+        self._start_time = float(segments.start_time)
+        self._end_time = self._start_time + float(segments.duration)
+        self._initial = tuple(np.array(row, dtype=float) for row in segments.initial)
+        self._final = (np.array(segments.target, dtype=float), np.zeros(3), np.zeros(3))
+
+    @classmethod
+    def from_segments(cls, segments: Segments) -> PlannedTrajectory:
+        """The trajectory of ``segments`` (e.g. recorded from another one's ``segments``)."""
+        return cls(segments)
+
+    @property
+    def segments(self) -> Segments:
+        return self._seg
 
     @property
     def start_time(self) -> float:
@@ -194,7 +294,7 @@ class PlannedTrajectory:
 
     @property
     def duration(self) -> float:
-        return self._duration
+        return float(self._seg.duration)
 
     @property
     def end_time(self) -> float:
@@ -214,18 +314,21 @@ class PlannedTrajectory:
                 raise InputError(f"t = {t!r}: must be a time, not NaN")
             p, v, a = self._initial
             return p.copy(), v.copy(), a.copy()
-        if t >= self._end_time or self._traj is None:  # no trajectory: hold(), of duration 0
+        seg = self._seg
+        if t >= self._end_time or seg.n_dof == 0:  # no trajectory: hold(), of duration 0
             p, v, a = self._final
             return p.copy(), v.copy(), a.copy()
-        p, v, a = self._traj.at_time(t - self._start_time)
-        if self._delta is None or self._origin is None:
-            return np.array(p), np.array(v), np.array(a)
-        d = self._delta
-        return self._origin + d * p[0], d * v[0], d * a[0]
+        tau = t - self._start_time
+        states = np.array([_sample_dof(seg, d, tau) for d in range(seg.n_dof)])
+        if not seg.line:
+            return states[:, 0].copy(), states[:, 1].copy(), states[:, 2].copy()
+        d = seg.delta
+        s, sd, sdd = states[0]
+        return seg.origin + d * s, d * sd, d * sdd
 
     def __repr__(self) -> str:
         return (
-            f"PlannedTrajectory(start_time={self._start_time!r}, duration={self._duration!r}, "
+            f"PlannedTrajectory(start_time={self._start_time!r}, duration={self.duration!r}, "
             f"target={self._final[0].tolist()!r})"
         )
 
@@ -264,7 +367,7 @@ def hold(p: ArrayLike, t0: float = 0.0) -> PlannedTrajectory:
     p = _vec3("p", p)
     t0 = _finite("t0", t0)
     zero = np.zeros(3)
-    return PlannedTrajectory(start_time=t0, duration=0.0, initial=(p, zero, zero), target=p)
+    return PlannedTrajectory(_segments(t0, 0.0, (p, zero, zero), p, None))
 
 
 def plan_point_to_point(
@@ -323,15 +426,7 @@ def plan_point_to_point(
     what = f"plan_point_to_point(start={start.tolist()}, goal={goal.tolist()}, speed={speed})"
     traj = _line_profile((0.0, 0.0, 0.0), 1.0, (vmax, amax, jmax), what)
     zero = np.zeros(3)
-    return PlannedTrajectory(
-        start_time=t0,
-        duration=traj.duration,
-        initial=(start, zero, zero),
-        target=goal,
-        trajectory=traj,
-        origin=start,
-        delta=delta,
-    )
+    return PlannedTrajectory(_segments(t0, traj.duration, (start, zero, zero), goal, traj, start, delta))
 
 
 def plan_reaction(
@@ -389,15 +484,7 @@ def plan_reaction(
             float(np.min(np.asarray(lim) * scale)) for lim in (limits.velocity, limits.acceleration, limits.jerk)
         )
         traj = _line_profile((0.0, float(v0 @ u), float(a0 @ u)), length, (v, a, j), what)
-        return PlannedTrajectory(
-            start_time=t0,
-            duration=traj.duration,
-            initial=(p0, v0, a0),
-            target=target,
-            trajectory=traj,
-            origin=p0,
-            delta=u,
-        )
+        return PlannedTrajectory(_segments(t0, traj.duration, (p0, v0, a0), target, traj, p0, u))
     inp = ruckig.InputParameter(3)
     inp.current_position = p0.tolist()
     inp.current_velocity = v0.tolist()
@@ -410,13 +497,7 @@ def plan_reaction(
     inp.max_jerk = list(limits.jerk)
     inp.synchronization = ruckig.Synchronization.Time
     traj = _solve(inp, what)
-    return PlannedTrajectory(
-        start_time=t0,
-        duration=traj.duration,
-        initial=(p0, v0, a0),
-        target=target,
-        trajectory=traj,
-    )
+    return PlannedTrajectory(_segments(t0, traj.duration, (p0, v0, a0), target, traj))
 
 
 def _along(v: np.ndarray, direction: np.ndarray) -> bool:
