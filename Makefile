@@ -6,11 +6,17 @@ export MUJOCO_GL ?= egl
 
 .PHONY: demo test lint bench reproduce clean
 
-# the package alone (what `make demo` needs)
-$(VENV)/.installed: pyproject.toml
+# the compiled core's sources: a change rebuilds it (incrementally, in build/)
+CORE_SOURCES := CMakeLists.txt $(shell find src/core -type f 2>/dev/null)
+# the build requirements of pyproject.toml, installed into the venv so that rebuilds are incremental
+BUILD_REQUIRES = $(shell python3 -c "import tomllib; print(' '.join(repr(r) for r in tomllib.load(open('pyproject.toml', 'rb'))['build-system']['requires']))")
+
+# the package alone (what `make demo` needs), with the compiled core built from src/core
+$(VENV)/.installed: pyproject.toml $(CORE_SOURCES)
 	test -d $(VENV) || python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e .
+	$(PY) -m pip install -q $(BUILD_REQUIRES)
+	$(PY) -m pip install -q --no-build-isolation -e .
 	touch $@
 
 # the package with what the test suite runs: pytest, Hypothesis, the linters (ruff, import-linter,

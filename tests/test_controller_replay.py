@@ -23,7 +23,13 @@ from parasafe.control.modes import MODE_LIST
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[1]
-TAU_TOL = 1e-9  # Nm: the same arithmetic, up to the order of floating-point operations
+# Nm: the same arithmetic up to the order of floating-point operations (1e-14 relative in the model).
+# High-gain estimators carry such differences to the reaction's target, and a reaction trajectory
+# planned from a state a few ulps off switches its jerk phases ~1e-13 s earlier or later: in the one
+# cycle that straddles a switch the commanded acceleration differs by j_max dt (1e5 m/s^3 x 1e-13 s),
+# which M_x (3.9 kg) and J_xqa^T turn into up to ~1e-8 Nm (measured 2.5e-9 Nm with the Kalman
+# filter); every other cycle agrees within 1e-10 Nm.
+TAU_TOL = 1e-8
 
 _spec = importlib.util.spec_from_file_location("recorder", ROOT / "scripts" / "record_controller_replay.py")
 assert _spec is not None and _spec.loader is not None

@@ -85,7 +85,7 @@ def test_ramp_is_followed_with_the_lag_of_a_first_order_filter():
     """A ramp r t through a first-order lag: after the transient the estimate is r (t - 1/k_o).
 
     Under the ramp the robot yields slowly (about 20 mm/s); at such joint speeds the model's
-    smoothed Coulomb friction (tanh, see model.dynamics) differs from MuJoCo's dry friction by
+    smoothed Coulomb friction (tanh, see model.Robot.friction) differs from MuJoCo's dry friction by
     up to ~10 % of 0.6 Nm, which shifts the lag by -35 %..+45 % per axis. That is model error;
     without friction the lag is 1/k_o within 1 % on every axis, which is what is asserted here."""
     r = np.array([40.0, 25.0, 2.0])  # N/s, N/s, Nm/s

@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 
 import parasafe
+from parasafe import _core
 from parasafe.control.controller import Controller, ControllerSettings
 from parasafe.control.io import Measurement
 from parasafe.control.planner import ReactionSettings
 from parasafe.control.supervisor import SAFE_STATE, SupervisorSettings
 from parasafe.control.trajectory import hold
-from parasafe.model import kernels
 
 LIMIT = 50.0
 
@@ -207,7 +207,7 @@ def test_self_collision_distance(robot, caplog):
 
 def test_segment_segment_distance_kernel():
     p = lambda *a: np.array(a, float)  # noqa: E731
-    d = kernels.segment_segment_distance
+    d = _core.segment_segment_distance
     assert d(p(0, 0), p(1, 0), p(0.5, -1), p(0.5, 1)) == 0.0  # crossing
     assert d(p(0, 0), p(1, 0), p(0, 0.3), p(1, 0.3)) == pytest.approx(0.3)  # parallel
     assert d(p(0, 0), p(1, 0), p(2, 1), p(3, 1)) == pytest.approx(np.hypot(1, 1))

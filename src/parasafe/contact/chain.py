@@ -31,13 +31,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
-from ..model.jit import JIT
-from ..model.params import N_CHAINS
+from .. import _core
 from ..model.robot import Robot
-
-DET_MIN = 1e-9  # |det| of a chain's force rows below this: the chain is at its type-I singularity
 
 
 @dataclass(frozen=True)
@@ -60,31 +56,12 @@ class ChainHypotheses:
         return -np.sign(np.sin(np.asarray(qp, float))) * self.tau_elbow
 
 
-@njit(**JIT)
-def hypotheses_kernel(
-    J_qx: np.ndarray, F: np.ndarray, tau_a: np.ndarray, tau_p: np.ndarray, residual: np.ndarray
-) -> None:
-    """The solve of ``chain_hypotheses`` into the three (3,) output arrays (Cramer's rule on the
-    force rows; NaN torques and an infinite residual at a chain's type-I singularity)."""
-    for i in range(3):
-        ax, ay, am = J_qx[3 * i, 0], J_qx[3 * i, 1], J_qx[3 * i, 2]
-        px, py, pm = J_qx[3 * i + 1, 0], J_qx[3 * i + 1, 1], J_qx[3 * i + 1, 2]
-        det = ax * py - ay * px
-        if abs(det) < DET_MIN:
-            tau_a[i], tau_p[i], residual[i] = np.nan, np.nan, np.inf
-            continue
-        ta = (F[0] * py - F[1] * px) / det
-        tp = (ax * F[1] - ay * F[0]) / det
-        tau_a[i], tau_p[i], residual[i] = ta, tp, F[2] - ta * am - tp * pm
-
-
 def chain_hypotheses(J_qx: np.ndarray, F: np.ndarray) -> ChainHypotheses:
     """Solve F = tau_a,i J_qx[qa_i] + tau_p,i J_qx[qp_i] for every chain (see the module docstring):
     the force rows exactly, the moment row as the residual. J_qx (9, 3) of eq. (1), F (3,)
     [N, N, Nm]. A chain at its type-I singularity gets NaN torques and an infinite residual."""
-    F = np.ascontiguousarray(F, dtype=float)
-    tau_a, tau_p, res = np.empty(N_CHAINS), np.empty(N_CHAINS), np.empty(N_CHAINS)
-    hypotheses_kernel(np.ascontiguousarray(J_qx, dtype=float), F, tau_a, tau_p, res)
+    F = np.asarray(F, dtype=float)
+    tau_a, tau_p, res = _core.chain_hypotheses(np.asarray(J_qx, dtype=float), F)
     return ChainHypotheses(tau_a, tau_p, res, F[:2].copy())
 
 

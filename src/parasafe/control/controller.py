@@ -14,9 +14,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .. import _core
 from ..contact.classify import Classifier
 from ..errors import InputError, ParasafeError, SingularityError
-from ..model import kernels as kern
 from ..model.robot import ModelState, Robot
 from .detection import Detection, DetectionSettings, Detector
 from .estimators import (
@@ -195,7 +195,7 @@ class Controller:
             tau = sup.safe_torque(st if st is not None else self.cycle.model, self.velocity.value, release)
             x = st.x if st is not None else (self._x_guess if self._x_guess is not None else np.full(3, np.nan))
             return self._finish(Command(tau, self.mode, x, self.cycle.x_d, self.cycle.F_hat, sup.reason), st, t_start)
-        F_m_measured = kern.solve3(np.ascontiguousarray(st.J_xqa.T), np.asarray(meas.tau, float))  # J_xqa^-T tau
+        F_m_measured = _core.solve3(st.J_xqa.T, np.asarray(meas.tau, float))  # J_xqa^-T tau
         F_hat = estimator.update(st, F_m_measured, h, getattr(meas, "imu", None), meas.t)
         _, xd_d, xdd_d = self.planner.desired(meas.t)
         det = detector.update(meas.t, F_hat, st, xd_d, xdd_d)
@@ -227,7 +227,7 @@ class Controller:
             self._x_guess = st.x
         else:
             h = self.settings.dt
-        F_m_measured = kern.solve3(np.ascontiguousarray(st.J_xqa.T), np.asarray(meas.tau, float))
+        F_m_measured = _core.solve3(st.J_xqa.T, np.asarray(meas.tau, float))
         F_hat = estimator.update(st, F_m_measured, h, getattr(meas, "imu", None))
         zero = np.zeros(3)
         det = detector.update(meas.t, F_hat, st, zero, zero)

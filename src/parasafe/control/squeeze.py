@@ -48,7 +48,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..contact.chain import hypotheses_kernel
+from .. import _core
 from ..errors import InputError
 from ..model.robot import ModelState
 
@@ -129,7 +129,6 @@ class QuasiStaticPath:
         self._q_cl_onset: np.ndarray | None = None
         self._accel = 0.0
         self._held_s = np.zeros(3)  # s each chain's condition has held
-        self._tau_a, self._tau_p, self._res = np.empty(3), np.empty(3), np.empty(3)  # kernel outputs
 
     def threshold(self) -> float:
         """Nm, this cycle's threshold on the opening torque (see QuasiStaticSettings)."""
@@ -145,7 +144,7 @@ class QuasiStaticPath:
             acc = math.hypot(xdd_d[0], xdd_d[1]) + s.rotation_lever_m * abs(xdd_d[2])
             self._accel = max(acc, self._accel * self._hold)
         F = np.ascontiguousarray(F_hat, dtype=float)
-        hypotheses_kernel(st.J_qx, F, self._tau_a, self._tau_p, self._res)
+        tau_p_all, res_all = _core.chain_hypotheses(st.J_qx, F)[1:]
         a = self._alpha
         fx = self._force[0] + a * (F[0] - self._force[0])
         fy = self._force[1] + a * (F[1] - self._force[1])
@@ -160,7 +159,7 @@ class QuasiStaticPath:
         consistent, free, closed = np.zeros(3, bool), np.ones(3, bool), np.zeros(3)
         best, best_torque = -1, -math.inf
         for i in range(3):
-            tp, res = self._tau_p[i], self._res[i]
+            tp, res = float(tau_p_all[i]), float(res_all[i])
             if not (math.isfinite(tp) and math.isfinite(res)):  # type-I singularity: says nothing
                 torque[i], residual[i], loaded[i], held[i] = 0.0, math.inf, False, 0.0
                 continue

@@ -80,7 +80,7 @@ class SupervisorSettings:
     - type1_min: |sin qp_i| below 0.2 (qp within 11.5 deg of stretched/folded); the
       workspace used here stays above 0.4;
     - type2_min: 0.05 of the normalised |det| of the reduced constraint Jacobian
-      (model.kernels.type2_measure; about phi = 48 deg at the centre, 1 deg
+      (model.Robot.type2_measure; about phi = 48 deg at the centre, 1 deg
       before the type-II singularity at 49 deg; >= 0.2 in the workspace used here);
     - joint_limit_margin: trip 2 deg before the +-150 deg limits;
     - workspace: |x|, |y| <= 0.25 m, |phi| <= 40 deg;

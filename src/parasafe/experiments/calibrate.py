@@ -45,9 +45,8 @@ from scipy.signal import lfilter, savgol_filter
 from ..control.detection import ThresholdSettings
 from ..control.estimators import EstimatorSettings, make_estimator
 from ..errors import ConfigError, InputError
-from ..model.dynamics import COULOMB_SMOOTHING
 from ..model.params import RobotParams
-from ..model.robot import Robot
+from ..model.robot import COULOMB_SMOOTHING, Robot
 
 REQUIRED = ("t", "q_est", "x_est", "tau", "x_d", "F_hat")
 TASK_MODE = "task"

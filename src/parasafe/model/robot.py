@@ -8,14 +8,15 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .. import _core
 from ..errors import ConfigError, InputError, SingularityError, WorkspaceError
-from . import dynamics as dyn
-from . import kernels as kern
 from . import kinematics as kin
-from .geometry import ChainGeometry, ChainState, rot, wrap
+from .geometry import rot, wrap
 from .params import N_CHAINS, RobotParams, read_params
-from .update import ModelUpdate, model_update_kernel
 from .validation import as_number, as_vector, check_chain_link
+
+# Coulomb friction in the model is smoothed as tanh(qd / COULOMB_SMOOTHING) (rad/s)
+COULOMB_SMOOTHING: float = _core.COULOMB_SMOOTHING
 
 LOOP_CLOSURE_TOL = 1e-6  # m: q and x passed together must close the loops to this
 
@@ -40,7 +41,8 @@ class ModelState:
     type1: np.ndarray  # (3,) |sin qp_i|
     type2: float  # type-II measure of the reduced constraint Jacobian, in [0, 1]
     fk_iterations: int
-    chains: ChainState
+    chains: _core.ChainPoints  # link directions u1, u2, n1, n2, elbows B, coupling joints C (each (3, 2))
+    core: _core.ModelState  # the compiled state these arrays come from (what the core's functions take)
 
 
 class Robot:
@@ -66,8 +68,30 @@ class Robot:
         if not isinstance(params, RobotParams):
             raise InputError(f"params must be RobotParams (see parasafe.load_robot), got {params!r}")
         self.params = params
-        self._g = ChainGeometry(params)
-        self._L = dyn.LegInertia(params)
+        self.core = _core.Robot(
+            params.base_joints,
+            params.platform_joints_local,
+            params.base_frame_angle,
+            params.l1,
+            params.l2,
+            np.asarray(params.elbow, float),
+            params.m1,
+            params.m2,
+            params.c1,
+            params.c2,
+            params.i1,
+            params.i2,
+            params.m_platform,
+            params.i_platform,
+            params.gravity,
+            params.active_viscous,
+            params.active_coulomb,
+            params.passive_viscous,
+            params.passive_coulomb,
+            float(params.active_limits[0]),
+            float(params.active_limits[1]),
+            params.torque_limit,
+        )
         self.home_x = np.zeros(3)
         self.home_x.setflags(write=False)
         try:
@@ -97,25 +121,38 @@ class Robot:
         return self.params.name
 
     # ----------------------------------------------------------------- input
-    def _state(self, q: ArrayLike, x: ArrayLike) -> ChainState:
+    def _state(self, q: ArrayLike, x: ArrayLike) -> tuple[np.ndarray, np.ndarray, _core.ChainPoints]:
+        """(q, x, chain points), validated: q and x must close the kinematic loops."""
         q = as_vector(q, 9, "q")
         x = as_vector(x, 3, "x")
-        cs = ChainState.of(self._g, q, x[2])
-        gap = np.max(np.linalg.norm(cs.C - (x[:2] + self._g.b @ rot(x[2]).T), axis=1))
-        ang = np.max(np.abs(wrap(self._g.psi + cs.qa + cs.qp + cs.qc - x[2])))
+        cs = self.core.chain_points(q)
+        gap = np.max(np.linalg.norm(cs.C - (x[:2] + self.core.platform_joints @ rot(x[2]).T), axis=1))
+        ang = np.max(np.abs(wrap(self.core.psi + q[0::3] + q[1::3] + q[2::3] - x[2])))
         if gap > LOOP_CLOSURE_TOL or ang > LOOP_CLOSURE_TOL:
             raise InputError(
                 f"q and x do not close the kinematic loops (gap {gap:.2e} m, {ang:.2e} rad); "
                 "pass q from inverse_kinematics(x) or forward_kinematics"
             )
-        return cs
+        return q, x, cs
+
+    def _fk_seed(self, qa: np.ndarray, q_guess: ArrayLike | None, x_guess: ArrayLike | None) -> np.ndarray:
+        """Start pose (3,) of the forward kinematics: the rigid fit of the platform to the coupling
+        joints computed serially from ``qa`` and the passive joints in ``q_guess`` (on the bench: the
+        measured passive joints), else ``x_guess`` (e.g. the previous cycle's pose), else home."""
+        if q_guess is not None:
+            qg = as_vector(q_guess, 9, "q_guess").copy()
+            qg[0::3] = qa
+            return self.core.fk_seed(qg)
+        if x_guess is not None:
+            return as_vector(x_guess, 3, "x_guess")
+        return np.zeros(3)
 
     # ------------------------------------------------------------ kinematics
     def inverse_kinematics(self, x: ArrayLike) -> np.ndarray:
         """Pose x (3,) (m, m, rad) -> joint angles q (9,) (rad) in the working mode of the robot
         file (closed form). ``WorkspaceError`` if a chain cannot reach, ``SingularityError`` at a
         type-I singularity (both name the chain in ``.chain``, 0-based)."""
-        return kin.inverse_kinematics(self._g, x)
+        return kin.inverse_kinematics(self.core, as_vector(x, 3, "x"))
 
     def forward_kinematics(
         self, qa: ArrayLike, q_guess: ArrayLike | None = None, x_guess: ArrayLike | None = None
@@ -126,43 +163,44 @@ class Robot:
         the passive joints in ``q_guess`` (9,) (on the bench: the measured passive joints),
         else ``x_guess`` (3,), else the home pose. ``ConvergenceError`` rather than a pose in
         another working or assembly mode."""
-        return kin.forward_kinematics(self._g, qa, q_guess, x_guess)[0]
+        return self.forward_kinematics_full(qa, q_guess, x_guess)[0]
 
     def forward_kinematics_full(
         self, qa: ArrayLike, q_guess: ArrayLike | None = None, x_guess: ArrayLike | None = None
     ) -> tuple[np.ndarray, np.ndarray, int]:
         """Like ``forward_kinematics`` but returns (x (3,), q (9,), Newton iterations)."""
-        return kin.forward_kinematics(self._g, qa, q_guess, x_guess)
+        qa = as_vector(qa, 3, "qa")
+        return kin.forward_kinematics(self.core, qa, self._fk_seed(qa, q_guess, x_guess))
 
     def jacobian_q_x(self, q: ArrayLike, x: ArrayLike) -> np.ndarray:
         """J_qx (9, 3), eq. (1): joint velocities (rad/s) from the platform velocity (m/s, m/s, rad/s)."""
-        return kin.jacobian_q_x(self._g, self._state(q, x))
+        q, x, _ = self._state(q, x)
+        return kin.jacobian_q_x(self.core, q, x[2])
 
     def jacobian_q_x_dot(self, q: ArrayLike, x: ArrayLike, xd: ArrayLike) -> np.ndarray:
         """Time derivative of J_qx (9, 3) along the platform velocity xd (3,) (m/s, m/s, rad/s)."""
-        cs = self._state(q, x)
-        return kin.jacobian_q_x_dot(self._g, cs, kin.jacobian_q_x(self._g, cs), as_vector(xd, 3, "xd"))
+        q, x, _ = self._state(q, x)
+        return self.core.jacobian_q_x_dot(q, x[2], kin.jacobian_q_x(self.core, q, x[2]), as_vector(xd, 3, "xd"))
 
     def jacobian_x_qa(self, q: ArrayLike, x: ArrayLike) -> np.ndarray:
         """J_xqa (3, 3), eq. (2): platform velocity from the active joint velocities, from the
         reduced kinematic constraints. ``SingularityError`` at a type-II singularity."""
-        cs = self._state(q, x)
-        return kin.jacobian_x_qa(self._g, cs.qa, np.asarray(x, float))[0]
+        q, x, _ = self._state(q, x)
+        return kin.jacobian_x_qa(self.core, q[0::3].copy(), x)[0]
 
     def contact_point(self, q: ArrayLike, x: ArrayLike, chain: int, link: int, s: float) -> np.ndarray:
         """(2,) m, the point at fraction s in [0, 1] of link ``link`` (1 or 2) of chain ``chain``
         (1..3), s = 0 at the link's proximal joint."""
         chain, link, s = check_chain_link(chain, link, s)
-        return kin.link_point(self._g, self._state(q, x), chain, link, s)
+        q, _, _ = self._state(q, x)
+        return self.core.link_point(q, chain, link, s)
 
     def contact_jacobian(self, q: ArrayLike, x: ArrayLike, chain: int, link: int, s: float) -> np.ndarray:
         """J_xC,x (2, 3), eq. (3b): velocity of the contact point (m/s) from the platform velocity.
         A force f (2,) (N) on the point acts on the platform coordinates as J_xC,x^T f."""
         chain, link, s = check_chain_link(chain, link, s)
-        cs = self._state(q, x)
-        J = kin.jacobian_q_x(self._g, cs)
-        rows = J[3 * (chain - 1) : 3 * (chain - 1) + 2]
-        return kin.link_point_jacobian_q(self._g, cs, chain, link, s) @ rows
+        q, x, _ = self._state(q, x)
+        return self.core.contact_jacobian(q, kin.jacobian_q_x(self.core, q, x[2]), chain, link, s)
 
     def contact_jacobian_qa(self, q: ArrayLike, x: ArrayLike, chain: int, link: int, s: float) -> np.ndarray:
         """J_xC,qa (2, 3), eq. (3c): velocity of the contact point from the active joint velocities."""
@@ -181,25 +219,24 @@ class Robot:
 
     def coupling_joints(self, q: ArrayLike) -> np.ndarray:
         """(3, 2) m, coupling joint positions r_cJi by serial forward kinematics of each chain."""
-        return ChainState.of(self._g, as_vector(q, 9, "q"), 0.0).C
+        return self.core.chain_points(as_vector(q, 9, "q")).C
 
     def elbows(self, q: ArrayLike) -> np.ndarray:
         """(3, 2) m, elbow (passive joint) positions."""
-        return ChainState.of(self._g, as_vector(q, 9, "q"), 0.0).B
+        return self.core.chain_points(as_vector(q, 9, "q")).B
 
     def base_joints(self) -> np.ndarray:
         """(3, 2) m, base (active) joint positions A_i."""
-        return self._g.A.copy()
+        return self.core.base_joints
 
     def chain_distance(self, q: ArrayLike | ModelState) -> float:
         """m, smallest distance between the link axes of two different chains (self-collision
         measure), for joint angles q (9,) or the ``ModelState`` of ``update`` (no recomputation)."""
-        if isinstance(q, ModelState):
-            return kin.min_chain_distance(self._g, q.chains)
-        return kin.min_chain_distance(self._g, ChainState.of(self._g, as_vector(q, 9, "q"), 0.0))
+        q = q.q if isinstance(q, ModelState) else as_vector(q, 9, "q")
+        return float(self.core.min_chain_distance(q))
 
     def clamping_angles(self, q: ArrayLike) -> np.ndarray:
-        """(3,) rad, clamping angle pi - qp_i of each chain (DESIGN.md)."""
+        """(3,) rad, clamping angle pi - qp_i of each chain (docs/design.md)."""
         return np.pi - as_vector(q, 9, "q")[1::3]
 
     def elbow_angle_gradient(self, q: ArrayLike, x: ArrayLike) -> np.ndarray:
@@ -214,9 +251,8 @@ class Robot:
     def type2_measure(self, q: ArrayLike, x: ArrayLike) -> float:
         """Type-II measure in [0, 1] of the normalised reduced constraint Jacobian: zero at a
         type-II (parallel) singularity."""
-        cs = self._state(q, x)
-        _, d_dx, _ = kin.reduced_constraints(self._g, cs.qa, np.asarray(x, float))
-        return kin.type2_measure(self._g, d_dx)
+        q, x, _ = self._state(q, x)
+        return float(self.core.type2_measure(q[0::3].copy(), x))
 
     def active_limit_margin(self, q: ArrayLike) -> np.ndarray:
         """(3,) rad, distance of each active joint to its nearest limit; negative = beyond."""
@@ -235,38 +271,39 @@ class Robot:
             )
 
     # --------------------------------------------------------------- dynamics
+    def _J(self, q: ArrayLike, x: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        q, x, _ = self._state(q, x)
+        return q, x, kin.jacobian_q_x(self.core, q, x[2])
+
     def mass_matrix(self, q: ArrayLike, x: ArrayLike) -> np.ndarray:
         """M_x (3, 3) (kg, kg m, kg m^2), symmetric positive definite."""
-        cs = self._state(q, x)
-        return dyn.mass_matrix(self._L, cs, kin.jacobian_q_x(self._g, cs))
+        q, _, J = self._J(q, x)
+        return self.core.mass_matrix(q, J)
 
     def coriolis_matrix(self, q: ArrayLike, x: ArrayLike, xd: ArrayLike) -> np.ndarray:
         """C_x (3, 3) with dM_x/dt = C_x + C_x^T; c_x = C_x @ xd (N, N, Nm)."""
-        cs = self._state(q, x)
+        q, x, J = self._J(q, x)
         xd = as_vector(xd, 3, "xd")
-        J = kin.jacobian_q_x(self._g, cs)
-        return _finite_result(
-            dyn.coriolis_matrix(self._L, cs, J, kin.jacobian_q_x_dot(self._g, cs, J, xd), xd),
-            "coriolis_matrix",
-            f"xd = {xd.tolist()}",
-        )
+        Jd = self.core.jacobian_q_x_dot(q, x[2], J, xd)
+        return _finite_result(self.core.coriolis_matrix(q, J, Jd, xd), "coriolis_matrix", f"xd = {xd.tolist()}")
 
     def gravity(self, q: ArrayLike, x: ArrayLike) -> np.ndarray:
         """g_x (3,) (N, N, Nm): zero on the horizontal bench."""
-        cs = self._state(q, x)
-        return dyn.gravity(self._L, cs, kin.jacobian_q_x(self._g, cs))
+        q, _, J = self._J(q, x)
+        return self.core.gravity(q, J)
 
-    def friction(
-        self, q: ArrayLike, x: ArrayLike, xd: ArrayLike, smoothing: float = dyn.COULOMB_SMOOTHING
-    ) -> np.ndarray:
+    def friction(self, q: ArrayLike, x: ArrayLike, xd: ArrayLike, smoothing: float = COULOMB_SMOOTHING) -> np.ndarray:
         """F_fr,x (3,) (N, N, Nm): viscous and Coulomb friction of active and passive joints, the
         Coulomb term smoothed as tanh(qd / smoothing) (rad/s)."""
-        cs = self._state(q, x)
+        _, _, J = self._J(q, x)
         xd = as_vector(xd, 3, "xd")
         smoothing = as_number(smoothing, "smoothing (rad/s)", low=0, low_open=True)
-        return _finite_result(
-            dyn.friction(self._L, kin.jacobian_q_x(self._g, cs), xd, smoothing), "friction", f"xd = {xd.tolist()}"
-        )
+        return _finite_result(self.core.friction(J, xd, smoothing), "friction", f"xd = {xd.tolist()}")
+
+    def friction_at(self, J_qx: np.ndarray, xd: np.ndarray) -> np.ndarray:
+        """F_fr,x (3,) at the platform velocity xd (3,) with this cycle's J_qx (9, 3), unchecked (for
+        an estimator that evaluates the friction at its own velocity estimate)."""
+        return self.core.friction(J_qx, xd)
 
     def motor_torques(self, q: ArrayLike, x: ArrayLike, F_m: ArrayLike) -> np.ndarray:
         """tau_a = J_xqa^T F_m (3,) (Nm) for the platform wrench F_m (N, N, Nm)."""
@@ -283,7 +320,7 @@ class Robot:
         xd: ArrayLike,
         F_m: ArrayLike,
         F_ext: ArrayLike | None = None,
-        smoothing: float = dyn.COULOMB_SMOOTHING,
+        smoothing: float = COULOMB_SMOOTHING,
     ) -> np.ndarray:
         """x_dd (3,) (m/s^2, m/s^2, rad/s^2) from eq. (4): M_x x_dd = F_m + F_ext - C_x xd - g_x - F_fr,x."""
         xd = as_vector(xd, 3, "xd")
@@ -310,7 +347,7 @@ class Robot:
         """
         qa = as_vector(qa, 3, "qa")
         qd_a = as_vector(qd_a, 3, "qd_a")
-        st = self.update_unchecked(qa, qd_a, kin.fk_seed(self._g, qa, q_guess, x_guess))
+        st = self.update_unchecked(qa, qd_a, self._fk_seed(qa, q_guess, x_guess))
         for a in (st.xd, st.C, st.F_fr):
             _finite_result(a, "update", f"qd_a = {qd_a.tolist()}")
         return st
@@ -318,59 +355,33 @@ class Robot:
     def update_unchecked(self, qa: np.ndarray, qd_a: np.ndarray, x0: np.ndarray) -> ModelState:
         """``update`` without input validation, for a caller that validated the measurement
         (the controller's supervisor): float arrays of shape (3,), finite; x0 the FK's seed."""
-        g, L = self._g, self._L
-        r: ModelUpdate = model_update_kernel(
-            g.A,
-            g.b,
-            g.psi,
-            g.l1,
-            g.l2,
-            g.elbow,
-            g.assembly,
-            g.b_norm,
-            L.a,
-            L.b,
-            L.d,
-            L.M_platform,
-            L.m1,
-            L.m2,
-            L.c1,
-            L.c2,
-            L.m_platform,
-            L.g_plane,
-            L.fv,
-            L.fc,
-            dyn.COULOMB_SMOOTHING,
-            qa,
-            qd_a,
-            x0,
-        )
-        if r.status != kern.OK:
-            if r.status == kern.SINGULAR2:
+        r = self.core.model_update(qa, qd_a, x0)
+        if r.status != kin.Status.OK:
+            if r.status == kin.Status.SINGULAR2:
                 raise SingularityError(
                     f"type-II singularity at x={r.x.tolist()} (measure {r.type2:.2e}) for qa={qa.tolist()}"
                 )
-            if r.status == kern.SINGULAR1:
+            if r.status == kin.Status.SINGULAR1:
                 raise SingularityError(
-                    f"type-I singularity (|sin qp| = {r.type1:.2e}) at x={r.x.tolist()} for qa={qa.tolist()}"
+                    f"type-I singularity (|sin qp| = {r.type1_min:.2e}) at x={r.x.tolist()} for qa={qa.tolist()}"
                 )
             kin.raise_fk_status(r.status, qa, r.x, r.q, r.fk_step)
-        cs = ChainState(r.q, r.x[2], r.u1, r.u2, r.n1, r.n2, r.B, r.C)
         return ModelState(
-            qa=cs.qa,
+            qa=r.qa,
             q=r.q,
             x=r.x,
             xd=r.xd,
             J_qx=r.J_qx,
             J_xqa=r.J_xqa,
-            M=r.M_x,
-            C=r.C_x,
-            g=r.g_x,
+            M=r.M,
+            C=r.C,
+            g=r.g,
             F_fr=r.F_fr,
-            type1=np.abs(np.sin(cs.qp)),
+            type1=r.type1,
             type2=r.type2,
             fk_iterations=r.fk_iterations,
-            chains=cs,
+            chains=r.chains,
+            core=r,
         )
 
 

@@ -33,7 +33,6 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ...errors import InputError
-from ...model.dynamics import LegInertia
 from ...model.robot import ModelState, Robot
 from ..detection import ThresholdSettings
 from ..io import ImuSample
@@ -142,9 +141,9 @@ def make_estimator(
         raise InputError(f"the {settings.kind} estimator needs the robot model (make_estimator(..., robot))")
     if settings.kind == "kalman":
         inertia = np.diag(robot.mass_matrix(robot.home_q, robot.home_x))
-        return MomentumKalman(settings.kalman, dt, inertia, LegInertia(robot.params))
+        return MomentumKalman(settings.kalman, dt, inertia, robot.friction_at)
     if settings.kind == "fusion":
-        return ImuFusion(settings.fusion, dt, robot.params.gravity, LegInertia(robot.params))
+        return ImuFusion(settings.fusion, dt, robot.params.gravity, robot.friction_at)
     raise InputError(f"unknown estimator {settings.kind!r}")  # unreachable: EstimatorSettings checks
 
 

@@ -34,6 +34,7 @@ offset estimate), as the momentum observer assumes no external wrench at its sta
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,7 +42,6 @@ from numpy.typing import ArrayLike
 from scipy import signal
 
 from ...errors import InputError
-from ...model import dynamics as dyn
 from ...model.robot import ModelState
 from ..io import ImuSample
 from .steady_state import integrator_chain, steady_state_gain, white_jerk_q
@@ -172,13 +172,13 @@ class ImuFusion:
         settings: FusionSettings,
         dt: float,
         gravity: ArrayLike = (0.0, 0.0, -9.81),
-        legs: dyn.LegInertia | None = None,
+        friction: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
     ):
         """``gravity`` (3,) m/s^2 in the base frame (the robot file's): its in-plane part is what the
-        accelerometer misses of the platform's acceleration. ``legs``: the model's
-        ``model.dynamics.LegInertia``; given, the friction is evaluated at the filter's own velocity
+        accelerometer misses of the platform's acceleration. ``friction``: the model's
+        friction F_fr,x(J_qx, xd) (``Robot.friction_at``); given, it is evaluated at the filter's own velocity
         (lag ~1 ms) instead of the controller's 30 Hz filtered one (lag ~5 ms)."""
-        self.legs = legs
+        self.friction = friction
         self.settings = s = settings
         self.dt = float(dt)
         self.g_plane = np.asarray(gravity, float)[:2].copy()
@@ -290,8 +290,8 @@ class ImuFusion:
         self._phi_last = rec.x[2]
         self._t_last = rec.t
         n = rec.n
-        if self.legs is not None:
-            n = n + dyn.friction(self.legs, rec.J_qx, S[:, 1])
+        if self.friction is not None:
+            n = n + self.friction(rec.J_qx, S[:, 1])
         self.F_hat = rec.M @ S[:, 2] + n - rec.F_m
 
     # ---------------------------------------------------------------- cycle
@@ -310,7 +310,7 @@ class ImuFusion:
         t_now = (self._records[-1].t + h if self._records else 0.0) if t is None else float(t)
         for r in self._records:
             r.age += 1
-        n = st.C @ st.xd + st.g + (st.F_fr if self.legs is None else 0.0)
+        n = st.C @ st.xd + st.g + (st.F_fr if self.friction is None else 0.0)
         self._records.append(_Record(t_now, st.x.copy(), st.J_qx, st.M, n, np.array(F_m, float)))
         if imu is not None and imu.seq != self._last_seq:
             self._last_seq = imu.seq

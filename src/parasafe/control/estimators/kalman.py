@@ -23,13 +23,13 @@ poles s = ln(z) / h give K1 and K2 (``K1``, ``K2``); the tests hold the twin to 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ...errors import InputError
-from ...model import dynamics as dyn
 from ...model.robot import ModelState
 from ..io import ImuSample
 from .steady_state import continuous_poles, integrator_chain, steady_state_gain, white_jerk_q
@@ -74,12 +74,18 @@ class MomentumKalman:
     name = "kalman"
     uses_imu = False
 
-    def __init__(self, settings: KalmanSettings, dt: float, inertia: ArrayLike, legs: dyn.LegInertia | None = None):
+    def __init__(
+        self,
+        settings: KalmanSettings,
+        dt: float,
+        inertia: ArrayLike,
+        friction: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+    ):
         """``inertia``: (3,) kg, kg, kg m^2, the diagonal of M_x at the pose the gains are designed
-        for (the robot's home); the momentum noise is inertia * velocity_noise. ``legs``: the
-        model's ``model.dynamics.LegInertia``; given, the friction in beta is evaluated at the
+        for (the robot's home); the momentum noise is inertia * velocity_noise. ``friction``: the
+        model's friction F_fr,x(J_qx, xd) (``Robot.friction_at``); given, the friction in beta is evaluated at the
         filter's own (finite-difference) velocity instead of the controller's 30 Hz filtered one."""
-        self.legs = legs
+        self.friction = friction
         inertia = np.asarray(inertia, float)
         if inertia.shape != (3,) or not np.all(np.isfinite(inertia)) or np.any(inertia <= 0):
             raise InputError(f"kalman inertia must be 3 values > 0, got {inertia.tolist()}")
@@ -161,7 +167,7 @@ class MomentumKalman:
         x = st.x
         if self._x_last is not None and self._p is not None:
             v = (x - self._x_last) / h  # phi: the FK's angle is continuous within one cycle
-            F_fr = st.F_fr if self.legs is None else dyn.friction(self.legs, st.J_qx, v)
+            F_fr = st.F_fr if self.friction is None else self.friction(st.J_qx, v)
             # the torques read back now are those that acted over the cycle just ended: they, not
             # last cycle's, moved the momentum from the last estimate to this measurement
             u = F_m - (st.g + F_fr - st.C.T @ st.xd)

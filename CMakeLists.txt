@@ -1,0 +1,50 @@
+# parasafe._core: the compiled real-time core (docs/core.md). Built by scikit-build-core from
+# `pip install`; `make cpp-test` builds the C++ tests against the same sources.
+cmake_minimum_required(VERSION 3.18...3.31)
+project(parasafe_core LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+find_package(Python 3.11 COMPONENTS Interpreter Development.Module REQUIRED)
+
+# Eigen from the cmeel-eigen wheel: its prefix sits beside the `cmeel` package in the
+# site-packages of the interpreter that runs the build (under pip's build isolation, the isolated one)
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c "import cmeel, pathlib; print(pathlib.Path(cmeel.__file__).resolve().parent.parent / 'cmeel.prefix')"
+  OUTPUT_VARIABLE CMEEL_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE PATHS "${CMEEL_PREFIX}" NO_DEFAULT_PATH)
+
+file(GLOB CORE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.cpp")
+add_library(parasafe_core STATIC ${CORE_SOURCES})
+target_include_directories(parasafe_core PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/src/core/include")
+target_link_libraries(parasafe_core PUBLIC Eigen3::Eigen)
+# strict IEEE arithmetic (no -ffast-math): the core's results equal the reference's to rounding
+target_compile_options(parasafe_core PRIVATE -Wall -Wextra -Wpedantic -Werror=return-type)
+
+option(PARASAFE_PYTHON_MODULE "build the nanobind module parasafe._core" ON)
+if(PARASAFE_PYTHON_MODULE)
+  execute_process(
+    COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
+    OUTPUT_VARIABLE nanobind_ROOT OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
+  find_package(nanobind CONFIG REQUIRED)
+  file(GLOB BINDING_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/core/bindings/*.cpp")
+  nanobind_add_module(_core NB_STATIC ${BINDING_SOURCES})
+  target_link_libraries(_core PRIVATE parasafe_core)
+  install(TARGETS _core LIBRARY DESTINATION parasafe)
+endif()
+
+option(PARASAFE_CPP_TESTS "build the C++ tests of the core" OFF)
+if(PARASAFE_CPP_TESTS)
+  file(GLOB TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/core/tests/*.cpp")
+  foreach(test_source ${TEST_SOURCES})
+    get_filename_component(test_name ${test_source} NAME_WE)
+    add_executable(${test_name} ${test_source})
+    target_link_libraries(${test_name} PRIVATE parasafe_core)
+  endforeach()
+endif()

@@ -1,0 +1,13 @@
+// parasafe._core: the compiled real-time core (docs/core.md).
+#include "bindings.hpp"
+
+NB_MODULE(_core, m) {
+  m.doc() = "parasafe's real-time core: the 1 kHz cycle, compiled (C++17, Eigen)";
+  m.attr("compiler") = __VERSION__;
+  parasafe::bindings::bind_io(m);
+  parasafe::bindings::bind_model(m);
+  parasafe::bindings::bind_control(m);
+  parasafe::bindings::bind_estimation(m);
+  parasafe::bindings::bind_detection(m);
+  parasafe::bindings::bind_reaction(m);
+}
