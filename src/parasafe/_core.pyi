@@ -343,6 +343,33 @@ def point_segment_distance(arg0: Annotated[NDArray[numpy.float64], dict(shape=(2
 
 def segment_segment_distance(arg0: Annotated[NDArray[numpy.float64], dict(shape=(2), order='C')], arg1: Annotated[NDArray[numpy.float64], dict(shape=(2), order='C')], arg2: Annotated[NDArray[numpy.float64], dict(shape=(2), order='C')], arg3: Annotated[NDArray[numpy.float64], dict(shape=(2), order='C')], /) -> float: ...
 
+class Trajectory:
+    """A jerk-limited trajectory as phases of constant jerk (trajectory.hpp)"""
+
+    def __init__(self, start_time: float, duration: float, initial: Annotated[NDArray[numpy.float64], dict(shape=(3, 3), order='C')], target: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], origin: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], delta: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], brake_duration: Annotated[NDArray[numpy.float64], dict(order='C', device='cpu', writable=False)], brake_t: Annotated[NDArray[numpy.float64], dict(order='C', device='cpu', writable=False)], brake_pvaj: Annotated[NDArray[numpy.float64], dict(order='C', device='cpu', writable=False)], t: Annotated[NDArray[numpy.float64], dict(order='C', device='cpu', writable=False)], pvaj: Annotated[NDArray[numpy.float64], dict(order='C', device='cpu', writable=False)], final: Annotated[NDArray[numpy.float64], dict(order='C', device='cpu', writable=False)]) -> None: ...
+
+    @property
+    def start_time(self) -> float: ...
+
+    @property
+    def duration(self) -> float: ...
+
+    @property
+    def target(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @property
+    def n_dof(self) -> int: ...
+
+    @property
+    def end_time(self) -> float: ...
+
+    def at(self, t: float) -> tuple:
+        """(position, velocity, acceleration) at absolute time t"""
+
+def hold(p: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], t0: float) -> Trajectory: ...
+
+def braking(t0: float, p0: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], v0: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], a0: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], decel: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> Trajectory: ...
+
 def solve3(M: Annotated[NDArray[numpy.float64], dict(shape=(3, 3), order='C')], b: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
     """x with M x = b for a 3x3 M far from singular (cofactor inverse)"""
 

@@ -1,17 +1,78 @@
 // Bindings of the cycle's pieces that Python still calls one by one (impedance law, chain hypotheses).
 #include <nanobind/eigen/dense.h>
+#include <nanobind/ndarray.h>
 #include <nanobind/stl/tuple.h>
+
+#include <cstddef>
 
 #include "bindings.hpp"
 #include "parasafe/chain.hpp"
 #include "parasafe/impedance.hpp"
+#include "parasafe/trajectory.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;
 
 namespace parasafe::bindings {
 
+namespace {
+using Array = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
+
+// The trajectory of control/trajectory.py's Segments (its arrays per degree of freedom).
+Trajectory trajectory_from(double start_time, double duration, const Mat3& initial, const Vec3& target,
+                           const Vec3& origin, const Vec3& delta, const Array& brake_duration, const Array& brake_t,
+                           const Array& brake_pvaj, const Array& t, const Array& pvaj, const Array& final_pva) {
+  Trajectory tr;
+  tr.start_time = start_time;
+  tr.duration = duration;
+  tr.initial_p = initial.row(0).transpose();
+  tr.initial_v = initial.row(1).transpose();
+  tr.initial_a = initial.row(2).transpose();
+  tr.target = target;
+  tr.origin = origin;
+  tr.delta = delta;
+  const std::size_t n = brake_duration.size();
+  if (n != 0 && n != 1 && n != 3) throw nb::value_error("a trajectory has 0, 1 or 3 degrees of freedom");
+  if (brake_t.size() != 2 * n || brake_pvaj.size() != 8 * n || t.size() != 7 * n || pvaj.size() != 28 * n ||
+      final_pva.size() != 3 * n)
+    throw nb::value_error("segment arrays of inconsistent sizes");
+  tr.n_dof = static_cast<int>(n);
+  for (std::size_t d = 0; d < n; ++d) {
+    DofProfile& p = tr.dof[d];
+    p.brake_duration = brake_duration.data()[d];
+    for (int i = 0; i < kBrakePhases; ++i) {
+      p.brake_t[i] = brake_t.data()[2 * d + i];
+      for (int k = 0; k < 4; ++k) p.brake_pvaj[i][k] = brake_pvaj.data()[8 * d + 4 * i + k];
+    }
+    for (int i = 0; i < kProfilePhases; ++i) {
+      p.t[i] = t.data()[7 * d + i];
+      for (int k = 0; k < 4; ++k) p.pvaj[i][k] = pvaj.data()[28 * d + 4 * i + k];
+    }
+    for (int k = 0; k < 3; ++k) p.final_pva[k] = final_pva.data()[3 * d + k];
+  }
+  return tr;
+}
+}  // namespace
+
 void bind_control(nb::module_& m) {
+  nb::class_<Trajectory>(m, "Trajectory", "A jerk-limited trajectory as phases of constant jerk (trajectory.hpp)")
+      .def(nb::new_(&trajectory_from), "start_time"_a, "duration"_a, "initial"_a, "target"_a, "origin"_a, "delta"_a,
+           "brake_duration"_a, "brake_t"_a, "brake_pvaj"_a, "t"_a, "pvaj"_a, "final"_a)
+      .def_ro("start_time", &Trajectory::start_time)
+      .def_ro("duration", &Trajectory::duration)
+      .def_ro("target", &Trajectory::target)
+      .def_ro("n_dof", &Trajectory::n_dof)
+      .def_prop_ro("end_time", &Trajectory::end_time)
+      .def(
+          "at",
+          [](const Trajectory& tr, double t) {
+            Vec3 p, v, a;
+            tr.at(t, p, v, a);
+            return nb::make_tuple(p, v, a);
+          },
+          "t"_a, "(position, velocity, acceleration) at absolute time t");
+  m.def("hold", &hold, "p"_a, "t0"_a);
+  m.def("braking", &braking, "t0"_a, "p0"_a, "v0"_a, "a0"_a, "decel"_a);
   m.def("solve3", [](const Mat3& M, const Vec3& b) { return Vec3(inv3(M) * b); }, "M"_a, "b"_a,
         "x with M x = b for a 3x3 M far from singular (cofactor inverse)");
   m.def("sqrtm_spd", &sqrtm_spd, "M"_a);

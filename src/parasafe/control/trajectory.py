@@ -32,7 +32,8 @@ import numpy as np
 import ruckig
 from numpy.typing import ArrayLike
 
-from parasafe.errors import InputError
+from .. import _core
+from ..errors import InputError
 
 __all__ = [
     "MotionLimits",
@@ -160,7 +161,7 @@ PROFILE_PHASES = 7  # Ruckig's profile: seven phases of constant jerk
 @dataclass(frozen=True)
 class Segments:
     """A trajectory as the phases of constant jerk of Ruckig's profiles: the form the controller
-    core samples (``PlannedTrajectory.at``), exact at any time.
+    core samples (``PlannedTrajectory.at``, the core's ``Trajectory``), exact at any time.
 
     ``n`` degrees of freedom: 0 (``hold``), 1 (a path parameter s mapped onto the line
     ``origin + delta * s``) or 3 (x, y, phi). Per degree of freedom d: the brake pre-phase of
@@ -233,31 +234,6 @@ def _segments(
     )
 
 
-def _integrate(tau: float, p: float, v: float, a: float, j: float) -> tuple[float, float, float]:
-    """State after ``tau`` s of constant jerk ``j`` from (p, v, a) (Ruckig's integration)."""
-    return p + tau * (v + tau * (a / 2 + tau * j / 6)), v + tau * (a + tau * j / 2), a + tau * j
-
-
-def _sample_dof(seg: Segments, d: int, tau: float) -> tuple[float, float, float]:
-    """(p, v, a) of degree of freedom ``d`` at ``tau`` s after the start (Ruckig's ``at_time``)."""
-    bd = seg.brake_duration[d]
-    if bd > 0.0:
-        if tau < bd:
-            i = 0 if tau < seg.brake_t[d, 0] else 1
-            if i:
-                tau -= seg.brake_t[d, 0]
-            return _integrate(tau, *seg.brake_pvaj[d, i])
-        tau -= bd
-    t_sum = 0.0
-    for i in range(PROFILE_PHASES):
-        t_next = t_sum + seg.t[d, i]
-        if tau < t_next:
-            return _integrate(tau - t_sum if i else tau, *seg.pvaj[d, i])
-        t_sum = t_next
-    p, v, a = seg.final[d]
-    return _integrate(tau - t_sum, p, v, a, 0.0)
-
-
 class PlannedTrajectory:
     """A computed platform trajectory, sampled with absolute time.
 
@@ -270,14 +246,28 @@ class PlannedTrajectory:
     ``end_time`` (s), ``target`` ((3,), the final pose, reached at rest), ``segments``.
     """
 
-    __slots__ = ("_seg", "_start_time", "_end_time", "_initial", "_final")
+    __slots__ = ("_seg", "_core", "_start_time", "_end_time", "_target")
 
     def __init__(self, segments: Segments):
         self._seg = segments
+        s = segments
+        self._core = _core.Trajectory(
+            s.start_time,
+            s.duration,
+            s.initial,
+            s.target,
+            s.origin,
+            s.delta,
+            np.ascontiguousarray(s.brake_duration),
+            np.ascontiguousarray(s.brake_t),
+            np.ascontiguousarray(s.brake_pvaj),
+            np.ascontiguousarray(s.t),
+            np.ascontiguousarray(s.pvaj),
+            np.ascontiguousarray(s.final),
+        )
         self._start_time = float(segments.start_time)
-        self._end_time = self._start_time + float(segments.duration)
-        self._initial = tuple(np.array(row, dtype=float) for row in segments.initial)
-        self._final = (np.array(segments.target, dtype=float), np.zeros(3), np.zeros(3))
+        self._end_time = self._core.end_time
+        self._target = np.array(segments.target, dtype=float)
 
     @classmethod
     def from_segments(cls, segments: Segments) -> PlannedTrajectory:
@@ -302,34 +292,25 @@ class PlannedTrajectory:
 
     @property
     def target(self) -> np.ndarray:
-        return self._final[0].copy()
+        return self._target.copy()
+
+    @property
+    def core(self) -> _core.Trajectory:
+        """The compiled trajectory the controller core samples."""
+        return self._core
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Desired ``(position, velocity, acceleration)``, each (3,), at absolute
         time ``t``. Holds the initial state for ``t <= start_time`` and the final
         state (``target``, at rest) for ``t >= end_time``. Returns new arrays."""
-        # compare absolute times, so that at(end_time) is the final state exactly
-        if not t > self._start_time:
-            if t != t:  # NaN
-                raise InputError(f"t = {t!r}: must be a time, not NaN")
-            p, v, a = self._initial
-            return p.copy(), v.copy(), a.copy()
-        seg = self._seg
-        if t >= self._end_time or seg.n_dof == 0:  # no trajectory: hold(), of duration 0
-            p, v, a = self._final
-            return p.copy(), v.copy(), a.copy()
-        tau = t - self._start_time
-        states = np.array([_sample_dof(seg, d, tau) for d in range(seg.n_dof)])
-        if not seg.line:
-            return states[:, 0].copy(), states[:, 1].copy(), states[:, 2].copy()
-        d = seg.delta
-        s, sd, sdd = states[0]
-        return seg.origin + d * s, d * sd, d * sdd
+        if t != t:  # NaN
+            raise InputError(f"t = {t!r}: must be a time, not NaN")
+        return self._core.at(t)
 
     def __repr__(self) -> str:
         return (
             f"PlannedTrajectory(start_time={self._start_time!r}, duration={self.duration!r}, "
-            f"target={self._final[0].tolist()!r})"
+            f"target={self._target.tolist()!r})"
         )
 
 

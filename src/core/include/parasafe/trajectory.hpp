@@ -1,0 +1,46 @@
+// Jerk-limited platform trajectories as the core samples them: the phases of constant jerk of
+// Ruckig profiles (planned in Python, control/trajectory.py, and handed over as segments), sampled
+// with absolute time. Before the start a trajectory holds its initial state, from the end on it
+// rests at its target. 0 degrees of freedom: a hold; 1: a path parameter s on the line
+// origin + delta * s; 3: x, y, phi directly.
+#pragma once
+
+#include "parasafe/types.hpp"
+
+namespace parasafe {
+
+constexpr int kBrakePhases = 2;    // Ruckig's brake pre-phase
+constexpr int kProfilePhases = 7;  // Ruckig's profile
+
+// One degree of freedom: the brake pre-phase, seven phases, the final state (p, v, a) after them.
+struct DofProfile {
+  double brake_duration = 0.0;
+  double brake_t[kBrakePhases] = {0.0, 0.0};
+  double brake_pvaj[kBrakePhases][4] = {};
+  double t[kProfilePhases] = {};
+  double pvaj[kProfilePhases][4] = {};
+  double final_pva[3] = {};
+};
+
+struct Trajectory {
+  double start_time = 0.0;  // s, absolute
+  double duration = 0.0;    // s
+  Vec3 initial_p = Vec3::Zero(), initial_v = Vec3::Zero(), initial_a = Vec3::Zero();
+  Vec3 target = Vec3::Zero();
+  int n_dof = 0;
+  Vec3 origin = Vec3::Zero(), delta = Vec3::Zero();
+  DofProfile dof[3];
+
+  double end_time() const { return start_time + duration; }
+  // (p, v, a) at absolute time t (Ruckig's at_time on the phases)
+  void at(double t, Vec3& p, Vec3& v, Vec3& a) const;
+};
+
+// Stand still at p from t0 on (zero-g's x_d = x, Algorithm 1 line 3).
+Trajectory hold(const Vec3& p, double t0);
+
+// From (p0, v0, a0) at t0, every axis decelerates at ``decel`` (m/s^2, m/s^2, rad/s^2, > 0) to rest:
+// what the controller follows while a reaction trajectory is being planned off the cycle.
+Trajectory braking(double t0, const Vec3& p0, const Vec3& v0, const Vec3& a0, const Vec3& decel);
+
+}  // namespace parasafe
