@@ -1,5 +1,5 @@
 # parasafe._core: the compiled real-time core (docs/core.md). Built by scikit-build-core from
-# `pip install`; `make cpp-test` builds the C++ tests against the same sources.
+# `pip install`. src/core/tests holds C++ pieces the Python tests compile themselves.
 cmake_minimum_required(VERSION 3.18...3.31)
 project(parasafe_core LANGUAGES CXX)
 
@@ -37,14 +37,4 @@ if(PARASAFE_PYTHON_MODULE)
   nanobind_add_module(_core NB_STATIC ${BINDING_SOURCES})
   target_link_libraries(_core PRIVATE parasafe_core)
   install(TARGETS _core LIBRARY DESTINATION parasafe)
-endif()
-
-option(PARASAFE_CPP_TESTS "build the C++ tests of the core" OFF)
-if(PARASAFE_CPP_TESTS)
-  file(GLOB TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/core/tests/*.cpp")
-  foreach(test_source ${TEST_SOURCES})
-    get_filename_component(test_name ${test_source} NAME_WE)
-    add_executable(${test_name} ${test_source})
-    target_link_libraries(${test_name} PRIVATE parasafe_core)
-  endforeach()
 endif()
