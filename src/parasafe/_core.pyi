@@ -366,6 +366,11 @@ class Trajectory:
     def at(self, t: float) -> tuple:
         """(position, velocity, acceleration) at absolute time t"""
 
+def transitions() -> list:
+    """
+    The controller's transition table: (from, trigger, trigger's guard, action, what the action does, outcome, to) per row, in the order the core tries them
+    """
+
 def hold(p: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], t0: float) -> Trajectory: ...
 
 def braking(t0: float, p0: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], v0: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], a0: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], decel: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> Trajectory: ...

@@ -9,6 +9,7 @@
 #include "parasafe/chain.hpp"
 #include "parasafe/impedance.hpp"
 #include "parasafe/trajectory.hpp"
+#include "parasafe/transitions.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -71,6 +72,20 @@ void bind_control(nb::module_& m) {
             return nb::make_tuple(p, v, a);
           },
           "t"_a, "(position, velocity, acceleration) at absolute time t");
+  m.def(
+      "transitions",
+      []() {
+        nb::list rows;
+        for (std::size_t i = 0; i < kTransitionCount; ++i) {
+          const Transition& tr = kTransitions[i];
+          rows.append(nb::make_tuple(mode_name(tr.from), trigger_name(tr.trigger), trigger_doc(tr.trigger),
+                                     action_name(tr.action), action_doc(tr.action), outcome_name(tr.outcome),
+                                     mode_name(tr.to)));
+        }
+        return rows;
+      },
+      "The controller's transition table: (from, trigger, trigger's guard, action, what the action does, "
+      "outcome, to) per row, in the order the core tries them");
   m.def("hold", &hold, "p"_a, "t0"_a);
   m.def("braking", &braking, "t0"_a, "p0"_a, "v0"_a, "a0"_a, "decel"_a);
   m.def("solve3", [](const Mat3& M, const Vec3& b) { return Vec3(inv3(M) * b); }, "M"_a, "b"_a,

@@ -1,0 +1,94 @@
+// What the planner saw and did, for logs and metrics: fixed-size records, formatted into text by
+// Python (control/events.py), never in the cycle.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+
+#include "parasafe/types.hpp"
+
+namespace parasafe {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr int kMaxHistory = 8;  // reactions executed, in order ("retraction->zero_g->elbow_opening")
+constexpr int kMaxNotes = 32;
+constexpr int kFeatureCount = 29;  // contact.features.FEATURE_NAMES
+
+// what a reaction executed (the names metrics.json prints)
+enum class Executed : std::uint8_t {
+  kNone = 0,
+  kZeroG,
+  kRetraction,
+  kStructureOpening,
+  kRetractionStructureOpening,
+  kElbowOpening,
+  kHold,
+};
+
+enum class NoteCode : std::uint8_t {
+  kZeroG = 1,                 // zero-g, with why (a = ZeroGReason)
+  kNoChainOrientationKept,    // structure opening without a chain; orientation kept
+  kNoChainRetraction,         // elbow opening without a chain; retraction instead
+  kOpeningHalved,             // elbow opening by a (rad) leaves the limits (i = why): halved
+  kNoOpeningInsideLimits,     // no elbow opening inside the limits
+  kReleased,                  // chain i's elbow loaded while holding (a Nm at lever b m): released
+};
+
+enum class ZeroGReason : std::uint8_t {
+  kEpsG = 1,        // eps_g exceeded
+  kStrategy,        // the strategy is zero-g (i = the strategy)
+  kPersists,        // contact persists after the reaction
+  kNoOpening,       // no elbow opening inside the limits
+};
+
+struct Note {
+  double t = 0.0;
+  NoteCode code = NoteCode::kZeroG;
+  int i = 0;
+  double a = 0.0, b = 0.0;
+};
+
+struct Classification {
+  bool clamping = false;
+  int chain = 0;  // 1..3 for a clamping, 0 for none
+  double p_clamping = kNaN;
+  Vec3 p_chain = Vec3::Constant(kNaN);
+};
+
+enum class DetectionPath : std::uint8_t { kNone = 0, kTransient, kQuasiStatic };
+enum class Decision : std::uint8_t { kNone = 0, kCollision, kClamping };
+
+struct Events {
+  double detection_s = kNaN;
+  DetectionPath detection_path = DetectionPath::kNone;
+  double reaction_start_s = kNaN;
+  Executed history[kMaxHistory] = {};
+  int n_history = 0;
+  bool classified = false;  // the classifiers were asked
+  Classification classification;
+  double zero_g_s = kNaN;
+  bool has_features = false;
+  double features[kFeatureCount] = {};
+  bool has_target = false;
+  Vec3 target = Vec3::Zero();
+  int squeeze_chain = 0;  // the chain the quasi-static path found loaded at the reaction
+  Decision decided_as = Decision::kNone;
+  int decided_chain = 0;
+  int releases = 0;
+  double release_s = kNaN;
+  Note notes[kMaxNotes];
+  int n_notes = 0;  // notes beyond kMaxNotes are counted, not kept
+  int notes_dropped = 0;
+
+  void add_note(const Note& n) {
+    if (n_notes < kMaxNotes)
+      notes[n_notes++] = n;
+    else
+      ++notes_dropped;
+  }
+  void add_history(Executed e) {
+    if (n_history < kMaxHistory) history[n_history++] = e;
+  }
+};
+
+}  // namespace parasafe
