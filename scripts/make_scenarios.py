@@ -25,7 +25,7 @@ from parasafe.sim.placement import body_gaps, first_contact, place_collision
 
 OUT = Path(__file__).resolve().parents[1] / "src" / "parasafe" / "experiments" / "scenarios"
 # collisions reproduce the paper against its force-sensor fixture: 10 N/mm against ground makes the
-# 50 N peak of Fig. 8a at 0.25 m/s (DESIGN.md); clampings are a person's hand (the defaults: the
+# 50 N peak of Fig. 8a at 0.25 m/s (docs/design.md); clampings are a person's hand (the defaults: the
 # ISO/TS 15066 hand, 75 N/mm, 0.6 kg, held by a 1 N/mm arm; sim.obstacles)
 PAPER_FIXTURE = {"mount": "fixed", "stiffness": 10.0}
 robot = parasafe.load_robot()
@@ -117,7 +117,7 @@ if __name__ == "__main__":
             None,
             {"strategy": "auto"},
         )
-    for speed in (1.0, 1.5):  # issue 10: the authors' later work goes to 1.5 m/s
+    for speed in (1.0, 1.5):  # beyond the paper: the authors' later work goes to 1.5 m/s
         write(
             f"free_motion_{speed}",
             f"Free motion at {speed} m/s over 0.4 m: no contact, no detection allowed",

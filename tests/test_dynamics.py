@@ -29,7 +29,7 @@ def random_velocity(rng, v=0.3, w=1.5):
 
 def bodies(p, q, x):
     """Centres of mass (3 chains x 2 links, then the platform) and absolute angles, computed from
-    the robot parameters and the joint angles alone (DESIGN.md conventions)."""
+    the robot parameters and the joint angles alone (docs/design.md conventions)."""
     q3 = q.reshape(3, 3)
     a = np.asarray(p.base_position_angle)
     A = np.column_stack([p.base_radius * np.cos(a), p.base_radius * np.sin(a)])

@@ -64,7 +64,7 @@ def test_reflected_mass_of_the_platform_is_1_over_n_minv_n(robot):
         n = np.array([np.cos(ang), np.sin(ang)])
         Minv_t = np.linalg.inv(M)[:2, :2]
         assert reflected_mass(M, J_c, n) == pytest.approx(1.0 / (n @ Minv_t @ n), rel=1e-12)
-    # at home the bench reflects ~3.9 kg in translation (DESIGN.md)
+    # at home the bench reflects ~3.9 kg in translation (docs/design.md)
     M0 = robot.mass_matrix(robot.home_q, robot.home_x)
     assert reflected_mass(
         M0, robot.platform_point_jacobian(robot.home_x, np.zeros(2)), np.array([1.0, 0.0])

@@ -32,7 +32,7 @@ def platform_joints_local(p):
 
 
 def chain_joints(p, x, i, stretched=False):
-    """Independent closed-form IK of chain i (0-based) from DESIGN.md's conventions.
+    """Independent closed-form IK of chain i (0-based) from docs/design.md's conventions.
     ``stretched`` forces qp_i = 0 (the leg pointing straight at its coupling joint)."""
     A, b = base_joints(p)[i], platform_joints_local(p)[i]
     l1, l2 = p.l1[i], p.l2[i]
@@ -56,7 +56,7 @@ def test_home_pose_matches_bench_facts(robot):
 
 
 def test_home_pose_orientation_identity(robot):
-    """phi = psi_i + qa_i + qp_i + qc_i for every chain (DESIGN.md)."""
+    """phi = psi_i + qa_i + qp_i + qc_i for every chain (docs/design.md)."""
     q = robot.home_q.reshape(3, 3)
     phi = robot.params.base_frame_angle + q.sum(axis=1)
     np.testing.assert_allclose(wrap(phi), 0.0, atol=1e-14)

@@ -1,4 +1,4 @@
-"""The package layering of DESIGN.md, checked from the import graph (function-level imports included).
+"""The package layering of docs/design.md, checked from the import graph (function-level imports included).
 
 The contracts live in pyproject.toml ([tool.importlinter]); `make test` also runs `lint-imports`.
 A contract that cannot fail proves nothing, so the same checker is shown to catch a cycle in a

@@ -33,7 +33,7 @@ LIMIT = ROBOT.params.torque_limit
 SETTINGS = dict(deadline=None, max_examples=100, suppress_health_check=[HealthCheck.too_slow])
 
 # ------------------------------------------------------------------ strategies
-# a box well inside the workspace (|sin qp| >= 0.5 there, DESIGN.md limits far away)
+# a box well inside the workspace (|sin qp| >= 0.5 there, the workspace limits far away)
 valid_pose = st.tuples(st.floats(-0.15, 0.15), st.floats(-0.15, 0.15), st.floats(-0.3, 0.3)).map(np.array)
 finite = st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False)
 nonfinite = st.sampled_from([np.nan, np.inf, -np.inf])

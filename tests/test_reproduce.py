@@ -225,7 +225,7 @@ def test_estimator_and_clamping_tables_are_the_studies_numbers(smoke):
             assert cells[4] == str(sum(r["released_by_reaction"] == "True" for r in sel))
             assert float(cells[9]) == max(float(r["max_link_force_N"]) for r in sel)
     iso = list(csv.DictReader((out / "clamping_iso.csv").open()))
-    line = next(x for x in text.splitlines() if x.startswith("Targets (issue 9)"))
+    line = next(x for x in text.splitlines() if x.startswith("Clamping targets"))
     held = sum(r["squeeze_held_at_end"] != "True" for r in iso)
     assert f"no squeeze held at the end: {held}/{len(iso)}" in line
 

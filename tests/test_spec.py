@@ -187,7 +187,7 @@ def test_an_unreachable_speed_warns_once_with_the_reached_peak(caplog):
 
 @pytest.mark.slow
 def test_a_1_2_m_s_task_reaches_90_percent_of_it():
-    """Issue 10: a 1.2 m/s task on a 0.4 m path reaches >= 90 % of the requested speed on the twin
+    """A 1.2 m/s task on a 0.4 m path reaches >= 90 % of the requested speed on the twin
     (the default limits reach it after 0.6 (0.1 + 0.06) = 0.096 m)."""
     sc = scenario_from_dict(
         {

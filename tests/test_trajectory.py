@@ -88,7 +88,7 @@ def test_motion_limits_are_stored_as_float_tuples():
 
 
 def test_default_task_limits_reach_1_5_m_s_within_0_15_m_with_the_bench_motors():
-    """The default task limits (issue 10): a rest-to-rest task reaches 1.5 m/s within 0.15 m of path,
+    """The default task limits: a rest-to-rest task reaches 1.5 m/s within 0.15 m of path,
     and what they ask of the platform at 1.5 m/s, M_x a + C_x xd of the bench's model, needs less
     than half of the 50 Nm motors at every pose with |x|, |y| <= 0.15 m, |phi| <= 20 deg, in every
     direction (the rest is left for the impedance law and a reaction)."""

@@ -1,6 +1,6 @@
 """The MuJoCo twin's physics, specified against the model and against closed-form mechanics.
 
-Issue 2, "What the tests must show" (twin part): model and twin agree (mass
+What the tests show: model and twin agree (mass
 matrix, free motion), the loops stay closed, the reported contact force is the
 obstacle's physical spring force, impacts peak at v sqrt(k m), a clamping is a
 two-sided squeeze, and obstacles are placed where the intended body meets them.
@@ -543,7 +543,7 @@ def test_impact_peaks_at_v_sqrt_k_m(robot, case):
     assert abs(r["t_peak"] - r["quarter"]) <= 0.25 * r["quarter"] + 2e-3
     assert r["closure"] < 1e-4  # also under 50-130 N impacts
     if body == "platform" and v == 0.25 and k == 10.0:
-        assert 3.85 < r["m"] < 3.95  # DESIGN.md: M_x ~ 3.9 kg
+        assert 3.85 < r["m"] < 3.95  # docs/design.md: M_x ~ 3.9 kg
         assert r["predicted"] == pytest.approx(50.0, rel=0.03)
     nf = impact(frictionless(robot.params), body, chain, link, s, pose, side, v, k)
     kv = kelvin_voigt_peak(nf["m"], v, k * 1e3, nf["ob"].pad_mass, nf["ob"].pad_damping_ratio)

@@ -1,6 +1,6 @@
 """The clamping angle of a chain and how the platform pose moves it (paper Sec. III-D).
 
-The clamping angle of chain i is q_cl,i = pi - qp_i (DESIGN.md). Its gradient with respect to the
+The clamping angle of chain i is q_cl,i = pi - qp_i (paper Sec. III-D, Fig. 4b). Its gradient with respect to the
 platform coordinates is minus the qp_i row of J_qx (eq. 1); eq. (20) uses only its phi entry.
 """
 

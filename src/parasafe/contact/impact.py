@@ -3,7 +3,7 @@ the motors brake after a detection delay (the frontier any detector and reaction
 
 1-D model along the contact normal: the robot's reflected mass m at the contact point meets a
 spring k (the obstacle, or the body region) at speed v. Without a reaction the force peaks at
-v sqrt(k m) a quarter period (pi/2) sqrt(m/k) after the touch (DESIGN.md, "Contact physics").
+v sqrt(k m) a quarter period (pi/2) sqrt(m/k) after the touch (docs/design.md, "Contact physics").
 If after a delay t_b the motors add a constant braking force F_b along the normal, the peak
 follows in closed form (``braked_peak_force``). The impedance controller's own spring is small
 against the obstacle's (2 vs 10-75 N/mm) and left out: the bound is what braking alone can do.

@@ -1,5 +1,5 @@
 """Velocity estimation as on the bench: finite difference of the encoders and a
-first-order low-pass at 30 Hz (DESIGN.md, test bench facts)."""
+first-order low-pass at 30 Hz (docs/design.md, "Test bench")."""
 
 from __future__ import annotations
 

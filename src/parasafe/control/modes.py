@@ -22,7 +22,7 @@ class Mode(StrEnum):
         return self in SAFE_STATES
 
     # A property that hides the str method index() (a Liskov violation mypy rightly reports); kept
-    # under this name while learn/dataset.py (engineer F's) reads Mode.TASK.index.
+    # under this name because learn/dataset.py reads Mode.TASK.index.
     @property
     def index(self) -> int:  # type: ignore[override]
         """Position in ``list(Mode)``: what log.npz's ``mode`` array holds."""

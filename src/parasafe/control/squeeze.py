@@ -4,7 +4,7 @@ thresholds on F^ do not see.
 A squeeze acts on both links of chain i and reaches the platform only as a force through the
 coupling joint C_i: on the bench's poses 25-45 % of it shows in F^, so eps_r = 10 N waits for a
 25-40 N squeeze, and a slow squeeze settles below it (a held hand at the end of a task: 18-24 N,
-|F^| < 8 N; DESIGN.md). The structure tells more: under the hypothesis "F^ comes from chain i"
+|F^| < 8 N; docs/design.md, "Contact physics"). The structure tells more: under the hypothesis "F^ comes from chain i"
 (``contact.chain``) F^ is explained by two joint torques, and the elbow's is what a squeeze
 produces. Every cycle, per chain:
 

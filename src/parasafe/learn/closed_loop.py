@@ -1,4 +1,4 @@
-"""The classifiers in the closed loop, on scenarios no data set holds (issue 9, item 5).
+"""The classifiers in the closed loop, on scenarios no data set holds.
 
 A held-out accuracy is measured on samples; what matters on the robot is what Algorithm 1 does
 at the detection, with the classifiers' answer deciding the reaction. This runs whole scenarios

@@ -106,7 +106,7 @@ class GenerationParameters:
     collision_runs: int = 6  # per collision body and configuration
     clamping_runs: int = 14  # per chain and configuration
     motion_length: float = 0.12  # m, straight task motion from the start pose
-    speed: tuple = (0.05, 0.4)  # m/s, peak platform speed (log-uniform; issue 9: 0.05-0.4)
+    speed: tuple = (0.05, 0.4)  # m/s, peak platform speed (log-uniform; the paper's 0.05-0.42 m/s, Sec. IV)
     regions: tuple = REGIONS  # drawn uniformly
     mounts: tuple = MOUNTS  # drawn uniformly
     # this share of the collisions meets the paper's measuring fixture instead (10 N/mm, fixed:

@@ -19,7 +19,7 @@ Every obstacle is the same mechanism (SI units throughout: m, kg, N/m):
 The defaults come from the region (``contact.iso_ts_15066.body_region``); explicit values
 override them. Today's soft hand (10 N/mm pads on a 10 N/mm arm, 0.3 kg) is
 ``Obstacle("clamping", ..., mount="held", stiffness=1e4, mass=0.3, hold_stiffness=1e4)``
-(``SOFT_HAND``); the paper-calibrated collision obstacle (DESIGN.md: 10 N/mm against ground)
+(``SOFT_HAND``); the paper-calibrated collision obstacle (docs/design.md: 10 N/mm against ground)
 is ``Obstacle("collision", ..., mount="fixed", stiffness=1e4)`` (``PAPER_FIXTURE``).
 
 A compressible clamped object is needed: a rigid object pinned between two hard links would
@@ -54,7 +54,7 @@ ARM_DAMPING_RATIO = 1.0
 
 # The contact pads, per kind (kg, damping ratio of the pad on its spring). A collision pad is a
 # light contact plate, small against the robot's ~3.9 kg so that the fixed mount's impact is the
-# spring-mass one of DESIGN.md (a heavy plate adds an impact spike m v / contact time before the
+# spring-mass one of docs/design.md (a heavy plate adds an impact spike m v / contact time before the
 # spring phase); a clamping pad is the skin surface facing one link.
 PAD_DEFAULTS = {"collision": (0.02, 0.3), "clamping": (0.01, 0.5)}
 # A pad in lasting contact on both sides (a clamped object, a held region) must be a mode the physics
@@ -196,4 +196,4 @@ def _real(v) -> bool:
 SOFT_HAND = dict(mount="held", stiffness=1.0e4, mass=0.3, hold_stiffness=1.0e4, hold_damping_ratio=1.0)
 PAPER_FIXTURE: dict[str, Any] = dict(
     mount="fixed", stiffness=1.0e4
-)  # DESIGN.md: 10 N/mm reproduces Fig. 8a's 50 N at 0.25 m/s
+)  # docs/design.md: 10 N/mm reproduces Fig. 8a's 50 N at 0.25 m/s

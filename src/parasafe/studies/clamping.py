@@ -41,7 +41,7 @@ MODELS: dict[str, dict[str, object]] = {
     "held": {"mount": "held"},
     "soft": {"mount": "held", "stiffness": 10.0, "anchor_stiffness": 10.0, "mass": 0.3, "damping_ratio": 1.0},
 }
-SPEEDS = (0.05, 0.25, 0.4)  # m/s, the benchmark speeds
+SPEEDS = (0.05, 0.25, 0.4)  # m/s, the paper's slowest and fastest speeds and one between
 STRATEGIES = ("zero_g", "retraction", "structure_opening", "retraction+structure_opening", "elbow_opening")
 PAPER_RELEASE_MS = 110.0  # Fig. 8b: every clamping released within 110 ms of the reaction's start
 TARGETS = {"detected_squeeze_N": 25.0, "max_squeeze_N": 60.0, "max_link_force_N": 140.0, "release_ms": 110.0}

@@ -665,7 +665,7 @@ def clamping_section(s: dict) -> list[str]:
         ("no squeeze held at the end", None, "", sum(1 for r in iso if not r["squeeze_held_at_end"])),
     ]
     lines.append(
-        "Targets (issue 9): "
+        "Clamping targets: "
         + "; ".join(f"{what}{'' if b is None else f' {b:g} {u}'}: {k}/{n}" for what, b, u, k in checks)
         + "."
     )
@@ -729,15 +729,15 @@ def write_report(path: Path, rows: list[dict], s: dict) -> None:
         "",
         "## High speed: a held lower arm and free motions at "
         + " and ".join(f"{v:g}" for v in sorted(set(vals(select(rows, "high_speed"), "speed_m_s"))))
-        + " m/s (issue 10)",
+        + " m/s",
         "",
         *high_speed(rows),
         "",
-        "## Estimators, with and without the adaptive threshold (issue 10)",
+        "## Estimators, with and without the adaptive threshold",
         "",
         *estimators_section(s),
         "",
-        "## Clamping (issue 9)",
+        "## Clamping",
         "",
         *clamping_section(s),
         "",

@@ -53,7 +53,7 @@ CONTACTS = {
     "link2": "link2_collision_chain1_0.4",
     "clamping": "clamping_chain1_0.4",
 }
-# issue 10: speeds up to 1.5 m/s, a held ISO/TS 15066 lower arm, and free motions at the same speeds
+# beyond the paper's speeds: up to 1.5 m/s, a held ISO/TS 15066 lower arm, and free motions at the same speeds
 HIGH_SPEED = ("lower_arm_collision_1.0", "lower_arm_collision_1.5", "free_motion_1.0", "free_motion_1.5")
 # The paper's figures (IROS 2023, Sec. IV); the report sets the twin's beside each of them.
 PAPER = {
@@ -266,7 +266,7 @@ def cases(scale: Scale) -> list[Case]:
                 load_scenario(name).replace(reaction={"strategy": "auto", "classifier": "default"}),
             )
         )
-    for name in HIGH_SPEED:  # issue 10: 1.0 and 1.5 m/s, as shipped
+    for name in HIGH_SPEED:  # 1.0 and 1.5 m/s, as shipped
         for config in CONFIGS:
             out.append(Case("high_speed", name, config, configured(load_scenario(name), config)))
     return out

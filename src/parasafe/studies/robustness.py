@@ -47,7 +47,7 @@ class Fault:
     name: str
     description: str
     twin: dict = field(default_factory=dict)  # [twin] keys of the scenario file
-    level: str = "issue"  # "issue": the levels asked for; "stress": beyond them
+    level: str = "required"  # "required": the levels the robot must pass; "stress": beyond them
 
 
 FAULTS = {
@@ -82,7 +82,7 @@ FAULTS = {
         Fault("delay_3", "measurements arrive three cycles (3 ms) late", {"delay_cycles": 3}),
         Fault("drop_2%", "2 % of the measurements are lost (the controller sees the old sample)", {"drop_rate": 0.02}),
         Fault("drop_10%", "10 % of the measurements are lost", {"drop_rate": 0.1}),
-        # beyond the issue's levels, to find where the method breaks
+        # beyond the required levels, to find where the method breaks
         Fault("noise_x30", "stress: sensor noise x30", {"noise_scale": 30.0}, "stress"),
         Fault(
             "noise_x100", "stress: sensor noise x100 (torque read-back sigma 5 Nm)", {"noise_scale": 100.0}, "stress"
@@ -452,8 +452,8 @@ def _report(summary: list[dict], rows: list[dict], quick: bool, faults: list[str
         "*degrades* it if the largest force grows by more than 10 %, the slowest collision or clamping "
         "release by more than 20 % (and 20 ms), the slowest collision detection by more than 20 % (and 5 ms) "
         "against the nominal run, or |F^| before any contact reaches 2/3 of the detector's threshold of that "
-        "cycle (the thresholds are fitted 1.5x above the worst free-motion estimate). Level 'issue': the levels "
-        "issue 6 asks for; 'stress': beyond them, to find the limits. Delays beyond 3 cycles are not swept: "
+        "cycle (the thresholds are fitted 1.5x above the worst free-motion estimate). Level 'required': the levels "
+        "the method must pass; 'stress': beyond them, to find the limits. Delays beyond 3 cycles are not swept: "
         "the twin's delayed bus delivers its first sample again for `delay` cycles at start-up, which the "
         "supervisor (max_stale_cycles = 3) rightly trips on as stale data. Tables: robustness.csv (per fault), "
         "robustness_runs.csv (per run), robustness.json; plot: robustness.png.",
@@ -525,11 +525,11 @@ def _plot(summary: list[dict], rows: list[dict], path: Path) -> None:
             color="red" if bad else "black",
         )
     levels = [s["level"] for s in summary]
-    if "stress" in levels and "issue" in levels:  # the stress tier right of a line
+    if "stress" in levels and "required" in levels:  # the stress tier right of a line
         b = levels.index("stress") - 0.5
         for ax in axes:
             ax.axvline(b, color="0.4", ls="--", lw=0.8)
-        axes[1].text(b + 0.1, axes[1].get_ylim()[1] * 0.8, "stress: beyond the issue's levels", fontsize=7, color="0.3")
+        axes[1].text(b + 0.1, axes[1].get_ylim()[1] * 0.8, "stress: beyond the required levels", fontsize=7, color="0.3")
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside upper right", fontsize=8, ncols=len(groups))
     fig.suptitle(

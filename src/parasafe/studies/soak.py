@@ -72,7 +72,7 @@ class SoakSettings:
     at_range: tuple = (0.3, 0.6)  # fraction of the motion at which the obstacle is met
     s_range: tuple = (0.3, 0.9)  # where along a link
     obstacle_radius: float = 0.02  # m
-    obstacle_stiffness: float = 10.0  # N/mm (DESIGN.md: calibrated to the paper)
+    obstacle_stiffness: float = 10.0  # N/mm (docs/design.md: calibrated to the paper's Fig. 8a)
     other_body_clearance: float = 0.06  # m, gap of the other bodies at the first contact (> d_react)
     min_depth: float = 0.005  # m, how far the planned motion would press into the obstacle
     detectable_margin: float = 1.2  # a contact must be detected if an ideal observer's estimate
@@ -112,7 +112,7 @@ def soak_scenario(s: SoakSettings) -> Scenario:
             "name": f"soak (seed {s.seed})",
             "seed": s.seed,
             "motion": {"start": [0.0, 0.0, 0.0]},
-            # the paper's fixture (DESIGN.md: 10 N/mm against ground), as the collision scenarios
+            # the paper's fixture (docs/design.md: 10 N/mm against ground), as the collision scenarios
             "obstacle": {
                 "kind": "collision",
                 "radius": s.obstacle_radius,
