@@ -109,3 +109,26 @@ def test_a_scenario_names_a_calibration_file(tmp_path, calibrated):
     path.write_text('[controller]\nestimator = "kalman"\ncalibration = "none.toml"\n')
     with pytest.raises(parasafe.ConfigError, match="controller.calibration"):
         load_scenario(path)
+
+
+def test_a_robots_log_reads_without_any_of_the_twins_arrays(tmp_path):
+    """The documented log format (docs/results.md, log.npz) as a robot's logger writes it: only the
+    controller's own arrays, its own mode names; rows outside "task" are not used; a bad array is
+    named with its file."""
+    from parasafe.experiments.robot_log import ARRAYS, read_log
+
+    n = 200
+    arrays = {k: np.zeros((n,) if cols is None else (n, cols)) for k, (cols, _, _) in ARRAYS.items()}
+    arrays["t"] = np.arange(n) * 1e-3
+    mode = np.zeros(n, int)
+    mode[150:] = 1
+    path = tmp_path / "robot.npz"
+    np.savez(path, **arrays, mode=mode, modes=np.array(["task", "hold"]))
+    log = read_log(path)
+    assert len(log) == n and log.task.sum() == 150 and log.source == str(path)
+    np.savez(path, **{**arrays, "tau": np.zeros((n, 2))})
+    with pytest.raises(parasafe.ConfigError, match=r"robot\.npz.*tau"):
+        read_log(path)
+    np.savez(path, **arrays, mode=mode + 5)
+    with pytest.raises(parasafe.ConfigError, match="mode"):
+        read_log(path)

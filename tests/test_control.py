@@ -110,7 +110,7 @@ def test_no_contact_follows_the_task(robot, state):
 
 def test_detection_starts_the_retraction_with_softer_stiffness(robot, state):
     clf = FixedClassifier(False, None)
-    p = _planner(robot, classifier=clf)
+    p = _planner(robot, classifier=clf, stiffness=500.0)  # 0.5 N/mm after detection, 2 N/mm in the task
     F = np.array([0.0, -12.0, 0.0])
     _step(p, 0.2, F, state)
     assert p.mode == "reaction" and p.events.detection_s == 0.2 and p.events.reaction == "retraction"
@@ -124,7 +124,8 @@ def test_detection_starts_the_retraction_with_softer_stiffness(robot, state):
     np.testing.assert_allclose(end[0], target, atol=1e-9)
     np.testing.assert_allclose(end[1], 0, atol=1e-9)
     # stiffness blends to the reaction value in translation, rotation unchanged
-    assert _step(p, 0.25, np.zeros(3), state).K == pytest.approx([2000.0, 2000.0, 85.0])
+    assert _step(p, 0.201, np.zeros(3), state).K[0] > 500.0  # a blend, not a step
+    assert _step(p, 0.25, np.zeros(3), state).K == pytest.approx([500.0, 500.0, 85.0])
     # later cycles do not re-plan even above eps_r (lines 4-21 run once)
     traj = p.trajectory
     _step(p, 0.26, F * 2, state)

@@ -62,7 +62,7 @@ def test_the_layer_check_fails_on_a_function_level_cycle(tmp_path):
 def test_parasafe_packages_import_downward_only_and_the_real_time_core_never_loads_mujoco():
     res = _lint_imports(ROOT / "src", ROOT / "pyproject.toml")
     assert res.returncode == 0, res.stdout + res.stderr
-    assert "2 kept, 0 broken" in res.stdout
+    assert "6 kept, 0 broken" in res.stdout
 
 
 @pytest.mark.parametrize("packages", [("parasafe.model", "parasafe.contact", "parasafe.control")])
@@ -81,3 +81,22 @@ def test_importing_the_real_time_packages_loads_no_mujoco(packages):
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip() == "[]"
+
+
+def test_importing_every_module_chooses_no_matplotlib_backend():
+    """Figures are Figure objects saved where they are written: importing any parasafe module (the
+    CLI included) neither imports pyplot nor sets the backend, so a user's own choice stands."""
+    code = "\n".join(
+        [
+            "import importlib, pkgutil, sys",
+            "import matplotlib",
+            "before = dict.__getitem__(matplotlib.rcParams, 'backend')",
+            "import parasafe",
+            "for m in pkgutil.walk_packages(parasafe.__path__, 'parasafe.'):",
+            "    importlib.import_module(m.name)",
+            "print('matplotlib.pyplot' in sys.modules, dict.__getitem__(matplotlib.rcParams, 'backend') == before)",
+        ]
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.split() == ["False", "True"]

@@ -2,11 +2,12 @@
 
 Three kinds of checks:
 
-- the golden figures (tests/golden/reactions.json, parasafe.studies.golden): every shipped
-  scenario and the paper's experiments (paper preset) re-measured and compared within the file's
-  stated tolerance. A change of behaviour fails here until the file is regenerated with
-  `python -m parasafe.studies.golden --write`, and then shows in its diff; the paper's figures
-  are in the file next to the twin's;
+- the golden figures (tests/golden/reactions.json, scripts/record_reactions_golden.py): every
+  shipped scenario and the paper's experiments (paper preset) re-measured and compared within the
+  file's stated tolerance, and each figure asserted against the physics bounds the file keeps
+  beside it (the braked frontier, the passive peak). A change of behaviour fails here until the
+  file is regenerated with `python scripts/record_reactions_golden.py --write`, and then shows in
+  its diff; the paper's figures are in the file next to the twin's;
 - bounds from physics worked out here: no reaction can keep a collision below the spring-mass
   impact with the motors braking at their limit from one cycle after detection
   (contact.impact.braked_peak_force); a detection before the quarter period lowers the peak below
@@ -14,6 +15,10 @@ Three kinds of checks:
 - behaviour: free motions are never detected, no strategy leaves a hand squeezed, the structure
   opening turns the platform the way that opens the elbow.
 """
+
+import importlib.util
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,9 +30,16 @@ from parasafe.experiments.build import build
 from parasafe.experiments.run import run
 from parasafe.experiments.scenario import library, load_scenario
 from parasafe.sim.runner import point_jacobian
-from parasafe.studies import golden
 
 pytestmark = pytest.mark.slow
+
+_spec = importlib.util.spec_from_file_location(
+    "golden", Path(__file__).resolve().parents[1] / "scripts" / "record_reactions_golden.py"
+)
+assert _spec is not None and _spec.loader is not None
+golden = importlib.util.module_from_spec(_spec)
+sys.modules[_spec.name] = golden  # its dataclasses look their module up there
+_spec.loader.exec_module(golden)
 
 GOLDEN = golden.read()
 CASES = {c.id: c for c in golden.cases()}
@@ -39,10 +51,32 @@ def test_the_golden_file_holds_every_case():
     assert GOLDEN["tolerance"] == golden.TOLERANCE
 
 
+@pytest.mark.parametrize("case_id", sorted(GOLDEN["cases"]))
+def test_the_golden_figures_respect_their_physics_bounds(case_id):
+    """The file itself: every recorded figure within the bounds recorded beside it."""
+    assert not golden.bound_problems(GOLDEN["cases"][case_id], case_id)
+
+
+def test_the_bound_check_fails_on_a_figure_beyond_its_bound():
+    fig = {
+        "detected": True,
+        "detection_delay_ms": 5.0,
+        "max_contact_force_N": 20.0,
+        "max_contact_force_2ms_N": 20.0,
+        "free_threshold_share": 0.5,
+        "bounds": {"passive_peak_N": 30.0, "braked_peak_N": 25.0, "quarter_period_ms": 31.0},
+    }
+    assert golden.bound_problems(fig, "platform_collision/own")  # below the braked frontier
+    assert golden.bound_problems({**fig, "max_contact_force_2ms_N": 31.0, "max_contact_force_N": 31.0}, "collision")
+    assert not golden.bound_problems({**fig, "max_contact_force_N": 26.0}, "platform_collision/own")
+    free = {**fig, "bounds": dict.fromkeys(fig["bounds"]), "free_threshold_share": 1.02}
+    assert golden.bound_problems(free, "free_motion_0.25/own")
+
+
 @pytest.mark.parametrize("case_id", sorted(CASES))
 def test_golden_figures(case_id):
     measured = golden.measure(CASES[case_id])
-    problems = golden.compare(measured, GOLDEN["cases"][case_id])
+    problems = golden.compare(measured, GOLDEN["cases"][case_id]) + golden.bound_problems(measured, case_id)
     assert not problems, f"{case_id} changed (regenerate tests/golden/reactions.json if intended): {problems}"
 
 
@@ -144,9 +178,11 @@ def test_structure_opening_rotates_towards_opening_the_clamped_elbow(chain):
     assert abs(dphi) > np.deg2rad(1.0)
     assert np.sign(dphi) == -np.sign(grad)
     assert -grad * dphi > 0  # first-order change of pi - qp_i
-    # the target itself: |gamma| = 5 deg in that direction, translation held
-    q_target = robot.inverse_kinematics(np.array([x0[0], x0[1], x0[2] - np.sign(grad) * np.deg2rad(5.0)]))
-    assert np.pi - q_target[3 * chain - 2] > np.pi - q0[3 * chain - 2]
+    # what the robot did: it turned by most of |gamma| = 5 deg (the paper's) within those 100 ms and
+    # held its translation (the hand's push moves it a few mm); that rotation alone opens the elbow
+    # by far less than a degree (|d qp_i / d phi| ~ 0.02 here): docs/clamping.md
+    assert 0.8 * np.deg2rad(5.0) <= abs(dphi) <= 1.1 * np.deg2rad(5.0), np.rad2deg(dphi)
+    assert np.linalg.norm(log["x_est"][k1, :2] - x0[:2]) < 5e-3
 
 
 # Every strategy on the chain-1 clamping, at both shipped speeds: none leaves the hand squeezed (the

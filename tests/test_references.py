@@ -55,3 +55,9 @@ def test_nothing_cites_a_file_outside_the_repo():
 
 def test_the_product_does_not_speak_of_its_development():
     assert not _hits(STORY, _tracked("src", "docs", "README.md"))
+
+
+def test_the_package_builds_no_path_into_the_source_checkout():
+    """An installed package has no tests/ or scripts/ beside it: what writes golden files is a script."""
+    hits = _hits(re.compile(r"parents\[[2-9]\]|[\"']tests[\"']\s*/"), _tracked("src"))
+    assert not hits

@@ -1,15 +1,9 @@
 """``parasafe calibrate``: model corrections and detection thresholds from free-motion logs.
 
-Input: logs of motions without contact (the twin's ``log.npz`` from ``parasafe run``, or a real
-robot's with the same arrays). Arrays read (n samples at the control rate):
-
-    t       (n,)    s, sample time
-    q_est   (n, 9)  rad, joint angles of the controller's forward kinematics (q per chain: qa, qp, qc)
-    x_est   (n, 3)  m, m, rad, platform pose of the controller's forward kinematics
-    tau     (n, 3)  Nm, motor torques (on a robot: read back from the drives)
-    x_d     (n, 3)  m, m, rad, the commanded (desired) pose
-    F_hat   (n, 3)  N, N, Nm, the estimate of the estimator being calibrated for
-    mode    (n,)    optional: index into ``modes`` (or sim.runner.MODES); only "task" rows are used
+Input: logs of motions without contact in the documented log format (``experiments.robot_log``,
+docs/results.md "log.npz"): a robot's own logger can write them, and ``parasafe run`` does. Only
+the controller's own arrays are read (t, q_est, x_est, tau, x_d, F_hat and, optionally, mode:
+only "task" rows are used).
 
 Two steps:
 
@@ -47,9 +41,8 @@ from ..control.estimators import EstimatorSettings, make_estimator
 from ..errors import ConfigError, InputError
 from ..model.params import RobotParams
 from ..model.robot import COULOMB_SMOOTHING, Robot
+from .robot_log import RobotLog, read_log
 
-REQUIRED = ("t", "q_est", "x_est", "tau", "x_d", "F_hat")
-TASK_MODE = "task"
 SAVGOL_WINDOW = 21  # samples (21 ms at 1 kHz): smooths the encoders' quantisation in the second derivative
 SAVGOL_ORDER = 3
 REST_SPEED = 3.0 * COULOMB_SMOOTHING  # rad/s: below this an active joint is in its stiction band
@@ -160,53 +153,11 @@ def read_calibration(path: str | Path) -> Calibration:
 # ------------------------------------------------------------------------------------ input
 
 
-def _load(path: str | Path | dict) -> dict:
-    if isinstance(path, dict):  # a log in memory (sim.runner's), checked like a file
-        log: dict[str, Any] = {k: np.asarray(v) for k, v in path.items()}  # arrays, and "_path"
-        missing = [k for k in REQUIRED if k not in log]
-        if missing:
-            raise InputError(f"log is missing {', '.join(missing)} (needs {', '.join(REQUIRED)})")
-        log["_path"] = "<log>"
-        return _checked(log)
-    path = Path(path)
-    if path.is_dir():
-        path = path / "log.npz"
-    if not path.exists():
-        raise ConfigError(str(path), "<file>", None, "no such log (a log.npz or a directory holding one)")
-    with np.load(path, allow_pickle=False) as z:
-        missing = [k for k in REQUIRED if k not in z]
-        if missing:
-            raise ConfigError(str(path), ", ".join(missing), None, f"missing in the log (needs {', '.join(REQUIRED)})")
-        log = {k: np.asarray(z[k]) for k in z.files}
-    log["_path"] = str(path)
-    return _checked(log)
-
-
-def _checked(log: dict) -> dict:
-    path = log["_path"]
-    n = len(log["t"])
-    shapes = {"q_est": (n, 9), "x_est": (n, 3), "tau": (n, 3), "x_d": (n, 3), "F_hat": (n, 3)}
-    for k, shape in shapes.items():
-        if log[k].shape != shape or not np.all(np.isfinite(log[k])):
-            raise ConfigError(str(path), k, list(log[k].shape), f"must be finite numbers of shape {shape}")
-    if n < 3 * SAVGOL_WINDOW:
-        raise ConfigError(str(path), "t", n, f"too short: needs at least {3 * SAVGOL_WINDOW} samples")
+def _load(source: str | Path | dict) -> RobotLog:
+    log = read_log(source)
+    if len(log) < 3 * SAVGOL_WINDOW:
+        raise ConfigError(log.source, "t", len(log), f"too short: needs at least {3 * SAVGOL_WINDOW} samples")
     return log
-
-
-def _task_rows(log: dict) -> np.ndarray:
-    """Rows in task mode (all rows when the log has no mode)."""
-    if "mode" not in log:
-        return np.ones(len(log["t"]), bool)
-    if "modes" in log:
-        names = [str(m) for m in log["modes"]]
-    else:
-        from ..sim.runner import MODES  # the twin's mode table
-
-        names = list(MODES)
-    if TASK_MODE not in names:
-        return np.ones(len(log["t"]), bool)
-    return log["mode"] == names.index(TASK_MODE)
 
 
 def _derivatives(x: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -230,37 +181,35 @@ class _Samples:
     log_index: np.ndarray
 
 
-def _samples(robot: Robot, logs: list[dict]) -> _Samples:
+def _samples(robot: Robot, logs: list[RobotLog]) -> _Samples:
     p = robot.params
     parts: dict[str, list[Any]] = {
         k: [] for k in ("F_m", "rigid", "friction", "moving", "xd_d", "xdd_d", "F_hat", "log_index")
     }
     columns: dict[str, list] = {}
     for index, log in enumerate(logs):
-        t = log["t"]
+        t = log.t
         h = float(np.median(np.diff(t)))
-        v, a = _derivatives(log["x_est"], h)
-        vd, ad = _derivatives(log["x_d"], h)
-        rows = np.flatnonzero(_task_rows(log))
+        v, a = _derivatives(log.x_est, h)
+        vd, ad = _derivatives(log.x_d, h)
+        rows = np.flatnonzero(log.task)
         rows = rows[(rows >= SAVGOL_WINDOW) & (rows < len(t) - SAVGOL_WINDOW)]  # no filter edge
         for k in rows:
-            q, x = log["q_est"][k], log["x_est"][k]
+            q, x = log.q_est[k], log.x_est[k]
             try:
                 J_xqa = robot.jacobian_x_qa(q, x)
                 J = robot.jacobian_q_x(q, x)
                 M, C, g = robot.mass_matrix(q, x), robot.coriolis_matrix(q, x, v[k]), robot.gravity(q, x)
             except InputError as exc:
-                raise ConfigError(
-                    log["_path"], "q_est / x_est", int(k), f"sample is not a closed pose ({exc})"
-                ) from None
+                raise ConfigError(log.source, "q_est / x_est", int(k), f"sample is not a closed pose ({exc})") from None
             qd = J @ v[k]
-            parts["F_m"].append(np.linalg.solve(J_xqa.T, log["tau"][k]))
+            parts["F_m"].append(np.linalg.solve(J_xqa.T, log.tau[k]))
             parts["rigid"].append(M @ a[k] + C @ v[k] + g)
             parts["friction"].append(robot.friction(q, x, v[k]))
             parts["moving"].append(bool(np.all(np.abs(qd[0::3]) > REST_SPEED)))
             parts["xd_d"].append(vd[k])
             parts["xdd_d"].append(ad[k])
-            parts["F_hat"].append(log["F_hat"][k])
+            parts["F_hat"].append(log.F_hat[k])
             parts["log_index"].append(index)
             for key, offset, kind in _FRICTION:
                 coef = getattr(p, key)
@@ -374,7 +323,7 @@ def calibrate(
         identified={k: (v, e) for k, (v, e) in table.items()},
         thresholds=dataclasses.replace(thresholds),
         samples=int(len(s.F_m)),
-        logs=[lg["_path"] for lg in loaded],
+        logs=[lg.source for lg in loaded],
         free_F_hat_max=np.abs(s.F_hat).max(axis=0).round(4).tolist(),
         free_F_hat_max_corrected=np.abs(F_corr).max(axis=0).round(4).tolist(),
         margin=float(margin),

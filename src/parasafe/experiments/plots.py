@@ -10,14 +10,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-
-from .metrics import contact_force, holding_force  # noqa: E402
+from .metrics import contact_force, holding_force
 
 BEFORE_S = 0.1  # s shown before the first touch (contact.png)
 AFTER_S = 0.4  # s shown at least after it
@@ -72,7 +69,6 @@ def contact_plot(result, path: Path) -> None:
     """contact.png of one run (``contact_figure``)."""
     fig = contact_figure(result)
     fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def contact_figure(result):
@@ -86,7 +82,8 @@ def contact_figure(result):
     a, b = window(m, float(t[-1]))
     w = (t >= a) & (t <= b)
     tt = (t[w] - t0) * 1e3
-    fig, axes = plt.subplots(3, 1, figsize=(7.5, 8.0), sharex=True, constrained_layout=True)
+    fig = Figure(figsize=(7.5, 8.0), constrained_layout=True)
+    axes = fig.subplots(3, 1, sharex=True)
     ax = axes[0]
     ax.plot(tt, f[w], color="k", lw=1.6, label="true contact force $f_C$ (force sensor)")
     held, signal = holding_force(log, kind)
@@ -145,7 +142,6 @@ def compare_plot(
     """The comparison plot (``compare_figure``) written to ``path``."""
     fig = compare_figure(results, labels, title, normalize, window_s)
     fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def compare_figure(
@@ -160,7 +156,8 @@ def compare_figure(
         a, b = window(r.metrics, float(r.log["t"][-1]), COMPARE_BEFORE_S, window_s)
         after = max(after, b - r.metrics["contact_start_s"])
     ncols = 2 if normalize else 1
-    fig, axes = plt.subplots(1, ncols, figsize=(7.0 * ncols, 4.2), constrained_layout=True, squeeze=False)
+    fig = Figure(figsize=(7.0 * ncols, 4.2), constrained_layout=True)
+    axes = fig.subplots(1, ncols, squeeze=False)
     for col in range(ncols):
         ax = axes[0, col]
         for res, label in runs:

@@ -114,12 +114,10 @@ def clampings_touching_one_link(dataset) -> dict:
 
 def confusion_figure(reports: dict, path: str | Path, subtitle: str = "") -> Path:
     """Fig. 7 style: one row-normalised confusion matrix per network."""
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, len(reports), figsize=(4.6 * len(reports), 4.2))
+    fig = Figure(figsize=(4.6 * len(reports), 4.2))
+    axes = fig.subplots(1, len(reports))
     axes = np.atleast_1d(axes)
     for ax, (name, rep) in zip(axes, reports.items()):
         m = np.array([[np.nan if v is None else v for v in r] for r in rep["confusion_normalized"]], float)
@@ -151,7 +149,6 @@ def confusion_figure(reports: dict, path: str | Path, subtitle: str = "") -> Pat
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
-    plt.close(fig)
     return path
 
 

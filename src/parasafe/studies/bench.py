@@ -14,8 +14,9 @@ import numpy as np
 
 from ..errors import ParasafeError
 from ..experiments.build import build
+from ..experiments.replay import recorded_measurements, replay_step_times
 from ..experiments.run import run
-from ..experiments.scenario import Scenario, load_scenario
+from ..experiments.scenario import load_scenario
 
 
 def _stats(samples_s: list[float]) -> dict:
@@ -39,29 +40,6 @@ def bench_model_update(n: int = 5000) -> dict:
         robot.update(qa, qd, x_guess=guess)
         times.append(time.perf_counter() - t0)
     return _stats(times[50:])
-
-
-def recorded_measurements(sc: Scenario, warn: bool = True) -> list:
-    """The measurements of one closed-loop run of ``sc`` on the twin, cycle by cycle (for replays);
-    ``warn``: the scenario's warnings before running."""
-    loop = build(sc, warn=warn).loop()
-    meas = [loop.meas]
-    for _ in range(int(sc.duration / loop.twin.control_dt)):
-        loop.step()
-        meas.append(loop.meas)
-    return meas
-
-
-def replay_step_times(sc: Scenario, meas: list) -> list[float]:
-    """Wall times (s) of ``Controller.step`` of a fresh controller of ``sc`` replayed on the recorded
-    ``meas`` (task, detection, reaction), without the first 10 cycles (warm-up)."""
-    fresh = build(sc, warn=False).controller
-    times = []
-    for m in meas[:-1]:
-        t0 = time.perf_counter()
-        fresh.step(m)
-        times.append(time.perf_counter() - t0)
-    return times[10:]
 
 
 def bench_controller(scenario: str = "platform_collision_0.25") -> dict:

@@ -282,12 +282,10 @@ def markdown_table(rows: list[dict], columns: list[str]) -> str:
 def figure(results: list[dict], path: Path, title: str, normalize: bool) -> None:
     """Link force (the sensor's f_C) after the reaction starts, per run, as the paper's Figs. 8b,
     10d and 11d plot it (normalised to its maximum after the reaction's start for 8b)."""
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7.0, 4.0), constrained_layout=True)
+    fig = Figure(figsize=(7.0, 4.0), constrained_layout=True)
+    ax = fig.subplots()
     for r in results:
         log, row = r["log"], r["row"]
         t0 = log["reaction_start_s"] if log["reaction_start_s"] is not None else log["contact_start_s"]
@@ -306,7 +304,6 @@ def figure(results: list[dict], path: Path, title: str, normalize: bool) -> None
     ax.grid(alpha=0.3)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 COMPARISON_COLUMNS = [

@@ -43,6 +43,7 @@ from ..experiments.bounds import contact_bounds
 from ..experiments.build import build
 from ..experiments.calibrate import MARGIN_DEFAULT, calibrate
 from ..experiments.metrics import run_metrics
+from ..experiments.replay import recorded_measurements, replay_step_times
 from ..experiments.scenario import load_scenario
 from ..model.params import read_params
 from ..model.robot import Robot
@@ -51,7 +52,6 @@ from ..sim.obstacles import Obstacle
 from ..sim.runner import MODES, run_closed_loop
 from ..sim.sensors import SensorSettings
 from ..sim.twin import CONTROL_DT, Twin
-from .bench import recorded_measurements, replay_step_times
 
 ESTIMATOR_VARIANTS = {
     "momentum": EstimatorSettings(kind="momentum"),  # the paper's k_o = 20 1/s

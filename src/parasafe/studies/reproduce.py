@@ -26,24 +26,21 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from ..experiments.batch import default_workers, parallel_map  # noqa: E402
-from ..experiments.bounds import BOUND_KEYS, contact_bounds  # noqa: E402
-from ..experiments.build import robot_models  # noqa: E402
-from ..experiments.plots import compare_plot  # noqa: E402
-from ..experiments.presets import with_preset  # noqa: E402
-from ..experiments.run import RunResult, run  # noqa: E402
-from ..experiments.scenario import Scenario, load_scenario  # noqa: E402
-from ..learn.evaluate import plot_confusion_from_model  # noqa: E402
-from ..model.robot import Robot  # noqa: E402
-from . import clamping  # noqa: E402
-from .estimators import StudySettings, run_study  # noqa: E402
-from .report import write_report  # noqa: E402
+from ..experiments.batch import default_workers, parallel_map
+from ..experiments.bounds import BOUND_KEYS, contact_bounds
+from ..experiments.build import robot_models
+from ..experiments.plots import compare_plot
+from ..experiments.presets import with_preset
+from ..experiments.run import RunResult, run
+from ..experiments.scenario import Scenario, load_scenario
+from ..learn.evaluate import plot_confusion_from_model
+from ..model.robot import Robot
+from . import clamping
+from .estimators import StudySettings, run_study
+from .report import write_report
 
 CONFIGS = ("paper", "parasafe")
 # the four contact situations of the paper's Figs. 9-11
@@ -343,7 +340,8 @@ def _write_csv(path: Path, rows: list[dict], keys: list[str] = TABLE_KEYS) -> No
 # ------------------------------------------------------------------------------------------ plots
 def _fig5(results, path: Path) -> None:
     """Normalised contact force and |F^| against eps_r < eps_g for zero-g and retraction (paper Fig. 5)."""
-    fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True, constrained_layout=True)
+    fig = Figure(figsize=(7, 5.5), constrained_layout=True)
+    axes = fig.subplots(2, 1, sharex=True)
     for res, label in results:
         log, m = res.log, res.metrics
         t0 = m["contact_start_s"]
@@ -363,7 +361,6 @@ def _fig5(results, path: Path) -> None:
     speed = results[0][0].scenario.motion.speed
     axes[0].set_title(f"Zero-g vs retraction, platform collision {speed:g} m/s (cf. paper Fig. 5)", fontsize=10)
     fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def _fig7(out: Path) -> dict:

@@ -468,16 +468,14 @@ def _group(r: dict) -> str:
 
 
 def _plot(summary: list[dict], rows: list[dict], path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     faults = [s["fault"] for s in summary]
     groups = [g for g in ("platform", "link", "clamping") if any(_group(r) == g for r in rows if r["kind"] != "free")]
     x = np.arange(len(faults))
     w = 0.8 / max(len(groups), 1)
-    fig, axes = plt.subplots(2, 1, figsize=(max(7.0, 0.75 * len(faults) + 2), 7), sharex=True, layout="constrained")
+    fig = Figure(figsize=(max(7.0, 0.75 * len(faults) + 2), 7), layout="constrained")
+    axes = fig.subplots(2, 1, sharex=True)
     for k, (key, label) in enumerate(
         (("max_contact_force_N", "max contact force (N)"), ("reaction_to_release_ms", "max reaction to release (ms)"))
     ):
@@ -529,7 +527,7 @@ def _plot(summary: list[dict], rows: list[dict], path: Path) -> None:
         b = levels.index("stress") - 0.5
         for ax in axes:
             ax.axvline(b, color="0.4", ls="--", lw=0.8)
-        axes[1].text(b + 0.1, axes[1].get_ylim()[1] * 0.8, "stress: beyond the required levels", fontsize=7, color="0.3")
+        axes[1].text(b + 0.1, axes[1].get_ylim()[1] * 0.8, "stress: beyond the required", fontsize=7, color="0.3")
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside upper right", fontsize=8, ncols=len(groups))
     fig.suptitle(
@@ -541,7 +539,6 @@ def _plot(summary: list[dict], rows: list[dict], path: Path) -> None:
     )
     axes[1].set_xticks(x, faults, rotation=35, ha="right", fontsize=8)
     fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def _write_csv(path: Path, rows: list[dict], keys: list[str]) -> None:

@@ -1,10 +1,15 @@
-"""Golden figures: what the shipped scenarios measure on the twin, kept in a file so that any change of
-behaviour (a regression, or a widened bound) shows in a diff.
+"""Golden figures: what the shipped scenarios measure on the twin, each beside the physics bound it
+must respect, kept in a file so that any change of behaviour shows in a diff.
 
-``python -m parasafe.studies.golden --write`` runs every case of ``CASES`` and rewrites
-``tests/golden/reactions.json``; tests/test_reaction.py runs them again and compares within
-``TOLERANCE``. Review the diff of the file like code: a figure that got worse must be explained in
-the commit that changes it.
+    python scripts/record_reactions_golden.py --write    # rewrite tests/golden/reactions.json
+    python scripts/record_reactions_golden.py            # print the file as a table
+
+Every case of ``cases()`` is run and measured; beside its largest contact force the file keeps the
+bounds of ``experiments.bounds.contact_bounds`` at its first contact: the passive spring-mass peak
+v sqrt(k mu) and the braked frontier (the motors braking at their limit from the measured
+detection on), docs/design.md, "Contact physics". tests/test_reaction.py runs the cases again,
+compares within ``TOLERANCE`` and asserts the bounds (``bound_problems``). Review the diff of the
+file like code: a figure that got worse must be explained in the commit that changes it.
 
 The cases are the shipped contact scenarios with parasafe's defaults (each with its own strategy;
 clampings with Algorithm 1 and the scenario's ground truth as classifier, so that the figures are
@@ -23,12 +28,15 @@ from pathlib import Path
 
 import numpy as np
 
-from ..experiments.batch import parallel_map
-from ..experiments.presets import with_preset
-from ..experiments.run import run
-from ..experiments.scenario import library, load_scenario
+from parasafe.experiments.batch import parallel_map
+from parasafe.experiments.bounds import contact_bounds
+from parasafe.experiments.build import robot_models
+from parasafe.experiments.presets import with_preset
+from parasafe.experiments.run import run
+from parasafe.experiments.scenario import library, load_scenario
+from parasafe.model.robot import Robot
 
-GOLDEN_FILE = Path(__file__).resolve().parents[3] / "tests" / "golden" / "reactions.json"
+GOLDEN_FILE = Path(__file__).resolve().parents[1] / "tests" / "golden" / "reactions.json"
 
 # How far a re-run may differ from the file. The twin is deterministic for a seed on one machine;
 # these cover another machine's floating point (BLAS, CPU) and nothing more: one control cycle
@@ -104,9 +112,11 @@ def cases() -> list[Case]:
 
 
 def measure(case: Case) -> dict:
-    """The golden figures of one case (rounded as the file keeps them)."""
-    res = run(case.build())
+    """The golden figures of one case (rounded as the file keeps them) and its physics bounds."""
+    sc = case.build()
+    res = run(sc)
     m, log = res.metrics, res.log
+    b = contact_bounds(Robot(robot_models(sc)[0]), res.obstacle, log, m["detection_s"])
     eps_t = log["eps_r_t"]
     ok = np.all(np.isfinite(eps_t), axis=1)
     free = ok & ((log["t"] < m["contact_start_s"]) if m["contact_start_s"] is not None else True)
@@ -123,8 +133,43 @@ def measure(case: Case) -> dict:
         "fault": None if m["fault"] is None else str(m["fault"]),
         # the largest |F^| before any contact as a share of the detector's own threshold (1: detected)
         "free_threshold_share": round(share, 3),
+        "max_contact_force_2ms_N": m["max_contact_force_2ms_N"],
+        # the bounds at the first contact (None: no contact): what physics allows the peak to be
+        "bounds": {
+            "passive_peak_N": b["passive_peak_N"],
+            "braked_peak_N": b["braked_peak_N"],
+            "quarter_period_ms": b["quarter_period_ms"],
+        },
     }
     return out
+
+
+# The 1-D spring-mass model against the twin: the twin's contact has a pad's own mass, the
+# impedance's spring and a contact solver, worth a few percent of the peak (docs/design.md).
+FRONTIER_SLACK = 0.95
+
+
+def bound_problems(figures: dict, case_id: str) -> list[str]:
+    """Where a case's figures break their physics bounds, as readable lines (empty: they hold).
+
+    - every contact peaks at least at the braked frontier: no detector and reaction beat the motors
+      braking at their torque limit from the detection on (within ``FRONTIER_SLACK``);
+    - a collision detected before half the quarter period keeps its peak (held two cycles, without
+      a pad's one-cycle spike) below the passive peak v sqrt(k mu): the reaction acted before it;
+    - a free motion stays below the detector's threshold of every cycle, and is never detected."""
+    b = figures["bounds"]
+    force, force_2ms = figures["max_contact_force_N"], figures["max_contact_force_2ms_N"]
+    problems = []
+    if b["passive_peak_N"] is None:  # no contact: a free motion
+        if figures["detected"] or figures["free_threshold_share"] >= 1.0:
+            problems.append(f"free motion detected (|F^| / threshold up to {figures['free_threshold_share']})")
+        return problems
+    if b["braked_peak_N"] is not None and force < FRONTIER_SLACK * b["braked_peak_N"]:
+        problems.append(f"peak {force} N below the braked frontier {b['braked_peak_N']} N")
+    early = figures["detection_delay_ms"] is not None and figures["detection_delay_ms"] < 0.5 * b["quarter_period_ms"]
+    if "collision" in case_id and early and force_2ms >= b["passive_peak_N"]:
+        problems.append(f"detected early but the peak {force_2ms} N reached the passive {b['passive_peak_N']} N")
+    return problems
 
 
 def measure_all(workers: int | None = None, show: bool = True) -> dict[str, dict]:
@@ -147,6 +192,8 @@ def compare(measured: dict, golden: dict) -> list[str]:
             tol = max(TOLERANCE["force_abs"], TOLERANCE["force_rel"] * abs(want))
             if abs(got - want) > tol:
                 problems.append(f"{key}: {got} N, golden {want} N (tolerance {tol:.2f} N)")
+        elif key == "bounds":
+            continue  # asserted by bound_problems, recomputed from the run
         elif key == "free_threshold_share":
             if abs(got - want) > 0.05:
                 problems.append(f"{key}: {got}, golden {want} (tolerance 0.05)")
@@ -158,9 +205,11 @@ def compare(measured: dict, golden: dict) -> list[str]:
 def write(path: Path = GOLDEN_FILE, workers: int | None = None) -> dict:
     figures = measure_all(workers)
     doc = {
-        "about": "Measured figures of the shipped scenarios on the twin (parasafe.studies.golden). Regenerate "
-        "with `python -m parasafe.studies.golden --write` and review the diff; tests/test_reaction.py compares "
-        "a re-run within 'tolerance'. 'paper' holds the paper's figure where it has one.",
+        "about": "Measured figures of the shipped scenarios on the twin, each case with the physics bounds of "
+        "its first contact ('bounds': the passive peak v sqrt(k mu) and the braked frontier, "
+        "experiments.bounds). Regenerate with `python scripts/record_reactions_golden.py --write` and review "
+        "the diff; tests/test_reaction.py compares a re-run within 'tolerance' and asserts the bounds. "
+        "'paper' holds the paper's figure where it has one.",
         "tolerance": TOLERANCE,
         "cases": {k: {**v, **({"paper": PAPER_FIGURES[k]} if k in PAPER_FIGURES else {})} for k, v in figures.items()},
     }
@@ -186,14 +235,16 @@ def table(doc: dict) -> str:
         return str(v)
 
     rows = [
-        "| case | reaction | detection (ms) | max force (N) | released | reaction to release (ms) | paper |",
-        "|---|---|---|---|---|---|---|",
+        "| case | reaction | detection (ms) | max force (N) | braked frontier (N) | passive peak (N) | released "
+        "| reaction to release (ms) | paper |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for k, v in doc["cases"].items():
         p = v.get("paper")
         paper = "" if p is None else "; ".join(f"{pk} {pv}" for pk, pv in p.items() if pk != "note") + f" ({p['note']})"
         rows.append(
             f"| {k} | {v['reaction']} | {cell(v['detection_delay_ms'])} | {cell(v['max_contact_force_N'])} | "
+            f"{cell(v['bounds']['braked_peak_N'])} | {cell(v['bounds']['passive_peak_N'])} | "
             f"{cell(v['released'])} | {cell(v['reaction_to_release_ms'])} | {paper} |"
         )
     return "\n".join(rows)
