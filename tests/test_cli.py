@@ -5,6 +5,7 @@ import os
 import subprocess
 import sys
 
+import pytest
 from typer.testing import CliRunner
 
 from parasafe.cli import app
@@ -90,6 +91,42 @@ def test_check_prints_the_planned_contact_and_runs_nothing(tmp_path, monkeypatch
     assert res.exit_code == 2 and len(lines) == 1 and "motion.goal" in lines[0] and str(far) in lines[0]
 
 
+def test_check_checks_every_file_and_names_file_and_key_of_each_bad_one(tmp_path):
+    """Two bad files and a good one: both errors (file, key, value), the good one's plan, exit 2.
+    A link placed where it moves along its own axis is refused naming obstacle.at."""
+    along = tmp_path / "along.toml"
+    shipped = runner.invoke(app, ["scenarios", "--show", "link1_collision_chain1_0.4"]).output
+    along.write_text(shipped.replace("at = 0.5", "at = 0.0"))
+    assert "at = 0.0" in along.read_text()
+    slow = tmp_path / "slow.toml"
+    slow.write_text("[motion]\nspeed = -1\n")
+    res = runner.invoke(app, ["check", str(along), str(slow), "free_motion_0.25"])
+    assert res.exit_code == 2
+    errors = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
+    assert len(errors) == 2
+    assert str(along) in errors[0] and "'obstacle.at' = 0.0" in errors[0] and "its own axis" in errors[0]
+    assert str(slow) in errors[1] and "'motion.speed' = -1" in errors[1]
+    assert "free_motion_0.25" in res.output and "2 of 3 scenarios cannot run" in res.output
+
+
+@pytest.mark.parametrize("command", [["run", "free_motion_0.25", "free_motion_0.05"], ["reproduce"], ["robustness"]])
+@pytest.mark.parametrize("workers", ["0", "-3"])
+def test_workers_below_one_are_refused(command, workers, tmp_path):
+    res = runner.invoke(app, [*command, "--workers", workers, "--out", str(tmp_path / "o")])
+    assert res.exit_code == 2 and "--workers" in res.output
+    assert not (tmp_path / "o").exists()
+
+
+def test_parallel_map_refuses_workers_below_one():
+    from parasafe.errors import InputError
+    from parasafe.experiments.batch import parallel_map
+
+    for bad in (0, -3, 1.5, True):
+        with pytest.raises(InputError, match="workers"):
+            parallel_map(abs, [1, 2], workers=bad, show=False)
+    assert parallel_map(abs, [-1, -2], workers=1, show=False) == [1, 2]
+
+
 def test_run_several_files_and_a_folder_writes_a_summary_of_their_metrics(tmp_path):
     import csv
 
@@ -130,3 +167,44 @@ def test_the_catch_all_does_not_hide_a_bug(monkeypatch):
     monkeypatch.setattr(build_module, "build", broken)
     res = runner.invoke(app, ["check", "free_motion_0.25"])
     assert res.exit_code != 2 and isinstance(res.exception, ValueError)
+
+
+def test_reproduce_prints_the_report_as_written_and_counts_its_runs_as_it_does(tmp_path, monkeypatch):
+    """Markdown brackets are text, not Rich markup ("![...](fig8a_collision.png)" came out as
+    "!(fig8a_collision.png)"); the last line counts the runs the report counts (figures + clamping)."""
+    import parasafe.studies.reproduce as reproduce_module
+
+    report = "![Fig. 8a](fig8a_collision.png)\n|F^| in [N, N, Nm]\n119 runs\n"
+
+    def fake(out, quick, workers):
+        out.mkdir(parents=True)
+        (out / "report.md").write_text(report)
+        return {"runs": 90, "clamping_runs": 29, "wall_time_s": 12.0}
+
+    monkeypatch.setattr(reproduce_module, "reproduce", fake)
+    res = runner.invoke(app, ["reproduce", "--out", str(tmp_path / "r")])
+    assert res.exit_code == 0, res.output
+    assert "![Fig. 8a](fig8a_collision.png)" in res.output and "[N, N, Nm]" in res.output
+    assert "119 runs (90 figure runs, 29 clamping runs)" in res.output
+
+
+def test_bench_reports_the_yardstick_and_marks_each_target_met_or_missed(tmp_path, monkeypatch):
+    """What bench measured, beside the machine's yardstick; a target it misses says so, and
+    --strict makes the miss the exit status."""
+    import parasafe.studies.bench as bench_module
+
+    figures = {
+        "reference_numpy_solve3_us": {"median": 4.0, "p99": 9.0, "n": 100},
+        "model_update_us": {"median": 40.0, "p99": 90.0, "n": 100},
+        "controller_cycle_us": {"median": 260.0, "p99": 450.0, "n": 100},  # above its 200 us target
+        "twin_realtime_factor": 25.0,
+    }
+    monkeypatch.setattr(bench_module, "run_bench", lambda progress, with_reproduce: dict(figures))
+    res = runner.invoke(app, ["bench", "--no-reproduce", "--json", str(tmp_path / "b.json")])
+    assert res.exit_code == 0, res.output
+    assert "median 4.0 us" in res.output and "targets missed: controller_cycle_us" in res.output
+    assert "MISSED" in res.output and "65.0" in res.output  # 260 us = 65 yardsticks
+    assert json.loads((tmp_path / "b.json").read_text())["targets_missed"] == ["controller_cycle_us"]
+    assert runner.invoke(app, ["bench", "--no-reproduce", "--strict"]).exit_code == 1
+    figures["controller_cycle_us"] = {"median": 150.0, "p99": 300.0, "n": 100}
+    assert runner.invoke(app, ["bench", "--no-reproduce", "--strict"]).exit_code == 0

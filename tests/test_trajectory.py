@@ -186,6 +186,17 @@ def test_motion_limits_reject_bad_entries_naming_field_and_value(field, value):
 # --------------------------------------------------------------------------- point to point
 
 
+@pytest.mark.parametrize("which", ["start", "goal"])
+def test_point_to_point_refuses_an_angle_that_is_surely_degrees(which):
+    """The API takes radians; 5 "rad" is 286 deg of platform rotation, almost surely 5 deg meant."""
+    poses = {"start": [0.0, 0.0, 0.0], "goal": [0.0, 0.05, 0.0]}
+    poses[which] = [0.0, 0.05, 5.0]
+    with pytest.raises(InputError, match=rf"{which} phi = 5 rad \(286 deg\).*radians.*0\.0873 rad"):
+        plan_point_to_point(poses["start"], poses["goal"], 0.2)
+    poses[which] = [0.0, 0.05, np.deg2rad(5.0)]
+    assert plan_point_to_point(poses["start"], poses["goal"], 0.2).duration > 0
+
+
 def test_point_to_point_starts_and_ends_at_rest_and_holds_outside():
     start, goal, t0 = np.array([0.0, -0.10, 0.02]), np.array([0.03, 0.15, -0.05]), 2.5
     traj = plan_point_to_point(start, goal, speed=0.25, t0=t0)

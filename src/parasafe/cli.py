@@ -112,7 +112,7 @@ def results_table(rows: list, title: str) -> Table:
 def demo(
     out: Path = typer.Option(Path("out/demo"), help="output directory"),
     model: Path | None = typer.Option(None, help="classifier model directory (default: shipped)"),
-    workers: int | None = typer.Option(None, help="parallel workers (default: all cores)"),
+    workers: int | None = typer.Option(None, min=1, help="parallel workers (default: all cores)"),
     verbose: bool = False,
 ):
     """Free motion at 0.4 m/s, a platform collision at 0.25 m/s (no reaction, zero-g, retraction) and a
@@ -155,7 +155,7 @@ def run_cmd(
     preset: str | None = typer.Option(
         None, help="run with a named configuration: paper (the IROS 2023 controller; experiments.presets)"
     ),
-    workers: int | None = typer.Option(None, help="parallel workers for several scenarios (default: all cores)"),
+    workers: int | None = typer.Option(None, min=1, help="parallel workers for several scenarios (default: all cores)"),
     verbose: bool = False,
 ):
     """Run scenarios on the twin; each writes metrics.json, log.npz and contact.png, several also a
@@ -192,32 +192,51 @@ def check(
     ),
 ):
     """Validate scenarios without running them: the planned motion, its first contact and the bodies
-    touched, and every warning. A scenario that cannot run: one line, exit status 2."""
+    touched, and every warning. Every file is checked; each that cannot run gets one error line
+    (file, key, value), and the exit status is then 2."""
+    from .experiments.scenario import scenario_files
+
+    paths = scenario_files(scenarios)
+    bad = 0
+    for path in paths:
+        try:
+            _check_one(path)
+        except EXPECTED_ERRORS as exc:
+            bad += 1
+            err_console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True)
+    if bad:
+        if len(paths) > 1:
+            err_console.print(f"{bad} of {len(paths)} scenarios cannot run", highlight=False)
+        raise typer.Exit(code=2)
+
+
+def _check_one(path: Path) -> None:
     from .experiments.build import build
     from .experiments.checks import planned_peak_speed
+    from .experiments.scenario import load_scenario
 
-    for sc in _load(scenarios, None):
-        setup = build(sc, warn=False)
-        raw = sc.raw["motion"]
-        console.print(f"[bold]{escape(sc.name)}[/] ({escape(sc.source)}): ok", highlight=False)
+    sc = load_scenario(path)
+    setup = build(sc, warn=False)
+    raw = sc.raw["motion"]
+    console.print(f"[bold]{escape(sc.name)}[/] ({escape(sc.source)}): ok", highlight=False)
+    console.print(
+        f"  motion: {raw['start']} -> {raw['goal']} (x m, y m, phi deg), {sc.motion.speed:g} m/s requested, "
+        f"planned peak {planned_peak_speed(setup.task):.3f} m/s, task {setup.task.duration:.3f} s; "
+        f"run {sc.duration:g} s",
+        highlight=False,
+    )
+    p, ob = setup.planned, setup.obstacle
+    if ob is None or p is None:  # build plans the first contact of every obstacle: both or neither
+        console.print("  no obstacle (free motion)", highlight=False)
+    else:
+        when = "never touched" if p.time_s is None else f"first contact at {p.time_s:.3f} s: {', '.join(p.bodies)}"
         console.print(
-            f"  motion: {raw['start']} -> {raw['goal']} (x m, y m, phi deg), {sc.motion.speed:g} m/s requested, "
-            f"planned peak {planned_peak_speed(setup.task):.3f} m/s, task {setup.task.duration:.3f} s; "
-            f"run {sc.duration:g} s",
+            f"  obstacle: {ob.kind} at [{ob.position[0]:.4f}, {ob.position[1]:.4f}] m, radius {ob.radius:g} m, "
+            f"region {sc.obstacle.region}; planned {when}",
             highlight=False,
         )
-        p, ob = setup.planned, setup.obstacle
-        if ob is None or p is None:  # build plans the first contact of every obstacle: both or neither
-            console.print("  no obstacle (free motion)", highlight=False)
-        else:
-            when = "never touched" if p.time_s is None else f"first contact at {p.time_s:.3f} s: {', '.join(p.bodies)}"
-            console.print(
-                f"  obstacle: {ob.kind} at [{ob.position[0]:.4f}, {ob.position[1]:.4f}] m, radius {ob.radius:g} m, "
-                f"region {sc.obstacle.region}; planned {when}",
-                highlight=False,
-            )
-        for w in setup.warnings:
-            console.print(f"  [yellow]warning:[/] {escape(w)}", highlight=False)
+    for w in setup.warnings:
+        console.print(f"  [yellow]warning:[/] {escape(w)}", highlight=False)
 
 
 @app.command()
@@ -256,34 +275,44 @@ def scenarios(
 @_friendly
 def bench(
     json_out: Path | None = typer.Option(None, "--json", help="also write the figures as JSON"),
-    reproduce: bool = typer.Option(True, help="also time `parasafe reproduce --quick` (~1-2 min)"),
+    reproduce: bool = typer.Option(True, help="also time `parasafe reproduce --quick` (see its --help)"),
+    strict: bool = typer.Option(False, "--strict", help="exit status 1 when a figure misses its target"),
 ):
     """Timing of the 1 kHz pieces on one core (model update, controller cycle, classifier, twin) and the
-    wall time of `reproduce --quick`."""
-    from .studies.bench import run_bench
+    wall time of `reproduce --quick`, each beside this machine's yardstick (a NumPy 3x3 solve timed
+    in the same run) and its design target (met or missed). Takes ~1 min plus `reproduce --quick`."""
+    from .studies.bench import run_bench, target_met, target_text
 
     # plain progress lines, no live spinner: its refresh thread would take the GIL from the timed loops
     res = run_bench(lambda name: console.print(f"benchmarking {name} ..."), with_reproduce=reproduce)
-    t = Table(title="parasafe bench (one core, this machine)")
-    for c in ("quantity", "median", "p99", "target"):
+    yardstick = res["reference_numpy_solve3_us"]["median"]
+    t = Table(title="parasafe bench (one core of this machine)")
+    for c in ("quantity", "median", "p99", "in yardsticks", "target", "met"):
         t.add_column(c)
-    targets = {
-        "model_update_us": "<= 100 us median",
-        "controller_cycle_us": "<= 200 us median, <= 500 us p99",
-        "classifier_us": "<= 20 us",
-        "twin_realtime_factor": ">= 20x",
-        "reproduce_quick_s": "<= 300 s",
-    }
+    missed = []
     for k, v in res.items():
+        met = target_met(k, v)
+        if met is False:
+            missed.append(k)
+        mark = {None: "", True: "yes", False: "[bold red]MISSED[/]"}[met]
+        target = target_text(k) if met is not None else ""
         if isinstance(v, dict):
-            t.add_row(k, f"{v['median']:.1f}", f"{v['p99']:.1f}", targets.get(k, ""))
+            t.add_row(k, f"{v['median']:.1f}", f"{v['p99']:.1f}", f"{v['median'] / yardstick:.1f}", target, mark)
         else:
-            t.add_row(k, "-" if v is None else f"{v}", "", targets.get(k, ""))
+            t.add_row(k, "-" if v is None else f"{v}", "", "", target, mark)
     console.print(t)
+    console.print(
+        f"yardstick: numpy.linalg.solve of a 3x3 system, median {yardstick:.1f} us on this machine now; "
+        f"targets missed: {', '.join(missed) if missed else 'none'}",
+        highlight=False,
+    )
+    res["targets_missed"] = missed
     if json_out:
         json_out.parent.mkdir(parents=True, exist_ok=True)
         json_out.write_text(json.dumps(res, indent=2) + "\n")
         console.print(f"wrote {json_out}")
+    if strict and missed:
+        raise typer.Exit(code=1)
 
 
 @app.command()
@@ -291,14 +320,20 @@ def bench(
 def reproduce(
     out: Path = typer.Option(Path("out/reproduce"), help="output directory"),
     quick: bool = typer.Option(False, "--quick", help="fewer seeds and grid points (~minutes)"),
-    workers: int | None = typer.Option(None, help="parallel workers (default: all cores)"),
+    workers: int | None = typer.Option(None, min=1, help="parallel workers (default: all cores)"),
 ):
     """The paper's experiments on the twin: Figs. 5, 7, 8a, 8b, 10, 11, tables and report.md."""
     from .studies.reproduce import reproduce as run_reproduce
 
     s = run_reproduce(out, quick, workers)
-    console.print((out / "report.md").read_text())
-    console.print(f"{s['runs']} runs in {s['wall_time_s']:.0f} s; figures, CSV tables and report.md in {out}/")
+    # markup=False: the report's markdown ("![...](fig.png)", "[N, N, Nm]") is text, not Rich markup
+    console.print((out / "report.md").read_text(), markup=False, highlight=False)
+    console.print(
+        f"{s['runs'] + s['clamping_runs']} runs ({s['runs']} figure runs, {s['clamping_runs']} clamping runs) and the "
+        f"estimator study in {s['wall_time_s']:.0f} s; figures, CSV tables and report.md in {out}/",
+        markup=False,
+        highlight=False,
+    )
 
 
 @app.command()
@@ -415,7 +450,7 @@ def robustness_table(summary: list, title: str) -> Table:
 def robustness(
     out: Path = typer.Option(Path("out/robustness"), help="output directory"),
     quick: bool = typer.Option(False, "--quick", help="3 contact scenarios and 1 free motion per fault"),
-    workers: int | None = typer.Option(None, help="parallel workers (default: all cores)"),
+    workers: int | None = typer.Option(None, min=1, help="parallel workers (default: all cores)"),
     fault: list[str] | None = typer.Option(None, "--fault", help="run only this fault (repeatable; default: all)"),
 ):
     """Contact scenarios and free motions under seeded faults (sensor noise, torque constant, mass and
@@ -505,7 +540,7 @@ def dataset(
     out: Path = typer.Option(..., "--out", help="data set file (.npz)"),
     size: str = typer.Option("full", help="small (seconds, for tests) | full (>= 80k samples, minutes)"),
     seed: int = typer.Option(0, help="seeds every run's draws, sensor noise and model error"),
-    workers: int | None = typer.Option(None, help="parallel workers (default: all cores, at most 8)"),
+    workers: int | None = typer.Option(None, min=1, help="parallel workers (default: all cores, at most 8)"),
     backend: str = typer.Option("joblib", help="joblib | ray (the ray extra; RAY_ADDRESS for a cluster)"),
 ):
     """Generate the classifiers' data set on the twin (observer in the loop): collisions on all seven
@@ -550,7 +585,7 @@ def train(
         "--outer-cv",
         help="also hold out every configuration in turn (one training each), recorded in model.json",
     ),
-    workers: int | None = typer.Option(None, help="parallel grid-search fits (default: all cores)"),
+    workers: int | None = typer.Option(None, min=1, help="parallel grid-search fits (default: all cores)"),
 ):
     """Grid search, training and held-out test of the two FNNs (collision vs clamping, clamped chain)."""
     from .learn.dataset import load_dataset
@@ -626,7 +661,7 @@ def closed_loop_cmd(
     model_dir: str = typer.Argument("default", metavar="[DIR]", help="model directory (default: the shipped networks)"),
     out: Path = typer.Option(Path("out/closed_loop"), "--out", help="writes closed_loop.csv and closed_loop.json"),
     size: str = typer.Option("full", help="small (30 runs) | full (78 runs, ~1-2 min on 2 cores)"),
-    workers: int | None = typer.Option(None, help="parallel workers (default: all cores, at most 8)"),
+    workers: int | None = typer.Option(None, min=1, help="parallel workers (default: all cores, at most 8)"),
 ):
     """The classifiers in the closed loop (strategy auto) on scenarios no data set holds: unseen start
     poses, fresh draws, an unseen body region. Confusion of the answers and of Algorithm 1's decisions."""
@@ -733,7 +768,7 @@ def calibrate_cmd(
 def estimators_cmd(
     out: Path = typer.Option(Path("out/estimators"), help="output directory (estimators.csv, runs.csv, estimators.md)"),
     quick: bool = typer.Option(False, "--quick", help="fewer calibration and free motions (~minutes)"),
-    workers: int | None = typer.Option(1, help="parallel workers"),
+    workers: int | None = typer.Option(1, min=1, help="parallel workers"),
 ):
     """Each estimator with a fixed and with the adaptive threshold on the same runs: detection delay,
     max force, release time, noise floor of F^ in free motion, false alarms per simulated minute."""

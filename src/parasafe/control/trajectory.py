@@ -89,6 +89,18 @@ def _vec3(name: str, value: object) -> np.ndarray:
     return arr
 
 
+def _pose(name: str, value: object) -> np.ndarray:
+    """A platform pose [x m, y m, phi rad]: phi beyond +-pi is refused, as it is almost surely
+    degrees (the API takes radians; scenario files take degrees)."""
+    arr = _vec3(name, value)
+    if abs(arr[2]) > np.pi:
+        raise InputError(
+            f"{name} phi = {arr[2]:g} rad ({np.rad2deg(arr[2]):.0f} deg) is beyond +-pi: the Python API takes "
+            f"radians (scenario files take degrees); {arr[2]:g} deg would be {np.deg2rad(arr[2]):.4f} rad"
+        )
+    return arr
+
+
 # --------------------------------------------------------------------------- limits
 
 
@@ -382,8 +394,8 @@ def plan_point_to_point(
     translation (length L) and the rotation. The path is straight by
     construction.
     """
-    start = _vec3("start", start)
-    goal = _vec3("goal", goal)
+    start = _pose("start", start)
+    goal = _pose("goal", goal)
     speed = _positive("speed", speed)
     accel = _positive("accel", accel)
     jerk = _positive("jerk", jerk)

@@ -59,6 +59,8 @@ def parallel_map(
 ) -> list:
     """[fn(item) for item in items], in parallel, in order, with a progress bar."""
     items = list(items)
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise InputError(f"workers must be a whole number >= 1 (or None: all cores), got {workers!r}")
     workers = workers or default_workers()
     if backend not in BACKENDS:
         raise InputError(f"backend must be one of {BACKENDS}, got {backend!r}")

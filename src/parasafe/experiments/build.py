@@ -36,7 +36,7 @@ from ..control.planner import ReactionSettings
 from ..control.reactions import STRATEGIES
 from ..control.squeeze import QuasiStaticSettings
 from ..control.trajectory import MotionLimits, PlannedTrajectory
-from ..errors import ConfigError
+from ..errors import ConfigError, InputError
 from ..model.params import RobotParams, read_params
 from ..model.robot import Robot
 from ..sim.model_error import ModelError
@@ -235,10 +235,13 @@ def place_obstacle(scenario: Scenario, robot: Robot, task: PlannedTrajectory) ->
     elbow's links where it is placed."""
     ob = scenario.required_obstacle("placing the obstacle")
     pads = None
-    if ob.kind == "clamping":
-        placed, pads = place_clamping(robot, task, ob.chain, ob.radius, ob.at)
-    elif ob.position is None:
-        placed = place_collision(robot, task, ob.body, ob.radius, ob.chain, ob.link, ob.s, ob.at)
+    try:
+        if ob.kind == "clamping":
+            placed, pads = place_clamping(robot, task, ob.chain, ob.radius, ob.at)
+        elif ob.position is None:
+            placed = place_collision(robot, task, ob.body, ob.radius, ob.chain, ob.link, ob.s, ob.at)
+    except InputError as exc:  # the placement's own words, with the file and the key that chose it
+        raise ConfigError(scenario.source, "obstacle.at", ob.at, str(exc)) from None
     pos = np.array(ob.position, float) if ob.position is not None else placed
     return pos, pads
 

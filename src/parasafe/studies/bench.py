@@ -119,6 +119,31 @@ def bench_reference(n: int = 20000) -> dict:
     return _stats(times[100:])
 
 
+# Design targets on one core of the project's 2-core machines (README, "Benchmarks"); ``bench``
+# reports each as met or missed, and ``--strict`` makes a miss the exit status.
+TARGETS: dict[str, tuple[str, str, float]] = {  # name -> (statistic, "<=" or ">=", value)
+    "model_update_us": ("median", "<=", 100.0),
+    "controller_cycle_us": ("median", "<=", 200.0),
+    "classifier_us": ("median", "<=", 20.0),
+    "twin_realtime_factor": ("value", ">=", 20.0),
+    "reproduce_quick_s": ("value", "<=", 300.0),
+}
+
+
+def target_text(name: str) -> str:
+    stat, op, value = TARGETS[name]
+    return f"{'' if stat == 'value' else stat + ' '}{op} {value:g}"
+
+
+def target_met(name: str, measured: dict | float | None) -> bool | None:
+    """Whether a measured figure meets its target (None: no target, or nothing measured)."""
+    if name not in TARGETS or measured is None:
+        return None
+    stat, op, value = TARGETS[name]
+    v = measured[stat] if isinstance(measured, dict) else measured
+    return bool(v <= value) if op == "<=" else bool(v >= value)
+
+
 def run_bench(progress=None, with_reproduce: bool = True) -> dict:
     steps: list[tuple[str, Callable[[], dict | float]]] = [
         ("reference_numpy_solve3_us", bench_reference),
