@@ -134,6 +134,9 @@ def measure(case: Case) -> dict:
         # the largest |F^| before any contact as a share of the detector's own threshold (1: detected)
         "free_threshold_share": round(share, 3),
         "max_contact_force_2ms_N": m["max_contact_force_2ms_N"],
+        # what `parasafe check` plans (kinematics) and the body the run touched first
+        "planned_bodies": (m.get("obstacle") or {}).get("planned_bodies"),
+        "first_touched": (m["touched_bodies"] or [None])[0],
         # the bounds at the first contact (None: no contact): what physics allows the peak to be
         "bounds": {
             "passive_peak_N": b["passive_peak_N"],
@@ -156,10 +159,13 @@ def bound_problems(figures: dict, case_id: str) -> list[str]:
       braking at their torque limit from the detection on (within ``FRONTIER_SLACK``);
     - a collision detected before half the quarter period keeps its peak (held two cycles, without
       a pad's one-cycle spike) below the passive peak v sqrt(k mu): the reaction acted before it;
-    - a free motion stays below the detector's threshold of every cycle, and is never detected."""
+    - a free motion stays below the detector's threshold of every cycle, and is never detected;
+    - the body the run touches first is one `parasafe check` planned (kinematics of the task)."""
+    problems = []
+    if figures["first_touched"] is not None and figures["first_touched"] not in figures["planned_bodies"]:
+        problems.append(f"the run touched {figures['first_touched']} first, check planned {figures['planned_bodies']}")
     b = figures["bounds"]
     force, force_2ms = figures["max_contact_force_N"], figures["max_contact_force_2ms_N"]
-    problems = []
     if b["passive_peak_N"] is None:  # no contact: a free motion
         if figures["detected"] or figures["free_threshold_share"] >= 1.0:
             problems.append(f"free motion detected (|F^| / threshold up to {figures['free_threshold_share']})")

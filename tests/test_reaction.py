@@ -65,11 +65,14 @@ def test_the_bound_check_fails_on_a_figure_beyond_its_bound():
         "max_contact_force_2ms_N": 20.0,
         "free_threshold_share": 0.5,
         "bounds": {"passive_peak_N": 30.0, "braked_peak_N": 25.0, "quarter_period_ms": 31.0},
+        "planned_bodies": ["platform"],
+        "first_touched": "platform",
     }
     assert golden.bound_problems(fig, "platform_collision/own")  # below the braked frontier
     assert golden.bound_problems({**fig, "max_contact_force_2ms_N": 31.0, "max_contact_force_N": 31.0}, "collision")
     assert not golden.bound_problems({**fig, "max_contact_force_N": 26.0}, "platform_collision/own")
-    free = {**fig, "bounds": dict.fromkeys(fig["bounds"]), "free_threshold_share": 1.02}
+    assert golden.bound_problems({**fig, "max_contact_force_N": 26.0, "first_touched": "chain1_link2"}, "collision")
+    free = {**fig, "bounds": dict.fromkeys(fig["bounds"]), "free_threshold_share": 1.02, "first_touched": None}
     assert golden.bound_problems(free, "free_motion_0.25/own")
 
 

@@ -264,3 +264,25 @@ def test_closed_loop_classification_is_counted_from_the_runs(smoke):
     right = sum(r["classified_as"] == r["obstacle_kind"] for r in sel)
     line = next(x for x in text.splitlines() if x.startswith("Classified right"))
     assert f"collision vs clamping {right}/{len(sel)}" in line
+
+
+def test_a_run_row_holds_every_bound_and_reads_back_from_its_csv(tmp_path):
+    """all_runs.csv's columns are the fields of report.RunRow (one declaration), the physics bounds
+    among them; a row written and read back is the same row."""
+    from dataclasses import asdict
+
+    from parasafe.experiments.bounds import BOUND_KEYS
+    from parasafe.studies.report import ROW_KEYS, RunRow
+
+    assert set(BOUND_KEYS) <= set(ROW_KEYS)
+    values = {k: None for k in ROW_KEYS}
+    values.update(figure="fig8a", label="zero_g", config="paper", scenario="s", strategy="zero_g")
+    values.update(start_from="desired", reaction_stiffness_N_per_mm=2.0, speed_m_s=0.25, seed=3, detected=True)
+    values.update(false_detection=False, reaction="zero_g", released=True, zero_g_triggered=True, passive_peak_N=49.4)
+    row = RunRow(**values)
+    path = tmp_path / "all_runs.csv"
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=ROW_KEYS)
+        w.writeheader()
+        w.writerow(asdict(row))
+    assert read_rows(path) == [row]

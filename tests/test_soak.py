@@ -24,6 +24,20 @@ pytestmark = pytest.mark.slow
 RSS_GROWTH_MAX_MB = 20.0
 
 
+def _coulomb_band(settings: SoakSettings) -> np.ndarray:
+    """N, N, Nm: the largest |J_qx^T tau_c| over the soak's goal box, tau_c every joint's Coulomb
+    friction at the full band (active and passive): what friction alone can hold at rest."""
+    robot = parasafe.load_robot()
+    p = robot.params
+    c = np.ravel(np.column_stack([p.active_coulomb, p.passive_coulomb, np.zeros(3)]))  # q order per chain
+    xy, phi = settings.xy_limit, np.deg2rad(settings.phi_limit_deg)
+    band = np.zeros(3)
+    for x in np.array(np.meshgrid(*[np.linspace(-xy, xy, 5)] * 2, np.linspace(-phi, phi, 5))).reshape(3, -1).T:
+        q = robot.inverse_kinematics(x)
+        band = np.maximum(band, np.abs(robot.jacobian_q_x(q, x)).T @ c)
+    return band
+
+
 def test_move_obstacle_relocates_it_at_rest_and_parks_it():
     # the soak's obstacles: the paper-calibrated fixture (10 N/mm against ground)
     twin = Twin(read_params(), [Obstacle("collision", p, **PAPER_FIXTURE) for p in ((2.0, 0.0), (-2.0, 0.0))])
@@ -56,6 +70,9 @@ def test_short_soak_no_trip_no_drift_every_contact_detected_and_released(tmp_pat
     assert s["cycles"] >= 25_000 and s["episodes"] >= 8
     assert s["supervisor_trips"] == 0, s["trips"]  # every motion is inside the limits
     assert s["max_rest_F_hat_ratio"] < 1.0, s["max_rest_F_hat"]  # held at rest: never detected
+    # and what it shows at rest is within the drives' Coulomb band seen on the platform (no model
+    # predicts where in the band a joint at rest sits: README, "Two bounds on the estimate")
+    assert np.all(np.asarray(s["max_rest_F_hat"]) <= _coulomb_band(SoakSettings())), s["max_rest_F_hat"]
     # no drift: the estimate at rest does not grow over the run
     assert s["rest_F_hat_ratio_second_half"] <= soak_module.DRIFT_GROWTH * s["rest_F_hat_ratio_first_half"] + 0.05
     assert s["max_free_threshold_ratio"] < 1.0  # in motion below the detector's own threshold

@@ -280,7 +280,8 @@ def bench(
 ):
     """Timing of the 1 kHz pieces on one core (model update, controller cycle, classifier, twin) and the
     wall time of `reproduce --quick`, each beside this machine's yardstick (a NumPy 3x3 solve timed
-    in the same run) and its design target (met or missed). Takes ~1 min plus `reproduce --quick`."""
+    in the same run) and its design target (met or missed). The timed pieces take under a minute;
+    `reproduce --quick` adds 2-10 min on 2 cores (README, "Benchmarks")."""
     from .studies.bench import run_bench, target_met, target_text
 
     # plain progress lines, no live spinner: its refresh thread would take the GIL from the timed loops
@@ -319,7 +320,9 @@ def bench(
 @_friendly
 def reproduce(
     out: Path = typer.Option(Path("out/reproduce"), help="output directory"),
-    quick: bool = typer.Option(False, "--quick", help="fewer seeds and grid points (~minutes)"),
+    quick: bool = typer.Option(
+        False, "--quick", help='fewer seeds and grid points (2-10 min on 2 cores, README "Benchmarks")'
+    ),
     workers: int | None = typer.Option(None, min=1, help="parallel workers (default: all cores)"),
 ):
     """The paper's experiments on the twin: Figs. 5, 7, 8a, 8b, 10, 11, tables and report.md."""
@@ -478,8 +481,9 @@ def soak(
     ),
 ):
     """Endurance: random task motions with random contacts on one continuously running twin. Exit
-    status 1 if the supervisor tripped, F^ drifted beyond eps_r/2 in free motion, or a contact was
-    missed or not released."""
+    status 1 if the supervisor tripped, F^ reached the detector's threshold (in motion) or its floor
+    (at rest), grew from the first half of the run to the second (drift), or a contact was missed or
+    not released (README, "Two bounds on the estimate in free motion")."""
     from .studies.soak import soak as run_soak
 
     s = run_soak(minutes, seed, out, estimator=estimator)

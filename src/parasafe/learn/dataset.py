@@ -459,8 +459,7 @@ def simulate_run(spec: RunSpec) -> dict:
     record = {**asdict(spec), "kind": spec.kind, "status": "ok", "samples": 0}
     motion = motion_for(spec)
     if motion is None:
-        record["status"] = "discarded: no motion on which the intended body is hit first"
-        return {"record": record, "samples": None}
+        return _discarded(record, "discarded: no motion on which the intended body is hit first")
     goal, t_first = motion
     scenario = scenario_for(spec, goal, t_first)
     record.update(goal=goal.tolist(), planned_first_contact_s=t_first)
@@ -472,17 +471,38 @@ def simulate_run(spec: RunSpec) -> dict:
     try:
         log, setup = run_until_detected(scenario, spec.window)
     except ConfigError as exc:  # refused before running (experiments.checks), e.g. the object overlaps at the start
-        record["status"] = f"discarded: {exc.problem}"
-        return {"record": record, "samples": None}
+        return _discarded(record, f"discarded: {exc.problem}")
     finally:
         sup_log.setLevel(level)
+    touched, planned = _record_run(record, spec, log, setup)
+    wrong = wrong_first_touch(spec, touched)
+    if wrong is None and not set(planned) <= set(spec.intended):
+        wrong = f"discarded: planned bodies {planned}, intended {list(spec.intended)}"
+    if wrong is not None:
+        return _discarded(record, wrong)
+    det = setup.controller.events.detection_s
+    rows, first, on, k_det = _sample_rows(spec, log, det)
+    record["samples"] = int(rows.size)
+    record["first_sample"] = bool(first[k_det]) if k_det >= 0 else False
+    record["wall_s"] = round(time.perf_counter() - t0, 3)
+    if rows.size == 0:
+        reason = "not detected" if det is None else "detected before the contact" if not on[k_det] else "no sample"
+        return _discarded(record, f"ok: {reason}")
+    return {"record": record, "samples": _samples(spec, log, rows, first, det, setup.controller.robot)}
+
+
+def _discarded(record: dict, status: str) -> dict:
+    record["status"] = status
+    return {"record": record, "samples": None}
+
+
+def _record_run(record: dict, spec: RunSpec, log: dict, setup) -> tuple[list[str], list[str]]:
+    """What the run did, into its record; (bodies touched in order, bodies planned)."""
     ctl, sup = setup.controller, setup.controller.supervisor
     touched = sorted(log["touched"], key=log["touched"].__getitem__)
     if setup.planned is None or setup.obstacle is None:  # every data set run has its object
         raise InputError(f"data set run {spec.run}: the scenario has no obstacle")
     planned = list(setup.planned.bodies)
-    events = ctl.events
-    det = events.detection_s
     record.update(
         touched_bodies=touched,
         touched_s=[round(log["touched"][b], 4) for b in touched],
@@ -490,18 +510,17 @@ def simulate_run(spec: RunSpec) -> dict:
         fault=None if sup.reason is None else str(sup.reason),
         fault_s=sup.trip_s,
         obstacle_position=[round(float(v), 5) for v in setup.obstacle.position],
-        detection_s=det,
-        detection_path=events.detection_path,
+        detection_s=ctl.events.detection_s,
+        detection_path=ctl.events.detection_path,
         simulated_s=round(float(log["t"][-1]), 3),
     )
-    wrong = wrong_first_touch(spec, touched)
-    if wrong is None and not set(planned) <= set(spec.intended):
-        wrong = f"discarded: planned bodies {planned}, intended {list(spec.intended)}"
-    if wrong is not None:
-        record["status"] = wrong
-        return {"record": record, "samples": None}
-    # samples: the intended bodies touch the object and no other body has, from the first detection
-    # on (its window), above the detector's own eps_r(t) or the detection cycle itself, task mode
+    return touched, planned
+
+
+def _sample_rows(spec: RunSpec, log: dict, det: float | None):
+    """(rows kept, the detection cycle's mask, contact on, its index or -1). Kept: the intended
+    bodies touch the object and no other body has, from the first detection on (its window), above
+    the detector's own eps_r(t) or the detection cycle itself, task mode."""
     t = log["t"]
     t_other = min([tt for b, tt in log["touched"].items() if b not in spec.intended], default=np.inf)
     on = log["f_contact"] > CONTACT_EPS_N
@@ -516,25 +535,16 @@ def simulate_run(spec: RunSpec) -> dict:
         keep &= t >= det - 1e-9
     else:
         keep[:] = False
-    rows = np.nonzero(keep)[0]
-    record["samples"] = int(rows.size)
-    record["first_sample"] = bool(keep[k_det]) if k_det >= 0 else False
-    record["wall_s"] = round(time.perf_counter() - t0, 3)
-    if rows.size == 0:
-        record["status"] = (
-            "ok: not detected"
-            if det is None
-            else "ok: detected before the contact"
-            if not on[k_det]
-            else "ok: no sample"
-        )
-        return {"record": record, "samples": None}
-    nominal = ctl.robot  # the controller's own (nominal) model
+    return np.nonzero(keep)[0], first & keep, on, k_det
+
+
+def _samples(spec: RunSpec, log: dict, rows: np.ndarray, first: np.ndarray, det: float, nominal) -> dict:
+    """The data set's columns of the kept rows; features from the controller's own (nominal) model."""
+    t = log["t"]
     F, q, x, xd = log["F_hat"][rows], log["q_est"][rows], log["x_est"][rows], log["xd_est"][rows]
-    X = np.array([contact_features(nominal, F[k], q[k], x[k], xd[k]) for k in range(rows.size)])
     n = rows.size
-    samples = {
-        "X": X,
+    return {
+        "X": np.array([contact_features(nominal, F[k], q[k], x[k], xd[k]) for k in range(n)]),
         "F_hat": F,
         "F_true": log["F_true"][rows],
         "q": q,
@@ -549,7 +559,6 @@ def simulate_run(spec: RunSpec) -> dict:
         "body": np.full(n, BODIES.index(spec.body), np.int16),
         "run": np.full(n, spec.run, np.int32),
     }
-    return {"record": record, "samples": samples}
 
 
 # ----------------------------------------------------------------------------- the data set

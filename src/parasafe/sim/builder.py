@@ -149,9 +149,25 @@ def _add_imu(spec: mujoco.MjSpec, platform, mount: ImuMount) -> None:
 
 
 def build_spec(p: RobotParams, obstacles: tuple[ObstacleBody, ...] = (), imu: ImuMount | None = None) -> mujoco.MjSpec:
-    """The twin's model; ``imu``: the mounting of a platform IMU, or None for none."""
+    """The twin's model; ``imu``: the mounting of a platform IMU, or None for none. The order in
+    which elements are added fixes their ids: keep it."""
     spec = mujoco.MjSpec()
     spec.modelname = p.name
+    _options(spec, p)
+    _visual(spec)
+    _scene(spec.worldbody)
+    _legs(spec.worldbody, p)
+    _platform(spec, p, imu)
+    _closures_and_motors(spec, p)
+    if not obstacles:  # nothing the robot can touch (its own geoms never collide): skip collision detection
+        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    for ob in obstacles:
+        _add_obstacle(spec.worldbody, ob)
+    _robot_contacts(spec)
+    return spec
+
+
+def _options(spec: mujoco.MjSpec, p: RobotParams) -> None:
     spec.option.timestep = TIMESTEP
     spec.option.gravity = list(p.gravity)
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
@@ -159,8 +175,10 @@ def build_spec(p: RobotParams, obstacles: tuple[ObstacleBody, ...] = (), imu: Im
     spec.option.iterations = 100
     spec.option.tolerance = 1e-12
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    _visual(spec)
-    world = spec.worldbody
+
+
+def _scene(world) -> None:
+    """Light, floor and the top camera."""
     # Seen from above: one directional light straight down, no shadows (they fall under the
     # bodies in a top view and cost most of a software renderer's frame time).
     world.add_light(
@@ -183,6 +201,9 @@ def build_spec(p: RobotParams, obstacles: tuple[ObstacleBody, ...] = (), imu: Im
     # field of view covers +-0.8 m at z = 0, wider images see more on the sides.
     world.add_camera(name="top", pos=[0, 0, TOP_CAMERA_HEIGHT], quat=[1, 0, 0, 0], fovy=TOP_CAMERA_FOVY)
 
+
+def _legs(world, p: RobotParams) -> None:
+    """Per chain: the base's motor housing, link 1 on the active joint, link 2 on the passive elbow."""
     A = p.base_joints
     colors = ([0.85, 0.33, 0.1, 1], [0.1, 0.45, 0.8, 1], [0.2, 0.65, 0.3, 1])
     for i in range(N_CHAINS):
@@ -226,7 +247,10 @@ def build_spec(p: RobotParams, obstacles: tuple[ObstacleBody, ...] = (), imu: Im
         )
         link2.add_site(name=f"leg_end{k}", pos=[p.l2[i], 0, 0], size=[0.01, 0, 0])
 
-    platform = world.add_body(name="platform", pos=[0, 0, 0])
+
+def _platform(spec: mujoco.MjSpec, p: RobotParams, imu: ImuMount | None) -> None:
+    """The platform: free in the plane (x, y, phi), its collision disc, the coupling sites, the IMU."""
+    platform = spec.worldbody.add_body(name="platform", pos=[0, 0, 0])
     platform.mass = p.m_platform
     platform.ipos = [0, 0, 0]
     platform.inertia = _body_inertia(p.m_platform, p.i_platform)
@@ -261,6 +285,9 @@ def build_spec(p: RobotParams, obstacles: tuple[ObstacleBody, ...] = (), imu: Im
     if imu is not None:
         _add_imu(spec, platform, imu)
 
+
+def _closures_and_motors(spec: mujoco.MjSpec, p: RobotParams) -> None:
+    """Each leg's end connected to its coupling site (the closed loop) and its motor."""
     for i in range(N_CHAINS):
         eq = spec.add_equality(
             name=f"close{i + 1}",
@@ -280,10 +307,8 @@ def build_spec(p: RobotParams, obstacles: tuple[ObstacleBody, ...] = (), imu: Im
             ctrlrange=[-p.torque_limit, p.torque_limit],
         )
 
-    if not obstacles:  # nothing the robot can touch (its own geoms never collide): skip collision detection
-        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-    for ob in obstacles:
-        _add_obstacle(world, ob)
+
+def _robot_contacts(spec: mujoco.MjSpec) -> None:
     # A contact's parameters are mixed from both geoms; robot geoms carry the same hard values.
     # MuJoCo takes the larger condim and the larger friction of the two geoms: robot geoms are
     # frictionless (condim 1, friction 0) so that the obstacle's own friction setting decides.
@@ -293,7 +318,6 @@ def build_spec(p: RobotParams, obstacles: tuple[ObstacleBody, ...] = (), imu: Im
             g.solimp = list(CONTACT_SOLIMP)
             g.condim = 1
             g.friction = [0.0, 0.005, 0.0001]
-    return spec
 
 
 def _planar_spring(body, name: str, stiffness: float, mass: float, damping_ratio: float) -> None:

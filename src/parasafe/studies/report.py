@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import csv
 import json
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +21,67 @@ from . import clamping
 from .estimators import markdown_table as estimator_table
 
 CONTACT_KINDS = ("platform", "link1", "link2", "clamping")
+
+
+@dataclass(frozen=True)
+class RunRow:
+    """One run of ``parasafe reproduce``: a row of all_runs.csv, what report.md is made of. The
+    metrics keep their metrics.json names and units (docs/results.md); the bounds are
+    ``experiments.bounds.BOUND_KEYS``; ``iso_*`` the run's ISO/TS 15066 checks."""
+
+    figure: str  # the section: fig8a, fig8b, fig10_<contact>, fig11_<contact>, limits, closed_loop_fnn, high_speed
+    label: str
+    config: str  # "paper" | "parasafe" (WHO)
+    scenario: str
+    strategy: str
+    start_from: str
+    reaction_stiffness_N_per_mm: float
+    speed_m_s: float
+    seed: int
+    obstacle_kind: str | None  # the truth the classifiers are judged on
+    obstacle_chain: int | None
+    peak_speed_m_s: float | None
+    contact_body: str | None
+    contact_point_speed_m_s: float | None
+    detected: bool
+    false_detection: bool
+    detection_delay_ms: float | None
+    detection_path: str | None
+    reaction: str
+    classified_as: str | None
+    classified_chain: int | None
+    max_contact_force_N: float | None
+    max_contact_force_2ms_N: float | None
+    max_squeeze_N: float | None
+    reaction_to_release_ms: float | None
+    released: bool
+    zero_g_triggered: bool
+    fault: str | None
+    bound_body: str | None
+    approach_speed_m_s: float | None
+    reflected_mass_kg: float | None
+    impact_mass_kg: float | None
+    quarter_period_ms: float | None
+    passive_peak_N: float | None
+    brake_force_N: float | None
+    braked_peak_N: float | None
+    iso_region: str | None
+    iso_limit_kind: str | None
+    iso_limit_N: float | None
+    iso_margin_N: float | None
+    iso_ok: bool | None
+    iso_status: str | None
+    iso_reflected_mass_kg: float | None
+    iso_permitted_speed_m_s: float | None
+    iso_speed_ok: bool | None
+
+    @classmethod
+    def from_csv(cls, raw: dict[str, str]) -> RunRow:
+        """A row as csv.DictReader reads it, its values typed again (CSV keeps only text)."""
+        return cls(**{k: _cell(raw[k]) for k in ROW_KEYS})
+
+
+ROW_KEYS = tuple(f.name for f in fields(RunRow))
 WHO = {"paper": "paper's configuration", "parasafe": "parasafe's defaults"}
 
 
@@ -38,35 +101,35 @@ def within(v, bound) -> str:
     return "n/a" if v is None else ("within" if v <= bound else "above")
 
 
-def select(rows: list[dict], figure: str | tuple | None = None, **eq) -> list[dict]:
+def select(rows: list[RunRow], figure: str | tuple | None = None, **eq) -> list[RunRow]:
     """Rows whose figure starts with ``figure`` and whose other keys equal ``eq`` (a tuple: are one of)."""
     return [
         r
         for r in rows
-        if (figure is None or r["figure"].startswith(figure))
-        and all(r[k] in v if isinstance(v, tuple) else r[k] == v for k, v in eq.items())
+        if (figure is None or r.figure.startswith(figure))
+        and all(getattr(r, k) in v if isinstance(v, tuple) else getattr(r, k) == v for k, v in eq.items())
     ]
 
 
-def paper_algorithm(rows: list[dict]) -> list[dict]:
+def paper_algorithm(rows: list[RunRow]) -> list[RunRow]:
     """The paper's configuration as published (its reaction from the desired pose), and every parasafe row."""
-    return [r for r in rows if r["config"] != "paper" or r["start_from"] == "desired"]
+    return [r for r in rows if r.config != "paper" or r.start_from == "desired"]
 
 
-def vals(rows: list[dict], key: str) -> list:
-    return [r[key] for r in rows if r.get(key) is not None]
+def vals(rows: list[RunRow], key: str) -> list:
+    return [getattr(r, key) for r in rows if getattr(r, key) is not None]
 
 
-def kind_of(r: dict) -> str:
-    return r["figure"].split("_", 1)[1]
+def kind_of(r: RunRow) -> str:
+    return r.figure.split("_", 1)[1]
 
 
-def bound_cell(r: dict | None) -> str:
+def bound_cell(r: RunRow | None) -> str:
     """The physics bound of one run: passive peak / braked peak at its detection delay."""
-    if r is None or r.get("passive_peak_N") is None:
+    if r is None or r.passive_peak_N is None:
         return "n/a"
-    braked = "not detected" if r["braked_peak_N"] is None else f"{r['braked_peak_N']:.0f} N"
-    return f"passive {r['passive_peak_N']:.0f} N, braked {braked} at {fmt(r['detection_delay_ms'], ' ms')}"
+    braked = "not detected" if r.braked_peak_N is None else f"{r.braked_peak_N:.0f} N"
+    return f"passive {r.passive_peak_N:.0f} N, braked {braked} at {fmt(r.detection_delay_ms, ' ms')}"
 
 
 def table(header: list[str], body: list[list]) -> list[str]:
@@ -77,172 +140,226 @@ def table(header: list[str], body: list[list]) -> list[str]:
     ]
 
 
-def run_cell(r: dict | None, force_digits: int = 1) -> str:
+Column = tuple[str, Callable[[RunRow], object]]  # header, the cell of a row
+
+
+def rows_table(rows: list[RunRow], columns: Sequence[Column]) -> list[str]:
+    """A markdown table of typed rows: one column per (header, cell) pair."""
+    return table([h for h, _ in columns], [[cell(r) for _, cell in columns] for r in rows])
+
+
+# cells that several tables share
+LABEL: Column = ("run", lambda r: r.label)
+DETECTION: Column = ("detection (ms)", lambda r: fmt(r.detection_delay_ms))
+FORCE: Column = ("max force (N)", lambda r: fmt(r.max_contact_force_N, "", 1))
+PASSIVE: Column = ("passive peak (N)", lambda r: fmt(r.passive_peak_N, "", 1))
+BRAKED: Column = ("braked at the delay (N)", lambda r: fmt(r.braked_peak_N, "", 1))
+RELEASE: Column = (
+    "reaction to release (ms)",
+    lambda r: fmt(r.reaction_to_release_ms) if r.released else "not released",
+)
+ISO: Column = ("ISO/TS 15066", lambda r: f"{r.iso_limit_N:g} N: {r.iso_status}" if r.iso_limit_N is not None else "n/a")
+
+
+def run_cell(r: RunRow | None, force_digits: int = 1) -> str:
     """detection / max force / release of one run."""
     if r is None:
         return "n/a"
     return (
-        f"{fmt(r['detection_delay_ms'])} / {fmt(r['max_contact_force_N'], '', force_digits)} / "
-        f"{fmt(r['reaction_to_release_ms']) if r['released'] else 'not released'}"
+        f"{fmt(r.detection_delay_ms)} / {fmt(r.max_contact_force_N, '', force_digits)} / "
+        f"{fmt(r.reaction_to_release_ms) if r.released else 'not released'}"
     )
 
 
 # ------------------------------------------------------------------------------------------ claims
-def collision_sweep(rows: list[dict], config: str) -> list[dict]:
+def collision_sweep(rows: list[RunRow], config: str) -> list[RunRow]:
     """Figs. 10 and 11 collisions (platform, link 1, link 2) of one configuration, the paper's from its own pose."""
     return [r for r in paper_algorithm(select(rows, ("fig10", "fig11"), config=config)) if kind_of(r) != "clamping"]
 
 
-def sweeps(rows: list[dict], config: str) -> list[dict]:
+def sweeps(rows: list[RunRow], config: str) -> list[RunRow]:
     return paper_algorithm(select(rows, ("fig10", "fig11"), config=config))
 
 
-def trend(rows: list[dict], figure: str, config: str) -> tuple[str, float | None, float | None]:
+def trend(rows: list[RunRow], figure: str, config: str) -> tuple[str, float | None, float | None]:
     """(reading, release at the softest, at the stiffest reaction stiffness) of a Fig. 10 sweep."""
     sel = sorted(
-        (r for r in paper_algorithm(select(rows, figure, config=config)) if r["reaction_to_release_ms"] is not None),
-        key=lambda r: r["reaction_stiffness_N_per_mm"],
+        (r.reaction_stiffness_N_per_mm, r.reaction_to_release_ms)
+        for r in paper_algorithm(select(rows, figure, config=config))
+        if r.reaction_to_release_ms is not None
     )
     if len(sel) < 2:
         return "n/a", None, None
-    soft, stiff = sel[0]["reaction_to_release_ms"], sel[-1]["reaction_to_release_ms"]
+    soft, stiff = sel[0][1], sel[-1][1]
     return ("faster when softer" if soft < stiff else "not faster when softer"), soft, stiff
 
 
-def iso_cell(by_config: dict[str, list[dict]]) -> str:
+def iso_cell(by_config: dict[str, list[RunRow]]) -> str:
     """How many of a claim's contacts stayed within their body region's ISO/TS 15066 force limit, per
     configuration ("-" without a touched contact)."""
     parts = []
     for c, sel in by_config.items():
-        judged = [r for r in sel if r["iso_ok"] is not None]
+        judged = [r for r in sel if r.iso_ok is not None]
         if judged:
-            parts.append(f"{c}: {sum(bool(r['iso_ok']) for r in judged)}/{len(judged)} within")
+            parts.append(f"{c}: {sum(bool(r.iso_ok) for r in judged)}/{len(judged)} within")
     return "; ".join(parts) or "-"
 
 
-def worst_force(sel: list[dict]) -> dict | None:
-    return max(
-        (r for r in sel if r["max_contact_force_N"] is not None), key=lambda r: r["max_contact_force_N"], default=None
-    )
+def worst_force(sel: list[RunRow]) -> RunRow | None:
+    touched = [r for r in sel if r.max_contact_force_N is not None]
+    return max(touched, key=lambda r: r.max_contact_force_N or 0.0, default=None)
 
 
-def force_of(r: dict | None) -> float | None:
-    return None if r is None else r["max_contact_force_N"]
+def force_of(r: RunRow | None) -> float | None:
+    return None if r is None else r.max_contact_force_N
 
 
-def worst_cell(r: dict | None) -> str:
-    return "n/a" if r is None else f"{r['max_contact_force_N']:.0f} N ({kind_of(r)}, {r['label']})"
+def worst_cell(r: RunRow | None) -> str:
+    return "n/a" if r is None else f"{r.max_contact_force_N:.0f} N ({kind_of(r)}, {r.label})"
 
 
-def claims(rows: list[dict], s: dict) -> list[str]:
-    """The paper's claims (``s["paper"]``: ``studies.reproduce.PAPER``), each beside the twin's figure with
-    either configuration, the physics bound and the ISO/TS 15066 verdict of the same runs."""
+def _claim(text: str, paper: str, cells: dict, bound: str, by_config: dict, reading: str) -> list:
+    """A row of the claims table: the claim, the paper's figure, the twin's with each configuration,
+    the physics bound, the ISO/TS 15066 verdict of the same runs and how to read it."""
+    return [text, paper, cells["paper"], cells["parasafe"], bound, iso_cell(by_config), reading]
+
+
+def _retraction_limits_the_force(rows: list[RunRow], s: dict) -> list[list]:
+    """Retraction limits the force."""
     P = s["paper"]
-    out = []
-
-    def claim(text, paper, cells, bound, by_config, reading):
-        out.append([text, paper, cells["paper"], cells["parasafe"], bound, iso_cell(by_config), reading])
-
-    # retraction limits the force
     sel = {c: collision_sweep(rows, c) for c in WHO}
     worst = {c: worst_force(sel[c]) for c in WHO}
     v_max = max(vals(sel["paper"] + sel["parasafe"], "speed_m_s"), default=None)
     limit = P["max_force_retraction_N"]
-    claim(
-        f"retraction limits the collision force at <= {fmt(v_max, ' m/s', 2)} (Figs. 10, 11)",
-        f"<= {limit:g} N",
-        {c: worst_cell(worst[c]) for c in WHO},
-        "; ".join(f"{c}: {bound_cell(worst[c])}" for c in WHO),
-        sel,
-        "; ".join(f"{c}: {within(force_of(worst[c]), limit)}" for c in WHO) + " the paper's figure",
-    )
-    # every contact terminated
+    return [
+        _claim(
+            f"retraction limits the collision force at <= {fmt(v_max, ' m/s', 2)} (Figs. 10, 11)",
+            f"<= {limit:g} N",
+            {c: worst_cell(worst[c]) for c in WHO},
+            "; ".join(f"{c}: {bound_cell(worst[c])}" for c in WHO),
+            sel,
+            "; ".join(f"{c}: {within(force_of(worst[c]), limit)}" for c in WHO) + " the paper's figure",
+        )
+    ]
+
+
+def _every_contact_terminated(rows: list[RunRow], s: dict) -> list[list]:
+    """Every contact terminated."""
+    P = s["paper"]
     sel = {c: sweeps(rows, c) for c in WHO}
     cells = {}
     for c in WHO:
-        unreleased = sum(1 for r in sel[c] if r["detected"] and not r["released"])
+        unreleased = sum(1 for r in sel[c] if r.detected and not r.released)
         slowest = max(vals(sel[c], "reaction_to_release_ms"), default=None)
         cells[c] = f"{fmt(slowest, ' ms')} ({unreleased} not released)"
-    claim(
-        "every contact terminated (Figs. 10, 11)",
-        f"< {P['max_release_ms']:g} ms",
-        cells,
-        "-",
-        sel,
-        "slowest reaction start to release of the sweeps, clampings included",
-    )
-    # clamping released (Fig. 8b)
+    return [
+        _claim(
+            "every contact terminated (Figs. 10, 11)",
+            f"< {P['max_release_ms']:g} ms",
+            cells,
+            "-",
+            sel,
+            "slowest reaction start to release of the sweeps, clampings included",
+        )
+    ]
+
+
+def _clamping_terminated(rows: list[RunRow], s: dict) -> list[list]:
+    """Clamping released (Fig. 8b)."""
+    P = s["paper"]
     sel = {c: select(rows, "fig8b", config=c) for c in WHO}
     cells = {}
     for c in WHO:
         parts = []
         for r in sel[c]:
-            how = f" ({r['reaction']})" if r["reaction"] != r["strategy"] else ""
-            parts.append(
-                f"{r['label']}{how}: {fmt(r['reaction_to_release_ms'], ' ms') if r['released'] else 'not released'}"
-            )
+            how = f" ({r.reaction})" if r.reaction != r.strategy else ""
+            parts.append(f"{r.label}{how}: {fmt(r.reaction_to_release_ms, ' ms') if r.released else 'not released'}")
         cells[c] = ", ".join(parts) or "n/a"
     b = sel["paper"] + sel["parasafe"]
-    where = ", ".join(sorted({f"{r['scenario']} at {r['speed_m_s']:g} m/s" for r in b})) or "n/a"
-    claim(
-        "clamping terminated (Fig. 8b)",
-        f"< {P['clamping_release_ms']:g} ms",
-        cells,
-        f"first peak: passive {fmt(vals(b, 'passive_peak_N'), ' N', 1)}",
-        sel,
-        f"per strategy, {where}, fixed mount",
-    )
-    # detection of platform contacts
+    where = ", ".join(sorted({f"{r.scenario} at {r.speed_m_s:g} m/s" for r in b})) or "n/a"
+    return [
+        _claim(
+            "clamping terminated (Fig. 8b)",
+            f"< {P['clamping_release_ms']:g} ms",
+            cells,
+            f"first peak: passive {fmt(vals(b, 'passive_peak_N'), ' N', 1)}",
+            sel,
+            f"per strategy, {where}, fixed mount",
+        )
+    ]
+
+
+def _platform_contacts_detected(rows: list[RunRow], s: dict) -> list[list]:
+    """Detection of platform contacts."""
+    P = s["paper"]
     lo, hi = P["detection_speeds_m_s"]
     sel = {
-        c: [r for r in paper_algorithm(select(rows, "fig11_platform", config=c)) if lo <= r["speed_m_s"] <= hi]
+        c: [r for r in paper_algorithm(select(rows, "fig11_platform", config=c)) if lo <= r.speed_m_s <= hi]
         for c in WHO
     }
     q = vals(sel["paper"] + sel["parasafe"], "quarter_period_ms")
-    claim(
-        f"platform contacts at {lo:g}-{hi:g} m/s detected (Fig. 11a)",
-        f"within {P['detection_ms']:g} ms",
-        {c: fmt(vals(sel[c], "detection_delay_ms"), " ms") for c in WHO},
-        f"the passive peak comes {fmt(q, ' ms')} after the touch",
-        sel,
-        "first touch to detection",
-    )
-    # Fig. 7: the shipped networks' own held-out evaluation (not a run of this command)
+    return [
+        _claim(
+            f"platform contacts at {lo:g}-{hi:g} m/s detected (Fig. 11a)",
+            f"within {P['detection_ms']:g} ms",
+            {c: fmt(vals(sel[c], "detection_delay_ms"), " ms") for c in WHO},
+            f"the passive peak comes {fmt(q, ' ms')} after the touch",
+            sel,
+            "first touch to detection",
+        )
+    ]
+
+
+def _classification_accuracy(rows: list[RunRow], s: dict) -> list[list]:
+    """Fig. 7: the shipped networks' own held-out evaluation (not a run of this command)."""
+    P = s["paper"]
     fig7 = s.get("fig7") or {}
+    out = []
     for key, what, rel in (
         ("clamping_accuracy", "collision vs clamping (Fig. 7a)", ""),
         ("chain_accuracy", "which chain (Fig. 7b)", "> "),
     ):
         acc = fig7.get(key)
-        claim(
-            f"classification accuracy, {what}",
-            f"{rel}{100 * P[key]:g} %",
-            {"paper": fmt(acc and 100 * acc, " %"), "parasafe": "the same networks"},
-            "-",
-            {},
-            f"the shipped networks' held-out evaluation (configuration {fig7.get('holdout_configuration', 'n/a')}, "
-            "model.json of `parasafe train`); the closed loop below is measured here",
+        out.append(
+            _claim(
+                f"classification accuracy, {what}",
+                f"{rel}{100 * P[key]:g} %",
+                {"paper": fmt(acc and 100 * acc, " %"), "parasafe": "the same networks"},
+                "-",
+                {},
+                f"the shipped networks' held-out evaluation (configuration {fig7.get('holdout_configuration', 'n/a')}, "
+                "model.json of `parasafe train`); the closed loop below is measured here",
+            )
         )
-    # zero-g and a clamping
+    return out
+
+
+def _zero_g_does_not_release_a_clamping(rows: list[RunRow], s: dict) -> list[list]:
+    """Zero-g and a clamping (Fig. 8b): the paper found zero-g never released it."""
     sel = {c: select(rows, "fig8b", config=c, strategy="zero_g") for c in WHO}
     cells = {
         c: ", ".join(
-            ("released" if r["released"] else "not released")
-            + (f" ({r['reaction']})" if r["reaction"] != "zero_g" else "")
+            ("released" if r.released else "not released") + (f" ({r.reaction})" if r.reaction != "zero_g" else "")
             for r in sel[c]
         )
         or "n/a"
         for c in WHO
     }
-    claim(
-        "zero-g does not release a clamping (Fig. 8b)",
-        "not released",
-        cells,
-        "-",
-        sel,
-        "the paper blames the drives' cogging torques; the twin's drives have friction but no cogging",
-    )
-    # compliant reactions
+    return [
+        _claim(
+            "zero-g does not release a clamping (Fig. 8b)",
+            "not released",
+            cells,
+            "-",
+            sel,
+            "the paper blames the drives' cogging torques; the twin's drives have friction but no cogging",
+        )
+    ]
+
+
+def _compliant_reactions_release_faster(rows: list[RunRow], s: dict) -> list[list]:
+    """Compliant reactions."""
+    P = s["paper"]
     sel = {c: paper_algorithm(select(rows, "fig10", config=c)) for c in WHO}
     cells = {}
     for c in WHO:
@@ -252,81 +369,119 @@ def claims(rows: list[dict], s: dict) -> list[str]:
             parts.append(f"{kind} {fmt(soft)} vs {fmt(stiff)} ms: {reading}")
         cells[c] = "; ".join(parts)
     ks = sorted(set(vals(select(rows, "fig10"), "reaction_stiffness_N_per_mm")))
-    claim(
-        "compliant reactions release faster (Fig. 10)",
-        f"platform {P['fig10a_release_ms']['softest']:g} vs {P['fig10a_release_ms']['stiffest']:g} ms",
-        cells,
-        "-",
-        sel,
-        f"release at {fmt(ks[0] if ks else None, ' N/mm', 2)} vs {fmt(ks[-1] if ks else None, ' N/mm', 2)}",
-    )
-    # Fig. 11 link 2 and clamping forces
+    return [
+        _claim(
+            "compliant reactions release faster (Fig. 10)",
+            f"platform {P['fig10a_release_ms']['softest']:g} vs {P['fig10a_release_ms']['stiffest']:g} ms",
+            cells,
+            "-",
+            sel,
+            f"release at {fmt(ks[0] if ks else None, ' N/mm', 2)} vs {fmt(ks[-1] if ks else None, ' N/mm', 2)}",
+        )
+    ]
+
+
+def _link2_and_clamping_forces(rows: list[RunRow], s: dict) -> list[list]:
+    """Fig. 11 link 2 and clamping forces."""
+    P = s["paper"]
     sel = {c: paper_algorithm(select(rows, ("fig11_link2", "fig11_clamping"), config=c)) for c in WHO}
     worst = {c: worst_force(sel[c]) for c in WHO}
     limit = P["fig11_max_force_N"]
-    claim(
-        "largest force of link-2 collisions and clampings (Fig. 11c, d)",
-        f"{limit:g} N",
-        {c: worst_cell(worst[c]) for c in WHO},
-        "; ".join(f"{c}: {bound_cell(worst[c])}" for c in WHO),
-        sel,
-        "; ".join(f"{c}: {within(force_of(worst[c]), limit)}" for c in WHO)
-        + " the paper's figure (clampings: the link force on the fixed mount)",
-    )
-    # Fig. 8a
+    return [
+        _claim(
+            "largest force of link-2 collisions and clampings (Fig. 11c, d)",
+            f"{limit:g} N",
+            {c: worst_cell(worst[c]) for c in WHO},
+            "; ".join(f"{c}: {bound_cell(worst[c])}" for c in WHO),
+            sel,
+            "; ".join(f"{c}: {within(force_of(worst[c]), limit)}" for c in WHO)
+            + " the paper's figure (clampings: the link force on the fixed mount)",
+        )
+    ]
+
+
+def _zero_g_sooner_than_retraction(rows: list[RunRow], s: dict) -> list[list]:
+    """Fig. 8a."""
+    P = s["paper"]
     sel = {c: select(rows, "fig8a", config=c, label=("zero_g", "retraction")) for c in WHO}
     cells = {}
     for c in WHO:
         zg = vals(select(rows, "fig8a", config=c, label="zero_g"), "reaction_to_release_ms")
         rm = vals(select(rows, "fig8a", config=c, label="retraction"), "reaction_to_release_ms")
         cells[c] = f"{fmt(zg, ' ms')} vs {fmt(rm, ' ms')}"
-    claim(
-        "zero-g terminates a platform collision sooner than retraction (Fig. 8a)",
-        f"{P['fig8a_release_ms']['zero_g']:g} vs {P['fig8a_release_ms']['retraction']:g} ms",
-        cells,
-        "-",
-        sel,
-        "reaction start to release, over seeds",
-    )
-    # start from the measured pose
+    return [
+        _claim(
+            "zero-g terminates a platform collision sooner than retraction (Fig. 8a)",
+            f"{P['fig8a_release_ms']['zero_g']:g} vs {P['fig8a_release_ms']['retraction']:g} ms",
+            cells,
+            "-",
+            sel,
+            "reaction start to release, over seeds",
+        )
+    ]
+
+
+def _measured_pose_is_faster(rows: list[RunRow], s: dict) -> list[list]:
+    """Starting the reaction from the measured pose (the paper proposes it, Sec. IV-C1)."""
     med = {}
     for start in ("desired", "actual"):
         v = vals(select(rows, ("fig10", "fig11"), config="paper", start_from=start), "reaction_to_release_ms")
         med[start] = float(np.median(v)) if v else None
     para = vals(select(rows, ("fig10", "fig11"), config="parasafe"), "reaction_to_release_ms")
-    claim(
-        "starting the reaction from the measured pose is faster (Sec. IV-C1, proposed)",
-        "-",
-        {
-            "paper": f"median {fmt(med['actual'], ' ms')} (measured pose) vs "
-            f"{fmt(med['desired'], ' ms')} (desired pose)",
-            "parasafe": f"median {fmt(float(np.median(para)) if para else None, ' ms')} (always the measured pose)",
-        },
-        "-",
-        {},
-        "Figs. 10 and 11 runs",
-    )
+    return [
+        _claim(
+            "starting the reaction from the measured pose is faster (Sec. IV-C1, proposed)",
+            "-",
+            {
+                "paper": f"median {fmt(med['actual'], ' ms')} (measured pose) vs "
+                f"{fmt(med['desired'], ' ms')} (desired pose)",
+                "parasafe": f"median {fmt(float(np.median(para)) if para else None, ' ms')} (always the measured pose)",
+            },
+            "-",
+            {},
+            "Figs. 10 and 11 runs",
+        )
+    ]
+
+
+CLAIMS = (
+    _retraction_limits_the_force,
+    _every_contact_terminated,
+    _clamping_terminated,
+    _platform_contacts_detected,
+    _classification_accuracy,
+    _zero_g_does_not_release_a_clamping,
+    _compliant_reactions_release_faster,
+    _link2_and_clamping_forces,
+    _zero_g_sooner_than_retraction,
+    _measured_pose_is_faster,
+)
+
+
+def claims(rows: list[RunRow], s: dict) -> list[str]:
+    """The paper's claims (``s["paper"]``: ``studies.reproduce.PAPER``), each beside the twin's figure with
+    either configuration, the physics bound and the ISO/TS 15066 verdict of the same runs."""
     head = ["paper's claim", "paper", "twin: " + WHO["paper"], "twin: " + WHO["parasafe"], "physics bound"]
-    return table(head + ["ISO/TS 15066 force limit", "reading"], out)
+    return table(head + ["ISO/TS 15066 force limit", "reading"], [row for claim in CLAIMS for row in claim(rows, s)])
 
 
 # ------------------------------------------------------------------------------------------ figures
-def iso_count(sel: list[dict]) -> str:
-    judged = [r for r in sel if r["iso_ok"] is not None]
+def iso_count(sel: list[RunRow]) -> str:
+    judged = [r for r in sel if r.iso_ok is not None]
     if not judged:
         return "n/a"
-    limits = sorted({r["iso_limit_N"] for r in judged})
-    return f"{sum(bool(r['iso_ok']) for r in judged)}/{len(judged)} within {', '.join(f'{v:g}' for v in limits)} N"
+    limits = sorted({r.iso_limit_N for r in judged if r.iso_limit_N is not None})
+    return f"{sum(bool(r.iso_ok) for r in judged)}/{len(judged)} within {', '.join(f'{v:g}' for v in limits)} N"
 
 
-def fig8a_table(rows: list[dict], P: dict) -> list[str]:
+def fig8a_table(rows: list[RunRow], P: dict) -> list[str]:
     paper = {k: f"{v:g} ms, max {P['fig8a_max_force_N']:g} N" for k, v in P["fig8a_release_ms"].items()}
     body = []
     for c in WHO:
-        labels = dict.fromkeys(r["label"] for r in select(rows, "fig8a", config=c))
+        labels = dict.fromkeys(r.label for r in select(rows, "fig8a", config=c))
         for lab in labels:
             sel = select(rows, "fig8a", config=c, label=lab)
-            released = sum(bool(r["released"]) for r in sel)
+            released = sum(bool(r.released) for r in sel)
             body.append(
                 [
                     lab,
@@ -346,26 +501,24 @@ def fig8a_table(rows: list[dict], P: dict) -> list[str]:
     return table(head, body)
 
 
-def fig8b_table(rows: list[dict], P: dict) -> list[str]:
-    body = [
+def fig8b_table(rows: list[RunRow], P: dict) -> list[str]:
+    paper = f"< {P['clamping_release_ms']:g} ms"
+    return rows_table(
+        select(rows, "fig8b"),
         [
-            WHO[r["config"]],
-            r["label"],
-            "not released" if r["label"] == "zero_g" else f"< {P['clamping_release_ms']:g} ms",
-            r["reaction"],
-            fmt(r["detection_delay_ms"]),
-            r["detection_path"] or "n/a",
-            fmt(r["max_squeeze_N"], "", 1),
-            fmt(r["max_contact_force_N"], "", 1),
-            fmt(r["passive_peak_N"], "", 1),
-            fmt(r["reaction_to_release_ms"]) if r["released"] else "not released",
-            f"{r['iso_limit_N']:g} N: {r['iso_status']}" if r["iso_limit_N"] is not None else "n/a",
-        ]
-        for r in select(rows, "fig8b")
-    ]
-    head = ["configuration", "strategy", "paper: release", "reaction executed", "detection (ms)", "path"]
-    head += ["max squeeze (N)", "max link force (N)", "first-peak bound (N)", "reaction to release (ms)"]
-    return table(head + ["ISO/TS 15066 quasi-static"], body)
+            ("configuration", lambda r: WHO[r.config]),
+            ("strategy", lambda r: r.label),
+            ("paper: release", lambda r: "not released" if r.label == "zero_g" else paper),
+            ("reaction executed", lambda r: r.reaction),
+            DETECTION,
+            ("path", lambda r: r.detection_path or "n/a"),
+            ("max squeeze (N)", lambda r: fmt(r.max_squeeze_N, "", 1)),
+            ("max link force (N)", FORCE[1]),
+            ("first-peak bound (N)", PASSIVE[1]),
+            RELEASE,
+            ("ISO/TS 15066 quasi-static", ISO[1]),
+        ],
+    )
 
 
 def paper_cell(P: dict, figure: str, kind: str, v: float, swept: list[float]) -> str:
@@ -387,14 +540,14 @@ def paper_cell(P: dict, figure: str, kind: str, v: float, swept: list[float]) ->
     return f"{cell}, < {P['max_release_ms']:g} ms"
 
 
-def iso_verdicts(ref: dict | None, *runs: dict | None) -> str:
+def iso_verdicts(ref: RunRow | None, *runs: RunRow | None) -> str:
     """The body region's ISO/TS 15066 force limit and each run's verdict (ok / above limit)."""
-    if ref is None or ref["iso_limit_N"] is None:
+    if ref is None or ref.iso_limit_N is None:
         return "n/a"
-    return f"{ref['iso_limit_N']:g}: " + " / ".join((r["iso_status"] or "n/a") if r else "n/a" for r in runs)
+    return f"{ref.iso_limit_N:g}: " + " / ".join((r.iso_status or "n/a") if r else "n/a" for r in runs)
 
 
-def sweep_table(rows: list[dict], P: dict, figure: str, key: str, unit: str) -> list[str]:
+def sweep_table(rows: list[RunRow], P: dict, figure: str, key: str, unit: str) -> list[str]:
     """One row per contact and swept value: the paper's figure, each configuration's detection / force /
     release, the bounds and the ISO/TS 15066 verdicts."""
     with_actual = bool(select(rows, figure, config="paper", start_from="actual"))
@@ -403,10 +556,10 @@ def sweep_table(rows: list[dict], P: dict, figure: str, key: str, unit: str) -> 
         sel = select(rows, f"{figure}_{kind}")
         swept = sorted(set(vals(sel, key)))
         for v in swept:
-            at = [r for r in sel if r[key] == v]
-            pd = next((r for r in at if r["config"] == "paper" and r["start_from"] == "desired"), None)
-            pa = next((r for r in at if r["config"] == "paper" and r["start_from"] == "actual"), None)
-            ps = next((r for r in at if r["config"] == "parasafe"), None)
+            at = [r for r in sel if getattr(r, key) == v]
+            pd = next((r for r in at if r.config == "paper" and r.start_from == "desired"), None)
+            pa = next((r for r in at if r.config == "paper" and r.start_from == "actual"), None)
+            ps = next((r for r in at if r.config == "parasafe"), None)
             ref = ps or pd
             row = [kind, f"{v:g}", paper_cell(P, figure, kind, v, swept), run_cell(pd)]
             if with_actual:
@@ -414,8 +567,8 @@ def sweep_table(rows: list[dict], P: dict, figure: str, key: str, unit: str) -> 
             row += [
                 run_cell(ps),
                 # per configuration: a clamping's squeeze onset (a candidate of the bound) follows the reaction
-                f"{fmt(pd and pd['passive_peak_N'], '', 1)} / {fmt(ps and ps['passive_peak_N'], '', 1)}",
-                f"{fmt(pd and pd['braked_peak_N'], '', 1)} / {fmt(ps and ps['braked_peak_N'], '', 1)}",
+                f"{fmt(pd and pd.passive_peak_N, '', 1)} / {fmt(ps and ps.passive_peak_N, '', 1)}",
+                f"{fmt(pd and pd.braked_peak_N, '', 1)} / {fmt(ps and ps.braked_peak_N, '', 1)}",
                 iso_verdicts(ref, pd, ps),
             ]
             body.append(row)
@@ -427,79 +580,79 @@ def sweep_table(rows: list[dict], P: dict, figure: str, key: str, unit: str) -> 
     return table(head, body)
 
 
-def high_speed(rows: list[dict]) -> list[str]:
+def high_speed(rows: list[RunRow]) -> list[str]:
     sel = select(rows, "high_speed")
-    body = []
-    for r in sel:
-        touched = r["contact_body"] is not None
-        det = fmt(r["detection_delay_ms"]) if touched else ("false detection" if r["detected"] else "none")
-        body.append(
-            [
-                r["label"],
-                WHO[r["config"]],
-                fmt(r["peak_speed_m_s"], "", 2),
-                fmt(r["contact_point_speed_m_s"], "", 2),
-                det,
-                fmt(r["max_contact_force_N"], "", 1) if touched else "-",
-                fmt(r["max_contact_force_2ms_N"], "", 1) if touched else "-",
-                fmt(r["passive_peak_N"], "", 1),
-                fmt(r["braked_peak_N"], "", 1),
-                fmt(r["iso_limit_N"], "", 0) if touched else "-",
-                fmt(r["iso_permitted_speed_m_s"], "", 2),
-                fmt(r["reaction_to_release_ms"]) if r["released"] else ("not released" if touched else "-"),
-                r["fault"] or "none",
-            ]
-        )
-    head = ["scenario", "configuration", "peak speed (m/s)", "contact point speed (m/s)", "detection (ms)"]
-    head += ["max force (N)", "max force held 2 ms (N)", "passive peak (N)", "braked at the delay (N)"]
-    head += ["transient limit (N)", "permitted speed A.3.2 (m/s)", "reaction to release (ms)", "supervisor fault"]
-    lines = table(head, body)
+
+    def touched(cell):
+        return lambda r: cell(r) if r.contact_body is not None else "-"
+
+    def detection(r):
+        return fmt(r.detection_delay_ms) if r.contact_body else ("false detection" if r.detected else "none")
+
+    lines = rows_table(
+        sel,
+        [
+            ("scenario", LABEL[1]),
+            ("configuration", lambda r: WHO[r.config]),
+            ("peak speed (m/s)", lambda r: fmt(r.peak_speed_m_s, "", 2)),
+            ("contact point speed (m/s)", lambda r: fmt(r.contact_point_speed_m_s, "", 2)),
+            ("detection (ms)", detection),
+            ("max force (N)", touched(FORCE[1])),
+            ("max force held 2 ms (N)", touched(lambda r: fmt(r.max_contact_force_2ms_N, "", 1))),
+            PASSIVE,
+            BRAKED,
+            ("transient limit (N)", touched(lambda r: fmt(r.iso_limit_N, "", 0))),
+            ("permitted speed A.3.2 (m/s)", lambda r: fmt(r.iso_permitted_speed_m_s, "", 2)),
+            ("reaction to release (ms)", lambda r: RELEASE[1](r) if r.released or r.contact_body else "-"),
+            ("supervisor fault", lambda r: r.fault or "none"),
+        ],
+    )
     notes = []
     for r in sel:
-        if r["contact_body"] is None:
+        if r.contact_body is None:
             continue
         f, lim, vp, vc = (
-            r["max_contact_force_N"],
-            r["iso_limit_N"],
-            r["iso_permitted_speed_m_s"],
-            r["contact_point_speed_m_s"],
+            r.max_contact_force_N,
+            r.iso_limit_N,
+            r.iso_permitted_speed_m_s,
+            r.contact_point_speed_m_s,
         )
         text = (
-            f"- {r['label']}, {WHO[r['config']]}: {f:.0f} N, {within(f, lim)} the {lim:g} N transient limit; "
+            f"- {r.label}, {WHO[r.config]}: {f:.0f} N, {within(f, lim)} the {lim:g} N transient limit; "
             f"the touched point moved at {vc:.2f} m/s, the permitted speed for the reflected mass "
-            f"{fmt(r['iso_reflected_mass_kg'], ' kg', 2)} is {fmt(vp, ' m/s', 2)}"
+            f"{fmt(r.iso_reflected_mass_kg, ' kg', 2)} is {fmt(vp, ' m/s', 2)}"
         )
-        if r["passive_peak_N"] is not None:
+        if r.passive_peak_N is not None:
             text += (
-                f"; without a reaction physics gives {r['passive_peak_N']:.0f} N "
-                f"({within(r['passive_peak_N'], lim)} the limit), braking with the motors' whole torque from the "
-                f"detection at {fmt(r['detection_delay_ms'], ' ms')} {fmt(r['braked_peak_N'], ' N')}"
+                f"; without a reaction physics gives {r.passive_peak_N:.0f} N "
+                f"({within(r.passive_peak_N, lim)} the limit), braking with the motors' whole torque from the "
+                f"detection at {fmt(r.detection_delay_ms, ' ms')} {fmt(r.braked_peak_N, ' N')}"
             )
-            if f > r["passive_peak_N"]:
+            if f is not None and f > r.passive_peak_N:
                 text += (
                     "; the measured maximum is above the passive peak (a one-cycle spike of the contact pad's "
                     "own mass), "
-                    f"held for 2 ms {r['max_contact_force_2ms_N']:.0f} N"
+                    f"held for 2 ms {r.max_contact_force_2ms_N:.0f} N"
                 )
         notes.append(text + ".")
     return lines + [""] + notes
 
 
-def iso_summary(rows: list[dict]) -> list[str]:
+def iso_summary(rows: list[RunRow]) -> list[str]:
     body = []
     for g in ("fig8a", "fig8b", "fig10", "fig11", "limits", "closed_loop_fnn", "high_speed"):
         for c in WHO:
-            touched = [r for r in select(rows, g, config=c) if r["iso_status"] not in (None, "not touched")]
+            touched = [r for r in select(rows, g, config=c) if r.iso_status not in (None, "not touched")]
             if not touched:
                 continue
-            speed = [r for r in touched if r["iso_speed_ok"] is not None]
+            speed = [r for r in touched if r.iso_speed_ok is not None]
             body.append(
                 [
                     g,
                     WHO[c],
                     len(touched),
-                    f"{sum(1 for r in touched if r['iso_ok'])}/{len(touched)}",
-                    f"{sum(1 for r in speed if r['iso_speed_ok'])}/{len(speed)}",
+                    f"{sum(1 for r in touched if r.iso_ok)}/{len(touched)}",
+                    f"{sum(1 for r in speed if r.iso_speed_ok)}/{len(speed)}",
                     fmt(min(vals(touched, "iso_margin_N"), default=None), "", 1),
                 ]
             )
@@ -507,47 +660,34 @@ def iso_summary(rows: list[dict]) -> list[str]:
     return table(head + ["smallest force margin (N)"], body)
 
 
-def limits_table(rows: list[dict]) -> list[str]:
-    body = [
-        [
-            r["label"],
-            fmt(r["detection_delay_ms"]),
-            fmt(r["max_contact_force_N"], "", 1),
-            fmt(r["passive_peak_N"], "", 1),
-            fmt(r["braked_peak_N"], "", 1),
-            fmt(r["reaction_to_release_ms"]),
-        ]
-        for r in select(rows, "limits")
-    ]
-    head = ["limits (jerk = 100 a)", "detection (ms)", "max force (N)", "passive peak (N)", "braked at the delay (N)"]
-    return table(head + ["reaction to release (ms)"], body)
+def limits_table(rows: list[RunRow]) -> list[str]:
+    release = ("reaction to release (ms)", lambda r: fmt(r.reaction_to_release_ms))
+    return rows_table(
+        select(rows, "limits"), [("limits (jerk = 100 a)", LABEL[1]), DETECTION, FORCE, PASSIVE, BRAKED, release]
+    )
 
 
-def closed_loop_table(rows: list[dict]) -> list[str]:
+def closed_loop_table(rows: list[RunRow]) -> list[str]:
     sel = select(rows, "closed_loop_fnn")
-    body = [
-        [
-            r["label"],
-            r["obstacle_kind"] + (f" {r['obstacle_chain']}" if r["obstacle_chain"] else ""),
-            r["classified_as"] or "n/a",
-            r["classified_chain"] or "-",
-            r["reaction"],
-            r["released"],
-            fmt(r["reaction_to_release_ms"]),
-            fmt(r["max_contact_force_N"], "", 1),
-            fmt(r["passive_peak_N"], "", 1),
-            f"{r['iso_limit_N']:g} N: {r['iso_status']}" if r["iso_limit_N"] is not None else "n/a",
-        ]
-        for r in sel
+    columns: list[Column] = [
+        ("scenario", LABEL[1]),
+        ("truth", lambda r: (r.obstacle_kind or "none") + (f" {r.obstacle_chain}" if r.obstacle_chain else "")),
+        ("classified", lambda r: r.classified_as or "n/a"),
+        ("chain", lambda r: r.classified_chain or "-"),
+        ("reaction", lambda r: r.reaction),
+        ("released", lambda r: r.released),
+        ("reaction to release (ms)", lambda r: fmt(r.reaction_to_release_ms)),
+        FORCE,
+        PASSIVE,
+        ISO,
     ]
-    head = ["scenario", "truth", "classified", "chain", "reaction", "released", "reaction to release (ms)"]
-    lines = table(head + ["max force (N)", "passive peak (N)", "ISO/TS 15066"], body)
-    judged = [r for r in sel if r["classified_as"] is not None]
-    kind_ok = sum(r["classified_as"] == r["obstacle_kind"] for r in judged)
-    clampings = [r for r in judged if r["obstacle_kind"] == "clamping" and r["classified_as"] == "clamping"]
-    chain_ok = sum(r["classified_chain"] == r["obstacle_chain"] for r in clampings)
-    collisions = [r for r in judged if r["obstacle_kind"] == "collision"]
-    as_clamping = sum(r["classified_as"] == "clamping" for r in collisions)
+    lines = rows_table(sel, columns)
+    judged = [r for r in sel if r.classified_as is not None]
+    kind_ok = sum(r.classified_as == r.obstacle_kind for r in judged)
+    clampings = [r for r in judged if r.obstacle_kind == "clamping" and r.classified_as == "clamping"]
+    chain_ok = sum(r.classified_chain == r.obstacle_chain for r in clampings)
+    collisions = [r for r in judged if r.obstacle_kind == "collision"]
+    as_clamping = sum(r.classified_as == "clamping" for r in collisions)
     return lines + [
         "",
         f"Classified right: collision vs clamping {kind_ok}/{len(judged)}, the chain of a clamping classified as "
@@ -680,7 +820,7 @@ def figure_gallery(names: list[str]) -> list[str]:
 
 
 # ------------------------------------------------------------------------------------------ the report
-def write_report(path: Path, rows: list[dict], s: dict) -> None:
+def write_report(path: Path, rows: list[RunRow], s: dict) -> None:
     """report.md from the rows of the runs and the summary (``studies.reproduce``)."""
     command = "parasafe reproduce" + (" --quick" if s["scale"] == "quick" else "")
     if s["scale"] not in ("quick", "full"):
@@ -783,10 +923,10 @@ def _cell(v: str):
     return v
 
 
-def read_rows(path: str | Path) -> list[dict]:
+def read_rows(path: str | Path) -> list[RunRow]:
     """The rows of all_runs.csv (``studies.reproduce``) with their values typed again."""
     with Path(path).open(newline="") as fh:
-        return [{k: _cell(v) for k, v in r.items()} for r in csv.DictReader(fh)]
+        return [RunRow.from_csv(r) for r in csv.DictReader(fh)]
 
 
 def rerender(out: str | Path) -> Path:

@@ -22,7 +22,7 @@ from __future__ import annotations
 import csv
 import json
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +30,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..experiments.batch import default_workers, parallel_map
-from ..experiments.bounds import BOUND_KEYS, contact_bounds
+from ..experiments.bounds import contact_bounds
 from ..experiments.build import robot_models
 from ..experiments.plots import compare_plot
 from ..experiments.presets import with_preset
@@ -40,7 +40,7 @@ from ..learn.evaluate import plot_confusion_from_model
 from ..model.robot import Robot
 from . import clamping
 from .estimators import StudySettings, run_study
-from .report import write_report
+from .report import ROW_KEYS, RunRow, write_report
 
 CONFIGS = ("paper", "parasafe")
 # the four contact situations of the paper's Figs. 9-11
@@ -68,46 +68,6 @@ PAPER = {
     "fig11a_release_ms": 90.0,  # Fig. 11a: platform, the retraction terminates the contact within this
     "fig11b_force_N": 30.0,  # Fig. 11b: link 1, the lowest contact forces
 }
-TABLE_KEYS = [
-    "figure",
-    "label",
-    "config",
-    "scenario",
-    "strategy",
-    "start_from",
-    "reaction_stiffness_N_per_mm",
-    "speed_m_s",
-    "seed",
-    "obstacle_kind",
-    "obstacle_chain",
-    "peak_speed_m_s",
-    "contact_body",
-    "contact_point_speed_m_s",
-    "detected",
-    "false_detection",
-    "detection_delay_ms",
-    "detection_path",
-    "reaction",
-    "classified_as",
-    "classified_chain",
-    "max_contact_force_N",
-    "max_contact_force_2ms_N",
-    "max_squeeze_N",
-    "reaction_to_release_ms",
-    "released",
-    "zero_g_triggered",
-    "fault",
-    *BOUND_KEYS,
-    "iso_region",
-    "iso_limit_kind",
-    "iso_limit_N",
-    "iso_margin_N",
-    "iso_ok",
-    "iso_status",
-    "iso_reflected_mass_kg",
-    "iso_permitted_speed_m_s",
-    "iso_speed_ok",
-]
 # Algorithm 1 with the shipped FNNs, closed loop: a clamping and a link-2 collision per chain, a platform collision
 CLOSED_LOOP = tuple(n for c in (1, 2, 3) for n in (f"clamping_chain{c}_0.05", f"link2_collision_chain{c}_0.4")) + (
     "platform_collision_0.25",
@@ -297,7 +257,7 @@ def _job(item):
     return clamping.run_case(item)["row"]
 
 
-def _row(case: Case, m: dict, extra: dict) -> dict:
+def _row(case: Case, m: dict, extra: dict) -> RunRow:
     sc = case.scenario
     iso = m["iso_ts_15066"] or {}
     row = {
@@ -323,18 +283,15 @@ def _row(case: Case, m: dict, extra: dict) -> dict:
         "iso_speed_ok": iso.get("speed_ok"),
         **extra,
     }
-    for k in TABLE_KEYS:
-        if k not in row:
-            row[k] = m.get(k)
-    return row
+    values: dict[str, Any] = {k: row[k] if k in row else m.get(k) for k in ROW_KEYS}
+    return RunRow(**values)
 
 
-def _write_csv(path: Path, rows: list[dict], keys: list[str] = TABLE_KEYS) -> None:
+def _write_csv(path: Path, rows: list[RunRow]) -> None:
     with path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
+        w = csv.DictWriter(fh, fieldnames=ROW_KEYS)
         w.writeheader()
-        for r in rows:
-            w.writerow(r)
+        w.writerows(asdict(r) for r in rows)
 
 
 # ------------------------------------------------------------------------------------------ plots
@@ -452,7 +409,7 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, scale:
     rows = [_row(c, res.metrics, bounds) for (res, bounds), c in zip(runs, cs)]
     _write_csv(out / "all_runs.csv", rows)
     for fig in FIGURE_TABLES:
-        _write_csv(out / f"{fig}.csv", [r for r in rows if r["figure"].startswith(fig)])
+        _write_csv(out / f"{fig}.csv", [r for r in rows if r.figure.startswith(fig)])
     clamping.write_csv(out / "clamping_comparison.csv", comparison_rows)
     clamping.write_csv(out / "clamping_iso.csv", iso_rows)
     figures = _plots(pairs, out)
