@@ -1,39 +1,11 @@
 """The classifiers' data set, generated on the twin with the controller's default detection in the loop
-(paper Sec. IV-B).
-
-At each of several robot configurations (start poses with different joint angles) the twin runs
-collisions on all seven bodies (platform, link 1 and link 2 of each chain) and clampings in the elbow
-of each chain. The objects are ISO/TS 15066 body regions (``sim.obstacles``): the hand and the lower
-arm, mounted as a measuring device (``fixed``) or held by a person (``held``, the arm's stiffness
-drawn around its default). The position along the link, the motion direction, the speed
-(log-uniform, 0.05-0.4 m/s), the object's size and the mount are drawn at random (seeded). The
-controller is the default one (estimator "auto", its tuned thresholds that follow the commanded
-motion, the quasi-static squeeze path); the reaction strategy is "none", so the contact lasts.
-
-What the planner classifies is the feature vector of the first detection cycle
-(``control.planner.ReactivePlanner._classify``). A run therefore ends ``window`` after its first
-detection (or ``timeout`` after the planned first touch without one), and a sample is one control
-cycle from the first detection on, within that window, in which
-
-- the intended robot bodies touch the object (collision: the body itself; clamping: either link of
-  the chain, the first touch of a clamping is one link) and no other body has touched it yet,
-- the estimate exceeds the cycle's reaction thresholds, ``exceeds(F^, eps_r(t))`` with the
-  detector's own eps_r(t) (log ``eps_r_t``), or it is the first detection cycle itself (which the
-  quasi-static path may have found below eps_r),
-- the controller is still in its task mode (no supervisor fault).
-
-The first detection cycle of each run is marked (``first``): the first-sample-per-run accuracy is
-the one the planner sees. Its features are ``contact.features.contact_features`` of the
-controller's own estimate (F^, q and x from its nominal model), the code the planner runs at
-detection; its labels are collision/clamping and the clamped chain (0 for a collision).
-
-A run whose first touched body is not the intended one (checked kinematically before, and on the
-twin after the run) is discarded and recorded as such in the metadata.
+(paper Sec. IV-B): what the planner classifies is the feature vector of its first detection cycle,
+so a sample is a control cycle from the first detection on, computed by the code the planner runs
+(``contact.features.contact_features`` of its own estimate and nominal model). Configurations,
+objects, draws, the sample rule, discarded runs and the file format: docs/classifiers.md.
 
 ``generate(size, seed)`` returns a ``ContactDataset``; ``save``/``load`` keep it in one .npz file
-with its metadata (configurations, seeds, package version, generation parameters, every run). Runs
-go through ``experiments.batch.parallel_map`` with its progress bar: joblib, or Ray's task API with
-backend="ray".
+with its metadata. Runs go through ``experiments.batch.parallel_map``: joblib, or Ray's task API.
 """
 
 from __future__ import annotations

@@ -1,25 +1,11 @@
 """``parasafe estimators``: every estimator, with a fixed and with the adaptive threshold, on the same runs.
 
-1. **Calibration** (per estimator): random free motions on twins with the default model error
-   (5 % masses and inertias, 20 % friction, a new draw per motion) and sensor noise, at peak
-   speeds up to 1.5 m/s; ``experiments.calibrate`` fits the thresholds on their logs: the
-   *adaptive* one (floor + acceleration and velocity gains) and a *fixed* one (the floor alone, the
-   same margin over the worst free-motion estimate). No model correction is applied: the twin's
-   model error is random, not systematic.
-2. **Free motions** held out (other seeds, the shipped free-motion scenarios' paths plus random
-   ones): the noise floor of F^ (RMS and largest |F^| per axis) and the false alarms per simulated
-   minute of each threshold (a false alarm: |F^_j| crossing eps_r,j, counted per rising edge),
-   evaluated on the recorded F^ and commanded motion (the robot does not react: strategy none).
-3. **Collisions**: the shipped platform, link-1 and link-2 collisions at 0.4 m/s against 10 N/mm,
-   with retraction from the measured state: detection delay after the first touch, largest contact
-   force, release time (reaction start to the last contact force), and the physics bound for that
-   delay (``contact.impact.braked_peak_force``: the spring-mass impact braked by the largest force
-   the motors can give at the contact point, from the detection on).
-
-Rows: the paper's observer (k_o = 20 1/s, fixed 10 N / 1 Nm), and each estimator with its fixed
-and its adaptive threshold. Writes ``estimators.csv`` (one row per estimator and threshold),
-``runs.csv`` (one row per collision run), ``thresholds.json`` (the fitted thresholds) and
-``estimators.md`` (the table).
+One comparison for the choice of the default: each estimator's thresholds are calibrated by the
+study itself (``experiments.calibrate`` on random free motions with the default model error), then
+judged on held-out free motions (noise floor, false alarms per simulated minute; the robot does not
+react) and on the shipped collisions at 0.4 m/s (delay, force, release, and the braked bound of
+``experiments.bounds`` for that delay). What it runs and writes (estimators.csv, runs.csv,
+thresholds.json, estimators.md): docs/estimators.md, "Comparison".
 """
 
 from __future__ import annotations
