@@ -232,7 +232,7 @@ def _check_one(path: Path) -> None:
         when = "never touched" if p.time_s is None else f"first contact at {p.time_s:.3f} s: {', '.join(p.bodies)}"
         console.print(
             f"  obstacle: {ob.kind} at [{ob.position[0]:.4f}, {ob.position[1]:.4f}] m, radius {ob.radius:g} m, "
-            f"region {sc.obstacle.region}; planned {when}",
+            f"region {ob.region}; planned {when}",
             highlight=False,
         )
     for w in setup.warnings:

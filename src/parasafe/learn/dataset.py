@@ -457,7 +457,7 @@ def simulate_run(spec: RunSpec) -> dict:
     record["samples"] = int(rows.size)
     record["first_sample"] = bool(first[k_det]) if k_det >= 0 else False
     record["wall_s"] = round(time.perf_counter() - t0, 3)
-    if rows.size == 0:
+    if rows.size == 0 or det is None:  # no detection keeps no row
         reason = "not detected" if det is None else "detected before the contact" if not on[k_det] else "no sample"
         return _discarded(record, f"ok: {reason}")
     return {"record": record, "samples": _samples(spec, log, rows, first, det, setup.controller.robot)}
