@@ -88,7 +88,7 @@ def test_motion_limits_are_stored_as_float_tuples():
 
 
 def test_default_task_limits_reach_1_5_m_s_within_0_15_m_with_the_bench_motors():
-    """The default task limits (issue 10): a rest-to-rest task reaches 1.5 m/s within 0.15 m of path,
+    """The default task limits: a rest-to-rest task reaches 1.5 m/s within 0.15 m of path,
     and what they ask of the platform at 1.5 m/s, M_x a + C_x xd of the bench's model, needs less
     than half of the 50 Nm motors at every pose with |x|, |y| <= 0.15 m, |phi| <= 20 deg, in every
     direction (the rest is left for the impedance law and a reaction)."""
@@ -184,6 +184,17 @@ def test_motion_limits_reject_bad_entries_naming_field_and_value(field, value):
 
 
 # --------------------------------------------------------------------------- point to point
+
+
+@pytest.mark.parametrize("which", ["start", "goal"])
+def test_point_to_point_refuses_an_angle_that_is_surely_degrees(which):
+    """The API takes radians; 5 "rad" is 286 deg of platform rotation, almost surely 5 deg meant."""
+    poses = {"start": [0.0, 0.0, 0.0], "goal": [0.0, 0.05, 0.0]}
+    poses[which] = [0.0, 0.05, 5.0]
+    with pytest.raises(InputError, match=rf"{which} phi = 5 rad \(286 deg\).*radians.*0\.0873 rad"):
+        plan_point_to_point(poses["start"], poses["goal"], 0.2)
+    poses[which] = [0.0, 0.05, np.deg2rad(5.0)]
+    assert plan_point_to_point(poses["start"], poses["goal"], 0.2).duration > 0
 
 
 def test_point_to_point_starts_and_ends_at_rest_and_holds_outside():

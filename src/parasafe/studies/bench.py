@@ -14,8 +14,9 @@ import numpy as np
 
 from ..errors import ParasafeError
 from ..experiments.build import build
+from ..experiments.replay import recorded_measurements, replay_step_times
 from ..experiments.run import run
-from ..experiments.scenario import Scenario, load_scenario
+from ..experiments.scenario import load_scenario
 
 
 def _stats(samples_s: list[float]) -> dict:
@@ -39,29 +40,6 @@ def bench_model_update(n: int = 5000) -> dict:
         robot.update(qa, qd, x_guess=guess)
         times.append(time.perf_counter() - t0)
     return _stats(times[50:])
-
-
-def recorded_measurements(sc: Scenario, warn: bool = True) -> list:
-    """The measurements of one closed-loop run of ``sc`` on the twin, cycle by cycle (for replays);
-    ``warn``: the scenario's warnings before running."""
-    loop = build(sc, warn=warn).loop()
-    meas = [loop.meas]
-    for _ in range(int(sc.duration / loop.twin.control_dt)):
-        loop.step()
-        meas.append(loop.meas)
-    return meas
-
-
-def replay_step_times(sc: Scenario, meas: list) -> list[float]:
-    """Wall times (s) of ``Controller.step`` of a fresh controller of ``sc`` replayed on the recorded
-    ``meas`` (task, detection, reaction), without the first 10 cycles (warm-up)."""
-    fresh = build(sc, warn=False).controller
-    times = []
-    for m in meas[:-1]:
-        t0 = time.perf_counter()
-        fresh.step(m)
-        times.append(time.perf_counter() - t0)
-    return times[10:]
 
 
 def bench_controller(scenario: str = "platform_collision_0.25") -> dict:
@@ -139,6 +117,31 @@ def bench_reference(n: int = 20000) -> dict:
         np.linalg.solve(A, b)
         times.append(time.perf_counter() - t0)
     return _stats(times[100:])
+
+
+# Design targets on one core of the project's 2-core machines (README, "Benchmarks"); ``bench``
+# reports each as met or missed, and ``--strict`` makes a miss the exit status.
+TARGETS: dict[str, tuple[str, str, float]] = {  # name -> (statistic, "<=" or ">=", value)
+    "model_update_us": ("median", "<=", 100.0),
+    "controller_cycle_us": ("median", "<=", 200.0),
+    "classifier_us": ("median", "<=", 20.0),
+    "twin_realtime_factor": ("value", ">=", 20.0),
+    "reproduce_quick_s": ("value", "<=", 300.0),
+}
+
+
+def target_text(name: str) -> str:
+    stat, op, value = TARGETS[name]
+    return f"{'' if stat == 'value' else stat + ' '}{op} {value:g}"
+
+
+def target_met(name: str, measured: dict | float | None) -> bool | None:
+    """Whether a measured figure meets its target (None: no target, or nothing measured)."""
+    if name not in TARGETS or measured is None:
+        return None
+    stat, op, value = TARGETS[name]
+    v = measured[stat] if isinstance(measured, dict) else measured
+    return bool(v <= value) if op == "<=" else bool(v >= value)
 
 
 def run_bench(progress=None, with_reproduce: bool = True) -> dict:
