@@ -1,7 +1,7 @@
 """parasafe's real-time core: the 1 kHz cycle, compiled (C++17, Eigen)"""
 
 import enum
-from typing import Annotated
+from typing import Annotated, overload
 
 import numpy
 from numpy.typing import NDArray
@@ -387,3 +387,296 @@ def impedance_force(state: ModelState, K: Annotated[NDArray[numpy.float64], dict
 def zero_g_force(state: ModelState, settle_time: float) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
 
 def chain_hypotheses(J_qx: Annotated[NDArray[numpy.float64], dict(shape=(9, 3), order='C')], F: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> tuple: ...
+
+def integrator_chain(h: float, order: int) -> Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')]:
+    """
+    Transition matrix of `order` integrators over one step h (position, velocity, ...)
+    """
+
+class VelocityEstimatorConfig:
+    """control.filters.VelocityEstimator's dt, cutoff_hz"""
+
+    def __init__(self) -> None: ...
+
+    @property
+    def dt(self) -> float: ...
+
+    @dt.setter
+    def dt(self, arg: float, /) -> None: ...
+
+    @property
+    def cutoff_hz(self) -> float: ...
+
+    @cutoff_hz.setter
+    def cutoff_hz(self, arg: float, /) -> None: ...
+
+class StiffnessScheduleConfig:
+    """control.impedance.StiffnessSchedule's blend (s)"""
+
+    def __init__(self) -> None: ...
+
+    @property
+    def blend(self) -> float: ...
+
+    @blend.setter
+    def blend(self, arg: float, /) -> None: ...
+
+class MomentumConfig:
+    """EstimatorSettings.gain (1/s per axis), ControllerSettings.dt (s)"""
+
+    def __init__(self) -> None: ...
+
+    @property
+    def gain(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @gain.setter
+    def gain(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], /) -> None: ...
+
+    @property
+    def dt(self) -> float: ...
+
+    @dt.setter
+    def dt(self, arg: float, /) -> None: ...
+
+class KalmanConfig:
+    """ControllerSettings.dt (s)"""
+
+    def __init__(self) -> None: ...
+
+    @property
+    def dt(self) -> float: ...
+
+    @dt.setter
+    def dt(self, arg: float, /) -> None: ...
+
+class KalmanGains:
+    """MomentumKalman.gain (3, 2), derived from KalmanSettings"""
+
+    def __init__(self) -> None: ...
+
+    @property
+    def gain(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3, 2), order='C')]: ...
+
+    @gain.setter
+    def gain(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(3, 2), order='C')], /) -> None: ...
+
+class ImuMountConfig:
+    """FusionSettings.mount (ImuMount): position (m), yaw (rad)"""
+
+    def __init__(self) -> None: ...
+
+    @property
+    def position(self) -> Annotated[NDArray[numpy.float64], dict(shape=(2), order='C')]: ...
+
+    @position.setter
+    def position(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(2), order='C')], /) -> None: ...
+
+    @property
+    def yaw(self) -> float: ...
+
+    @yaw.setter
+    def yaw(self, arg: float, /) -> None: ...
+
+class FusionConfig:
+    """ControllerSettings.dt (s), FusionSettings.mount and .max_wait_cycles"""
+
+    def __init__(self) -> None: ...
+
+    @property
+    def dt(self) -> float: ...
+
+    @dt.setter
+    def dt(self, arg: float, /) -> None: ...
+
+    @property
+    def mount(self) -> ImuMountConfig: ...
+
+    @mount.setter
+    def mount(self, arg: ImuMountConfig, /) -> None: ...
+
+    @property
+    def max_wait_cycles(self) -> int: ...
+
+    @max_wait_cycles.setter
+    def max_wait_cycles(self, arg: int, /) -> None: ...
+
+class FusionGains:
+    """ImuFusion's C_xy, C_phi (2, 4), K_x, K_y, K_phi (4, 2), K_*_pose (4,)"""
+
+    def __init__(self) -> None: ...
+
+    @property
+    def C_xy(self) -> Annotated[NDArray[numpy.float64], dict(shape=(2, 4), order='C')]: ...
+
+    @C_xy.setter
+    def C_xy(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(2, 4), order='C')], /) -> None: ...
+
+    @property
+    def C_phi(self) -> Annotated[NDArray[numpy.float64], dict(shape=(2, 4), order='C')]: ...
+
+    @C_phi.setter
+    def C_phi(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(2, 4), order='C')], /) -> None: ...
+
+    @property
+    def K_x(self) -> Annotated[NDArray[numpy.float64], dict(shape=(4, 2), order='C')]: ...
+
+    @K_x.setter
+    def K_x(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(4, 2), order='C')], /) -> None: ...
+
+    @property
+    def K_y(self) -> Annotated[NDArray[numpy.float64], dict(shape=(4, 2), order='C')]: ...
+
+    @K_y.setter
+    def K_y(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(4, 2), order='C')], /) -> None: ...
+
+    @property
+    def K_phi(self) -> Annotated[NDArray[numpy.float64], dict(shape=(4, 2), order='C')]: ...
+
+    @K_phi.setter
+    def K_phi(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(4, 2), order='C')], /) -> None: ...
+
+    @property
+    def K_x_pose(self) -> Annotated[NDArray[numpy.float64], dict(shape=(4), order='C')]: ...
+
+    @K_x_pose.setter
+    def K_x_pose(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(4), order='C')], /) -> None: ...
+
+    @property
+    def K_y_pose(self) -> Annotated[NDArray[numpy.float64], dict(shape=(4), order='C')]: ...
+
+    @K_y_pose.setter
+    def K_y_pose(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(4), order='C')], /) -> None: ...
+
+    @property
+    def K_phi_pose(self) -> Annotated[NDArray[numpy.float64], dict(shape=(4), order='C')]: ...
+
+    @K_phi_pose.setter
+    def K_phi_pose(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(4), order='C')], /) -> None: ...
+
+class VelocityEstimator:
+    """Backward difference + exact first-order low-pass"""
+
+    def __init__(self, config: VelocityEstimatorConfig) -> None: ...
+
+    def reset(self, q_last: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')] | None = None) -> None: ...
+
+    def update(self, q: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], h: float) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @property
+    def value(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @property
+    def alpha(self) -> float: ...
+
+class StiffnessSchedule:
+    """Diagonal stiffness K(t) with a linear blend to a new value"""
+
+    def __init__(self, config: StiffnessScheduleConfig, K: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> None: ...
+
+    def reset(self, K: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> None: ...
+
+    def set(self, K_new: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], t: float) -> None: ...
+
+    def at(self, t: float) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @property
+    def target(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+class MomentumObserver:
+    """Generalized-momentum observer, eq. (9)-(10)"""
+
+    def __init__(self, config: MomentumConfig) -> None: ...
+
+    def reset(self) -> None: ...
+
+    def update(self, st: ModelState, F_m: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], h: float) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @property
+    def F_hat(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+class MomentumKalman:
+    """Steady-state Kalman filter on the generalized momentum"""
+
+    def __init__(self, config: KalmanConfig, gains: KalmanGains, robot: Robot) -> None: ...
+
+    def reset(self) -> None: ...
+
+    def update(self, st: ModelState, F_m: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], h: float) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @property
+    def F_hat(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @property
+    def momentum(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+class ImuFusion:
+    """Kinematic Kalman filter on the FK pose and a platform IMU"""
+
+    def __init__(self, config: FusionConfig, gains: FusionGains, robot: Robot) -> None: ...
+
+    def reset(self) -> None: ...
+
+    def update(self, st: ModelState, F_m: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], h: float, imu: ImuSample | None = None, t: float | None = None) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @property
+    def F_hat(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @property
+    def lag_s(self) -> float: ...
+
+    @property
+    def started(self) -> bool: ...
+
+    @property
+    def state(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3, 4), order='C')]: ...
+
+    @property
+    def records_waiting(self) -> int: ...
+
+    @property
+    def imu_pending(self) -> int: ...
+
+    @property
+    def capacity(self) -> int: ...
+
+    @property
+    def imu_dropped(self) -> int: ...
+
+class EstimatorKind(enum.IntEnum):
+    MOMENTUM = 0
+
+    KALMAN = 1
+
+    FUSION = 2
+
+class Estimator:
+    """One of the three wrench estimators, chosen at construction"""
+
+    @overload
+    def __init__(self, config: MomentumConfig) -> None: ...
+
+    @overload
+    def __init__(self, config: KalmanConfig, gains: KalmanGains, robot: Robot) -> None: ...
+
+    @overload
+    def __init__(self, config: FusionConfig, gains: FusionGains, robot: Robot) -> None: ...
+
+    @property
+    def kind(self) -> EstimatorKind: ...
+
+    @property
+    def uses_imu(self) -> bool: ...
+
+    def reset(self) -> None: ...
+
+    def update(self, st: ModelState, F_m: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], h: float, imu: ImuSample | None = None, t: float | None = None) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @property
+    def F_hat(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @property
+    def lag_s(self) -> float: ...
+
+    @property
+    def fusion(self) -> ImuFusion:
+        """the IMU fusion it runs (None for another kind)"""

@@ -17,6 +17,7 @@ from math import factorial
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
+from ... import _core
 from ...errors import InputError
 
 
@@ -34,12 +35,9 @@ def white_jerk_q(h: float, q: float, order: int) -> np.ndarray:
 
 
 def integrator_chain(h: float, order: int) -> np.ndarray:
-    """Transition matrix of ``order`` integrators over one step h (position, velocity, ...)."""
-    A = np.eye(order)
-    for i in range(order):
-        for j in range(i + 1, order):
-            A[i, j] = h ** (j - i) / factorial(j - i)
-    return A
+    """Transition matrix of ``order`` integrators over one step h (position, velocity, ...):
+    A_ij = h^(j-i) / (j-i)!, the core's (the estimators' per-cycle prediction uses the same one)."""
+    return _core.integrator_chain(float(h), int(order))
 
 
 def steady_state_gain(A: np.ndarray, C: np.ndarray, Q: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
