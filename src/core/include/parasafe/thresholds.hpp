@@ -1,0 +1,27 @@
+// The transient path's adaptive thresholds (control/detection.py ThresholdSettings) and Algorithm 1's
+// detection test. eps_r follows the model error: a floor plus terms that grow with the commanded
+// acceleration and velocity (where the model's error lives); with both gains zero they are the
+// paper's fixed thresholds (Sec. IV-C).
+#pragma once
+
+#include "parasafe/types.hpp"
+
+namespace parasafe {
+
+// Fields named as control.detection.ThresholdSettings' (N, N, Nm per axis x, y, phi).
+struct ThresholdConfig {
+  Vec3 floor = Vec3::Zero();          // N, N, Nm
+  Vec3 accel_gain = Vec3::Zero();     // N per m/s^2 (Nm per rad/s^2 for phi)
+  Vec3 velocity_gain = Vec3::Zero();  // N per m/s (Nm per rad/s for phi)
+  double eps_g_factor = 0.0;          // eps_g = eps_g_factor eps_r ...
+  Vec3 eps_g_min = Vec3::Zero();      // ... but never below this (zero-g means a large wrench)
+};
+
+// eps_r = floor + accel_gain |xdd_d| + velocity_gain |xd_d| (per axis)
+Vec3 eps_r(const ThresholdConfig& c, const Vec3& xd_d, const Vec3& xdd_d);
+// eps_g = max(eps_g_factor eps_r, eps_g_min), NaN-propagating like np.maximum
+Vec3 eps_g(const ThresholdConfig& c, const Vec3& eps_r);
+// Algorithm 1's test: |F_j| >= eps_j on any axis j
+bool exceeds(const Vec3& F, const Vec3& eps);
+
+}  // namespace parasafe

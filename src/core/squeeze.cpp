@@ -1,0 +1,106 @@
+#include "parasafe/squeeze.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "parasafe/chain.hpp"
+
+namespace parasafe {
+
+namespace {
+constexpr double kDwellTol = 1e-12;  // s: the dwell counts as reached within rounding of the summed dt
+}
+
+QuasiStaticPath::QuasiStaticPath(const QuasiStaticConfig& config, double dt)
+    : c_(config),
+      dt_(dt),
+      alpha_(config.time_constant_s <= 0.0 ? 1.0 : 1.0 - std::exp(-dt / config.time_constant_s)),
+      hold_(config.accel_hold_s <= 0.0 ? 0.0 : std::exp(-dt / config.accel_hold_s)) {
+  reset();
+}
+
+void QuasiStaticPath::reset() {
+  torque_.setZero();
+  residual_.setZero();
+  force_.setZero();
+  loaded_.setConstant(false);
+  onset_set_ = false;
+  q_cl_onset_.setZero();
+  accel_ = 0.0;
+  held_s_.setZero();
+  out_ = SqueezeReading();
+}
+
+double QuasiStaticPath::threshold() const { return c_.elbow_torque_Nm() + c_.accel_gain_Nm * accel_; }
+
+const SqueezeReading& QuasiStaticPath::update(const Vec3& F_hat, const ModelState& st, const Vec3& xdd_d) {
+  if (!c_.enabled) return out_ = SqueezeReading();
+  const double acc = std::hypot(xdd_d[0], xdd_d[1]) + c_.rotation_lever_m * std::abs(xdd_d[2]);
+  const double decayed = accel_ * hold_;
+  accel_ = decayed > acc ? decayed : acc;  // Python's max(acc, decayed)
+  return step(F_hat, st);
+}
+
+const SqueezeReading& QuasiStaticPath::update(const Vec3& F_hat, const ModelState& st) {
+  if (!c_.enabled) return out_ = SqueezeReading();
+  return step(F_hat, st);
+}
+
+const SqueezeReading& QuasiStaticPath::step(const Vec3& F, const ModelState& st) {
+  Vec3 tau_a, tau_p, res;
+  chain_hypotheses(st.J_qx, F, tau_a, tau_p, res);
+  const double a = alpha_;
+  force_[0] = force_[0] + a * (F[0] - force_[0]);
+  force_[1] = force_[1] + a * (F[1] - force_[1]);
+  const double by_distance = c_.max_distance_m * std::hypot(force_[0], force_[1]);
+  const double allowed = by_distance > c_.residual_floor_Nm ? by_distance : c_.residual_floor_Nm;
+  const double on = threshold();
+  const double onset = c_.onset_fraction * c_.elbow_torque_Nm();
+  if (!onset_set_) {
+    for (int i = 0; i < kChains; ++i) q_cl_onset_[i] = kPi - st.q[3 * i + 1];
+    onset_set_ = true;
+  }
+  SqueezeReading& r = out_;
+  r = SqueezeReading();
+  int best = -1;
+  double best_torque = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < kChains; ++i) {
+    const double tp = tau_p[i], ri = res[i];
+    if (!(std::isfinite(tp) && std::isfinite(ri))) {  // type-I singularity: says nothing
+      torque_[i] = 0.0;
+      residual_[i] = std::numeric_limits<double>::infinity();
+      loaded_[i] = false;
+      held_s_[i] = 0.0;
+      continue;
+    }
+    const double qp = st.q[3 * i + 1];
+    const double opening = -std::copysign(1.0, std::sin(qp)) * tp;
+    torque_[i] += a * (opening - torque_[i]);
+    residual_[i] += a * (ri - residual_[i]);
+    r.consistent[i] = std::abs(residual_[i]) <= allowed;
+    // the clamping angle when the squeeze began: how far the elbow has closed on the object since
+    const double q_cl = kPi - qp;
+    r.free[i] = !(torque_[i] > onset);
+    if (r.free[i]) q_cl_onset_[i] = q_cl;
+    const double closed = q_cl_onset_[i] - q_cl;
+    r.closed_since_onset[i] = 0.0 > closed ? 0.0 : closed;  // Python's max(closed, 0.0)
+    const double level = loaded_[i] ? c_.release_fraction * on : on;
+    const bool condition = r.consistent[i] && torque_[i] >= level;
+    held_s_[i] = condition ? held_s_[i] + dt_ : 0.0;
+    loaded_[i] = condition && (loaded_[i] || held_s_[i] >= c_.dwell_s - kDwellTol);
+    if (loaded_[i] && torque_[i] > best_torque) {
+      best = i;
+      best_torque = torque_[i];
+    }
+  }
+  r.opening_torque = torque_;
+  r.residual = residual_;
+  if (best >= 0) {
+    r.loaded = true;
+    r.chain = best + 1;
+    r.squeeze_N = best_torque / c_.lever_m;
+  }
+  return r;
+}
+
+}  // namespace parasafe
