@@ -20,9 +20,10 @@ from enum import StrEnum
 
 import numpy as np
 
+from .. import _core
 from ..contact.elbow_opening import Margins
 from ..errors import InputError
-from ..model.robot import ModelState, Robot
+from ..model.robot import ModelState, Robot, update_error
 from ..model.validation import as_number
 from .io import Command, ImuSample, Measurement
 from .modes import Mode
@@ -325,3 +326,49 @@ class Supervisor:
             tau = tau - (self.s.release_damping if releasing else self.s.brake_damping) * qd_a
         tau = np.where(np.isfinite(tau), tau, 0.0)
         return np.clip(tau, -lim, lim)
+
+
+def core_trip_message(trip: _core.Trip) -> str:
+    """The message of a trip of the compiled supervisor (parasafe._core.Supervisor.trip_record, which
+    holds the fault and the numbers), in the text this module's Supervisor gives it. Non-numbers in
+    a measurement (its imu_invalid, and the type errors it reports as measurement_range) never
+    reach the typed core measurement, so they have no core message."""
+    f, d = Fault[trip.fault.name], trip
+    if f in (Fault.MEASUREMENT_NONFINITE, Fault.MEASUREMENT_RANGE):
+        arrays = f"qa={d.qa}, qp={d.qp}, tau={d.tau}"
+        return arrays if f == Fault.MEASUREMENT_RANGE else f"t={d.t}, {arrays}"
+    if f == Fault.ENCODER_JUMP:
+        return f"qa jumped by {np.rad2deg(d.value):.2f} deg in one cycle"
+    if f == Fault.STALE_MEASUREMENT:
+        return f"{int(d.value)} cycles without new data"
+    if f in (Fault.SINGULARITY, Fault.FK_FAILED):  # the failed model's own error (Controller.step)
+        q = np.zeros(9)
+        q[0::3], q[1::3] = d.qa, d.qp
+        return str(update_error(d.status, d.qa, d.x, q, d.fk_step, d.value, d.value))
+    if f == Fault.SINGULARITY_TYPE1:
+        return f"|sin qp| = {d.value:.3f} < {d.limit}"
+    if f == Fault.SINGULARITY_TYPE2:
+        return f"type-II measure {d.value:.3f} < {d.limit}"
+    if f == Fault.JOINT_LIMIT:
+        return f"qa = {np.rad2deg(d.qa).round(2).tolist()} deg"
+    if f == Fault.WORKSPACE_LIMIT:
+        x, xy, phi = d.x, d.x_limit[0], d.x_limit[2]
+        return (
+            f"x = {x[0]:.4f} m, y = {x[1]:.4f} m, phi = {np.rad2deg(x[2]):.2f} deg beyond the "
+            f"workspace |x|, |y| <= {xy} m, |phi| <= {np.rad2deg(phi):.1f} deg"
+        )
+    if f == Fault.SELF_COLLISION:
+        return f"chains {d.value * 100:.1f} cm apart"
+    if f == Fault.TORQUE_NONFINITE:
+        return f"tau = {d.tau}"
+    if f == Fault.TORQUE_LIMIT:
+        return f"tau = {np.round(d.tau, 2).tolist()} Nm beyond {d.limit} Nm"
+    if f == Fault.OVERRUN:
+        return f"cycle took {d.value * 1e6:.0f} us"
+    if f == Fault.IMU_MISSING:
+        return "the estimator uses the platform IMU, but the measurement has none"
+    if f == Fault.IMU_NONFINITE:
+        return f"IMU t={d.imu.t}, acc={d.imu.acc}, gyro={d.imu.gyro}"
+    if f == Fault.IMU_STALE:
+        return f"newest IMU sample is {d.value * 1e3:.1f} ms old"
+    return ""

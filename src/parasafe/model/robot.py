@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .. import _core
-from ..errors import ConfigError, InputError, SingularityError, WorkspaceError
+from ..errors import ConfigError, InputError, ParasafeError, SingularityError, WorkspaceError
 from . import kinematics as kin
 from .geometry import rot, wrap
 from .params import N_CHAINS, RobotParams, read_params
@@ -357,15 +357,7 @@ class Robot:
         (the controller's supervisor): float arrays of shape (3,), finite; x0 the FK's seed."""
         r = self.core.model_update(qa, qd_a, x0)
         if r.status != kin.Status.OK:
-            if r.status == kin.Status.SINGULAR2:
-                raise SingularityError(
-                    f"type-II singularity at x={r.x.tolist()} (measure {r.type2:.2e}) for qa={qa.tolist()}"
-                )
-            if r.status == kin.Status.SINGULAR1:
-                raise SingularityError(
-                    f"type-I singularity (|sin qp| = {r.type1_min:.2e}) at x={r.x.tolist()} for qa={qa.tolist()}"
-                )
-            kin.raise_fk_status(r.status, qa, r.x, r.q, r.fk_step)
+            raise update_error(r.status, qa, r.x, r.q, r.fk_step, r.type1_min, r.type2)
         return ModelState(
             qa=r.qa,
             q=r.q,
@@ -385,6 +377,25 @@ class Robot:
         )
 
 
+def update_error(
+    status: _core.Status, qa: np.ndarray, x: np.ndarray, q: np.ndarray, fk_step: float, type1_min: float, type2: float
+) -> ParasafeError:
+    """The error of a model update that ended with ``status`` (not OK): a ``SingularityError`` at a
+    type-I or type-II singularity, else the forward kinematics' error. Also the text of the
+    supervisor's trip on a failed model (control.supervisor.core_trip_message)."""
+    if status == kin.Status.SINGULAR2:
+        return SingularityError(f"type-II singularity at x={x.tolist()} (measure {type2:.2e}) for qa={qa.tolist()}")
+    if status == kin.Status.SINGULAR1:
+        return SingularityError(
+            f"type-I singularity (|sin qp| = {type1_min:.2e}) at x={x.tolist()} for qa={qa.tolist()}"
+        )
+    try:
+        kin.raise_fk_status(status, qa, x, q, fk_step)
+    except ParasafeError as exc:
+        return exc
+    raise AssertionError("raise_fk_status returned")  # it always raises
+
+
 def _finite_result(a: np.ndarray, what: str, inputs: str) -> np.ndarray:
     """``a``, or InputError when finite but absurdly large inputs overflowed it to inf/NaN."""
     if not np.all(np.isfinite(a)):
@@ -400,4 +411,4 @@ def load_robot(path: str | Path | None = None) -> Robot:
     return Robot(read_params(path))
 
 
-__all__ = ["Robot", "ModelState", "load_robot", "N_CHAINS"]
+__all__ = ["Robot", "ModelState", "load_robot", "update_error", "N_CHAINS"]
