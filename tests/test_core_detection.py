@@ -46,12 +46,16 @@ TOL = 1e-12
 
 
 # ----------------------------------------------------------------------------------- configs
+def _writable(cls) -> set[str]:
+    return {n for n, v in vars(cls).items() if isinstance(v, property) and v.fset is not None}
+
+
 def fill(config, settings, **extra):
     """``config`` (a parasafe._core *Config) with every field of the settings dataclass by name, and
     ``extra`` (the module constants a config also carries); fails unless this sets every field the
     config has, so the names on both sides are the same."""
     values = {f.name: getattr(settings, f.name) for f in dataclasses.fields(settings)} | extra
-    writable = {n for n, v in vars(type(config)).items() if isinstance(v, property) and v.fset is not None}
+    writable = _writable(type(config))
     assert set(values) == writable, f"{type(config).__name__}: {set(values) ^ writable}"
     for name, value in values.items():
         setattr(config, name, np.asarray(value, float) if isinstance(value, tuple | np.ndarray) else value)
@@ -603,6 +607,7 @@ def test_the_brake_adds_the_clipped_release_wrench_with_the_release_damping(robo
 # ---------------------------------------------------------------------------------- detection
 def test_the_config_fields_are_the_settings_fields():
     """fill() asserts that every writable field of each config is a settings field by the same name."""
+    assert _writable(_core.DetectionConfig) == {f.name for f in dataclasses.fields(DetectionSettings)}
     c = detection_config(DetectionSettings())
     assert c.quasi_static.elbow_torque_Nm == QuasiStaticSettings().elbow_torque_Nm
     assert np.array_equal(c.thresholds.floor, ThresholdSettings().floor)  # nested configs are filled in place
