@@ -179,6 +179,7 @@ class Mirror:
             h = elapsed(t)
             assert self.clock.elapsed(t) == h
             self.h = h
+            self.count["samples after a loss"] += h > ctl.settings.dt * 1.5
             return h
 
         def braking_hook(meas, st):
@@ -310,6 +311,15 @@ def test_the_compiled_detection_and_supervision_decide_as_the_python_ones_every_
     if fault is not None:
         assert core_trip_message(core.trip_record) == ctl.supervisor.message
         assert mirror.count["braking cycles"] > 0
+
+
+@pytest.mark.slow
+def test_lost_frames_are_bridged_and_timed_as_in_python():
+    """A free motion on a bus that loses 5 % of the frames: the same stale verdicts and the same time
+    since the last sample (more than one cycle after a loss) in every cycle."""
+    mirror = _lock_step("free_motion_0.42", 0.8, twin={"drop_rate": 0.05})
+    assert mirror.count["stale measurements"] > 10 and mirror.count["samples after a loss"] > 10
+    assert mirror.ctl.supervisor.reason is None
 
 
 @pytest.mark.slow
