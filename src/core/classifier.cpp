@@ -294,6 +294,8 @@ FnnLoad FnnClassifier::parse(const std::uint8_t* data, std::size_t size) {
     L.cols = n_prev;
     L.n_tanh = n_tanh;
     L.M.assign(std::size_t(rows) * (n_prev + 1), 0.0);
+    L.first.assign(rows, 0);
+    L.count.assign(rows, 0);
     std::array<int, kFnnNetworks> new_start{};
     int row = 0;
     for (int pass = 0; pass < 2; ++pass)  // the active networks first, then the carried ones
@@ -306,8 +308,12 @@ FnnLoad FnnClassifier::parse(const std::uint8_t* data, std::size_t size) {
             const DenseLayer& src = nets[j][k];
             for (int c = 0; c < src.cols; ++c) dst[start[j] + c] = src.at(r, c);
             dst[n_prev] = src.at(r, src.cols);
+            L.first[row + r] = start[j];
+            L.count[row + r] = src.cols;
           } else {
             dst[start[j] + r] = 1.0;
+            L.first[row + r] = start[j] + r;
+            L.count[row + r] = 1;
           }
         }
         new_start[j] = row;
@@ -322,6 +328,8 @@ FnnLoad FnnClassifier::parse(const std::uint8_t* data, std::size_t size) {
   out.cols = n_prev;
   for (int j = 0; j < kFnnNetworks; ++j) out.rows += nets[j].back().rows;
   out.M.assign(std::size_t(out.rows) * (n_prev + 1), 0.0);
+  out.first.assign(out.rows, 0);
+  out.count.assign(out.rows, 0);
   std::array<Net, kFnnNetworks> info;
   int row = 0;
   for (int j = 0; j < kFnnNetworks; ++j) {
@@ -330,6 +338,8 @@ FnnLoad FnnClassifier::parse(const std::uint8_t* data, std::size_t size) {
       double* dst = &out.M[std::size_t(row + r) * (n_prev + 1)];
       for (int c = 0; c < o.cols; ++c) dst[start[j] + c] = o.at(r, c);
       dst[n_prev] = o.at(r, o.cols);
+      out.first[row + r] = start[j];
+      out.count[row + r] = o.cols;
     }
     info[j].features = raw[j].features;
     info[j].classes = raw[j].classes;
@@ -349,6 +359,8 @@ FnnLoad FnnClassifier::parse(const std::uint8_t* data, std::size_t size) {
     return fail(FnnStatus::kTooLarge, -1, -1,
                 "output weights too large: |activation| up to " + std::to_string(int(std::lround(bound))) + " > " +
                     std::to_string(int(kMaxActivation)));
+  for (Layer& L : layers) L.pack();
+  out.pack();
   layers_ = std::move(layers);
   out_ = std::move(out);
   nets_ = std::move(info);
@@ -365,6 +377,33 @@ FnnLoad FnnClassifier::load(const std::string& path) {
   return parse(bytes.data(), bytes.size());
 }
 
+void FnnClassifier::Layer::pack() {
+  offset.assign(rows, 0);
+  packed.clear();
+  for (int r = 0; r < rows; ++r) {
+    const double* m = &M[std::size_t(r) * (cols + 1)];
+    offset[r] = int(packed.size());
+    packed.insert(packed.end(), m + first[r], m + first[r] + count[r]);
+    packed.push_back(m[cols]);
+  }
+  M = std::vector<double>();
+}
+
+double FnnClassifier::row_times(const Layer& L, int r, const double* h) {
+  // row r of L times [h, 1]: the columns its network reads (the others hold zeros), then the bias
+  // in four interleaved partial sums (a BLAS dot product's order; one chain of dependent additions
+  // would wait on each)
+  const double* m = &L.packed[L.offset[r]];
+  const double* x = h + L.first[r];
+  const int n = L.count[r];
+  double s[4] = {0.0, 0.0, 0.0, 0.0};
+  int k = 0;
+  for (; k + 4 <= n; k += 4)
+    for (int j = 0; j < 4; ++j) s[j] += m[k + j] * x[k + j];
+  for (; k < n; ++k) s[k % 4] += m[k] * x[k];
+  return ((s[0] + s[1]) + (s[2] + s[3])) + m[n];
+}
+
 void FnnClassifier::probabilities(const Features& z, double* p_clamp, double* p_chain) const {
   std::array<double, kMaxStackWidth + 1> a, b;  // [state, 1] of the previous and this layer
   for (int k = 0; k < kFeatures; ++k) a[k] = z[k];
@@ -372,24 +411,15 @@ void FnnClassifier::probabilities(const Features& z, double* p_clamp, double* p_
   double* h = a.data();
   double* next = b.data();
   for (const Layer& L : layers_) {
-    const int n = L.cols + 1;
     for (int r = 0; r < L.rows; ++r) {
-      const double* m = &L.M[std::size_t(r) * n];
-      double s = 0.0;
-      for (int c = 0; c < n; ++c) s += m[c] * h[c];
+      const double s = row_times(L, r, h);
       next[r] = r < L.n_tanh ? std::tanh(s) : s;
     }
     next[L.rows] = 1.0;
     std::swap(h, next);
   }
   // e^a per output row (no max shift: |a| <= kMaxActivation), normalised per network
-  const int n = out_.cols + 1;
-  for (int r = 0; r < out_.rows; ++r) {
-    const double* m = &out_.M[std::size_t(r) * n];
-    double s = 0.0;
-    for (int c = 0; c < n; ++c) s += m[c] * h[c];
-    next[r] = std::exp(s);
-  }
+  for (int r = 0; r < out_.rows; ++r) next[r] = std::exp(row_times(out_, r, h));
   double* dst[kFnnNetworks] = {p_clamp, p_chain};
   for (int j = 0; j < kFnnNetworks; ++j) {
     const Net& net = nets_[j];

@@ -76,10 +76,10 @@ Features contact_features(const ChainPoints& c, const Vec9& q, const Vec3& x, co
   Features z;
   z << F[0], F[1], F[2], d[0], d[1], d[2], ex * n[0] + ey * n[1], ex * n[1] - ey * n[0];
   for (int r = 0; r < kChains; ++r)
-    for (int k = 0; k < kChainFeatures; ++k) z[8 + kChainFeatures * r + k] = chain(r, k);
-  for (int k = 0; k < kChainFeatures; ++k) z[8 + kChainFeatures * kChains + k] = chain(i, k);
+    for (int k = 0; k < kChainFeatures; ++k) z[kChainFramesAt + kChainFeatures * r + k] = chain(r, k);
+  for (int k = 0; k < kChainFeatures; ++k) z[kNearestAt + k] = chain(i, k);
   const int row = 3 * i + 1;  // -(d q_cl,i / d x) xd = (qp_i row of J_qx) xd
-  z[kFeatures - 1] = -(-J(row, 0) * xd[0] + -J(row, 1) * xd[1] + -J(row, 2) * xd[2]);
+  z[kClosingAt] = -(-J(row, 0) * xd[0] + -J(row, 1) * xd[1] + -J(row, 2) * xd[2]);
   return z;
 }
 

@@ -64,6 +64,9 @@ void bind_reaction(nb::module_& m) {
   for (const char* n : kFeatureNames) names.append(n);
   m.attr("FEATURE_NAMES") = nb::tuple(names);
   m.attr("CHAIN_FEATURES") = kChainFeatures;
+  m.attr("CHAIN_FRAMES_AT") = kChainFramesAt;
+  m.attr("NEAREST_AT") = kNearestAt;
+  m.attr("CLOSING_AT") = kClosingAt;
   m.def("clamping_angle_gradient", &clamping_angle_gradient, "J_qx"_a, "chain"_a);
   m.def("elbow_angle_rate", &elbow_angle_rate, "J_qx"_a, "chain"_a);
   m.def(
@@ -88,8 +91,12 @@ void bind_reaction(nb::module_& m) {
   nb::list nets;
   for (const char* n : kFnnNetworkNames) nets.append(n);
   m.attr("FNN_NETWORKS") = nb::tuple(nets);
-  m.attr("FNN_OUTPUTS") = nb::make_tuple("logistic", "softmax");  // FnnOutput codes
-  m.attr("FNN_ACTIVATIONS") = nb::make_tuple("tanh");             // FnnActivation codes
+  nb::list outputs, activations;  // the names of the FnnOutput and FnnActivation codes, in code order
+  outputs.append("logistic");
+  outputs.append("softmax");
+  activations.append("tanh");
+  m.attr("FNN_OUTPUTS") = outputs;
+  m.attr("FNN_ACTIVATIONS") = activations;
   m.def("crc32", [](nb::bytes b) { return crc32(static_cast<const std::uint8_t*>(b.data()), b.size()); }, "data"_a);
 
   nb::class_<Classification>(m, "Classification", "Algorithm 1's answer (chain 0: none)")

@@ -94,9 +94,14 @@ class FnnClassifier {
   std::size_t n_layers(int network) const { return nets_[network].depth; }
 
  private:
-  struct Layer {  // rows x (cols + 1): the last column multiplies the constant 1 (bias)
+  struct Layer {  // rows x (cols + 1) acting on [h, 1]: the last column is the bias
     int rows = 0, cols = 0, n_tanh = 0;
-    std::vector<double> M;
+    std::vector<double> M;  // dense, while the stack is built
+    // per row, the columns its network reads, [first, first + count) (the others are zero): their
+    // weights and the bias, packed at offset (what classify reads)
+    std::vector<int> first, count, offset;
+    std::vector<double> packed;
+    void pack();
   };
   struct Net {
     std::vector<std::string> features;
@@ -104,6 +109,7 @@ class FnnClassifier {
     std::size_t depth = 0;
     int out_start = 0, out_rows = 0;  // its rows in the output layer
   };
+  static double row_times(const Layer& L, int r, const double* h);
   std::vector<Layer> layers_;  // the hidden layers of the stack (tanh on the first n_tanh rows)
   Layer out_;                  // the output layer of the stack (softmax per network)
   std::array<Net, kFnnNetworks> nets_;

@@ -13,9 +13,10 @@
 //
 // Bounded work (no heap, no exceptions): at most kMaxHalvings + 1 attempts, each with at most
 // 1 + kMaxIncrements linear steps (each one J_qx and at most C(m,1) + C(m,2) + C(m,3) subset
-// solves for m constraints: 25 for today's 5) and 2 + kMaxIncrements + kPathSamples inverse
-// kinematics, then one more inverse kinematics for the target: with today's constants at most
-// 7 x 46 = 322 linear steps (8050 subset solves) and 7 x 50 + 1 = 351 inverse kinematics.
+// solves for m constraints: 25 for today's 5) and 1 + kMaxIncrements + kPathSamples inverse
+// kinematics (and one J_qx for the first-order opening), then one more inverse kinematics for the
+// target: with today's constants at most 7 x 46 = 322 linear steps (8050 subset solves) and
+// 7 x 50 + 1 = 351 inverse kinematics.
 // OpeningStep::work counts what one call did.
 #pragma once
 

@@ -12,7 +12,12 @@
 namespace parasafe {
 
 constexpr int kChainFeatures = 5;  // per chain: f_axial, f_normal, tau_active, tau_opening, residual
-constexpr int kFeatures = 29;
+// the layout of contact_features: the wrench and d (6), the link-2 angle (2), every chain's frame,
+// the nearest chain's frame, its closing rate
+constexpr int kChainFramesAt = 8;
+constexpr int kNearestAt = kChainFramesAt + kChains * kChainFeatures;
+constexpr int kClosingAt = kNearestAt + kChainFeatures;
+constexpr int kFeatures = kClosingAt + 1;
 using Features = Eigen::Matrix<double, kFeatures, 1>;
 using ChainFrame = Eigen::Matrix<double, kChains, kChainFeatures, Eigen::RowMajor>;
 

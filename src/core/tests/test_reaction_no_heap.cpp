@@ -1,0 +1,129 @@
+// The per-detection functions allocate nothing: a replaced global operator new counts every heap
+// allocation while the features, both classifiers, every strategy's plan, the elbow-opening step and
+// motor_limited run at 500 poses of the test bench (its robot file's geometry). Fails on one.
+//
+//   test_reaction_no_heap src/parasafe/data/classifier/weights.bin
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <new>
+
+#include "parasafe/classifier.hpp"
+#include "parasafe/features.hpp"
+#include "parasafe/reactions.hpp"
+
+namespace {
+long g_allocations = 0;
+bool g_counting = false;
+void* allocate(std::size_t n) {
+  if (g_counting) ++g_allocations;
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+}  // namespace
+
+void* operator new(std::size_t n) { return allocate(n); }
+void* operator new[](std::size_t n) { return allocate(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+using namespace parasafe;
+
+namespace {
+Robot bench() {  // src/parasafe/data/planar_3rrr_testbench.toml
+  const double deg = kPi / 180.0;
+  const double base_r[3] = {0.6877, 0.6922, 0.6666}, base_a[3] = {0.0, 120.7631, 240.4901};
+  const double psi[3] = {90.0, 210.7631, 330.4901}, plat_a[3] = {0.0, 120.0, 240.0};
+  RobotParams p;
+  for (int i = 0; i < 3; ++i) {
+    p.base_joints(i, 0) = base_r[i] * std::cos(base_a[i] * deg);
+    p.base_joints(i, 1) = base_r[i] * std::sin(base_a[i] * deg);
+    p.platform_joints(i, 0) = 0.107 * std::cos(plat_a[i] * deg);
+    p.platform_joints(i, 1) = 0.107 * std::sin(plat_a[i] * deg);
+    p.psi[i] = psi[i] * deg;
+  }
+  p.l1 = Vec3(0.58152, 0.58121, 0.58215);
+  p.l2 = Vec3(0.62002, 0.61964, 0.61975);
+  p.elbow = Vec3::Ones();
+  p.m1 = Vec3::Constant(2.272);
+  p.m2 = Vec3::Constant(0.75);
+  p.c1 = Vec3::Constant(0.29);
+  p.c2 = Vec3::Constant(0.311);
+  p.i1 = Vec3::Constant(0.06404);
+  p.i2 = Vec3::Constant(0.02401);
+  p.m_platform = 0.642;
+  p.i_platform = 0.003675;
+  p.active_viscous = Vec3(0.00165, 0.00076, 0.00107);
+  p.active_coulomb = Vec3(0.565, 0.645, 0.590);
+  p.passive_viscous = Vec3(0.0983, 0.2236, 0.0586);
+  p.passive_coulomb = Vec3(0.0, 0.0381, 0.0);
+  p.qa_min = -150.0 * deg;
+  p.qa_max = 150.0 * deg;
+  p.torque_limit = 50.0;
+  return make_robot(p);
+}
+
+double uniform(unsigned& s, double lo, double hi) {  // a small LCG: no <random> state to construct
+  s = s * 1664525u + 1013904223u;
+  return lo + (hi - lo) * (s >> 8) / double(1u << 24);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: %s WEIGHTS_FILE\n", argv[0]);
+    return 2;
+  }
+  FnnClassifier fnn;
+  const FnnLoad loaded = fnn.load(argv[1]);  // construction: allocating is allowed
+  if (!loaded.ok()) {
+    std::fprintf(stderr, "%s: %s\n", argv[1], loaded.detail.c_str());
+    return 2;
+  }
+  const Robot r = bench();
+  Margins m{0.2, 0.05, 2.0 * kPi / 180.0, 0.25, 40.0 * kPi / 180.0, 0.05};
+  MotionLimits limits{Vec3(0.5, 0.5, 2.0), Vec3(25.0, 25.0, 100.0), Vec3(2000.0, 2000.0, 8000.0)};
+  unsigned seed = 1;
+  int states = 0, found = 0;
+  double sink = 0.0;
+  g_counting = true;
+  for (int k = 0; k < 500; ++k) {
+    const Vec3 x(uniform(seed, -0.1, 0.1), uniform(seed, -0.1, 0.1), uniform(seed, -0.3, 0.3));
+    Vec9 q;
+    int failed = -1;
+    if (inverse_kinematics(r, x, q, failed) != Status::kOk) continue;
+    ModelState st;
+    model_update(r, Vec3(q[0], q[3], q[6]), Vec3(uniform(seed, -1, 1), uniform(seed, -1, 1), uniform(seed, -1, 1)), x,
+                 st);
+    if (st.status != Status::kOk) continue;
+    ++states;
+    const Vec3 F(uniform(seed, -30, 30), uniform(seed, -30, 30), uniform(seed, -3, 3));
+    const Features z = contact_features(st, F);
+    ReactionContext ctx;
+    ctx.t = 0.001 * k;
+    ctx.F_hat = F;
+    ctx.task_pose = x;
+    ctx.distance = 0.05;
+    ctx.opening_angle = 5.0 * kPi / 180.0;
+    ctx.has_classification = true;
+    ctx.classification = fnn.classify(z);
+    ctx.chain = ctx.classification.chain != 0 ? ctx.classification.chain : 1 + k % 3;
+    ctx.elbow_opening_angle = 3.0 * kPi / 180.0;
+    ctx.clearance = 0.008;
+    ctx.margins = m;
+    sink += OracleClassifier{true, 2}.classify().p_clamping;
+    for (int s = 0; s <= int(Reaction::kAuto); ++s) {
+      const ReactionPlan plan = plan_reaction(Reaction(s), r, st, ctx);
+      sink += plan.target[0] + plan.notes.size;
+      found += plan.name == Reaction::kElbowOpening;
+    }
+    sink += motor_limited(limits, st, r.p.torque_limit, 0.6, F).acceleration[0];
+  }
+  const long during = g_allocations;
+  delete new double(sink);  // the counter counts: this one must show
+  g_counting = false;
+  std::printf("%d states, %d elbow openings, %ld heap allocations (%g)\n", states, found, during, sink);
+  return during == 0 && g_allocations == 1 && states > 400 && found > 100 ? 0 : 1;
+}
