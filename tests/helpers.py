@@ -144,3 +144,23 @@ def wrench_run(estimator, wrench_of_t, duration, params=None, sensors=None, imu=
         rows.append((t, cmd.F_hat.copy(), w, true_friction_wrench(twin), model_friction))
     t, F_hat, F_ext, fr_true, fr_model = (np.array(c) for c in zip(*rows))
     return t, F_hat, F_ext, fr_true, fr_model, ctl
+
+
+def sklearn_pipeline(arrays, spec: dict, name: str):
+    """Pipeline(StandardScaler, MLPClassifier) rebuilt from the stored arrays of network ``name``
+    (the weights file's documented keys), so scikit-learn's own predict_proba can be asked."""
+    from sklearn.neural_network import MLPClassifier
+    from sklearn.pipeline import Pipeline
+    from sklearn.preprocessing import LabelBinarizer, StandardScaler
+
+    n = int(spec["n_layers"])
+    scaler = StandardScaler()
+    scaler.mean_, scaler.scale_ = arrays[f"{name}_mean"], arrays[f"{name}_scale"]
+    scaler.var_, scaler.n_features_in_, scaler.n_samples_seen_ = scaler.scale_**2, scaler.mean_.size, 1
+    mlp = MLPClassifier(hidden_layer_sizes=tuple(spec["hidden_layer_sizes"]), activation=spec["activation"])
+    mlp.coefs_ = [arrays[f"{name}_W{i}"] for i in range(n)]
+    mlp.intercepts_ = [arrays[f"{name}_b{i}"] for i in range(n)]
+    mlp.n_layers_, mlp.n_outputs_, mlp.out_activation_ = n + 1, mlp.coefs_[-1].shape[1], spec["output"]
+    mlp.classes_, mlp.n_features_in_ = np.array(spec["classes"]), scaler.mean_.size
+    mlp._label_binarizer = LabelBinarizer().fit(mlp.classes_)
+    return Pipeline([("scale", scaler), ("mlp", mlp)])

@@ -1,5 +1,5 @@
 """The FNN classifiers: training on the twin's data set, accuracy measured on a held-out
-configuration, the NumPy inference against scikit-learn, the shipped default model in closed loop."""
+configuration, the compiled core's inference against scikit-learn, the shipped default model in closed loop."""
 
 from __future__ import annotations
 
@@ -15,11 +15,11 @@ from sklearn.metrics import balanced_accuracy_score
 from typer.testing import CliRunner
 
 import parasafe
-from helpers import random_poses
+from helpers import random_poses, sklearn_pipeline
 from parasafe.cli import app
 from parasafe.contact.classify import OracleClassifier
 from parasafe.contact.features import FEATURE_NAMES, FEATURE_SETS, contact_features
-from parasafe.contact.fnn import FNNClassifier, default_model_dir, load_classifier
+from parasafe.contact.fnn import FNNClassifier, default_model_dir, load_classifier, write_core_weights
 from parasafe.control.reactions import Auto
 from parasafe.experiments.run import make_classifier, run
 from parasafe.experiments.scenario import load_scenario
@@ -97,26 +97,6 @@ def _above_chance(y_true: np.ndarray, y_pred: np.ndarray, alpha: float = 1e-3) -
     return worst < alpha / classes.size, worst
 
 
-def _sklearn_pipeline(arrays, spec: dict, name: str):
-    """Pipeline(StandardScaler, MLPClassifier) rebuilt from the stored arrays of network ``name``
-    (the weights file's documented keys), so scikit-learn's own predict_proba can be asked."""
-    from sklearn.neural_network import MLPClassifier
-    from sklearn.pipeline import Pipeline
-    from sklearn.preprocessing import LabelBinarizer, StandardScaler
-
-    n = int(spec["n_layers"])
-    scaler = StandardScaler()
-    scaler.mean_, scaler.scale_ = arrays[f"{name}_mean"], arrays[f"{name}_scale"]
-    scaler.var_, scaler.n_features_in_, scaler.n_samples_seen_ = scaler.scale_**2, scaler.mean_.size, 1
-    mlp = MLPClassifier(hidden_layer_sizes=tuple(spec["hidden_layer_sizes"]), activation=spec["activation"])
-    mlp.coefs_ = [arrays[f"{name}_W{i}"] for i in range(n)]
-    mlp.intercepts_ = [arrays[f"{name}_b{i}"] for i in range(n)]
-    mlp.n_layers_, mlp.n_outputs_, mlp.out_activation_ = n + 1, mlp.coefs_[-1].shape[1], spec["output"]
-    mlp.classes_, mlp.n_features_in_ = np.array(spec["classes"]), scaler.mean_.size
-    mlp._label_binarizer = LabelBinarizer().fit(mlp.classes_)
-    return Pipeline([("scale", scaler), ("mlp", mlp)])
-
-
 def _random_features(robot, n: int, seed: int) -> np.ndarray:
     """contact_features of random wrenches (20 N, 2 Nm) at random poses: (n, 8)."""
     rng = np.random.default_rng(seed)
@@ -127,11 +107,11 @@ def _random_features(robot, n: int, seed: int) -> np.ndarray:
 
 
 def _assert_equals_scikit_learn(clf: FNNClassifier, X: np.ndarray) -> None:
-    """The NumPy inference (batch and the planner's single-sample path) gives scikit-learn's
+    """The core's inference (batch and the planner's single-sample path) gives scikit-learn's
     probabilities and classes for the rows X of contact_features."""
     meta = clf.meta
     with np.load(clf.model_dir / "weights.npz") as arrays:
-        pipes = {k: _sklearn_pipeline(arrays, meta["networks"][k], k) for k in ("clamping", "chain")}
+        pipes = {k: sklearn_pipeline(arrays, meta["networks"][k], k) for k in ("clamping", "chain")}
     cols = {k: [FEATURE_NAMES.index(f) for f in meta["networks"][k]["features"]] for k in pipes}
     ref = {k: pipes[k].predict_proba(X[:, cols[k]]) for k in pipes}
     ref_y = {k: pipes[k].predict(X[:, cols[k]]) for k in pipes}
@@ -245,7 +225,7 @@ def test_every_configuration_is_balanced_on_its_own():
         balanced_per_configuration(y, np.r_[groups[:55], [1] * 4, [2] * 40], np.random.default_rng(0), cap=10)
 
 
-def test_numpy_inference_of_a_trained_model_equals_its_pipelines(trained, small_dataset, robot, tmp_path):
+def test_the_core_inference_of_a_trained_model_equals_its_pipelines(trained, small_dataset, robot, tmp_path):
     nets, info = trained
     clf = load_classifier(export(nets, info, tmp_path / "m", small_dataset.metadata, command="test"))
     assert clf.name == "fnn:m" and clf.features == {
@@ -370,12 +350,16 @@ def test_bad_model_directories_are_rejected(tmp_path):
     (tmp_path / "model.json").write_text((shipped / "model.json").read_text())
     with np.load(shipped / "weights.npz") as a:
         arrays = dict(a)
+    # (the core reads weights.bin, which write_core_weights makes from weights.npz and checks)
     np.savez(tmp_path / "weights.npz", **{k: v for k, v in arrays.items() if k != "chain_W2"})
     with pytest.raises(parasafe.InputError, match="no chain_W2"):
-        load_classifier(tmp_path)
+        write_core_weights(tmp_path)
     n = json.loads((shipped / "model.json").read_text())["networks"]["chain"]["n_layers"]
     np.savez(tmp_path / "weights.npz", **{**arrays, f"chain_W{n - 1}": 1e3 * arrays[f"chain_W{n - 1}"]})
     with pytest.raises(parasafe.InputError, match="too large"):
+        write_core_weights(tmp_path)
+    assert not (tmp_path / "weights.bin").exists()
+    with pytest.raises(parasafe.InputError, match="weights.bin: no such file: `parasafe train --export-only"):
         load_classifier(tmp_path)
 
 
@@ -396,7 +380,7 @@ def test_cli_train_and_evaluate(small_dataset, tmp_path):
     r = CliRunner().invoke(app, ["evaluate", str(out), "--dataset", str(path), "--out", str(tmp_path / "ev")])
     assert r.exit_code == 0, r.output
     ev = json.loads((tmp_path / "ev" / "evaluation.json").read_text())
-    # the NumPy inference on the held-out configuration reproduces what training measured
+    # the core's inference on the held-out configuration reproduces what training measured
     for name in ("clamping", "chain"):
         assert ev["networks"][name]["confusion"] == meta["networks"][name]["held_out"]["confusion"]
     # by time since the detection: the windows hold every held-out sample once, the first one is

@@ -573,8 +573,14 @@ def dataset(
 @app.command()
 @_friendly
 def train(
-    dataset_file: Path = typer.Argument(..., metavar="FILE", help="data set from `parasafe dataset`"),
-    out: Path = typer.Option(..., "--out", help="model directory to write"),
+    dataset_file: Path | None = typer.Argument(None, metavar="FILE", help="data set from `parasafe dataset`"),
+    out: Path | None = typer.Option(None, "--out", help="model directory to write"),
+    export_only: Path | None = typer.Option(
+        None,
+        "--export-only",
+        metavar="DIR",
+        help="train nothing: write DIR/weights.bin (the core's weights file) from DIR's weights.npz and model.json",
+    ),
     features: str = typer.Option(
         "closing",
         help="paper (F_ext, d) | extended (+ the link-2 angle) | chain_frames (+ every chain's frame) | "
@@ -592,6 +598,15 @@ def train(
     workers: int | None = typer.Option(None, min=1, help="parallel grid-search fits (default: all cores)"),
 ):
     """Grid search, training and held-out test of the two FNNs (collision vs clamping, clamped chain)."""
+    if export_only is not None:
+        from .contact.fnn import write_core_weights
+
+        if dataset_file is not None or out is not None:
+            raise InputError("--export-only DIR takes no data set and no --out: it rewrites DIR/weights.bin")
+        console.print(f"wrote {write_core_weights(export_only)}", highlight=False)
+        return
+    if dataset_file is None or out is None:
+        raise InputError("parasafe train needs a data set FILE and --out DIR (or --export-only DIR)")
     from .learn.dataset import load_dataset
     from .learn.evaluate import evaluate
     from .learn.train import grid_settings
@@ -622,7 +637,7 @@ def train(
                 f"{100 * fold['chain']['balanced_accuracy']:.1f} %",
                 highlight=False,
             )
-    console.print(f"wrote {path}/weights.npz, model.json, confusion.png, evaluation.json")
+    console.print(f"wrote {path}/weights.npz, weights.bin, model.json, confusion.png, evaluation.json")
 
 
 @app.command()

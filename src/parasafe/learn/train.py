@@ -13,9 +13,10 @@ which chain is clamped.
 - the collision/clamping network learns on all samples, the chain network on the clampings.
 
 ``train(ds, out_dir)`` writes a model directory that ``contact.fnn.load_classifier`` reads:
-``weights.npz`` (per network: scaler mean and scale, weight matrices, biases) and
-``model.json`` (features, classes, architecture, grid-search table, held-out results, and how
-the model was made).
+``weights.npz`` (per network: scaler mean and scale, weight matrices, biases), ``model.json``
+(features, classes, architecture, grid-search table, held-out results, and how the model was
+made) and ``weights.bin``, the same weights in the file the compiled core reads
+(``contact.fnn.write_core_weights``, docs/classifiers.md).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ import numpy as np
 
 from ..config import json_default
 from ..contact.features import FEATURE_NAMES, FEATURE_SETS
-from ..contact.fnn import MODEL_FORMAT, NETWORKS
+from ..contact.fnn import MODEL_FORMAT, NETWORKS, write_core_weights
 from ..errors import InputError
 from .dataset import ContactDataset
 
@@ -363,7 +364,7 @@ def export(
     dataset_meta: dict | None = None,
     command: str | None = None,
 ) -> Path:
-    """Write weights.npz and model.json of a model directory."""
+    """Write weights.npz, model.json and weights.bin (the core's file) of a model directory."""
     import parasafe
 
     out = Path(out_dir)
@@ -418,6 +419,7 @@ def export(
         }
         meta["dataset"]["file"] = dataset_meta.get("file")
     (out / "model.json").write_text(json.dumps(meta, indent=1, default=json_default) + "\n")
+    write_core_weights(out)
     return out
 
 
