@@ -34,6 +34,7 @@ import numpy as np
 
 from .. import _core
 from ..model.robot import Robot
+from ..model.validation import as_vector
 
 
 @dataclass(frozen=True)
@@ -65,8 +66,12 @@ def chain_hypotheses(J_qx: np.ndarray, F: np.ndarray) -> ChainHypotheses:
     return ChainHypotheses(tau_a, tau_p, res, F[:2].copy())
 
 
-# Features in each chain's own frame, for the classifiers (contact.features may add them).
-CHAIN_FEATURE_NAMES = ("f_axial", "f_normal", "tau_active", "tau_opening", "residual")
+# Features in each chain's own frame, for the classifiers (contact.features adds them): the core's
+# names of chain 1's, without the chain number
+CHAIN_FEATURE_NAMES: tuple[str, ...] = tuple(
+    str(name).removesuffix("_1")
+    for name in _core.FEATURE_NAMES[_core.CHAIN_FRAMES_AT : _core.CHAIN_FRAMES_AT + _core.CHAIN_FEATURES]
+)
 
 
 def chain_frame_features(
@@ -76,20 +81,14 @@ def chain_frame_features(
     link-2 frame (along link 2 from the elbow to C_i, and normal to it, signed so that
     f_normal > 0 turns link 2 about the elbow to open it), tau_a,i, the
     opening torque -sgn(sin qp_i) tau_p,i, and the residual moment about C_i (N, N, Nm, Nm, Nm).
+    A chain at its type-I singularity has NaN torques and an infinite residual.
 
     Why these: under the hypothesis of chain i a contact on its links reaches the platform as a
     force through C_i; in the world frame its direction changes with the configuration, in link 2's
     frame it does not (a force on link 1 travels along link 2, a squeeze adds a normal part), and
     the torques and the residual are the physical quantities the quasi-static path thresholds.
-    ``J_qx`` (9, 3) at (q, x), if the caller has it."""
-    q = np.asarray(q, float)
-    J = robot.jacobian_q_x(q, x) if J_qx is None else J_qx
-    h = chain_hypotheses(J, F)
-    e = robot.coupling_joints(q) - robot.elbows(q)
-    e /= np.linalg.norm(e, axis=1, keepdims=True)
-    sign = np.sign(np.sin(q[1::3]))
-    f = h.force
-    axial = e @ f
-    # (C_i - B_i) x f > 0 turns link 2 about the elbow the way qp_i grows: closing for elbow = +1
-    normal = -sign * (e[:, 0] * f[1] - e[:, 1] * f[0])
-    return np.stack([axial, normal, h.tau_active, h.opening_torque(q[1::3]), h.residual], axis=1)
+    ``J_qx`` (9, 3) at (q, x), if the caller has it. Computed by the compiled core
+    (src/core/include/parasafe/features.hpp)."""
+    q = as_vector(q, 9, "q")
+    J = robot.jacobian_q_x(q, x) if J_qx is None else np.ascontiguousarray(J_qx, float)
+    return _core.chain_frame_features(robot.core, q, J, np.ascontiguousarray(F, float))

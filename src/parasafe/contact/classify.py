@@ -14,6 +14,7 @@ from typing import Protocol
 
 import numpy as np
 
+from .. import _core
 from ..errors import InputError
 
 
@@ -42,7 +43,8 @@ class OracleClassifier:
         if kind not in ("collision", "clamping"):
             raise InputError(f"oracle kind must be 'collision' or 'clamping', got {kind!r}")
         self.kind, self.chain = kind, chain
+        self.core = _core.OracleClassifier(kind == "clamping", chain or 0)  # the core's fixed answer
 
     def classify(self, features: np.ndarray) -> Classification:
-        clamping = self.kind == "clamping"
-        return Classification(clamping, self.chain if clamping else None, 1.0 if clamping else 0.0)
+        c = self.core.classify()
+        return Classification(c.clamping, c.chain or None, c.p_clamping)

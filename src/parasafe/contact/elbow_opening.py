@@ -25,26 +25,41 @@ feasible candidate is a minimum-norm solution of some of them, the optimum is th
 feasible one). The step is built from such solutions in increments of ``INCREMENT`` (2 deg) of opening,
 each at the pose reached, and the straight path to the target is checked against the
 supervisor's limits (``Margins``); a step that would leave them is halved until it does not.
+
+The compiled core computes it (src/core/include/parasafe/elbow_opening.hpp: no heap, bounded work);
+the functions here take and return arrays and write its notes as text.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from itertools import combinations
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ..errors import ParasafeError
+from .. import _core
+from ..errors import InputError
 from ..model.robot import Robot
-from .clamping import clamping_angle_gradient
+from ..model.validation import as_number, as_vector, check_chain
 
-PATH_SAMPLES = 4  # points checked along the straight path to the target (the target included)
-MAX_HALVINGS = 6  # a step halved this often (1/64 of dq) and still outside the limits: no step
-INCREMENT = np.deg2rad(2.0)  # rad of opening per linearised increment of the step
-# m from the elbow: the stretch of both links where the object may sit. An object of radius r
-# touches the links of an elbow with clamping angle q_cl at (r + link radius) / tan(q_cl / 2) from
-# it: 5 cm for an 8 mm finger in a 58 deg elbow, 7 cm for a 40 mm hand, 15 cm for a 55 mm one.
-LEVERS = (0.05, 0.15)
+PATH_SAMPLES: int = _core.PATH_SAMPLES  # points checked along the straight path to the target (the target included)
+MAX_HALVINGS: int = _core.MAX_HALVINGS  # a step halved this often (1/64 of dq) and still outside the limits: no step
+INCREMENT: float = _core.INCREMENT  # rad of opening per linearised increment of the step
+# m from the elbow: the stretch of both links where the object may sit (elbow_opening.hpp says why)
+LEVERS: tuple[float, ...] = tuple(float(v) for v in _core.LEVERS)
+
+# what a step or a pose violates, as the notes write it
+VIOLATIONS: dict[_core.Violation, str] = {
+    _core.Violation.WORKSPACE: "workspace",
+    _core.Violation.NO_INVERSE_KINEMATICS: "no inverse kinematics",
+    _core.Violation.JOINT_LIMIT: "joint limit",
+    _core.Violation.SINGULARITY_TYPE1: "type-I singularity",
+    _core.Violation.SINGULARITY_TYPE2: "type-II singularity",
+    _core.Violation.SELF_COLLISION: "self-collision",
+    _core.Violation.NO_STEP: "no step opens the elbow with both links moving off the object",
+    _core.Violation.STEP_TOO_LARGE: (
+        f"the step asks for more than {_core.MAX_INCREMENTS} increments of {np.rad2deg(_core.INCREMENT):g} deg"
+    ),
+}
 
 
 @dataclass(frozen=True)
@@ -58,18 +73,19 @@ class Margins:
     workspace_phi: float = np.deg2rad(40.0)  # rad, |phi|
     chain_distance_min: float = 0.05  # m between links of different chains
 
+    def core(self) -> _core.Margins:
+        """These limits as the core's struct (field by field)."""
+        m = _core.Margins()
+        for name, value in asdict(self).items():
+            setattr(m, name, float(value))
+        return m
+
     def with_room(self) -> Margins:
         """These limits tightened by room for the tracking error of a fast reaction (a target right at
         a limit trips the supervisor when the robot overshoots it): 90 % of the workspace, 3 deg
         more joint margin, 25 % more singularity distance, 1 cm more between chains."""
-        return Margins(
-            type1_min=1.25 * self.type1_min,
-            type2_min=1.25 * self.type2_min,
-            joint_limit_margin=self.joint_limit_margin + np.deg2rad(3.0),
-            workspace_xy=0.9 * self.workspace_xy,
-            workspace_phi=0.9 * self.workspace_phi,
-            chain_distance_min=self.chain_distance_min + 0.01,
-        )
+        room = _core.with_room(self.core())
+        return Margins(**{name: getattr(room, name) for name in asdict(self)})
 
 
 @dataclass
@@ -82,27 +98,34 @@ class OpeningStep:
     notes: list[str] = field(default_factory=list)
 
 
-def _min_norm(rows: np.ndarray, rhs: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """argmin |dx|_W subject to rows dx = rhs (W = diag(w)): dx = W^-1 R^T (R W^-1 R^T)^-1 rhs."""
-    Rw = rows / w
-    return Rw.T @ np.linalg.solve(rows @ Rw.T, rhs)
+def note_text(note: _core.Note) -> str:
+    """What a note of the core says, for the log (without its time)."""
+    if note.code == _core.NoteCode.OPENING_HALVED:
+        return f"elbow opening by {np.rad2deg(note.angle):.2f} deg leaves the limits ({VIOLATIONS[note.why]}): halved"
+    if note.code == _core.NoteCode.NO_OPENING:
+        return "no elbow opening inside the limits"
+    if note.code == _core.NoteCode.NO_CHAIN_ORIENTATION_KEPT:
+        return "structure opening without a chain; orientation kept"
+    return "elbow opening without a chain; retraction instead"
 
 
 def min_norm_with_inequalities(rows: np.ndarray, rhs: np.ndarray, w: np.ndarray) -> np.ndarray | None:
-    """argmin |dx|_W subject to rows dx >= rhs (rows (m, 3)), by active-set enumeration; None if no
-    subset of at most three constraints gives a feasible point."""
-    best, best_norm = None, np.inf
-    m = len(rows)
-    for k in range(1, min(3, m) + 1):
-        for S in combinations(range(m), k):
-            R = rows[list(S)]
-            if np.linalg.matrix_rank(R) < k:
-                continue
-            dx = _min_norm(R, rhs[list(S)], w)
-            norm = float(dx @ (w * dx))
-            if norm < best_norm and np.all(rows @ dx >= rhs - 1e-12 * (1.0 + np.abs(rhs))):
-                best, best_norm = dx, norm
-    return best
+    """argmin |dx|_W subject to rows dx >= rhs (rows (m, 3), m <= 8), by active-set enumeration; None
+    if no subset of at most three constraints gives a feasible point."""
+    rows, rhs = np.ascontiguousarray(rows, float), np.ascontiguousarray(rhs, float)
+    if rows.ndim != 2 or rows.shape[1] != 3 or rhs.shape != (rows.shape[0],) or rows.shape[0] > _core.MAX_CONSTRAINTS:
+        raise InputError(
+            f"rows (m, 3) and rhs (m,) with m <= {_core.MAX_CONSTRAINTS}, got shapes {rows.shape} and {rhs.shape}"
+        )
+    return _core.min_norm_with_inequalities(rows, rhs, as_vector(w, 3, "w"))
+
+
+def _state(robot: Robot, q: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(q, x) checked: shapes, finite, closing the loops, away from a type-I singularity (the
+    errors of robot.jacobian_q_x)."""
+    q, x = as_vector(q, 9, "q"), as_vector(x, 3, "x")
+    robot.jacobian_q_x(q, x)
+    return q, x
 
 
 def constraints(
@@ -110,72 +133,33 @@ def constraints(
 ) -> tuple[np.ndarray, np.ndarray]:
     """(rows (5, 3), rhs (5,)) of the linearised step at (q, x): the opening, then each link's face
     at each lever (module docstring)."""
-    J = robot.jacobian_q_x(q, x)
-    i = chain - 1
-    A, B, C = robot.base_joints()[i], robot.elbows(q)[i], robot.coupling_joints(q)[i]
-    l1, l2 = float(np.linalg.norm(A - B)), float(np.linalg.norm(C - B))
-    e1, e2 = (A - B) / l1, (C - B) / l2
-    cross = e1[0] * e2[1] - e1[1] * e2[0]
-    n1 = np.sign(cross) * np.array([-e1[1], e1[0]])  # into the elbow: towards link 2
-    n2 = -np.sign(cross) * np.array([-e2[1], e2[0]])  # into the elbow: towards link 1
-    rows, rhs = [clamping_angle_gradient(J, chain)], [angle]
-    for link, n, length in ((1, n1, l1), (2, n2, l2)):
-        for lever in LEVERS:
-            s = 1.0 - lever / length if link == 1 else lever / length
-            rows.append(-(n @ robot.contact_jacobian(q, x, chain, link, s)))  # eq. (3b)
-            rhs.append(clearance)
-    return np.array(rows), np.array(rhs)
+    q, x = _state(robot, q, x)
+    why, rows, rhs = _core.opening_constraints(robot.core, q, x, check_chain(chain), float(angle), float(clearance))
+    if why != _core.Violation.NONE:
+        raise InputError(f"no constraints of chain {chain} at x={x.tolist()}: {VIOLATIONS[why]}")
+    return rows, rhs
 
 
 def linear_step(
     robot: Robot, q: np.ndarray, x: np.ndarray, chain: int, angle: float, clearance: float, w: np.ndarray
 ) -> np.ndarray | None:
     """dx (3,) of the linearised problem at (q, x), or None if its constraints cannot all be met."""
-    rows, rhs = constraints(robot, q, x, chain, angle, clearance)
-    return min_norm_with_inequalities(rows, rhs, w)
+    q, x = _state(robot, q, x)
+    why, dx = _core.linear_step(
+        robot.core, q, x, check_chain(chain), float(angle), float(clearance), as_vector(w, 3, "w")
+    )
+    if why == _core.Violation.NO_STEP:
+        return None
+    if why != _core.Violation.NONE:
+        raise InputError(f"no linear step of chain {chain} at x={x.tolist()}: {VIOLATIONS[why]}")
+    return dx
 
 
 def within(robot: Robot, x: np.ndarray, m: Margins) -> str | None:
     """None when pose x is inside every limit of ``m``, else what it violates (the supervisor's
     measures, control.supervisor.check_state)."""
-    if abs(x[0]) > m.workspace_xy or abs(x[1]) > m.workspace_xy or abs(x[2]) > m.workspace_phi:
-        return "workspace"
-    try:
-        q = robot.inverse_kinematics(x)
-    except ParasafeError:
-        return "no inverse kinematics"
-    if np.any(robot.active_limit_margin(q) < m.joint_limit_margin):
-        return "joint limit"
-    if robot.type1_measure(q).min() < m.type1_min:
-        return "type-I singularity"
-    if robot.type2_measure(q, x) < m.type2_min:
-        return "type-II singularity"
-    if robot.chain_distance(q) < m.chain_distance_min:
-        return "self-collision"
-    return None
-
-
-def _followed_step(
-    robot: Robot, x: np.ndarray, chain: int, angle: float, clearance: float, w: np.ndarray
-) -> np.ndarray:
-    """The step built in increments of at most INCREMENT of opening, each the linear solution at the
-    pose reached so far (on this bench a 5 deg opening takes 10-15 deg of rotation, over which the
-    first-order solution is off by a factor of two). Raises ParasafeError off the workspace or
-    where the constraints cannot be met."""
-    xi = np.array(x, float)
-    q0 = robot.inverse_kinematics(xi)
-    whole = linear_step(robot, q0, xi, chain, angle, clearance, w)
-    if whole is None:
-        raise ParasafeError("no step opens the elbow with both links moving off the object")
-    # as many increments as the whole step opens the elbow (the faces may ask for more than dq)
-    opening = float(clamping_angle_gradient(robot.jacobian_q_x(q0, xi), chain) @ whole)
-    n = max(1, int(np.ceil(max(angle, opening) / INCREMENT)))
-    for _ in range(n):
-        dx = linear_step(robot, robot.inverse_kinematics(xi), xi, chain, angle / n, clearance / n, w)
-        if dx is None:
-            raise ParasafeError("no step opens the elbow with both links moving off the object")
-        xi = xi + dx
-    return xi - x
+    why = _core.within(robot.core, as_vector(x, 3, "x"), m.core())
+    return None if why == _core.Violation.NONE else VIOLATIONS[why]
 
 
 def opening_step(
@@ -191,33 +175,11 @@ def opening_step(
     (rad > 0) from the configuration (q, x), each link's face between the levers moving off the
     object by at least ``clearance`` (m), on a straight path inside ``margins`` with
     room (``Margins.with_room``)."""
-    q, x = np.asarray(q, float), np.asarray(x, float)
-    margins = margins.with_room()
-    i = chain - 1
-    r_p = float(np.mean(robot.params.platform_radius))
-    w = np.array([1.0, 1.0, r_p**2])
-    sign = np.sign(np.sin(q[3 * i + 1]))
-    notes: list[str] = []
-    for _ in range(MAX_HALVINGS + 1):
-        bad: str | None  # why the step is refused, None: it is not
-        try:
-            dx = _followed_step(robot, x, chain, angle, clearance, w)
-        except ParasafeError as exc:
-            bad = str(exc) if "both links" in str(exc) else "no inverse kinematics"
-        else:
-            bad = next(
-                (
-                    why
-                    for s in np.linspace(1.0, 1.0 / PATH_SAMPLES, PATH_SAMPLES)
-                    if (why := within(robot, x + s * dx, margins))
-                ),
-                None,
-            )
-        if bad is None:
-            target = x + dx
-            q1 = robot.inverse_kinematics(target)
-            opened = (np.pi - q1[3 * i + 1]) - (np.pi - q[3 * i + 1])
-            return OpeningStep(target, float(opened), float(-sign * (q1[3 * i] - q[3 * i])), notes)
-        notes.append(f"elbow opening by {np.rad2deg(angle):.2f} deg leaves the limits ({bad}): halved")
-        angle, clearance = 0.5 * angle, 0.5 * clearance
-    return OpeningStep(None, 0.0, 0.0, notes + ["no elbow opening inside the limits"])
+    q, x = as_vector(q, 9, "q"), as_vector(x, 3, "x")
+    angle = as_number(angle, "elbow opening angle (rad)", low=0, low_open=True)
+    clearance = as_number(clearance, "elbow opening clearance (m)", low=0)
+    step = _core.opening_step(robot.core, q, x, check_chain(chain), angle, clearance, margins.core())
+    notes = [note_text(n) for n in step.notes]
+    if not step.found:
+        return OpeningStep(None, 0.0, 0.0, notes)
+    return OpeningStep(step.target.copy(), float(step.opening), float(step.link1_away), notes)

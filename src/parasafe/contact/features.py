@@ -5,25 +5,26 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import _core
 from ..model.robot import Robot
-from .chain import CHAIN_FEATURE_NAMES, chain_frame_features
-from .clamping import clamping_angle_gradient
-from .line_of_action import coupling_distances, direction
+from ..model.validation import as_vector
 
-# The classifiers' inputs, computed once here for the planner (Algorithm 1, lines 9-13) and the
-# data set generator alike. The first six are the paper's (F_ext and d of eq. (16)); the others
-# are physically motivated (see contact_features). A feature set names the inputs of each network
+# The classifiers' inputs, computed once (by the compiled core, src/core/include/parasafe/features.hpp)
+# for the planner (Algorithm 1, lines 9-13), the data set generator and training alike, in the
+# order of FEATURE_NAMES. The first six are the paper's (F_ext and d of eq. (16)); the others are
+# physically motivated (see contact_features). A feature set names the inputs of each network
 # (FEATURE_SETS); a model reads the columns it was trained on.
-PAPER_FEATURES = ("f_x", "f_y", "m_z", "d_1", "d_2", "d_3")
-EXTRA_FEATURES = ("cos_link2", "sin_link2")
+FEATURE_NAMES: tuple[str, ...] = tuple(str(n) for n in _core.FEATURE_NAMES)
+_FRAMES, _NEAREST, _CLOSING = int(_core.CHAIN_FRAMES_AT), int(_core.NEAREST_AT), int(_core.CLOSING_AT)
+PAPER_FEATURES = FEATURE_NAMES[:6]
+EXTRA_FEATURES = FEATURE_NAMES[6:_FRAMES]  # cos_link2, sin_link2
 # contact.chain.chain_frame_features, chain by chain: f_axial_1, f_normal_1, ..., residual_3
-CHAIN_FEATURES = tuple(f"{name}_{i}" for i in (1, 2, 3) for name in CHAIN_FEATURE_NAMES)
+CHAIN_FEATURES = FEATURE_NAMES[_FRAMES:_NEAREST]
 # the same five of the chain whose coupling joint is nearest the line of action (argmin d, the
 # chain of the link-2 angle): the hypothesis the contact most likely is, in that chain's frame
-NEAREST_FEATURES = tuple(f"{name}_near" for name in CHAIN_FEATURE_NAMES)
+NEAREST_FEATURES = FEATURE_NAMES[_NEAREST:_CLOSING]
 # how fast that chain's elbow closes (rad/s, > 0 closing): a hand is clamped only by an elbow that closes on it
-MOTION_FEATURES = ("closing_rate_near",)
-FEATURE_NAMES = PAPER_FEATURES + EXTRA_FEATURES + CHAIN_FEATURES + NEAREST_FEATURES + MOTION_FEATURES
+MOTION_FEATURES = FEATURE_NAMES[_CLOSING:]
 FEATURE_SETS: dict[str, dict[str, tuple[str, ...]]] = {
     "paper": {"clamping": PAPER_FEATURES, "chain": PAPER_FEATURES},
     "extended": {"clamping": PAPER_FEATURES + EXTRA_FEATURES, "chain": PAPER_FEATURES},
@@ -67,21 +68,18 @@ def contact_features(
     itself. In the world frame that direction changes with the configuration; relative to link 2
     it does not.
 
+    A chain at its type-I singularity has no hypothesis (NaN torques, infinite residual): its
+    entries are zeros, "no information", so that a network never sees a non-finite input (the
+    supervisor keeps the robot away from there anyway).
+
     The planner passes the whole vector to ``Classifier.classify``; a model picks the entries it
     was trained on (FEATURE_SETS).
     """
-    F = np.asarray(F_ext, float)
-    C = robot.coupling_joints(q)
-    d = coupling_distances(F, x, C)
-    i = int(np.argmin(d))
-    e = C[i] - robot.elbows(q)[i]
-    e = e / np.hypot(e[0], e[1])
-    n = direction(F[:2])
-    # a chain at its type-I singularity has no hypothesis (NaN torques, infinite residual): zeros,
-    # "no information", so that a network never sees a non-finite input (the supervisor keeps the
-    # robot away from there anyway)
+    # robot.jacobian_q_x checks that q and x close the loops (and raises at a type-I singularity)
+    q, x = as_vector(q, 9, "q"), as_vector(x, 3, "x")
     J = robot.jacobian_q_x(q, x)
-    chain = np.nan_to_num(chain_frame_features(robot, F, q, x, J), nan=0.0, posinf=0.0, neginf=0.0)
-    head = [F[0], F[1], F[2], d[0], d[1], d[2], e[0] * n[0] + e[1] * n[1], e[0] * n[1] - e[1] * n[0]]
-    closing = 0.0 if xd is None else -float(clamping_angle_gradient(J, i + 1) @ np.asarray(xd, float))
-    return np.concatenate([head, chain.ravel(), chain[i], [closing]])
+    v = np.zeros(3) if xd is None else np.ascontiguousarray(xd, float)
+    z = _core.contact_features(robot.core, q, x, J, np.ascontiguousarray(F_ext, float), v)
+    if xd is None:
+        z[-1] = 0.0
+    return z
