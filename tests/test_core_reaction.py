@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import subprocess
 import zlib
 from dataclasses import fields, replace
 from pathlib import Path
@@ -39,7 +41,8 @@ from parasafe.control.trajectory import REACTION_LIMITS_DEFAULT, MotionLimits
 TOL = 1e-12
 STEP_TOL = 1e-10
 P_TOL = 1e-12
-GOLDEN = Path(__file__).resolve().parent / "golden" / "detection_states.npz"
+ROOT = Path(__file__).resolve().parents[1]
+GOLDEN = ROOT / "tests" / "golden" / "detection_states.npz"
 
 
 def _random_wrench(rng: np.random.Generator) -> np.ndarray:
@@ -325,7 +328,7 @@ def _contexts(rec, a, st, robot, clf):
 
 
 def _assert_same_plan(core_plan, py_plan, tol: float):
-    assert _core.reaction_name(core_plan.name) == str(py_plan.name)
+    assert _core.executed_name(core_plan.name) == str(py_plan.name)
     assert core_plan.zero_g == (py_plan.target is None)
     if py_plan.target is not None:
         np.testing.assert_allclose(core_plan.target, py_plan.target, rtol=0, atol=tol)
@@ -349,7 +352,7 @@ def test_every_strategy_plans_as_the_python_one_at_the_recorded_detections(robot
             for name, strategy in STRATEGIES.items():
                 if not strategy.reacts:
                     continue
-                core_plan = _core.plan_reaction(_core.reaction_from_name(name), robot.core, st.core, c_ctx)
+                core_plan = _core.plan_reaction(_core.strategy_from_name(name), robot.core, st.core, c_ctx)
                 py_plan = strategy().plan(p_ctx)
                 tol = STEP_TOL if "elbow_opening" in str(py_plan.name) else TOL
                 _assert_same_plan(core_plan, py_plan, tol)
@@ -365,7 +368,7 @@ def test_every_strategy_plans_as_the_python_one_at_the_recorded_detections(robot
         "elbow_opening",
         "hold",
     }
-    assert not _core.reacts(_core.Reaction.NONE) and _core.needs_chain(_core.Reaction.AUTO)
+    assert not _core.reacts(_core.Strategy.NONE) and _core.needs_chain(_core.Strategy.AUTO)
 
 
 def test_motor_limited_equals_the_python_one(robot, poses):
@@ -532,5 +535,25 @@ def test_an_absurd_opening_is_refused_within_the_bound(robot, poses):
     core allows: refused as too large and halved, with the work still within the stated bound."""
     x, q = poses[0]
     step = _core.opening_step(robot.core, q, x, 1, np.deg2rad(170.0), 0.008, Margins().core())
-    assert step.notes[0].why == _core.Violation.STEP_TOO_LARGE
+    assert step.notes[0].code == _core.NoteCode.OPENING_HALVED and step.notes[0].i == _core.Violation.STEP_TOO_LARGE
     assert step.work.linear_steps <= MAX_LINEAR_STEPS and step.work.inverse_kinematics <= MAX_IK
+
+
+def test_the_per_detection_functions_allocate_nothing(tmp_path):
+    """src/core/tests/test_reaction_no_heap.cpp, compiled here with the core's sources: a replaced
+    operator new counts the heap allocations of the features, both classifiers, every strategy's
+    plan, the elbow-opening step and motor_limited at 500 poses of the bench (none), and counts
+    one it makes itself (the counter works)."""
+    import cmeel  # the Eigen headers of the cmeel-eigen wheel, as CMakeLists.txt finds them
+
+    eigen = Path(cmeel.__file__).resolve().parent.parent / "cmeel.prefix" / "include" / "eigen3"
+    core = ROOT / "src" / "core"
+    parts = ("model", "chain", "features", "line_of_action", "classifier", "elbow_opening", "reactions")
+    sources = [core / "tests" / "test_reaction_no_heap.cpp", *(core / f"{p}.cpp" for p in parts)]
+    exe = tmp_path / "test_reaction_no_heap"
+    cxx = os.environ.get("CXX", "c++")
+    flags = ["-std=c++17", "-O1", "-DNDEBUG", f"-I{core / 'include'}", f"-I{eigen}"]
+    built = subprocess.run([cxx, *flags, *map(str, sources), "-o", str(exe)], capture_output=True, text=True)
+    assert built.returncode == 0, built.stderr
+    done = subprocess.run([str(exe), str(default_model_dir() / CORE_WEIGHTS)], capture_output=True, text=True)
+    assert done.returncode == 0 and " 0 heap allocations" in done.stdout, done.stdout + done.stderr

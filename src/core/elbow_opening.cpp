@@ -271,7 +271,7 @@ OpeningStep opening_step(const Robot& r, const Vec9& q, const Vec3& x, int chain
                          const Margins& margins) {
   OpeningStep out;
   if (chain < 1 || chain > kChains || !std::isfinite(angle) || !std::isfinite(clearance)) {
-    out.notes.add(Note{NoteCode::kNoOpening, 0.0, 0.0, Violation::kNone});
+    out.notes.add(Note{0.0, NoteCode::kNoOpeningInsideLimits, 0, 0.0, 0.0});
     return out;
   }
   const Margins m = with_room(margins);
@@ -304,12 +304,12 @@ OpeningStep opening_step(const Robot& r, const Vec9& q, const Vec3& x, int chain
       out.link1_away = -side * (q1[3 * i] - q[3 * i]);
       return out;
     }
-    out.notes.add(Note{NoteCode::kOpeningHalved, 0.0, angle, why});
+    out.notes.add(Note{0.0, NoteCode::kOpeningHalved, int(why), angle, 0.0});
     ++out.halvings;
     angle = 0.5 * angle;
     clearance = 0.5 * clearance;
   }
-  out.notes.add(Note{NoteCode::kNoOpening, 0.0, 0.0, Violation::kNone});
+  out.notes.add(Note{0.0, NoteCode::kNoOpeningInsideLimits, 0, 0.0, 0.0});
   return out;
 }
 

@@ -18,7 +18,7 @@ const std::array<const char*, kFeatures> kFeatureNames = {
     "tau_active_near", "tau_opening_near", "residual_near", "closing_rate_near"};
 
 namespace {
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kUndefined = std::numeric_limits<double>::quiet_NaN();
 double sign(double v) { return v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : (v == 0.0 ? 0.0 : v)); }  // NumPy's np.sign
 bool valid_chain(int chain) { return chain >= 1 && chain <= kChains; }
 }  // namespace
@@ -30,12 +30,12 @@ int feature_index(const char* name) {
 }
 
 Vec3 clamping_angle_gradient(const Mat93& J, int chain) {
-  if (!valid_chain(chain)) return Vec3::Constant(kNaN);
+  if (!valid_chain(chain)) return Vec3::Constant(kUndefined);
   const int r = 3 * (chain - 1) + 1;
   return Vec3(-J(r, 0), -J(r, 1), -J(r, 2));
 }
 
-double elbow_angle_rate(const Mat93& J, int chain) { return valid_chain(chain) ? J(3 * (chain - 1) + 1, 2) : kNaN; }
+double elbow_angle_rate(const Mat93& J, int chain) { return valid_chain(chain) ? J(3 * (chain - 1) + 1, 2) : kUndefined; }
 
 ChainFrame chain_frame_features(const ChainPoints& c, const Vec9& q, const Mat93& J, const Vec3& F) {
   Vec3 tau_a, tau_p, residual;

@@ -24,7 +24,7 @@ Vec3 mul_transposed(const Mat3& A, const Vec3& v) {  // A^T v
   return out;
 }
 
-ReactionPlan target_plan(Reaction name, const Vec3& target) {
+ReactionPlan target_plan(Executed name, const Vec3& target) {
   ReactionPlan p;
   p.name = name;
   p.zero_g = false;
@@ -42,39 +42,51 @@ double opened(const ModelState& st, const ReactionContext& ctx, int chain) {
 
 ReactionPlan retraction(const ModelState& st, const ReactionContext& ctx) {
   const Vec2 xy = retracted(st, ctx);
-  return target_plan(Reaction::kRetraction, Vec3(xy[0], xy[1], ctx.task_pose[2]));
+  return target_plan(Executed::kRetraction, Vec3(xy[0], xy[1], ctx.task_pose[2]));
 }
 
 ReactionPlan elbow_opening(const Robot& r, const ModelState& st, const ReactionContext& ctx) {
   if (ctx.chain == 0) {
     ReactionPlan p = retraction(st, ctx);
-    p.notes.add(Note{NoteCode::kNoChainRetraction, ctx.t, 0.0, Violation::kNone});
+    p.notes.add(Note{ctx.t, NoteCode::kNoChainRetraction, 0, 0.0, 0.0});
     return p;
   }
   return elbow_opening_plan(r, st, ctx, ctx.chain);
 }
 }  // namespace
 
-const char* reaction_name(Reaction r) {
-  switch (r) {
-    case Reaction::kNone: return "none";
-    case Reaction::kZeroG: return "zero_g";
-    case Reaction::kRetraction: return "retraction";
-    case Reaction::kStructureOpening: return "structure_opening";
-    case Reaction::kRetractionStructureOpening: return "retraction+structure_opening";
-    case Reaction::kElbowOpening: return "elbow_opening";
-    case Reaction::kAuto: return "auto";
-    case Reaction::kHold: return "hold";
+const char* strategy_name(Strategy s) {
+  switch (s) {
+    case Strategy::kNone: return "none";
+    case Strategy::kZeroG: return "zero_g";
+    case Strategy::kRetraction: return "retraction";
+    case Strategy::kStructureOpening: return "structure_opening";
+    case Strategy::kRetractionStructureOpening: return "retraction+structure_opening";
+    case Strategy::kElbowOpening: return "elbow_opening";
+    case Strategy::kAuto: return "auto";
   }
   return "?";
 }
 
-bool needs_chain(Reaction s) {
-  return s == Reaction::kStructureOpening || s == Reaction::kRetractionStructureOpening ||
-         s == Reaction::kElbowOpening || s == Reaction::kAuto;
+const char* executed_name(Executed e) {
+  switch (e) {
+    case Executed::kNone: return "none";
+    case Executed::kZeroG: return "zero_g";
+    case Executed::kRetraction: return "retraction";
+    case Executed::kStructureOpening: return "structure_opening";
+    case Executed::kRetractionStructureOpening: return "retraction+structure_opening";
+    case Executed::kElbowOpening: return "elbow_opening";
+    case Executed::kHold: return "hold";
+  }
+  return "?";
 }
 
-bool reacts(Reaction s) { return s != Reaction::kNone; }
+bool needs_chain(Strategy s) {
+  return s == Strategy::kStructureOpening || s == Strategy::kRetractionStructureOpening ||
+         s == Strategy::kElbowOpening || s == Strategy::kAuto;
+}
+
+bool reacts(Strategy s) { return s != Strategy::kNone; }
 
 ReactionPlan elbow_opening_plan(const Robot& r, const ModelState& st, const ReactionContext& ctx, int chain) {
   const OpeningStep step = opening_step(r, st.q, st.x, chain, ctx.elbow_opening_angle, ctx.clearance, ctx.margins);
@@ -82,55 +94,52 @@ ReactionPlan elbow_opening_plan(const Robot& r, const ModelState& st, const Reac
   p.notes = step.notes;
   for (int k = 0; k < p.notes.size; ++k) p.notes.items[k].t = ctx.t;
   if (!step.found) {
-    p.name = Reaction::kZeroG;
+    p.name = Executed::kZeroG;
     return p;
   }
-  p.name = Reaction::kElbowOpening;
+  p.name = Executed::kElbowOpening;
   p.zero_g = false;
   p.target = step.target;
   return p;
 }
 
-ReactionPlan plan_reaction(Reaction strategy, const Robot& r, const ModelState& st, const ReactionContext& ctx) {
+ReactionPlan plan_reaction(Strategy strategy, const Robot& r, const ModelState& st, const ReactionContext& ctx) {
   const Vec3& x = st.x;
   switch (strategy) {
-    case Reaction::kZeroG: {
+    case Strategy::kZeroG: {
       ReactionPlan p;
-      p.name = Reaction::kZeroG;
+      p.name = Executed::kZeroG;
       return p;
     }
-    case Reaction::kRetraction:
+    case Strategy::kRetraction:
       return retraction(st, ctx);
-    case Reaction::kStructureOpening: {
+    case Strategy::kStructureOpening: {
       if (ctx.chain == 0) {
-        ReactionPlan p = target_plan(Reaction::kHold, Vec3(x[0], x[1], ctx.task_pose[2]));
-        p.notes.add(Note{NoteCode::kNoChainOrientationKept, ctx.t, 0.0, Violation::kNone});
+        ReactionPlan p = target_plan(Executed::kHold, Vec3(x[0], x[1], ctx.task_pose[2]));
+        p.notes.add(Note{ctx.t, NoteCode::kNoChainOrientationKept, 0, 0.0, 0.0});
         return p;
       }
-      return target_plan(Reaction::kStructureOpening, Vec3(x[0], x[1], opened(st, ctx, ctx.chain)));
+      return target_plan(Executed::kStructureOpening, Vec3(x[0], x[1], opened(st, ctx, ctx.chain)));
     }
-    case Reaction::kRetractionStructureOpening: {
+    case Strategy::kRetractionStructureOpening: {
       const Vec2 xy = retracted(st, ctx);
       if (ctx.chain == 0) {
-        ReactionPlan p = target_plan(Reaction::kRetraction, Vec3(xy[0], xy[1], ctx.task_pose[2]));
-        p.notes.add(Note{NoteCode::kNoChainOrientationKept, ctx.t, 0.0, Violation::kNone});
+        ReactionPlan p = target_plan(Executed::kRetraction, Vec3(xy[0], xy[1], ctx.task_pose[2]));
+        p.notes.add(Note{ctx.t, NoteCode::kNoChainOrientationKept, 0, 0.0, 0.0});
         return p;
       }
-      return target_plan(Reaction::kRetractionStructureOpening, Vec3(xy[0], xy[1], opened(st, ctx, ctx.chain)));
+      return target_plan(Executed::kRetractionStructureOpening, Vec3(xy[0], xy[1], opened(st, ctx, ctx.chain)));
     }
-    case Reaction::kElbowOpening:
+    case Strategy::kElbowOpening:
       return elbow_opening(r, st, ctx);
-    case Reaction::kAuto: {
+    case Strategy::kAuto: {
       const bool clamping = ctx.squeeze || (ctx.has_classification && ctx.classification.clamping);
       return clamping ? elbow_opening(r, st, ctx) : retraction(st, ctx);
     }
-    case Reaction::kNone:
-    case Reaction::kHold:
+    case Strategy::kNone:
       break;
   }
-  ReactionPlan none;  // strategy none does not react (the planner never asks); hold is not a strategy
-  none.name = strategy;
-  return none;
+  return ReactionPlan{};  // strategy none does not react (the planner never asks)
 }
 
 double acceleration_capacity(const ModelState& st, const Vec3& u, double cap) {

@@ -680,3 +680,602 @@ class Estimator:
     @property
     def fusion(self) -> ImuFusion:
         """the IMU fusion it runs (None for another kind)"""
+
+F_MIN: float = 1e-09
+
+def minimal_lever(f: Annotated[NDArray[numpy.float64], dict(shape=(2), order='C')], m_z: float) -> Annotated[NDArray[numpy.float64], dict(shape=(2), order='C')]: ...
+
+def direction(f: Annotated[NDArray[numpy.float64], dict(shape=(2), order='C')]) -> Annotated[NDArray[numpy.float64], dict(shape=(2), order='C')]: ...
+
+def coupling_distances(F_ext: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], x: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], C: Annotated[NDArray[numpy.float64], dict(shape=(3, 2), order='C')]) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+def retraction_target(x: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], F_ext: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], distance: float) -> Annotated[NDArray[numpy.float64], dict(shape=(2), order='C')]: ...
+
+def opening_target(phi: float, dqp_dphi: float, gamma: float) -> float: ...
+
+FEATURE_NAMES: tuple = ...
+
+CHAIN_FEATURES: int = 5
+
+CHAIN_FRAMES_AT: int = 8
+
+NEAREST_AT: int = 23
+
+CLOSING_AT: int = 28
+
+def clamping_angle_gradient(J_qx: Annotated[NDArray[numpy.float64], dict(shape=(9, 3), order='C')], chain: int) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+def elbow_angle_rate(J_qx: Annotated[NDArray[numpy.float64], dict(shape=(9, 3), order='C')], chain: int) -> float: ...
+
+def chain_frame_features(robot: Robot, q: Annotated[NDArray[numpy.float64], dict(shape=(9), order='C')], J_qx: Annotated[NDArray[numpy.float64], dict(shape=(9, 3), order='C')], F: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> Annotated[NDArray[numpy.float64], dict(shape=(3, 5), order='C')]: ...
+
+def contact_features(robot: Robot, q: Annotated[NDArray[numpy.float64], dict(shape=(9), order='C')], x: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], J_qx: Annotated[NDArray[numpy.float64], dict(shape=(9, 3), order='C')], F: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], xd: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> Annotated[NDArray[numpy.float64], dict(shape=(29), order='C')]: ...
+
+def contact_features_of_state(state: ModelState, F: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> Annotated[NDArray[numpy.float64], dict(shape=(29), order='C')]: ...
+
+MAX_ACTIVATION: float = 700.0
+
+FNN_MAGIC: bytes = ...
+
+FNN_VERSION: int = 1
+
+FNN_NETWORKS: tuple = ('clamping', 'chain')
+
+FNN_OUTPUTS: list = ['logistic', 'softmax']
+
+FNN_ACTIVATIONS: list = ['tanh']
+
+def crc32(data: bytes) -> int: ...
+
+class Classification:
+    """Algorithm 1's answer (chain 0: none)"""
+
+    @overload
+    def __init__(self) -> None: ...
+
+    @overload
+    def __init__(self, clamping: bool, chain: int = 0, p_clamping: float = float('nan'), p_chain: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')] = ...) -> None: ...
+
+    @property
+    def clamping(self) -> bool: ...
+
+    @clamping.setter
+    def clamping(self, arg: bool, /) -> None: ...
+
+    @property
+    def chain(self) -> int: ...
+
+    @chain.setter
+    def chain(self, arg: int, /) -> None: ...
+
+    @property
+    def p_clamping(self) -> float: ...
+
+    @p_clamping.setter
+    def p_clamping(self, arg: float, /) -> None: ...
+
+    @property
+    def p_chain(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @p_chain.setter
+    def p_chain(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], /) -> None: ...
+
+class FnnStatus(enum.IntEnum):
+    OK = 0
+
+    CANNOT_READ = 1
+
+    TRUNCATED = 2
+
+    BAD_MAGIC = 3
+
+    BAD_VERSION = 4
+
+    BAD_CHECKSUM = 5
+
+    TRAILING_BYTES = 6
+
+    BAD_NETWORK = 7
+
+    BAD_ACTIVATION = 8
+
+    BAD_OUTPUT = 9
+
+    BAD_CLASSES = 10
+
+    UNKNOWN_FEATURE = 11
+
+    DUPLICATE_FEATURE = 12
+
+    BAD_SHAPE = 13
+
+    NON_FINITE = 14
+
+    BAD_SCALE = 15
+
+    TOO_WIDE = 16
+
+    TOO_LARGE = 17
+
+class FnnLoad:
+    """What FnnClassifier.load found"""
+
+    @property
+    def status(self) -> FnnStatus: ...
+
+    @property
+    def network(self) -> int: ...
+
+    @property
+    def layer(self) -> int: ...
+
+    @property
+    def detail(self) -> str: ...
+
+    def ok(self) -> bool: ...
+
+class FnnClassifier:
+    """The two networks folded into one stack (classifier.hpp)"""
+
+    def __init__(self) -> None: ...
+
+    def load(self, path: str) -> FnnLoad: ...
+
+    def parse(self, data: bytes) -> FnnLoad: ...
+
+    @property
+    def loaded(self) -> bool: ...
+
+    def classify(self, z: Annotated[NDArray[numpy.float64], dict(shape=(29), order='C')]) -> Classification: ...
+
+    def probabilities(self, X: Annotated[NDArray[numpy.float64], dict(shape=(None, 29), order='C')]) -> tuple:
+        """
+        per row of X (n, 29): the probabilities of both networks' classes, in classes() order
+        """
+
+    def features(self, network: int) -> list[str]: ...
+
+    def classes(self, network: int) -> list[int]: ...
+
+    def n_layers(self, network: int) -> int: ...
+
+class OracleClassifier:
+    """A fixed answer (the scenario's ground truth)"""
+
+    def __init__(self, clamping: bool, chain: int = 0) -> None: ...
+
+    @property
+    def clamping(self) -> bool: ...
+
+    @clamping.setter
+    def clamping(self, arg: bool, /) -> None: ...
+
+    @property
+    def chain(self) -> int: ...
+
+    @chain.setter
+    def chain(self, arg: int, /) -> None: ...
+
+    def classify(self) -> Classification: ...
+
+PATH_SAMPLES: int = 4
+
+MAX_HALVINGS: int = 6
+
+INCREMENT: float = 0.03490658503988659
+
+LEVERS: tuple = (0.05, 0.15)
+
+MAX_INCREMENTS: int = 45
+
+MAX_CONSTRAINTS: int = 8
+
+class Margins:
+    """The limits a reaction stays inside (Python's Margins, field by field)"""
+
+    def __init__(self) -> None: ...
+
+    @property
+    def type1_min(self) -> float: ...
+
+    @type1_min.setter
+    def type1_min(self, arg: float, /) -> None: ...
+
+    @property
+    def type2_min(self) -> float: ...
+
+    @type2_min.setter
+    def type2_min(self, arg: float, /) -> None: ...
+
+    @property
+    def joint_limit_margin(self) -> float: ...
+
+    @joint_limit_margin.setter
+    def joint_limit_margin(self, arg: float, /) -> None: ...
+
+    @property
+    def workspace_xy(self) -> float: ...
+
+    @workspace_xy.setter
+    def workspace_xy(self, arg: float, /) -> None: ...
+
+    @property
+    def workspace_phi(self) -> float: ...
+
+    @workspace_phi.setter
+    def workspace_phi(self, arg: float, /) -> None: ...
+
+    @property
+    def chain_distance_min(self) -> float: ...
+
+    @chain_distance_min.setter
+    def chain_distance_min(self, arg: float, /) -> None: ...
+
+def with_room(margins: Margins) -> Margins: ...
+
+class Violation(enum.IntEnum):
+    NONE = 0
+
+    WORKSPACE = 1
+
+    NO_INVERSE_KINEMATICS = 2
+
+    JOINT_LIMIT = 3
+
+    SINGULARITY_TYPE1 = 4
+
+    SINGULARITY_TYPE2 = 5
+
+    SELF_COLLISION = 6
+
+    NO_STEP = 7
+
+    STEP_TOO_LARGE = 8
+
+class NoteCode(enum.IntEnum):
+    ZERO_G = 1
+
+    NO_CHAIN_ORIENTATION_KEPT = 2
+
+    NO_CHAIN_RETRACTION = 3
+
+    OPENING_HALVED = 4
+
+    NO_OPENING_INSIDE_LIMITS = 5
+
+    RELEASED = 6
+
+class Note:
+    """A note for the log: a code and its numbers (events.hpp)"""
+
+    @property
+    def t(self) -> float: ...
+
+    @property
+    def code(self) -> NoteCode: ...
+
+    @property
+    def i(self) -> int: ...
+
+    @property
+    def a(self) -> float: ...
+
+    @property
+    def b(self) -> float: ...
+
+def min_norm_with_inequalities(rows: Annotated[NDArray[numpy.float64], dict(shape=(None, 3), order='C')], rhs: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], w: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')] | None: ...
+
+def opening_constraints(robot: Robot, q: Annotated[NDArray[numpy.float64], dict(shape=(9), order='C')], x: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], chain: int, angle: float, clearance: float) -> tuple: ...
+
+def linear_step(robot: Robot, q: Annotated[NDArray[numpy.float64], dict(shape=(9), order='C')], x: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], chain: int, angle: float, clearance: float, w: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> tuple: ...
+
+def within(robot: Robot, x: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], margins: Margins) -> Violation: ...
+
+class OpeningWork:
+    """What one opening_step did"""
+
+    @property
+    def attempts(self) -> int: ...
+
+    @property
+    def linear_steps(self) -> int: ...
+
+    @property
+    def subsets(self) -> int: ...
+
+    @property
+    def inverse_kinematics(self) -> int: ...
+
+class OpeningStep:
+    """The elbow-opening step (found false: none within the limits)"""
+
+    @property
+    def found(self) -> bool: ...
+
+    @property
+    def target(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @property
+    def opening(self) -> float: ...
+
+    @property
+    def link1_away(self) -> float: ...
+
+    @property
+    def halvings(self) -> int: ...
+
+    @property
+    def notes(self) -> list[Note]: ...
+
+    @property
+    def work(self) -> OpeningWork: ...
+
+def opening_step(robot: Robot, q: Annotated[NDArray[numpy.float64], dict(shape=(9), order='C')], x: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], chain: int, angle: float, clearance: float, margins: Margins) -> OpeningStep: ...
+
+class Strategy(enum.IntEnum):
+    NONE = 0
+
+    ZERO_G = 1
+
+    RETRACTION = 2
+
+    STRUCTURE_OPENING = 3
+
+    RETRACTION_STRUCTURE_OPENING = 4
+
+    ELBOW_OPENING = 5
+
+    AUTO = 6
+
+class Executed(enum.IntEnum):
+    NONE = 0
+
+    ZERO_G = 1
+
+    RETRACTION = 2
+
+    STRUCTURE_OPENING = 3
+
+    RETRACTION_STRUCTURE_OPENING = 4
+
+    ELBOW_OPENING = 5
+
+    HOLD = 6
+
+def strategy_name(strategy: Strategy) -> str: ...
+
+def strategy_from_name(name: str) -> Strategy: ...
+
+def executed_name(executed: Executed) -> str: ...
+
+def needs_chain(strategy: Strategy) -> bool: ...
+
+def reacts(strategy: Strategy) -> bool: ...
+
+class MotionLimits:
+    """Per-axis limits (x, y, phi) of a jerk-limited trajectory"""
+
+    @overload
+    def __init__(self) -> None: ...
+
+    @overload
+    def __init__(self, velocity: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], acceleration: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], jerk: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> None: ...
+
+    @property
+    def velocity(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @velocity.setter
+    def velocity(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], /) -> None: ...
+
+    @property
+    def acceleration(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @acceleration.setter
+    def acceleration(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], /) -> None: ...
+
+    @property
+    def jerk(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @jerk.setter
+    def jerk(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], /) -> None: ...
+
+class ReactionConfig:
+    """Python's ReactionSettings, field by field"""
+
+    def __init__(self) -> None: ...
+
+    @property
+    def strategy(self) -> str: ...
+
+    @strategy.setter
+    def strategy(self, arg: str, /) -> None: ...
+
+    @property
+    def stiffness(self) -> float: ...
+
+    @stiffness.setter
+    def stiffness(self, arg: float, /) -> None: ...
+
+    @property
+    def distance(self) -> float: ...
+
+    @distance.setter
+    def distance(self, arg: float, /) -> None: ...
+
+    @property
+    def opening_angle(self) -> float: ...
+
+    @opening_angle.setter
+    def opening_angle(self, arg: float, /) -> None: ...
+
+    @property
+    def start_from(self) -> str: ...
+
+    @start_from.setter
+    def start_from(self, arg: str, /) -> None: ...
+
+    @property
+    def limits(self) -> MotionLimits: ...
+
+    @limits.setter
+    def limits(self, arg: MotionLimits, /) -> None: ...
+
+    @property
+    def persist_s(self) -> float: ...
+
+    @persist_s.setter
+    def persist_s(self, arg: float, /) -> None: ...
+
+    @property
+    def eps_g_grace_s(self) -> float: ...
+
+    @eps_g_grace_s.setter
+    def eps_g_grace_s(self, arg: float, /) -> None: ...
+
+    @property
+    def zero_g_settle_s(self) -> float: ...
+
+    @zero_g_settle_s.setter
+    def zero_g_settle_s(self, arg: float, /) -> None: ...
+
+    @property
+    def torque_margin(self) -> float: ...
+
+    @torque_margin.setter
+    def torque_margin(self, arg: float, /) -> None: ...
+
+    @property
+    def elbow_opening_angle(self) -> float: ...
+
+    @elbow_opening_angle.setter
+    def elbow_opening_angle(self, arg: float, /) -> None: ...
+
+    @property
+    def elbow_opening_max(self) -> float: ...
+
+    @elbow_opening_max.setter
+    def elbow_opening_max(self, arg: float, /) -> None: ...
+
+    @property
+    def rest_speed(self) -> float: ...
+
+    @rest_speed.setter
+    def rest_speed(self, arg: float, /) -> None: ...
+
+    @property
+    def clearance(self) -> float: ...
+
+    @clearance.setter
+    def clearance(self, arg: float, /) -> None: ...
+
+    @property
+    def release_settle_s(self) -> float: ...
+
+    @release_settle_s.setter
+    def release_settle_s(self, arg: float, /) -> None: ...
+
+    @property
+    def max_releases(self) -> int: ...
+
+    @max_releases.setter
+    def max_releases(self, arg: int, /) -> None: ...
+
+class ReactionContext:
+    """Everything a strategy may use at the detection"""
+
+    def __init__(self) -> None: ...
+
+    @property
+    def t(self) -> float: ...
+
+    @t.setter
+    def t(self, arg: float, /) -> None: ...
+
+    @property
+    def F_hat(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @F_hat.setter
+    def F_hat(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], /) -> None: ...
+
+    @property
+    def task_pose(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @task_pose.setter
+    def task_pose(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], /) -> None: ...
+
+    @property
+    def distance(self) -> float: ...
+
+    @distance.setter
+    def distance(self, arg: float, /) -> None: ...
+
+    @property
+    def opening_angle(self) -> float: ...
+
+    @opening_angle.setter
+    def opening_angle(self, arg: float, /) -> None: ...
+
+    @property
+    def has_classification(self) -> bool: ...
+
+    @has_classification.setter
+    def has_classification(self, arg: bool, /) -> None: ...
+
+    @property
+    def classification(self) -> Classification: ...
+
+    @classification.setter
+    def classification(self, arg: Classification, /) -> None: ...
+
+    @property
+    def chain(self) -> int: ...
+
+    @chain.setter
+    def chain(self, arg: int, /) -> None: ...
+
+    @property
+    def squeeze(self) -> bool: ...
+
+    @squeeze.setter
+    def squeeze(self, arg: bool, /) -> None: ...
+
+    @property
+    def elbow_opening_angle(self) -> float: ...
+
+    @elbow_opening_angle.setter
+    def elbow_opening_angle(self, arg: float, /) -> None: ...
+
+    @property
+    def clearance(self) -> float: ...
+
+    @clearance.setter
+    def clearance(self, arg: float, /) -> None: ...
+
+    @property
+    def margins(self) -> Margins: ...
+
+    @margins.setter
+    def margins(self, arg: Margins, /) -> None: ...
+
+class ReactionPlan:
+    """A target pose, or zero-g, and the notes"""
+
+    @property
+    def name(self) -> Executed: ...
+
+    @property
+    def zero_g(self) -> bool: ...
+
+    @property
+    def target(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @property
+    def notes(self) -> list[Note]: ...
+
+def plan_reaction(strategy: Strategy, robot: Robot, state: ModelState, ctx: ReactionContext) -> ReactionPlan: ...
+
+def elbow_opening_plan(robot: Robot, state: ModelState, ctx: ReactionContext, chain: int) -> ReactionPlan: ...
+
+def acceleration_capacity(state: ModelState, u: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], cap: float) -> float: ...
+
+def motor_limited(limits: MotionLimits, state: ModelState, torque_limit: float, margin: float, direction: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> MotionLimits: ...

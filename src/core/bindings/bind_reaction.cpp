@@ -28,11 +28,11 @@ namespace {
 using RowsX3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
 using FeatureRows = Eigen::Matrix<double, Eigen::Dynamic, kFeatures, Eigen::RowMajor>;
 
-std::vector<Note> notes_of(const Notes& n) { return std::vector<Note>(n.items.begin(), n.items.begin() + n.size); }
+std::vector<Note> notes_of(const PlanNotes& n) { return std::vector<Note>(n.items.begin(), n.items.begin() + n.size); }
 
-Reaction reaction_from(const std::string& name) {
-  for (int k = 0; k <= int(Reaction::kHold); ++k)
-    if (name == reaction_name(Reaction(k))) return Reaction(k);
+Strategy strategy_from(const std::string& name) {
+  for (int k = 0; k < kStrategies; ++k)
+    if (name == strategy_name(Strategy(k))) return Strategy(k);
   throw std::invalid_argument("unknown reaction strategy '" + name + "'");
 }
 
@@ -99,14 +99,14 @@ void bind_reaction(nb::module_& m) {
   m.attr("FNN_ACTIVATIONS") = activations;
   m.def("crc32", [](nb::bytes b) { return crc32(static_cast<const std::uint8_t*>(b.data()), b.size()); }, "data"_a);
 
+  // events.hpp's Classification, Note and codes are bound here (the pieces that make them)
   nb::class_<Classification>(m, "Classification", "Algorithm 1's answer (chain 0: none)")
       .def(nb::init<>())
       .def("__init__",
            [](Classification* c, bool clamping, int chain, double p_clamping, const Vec3& p_chain) {
              new (c) Classification{clamping, chain, p_clamping, p_chain};
            },
-           "clamping"_a, "chain"_a = 0, "p_clamping"_a = std::numeric_limits<double>::quiet_NaN(),
-           "p_chain"_a = Vec3::Zero())
+           "clamping"_a, "chain"_a = 0, "p_clamping"_a = kNaN, "p_chain"_a = Vec3::Constant(kNaN))
       .def_rw("clamping", &Classification::clamping)
       .def_rw("chain", &Classification::chain)
       .def_rw("p_clamping", &Classification::p_clamping)
@@ -196,15 +196,18 @@ void bind_reaction(nb::module_& m) {
       .value("NO_STEP", Violation::kNoStep)
       .value("STEP_TOO_LARGE", Violation::kStepTooLarge);
   nb::enum_<NoteCode>(m, "NoteCode", nb::is_arithmetic())
-      .value("OPENING_HALVED", NoteCode::kOpeningHalved)
-      .value("NO_OPENING", NoteCode::kNoOpening)
+      .value("ZERO_G", NoteCode::kZeroG)
       .value("NO_CHAIN_ORIENTATION_KEPT", NoteCode::kNoChainOrientationKept)
-      .value("NO_CHAIN_RETRACTION", NoteCode::kNoChainRetraction);
-  nb::class_<Note>(m, "Note", "A note for the log: a code and its numbers")
-      .def_ro("code", &Note::code)
+      .value("NO_CHAIN_RETRACTION", NoteCode::kNoChainRetraction)
+      .value("OPENING_HALVED", NoteCode::kOpeningHalved)
+      .value("NO_OPENING_INSIDE_LIMITS", NoteCode::kNoOpeningInsideLimits)
+      .value("RELEASED", NoteCode::kReleased);
+  nb::class_<Note>(m, "Note", "A note for the log: a code and its numbers (events.hpp)")
       .def_ro("t", &Note::t)
-      .def_ro("angle", &Note::angle)
-      .def_ro("why", &Note::why);
+      .def_ro("code", &Note::code)
+      .def_ro("i", &Note::i)
+      .def_ro("a", &Note::a)
+      .def_ro("b", &Note::b);
 
   m.def(
       "min_norm_with_inequalities",
@@ -248,17 +251,25 @@ void bind_reaction(nb::module_& m) {
   m.def("opening_step", &opening_step, "robot"_a, "q"_a, "x"_a, "chain"_a, "angle"_a, "clearance"_a, "margins"_a);
 
   // ---------------------------------------------------------------- reactions
-  nb::enum_<Reaction>(m, "Reaction", nb::is_arithmetic())
-      .value("NONE", Reaction::kNone)
-      .value("ZERO_G", Reaction::kZeroG)
-      .value("RETRACTION", Reaction::kRetraction)
-      .value("STRUCTURE_OPENING", Reaction::kStructureOpening)
-      .value("RETRACTION_STRUCTURE_OPENING", Reaction::kRetractionStructureOpening)
-      .value("ELBOW_OPENING", Reaction::kElbowOpening)
-      .value("AUTO", Reaction::kAuto)
-      .value("HOLD", Reaction::kHold);
-  m.def("reaction_name", [](Reaction r) { return std::string(reaction_name(r)); }, "reaction"_a);
-  m.def("reaction_from_name", &reaction_from, "name"_a);
+  nb::enum_<Strategy>(m, "Strategy", nb::is_arithmetic())
+      .value("NONE", Strategy::kNone)
+      .value("ZERO_G", Strategy::kZeroG)
+      .value("RETRACTION", Strategy::kRetraction)
+      .value("STRUCTURE_OPENING", Strategy::kStructureOpening)
+      .value("RETRACTION_STRUCTURE_OPENING", Strategy::kRetractionStructureOpening)
+      .value("ELBOW_OPENING", Strategy::kElbowOpening)
+      .value("AUTO", Strategy::kAuto);
+  nb::enum_<Executed>(m, "Executed", nb::is_arithmetic())
+      .value("NONE", Executed::kNone)
+      .value("ZERO_G", Executed::kZeroG)
+      .value("RETRACTION", Executed::kRetraction)
+      .value("STRUCTURE_OPENING", Executed::kStructureOpening)
+      .value("RETRACTION_STRUCTURE_OPENING", Executed::kRetractionStructureOpening)
+      .value("ELBOW_OPENING", Executed::kElbowOpening)
+      .value("HOLD", Executed::kHold);
+  m.def("strategy_name", [](Strategy s) { return std::string(strategy_name(s)); }, "strategy"_a);
+  m.def("strategy_from_name", &strategy_from, "name"_a);
+  m.def("executed_name", [](Executed e) { return std::string(executed_name(e)); }, "executed"_a);
   m.def("needs_chain", &needs_chain, "strategy"_a);
   m.def("reacts", &reacts, "strategy"_a);
 
@@ -273,8 +284,8 @@ void bind_reaction(nb::module_& m) {
   nb::class_<ReactionConfig>(m, "ReactionConfig", "Python's ReactionSettings, field by field")
       .def(nb::init<>())
       .def_prop_rw(
-          "strategy", [](const ReactionConfig& c) { return std::string(reaction_name(c.strategy)); },
-          [](ReactionConfig& c, const std::string& name) { c.strategy = reaction_from(name); })
+          "strategy", [](const ReactionConfig& c) { return std::string(strategy_name(c.strategy)); },
+          [](ReactionConfig& c, const std::string& name) { c.strategy = strategy_from(name); })
       .def_rw("stiffness", &ReactionConfig::stiffness)
       .def_rw("distance", &ReactionConfig::distance)
       .def_rw("opening_angle", &ReactionConfig::opening_angle)

@@ -114,10 +114,10 @@ int main(int argc, char** argv) {
     ctx.clearance = 0.008;
     ctx.margins = m;
     sink += OracleClassifier{true, 2}.classify().p_clamping;
-    for (int s = 0; s <= int(Reaction::kAuto); ++s) {
-      const ReactionPlan plan = plan_reaction(Reaction(s), r, st, ctx);
+    for (int s = 0; s < kStrategies; ++s) {
+      const ReactionPlan plan = plan_reaction(Strategy(s), r, st, ctx);
       sink += plan.target[0] + plan.notes.size;
-      found += plan.name == Reaction::kElbowOpening;
+      found += plan.name == Executed::kElbowOpening;
     }
     sink += motor_limited(limits, st, r.p.torque_limit, 0.6, F).acceleration[0];
   }

@@ -99,14 +99,18 @@ class OpeningStep:
 
 
 def note_text(note: _core.Note) -> str:
-    """What a note of the core says, for the log (without its time)."""
+    """What a note of the elbow opening or of a reaction plan says, for the log (without its time)."""
     if note.code == _core.NoteCode.OPENING_HALVED:
-        return f"elbow opening by {np.rad2deg(note.angle):.2f} deg leaves the limits ({VIOLATIONS[note.why]}): halved"
-    if note.code == _core.NoteCode.NO_OPENING:
-        return "no elbow opening inside the limits"
-    if note.code == _core.NoteCode.NO_CHAIN_ORIENTATION_KEPT:
-        return "structure opening without a chain; orientation kept"
-    return "elbow opening without a chain; retraction instead"
+        why = VIOLATIONS[_core.Violation(note.i)]
+        return f"elbow opening by {np.rad2deg(note.a):.2f} deg leaves the limits ({why}): halved"
+    texts = {
+        _core.NoteCode.NO_OPENING_INSIDE_LIMITS: "no elbow opening inside the limits",
+        _core.NoteCode.NO_CHAIN_ORIENTATION_KEPT: "structure opening without a chain; orientation kept",
+        _core.NoteCode.NO_CHAIN_RETRACTION: "elbow opening without a chain; retraction instead",
+    }
+    if note.code not in texts:
+        raise InputError(f"note {note.code!r} is not one of the elbow opening's or a reaction plan's")
+    return texts[note.code]
 
 
 def min_norm_with_inequalities(rows: np.ndarray, rhs: np.ndarray, w: np.ndarray) -> np.ndarray | None:

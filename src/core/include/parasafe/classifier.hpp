@@ -15,9 +15,12 @@
 #include <string>
 #include <vector>
 
+#include "parasafe/events.hpp"
 #include "parasafe/features.hpp"
 
 namespace parasafe {
+
+static_assert(kFeatureCount == kFeatures, "events.hpp's feature count is contact_features'");
 
 // |output activation| bound: e^a must neither overflow (e^709.8) nor vanish (e^-745). tanh bounds
 // every hidden output to [-1, 1], so |a_k| <= sum_j |W_kj| + |b_k|: below this the softmax needs no
@@ -34,14 +37,9 @@ enum class FnnActivation : std::uint32_t { kTanh = 0 };
 constexpr int kFnnNetworks = 2;  // "clamping" (classes 0 = collision, 1 = clamping), then "chain" (1..3)
 constexpr std::array<const char*, kFnnNetworks> kFnnNetworkNames = {"clamping", "chain"};
 
-// Algorithm 1's answer. The chain is given only for a clamping, as in Algorithm 1; the chain
-// probabilities always (zero for a chain the network has no class for).
-struct Classification {
-  bool clamping = false;
-  int chain = 0;  // 1..3 for a clamping, 0: none
-  double p_clamping = std::numeric_limits<double>::quiet_NaN();
-  Vec3 p_chain = Vec3::Zero();  // p_chain[k]: probability of chain k + 1
-};
+// classify() answers a Classification (events.hpp): the chain only for a clamping, as in
+// Algorithm 1; the chain probabilities always, p_chain[k] for chain k + 1 (NaN for a chain the
+// network has no class for).
 
 enum class FnnStatus : int {
   kOk = 0,
@@ -117,7 +115,7 @@ class FnnClassifier {
 };
 
 // A fixed answer, the scenario's ground truth (a stand-in, not a method): probability 1 of what it
-// says, no chain probabilities.
+// says, no chain probabilities (NaN).
 struct OracleClassifier {
   bool clamping = false;
   int chain = 0;  // 1..3 for a clamping, 0: not given

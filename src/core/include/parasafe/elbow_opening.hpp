@@ -23,6 +23,7 @@
 #include <array>
 #include <cstdint>
 
+#include "parasafe/events.hpp"
 #include "parasafe/model.hpp"
 
 namespace parasafe {
@@ -96,25 +97,16 @@ Violation linear_step(const Robot& r, const Vec9& q, const Vec3& x, int chain, d
 // it violates, in the order: workspace, inverse kinematics, joint limit, type I, type II, chains
 Violation within(const Robot& r, const Vec3& x, const Margins& m);
 
-// The notes a reaction leaves for the log (Python formats them): codes and numbers
-enum class NoteCode : std::int8_t {
-  kOpeningHalved = 0,         // "elbow opening by {angle} deg leaves the limits ({why}): halved"
-  kNoOpening,                 // "no elbow opening inside the limits"
-  kNoChainOrientationKept,    // "structure opening without a chain; orientation kept"
-  kNoChainRetraction,         // "elbow opening without a chain; retraction instead"
-};
-struct Note {
-  NoteCode code = NoteCode::kNoOpening;
-  double t = 0.0;      // s, when (0 where the caller has no time: opening_step)
-  double angle = 0.0;  // rad, the opening asked (kOpeningHalved)
-  Violation why = Violation::kNone;
-};
-constexpr int kMaxNotes = kMaxHalvings + 3;
-struct Notes {
-  std::array<Note, kMaxNotes> items{};
+// The notes of one plan for the log (events.hpp's Note: codes and numbers, Python formats them):
+// NoteCode::kOpeningHalved with a = the opening asked (rad) and i = the Violation, then
+// kNoOpeningInsideLimits; a plan adds kNoChainOrientationKept / kNoChainRetraction. t is the
+// plan's time (0 from opening_step).
+constexpr int kMaxPlanNotes = kMaxHalvings + 3;
+struct PlanNotes {
+  std::array<Note, kMaxPlanNotes> items{};
   int size = 0;
   void add(const Note& n) {
-    if (size < kMaxNotes) items[size++] = n;
+    if (size < kMaxPlanNotes) items[size++] = n;
   }
 };
 
@@ -131,7 +123,7 @@ struct OpeningStep {
   double opening = 0.0;      // rad, exact q_cl,i(target) - q_cl,i(now)
   double link1_away = 0.0;   // rad, how far link 1 turns away from the object about its base joint (exact)
   int halvings = 0;
-  Notes notes;
+  PlanNotes notes;
   OpeningWork work;
 };
 

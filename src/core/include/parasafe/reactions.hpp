@@ -22,9 +22,9 @@
 
 namespace parasafe {
 
-// What a scenario's strategy names and what a plan says was executed, in the order of Python's
-// control.reactions names (kHold is executed only: a structure opening without a chain).
-enum class Reaction : std::int8_t {
+// What a scenario's strategy names (Python's control.reactions.STRATEGIES); a plan says what it
+// executed as events.hpp's Executed (which has hold: a structure opening without a chain).
+enum class Strategy : std::int8_t {
   kNone = 0,
   kZeroG,
   kRetraction,
@@ -32,11 +32,12 @@ enum class Reaction : std::int8_t {
   kRetractionStructureOpening,
   kElbowOpening,
   kAuto,
-  kHold,
 };
-const char* reaction_name(Reaction r);  // "none", "zero_g", "retraction", ..., "hold"
-bool needs_chain(Reaction strategy);    // asks the classifiers (lines 9-16)
-bool reacts(Reaction strategy);         // false: detection only
+constexpr int kStrategies = 7;
+const char* strategy_name(Strategy s);  // "none", "zero_g", "retraction", ..., "auto"
+const char* executed_name(Executed e);  // "none", "zero_g", ..., "elbow_opening", "hold"
+bool needs_chain(Strategy strategy);    // asks the classifiers (lines 9-16)
+bool reacts(Strategy strategy);         // false: detection only
 
 // Per-axis limits (x, y, phi) of a jerk-limited trajectory (Python's MotionLimits)
 struct MotionLimits {
@@ -49,7 +50,7 @@ enum class StartFrom : std::int8_t { kDesired = 0, kActual = 1 };
 
 // Python's ReactionSettings, field by field (SI units)
 struct ReactionConfig {
-  Reaction strategy = Reaction::kNone;
+  Strategy strategy = Strategy::kNone;
   double stiffness = 0.0;  // N/m, translational stiffness after detection
   double distance = 0.0;   // m, d_react of eq. (15)
   double opening_angle = 0.0;  // rad, |gamma| of eq. (20)
@@ -85,14 +86,14 @@ struct ReactionContext {
 };
 
 struct ReactionPlan {
-  Reaction name = Reaction::kNone;  // what was executed
+  Executed name = Executed::kNone;  // what was executed
   bool zero_g = true;               // true: no target, zero-g
   Vec3 target = Vec3::Zero();       // the reaction's end pose
-  Notes notes;
+  PlanNotes notes;
 };
 
-// What ``strategy`` does from the measured state ``st`` (kNone: an empty zero-g plan; never asked)
-ReactionPlan plan_reaction(Reaction strategy, const Robot& r, const ModelState& st, const ReactionContext& ctx);
+// What ``strategy`` does from the measured state ``st`` (kNone: an empty plan named none; never asked)
+ReactionPlan plan_reaction(Strategy strategy, const Robot& r, const ModelState& st, const ReactionContext& ctx);
 // The elbow opening of ``chain`` from the measured state (zero-g if no step fits the limits)
 ReactionPlan elbow_opening_plan(const Robot& r, const ModelState& st, const ReactionContext& ctx, int chain);
 
