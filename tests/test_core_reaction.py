@@ -530,6 +530,34 @@ def test_the_pieces_of_the_step_equal_the_reference(robot, poses):
     assert _core.min_norm_with_inequalities(infeasible, np.array([1.0, 1.0]), w) is None
 
 
+def test_the_step_in_slices_is_the_whole_step(robot, poses):
+    """OpeningStepper makes one attempt per call, each within one attempt's bound (1 + MAX_INCREMENTS
+    linear steps, 1 + MAX_INCREMENTS + PATH_SAMPLES + 1 inverse kinematics), at most MAX_HALVINGS + 1
+    calls, and ends with opening_step's result."""
+    m = Margins().core()
+    cases = [(x, q, np.deg2rad(3.0)) for x, q in poses[:5]]
+    x = np.array([0.0, 0.0, np.deg2rad(38.0)])
+    cases.append((x, robot.inverse_kinematics(x), np.deg2rad(19.0)))  # halved to the end
+    for x, q, angle in cases:
+        for chain in (1, 2, 3):
+            whole = _core.opening_step(robot.core, q, x, chain, angle, 0.008, m)
+            stepper = _core.OpeningStepper()
+            stepper.start(robot.core, q, x, chain, angle, 0.008, m)
+            calls, before = 0, stepper.result().work
+            while not stepper.done:
+                stepper.step()
+                calls += 1
+                w = stepper.result().work
+                assert w.linear_steps - before.linear_steps <= 1 + _core.MAX_INCREMENTS
+                assert w.inverse_kinematics - before.inverse_kinematics <= 2 + _core.MAX_INCREMENTS + _core.PATH_SAMPLES
+                before = w
+            got = stepper.result()
+            assert calls == whole.work.attempts <= ATTEMPTS and got.found == whole.found
+            np.testing.assert_array_equal(got.target, whole.target)
+            assert [note_text(n) for n in got.notes] == [note_text(n) for n in whole.notes]
+            assert stepper.step()  # done: nothing more to do
+
+
 def test_an_absurd_opening_is_refused_within_the_bound(robot, poses):
     """An opening far beyond the settings' bound (89 deg at most) needs more increments than the
     core allows: refused as too large and halved, with the work still within the stated bound."""

@@ -267,50 +267,73 @@ Violation within(const Robot& r, const Vec3& x, const Margins& m) {
   return Violation::kNone;
 }
 
-OpeningStep opening_step(const Robot& r, const Vec9& q, const Vec3& x, int chain, double angle, double clearance,
-                         const Margins& margins) {
-  OpeningStep out;
+void OpeningStepper::start(const Robot& r, const Vec9& q, const Vec3& x, int chain, double angle, double clearance,
+                           const Margins& margins) {
+  r_ = &r;
+  q_ = q;
+  x_ = x;
+  chain_ = chain;
+  angle_ = angle;
+  clearance_ = clearance;
+  m_ = with_room(margins);
+  out_ = OpeningStep{};
+  done_ = false;
   if (chain < 1 || chain > kChains || !std::isfinite(angle) || !std::isfinite(clearance)) {
-    out.notes.add(Note{0.0, NoteCode::kNoOpeningInsideLimits, 0, 0.0, 0.0});
-    return out;
+    out_.notes.add(Note{0.0, NoteCode::kNoOpeningInsideLimits, 0, 0.0, 0.0});
+    done_ = true;
+    return;
   }
-  const Margins m = with_room(margins);
-  const int i = chain - 1;
   double r_p = 0.0;  // the coupling joints' mean radius on the platform
   for (int k = 0; k < kChains; ++k) r_p += std::hypot(r.p.platform_joints(k, 0), r.p.platform_joints(k, 1));
   r_p /= kChains;
-  const Vec3 w(1.0, 1.0, r_p * r_p);
-  const double side = sign(std::sin(q[3 * i + 1]));
-  for (int attempt = 0; attempt <= kMaxHalvings; ++attempt) {
-    ++out.work.attempts;
-    Vec3 dx = Vec3::Zero();
-    Violation why = followed_step(r, x, chain, angle, clearance, w, dx, out.work);
-    for (int k = 0; why == Violation::kNone && k < kPathSamples; ++k) {
-      // np.linspace(1, 1 / kPathSamples, kPathSamples)
-      const double s = k == kPathSamples - 1
-                           ? 1.0 / kPathSamples
-                           : 1.0 + k * ((1.0 / kPathSamples - 1.0) / (kPathSamples - 1));
-      ++out.work.inverse_kinematics;
-      why = within(r, Vec3(x[0] + s * dx[0], x[1] + s * dx[1], x[2] + s * dx[2]), m);
-    }
-    if (why == Violation::kNone) {
-      out.target = x + dx;
-      Vec9 q1 = Vec9::Zero();
-      int failed = -1;
-      ++out.work.inverse_kinematics;
-      inverse_kinematics(r, out.target, q1, failed);  // within() solved it at s = 1
-      out.found = true;
-      out.opening = (kPi - q1[3 * i + 1]) - (kPi - q[3 * i + 1]);
-      out.link1_away = -side * (q1[3 * i] - q[3 * i]);
-      return out;
-    }
-    out.notes.add(Note{0.0, NoteCode::kOpeningHalved, int(why), angle, 0.0});
-    ++out.halvings;
-    angle = 0.5 * angle;
-    clearance = 0.5 * clearance;
+  w_ = Vec3(1.0, 1.0, r_p * r_p);
+  side_ = sign(std::sin(q[3 * (chain - 1) + 1]));
+}
+
+bool OpeningStepper::step() {
+  if (done_ || r_ == nullptr) return true;
+  const Robot& r = *r_;
+  const int i = chain_ - 1;
+  ++out_.work.attempts;
+  Vec3 dx = Vec3::Zero();
+  Violation why = followed_step(r, x_, chain_, angle_, clearance_, w_, dx, out_.work);
+  for (int k = 0; why == Violation::kNone && k < kPathSamples; ++k) {
+    // np.linspace(1, 1 / kPathSamples, kPathSamples)
+    const double s =
+        k == kPathSamples - 1 ? 1.0 / kPathSamples : 1.0 + k * ((1.0 / kPathSamples - 1.0) / (kPathSamples - 1));
+    ++out_.work.inverse_kinematics;
+    why = within(r, Vec3(x_[0] + s * dx[0], x_[1] + s * dx[1], x_[2] + s * dx[2]), m_);
   }
-  out.notes.add(Note{0.0, NoteCode::kNoOpeningInsideLimits, 0, 0.0, 0.0});
-  return out;
+  if (why == Violation::kNone) {
+    out_.target = x_ + dx;
+    Vec9 q1 = Vec9::Zero();
+    int failed = -1;
+    ++out_.work.inverse_kinematics;
+    inverse_kinematics(r, out_.target, q1, failed);  // within() solved it at s = 1
+    out_.found = true;
+    out_.opening = (kPi - q1[3 * i + 1]) - (kPi - q_[3 * i + 1]);
+    out_.link1_away = -side_ * (q1[3 * i] - q_[3 * i]);
+    done_ = true;
+    return true;
+  }
+  out_.notes.add(Note{0.0, NoteCode::kOpeningHalved, int(why), angle_, 0.0});
+  ++out_.halvings;
+  angle_ = 0.5 * angle_;
+  clearance_ = 0.5 * clearance_;
+  if (out_.halvings > kMaxHalvings) {
+    out_.notes.add(Note{0.0, NoteCode::kNoOpeningInsideLimits, 0, 0.0, 0.0});
+    done_ = true;
+  }
+  return done_;
+}
+
+OpeningStep opening_step(const Robot& r, const Vec9& q, const Vec3& x, int chain, double angle, double clearance,
+                         const Margins& margins) {
+  OpeningStepper stepper;
+  stepper.start(r, q, x, chain, angle, clearance, margins);
+  while (!stepper.step()) {
+  }
+  return stepper.result();
 }
 
 }  // namespace parasafe

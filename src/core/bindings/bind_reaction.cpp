@@ -249,6 +249,13 @@ void bind_reaction(nb::module_& m) {
       .def_prop_ro("notes", [](const OpeningStep& s) { return notes_of(s.notes); })
       .def_ro("work", &OpeningStep::work);
   m.def("opening_step", &opening_step, "robot"_a, "q"_a, "x"_a, "chain"_a, "angle"_a, "clearance"_a, "margins"_a);
+  nb::class_<OpeningStepper>(m, "OpeningStepper", "The elbow-opening step in slices of one attempt")
+      .def(nb::init<>())
+      .def("start", &OpeningStepper::start, "robot"_a, "q"_a, "x"_a, "chain"_a, "angle"_a, "clearance"_a,
+           "margins"_a, nb::keep_alive<1, 2>())
+      .def("step", &OpeningStepper::step)
+      .def_prop_ro("done", &OpeningStepper::done)
+      .def("result", [](const OpeningStepper& s) { return s.result(); });
 
   // ---------------------------------------------------------------- reactions
   nb::enum_<Strategy>(m, "Strategy", nb::is_arithmetic())

@@ -17,7 +17,7 @@
 // kinematics (and one J_qx for the first-order opening), then one more inverse kinematics for the
 // target: with today's constants at most 7 x 46 = 322 linear steps (8050 subset solves) and
 // 7 x 50 + 1 = 351 inverse kinematics.
-// OpeningStep::work counts what one call did.
+// OpeningStep::work counts what one call did; OpeningStepper makes the same step one attempt a call.
 #pragma once
 
 #include <array>
@@ -132,5 +132,29 @@ struct OpeningStep {
 // at least ``clearance`` (m), on a straight path inside ``margins`` with room (with_room).
 OpeningStep opening_step(const Robot& r, const Vec9& q, const Vec3& x, int chain, double angle, double clearance,
                          const Margins& margins);
+
+// The same step in bounded slices, for a cycle that cannot spend the whole step at once: start()
+// takes the problem (no solve), each step() makes one attempt (at most 1 + kMaxIncrements linear
+// steps and 1 + kMaxIncrements + kPathSamples + 1 inverse kinematics) and returns true once the
+// result is final, after at most kMaxHalvings + 1 calls. opening_step is start() and step() until
+// done. The robot must outlive the stepper.
+class OpeningStepper {
+ public:
+  void start(const Robot& r, const Vec9& q, const Vec3& x, int chain, double angle, double clearance,
+             const Margins& margins);
+  bool step();
+  bool done() const { return done_; }
+  const OpeningStep& result() const { return out_; }
+
+ private:
+  const Robot* r_ = nullptr;
+  Vec9 q_ = Vec9::Zero();
+  Vec3 x_ = Vec3::Zero(), w_ = Vec3::Ones();
+  int chain_ = 0;
+  double angle_ = 0.0, clearance_ = 0.0, side_ = 0.0;
+  Margins m_;
+  bool done_ = true;
+  OpeningStep out_;
+};
 
 }  // namespace parasafe
