@@ -3,18 +3,29 @@
 The robot file and the scenario file are both read with this module, so that
 every malformed key gives the same kind of one-line error: file, key, value,
 what is wrong. A schema is a dict of ``Field`` (leaf) or nested dicts (tables).
+
+A settings dataclass declares its file keys itself (``param``, ``table``, ``fixed`` below): a
+field is a key of the same name, its metadata holds its doc, the unit a file writes it in and
+the bounds a file value must keep. ``schema_of`` turns such a class into the schema the reader,
+the docs and ``parasafe scenarios --keys`` use; ``read_keys`` and ``settings_from`` read a table
+onto it.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import enum
+import functools
 import math
 import tomllib
+import types
+import typing
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigError
+from .errors import ConfigError, InputError
 
 REQUIRED = object()  # sentinel default: the key must be present
 
@@ -25,7 +36,8 @@ class Field:
 
     kind: "float", "int", "str", "bool" or "vector" (list of floats).
     length: for vectors, the required length (None = any, checked by the caller).
-    per_chain: a vector of length ``length`` that may also be written as one number.
+    per_chain: a vector of length ``length`` that may also be written as one number (per chain).
+    per_axis: the same, one entry per platform axis (x, y, phi).
     low/high: inclusive bounds; positive: strictly > 0 (for vectors, every entry).
     choices: allowed strings.
     unit: the unit the file writes the value in ("N/mm", "deg", "m, m, deg" for a vector).
@@ -38,6 +50,7 @@ class Field:
     doc: str = ""
     length: int | None = None
     per_chain: bool = False
+    per_axis: bool = False
     positive: bool = False
     low: float | None = None
     high: float | None = None
@@ -119,7 +132,7 @@ def _convert(value: Any, spec: Field, file: str, key: str) -> Any:
             raise ConfigError(file, key, value, "must be true or false")
         return value
     if spec.kind == "vector":
-        if spec.per_chain and not isinstance(value, list):
+        if (spec.per_chain or spec.per_axis) and not isinstance(value, list):
             x = _number(value, file, key)
             _check_bounds(x, spec, file, key, value)
             return tuple(float(x) for _ in range(spec.length or 1))
@@ -143,14 +156,20 @@ def to_si(values: dict, schema: dict) -> dict:
         v = values.get(key)
         if isinstance(spec, dict):
             out[key] = to_si(v if isinstance(v, dict) else {}, spec)
-        elif spec.to_si is None or v is None:
-            out[key] = v
-        elif isinstance(v, tuple):
-            factors = spec.to_si if isinstance(spec.to_si, tuple) else (spec.to_si,) * len(v)
-            out[key] = tuple(float(a) * f for a, f in zip(v, factors))
         else:
-            out[key] = float(v) * float(spec.to_si)
+            out[key] = _si(v, spec)
     return out
+
+
+def _si(v: Any, spec: Field) -> Any:
+    """A validated file value in SI (``Field.to_si``)."""
+    if spec.to_si is None or v is None:
+        return v
+    if isinstance(v, tuple):
+        factors = spec.to_si if isinstance(spec.to_si, tuple) else (spec.to_si,) * len(v)
+        return tuple(float(a) * f for a, f in zip(v, factors))
+    assert not isinstance(spec.to_si, tuple), "a scalar has one factor"
+    return float(v) * spec.to_si
 
 
 def fields(schema: dict, prefix: str = "") -> Iterator[tuple[str, Field]]:
@@ -191,26 +210,279 @@ def _schema_rows(schema: dict, prefix: str) -> list[tuple[str, str, str, str, st
         if isinstance(spec, dict):
             rows += _schema_rows(spec, prefix + key + ".")
             continue
-        if spec.kind == "vector" and spec.per_chain:
-            value = f"list of {spec.length} numbers (one per chain) or one number for all"
-        elif spec.kind == "vector":
-            value = "list of numbers" if spec.length is None else f"list of {spec.length} numbers"
-        else:
-            value = {"float": "number", "int": "integer", "str": "string", "bool": "true or false"}[spec.kind]
-        allowed = []
-        if spec.positive:
-            allowed.append("> 0")
-        if spec.low is not None:
-            allowed.append(f">= {spec.low:g}")
-        if spec.high is not None:
-            allowed.append(f"<= {spec.high:g}")
-        if spec.choices is not None:
-            allowed.append(", ".join(f"`{c}`" for c in spec.choices))
-        if spec.kind in ("float", "int", "vector"):
-            allowed.append("finite")
         default = "required" if spec.default is REQUIRED else f"`{spec.default!r}`"
-        doc = f"{spec.unit}; {spec.doc}" if spec.unit else spec.doc
-        rows.append((prefix + key, value, " and ".join(allowed) if allowed else "any", default, doc))
+        rows.append(_leaf_row(prefix + key, spec, default))
+    return rows
+
+
+def _leaf_row(key: str, spec: Field, default: str) -> tuple[str, str, str, str, str]:
+    """(key, value, allowed, default, unit and meaning) of one key, for the Markdown tables."""
+    if spec.kind == "vector" and (spec.per_chain or spec.per_axis):
+        per = "one per chain" if spec.per_chain else "x, y, phi"
+        value = f"list of {spec.length} numbers ({per}) or one number for all"
+    elif spec.kind == "vector":
+        value = "list of numbers" if spec.length is None else f"list of {spec.length} numbers"
+    else:
+        value = {"float": "number", "int": "integer", "str": "string", "bool": "true or false"}[spec.kind]
+    allowed = []
+    if spec.positive:
+        allowed.append("> 0")
+    if spec.low is not None:
+        allowed.append(f">= {spec.low:g}")
+    if spec.high is not None:
+        allowed.append(f"<= {spec.high:g}")
+    if spec.choices is not None:
+        allowed.append(", ".join(f"`{c}`" for c in spec.choices))
+    if spec.kind in ("float", "int", "vector"):
+        allowed.append("finite")
+    doc = f"{spec.unit}; {spec.doc}" if spec.unit else spec.doc
+    return (key, value, " and ".join(allowed) if allowed else "any", default, doc)
+
+
+# ------------------------------------------------------------------------- settings dataclasses as tables
+KEY = "parasafe.key"  # the metadata entry of a settings field: its Field, Sub (a sub-table) or None (no key)
+DEG = math.pi / 180.0
+# The units a file writes that are not SI: (factor to SI, the SI unit). Every other unit is SI in
+# the file as in Python.
+UNITS = {"deg": (DEG, "rad"), "N/mm": (1e3, "N/m")}
+
+
+@dataclass(frozen=True)
+class Sub:
+    """The metadata of a field that is a sub-table (its type: another settings dataclass)."""
+
+    doc: str
+    defaults: str = ""  # where the keys' defaults come from when it is not the class (shown in the docs)
+
+
+def _units(unit: str) -> list[str]:
+    return [u.strip() for u in unit.split(",")] if unit else []
+
+
+def si_unit(unit: str) -> str:
+    """The SI unit of the file unit ``unit`` ("deg" -> "rad", "N/mm, N/mm, Nm/rad" -> "N/m, N/m, Nm/rad")."""
+    return ", ".join(UNITS.get(u, (1.0, u))[1] for u in _units(unit))
+
+
+def _to_si(unit: str) -> float | tuple[float, ...] | None:
+    factors = [UNITS.get(u, (1.0, u))[0] for u in _units(unit)]
+    if all(f == 1.0 for f in factors):
+        return None
+    return factors[0] if len(factors) == 1 else tuple(factors)
+
+
+def param(
+    default: Any = dataclasses.MISSING,
+    doc: str = "",
+    *,
+    unit: str = "",
+    positive: bool = False,
+    low: float | None = None,
+    high: float | None = None,
+    choices: tuple[str, ...] | None = None,
+    per_axis: bool = False,
+) -> Any:
+    """A settings field that is a file key of the same name. ``default`` is SI; ``unit`` is the unit
+    the file writes it in (per vector entry, comma-separated; "deg" and "N/mm" are converted, see
+    UNITS), and ``positive``/``low``/``high`` bound the file's value in that unit. ``per_axis``: a
+    3-vector that may be written as one number. The type (float, int, bool, str or an enum of
+    strings, a tuple of floats, each maybe ``| None``) is the field's annotation."""
+    meta = Field(
+        "",
+        doc=doc,
+        unit=unit,
+        positive=positive,
+        low=low,
+        high=high,
+        choices=choices,
+        per_axis=per_axis,
+        to_si=_to_si(unit),
+    )
+    return dataclasses.field(default=default, metadata={KEY: meta})
+
+
+def table(default: Any, doc: str, defaults: str = "") -> Any:
+    """A settings field that is a sub-table: another settings dataclass (the field's type), with
+    ``default`` an instance or None (the table is optional)."""
+    return dataclasses.field(default=default, metadata={KEY: Sub(doc, defaults)})
+
+
+def fixed(default: Any = dataclasses.MISSING, why: str = "", **kw: Any) -> Any:
+    """A settings field that is not a file key (``why`` says who sets it: a seed the scenario's
+    seed drives, the control cycle the twin fixes, ...); ``kw``: more of ``dataclasses.field``."""
+    return dataclasses.field(default=default, metadata={KEY: None, "why": why}, **kw)
+
+
+@dataclass(frozen=True)
+class Table:
+    """The schema of a settings dataclass: its keys (Field with the file's default, or Table)."""
+
+    cls: type
+    doc: str
+    keys: dict[str, Field | Table]
+    optional: bool = False  # the parent's default is None: the table is there or not
+    defaults: str = ""  # where its keys' defaults come from, when not the shown ones
+
+
+def _unwrap(hint: Any) -> tuple[Any, bool]:
+    """(the type, whether ``| None``) of an annotation."""
+    if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
+        args = [a for a in typing.get_args(hint) if a is not type(None)]
+        return args[0], len(args) < len(typing.get_args(hint))
+    return hint, False
+
+
+def _kind(hint: Any, where: str) -> tuple[str, int | None, tuple[str, ...] | None]:
+    """(Field.kind, vector length, choices of an enum) of an annotation."""
+    if hint is bool:
+        return "bool", None, None
+    if hint is int:
+        return "int", None, None
+    if hint is float:
+        return "float", None, None
+    if isinstance(hint, type) and issubclass(hint, enum.StrEnum):
+        return "str", None, tuple(m.value for m in hint)
+    if hint is str:
+        return "str", None, None
+    if typing.get_origin(hint) is tuple and all(a is float for a in typing.get_args(hint)):
+        return "vector", len(typing.get_args(hint)), None
+    raise TypeError(f"{where}: a file key must be float, int, bool, str, a StrEnum or a tuple of floats, got {hint}")
+
+
+def file_value(spec: Field, si: Any) -> Any:
+    """The SI value ``si`` of key ``spec`` in the file's unit (for the docs' defaults)."""
+    if spec.to_si is None or si is None:
+        return si
+    if isinstance(si, tuple):
+        factors = spec.to_si if isinstance(spec.to_si, tuple) else (spec.to_si,) * len(si)
+        return tuple(float(a) / f for a, f in zip(si, factors))
+    assert not isinstance(spec.to_si, tuple), "a scalar has one factor"
+    return float(si) / spec.to_si
+
+
+@functools.cache
+def _hints(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+def schema_of(cls: type, default: Any = None, doc: str = "", optional: bool = False, defaults: str = "") -> Table:
+    """The keys of settings dataclass ``cls``, each Field's default the value of ``default`` (an
+    instance; None: the class's own defaults) in the file's unit. Every field must be declared
+    with ``param``, ``table`` or ``fixed``."""
+    if default is None:
+        try:
+            default = cls()
+        except TypeError:  # required fields: documented without a default
+            default = None
+    keys: dict[str, Field | Table] = {}
+    for f in dataclasses.fields(cls):
+        where = f"{cls.__name__}.{f.name}"
+        if KEY not in f.metadata:
+            raise TypeError(f"{where}: declare it with config.param, config.table or config.fixed")
+        meta = f.metadata[KEY]
+        if meta is None:
+            continue
+        hint, _ = _unwrap(_hints(cls)[f.name])
+        value = None if default is None else getattr(default, f.name)
+        if isinstance(meta, Sub):
+            keys[f.name] = schema_of(hint, value, meta.doc, value is None, meta.defaults)
+            continue
+        kind, length, choices = _kind(hint, where)
+        spec = dataclasses.replace(meta, kind=kind, length=length, choices=meta.choices or choices)
+        keys[f.name] = dataclasses.replace(spec, default=file_value(spec, value))
+    return Table(cls, doc or (cls.__doc__ or "").strip().split("\n")[0], keys, optional, defaults)
+
+
+def read_keys(table: Any, schema: Table, file: str, prefix: str = "") -> dict:
+    """The keys ``table`` writes (a TOML table), validated against ``schema`` and in SI; a sub-table
+    as a dict of its own. Keys it does not write are not in the result."""
+    if not isinstance(table, dict):
+        raise ConfigError(file, prefix.rstrip(".") or "<root>", table, "must be a table")
+    unknown = sorted(set(table) - set(schema.keys))
+    if unknown:
+        key = prefix + unknown[0]
+        raise ConfigError(file, key, table[unknown[0]], f"unknown key (allowed: {', '.join(sorted(schema.keys))})")
+    out: dict = {}
+    for key, value in table.items():
+        spec, full = schema.keys[key], prefix + key
+        if isinstance(spec, Table):
+            out[key] = read_keys(value, spec, file, full + ".")
+        else:
+            out[key] = _si(_convert(value, spec, file, full), spec)
+    return out
+
+
+def settings_from(cls: type, values: dict, base: Any = None, file: str = "<dict>", prefix: str = "") -> Any:
+    """``base`` (default: ``cls()``) with the keys of ``values`` (``read_keys``' result: SI) set; a
+    sub-table's keys set on ``base``'s sub-table (or its class's defaults where that is None)."""
+    base = cls() if base is None else base
+    changes = {}
+    for name, value in values.items():
+        f = next(f for f in dataclasses.fields(cls) if f.name == name)
+        if isinstance(f.metadata.get(KEY), Sub):
+            sub = _unwrap(_hints(cls)[name])[0]
+            value = settings_from(sub, value, getattr(base, name), file, f"{prefix}{name}.")
+        changes[name] = value
+    if not changes:
+        return base
+    try:
+        return dataclasses.replace(base, **changes)
+    except InputError as exc:  # a rule between keys (the keys themselves were checked)
+        raise ConfigError(file, prefix.rstrip(".") or "<root>", values, str(exc)) from None
+
+
+def leaves(schema: Table, prefix: str = "") -> Iterator[tuple[str, Field | Table]]:
+    """(dotted key, Field or Table) of every table and key of ``schema``, in declaration order, a
+    table before its keys."""
+    for key, spec in schema.keys.items():
+        yield prefix + key, spec
+        if isinstance(spec, Table):
+            yield from leaves(spec, prefix + key + ".")
+
+
+def toml_value(v: Any) -> str:
+    """``v`` as a TOML file writes it (for the docs)."""
+    if v is None:
+        return "none"
+    if isinstance(v, bool):
+        return str(v).lower()
+    if isinstance(v, str):
+        return f'"{v}"'
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, tuple):
+        return "[" + ", ".join(f"{x:g}" for x in v) + "]"
+    return f"{v:g}"
+
+
+def keys_markdown(schema: Table) -> str:
+    """Every table and key of ``schema`` as a Markdown table (key, value, allowed, default, unit
+    and meaning): generated from the settings dataclasses, so the docs cannot drift from them."""
+    rows = ["| key | value | allowed | default | unit, meaning |", "|---|---|---|---|---|"]
+    for key, spec, default in key_rows(schema):
+        if isinstance(spec, Table):
+            rows.append(f"| `[{key}]` | table | | | {_cell(spec.doc)} |")
+            continue
+        k, value, allowed, _, doc = _leaf_row(key, spec, default)
+        unit = f" (Python: {si_unit(spec.unit)})" if spec.to_si is not None else ""
+        doc = f"{spec.unit}{unit}; {spec.doc}" if spec.unit else spec.doc
+        rows.append(f"| `{k}` | {value} | {allowed} | {default} | {_cell(doc)} |")
+    return "\n".join(rows) + "\n"
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|")  # a bar inside a Markdown table cell
+
+
+def key_rows(schema: Table, prefix: str = "", defaults: str = "") -> list[tuple[str, Field | Table, str]]:
+    """(dotted key, Field or Table, default as a file writes it) of every table and key of ``schema``."""
+    rows: list[tuple[str, Field | Table, str]] = []
+    for key, spec in schema.keys.items():
+        if isinstance(spec, Table):
+            rows.append((prefix + key, spec, ""))
+            rows += key_rows(spec, prefix + key + ".", spec.defaults or defaults)
+        else:
+            rows.append((prefix + key, spec, defaults or f"`{toml_value(spec.default)}`"))
     return rows
 
 
