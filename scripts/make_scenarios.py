@@ -48,7 +48,7 @@ def write(name, description, start, goal, speed, duration, obstacle: dict | None
     ]
     if obstacle:
         lines += ["", "[obstacle]"] + [f"{k} = {v!r}".replace("'", '"') for k, v in obstacle.items()]
-    lines += ["", "[reaction]"] + [f"{k} = {v!r}".replace("'", '"') for k, v in reaction.items()]
+    lines += ["", "[controller.reaction]"] + [f"{k} = {v!r}".replace("'", '"') for k, v in reaction.items()]
     (OUT / f"{name}.toml").write_text("\n".join(lines) + "\n")
     print("wrote", name)
 

@@ -33,28 +33,28 @@ from parasafe.studies.soak import Soak, SoakSettings
 
 OUT = Path(__file__).resolve().parents[1] / "tests" / "golden" / "controller_replay.npz"
 
-# (label, scenario, preset, overrides in file units): beyond the shipped library, every strategy,
-# estimator, the paper's configuration, lost frames, and the supervisor's safe states
+# (label, scenario, preset, overrides: scenario keys in file units): beyond the shipped library, every
+# strategy, estimator, the paper's configuration, lost frames, and the supervisor's safe states
 VARIANTS: list[tuple[str, str, str | None, dict]] = [
     *[
-        (f"paper/platform_collision_0.25/{s}", "platform_collision_0.25", "paper", {"reaction": {"strategy": s}})
+        (f"paper/platform_collision_0.25/{s}", "platform_collision_0.25", "paper", {"controller.reaction.strategy": s})
         for s in ("retraction", "zero_g")
     ],
-    ("paper/platform_collision_0.4", "platform_collision_0.4", "paper", {"reaction": {"strategy": "retraction"}}),
+    ("paper/platform_collision_0.4", "platform_collision_0.4", "paper", {"controller.reaction.strategy": "retraction"}),
     *[
-        (f"paper/clamping_chain1_0.05/{s}", "clamping_chain1_0.05", "paper", {"reaction": {"strategy": s}})
+        (f"paper/clamping_chain1_0.05/{s}", "clamping_chain1_0.05", "paper", {"controller.reaction.strategy": s})
         for s in ("retraction", "structure_opening", "retraction+structure_opening")
     ],
     *[
-        (f"clamping_chain1_0.05/{s}", "clamping_chain1_0.05", None, {"reaction": {"strategy": s}})
+        (f"clamping_chain1_0.05/{s}", "clamping_chain1_0.05", None, {"controller.reaction.strategy": s})
         for s in ("zero_g", "retraction", "structure_opening", "retraction+structure_opening", "elbow_opening")
     ],
     *[
-        (f"link2_collision_chain2_0.4/{e}", "link2_collision_chain2_0.4", None, {"controller": {"estimator": e}})
+        (f"link2_collision_chain2_0.4/{e}", "link2_collision_chain2_0.4", None, {"controller.estimator.kind": e})
         for e in ("kalman", "momentum")
     ],
-    ("free_motion_0.42/drop_10%", "free_motion_0.42", None, {"twin": {"drop_rate": 0.1}}),
-    ("platform_collision_0.4/delay_2", "platform_collision_0.4", None, {"twin": {"delay_cycles": 2}}),
+    ("free_motion_0.42/drop_10%", "free_motion_0.42", None, {"twin.bus.drop_rate": 0.1}),
+    ("platform_collision_0.4/delay_2", "platform_collision_0.4", None, {"twin.bus.delay_cycles": 2}),
 ]
 SOAK = {"minutes": 0.15, "seed": 0}  # ~10 episodes, with and without contact
 
@@ -86,14 +86,13 @@ def cases() -> list[tuple[str, dict]]:
 
 
 def run_case(spec: dict) -> None:
-    """One recorded case, run as the package runs it (``build(...).loop().run``, or the soak)."""
+    """One recorded case, run as the package runs it (``build(scenario, overrides).run()``, or the soak)."""
     if "soak" in spec:
         Soak(SoakSettings(**spec["soak"])).run()
         return
     sc = load_scenario(spec["scenario"])
     sc = with_preset(sc, spec["preset"]) if spec["preset"] else sc
-    sc = sc.replace(**spec["overrides"]) if spec["overrides"] else sc
-    build(sc, warn=False).loop().run(sc.duration)
+    build(sc, spec["overrides"], warn=False).run()
 
 
 def events(ctl: Controller) -> dict:

@@ -69,12 +69,12 @@ PAPER_FIGURES = {
 @dataclass(frozen=True)
 class Case:
     """One golden run: a shipped scenario, with its own strategy or another, with parasafe's defaults
-    or a preset, with file-unit changes (``changes``: table -> keys)."""
+    or a preset, with file-unit changes (``changes``: dotted key -> value)."""
 
     scenario: str
     strategy: str | None = None
     preset: str | None = None
-    changes: tuple = field(default_factory=tuple)  # ((table, {key: value}), ...)
+    changes: tuple = field(default_factory=tuple)  # ((dotted key, value), ...)
 
     @property
     def id(self) -> str:
@@ -85,10 +85,10 @@ class Case:
         sc = load_scenario(self.scenario)
         if self.preset:
             sc = with_preset(sc, self.preset)
-        for table, values in self.changes:
-            sc = sc.replace(**{table: dict(values)})
+        if self.changes:
+            sc = sc.replace(dict(self.changes))
         if self.strategy:
-            sc = sc.replace(reaction={"strategy": self.strategy})
+            sc = sc.replace({"controller.reaction.strategy": self.strategy})
         return sc
 
 
@@ -99,10 +99,10 @@ def cases() -> list[Case]:
         if name.startswith("free_motion"):
             out.append(Case(name))
         elif name.startswith("clamping"):
-            out.append(Case(name, "auto", changes=(("reaction", {"classifier": "oracle"}),)))
+            out.append(Case(name, "auto", changes=(("classifier", "oracle"),)))
         else:
             out.append(Case(name))
-    fixed = (("obstacle", {"mount": "fixed"}), ("reaction", {"classifier": "oracle"}))
+    fixed = (("obstacle.mount", "fixed"), ("classifier", "oracle"))
     for strategy in ("none", "zero_g", "retraction"):  # Fig. 8a
         out.append(Case("platform_collision_0.25", strategy, "paper"))
     out.append(Case("platform_collision_0.4", "retraction", "paper"))  # Figs. 10a, 11a

@@ -17,28 +17,52 @@ from typer.testing import CliRunner
 from parasafe.cli import app
 from parasafe.model.params import default_robot_path
 
-RUN_FREE = '[reaction]\nstrategy = "retraction"\n'  # no classifier needed before the check
+RUN_FREE = '[controller.reaction]\nstrategy = "retraction"\n'  # no classifier needed before the check
 
 # (id, scenario text, key named, value named); "{robot}" is replaced by a malformed robot file
 SCENARIOS = [
     ("wrong type float", 'duration = "long"\n', "duration", "'long'"),
     ("wrong type vector", '[motion]\nstart = "origin"\n', "motion.start", "'origin'"),
-    ("wrong type bool", '[twin]\nmodel_error = "yes"\n', "twin.model_error", "'yes'"),
+    ("wrong type bool", '[twin.perturbation]\ngeometry = "yes"\n', "twin.perturbation.geometry", "'yes'"),
     ("vector length", "[motion]\ngoal = [0.0, 0.1]\n", "motion.goal", "[0.0, 0.1]"),
     ("unknown key", "[motion]\nspeeed = 0.2\n", "motion.speeed", "0.2"),
     ("unknown top-level key", 'colour = "red"\n', "colour", "'red'"),
     ("unknown table", "[camera]\nfov = 45\n", "camera", "{'fov': 45}"),
-    ("NaN", "[controller]\nobserver_gain = nan\n", "controller.observer_gain", "nan"),
+    ("NaN", "[controller.estimator]\ngain = nan\n", "controller.estimator.gain", "nan"),
     ("inf", "[motion]\nspeed = inf\n", "motion.speed", "inf"),
-    ("NaN in vector", "[controller]\neps_r = [10.0, nan, 1.0]\n", "controller.eps_r", "nan"),
+    (
+        "NaN in vector",
+        "[controller.detection.thresholds]\nfloor = [10.0, nan, 1.0]\n",
+        "controller.detection.thresholds.floor",
+        "nan",
+    ),
     ("negative stiffness", "[obstacle]\nstiffness = -5.0\n", "obstacle.stiffness", "-5.0"),
     ("negative controller stiffness", "[controller]\nstiffness = [2.0, -2.0, 85.0]\n", "controller.stiffness", "-2.0"),
-    ("zero mass scale", "[twin]\nmass_scale = 0.0\n", "twin.mass_scale", "0.0"),
-    ("negative friction scale", "[twin]\nfriction_scale = -0.5\n", "twin.friction_scale", "-0.5"),
-    ("NaN inertia scale", "[twin]\ninertia_scale = nan\n", "twin.inertia_scale", "nan"),
+    ("zero mass scale", "[twin.perturbation]\nmass_scale = 0.0\n", "twin.perturbation.mass_scale", "0.0"),
+    (
+        "negative friction scale",
+        "[twin.perturbation]\nfriction_scale = -0.5\n",
+        "twin.perturbation.friction_scale",
+        "-0.5",
+    ),
+    ("NaN inertia scale", "[twin.perturbation]\ninertia_scale = nan\n", "twin.perturbation.inertia_scale", "nan"),
+    (
+        "wrong type in a deep table",
+        '[controller.reaction.limits]\njerk = "high"\n',
+        "controller.reaction.limits.jerk",
+        "'high'",
+    ),
+    (
+        "unknown key in a sub-table",
+        "[controller.supervisor]\nworkspace = 0.3\n",
+        "controller.supervisor.workspace",
+        "0.3",
+    ),
+    # an old key name (read until the next release) is named as the file writes it
+    ("old key name", "[controller]\nobserver_gain = nan\n", "controller.observer_gain", "nan"),
     ("chain out of range", "[obstacle]\nchain = 4\n", "obstacle.chain", "4"),
     ("s out of range", '[obstacle]\nbody = "link"\ns = 1.5\n', "obstacle.s", "1.5"),
-    ("bad choice", '[reaction]\nstrategy = "teleport"\n', "reaction.strategy", "'teleport'"),
+    ("bad choice", '[controller.reaction]\nstrategy = "teleport"\n', "controller.reaction.strategy", "'teleport'"),
     ("obstacle inside the base", "[obstacle]\nposition = [0.6877, 0.0]\n", "obstacle.position", "[0.6877, 0.0]"),
     ("obstacle overlapping a base joint", "[obstacle]\nposition = [-0.36, 0.6]\n", "obstacle.position", "[-0.36, 0.6]"),
     ("obstacle out of reach", "[obstacle]\nposition = [3.0, 0.0]\n", "obstacle.position", "[3.0, 0.0]"),
@@ -109,7 +133,7 @@ def _check_one_line(output: str, file: Path, key: str, value: str) -> str:
 @pytest.mark.parametrize("text,key,value", [c[1:] for c in SCENARIOS], ids=[c[0] for c in SCENARIOS])
 def test_malformed_scenario_file(tmp_path, text, key, value):
     path = tmp_path / "bad.toml"
-    path.write_text(text + (RUN_FREE if "[reaction]" not in text else ""))
+    path.write_text(text + (RUN_FREE if "[controller.reaction]" not in text else ""))
     res = CliRunner().invoke(app, ["run", str(path), "--out", str(tmp_path / "o")])
     assert res.exit_code == 2, res.output
     _check_one_line(res.output, path, key, value)

@@ -9,14 +9,14 @@ import parasafe
 from parasafe.cli import app
 from parasafe.control.estimators import EstimatorSettings
 from parasafe.experiments.calibrate import calibrate, read_calibration
-from parasafe.sim.model_error import ModelError
+from parasafe.sim.settings import ParameterPerturbation
 from parasafe.studies.estimators import StudySettings, false_alarms, free_run, random_motions
 
 ESTIMATOR = EstimatorSettings(kind="kalman")
 MOTIONS = StudySettings(speed_range=(0.1, 0.8))
 
 
-def _logs(motions, error: ModelError, model_params=None):
+def _logs(motions, error: ParameterPerturbation, model_params=None):
     return [free_run(ESTIMATOR, m, model_error=error, model_params=model_params) for m in motions]
 
 
@@ -26,8 +26,10 @@ def calibrated():
     then a robot with 20 % more friction than its file (one robot: one draw of the per-joint error,
     scaled by 1.2), calibrated on five of its own free motions."""
     robot = parasafe.load_robot()
-    design = calibrate(_logs(random_motions(5, 1, MOTIONS), ModelError.none()), robot, ESTIMATOR, corrections=False)
-    real = ModelError(seed=21, friction_scale=1.2)
+    design = calibrate(
+        _logs(random_motions(5, 1, MOTIONS), ParameterPerturbation.none()), robot, ESTIMATOR, corrections=False
+    )
+    real = ParameterPerturbation(seed=21, friction_scale=1.2)
     cal = calibrate(_logs(random_motions(5, 2, MOTIONS), real), robot, ESTIMATOR)
     return robot, design, real, cal
 
@@ -93,21 +95,25 @@ def test_a_scenario_names_a_calibration_file(tmp_path, calibrated):
     robot, _, _, cal = calibrated
     (tmp_path / "cal.toml").write_text(cal.to_toml())
     path = tmp_path / "run.toml"
-    path.write_text('[controller]\nestimator = "kalman"\ncalibration = "cal.toml"\n')
+    path.write_text('calibration = "cal.toml"\n[controller.estimator]\nkind = "kalman"\n')
     sc = load_scenario(path)
     th = controller_settings(sc).detection.thresholds
     np.testing.assert_allclose(th.floor, cal.thresholds.floor, rtol=1e-5)
     np.testing.assert_allclose(th.accel_gain, cal.thresholds.accel_gain, rtol=1e-5)
-    _, nominal = robot_models(sc.replace(twin={"model_error": False}))
+    _, nominal = robot_models(
+        sc.replace({"twin.perturbation.mass": 0.0, "twin.perturbation.inertia": 0.0, "twin.perturbation.friction": 0.0})
+    )
     np.testing.assert_allclose(
         nominal.active_coulomb, robot.params.active_coulomb * cal.friction_scale["active_coulomb"], rtol=1e-5
     )
-    floor = controller_settings(sc.replace(controller={"eps_r": [9.0, 9.0, 0.9]})).detection.thresholds.floor
+    floor = controller_settings(
+        sc.replace({"controller.detection.thresholds.floor": [9.0, 9.0, 0.9]})
+    ).detection.thresholds.floor
     assert floor == (9.0, 9.0, 0.9)
     with pytest.raises(parasafe.ParasafeError, match="fitted for the kalman estimator"):
-        controller_settings(sc.replace(controller={"estimator": "fusion"}))
-    path.write_text('[controller]\nestimator = "kalman"\ncalibration = "none.toml"\n')
-    with pytest.raises(parasafe.ConfigError, match="controller.calibration"):
+        controller_settings(sc.replace({"controller.estimator.kind": "fusion"}))
+    path.write_text('calibration = "none.toml"\n[controller.estimator]\nkind = "kalman"\n')
+    with pytest.raises(parasafe.ConfigError, match="'calibration'"):
         load_scenario(path)
 
 

@@ -290,7 +290,7 @@ def test_shipped_model_provenance():
     # "default" means the shipped FNNs; the oracle only where a scenario asks for it
     sc = load_scenario("clamping_chain1_0.05")
     assert make_classifier(sc).name == "fnn:classifier"
-    assert isinstance(make_classifier(sc.replace(reaction={"classifier": "oracle"})), OracleClassifier)
+    assert isinstance(make_classifier(sc.replace({"classifier": "oracle"})), OracleClassifier)
 
 
 # scenarios the shipped networks answer wrongly at detection, measured with `parasafe run NAME
@@ -315,7 +315,7 @@ def test_shipped_model_classifies_the_shipped_scenarios_in_closed_loop(name):
     """Classified at detection, in the loop, with Algorithm 1 deciding the reaction (strategy
     auto): what it acted on is the class and chain of the scenario's obstacle (a squeeze the
     quasi-static path detected first names its chain itself), and the contact ends released."""
-    sc = load_scenario(name).replace(reaction={"strategy": "auto", "classifier": "default"})
+    sc = load_scenario(name).replace({"controller.reaction.strategy": "auto", "classifier": "default"})
     m = run(sc).metrics
     assert m["classifier"] == "fnn:classifier" and m["detected"]
     if name.startswith("clamping"):

@@ -22,7 +22,7 @@ def test_scenarios_lists_the_library():
 def test_scenario_keys_with_defaults():
     res = runner.invoke(app, ["scenarios", "--keys"])
     assert res.exit_code == 0
-    assert "reaction.start_from" in res.output and "desired" in res.output
+    assert "controller.reaction.start_from" in res.output and "desired" in res.output
 
 
 def test_run_by_name_writes_outputs(tmp_path):
@@ -132,8 +132,10 @@ def test_run_several_files_and_a_folder_writes_a_summary_of_their_metrics(tmp_pa
 
     folder = tmp_path / "batch"
     folder.mkdir()
-    (folder / "a.toml").write_text('duration = 0.2\n[reaction]\nstrategy = "retraction"\n')
-    (folder / "b.toml").write_text('duration = 0.2\n[motion]\nspeed = 0.1\n[reaction]\nstrategy = "retraction"\n')
+    (folder / "a.toml").write_text('duration = 0.2\n[controller.reaction]\nstrategy = "retraction"\n')
+    (folder / "b.toml").write_text(
+        'duration = 0.2\n[motion]\nspeed = 0.1\n[controller.reaction]\nstrategy = "retraction"\n'
+    )
     out = tmp_path / "out"
     res = runner.invoke(app, ["run", str(folder), "free_motion_0.05", "--out", str(out), "--workers", "1"])
     assert res.exit_code == 0, res.output

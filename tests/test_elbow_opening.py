@@ -8,7 +8,11 @@ import pytest
 
 from helpers import central_difference
 from parasafe.contact.clamping import clamping_angle_gradient
-from parasafe.contact.elbow_opening import LEVERS, Margins, constraints, linear_step, opening_step, within
+from parasafe.contact.elbow_opening import LEVERS, constraints, linear_step, opening_step, within
+from parasafe.control.settings import ReactionSettings, SupervisorSettings
+
+MARGINS = SupervisorSettings().margins()  # the supervisor's limits (|phi| <= 40 deg)
+CLEARANCE = ReactionSettings().clearance
 
 
 def test_clamping_angle_gradient_matches_finite_differences(robot, poses):
@@ -40,7 +44,7 @@ def test_the_opening_step_increases_q_cl_and_moves_both_links_off_the_object(rob
     (the points they held move out of the elbow along its normals), and the target is inside the
     supervisor's limits."""
     angle = np.deg2rad(5.0)
-    m = Margins()
+    m = MARGINS
     done = 0
     for x, q in poses[:40]:
         step = opening_step(robot, q, x, chain, angle, clearance=0.005, margins=m)
@@ -100,8 +104,8 @@ def test_a_step_that_would_leave_the_workspace_is_halved_or_refused(robot):
     x = np.array([0.0, 0.0, np.deg2rad(38.0)])
     q = robot.inverse_kinematics(x)
     for chain in (1, 2, 3):
-        step = opening_step(robot, q, x, chain, np.deg2rad(20.0), margins=Margins(workspace_phi=np.deg2rad(40.0)))
+        step = opening_step(robot, q, x, chain, np.deg2rad(20.0), clearance=CLEARANCE, margins=MARGINS)
         if step.target is not None:
-            assert abs(step.target[2]) <= np.deg2rad(40.0)
-            assert within(robot, step.target, Margins()) is None
+            assert abs(step.target[2]) <= MARGINS.workspace_phi == np.deg2rad(40.0)
+            assert within(robot, step.target, MARGINS) is None
         assert step.notes or step.opening == pytest.approx(np.deg2rad(20.0), rel=0.01)

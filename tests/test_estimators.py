@@ -21,9 +21,9 @@ from parasafe.control.planner import ReactionSettings
 from parasafe.control.trajectory import plan_point_to_point
 from parasafe.sim.builder import TIMESTEP
 from parasafe.sim.imu import ImuSettings
-from parasafe.sim.model_error import ModelError
 from parasafe.sim.runner import run_closed_loop
 from parasafe.sim.sensors import SensorSettings
+from parasafe.sim.settings import ParameterPerturbation
 from parasafe.sim.twin import CONTROL_DT, Twin
 
 T_ON = 0.2  # s
@@ -173,7 +173,7 @@ def test_no_detection_in_a_fast_free_motion_with_model_error(kind):
     """A 1.5 m/s motion across the workspace on a twin with the default model error (5 % masses
     and inertias, 20 % friction) and sensor noise: the estimator's default thresholds see no
     contact, and the supervisor has nothing to say."""
-    true, nominal = ModelError(seed=5).apply(parasafe.load_robot().params)
+    true, nominal = ParameterPerturbation(seed=5).apply(parasafe.load_robot().params)
     start, goal = np.array([-0.15, -0.18, np.deg2rad(-8.0)]), np.array([0.15, 0.18, np.deg2rad(8.0)])
     twin = Twin(true, sensors=SensorSettings(seed=5), x0=start)
     task = plan_point_to_point(start, goal, 1.5, accel=12.0, jerk=200.0)

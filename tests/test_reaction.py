@@ -156,7 +156,7 @@ def test_no_detection_in_free_motion(name):
 
 
 def test_platform_collision_without_reaction_is_not_released():
-    m = run(load_scenario("platform_collision_0.25").replace(reaction={"strategy": "none"})).metrics
+    m = run(load_scenario("platform_collision_0.25").replace({"controller.reaction.strategy": "none"})).metrics
     assert m["detected"] and m["contact_start_s"] is not None
     assert not m["released"] and not m["terminated"]
     assert m["fault"] is None
@@ -167,7 +167,7 @@ def test_structure_opening_rotates_towards_opening_the_clamped_elbow(chain):
     """The platform turns in the direction that opens pi - qp_i of the clamped chain: the measured
     rotation after detection has the sign of -d qp_i / d phi, so its effect on pi - qp_i is an opening."""
     sc = load_scenario(f"clamping_chain{chain}_0.05").replace(
-        reaction={"strategy": "structure_opening", "classifier": "oracle"}
+        {"controller.reaction.strategy": "structure_opening", "classifier": "oracle"}
     )
     res = run(sc)
     m, log = res.metrics, res.log
@@ -197,7 +197,9 @@ def test_structure_opening_rotates_towards_opening_the_clamped_elbow(chain):
 )
 def test_no_clamping_strategy_leaves_the_hand_squeezed(strategy, speed):
     res = run(
-        load_scenario(f"clamping_chain1_{speed}").replace(reaction={"strategy": strategy, "classifier": "oracle"})
+        load_scenario(f"clamping_chain1_{speed}").replace(
+            {"controller.reaction.strategy": strategy, "classifier": "oracle"}
+        )
     )
     m = res.metrics
     assert m["detected"] and m["released"], m

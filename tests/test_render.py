@@ -155,14 +155,14 @@ def test_missing_opengl_is_one_clear_error(monkeypatch):
         render.ensure_gl()
 
 
-def test_run_closed_loop_calls_on_step_after_every_cycle():
+def test_a_run_calls_on_step_after_every_cycle():
     from parasafe.experiments.run import build
     from parasafe.experiments.scenario import load_scenario
-    from parasafe.sim.runner import run_closed_loop
 
-    twin, controller, _, _ = build(load_scenario(SCENARIO))
+    setup = build(load_scenario(SCENARIO))
+    twin = setup.twin
     seen = []
-    log = run_closed_loop(twin, controller, 0.02, on_step=lambda k, tw, cmd: seen.append((k, tw.time, cmd.mode)))
+    log = setup.run(0.02, on_step=lambda k, tw, cmd: seen.append((k, tw.time, cmd.mode))).log
     assert [k for k, _, _ in seen] == list(range(20))
     assert np.allclose([t for _, t, _ in seen], log["t"] + twin.control_dt)
     assert {m for _, _, m in seen} == {"task"}

@@ -116,7 +116,9 @@ def test_windows_cover_detection_and_release():
 def clamping_runs():
     """clamping_chain1_0.05 with two strategies, as in the demo's comparison plot."""
     sc = load_scenario("clamping_chain1_0.05")
-    return [run(sc.replace(reaction={"strategy": s, "classifier": "oracle"})) for s in ("zero_g", "retraction")]
+    return [
+        run(sc.replace({"controller.reaction.strategy": s, "classifier": "oracle"})) for s in ("zero_g", "retraction")
+    ]
 
 
 @pytest.mark.slow
@@ -160,7 +162,7 @@ def test_compare_plot_markers_take_their_curves_colour_and_absolute_force_stands
 def test_supervisor_trips_name_their_scenario(caplog):
     """In a batch many runs log at once: a supervisor trip says which scenario it is."""
     sc = load_scenario("free_motion_0.25").replace(
-        name="lossy_bus", duration=0.5, twin={"drop_rate": 0.5}, reaction={"strategy": "retraction"}
+        {"name": "lossy_bus", "duration": 0.5, "twin.bus.drop_rate": 0.5, "controller.reaction.strategy": "retraction"}
     )
     with caplog.at_level(logging.WARNING, logger="parasafe"):
         m = run(sc).metrics

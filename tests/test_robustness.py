@@ -14,7 +14,7 @@ from parasafe.cli import app
 from parasafe.experiments.run import build
 from parasafe.experiments.scenario import load_scenario
 from parasafe.model.params import read_params
-from parasafe.sim.model_error import ModelError
+from parasafe.sim.settings import ParameterPerturbation
 from parasafe.studies import robustness as rob
 
 pytestmark = pytest.mark.slow
@@ -121,9 +121,9 @@ def test_findings_say_where_it_breaks():
 def test_systematic_scales_reach_the_twin_only():
     """mass/inertia/friction_scale multiply the twin's true parameters; the controller keeps the file."""
     p = read_params()
-    true, nominal = ModelError.none().apply(p)
+    true, nominal = ParameterPerturbation.none().apply(p)
     assert nominal is p
-    t2, _ = ModelError(
+    t2, _ = ParameterPerturbation(
         mass=0.0, inertia=0.0, friction=0.0, mass_scale=1.2, inertia_scale=0.8, friction_scale=1.5
     ).apply(p)
     np.testing.assert_allclose(t2.m1, 1.2 * p.m1)
@@ -133,23 +133,31 @@ def test_systematic_scales_reach_the_twin_only():
     np.testing.assert_allclose(t2.active_coulomb, 1.5 * p.active_coulomb)
     np.testing.assert_allclose(t2.passive_viscous, 1.5 * p.passive_viscous)
     # on top of the random perturbation, which the scales do not change
-    r1, _ = ModelError(seed=3).apply(p)
-    r2, _ = ModelError(seed=3, mass_scale=1.2).apply(p)
+    r1, _ = ParameterPerturbation(seed=3).apply(p)
+    r2, _ = ParameterPerturbation(seed=3, mass_scale=1.2).apply(p)
     np.testing.assert_allclose(r2.m2, 1.2 * r1.m2)
     np.testing.assert_allclose(r2.i1, r1.i1)
     for bad in (0.0, -1.2, float("nan"), float("inf"), "1.2", True):
         with pytest.raises(ValueError, match="mass_scale"):
-            ModelError(mass_scale=bad)
+            ParameterPerturbation(mass_scale=bad)
     # scenario keys -> build
     sc = load_scenario("free_motion_0.42").replace(
-        twin={"model_error": False, "mass_scale": 1.2, "inertia_scale": 1.2, "friction_scale": 0.5},
-        reaction={"strategy": "retraction"},
+        {
+            "twin.perturbation.mass": 0.0,
+            "twin.perturbation.inertia": 0.0,
+            "twin.perturbation.friction": 0.0,
+            "twin.perturbation.mass_scale": 1.2,
+            "twin.perturbation.inertia_scale": 1.2,
+            "twin.perturbation.friction_scale": 0.5,
+            "controller.reaction.strategy": "retraction",
+        }
     )
-    twin, ctl, _, _ = build(sc)
+    setup = build(sc)
+    twin, ctl = setup.twin, setup.controller
     np.testing.assert_allclose(twin.params.m2, 1.2 * p.m2)
     np.testing.assert_allclose(twin.params.i1, 1.2 * p.i1)
     np.testing.assert_allclose(twin.params.active_viscous, 0.5 * p.active_viscous)
     np.testing.assert_allclose(ctl.robot.params.m2, p.m2)
     np.testing.assert_allclose(ctl.robot.params.active_viscous, p.active_viscous)
-    assert sc.twin.mass_scale == 1.2
-    assert load_scenario("free_motion_0.42").twin.friction_scale == 1.0  # documented default
+    assert sc.twin.perturbation.mass_scale == 1.2
+    assert load_scenario("free_motion_0.42").twin.perturbation.friction_scale == 1.0  # documented default

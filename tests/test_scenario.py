@@ -1,14 +1,21 @@
-"""Scenario files: defaults, strict validation, the shipped library, metrics.json and log.npz."""
+"""Scenario files: the tables are the settings dataclasses, defaults, strict validation, renamed
+keys, the shipped library, metrics.json and log.npz."""
 
+import dataclasses
 import json
+import logging
+import math
 
 import numpy as np
 import pytest
 
 import parasafe
+from parasafe.config import Field, key_rows, leaves, param, read_keys, schema_of, settings_from, table
+from parasafe.control.settings import ControllerSettings
 from parasafe.experiments.metrics import contact_interval, iso_check
 from parasafe.experiments.run import run, write
-from parasafe.experiments.scenario import SCENARIO_SCHEMA, library, load_scenario, scenario_from_dict
+from parasafe.experiments.scenario import RENAMED, SCHEMA, library, load_scenario, scenario_from_dict
+from parasafe.sim.settings import TwinSettings
 
 DESIGN_METRICS = [
     "contact_start_s",
@@ -32,10 +39,149 @@ DESIGN_METRICS = [
 def test_defaults_are_documented_and_complete():
     sc = scenario_from_dict({"motion": {"speed": 0.1}})
     assert sc.obstacle is None  # no [obstacle] = free motion
-    assert sc.duration == 1.5 and sc.motion.speed == 0.1 and sc.reaction.strategy == "auto"
-    for table in SCENARIO_SCHEMA.values():
-        for f in table.values() if isinstance(table, dict) else [table]:
-            assert f.doc, "every key is documented"
+    assert sc.duration == 1.5 and sc.motion.speed == 0.1 and sc.controller.reaction.strategy == "auto"
+    for key, spec in leaves(SCHEMA):
+        assert spec.doc, f"{key} is documented"
+        if isinstance(spec, Field):
+            assert spec.kind in ("float", "int", "str", "bool", "vector"), key
+
+
+def _close(a, b, where=""):
+    """Two settings objects equal field by field, floats to 1e-12 (a default written in degrees and
+    read back may differ from the radian default in the last bit)."""
+    if dataclasses.is_dataclass(a):
+        assert type(a) is type(b), where
+        for f in dataclasses.fields(a):
+            _close(getattr(a, f.name), getattr(b, f.name), f"{where}.{f.name}")
+    elif isinstance(a, tuple):
+        assert len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b)):
+            _close(x, y, f"{where}[{i}]")
+    elif isinstance(a, float) and not isinstance(a, bool):
+        assert math.isclose(a, b, rel_tol=1e-12, abs_tol=1e-15), f"{where}: {a} != {b}"
+    else:
+        assert a == b, f"{where}: {a!r} != {b!r}"
+
+
+def test_every_key_written_at_its_documented_default_is_the_default_scenario():
+    """The docs' defaults (file units) are the dataclasses' SI defaults: a file that writes every key
+    of the table at its documented default reads to the scenario of an empty file (the estimator's
+    tuned thresholds are left out: they are the estimator's, not one number)."""
+    raw: dict = {}
+    for key, spec, default in key_rows(SCHEMA):
+        if isinstance(spec, Field) and spec.default is not None and default.startswith("`"):
+            *tables, name = key.split(".")
+            d = raw
+            for t in tables:
+                d = d.setdefault(t, {})
+            d[name] = list(spec.default) if isinstance(spec.default, tuple) else spec.default
+    raw.pop("obstacle")  # an [obstacle] table makes a contact run; its keys are checked on their own
+    written = scenario_from_dict(raw)
+    _close(written.controller, scenario_from_dict({}).controller, "controller")
+    _close(written.twin, TwinSettings(), "twin")
+    _close(written.motion, scenario_from_dict({}).motion, "motion")
+    ob = scenario_from_dict({"obstacle": raw_obstacle()}).obstacle
+    _close(ob, scenario_from_dict({"obstacle": {}}).obstacle, "obstacle")
+    # the controller's own defaults, the estimator resolved for the twin (it has a platform IMU)
+    default = ControllerSettings()
+    assert written.controller.stiffness == default.stiffness and written.controller.reaction == default.reaction
+    assert written.controller.estimator.kind == "fusion" and default.estimator.kind == "auto"
+
+
+def raw_obstacle() -> dict:
+    return {
+        key.split(".")[1]: list(spec.default) if isinstance(spec.default, tuple) else spec.default
+        for key, spec, _ in key_rows(SCHEMA)
+        if key.startswith("obstacle.") and isinstance(spec, Field) and spec.default is not None
+    }
+
+
+def test_files_write_degrees_and_n_per_mm_the_api_reads_radians_and_n_per_m():
+    sc = scenario_from_dict(
+        {
+            "controller": {
+                "stiffness": [1.5, 1.5, 60.0],
+                "reaction": {"opening_angle": 8.0, "stiffness": 0.5},
+                "supervisor": {"workspace_phi": 30.0, "joint_limit_margin": 3.0},
+                "estimator": {"fusion": {"mount": {"yaw": 90.0}}},
+            },
+            "twin": {"imu": {"mount": {"yaw": 90.0}}},
+        }
+    )
+    c = sc.controller
+    assert c.stiffness == (1500.0, 1500.0, 60.0) and c.reaction.stiffness == 500.0
+    assert c.reaction.opening_angle == pytest.approx(np.deg2rad(8.0))
+    assert c.supervisor.workspace_phi == pytest.approx(np.deg2rad(30.0))
+    assert c.supervisor.joint_limit_margin == pytest.approx(np.deg2rad(3.0))
+    assert c.estimator.fusion.mount.yaw == pytest.approx(np.pi / 2) == sc.twin.imu.mount.yaw
+
+
+def test_a_new_key_is_one_field():
+    """What a settings dataclass declares with config.param is a key: its type, unit (converted to
+    SI), bounds and doc come from the field; the reader validates, converts and sets it."""
+
+    @dataclasses.dataclass(frozen=True)
+    class Arm:
+        reach: float = param(0.3, "how far it reaches", unit="m", positive=True, high=2.0)
+        bend: float = param(0.0, "elbow angle", unit="deg", low=-90.0, high=90.0)
+
+    @dataclasses.dataclass(frozen=True)
+    class Robot:
+        gain: tuple[float, float, float] = param((1.0, 1.0, 1.0), "per axis", unit="1/s", per_axis=True)
+        arm: Arm = table(Arm(), "the arm")
+
+    schema = schema_of(Robot)
+    assert schema.keys["gain"].kind == "vector" and schema.keys["arm"].keys["bend"].unit == "deg"
+    values = read_keys({"gain": 2.0, "arm": {"bend": 45.0}}, schema, "r.toml")
+    r = settings_from(Robot, values)
+    assert r.gain == (2.0, 2.0, 2.0) and r.arm.bend == pytest.approx(np.pi / 4) and r.arm.reach == 0.3
+    with pytest.raises(parasafe.ConfigError) as exc:
+        read_keys({"arm": {"reach": 3.0}}, schema, "r.toml")
+    assert (exc.value.file, exc.value.key, exc.value.value) == ("r.toml", "arm.reach", 3.0)
+    assert "<= 2" in exc.value.problem
+    # and the class that declares it without: refused, so that no field silently is not a key
+    bare = dataclasses.make_dataclass("Bare", [("x", float, dataclasses.field(default=1.0))], frozen=True)
+    with pytest.raises(TypeError, match="Bare.x"):
+        schema_of(bare)
+
+
+def test_old_key_names_are_read_as_the_new_ones_with_one_warning_each(caplog, monkeypatch):
+    from parasafe.experiments import scenario
+
+    monkeypatch.setattr(scenario, "_warned", set())  # each old key warns once per process
+    old = {
+        "controller": {"observer_gain": 30.0, "estimator": "kalman", "eps_r": [9.0, 9.0, 0.9], "quasi_static": False},
+        "reaction": {"strategy": "zero_g", "classifier": "oracle", "eps_g_grace": 0.0, "max_jerk": [1e3, 1e3, 6e3]},
+        "twin": {"noise_scale": 2.0, "model_error": False, "mass_scale": 1.2, "drop_rate": 0.1},
+    }
+    new = {
+        "classifier": "oracle",
+        "controller": {
+            "estimator": {"gain": 30.0, "kind": "kalman"},
+            "detection": {"thresholds": {"floor": [9.0, 9.0, 0.9]}, "quasi_static": {"enabled": False}},
+            "reaction": {"strategy": "zero_g", "eps_g_grace_s": 0.0, "limits": {"jerk": [1e3, 1e3, 6e3]}},
+        },
+        "twin": {
+            "sensors": {"noise_scale": 2.0},
+            "perturbation": {"mass": 0.0, "inertia": 0.0, "friction": 0.0, "mass_scale": 1.2},
+            "bus": {"drop_rate": 0.1},
+        },
+    }
+    with caplog.at_level(logging.WARNING, logger="parasafe"):
+        a = scenario_from_dict(old, source="old.toml")
+    assert a == scenario_from_dict(new, source="new.toml", name="old")
+    said = [r.getMessage() for r in caplog.records if "old.toml: key" in r.getMessage()]
+    assert len(said) == 12 and all("\n" not in m for m in said)
+    assert any("'reaction.strategy' is now 'controller.reaction.strategy'" in m for m in said)
+    # an old name and its new one in one file: refused, naming the old key
+    with pytest.raises(parasafe.ConfigError, match="controller.reaction.strategy"):
+        scenario_from_dict({"reaction": {"strategy": "none"}, "controller": {"reaction": {"strategy": "auto"}}})
+    # every old name leads to a key that exists
+    for old_key, new_key in RENAMED.items():
+        d = SCHEMA
+        for part in new_key.split("."):
+            d = d.keys[part]
+        assert isinstance(d, Field), (old_key, new_key)
 
 
 def _write(tmp_path, text):
@@ -55,11 +201,12 @@ def _write(tmp_path, text):
         ("[obstacle]\nkind = 'hug'", "obstacle.kind", "one of"),
         ("[obstacle]\nchain = 4", "obstacle.chain", "<= 3"),
         ("[obstacle]\nregion = 'tail'", "obstacle.region", "one of"),
-        ("[reaction]\nstrategy = 'run_away'", "reaction.strategy", "one of"),
-        ("[reaction]\nstart_from = 'moon'", "reaction.start_from", "one of"),
-        ("[controller]\neps_r = [1.0, 2.0]", "controller.eps_r", "3 entries"),
+        ("[controller.reaction]\nstrategy = 'run_away'", "controller.reaction.strategy", "one of"),
+        ("[controller.reaction]\nstrategy = 'hold'", "controller.reaction.strategy", "one of"),
+        ("[controller.reaction]\nstart_from = 'moon'", "controller.reaction.start_from", "one of"),
+        ("[controller.detection.thresholds]\nfloor = [1.0, 2.0]", "controller.detection.thresholds.floor", "3 entries"),
         ("[motion]\nstart = [0.0, 0.0, 0.0]\ngoal = [0.0, 0.0, 0.0]", "motion.goal", "differ"),
-        ("[twin]\nnoise_scale = -1.0", "twin.noise_scale", ">= 0"),
+        ("[twin.sensors]\nnoise_scale = -1.0", "twin.sensors.noise_scale", ">= 0"),
     ],
 )
 def test_malformed_scenarios_name_file_key_and_value(tmp_path, text, key, problem):

@@ -25,7 +25,7 @@ from parasafe.experiments.run import run
 from parasafe.experiments.scenario import library, load_scenario, scenario_from_dict
 from parasafe.model.params import default_robot_path
 from parasafe.model.robot import Robot
-from parasafe.sim.runner import ClosedLoop, run_closed_loop
+from parasafe.sim.runner import ClosedLoop
 
 DEG = math.pi / 180.0
 
@@ -36,26 +36,25 @@ def test_file_units_become_si_once_and_replace_takes_file_units():
         {
             "motion": {"start": [0.01, -0.05, 30.0], "goal": [0.0, 0.1, -12.0], "max_rotation_speed": 2.0},
             "obstacle": {"stiffness": 12.5, "anchor_stiffness": 40.0},
-            "controller": {"stiffness": [1.5, 3.0, 60.0]},
-            "reaction": {"stiffness": 0.25, "opening_angle": 8.0},
+            "controller": {"stiffness": [1.5, 3.0, 60.0], "reaction": {"stiffness": 0.25, "opening_angle": 8.0}},
         }
     )
     assert sc.start == pytest.approx([0.01, -0.05, 30.0 * DEG])  # phi: deg in the file, rad in the API
     assert sc.goal[2] == pytest.approx(-12.0 * DEG)
     assert sc.motion.max_rotation_speed == 2.0  # rad/s in both
     assert sc.obstacle.stiffness == pytest.approx(12.5e3) and sc.obstacle.anchor_stiffness == pytest.approx(40e3)
-    assert sc.reaction.opening_angle == pytest.approx(8.0 * DEG)
+    assert sc.controller.reaction.opening_angle == pytest.approx(8.0 * DEG)
     # the one mapping to the controller: N/m, Nm/rad, rad
     cs = controller_settings(sc)
     assert cs.stiffness == pytest.approx((1500.0, 3000.0, 60.0))
     assert cs.reaction.stiffness == pytest.approx(250.0) and cs.reaction.opening_angle == pytest.approx(8.0 * DEG)
     # replace works in file units and validates again; the file form is kept as written
-    sc2 = sc.replace(motion={"goal": [0.0, 0.1, 45.0]}, reaction={"stiffness": 2.0})
-    assert sc2.goal[2] == pytest.approx(45.0 * DEG) and sc2.reaction.stiffness == pytest.approx(2000.0)
-    assert sc2.raw["motion"]["goal"] == [0.0, 0.1, 45.0] and sc2.raw["reaction"]["stiffness"] == 2.0
+    sc2 = sc.replace({"motion": {"goal": [0.0, 0.1, 45.0]}, "controller.reaction.stiffness": 2.0})
+    assert sc2.goal[2] == pytest.approx(45.0 * DEG) and sc2.controller.reaction.stiffness == pytest.approx(2000.0)
+    assert sc2.raw["motion"]["goal"] == [0.0, 0.1, 45.0] and sc2.raw["controller"]["reaction"]["stiffness"] == 2.0
     assert sc2.start == pytest.approx(sc.start)  # untouched keys unchanged
     with pytest.raises(parasafe.ConfigError, match="reaction.stiffness"):
-        sc.replace(reaction={"stiffness": -1.0})
+        sc.replace({"controller.reaction.stiffness": -1.0})
     # the file form reads back to the same spec
     assert scenario_from_dict(sc.as_dict()) == sc
     assert sc.replace() == sc
@@ -69,7 +68,7 @@ def test_every_shipped_scenario_round_trips_through_its_file_form():
 
 
 def test_default_controller_settings_are_the_controllers_own_defaults():
-    """A scenario without [controller]/[reaction] keys runs the controller's own default numbers."""
+    """A scenario without [controller] keys runs the controller's own default numbers."""
     import dataclasses
 
     from parasafe.control.controller import ControllerSettings
@@ -91,7 +90,7 @@ def test_robot_path_is_relative_to_the_scenario_file(tmp_path, monkeypatch):
     sub = tmp_path / "bench"
     sub.mkdir()
     shutil.copy(default_robot_path(), sub / "my_robot.toml")
-    (sub / "s.toml").write_text('robot = "my_robot.toml"\n[reaction]\nstrategy = "retraction"\n')
+    (sub / "s.toml").write_text('robot = "my_robot.toml"\n[controller.reaction]\nstrategy = "retraction"\n')
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     monkeypatch.chdir(elsewhere)
@@ -112,7 +111,7 @@ def test_clamped_object_overlapping_the_robot_at_the_start_is_refused():
     raw = {
         "motion": {"start": [0.1016, -0.0639, 0.0], "goal": [0.0, 0.0, 0.0], "speed": 0.05},
         "obstacle": {"kind": "clamping", "chain": 1, "at": 0.5},
-        "reaction": {"strategy": "retraction"},
+        "controller": {"reaction": {"strategy": "retraction"}},
     }
     sc = scenario_from_dict(raw, source="reversed.toml")
     with pytest.raises(parasafe.ConfigError) as exc:
@@ -131,7 +130,9 @@ def test_clamped_object_overlapping_the_robot_at_the_start_is_refused():
 
 @pytest.mark.parametrize("goal", [[3.0, 0.0, 0.0], [0.0, 0.3, 0.0], [0.0, 0.0, 60.0]])
 def test_a_task_beyond_the_workspace_is_refused_naming_the_goal(goal):
-    sc = scenario_from_dict({"motion": {"goal": goal}, "reaction": {"strategy": "retraction"}}, source="far.toml")
+    sc = scenario_from_dict(
+        {"motion": {"goal": goal}, "controller": {"reaction": {"strategy": "retraction"}}}, source="far.toml"
+    )
     with pytest.raises(parasafe.ConfigError) as exc:
         build(sc)
     assert exc.value.key == "motion.goal" and exc.value.value == goal
@@ -141,7 +142,7 @@ def test_a_task_beyond_the_workspace_is_refused_naming_the_goal(goal):
 def test_the_workspace_check_uses_the_supervisors_limit():
     """Goals just inside and just outside the supervisor's |y| limit: accepted, refused."""
     lim = SupervisorSettings().workspace_xy
-    base = {"motion": {"start": [0.0, 0.0, 0.0]}, "reaction": {"strategy": "retraction"}}
+    base = {"motion": {"start": [0.0, 0.0, 0.0]}, "controller": {"reaction": {"strategy": "retraction"}}}
     build(scenario_from_dict({**base, "motion": {"start": [0, 0, 0], "goal": [0.0, lim - 0.005, 0.0]}}), warn=False)
     with pytest.raises(parasafe.ConfigError, match="workspace_limit"):
         build(scenario_from_dict({**base, "motion": {"start": [0, 0, 0], "goal": [0.0, lim + 0.005, 0.0]}}))
@@ -155,7 +156,7 @@ def test_a_never_touched_obstacle_warns_and_its_iso_check_says_not_touched(caplo
             "duration": 0.3,
             "motion": {"speed": 0.4},
             "obstacle": {"position": [-0.6, 0.0]},
-            "reaction": {"strategy": "retraction"},
+            "controller": {"reaction": {"strategy": "retraction"}},
         }
     )
     with caplog.at_level(logging.WARNING, logger="parasafe"):
@@ -171,7 +172,7 @@ def test_a_never_touched_obstacle_warns_and_its_iso_check_says_not_touched(caplo
 def test_an_unreachable_speed_warns_once_with_the_reached_peak(caplog):
     """1.5 m/s on the default 0.25 m path: speeding up to v and braking again takes
     v (v/a + a/j) of path with the default limits, more than 0.25 m; the warning gives the peak."""
-    sc = scenario_from_dict({"motion": {"speed": 1.5}, "reaction": {"strategy": "retraction"}})
+    sc = scenario_from_dict({"motion": {"speed": 1.5}, "controller": {"reaction": {"strategy": "retraction"}}})
     m = sc.motion
     assert m.speed * (m.speed / m.max_acceleration + m.max_acceleration / m.max_jerk) > 0.25
     with caplog.at_level(logging.WARNING, logger="parasafe"):
@@ -193,7 +194,7 @@ def test_a_1_2_m_s_task_reaches_90_percent_of_it():
         {
             "duration": 0.7,
             "motion": {"start": [0.0, -0.2, 0.0], "goal": [0.0, 0.2, 0.0], "speed": 1.2},
-            "reaction": {"strategy": "retraction"},
+            "controller": {"reaction": {"strategy": "retraction"}},
         }
     )
     m = run(sc).metrics
@@ -203,12 +204,12 @@ def test_a_1_2_m_s_task_reaches_90_percent_of_it():
 
 # ------------------------------------------------------------------ one closed loop
 def test_viewer_bench_and_runner_step_the_same_loop():
-    """run_closed_loop, ClosedLoop.step (the bench) and the viewer's LiveRun give the same motion."""
+    """Setup.run, ClosedLoop.step (the bench) and the viewer's LiveRun give the same motion."""
     from parasafe.viz.viewer import LiveRun
 
     sc = load_scenario("platform_collision_0.25").replace(duration=0.05)
     a = build(sc, warn=False)
-    log = run_closed_loop(a.twin, a.controller, 0.05, a.channel)
+    log = a.run().log
     b = build(sc, warn=False).loop()
     for _ in range(50):
         b.step()
@@ -226,7 +227,7 @@ def test_contact_point_speed_is_the_touched_points_velocity():
     along the link is fixed; the poses are the twin's true ones)."""
     sc = load_scenario("link2_collision_chain1_0.4")
     t_plan = build(sc, warn=False).planned.time_s
-    res = run(sc.replace(duration=round(t_plan + 0.02, 3), reaction={"strategy": "none"}))
+    res = run(sc.replace({"duration": round(t_plan + 0.02, 3), "controller.reaction.strategy": "none"}))
     log, m = res.log, res.metrics
     assert m["contact_body"] == "chain1_link2"
     robot = Robot(robot_models(sc)[0])
@@ -259,7 +260,9 @@ def test_contact_point_speed_is_the_touched_points_velocity():
 def test_a_forced_strategy_opens_the_scenarios_chain_unless_the_classifier_is_asked_for(strategy, classifier, expected):
     from parasafe.experiments.build import make_controller, robot_models
 
-    sc = load_scenario("clamping_chain2_0.05").replace(reaction={"strategy": strategy, "classifier": classifier})
+    sc = load_scenario("clamping_chain2_0.05").replace(
+        {"controller.reaction.strategy": strategy, "classifier": classifier}
+    )
     _, nominal = robot_models(sc)
     from parasafe.control.trajectory import hold
 

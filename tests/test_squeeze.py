@@ -36,7 +36,9 @@ def test_a_two_sided_squeeze_of_the_iso_hand_grows_as_the_elbow_closes(mount):
     is the hand's spring times its pad's compression (within 2 %), and a held hand is in equilibrium
     on the arm: the arm's spring times the hand's displacement is the sum of the two link forces
     (within 5 %). Fixed on ground, the hand stops the robot; held, it is pushed out of the elbow."""
-    sc = load_scenario("clamping_chain1_0.05").replace(obstacle={"mount": mount}, reaction={"strategy": "none"})
+    sc = load_scenario("clamping_chain1_0.05").replace(
+        {"obstacle": {"mount": mount}, "controller.reaction.strategy": "none"}
+    )
     setup = build(sc, warn=False)
     twin = setup.twin
     log = setup.loop().run(setup.task.end_time + 0.5)
@@ -76,8 +78,8 @@ def test_a_slow_squeeze_at_the_tasks_end_is_missed_by_the_transient_path_caught_
     With Algorithm 1 the squeeze is then released and nothing is left squeezed. The estimator is
     the paper's observer with its 10 N thresholds, under which the transient path is blind to it
     (the default IMU fusion's 4 N floor sees this squeeze on the transient path too)."""
-    base = load_scenario("clamping_chain2_0.05").replace(controller={"estimator": "momentum"})
-    blind = base.replace(controller={"quasi_static": False}, reaction={"strategy": "none"})
+    base = load_scenario("clamping_chain2_0.05").replace({"controller.estimator.kind": "momentum"})
+    blind = base.replace({"controller.detection.quasi_static.enabled": False, "controller.reaction.strategy": "none"})
     res = run(blind)
     eps_r = np.asarray(build(blind, warn=False).controller.settings.detection.thresholds.floor)
     assert not res.metrics["detected"]
@@ -85,7 +87,7 @@ def test_a_slow_squeeze_at_the_tasks_end_is_missed_by_the_transient_path_caught_
     end = res.log["squeeze"][-1, 0]
     assert 15.0 < end < 30.0 and end > 0.9 * res.log["squeeze"].max()  # settled at ~20 N, held
 
-    setup = build(base.replace(reaction={"strategy": "none"}), warn=False)
+    setup = build(base.replace({"controller.reaction.strategy": "none"}), warn=False)
     ctl = setup.controller
     at = {}
 
@@ -104,7 +106,7 @@ def test_a_slow_squeeze_at_the_tasks_end_is_missed_by_the_transient_path_caught_
     assert at["squeeze"] * at["lever"] >= 0.8 * threshold
     assert at["squeeze"] < end  # before the squeeze had settled
 
-    m = run(base.replace(reaction={"classifier": "oracle"})).metrics
+    m = run(base.replace({"classifier": "oracle"})).metrics
     assert m["detected"] and m["released"] and m["reaction"].startswith("elbow_opening")
     assert not m["zero_g_triggered"]
 
@@ -142,7 +144,7 @@ def test_braking_never_holds_a_squeeze():
     brake's damping alone yields at a few cm/s and leaves the hand squeezed a second later (the
     drives' friction holds the rest); braking that yields to a squeeze the quasi-static path sees
     releases it, and brakes the robot to rest afterwards."""
-    sc = load_scenario("clamping_chain1_0.05").replace(reaction={"strategy": "none"})
+    sc = load_scenario("clamping_chain1_0.05").replace({"controller.reaction.strategy": "none"})
 
     def squeeze_after_trip(release: bool):
         setup = build(sc, warn=False)

@@ -257,13 +257,13 @@ def test_fault_reaches_metrics(tmp_path):
     from parasafe.experiments.run import run
     from parasafe.experiments.scenario import load_scenario
 
-    sc = load_scenario("free_motion_0.25").replace(reaction={"strategy": "retraction"})
+    sc = load_scenario("free_motion_0.25").replace({"controller.reaction.strategy": "retraction"})
     # a task beyond the supervisor's workspace is refused before it runs, with the supervisor's reason
     with pytest.raises(parasafe.ConfigError, match="motion.goal.*workspace_limit"):
         run(sc.replace(motion={"goal": [0.0, 0.3, 0.0]}, duration=2.5))
     # a fault at run time reaches the metrics: half the frames lost, so more than max_stale_cycles (3)
     # in a row soon (probability 1/16 per cycle)
-    res = run(sc.replace(duration=0.5, twin={"drop_rate": 0.5}))
+    res = run(sc.replace({"duration": 0.5, "twin.bus.drop_rate": 0.5}))
     assert res.metrics["fault"] == "stale_measurement" and res.metrics["fault_s"] > 0
     assert np.all(np.isfinite(res.log["tau"])) and np.all(np.abs(res.log["tau"]) <= LIMIT)
 

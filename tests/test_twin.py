@@ -22,7 +22,6 @@ from parasafe.model.robot import Robot
 from parasafe.sim.builder import LINK_RADIUS, PLATFORM_COLLISION_RADIUS, TIMESTEP
 from parasafe.sim.obstacles import PAPER_FIXTURE, Obstacle
 from parasafe.sim.placement import body_gaps, first_contact, place_clamping, place_collision
-from parasafe.sim.runner import run_closed_loop
 from parasafe.sim.twin import CONTROL_DT, Twin
 
 DT = CONTROL_DT
@@ -297,7 +296,7 @@ def test_fast_forward_dynamics_is_forward_dynamics(robot):
 def test_loop_closure_during_a_fast_motion():
     """Shipped free_motion_0.42 (0.42 m/s peak): the twin's loops stay closed to < 0.1 mm.
     (Oracle classifier: the test is about the twin, not about trained weights.)"""
-    res = run(load_scenario("free_motion_0.42").replace(reaction={"classifier": "oracle"}))
+    res = run(load_scenario("free_motion_0.42").replace({"classifier": "oracle"}))
     log = res.log
     speed = np.linalg.norm(log["xd"][:, :2], axis=1)
     print(f"free_motion_0.42: peak speed {speed.max():.3f} m/s, max closure {log['closure'].max():.2e} m")
@@ -590,10 +589,10 @@ def test_clamping_is_a_squeeze_that_grows_as_the_elbow_closes():
     monotonically (within 0.2 N of noise) while the elbow angle qp_1 closes the clamping angle
     pi - qp_1, correlated positively with qp_1. (The ISO/TS 15066 hand: tests/test_squeeze.py.)"""
     soft_hand = {"mount": "held", "stiffness": 10.0, "anchor_stiffness": 10.0, "mass": 0.3, "damping_ratio": 1.0}
-    sc = load_scenario("clamping_chain1_0.05").replace(obstacle=soft_hand, reaction={"strategy": "none"})
-    twin, controller, obstacle, check = build(sc)
-    task = sc.motion.plan()
-    log = run_closed_loop(twin, controller, task.end_time + 0.05)
+    sc = load_scenario("clamping_chain1_0.05").replace({"obstacle": soft_hand, "controller.reaction.strategy": "none"})
+    setup = build(sc)
+    twin = setup.twin
+    log = setup.loop().run(setup.task.end_time + 0.05)
     reading = twin.contact()
     assert {"chain1_link1", "chain1_link2"} <= set(reading.bodies)
     assert reading.squeeze[0] > 0
@@ -602,7 +601,7 @@ def test_clamping_is_a_squeeze_that_grows_as_the_elbow_closes():
     true_robot = Robot(twin.params)
     qp1 = np.array([true_robot.inverse_kinematics(x)[1] for x in log["x"]])
     onset = int(np.argmax(sq > 0))
-    phase = slice(onset, int(np.searchsorted(t, task.end_time)))
+    phase = slice(onset, int(np.searchsorted(t, setup.task.end_time)))
     sq_p, qp_p = sq[phase], qp1[phase]
     assert sq[onset] > 0 and np.all(sq_p > 0)  # once both touch, both keep pressing
     assert t[phase][-1] - t[onset] > 1.0  # a long squeeze phase
@@ -690,11 +689,11 @@ def test_shipped_collision_scenario_first_touches_the_intended_body(name):
     just after the planned contact (the reaction does not matter for who touches first)."""
     sc = load_scenario(name)
     ob = sc.obstacle
-    *_, check = build(sc.replace(reaction={"strategy": "none"}))
+    check = build(sc.replace({"controller.reaction.strategy": "none"})).check
     t_plan = check["planned_first_contact_s"]
     label = "platform" if ob.body == "platform" else f"chain{ob.chain}_link{ob.link}"
     assert check["planned_bodies"] == [label]
-    res = run(sc.replace(duration=t_plan + 0.03, reaction={"classifier": "oracle"}))
+    res = run(sc.replace({"duration": t_plan + 0.03, "classifier": "oracle"}))
     touched, times = list(res.log["touched_bodies"]), res.log["touched_times"]
     print(f"{name}: touched {touched} at {times}, planned {t_plan:.3f} s")
     assert touched and touched[0] == label
@@ -727,10 +726,10 @@ GEOMETRY = (
 
 @pytest.mark.parametrize("seed", [0, 1, 7])
 def test_model_error_perturbs_within_the_stated_bounds(robot, seed):
-    from parasafe.sim.model_error import ModelError
+    from parasafe.sim.settings import ParameterPerturbation
 
     p = robot.params
-    err = ModelError(mass=0.05, inertia=0.08, friction=0.2, seed=seed)
+    err = ParameterPerturbation(mass=0.05, inertia=0.08, friction=0.2, seed=seed)
     true, nominal = err.apply(p)
     for names, bound in ((MASSES, 0.05), (INERTIAS, 0.08), (FRICTIONS, 0.2)):
         r = _ratios(true, p, names)
@@ -751,26 +750,26 @@ def test_model_error_perturbs_within_the_stated_bounds(robot, seed):
 
 
 def test_model_error_is_reproducible_per_seed(robot):
-    from parasafe.sim.model_error import ModelError
+    from parasafe.sim.settings import ParameterPerturbation
 
     p = robot.params
-    a, _ = ModelError(seed=3).apply(p)
-    b, _ = ModelError(seed=3).apply(p)
-    c, _ = ModelError(seed=4).apply(p)
+    a, _ = ParameterPerturbation(seed=3).apply(p)
+    b, _ = ParameterPerturbation(seed=3).apply(p)
+    c, _ = ParameterPerturbation(seed=4).apply(p)
     names = MASSES + INERTIAS + FRICTIONS
     np.testing.assert_array_equal(_ratios(a, p, names), _ratios(b, p, names))
     assert not np.allclose(_ratios(a, p, names), _ratios(c, p, names))
-    none_true, none_nominal = ModelError.none().apply(p)
+    none_true, none_nominal = ParameterPerturbation.none().apply(p)
     np.testing.assert_array_equal(_ratios(none_true, p, names), 1.0)
 
 
 def test_model_error_geometry_gives_the_controller_the_symmetric_nominal_geometry(robot):
     """geometry=True: the twin keeps the per-chain (calibrated) geometry, the controller gets the
     mean lengths and radii; through the scenario runner the controller's robot is that nominal one."""
-    from parasafe.sim.model_error import ModelError
+    from parasafe.sim.settings import ParameterPerturbation
 
     p = robot.params
-    true, nominal = ModelError(geometry=True, seed=2).apply(p)
+    true, nominal = ParameterPerturbation(geometry=True, seed=2).apply(p)
     for n in ("l1", "l2", "base_radius"):
         np.testing.assert_array_equal(getattr(true, n), getattr(p, n))
         np.testing.assert_allclose(getattr(nominal, n), np.full(3, np.mean(getattr(p, n))))
@@ -778,9 +777,16 @@ def test_model_error_geometry_gives_the_controller_the_symmetric_nominal_geometr
     for n in MASSES + INERTIAS + FRICTIONS:
         np.testing.assert_array_equal(getattr(nominal, n), getattr(p, n))  # nominal inertia = the file
     sc = load_scenario("free_motion_0.05").replace(
-        twin={"geometry_error": True, "model_error": False}, reaction={"classifier": "oracle"}
+        {
+            "twin.perturbation.geometry": True,
+            "twin.perturbation.mass": 0.0,
+            "twin.perturbation.inertia": 0.0,
+            "twin.perturbation.friction": 0.0,
+            "classifier": "oracle",
+        }
     )
-    twin, controller, *_ = build(sc)
+    setup = build(sc)
+    twin, controller = setup.twin, setup.controller
     np.testing.assert_array_equal(twin.params.l1, p.l1)
     np.testing.assert_allclose(controller.robot.params.l1, np.full(3, np.mean(p.l1)))
     np.testing.assert_allclose(controller.robot.params.base_radius, np.full(3, np.mean(p.base_radius)))
@@ -792,9 +798,9 @@ def test_model_error_geometry_gives_the_controller_the_symmetric_nominal_geometr
 )
 def test_model_error_rejects_impossible_settings(bad):
     from parasafe.errors import InputError
-    from parasafe.sim.model_error import ModelError
+    from parasafe.sim.settings import ParameterPerturbation
 
     ((name, value),) = bad.items()
-    with pytest.raises(InputError, match=f"ModelError.{name}") as info:
-        ModelError(**bad)
+    with pytest.raises(InputError, match=f"ParameterPerturbation.{name}") as info:
+        ParameterPerturbation(**bad)
     assert repr(value) in str(info.value)

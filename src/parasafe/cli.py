@@ -27,6 +27,7 @@ err_console = Console(stderr=True, width=None if sys.stderr.isatty() else 150)
 
 
 # what a user's bad input or a missing/unwritable file raises; anything else is a bug and keeps its traceback
+STRATEGY_KEY = "controller.reaction.strategy"  # what --strategy overrides
 EXPECTED_ERRORS = (ParasafeError, FileNotFoundError, PermissionError, IsADirectoryError, NotADirectoryError)
 
 
@@ -138,7 +139,7 @@ def _load(names: list[str], strategy: str | None, preset: str | None = None):
     scs = [load_scenario(f) for f in scenario_files(names)]
     if preset is not None:
         scs = [with_preset(sc, preset) for sc in scs]
-    return [sc.replace(reaction={"strategy": strategy}) for sc in scs] if strategy is not None else scs
+    return [sc.replace({STRATEGY_KEY: strategy}) for sc in scs] if strategy is not None else scs
 
 
 @app.command("run")
@@ -151,7 +152,7 @@ def run_cmd(
         None, help="output directory (one scenario: default out/<name>; several: each in DIR/<name>/, default out/)"
     ),
     model: Path | None = typer.Option(None, help="classifier model directory for strategy auto"),
-    strategy: str | None = typer.Option(None, help="override [reaction] strategy"),
+    strategy: str | None = typer.Option(None, help="override the scenario's controller.reaction.strategy"),
     preset: str | None = typer.Option(
         None, help="run with a named configuration: paper (the IROS 2023 controller; experiments.presets)"
     ),
@@ -176,7 +177,7 @@ def run_cmd(
     from .experiments.batch import run_batch
 
     for sc in scs:  # reject a bad one before any runs
-        build(sc, model, warn=False)
+        build(sc, model_dir=model, warn=False)
     out = out or Path("out")
     rows = run_batch(scs, out, model, workers)
     metrics = [json.loads((Path(r["out"]) / "metrics.json").read_text()) for r in rows]
@@ -217,10 +218,10 @@ def _check_one(path: Path) -> None:
 
     sc = load_scenario(path)
     setup = build(sc, warn=False)
-    raw = sc.raw["motion"]
+    start, goal = sc.file_value("motion.start"), sc.file_value("motion.goal")
     console.print(f"[bold]{escape(sc.name)}[/] ({escape(sc.source)}): ok", highlight=False)
     console.print(
-        f"  motion: {raw['start']} -> {raw['goal']} (x m, y m, phi deg), {sc.motion.speed:g} m/s requested, "
+        f"  motion: {list(start)} -> {list(goal)} (x m, y m, phi deg), {sc.motion.speed:g} m/s requested, "
         f"planned peak {planned_peak_speed(setup.task):.3f} m/s, task {setup.task.duration:.3f} s; "
         f"run {sc.duration:g} s",
         highlight=False,
@@ -366,7 +367,7 @@ def render(
 
     sc = load_scenario(scenario)
     if strategy is not None:
-        sc = sc.replace(reaction={"strategy": strategy})
+        sc = sc.replace({STRATEGY_KEY: strategy})
     with console.status(f"rendering {sc.name}") as status:
 
         def progress(done, total):
@@ -414,7 +415,7 @@ def view(
 
     sc = load_scenario(scenario)
     if strategy is not None:
-        sc = sc.replace(reaction={"strategy": strategy})
+        sc = sc.replace({STRATEGY_KEY: strategy})
     try:
         run_viewer(sc, model_dir=model, realtime=realtime, report=lambda msg: console.print(msg, highlight=False))
     except KeyboardInterrupt:

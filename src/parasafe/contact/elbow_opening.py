@@ -49,14 +49,15 @@ LEVERS = (0.05, 0.15)
 
 @dataclass(frozen=True)
 class Margins:
-    """The limits a reaction must stay inside (the supervisor's trip values, control.supervisor)."""
+    """The limits a reaction must stay inside: the supervisor's trip values
+    (``control.settings.SupervisorSettings.margins()`` makes them)."""
 
-    type1_min: float = 0.2  # |sin qp_i| of every chain
-    type2_min: float = 0.05  # normalised type-II measure
-    joint_limit_margin: float = np.deg2rad(2.0)  # rad inside the active joint limits
-    workspace_xy: float = 0.25  # m, |x|, |y|
-    workspace_phi: float = np.deg2rad(40.0)  # rad, |phi|
-    chain_distance_min: float = 0.05  # m between links of different chains
+    type1_min: float  # |sin qp_i| of every chain
+    type2_min: float  # normalised type-II measure
+    joint_limit_margin: float  # rad inside the active joint limits
+    workspace_xy: float  # m, |x|, |y|
+    workspace_phi: float  # rad, |phi|
+    chain_distance_min: float  # m between links of different chains
 
     def with_room(self) -> Margins:
         """These limits tightened by room for the tracking error of a fast reaction (a target right at
@@ -184,8 +185,8 @@ def opening_step(
     x: np.ndarray,
     chain: int,
     angle: float,
-    clearance: float = 0.008,
-    margins: Margins = Margins(),
+    clearance: float,
+    margins: Margins,
 ) -> OpeningStep:
     """The platform pose that opens chain ``chain``'s (1..3) clamping angle by at least ``angle``
     (rad > 0) from the configuration (q, x), each link's face between the levers moving off the

@@ -12,68 +12,29 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from .. import _core
 from ..contact.classify import Classifier
-from ..errors import InputError, ParasafeError, SingularityError
+from ..errors import ParasafeError, SingularityError
 from ..model.robot import ModelState, Robot
-from .detection import Detection, DetectionSettings, Detector
-from .estimators import (
-    DEFAULT_ESTIMATOR,
-    Estimator,
-    EstimatorSettings,
-    default_thresholds,
-    make_estimator,
-    resolve_kind,
-)
+from .detection import Detection, Detector
+from .estimators import Estimator, make_estimator
 from .filters import VelocityEstimator
 from .impedance import impedance_force, zero_g_force
 from .io import Command, Measurement
 from .modes import Mode
-from .planner import PlannerEvents, ReactionSettings, ReactivePlanner
-from .supervisor import Supervisor, SupervisorSettings
+from .planner import PlannerEvents, ReactivePlanner
+from .settings import ControllerSettings, default_thresholds, positive3, resolve_kind
+from .supervisor import Supervisor
 from .trajectory import PlannedTrajectory
 
 log = logging.getLogger("parasafe.control")
 
-STIFFNESS_DEFAULT = (2000.0, 2000.0, 85.0)  # N/m, N/m, Nm/rad: the bench (paper Sec. IV-A)
 RELEASE_FILTER_S = 0.05  # s, low-pass of the wrench a braking robot adds to yield to a squeeze (the
 # paper observer's own time constant, with which the release was first measured to work)
 RELEASE_DONE_N = 0.05  # N (Nm): below this the decaying release wrench ends and the brake takes over
 
-
-def _positive3(name: str, value: ArrayLike) -> np.ndarray:
-    a = np.broadcast_to(np.asarray(value, float), (3,)).copy()
-    if not np.all(np.isfinite(a)) or np.any(a <= 0):
-        raise InputError(f"controller {name} must be 3 finite values > 0, got {np.asarray(value).tolist()}")
-    return a
-
-
-@dataclass(frozen=True)
-class ControllerSettings:
-    """Everything the controller is configured with, SI units (N/m, Nm/rad, s). The estimator defaults
-    to ``control.estimators.DEFAULT_ESTIMATOR`` ("auto": the IMU fusion when the measurements carry a
-    platform IMU sample, else the momentum Kalman filter); detection thresholds left at None become
-    those the estimator was tuned for (``default_thresholds``), for "auto" once the first measurement
-    has told which estimator runs."""
-
-    stiffness: tuple[float, float, float] = STIFFNESS_DEFAULT  # K_d of eq. (6): N/m, N/m, Nm/rad
-    damping_ratio: tuple[float, float, float] = (1.0, 1.0, 1.0)  # D_xi of eq. (7), per axis (no unit)
-    dt: float = 1e-3  # s, the control cycle
-    estimator: EstimatorSettings = EstimatorSettings(kind=DEFAULT_ESTIMATOR)
-    detection: DetectionSettings = DetectionSettings()
-    reaction: ReactionSettings = ReactionSettings()
-    supervisor: SupervisorSettings = SupervisorSettings()
-
-    def __post_init__(self) -> None:
-        _positive3("stiffness", self.stiffness)
-        _positive3("damping_ratio", self.damping_ratio)
-        if not (np.isfinite(self.dt) and self.dt > 0):
-            raise InputError(f"controller dt must be > 0, got {self.dt!r}")
-        if self.detection.thresholds is None and self.estimator.kind != "auto":
-            th = default_thresholds(self.estimator.kind)
-            object.__setattr__(self, "detection", dataclasses.replace(self.detection, thresholds=th))
+__all__ = ["Controller", "ControllerSettings", "CycleState"]  # ControllerSettings: declared in control.settings
 
 
 @dataclass
@@ -107,8 +68,8 @@ class Controller:
         None: the reaction settings' fallback. Raises ``InputError`` for bad settings."""
         self.robot = robot
         self.settings = settings
-        self.K = _positive3("stiffness", settings.stiffness)
-        self.D_xi = _positive3("damping_ratio", settings.damping_ratio)
+        self.K = positive3("stiffness", settings.stiffness)
+        self.D_xi = positive3("damping_ratio", settings.damping_ratio)
         self.velocity = VelocityEstimator(3, settings.dt)
         # "auto" picks the estimator by the first measurement's sensors (_start_estimation)
         self.estimator: Estimator | None = None
@@ -165,12 +126,12 @@ class Controller:
         t_start = time.perf_counter()
         estimator, detector = self._estimation(meas)
         sup = self.supervisor
-        status = sup.check_measurement(meas, imu_required=estimator.uses_imu)
-        if status == "stale" and sup.last_command is not None:
+        check = sup.check_measurement(meas, imu_required=estimator.uses_imu)
+        if check.stale and sup.last_command is not None:
             return sup.last_command  # bridge a lost frame with the last command
         st: ModelState | None = None
         h = self.settings.dt
-        if status is None and not sup.tripped:
+        if check.fresh and not sup.tripped:
             # time since the last new sample: 1 ms, or more after lost frames (bridged above);
             # differentiating and integrating over 1 ms would double the velocity after a lost frame
             h = self._elapsed(meas.t)
@@ -190,7 +151,7 @@ class Controller:
                 sup.check_state(st, meas.t)
         if sup.tripped or st is None:  # st is None only once tripped: a stale sample returned above
             release = None
-            if sup.safe_state == Mode.SAFE_BRAKE and status is None:
+            if sup.safe_state == Mode.SAFE_BRAKE and check.fresh:
                 st, release = self._braking(meas, st)
             tau = sup.safe_torque(st if st is not None else self.cycle.model, self.velocity.value, release)
             x = st.x if st is not None else (self._x_guess if self._x_guess is not None else np.full(3, np.nan))

@@ -54,78 +54,18 @@ from .detection import Detection
 from .impedance import StiffnessSchedule
 from .modes import Mode
 from .reactions import (
-    STRATEGIES,
     ReactionContext,
     ReactionPlan,
-    Strategy,
+    ReactionStrategy,
     elbow_opening_plan,
     make_strategy,
     motor_limited,
 )
-from .trajectory import REACTION_LIMITS_DEFAULT, MotionLimits, PlannedTrajectory, hold, plan_reaction
+from .settings import QuasiStaticSettings, ReactionSettings, Strategy, SupervisorSettings
+from .trajectory import PlannedTrajectory, hold, plan_reaction
 
-START_FROM = ("desired", "actual")
-
-
-@dataclass(frozen=True)
-class ReactionSettings:
-    strategy: str = "auto"  # a key of control.reactions.STRATEGIES
-    stiffness: float = 2000.0  # N/m, translational stiffness after detection
-    distance: float = 0.05  # m, d_react
-    opening_angle: float = np.deg2rad(5.0)  # rad, |gamma|
-    start_from: str = "actual"  # the reaction trajectory starts at the measured (default) or desired (paper) state
-    limits: MotionLimits = REACTION_LIMITS_DEFAULT
-    persist_s: float = 0.15  # s after the reaction's end: zero-g if still in contact
-    # eps_g switches to zero-g only once a reaction has acted this long and stopped the robot moving
-    # into the contact (0: the paper, at once; see ReactivePlanner._reaction_has_acted); 20 ms: a
-    # motor-limited retraction has turned a 0.4 m/s motion around (0.4 / 25 m/s^2 = 16 ms)
-    eps_g_grace_s: float = 0.02
-    # Zero-g settles (our addition; the paper's zero-g is F_m = g_x alone): once no contact is
-    # detected any more, the damping M_x / zero_g_settle_s brings the robot to rest, instead of
-    # letting it coast on into a workspace limit (where the supervisor would brake it) after a
-    # contact pushed it away. While a contact is detected the robot yields as in the paper.
-    # 0.1 s: a platform pushed off at 0.5 m/s stops within 5 cm. 0 = the paper's zero-g (the
-    # default until the quasi-static path sees a squeeze the transient path misses: settling then
-    # would hold a hand that only the squeeze path can tell is still clamped).
-    zero_g_settle_s: float = 0.1
-    # The reaction's translational acceleration is capped at what the motors can give at detection,
-    # with this share of the torque limit (the rest is room for the impedance terms), see
-    # control.reactions.motor_limited. 1.0 would let the supervisor trip on the torque limit.
-    torque_margin: float = 0.6
-    elbow_opening_angle: float = np.deg2rad(3.0)  # rad, an elbow opening opens q_cl,i this much beyond its onset
-    elbow_opening_max: float = np.deg2rad(15.0)  # rad, the most an elbow opening opens in one reaction
-    rest_speed: float = 0.05  # m/s (rad/s for phi): "at rest", where a loaded elbow is released
-    clearance: float = 0.008  # m, elbow opening: each link face near the elbow moves off the object this far
-    release_settle_s: float = 0.1  # s after a reaction's end before a loaded elbow is released again
-    max_releases: int = 3  # elbow openings after the reaction while a squeeze stays loaded
-
-    def __post_init__(self) -> None:
-        if self.strategy not in STRATEGIES:
-            raise InputError(f"reaction strategy must be one of {', '.join(STRATEGIES)}, got {self.strategy!r}")
-        if self.start_from not in START_FROM:
-            raise InputError(f"start_from must be one of {', '.join(START_FROM)}, got {self.start_from!r}")
-        for name in (
-            "distance",
-            "opening_angle",
-            "persist_s",
-            "stiffness",
-            "zero_g_settle_s",
-            "eps_g_grace_s",
-            "clearance",
-            "release_settle_s",
-            "rest_speed",
-        ):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v >= 0):
-                raise InputError(f"reaction {name} must be finite and >= 0, got {v!r}")
-        if not (np.isfinite(self.torque_margin) and 0 < self.torque_margin <= 1):
-            raise InputError(f"reaction torque_margin must be in (0, 1], got {self.torque_margin!r}")
-        for name in ("elbow_opening_angle", "elbow_opening_max"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and 0 < v < np.pi / 2):
-                raise InputError(f"reaction {name} must be in (0, pi/2) rad, got {v!r}")
-        if isinstance(self.max_releases, bool) or not isinstance(self.max_releases, int) or self.max_releases < 0:
-            raise InputError(f"reaction max_releases must be an integer >= 0, got {self.max_releases!r}")
+__all__ = ["PlannerEvents", "PlannerOutput", "ReactionSettings", "ReactivePlanner"]  # settings: control.settings
+_SQUEEZE = QuasiStaticSettings()
 
 
 @dataclass
@@ -145,7 +85,7 @@ class PlannerEvents:
     detection_s: float | None = None
     detection_path: str | None = None  # "transient" | "quasi_static": which path detected first
     reaction_start_s: float | None = None
-    reaction: str | None = None  # what was executed
+    reactions: tuple[Strategy, ...] = ()  # what was executed, in order (a release or zero-g after a reaction)
     classification: Classification | None = None
     classifier: str | None = None
     zero_g_s: float | None = None
@@ -161,6 +101,11 @@ class PlannerEvents:
     release_s: float | None = None  # the first of them
     notes: list[str] = field(default_factory=list)
 
+    @property
+    def reaction(self) -> str | None:
+        """What was executed as metrics.json writes it: "retraction->zero_g->elbow_opening" (None: nothing)."""
+        return "->".join(self.reactions) or None
+
 
 class ReactivePlanner:
     def __init__(
@@ -170,11 +115,12 @@ class ReactivePlanner:
         K_task: np.ndarray,
         settings: ReactionSettings = ReactionSettings(),
         classifier: Classifier | None = None,
-        margins: Margins = Margins(),
-        squeeze_lever: float = 0.07,
-        squeeze_distance: float = 0.03,
+        margins: Margins | None = None,
+        squeeze_lever: float = _SQUEEZE.lever_m,
+        squeeze_distance: float = _SQUEEZE.max_distance_m,
     ):
-        self.strategy: Strategy = make_strategy(settings.strategy)
+        self.strategy: ReactionStrategy = make_strategy(settings.strategy)
+        margins = SupervisorSettings().margins() if margins is None else margins
         self.margins = margins  # the supervisor's limits, which a reaction stays inside
         self._squeeze_lever = squeeze_lever  # m, where the quasi-static path reads a squeeze (for notes)
         # m, a wrench whose line of action passes this close to C_i is chain i's (control.squeeze)
@@ -287,11 +233,11 @@ class ReactivePlanner:
         ev = self.events
         self.mode = Mode.ZERO_G
         ev.zero_g_s = t
-        if ev.reaction is None:
-            ev.reaction = "zero_g"
+        if not ev.reactions:
+            ev.reactions = (Strategy.ZERO_G,)
             ev.reaction_start_s = t
         else:
-            ev.reaction += "->zero_g"
+            ev.reactions += (Strategy.ZERO_G,)
         ev.notes.append(f"{t:.3f} s: zero-g ({why})")
         self.trajectory = hold(st.x, t)
 
@@ -357,7 +303,7 @@ class ReactivePlanner:
         self.stiffness.set(K, t)
         self._start(t, st, plan.target, self.task.at(t))
         ev.reaction_start_s = t
-        ev.reaction = plan.name
+        ev.reactions = (plan.name,)
 
     def _start(
         self, t: float, st: ModelState, target: np.ndarray, desired: tuple[np.ndarray, np.ndarray, np.ndarray]
@@ -392,6 +338,6 @@ class ReactivePlanner:
             if self.mode != Mode.ZERO_G:
                 self._enter_zero_g(t, st, "no elbow opening inside the limits")
             return
-        ev.reaction = f"{ev.reaction}->elbow_opening"
+        ev.reactions += (Strategy.ELBOW_OPENING,)
         desired = self.trajectory.at(t) if self.mode == Mode.REACTION else (st.x.copy(), np.zeros(3), np.zeros(3))
         self._start(t, st, plan.target, desired)

@@ -34,7 +34,9 @@ from ..contact.classify import Classification
 from ..contact.elbow_opening import Margins, opening_step
 from ..contact.line_of_action import opening_target, retraction_target
 from ..model.robot import ModelState, Robot
-from .trajectory import MotionLimits
+from .settings import MotionLimits, ReactionSettings, Strategy, SupervisorSettings
+
+_REACTION = ReactionSettings()
 
 
 @dataclass
@@ -51,16 +53,16 @@ class ReactionContext:
     classification: Classification | None = None  # the classifier's answer, when it was asked
     chain: int | None = None  # the chain to open (the quasi-static path's, else the classification's), 1..3
     squeeze: bool = False  # the quasi-static path found chain ``chain``'s elbow loaded
-    elbow_opening_angle: float = np.deg2rad(3.0)  # rad, how far elbow_opening opens q_cl,i
-    clearance: float = 0.008  # m, elbow_opening: each link face near the elbow moves off the object this far
-    margins: Margins = field(default_factory=Margins)  # limits a reaction stays inside (the supervisor's)
+    elbow_opening_angle: float = _REACTION.elbow_opening_angle  # rad, how far elbow_opening opens q_cl,i
+    clearance: float = _REACTION.clearance  # m, elbow_opening: each link face near the elbow moves off the object
+    margins: Margins = field(default_factory=lambda: SupervisorSettings().margins())  # limits a reaction stays inside
 
 
 @dataclass
 class ReactionPlan:
     """What the reaction does: a target pose reached by a jerk-limited trajectory, or zero-g."""
 
-    name: str  # what was executed, for logs and metrics: "retraction", "retraction+structure_opening", ...
+    name: Strategy  # what was executed, for logs and metrics: retraction, retraction+structure_opening, ...
     target: np.ndarray | None  # (3,) the reaction's end pose; None: zero-g
     notes: list[str] = field(default_factory=list)
 
@@ -69,10 +71,10 @@ class ReactionPlan:
         return self.target is None
 
 
-class Strategy:
+class ReactionStrategy:
     """Base of the reaction strategies. ``needs_chain``: asks the classifiers (lines 9-16)."""
 
-    name: ClassVar[str]
+    name: ClassVar[Strategy]
     needs_chain: ClassVar[bool] = False
     reacts: ClassVar[bool] = True  # False: detection only
 
@@ -90,68 +92,68 @@ def _opened(ctx: ReactionContext, chain: int) -> float:
     return opening_target(ctx.st.x[2], elbow_angle_rate(ctx.st.J_qx, chain), ctx.opening_angle)
 
 
-class NoReaction(Strategy):
-    name = "none"
+class NoReaction(ReactionStrategy):
+    name = Strategy.NONE
     reacts = False
 
     def plan(self, ctx: ReactionContext) -> ReactionPlan:  # pragma: no cover - the planner never asks
         raise AssertionError("strategy 'none' does not react")
 
 
-class ZeroG(Strategy):
-    name = "zero_g"
+class ZeroG(ReactionStrategy):
+    name = Strategy.ZERO_G
 
     def plan(self, ctx: ReactionContext) -> ReactionPlan:
-        return ReactionPlan("zero_g", None)
+        return ReactionPlan(Strategy.ZERO_G, None)
 
 
-class Retraction(Strategy):
-    name = "retraction"
+class Retraction(ReactionStrategy):
+    name = Strategy.RETRACTION
 
     def plan(self, ctx: ReactionContext) -> ReactionPlan:
-        return ReactionPlan("retraction", np.array([*_retracted(ctx), ctx.task_pose[2]]))
+        return ReactionPlan(Strategy.RETRACTION, np.array([*_retracted(ctx), ctx.task_pose[2]]))
 
 
-class StructureOpening(Strategy):
+class StructureOpening(ReactionStrategy):
     """Eq. (20) for the classified chain, the translation held at the measured position. Without
     a chain (the classifier said collision) the robot holds the measured pose ("hold")."""
 
-    name = "structure_opening"
+    name = Strategy.STRUCTURE_OPENING
     needs_chain = True
 
     def plan(self, ctx: ReactionContext) -> ReactionPlan:
         x = ctx.st.x
         if ctx.chain is None:
             return ReactionPlan(
-                "hold",
+                Strategy.HOLD,
                 np.array([x[0], x[1], ctx.task_pose[2]]),
                 [f"{ctx.t:.3f} s: structure opening without a chain; orientation kept"],
             )
-        return ReactionPlan("structure_opening", np.array([x[0], x[1], _opened(ctx, ctx.chain)]))
+        return ReactionPlan(Strategy.STRUCTURE_OPENING, np.array([x[0], x[1], _opened(ctx, ctx.chain)]))
 
 
-class RetractionStructureOpening(Strategy):
-    name = "retraction+structure_opening"
+class RetractionStructureOpening(ReactionStrategy):
+    name = Strategy.RETRACTION_STRUCTURE_OPENING
     needs_chain = True
 
     def plan(self, ctx: ReactionContext) -> ReactionPlan:
         xy = _retracted(ctx)
         if ctx.chain is None:
             return ReactionPlan(
-                "retraction",
+                Strategy.RETRACTION,
                 np.array([*xy, ctx.task_pose[2]]),
                 [f"{ctx.t:.3f} s: structure opening without a chain; orientation kept"],
             )
-        return ReactionPlan("retraction+structure_opening", np.array([*xy, _opened(ctx, ctx.chain)]))
+        return ReactionPlan(Strategy.RETRACTION_STRUCTURE_OPENING, np.array([*xy, _opened(ctx, ctx.chain)]))
 
 
-class ElbowOpening(Strategy):
+class ElbowOpening(ReactionStrategy):
     """Opens chain i's clamping angle by ``elbow_opening_angle`` with the whole platform pose, link 1
     of chain i turning away from the object, inside the supervisor's limits
     (``contact.elbow_opening.opening_step``). Without a chain: the retraction of eq. (15); without
     a step inside the limits: zero-g."""
 
-    name = "elbow_opening"
+    name = Strategy.ELBOW_OPENING
     needs_chain = True
 
     def plan(self, ctx: ReactionContext) -> ReactionPlan:
@@ -167,11 +169,11 @@ def elbow_opening_plan(ctx: ReactionContext, chain: int) -> ReactionPlan:
     step = opening_step(ctx.robot, ctx.st.q, ctx.st.x, chain, ctx.elbow_opening_angle, ctx.clearance, ctx.margins)
     notes = [f"{ctx.t:.3f} s: {n}" for n in step.notes]
     if step.target is None:
-        return ReactionPlan("zero_g", None, notes)
-    return ReactionPlan("elbow_opening", step.target, notes)
+        return ReactionPlan(Strategy.ZERO_G, None, notes)
+    return ReactionPlan(Strategy.ELBOW_OPENING, step.target, notes)
 
 
-class Auto(Strategy):
+class Auto(ReactionStrategy):
     """Algorithm 1 with the classifiers: collision -> retraction (line 19), clamping (classified, or
     a squeeze the quasi-static path found) -> the clamping reaction with its chain (lines 15-17).
 
@@ -185,10 +187,10 @@ class Auto(Strategy):
     up to 34 N after releasing it; the retraction drives the links into a fixed hand (350 N, supervisor
     trips); structure opening alone releases none by itself (|d qp_i / d phi| <= 0.2)."""
 
-    name = "auto"
+    name = Strategy.AUTO
     needs_chain = True
-    collision: ClassVar[type[Strategy]] = Retraction
-    clamping: ClassVar[type[Strategy]] = ElbowOpening
+    collision: ClassVar[type[ReactionStrategy]] = Retraction
+    clamping: ClassVar[type[ReactionStrategy]] = ElbowOpening
 
     def plan(self, ctx: ReactionContext) -> ReactionPlan:
         clamping = ctx.squeeze or (ctx.classification is not None and ctx.classification.clamping)
@@ -243,14 +245,14 @@ def motor_limited(
     return MotionLimits(limits.velocity, tuple(a_new), tuple(np.asarray(limits.jerk) * scale))
 
 
-STRATEGIES: dict[str, type[Strategy]] = {
+STRATEGIES: dict[Strategy, type[ReactionStrategy]] = {
     s.name: s for s in (NoReaction, ZeroG, Retraction, StructureOpening, RetractionStructureOpening, ElbowOpening, Auto)
 }
 
 
-def make_strategy(name: str) -> Strategy:
+def make_strategy(name: str) -> ReactionStrategy:
     from ..errors import InputError
 
     if name not in STRATEGIES:
         raise InputError(f"reaction strategy must be one of {', '.join(STRATEGIES)}, got {name!r}")
-    return STRATEGIES[name]()
+    return STRATEGIES[Strategy(name)]()

@@ -49,51 +49,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _core
-from ..errors import InputError
 from ..model.robot import ModelState
+from .settings import QuasiStaticSettings
 
-
-@dataclass(frozen=True)
-class QuasiStaticSettings:
-    """The quasi-static (squeeze) path, SI units."""
-
-    enabled: bool = True
-    squeeze_N: float = 15.0  # N of squeeze at lever_m: the threshold
-    lever_m: float = 0.07  # m from the elbow along link 2 where the squeeze is read
-    time_constant_s: float = 0.02  # s, first-order low-pass of the torque and the residual
-    residual_floor_Nm: float = 0.05  # Nm: a residual below this is consistent with any chain
-    max_distance_m: float = 0.03  # m: consistent when the line of action passes this close to C_i
-    release_fraction: float = 0.7  # hysteresis: loaded until the torque falls below this x threshold
-    dwell_s: float = 0.01  # s the condition must hold before the chain counts as loaded (quasi-static)
-    onset_fraction: float = 0.3  # the squeeze's onset: the last cycle the torque was below this x threshold
-    # The threshold grows with the commanded acceleration, where the model's error lives (like the
-    # transient path's, control.detection): + accel_gain x a, a = |xdd_d,t| + rotation_lever |xdd_d,phi|
-    # held at its peak and decaying with accel_hold_s (the observer passes an acceleration's model
-    # error on with its own 50 ms lag). Measured: every free motion stays below 0.71 of it.
-    accel_gain_Nm: float = 0.1  # Nm per m/s^2
-    rotation_lever_m: float = 0.107  # m: a platform rotation as the coupling joints' motion
-    accel_hold_s: float = 0.1  # s
-
-    def __post_init__(self) -> None:
-        for name in ("accel_gain_Nm", "rotation_lever_m", "accel_hold_s", "dwell_s"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v >= 0):
-                raise InputError(f"quasi-static {name} must be finite and >= 0, got {v!r}")
-        for name in ("squeeze_N", "lever_m", "residual_floor_Nm", "max_distance_m"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0):
-                raise InputError(f"quasi-static {name} must be finite and > 0, got {v!r}")
-        if not (np.isfinite(self.time_constant_s) and self.time_constant_s >= 0):
-            raise InputError(f"quasi-static time_constant_s must be finite and >= 0, got {self.time_constant_s!r}")
-        for name in ("release_fraction", "onset_fraction"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and 0 < v <= 1):
-                raise InputError(f"quasi-static {name} must be in (0, 1], got {v!r}")
-
-    @property
-    def elbow_torque_Nm(self) -> float:
-        """Nm at the elbow joint: the threshold on the opening torque."""
-        return self.squeeze_N * self.lever_m
+__all__ = ["QuasiStaticPath", "QuasiStaticSettings", "SqueezeReading"]  # settings: control.settings
 
 
 @dataclass

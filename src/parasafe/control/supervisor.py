@@ -21,12 +21,12 @@ from enum import StrEnum
 import numpy as np
 
 from .. import _core
-from ..contact.elbow_opening import Margins
 from ..errors import InputError
 from ..model.robot import ModelState, Robot, update_error
 from ..model.validation import as_number
 from .io import Command, ImuSample, Measurement
 from .modes import Mode
+from .settings import SupervisorSettings
 
 log = logging.getLogger("parasafe.supervisor")
 
@@ -54,6 +54,22 @@ class Fault(StrEnum):
     IMU_STALE = "imu_stale"
 
 
+@dataclass(frozen=True)
+class MeasurementCheck:
+    """What ``Supervisor.check_measurement`` found in one sample."""
+
+    stale: bool = False  # no new sample (the same sequence number): the last command is repeated
+    fault: Fault | None = None  # the supervisor has tripped (on this sample or before)
+
+    @property
+    def fresh(self) -> bool:
+        """A new sample that passed every check."""
+        return not self.stale and self.fault is None
+
+
+FRESH = MeasurementCheck()
+STALE = MeasurementCheck(stale=True)
+
 _SENSORS = (Fault.MEASUREMENT_NONFINITE, Fault.MEASUREMENT_RANGE, Fault.ENCODER_JUMP, Fault.STALE_MEASUREMENT)
 _LIMITS = (
     Fault.FK_FAILED,
@@ -72,70 +88,6 @@ SAFE_STATE: dict[Fault, Mode] = {
     **{f: Mode.SAFE_BRAKE for f in _LIMITS + _IMU},
     **{f: Mode.SAFE_ZERO_G for f in (Fault.TORQUE_LIMIT, Fault.TORQUE_NONFINITE, Fault.OVERRUN)},
 }
-
-
-@dataclass(frozen=True)
-class SupervisorSettings:
-    """Thresholds. The bench has such limits on its constraint Jacobians; the values here are ours:
-
-    - type1_min: |sin qp_i| below 0.2 (qp within 11.5 deg of stretched/folded); the
-      workspace used here stays above 0.4;
-    - type2_min: 0.05 of the normalised |det| of the reduced constraint Jacobian
-      (model.Robot.type2_measure; about phi = 48 deg at the centre, 1 deg
-      before the type-II singularity at 49 deg; >= 0.2 in the workspace used here);
-    - joint_limit_margin: trip 2 deg before the +-150 deg limits;
-    - workspace: |x|, |y| <= 0.25 m, |phi| <= 40 deg;
-    - chain_distance_min: 5 cm between links of different chains (self-collision);
-    - encoder_jump: 0.05 rad in one cycle is 50 rad/s, beyond any physical joint speed here;
-    - max_stale_cycles: cycles without new data that are bridged by repeating the last
-      command (EtherCAT loses single frames); one more trips;
-    - overrun: "trip" on a real-time target; "count" in simulation, where the wall
-      time of a cycle on a shared machine says nothing about the robot;
-    - imu_max_age_s: an estimator that uses the platform IMU trips when the newest IMU sample is
-      older than this (10 ms: ten bus cycles; the IMU's own latency is 1-2 ms).
-    """
-
-    type1_min: float = 0.2
-    type2_min: float = 0.05
-    joint_limit_margin: float = np.deg2rad(2.0)
-    workspace_xy: float = 0.25
-    workspace_phi: float = np.deg2rad(40.0)
-    chain_distance_min: float = 0.05
-    encoder_jump: float = 0.05
-    max_stale_cycles: int = 3
-    torque_readback_factor: float = 1.5
-    brake_damping: float = 5.0  # Nm s/rad per active joint
-    release_damping: float = 1.0  # Nm s/rad per active joint while braking yields to a squeeze
-    cycle_budget_s: float = 1e-3
-    overrun: str = "count"  # "trip" | "count"
-    imu_max_age_s: float = 0.01
-
-    def __post_init__(self) -> None:
-        n = lambda name, **bounds: as_number(getattr(self, name), f"SupervisorSettings.{name}", **bounds)  # noqa: E731
-        n("type1_min", low=0, high=1)
-        n("type2_min", low=0, high=1)
-        n("joint_limit_margin", low=0)
-        n("workspace_xy", low=0, low_open=True)
-        n("workspace_phi", low=0, low_open=True)
-        n("chain_distance_min", low=0)
-        n("encoder_jump", low=0, low_open=True)
-        n("max_stale_cycles", low=0, integer=True)
-        n("torque_readback_factor", low=0, low_open=True)
-        n("brake_damping", low=0)
-        n("cycle_budget_s", low=0, low_open=True)
-        if self.overrun not in ("trip", "count"):
-            raise InputError(f"SupervisorSettings.overrun must be 'trip' or 'count', got {self.overrun!r}")
-
-    def margins(self) -> Margins:
-        """The limits a reaction must stay inside (contact.elbow_opening): the trip values above."""
-        return Margins(
-            type1_min=self.type1_min,
-            type2_min=self.type2_min,
-            joint_limit_margin=self.joint_limit_margin,
-            workspace_xy=self.workspace_xy,
-            workspace_phi=self.workspace_phi,
-            chain_distance_min=self.chain_distance_min,
-        )
 
 
 # N, N, Nm: the most of the estimated contact wrench the brake adds to release a squeeze (the
@@ -188,7 +140,10 @@ class Supervisor:
         return self.reason
 
     # -------------------------------------------------------------- checks
-    def check_measurement(self, m: Measurement, imu_required: bool = False) -> str | None:
+    def _failed(self, reason: Fault | str, t: float, message: str) -> MeasurementCheck:
+        return MeasurementCheck(fault=self.trip(reason, t, message))
+
+    def check_measurement(self, m: Measurement, imu_required: bool = False) -> MeasurementCheck:
         """Stale, non-finite, out-of-range or jumping sensor data; with ``imu_required`` (the
         estimator uses the platform IMU) also a missing, malformed, non-finite or stale IMU sample.
         Without it the IMU sample is not looked at."""
@@ -197,14 +152,14 @@ class Supervisor:
         # here must trip, not raise, and the trip is logged at a number or NaN)
         t = float(m.t) if _is_real(m.t) else float("nan")
         if not _is_integer(m.seq):
-            return self.trip("measurement_range", t, f"sequence number must be an integer, got {m.seq!r}")
+            return self._failed("measurement_range", t, f"sequence number must be an integer, got {m.seq!r}")
         if not _is_real(m.t):
-            return self.trip("measurement_range", t, f"time stamp must be a number, got {m.t!r}")
+            return self._failed("measurement_range", t, f"time stamp must be a number, got {m.t!r}")
         if self._last_seq is not None and m.seq == self._last_seq:
             self.stale += 1
             if self.stale > s.max_stale_cycles:
-                return self.trip("stale_measurement", t, f"{self.stale} cycles without new data")
-            return "stale"
+                return self._failed("stale_measurement", t, f"{self.stale} cycles without new data")
+            return STALE
         self.stale = 0
         self._last_seq = m.seq
         try:
@@ -214,22 +169,22 @@ class Supervisor:
         except (TypeError, ValueError):
             v = None
         if v is None:
-            return self.trip("measurement_range", t, "measurement arrays must be numbers of shape (3,)")
+            return self._failed("measurement_range", t, "measurement arrays must be numbers of shape (3,)")
         if not (np.isfinite(t) and np.isfinite(v).all()):
-            return self.trip("measurement_nonfinite", t, f"t={m.t}, qa={m.qa}, qp={m.qp}, tau={m.tau}")
+            return self._failed("measurement_nonfinite", t, f"t={m.t}, qa={m.qa}, qp={m.qp}, tau={m.tau}")
         a = np.abs(v)
         if a[:6].max() > np.pi or a[6:].max() > s.torque_readback_factor * self.robot.params.torque_limit:
-            return self.trip("measurement_range", t, f"qa={m.qa}, qp={m.qp}, tau={m.tau}")
+            return self._failed("measurement_range", t, f"qa={m.qa}, qp={m.qp}, tau={m.tau}")
         if self._last_qa is not None:
             jump = np.abs(v[:3] - self._last_qa).max()
             if jump > s.encoder_jump:
-                return self.trip("encoder_jump", m.t, f"qa jumped by {np.rad2deg(jump):.2f} deg in one cycle")
+                return self._failed("encoder_jump", m.t, f"qa jumped by {np.rad2deg(jump):.2f} deg in one cycle")
         self._last_qa = v[:3]
-        if imu_required:
-            return self.check_imu(getattr(m, "imu", None), t)
-        return None
+        if imu_required and (fault := self.check_imu(getattr(m, "imu", None), t)) is not None:
+            return MeasurementCheck(fault=fault)
+        return FRESH
 
-    def check_imu(self, imu: ImuSample | None, t: float) -> str | None:
+    def check_imu(self, imu: ImuSample | None, t: float) -> Fault | None:
         """The platform IMU sample of the measurement at ``t``: present, numbers of shape (3,),
         finite, and taken at most ``imu_max_age_s`` before ``t``."""
         if imu is None:
@@ -248,7 +203,7 @@ class Supervisor:
             return self.trip("imu_stale", t, f"newest IMU sample is {age * 1e3:.1f} ms old")
         return None
 
-    def check_state(self, st: ModelState, t: float) -> str | None:
+    def check_state(self, st: ModelState, t: float) -> Fault | None:
         """Singularities, joint and workspace limits, distance between chains."""
         violation = self.state_violation(st)
         return None if violation is None else self.trip(violation[0], t, violation[1])

@@ -34,6 +34,7 @@ from numpy.typing import ArrayLike
 
 from .. import _core
 from ..errors import InputError
+from .settings import REACTION_LIMITS_DEFAULT, TASK_LIMITS_DEFAULT, MotionLimits
 
 __all__ = [
     "MotionLimits",
@@ -46,7 +47,6 @@ __all__ = [
     "plan_reaction",
 ]
 
-_AXES = ("x", "y", "phi")
 _OK = (ruckig.Result.Working, ruckig.Result.Finished)
 
 
@@ -99,68 +99,6 @@ def _pose(name: str, value: object) -> np.ndarray:
             f"radians (scenario files take degrees); {arr[2]:g} deg would be {np.deg2rad(arr[2]):.4f} rad"
         )
     return arr
-
-
-# --------------------------------------------------------------------------- limits
-
-
-@dataclass(frozen=True)
-class MotionLimits:
-    """Per-axis limits ``(x, y, phi)``: velocity (m/s, m/s, rad/s), acceleration
-    (m/s^2, m/s^2, rad/s^2) and jerk (m/s^3, m/s^3, rad/s^3). Every entry must be
-    finite and > 0. Stored as tuples of floats (the object is immutable)."""
-
-    velocity: tuple[float, float, float]
-    acceleration: tuple[float, float, float]
-    jerk: tuple[float, float, float]
-
-    def __post_init__(self) -> None:
-        for field in ("velocity", "acceleration", "jerk"):
-            raw = getattr(self, field)
-            try:
-                entries = [float(e) for e in np.asarray(raw, dtype=float).reshape(-1)]
-                shape = np.shape(raw)
-            except (TypeError, ValueError):
-                raise InputError(f"MotionLimits.{field} = {raw!r}: must be 3 finite numbers > 0") from None
-            if shape != (3,):
-                raise InputError(
-                    f"MotionLimits.{field} = {raw!r}: must hold 3 per-axis limits (x, y, phi), got shape {shape}"
-                )
-            for axis, e in zip(_AXES, entries):
-                if not (math.isfinite(e) and e > 0.0):
-                    raise InputError(f"MotionLimits.{field} = {raw!r}: the {axis} entry {e!r} must be finite and > 0")
-            object.__setattr__(self, field, tuple(entries))
-
-
-# The preplanned task's default limits (a scenario's [motion] table can change each one); the
-# translational speed is given per plan (plan_point_to_point's `speed`), the 1.5 m/s below is the
-# upper end of the speeds the authors' later work tested on this bench (T-RO, SafePR) and only
-# documents it. The phi velocity (3 rad/s) is the default rotational speed limit of a task.
-# Acceleration and jerk are chosen so that a rest-to-rest task reaches 1.5 m/s within 0.15 m of
-# path: speeding up to v takes v/2 (v/a + a/j) of path, 0.133 m for 12 m/s^2 and 200 m/s^3.
-# The torque that costs: J_xqa^T (M_x a + C_x xd) of the bench's model at 12 m/s^2 and 1.5 m/s is
-# at most 21 Nm over |x|, |y| <= 0.15 m, |phi| <= 20 deg and every direction (M_x ~ 3.9 kg at
-# home; tests/test_trajectory.py computes it), below half of the 50 Nm motors, which keeps the rest
-# for the impedance law and a reaction. The jerk is held low because a jerk is where the
-# observer's model error shows (the filtered velocity lags): in the shipped 0.42 m/s free motions
-# max |F^| is 3.2 N (max_abs_F_hat of `parasafe run free_motion_0.42`), below half of eps_r.
-TASK_LIMITS_DEFAULT = MotionLimits(
-    velocity=(1.5, 1.5, 3.0),
-    acceleration=(12.0, 12.0, 20.0),
-    jerk=(200.0, 200.0, 400.0),
-)
-
-# The reaction trajectory. The paper gives no limits: these are a choice, about
-# what the bench's gearless direct drives can follow. A reaction should be much
-# quicker than the task: with these, a 50 mm retraction takes 0.16 s from rest
-# and 0.19 s when it reverses a 0.25 m/s motion. Harder limits move away from a
-# contact sooner but ask more of the impedance controller; the README shows the
-# trade-off.
-REACTION_LIMITS_DEFAULT = MotionLimits(
-    velocity=(0.5, 0.5, 3.0),
-    acceleration=(100.0, 100.0, 60.0),
-    jerk=(1e5, 1e5, 6000.0),
-)
 
 
 # --------------------------------------------------------------------------- trajectory

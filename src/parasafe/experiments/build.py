@@ -1,17 +1,16 @@
 """The one build path: from a scenario spec (SI) to a twin, a controller and the channel between them.
 
-``build(scenario) -> Setup`` is what ``parasafe run``, ``check``, ``render``, ``view``, ``bench``
-and the data-set generator use. Its pieces are public so that a study that needs another shape
-(the soak keeps one twin running and builds a new controller per episode) assembles the same
-objects the same way:
+``build(scenario, overrides)`` checks the scenario and builds everything one run needs (``Setup``);
+``Setup.run()`` runs it and measures it. ``parasafe run``, ``check``, ``render``, ``view``, the
+bench, the soak, the studies and the data-set generator all go through it. A study that needs
+another shape keeps the built pieces: the soak builds once with its obstacles parked
+(``obstacles_at``), keeps the one twin running and asks ``Setup.controller_for(task)`` for a new
+controller per episode; the data set runs ``Setup.loop()`` in pieces until a detection.
 
-- ``robot_models``: the robot file and the model error -> (true parameters for the twin,
-  nominal parameters for the controller);
-- ``controller_settings``: the scenario's [controller] and [reaction] tables -> ControllerSettings
-  (the only place the spec meets the controller's settings);
-- ``make_classifier`` / ``make_controller``: Algorithm 1's classifiers, the controller;
-- ``place_obstacle`` / ``obstacle_model``: where the obstacle stands, and the twin's body for it;
-- ``make_twin``, ``channel``: the twin with its sensors, and the bus.
+The scenario's tables are the settings the pieces take (``experiments.scenario``): the controller
+gets ``scenario.controller`` (with a calibration file's thresholds under the keys the scenario
+writes), the twin ``scenario.twin``'s sensors, IMU and drives, the bus ``scenario.twin.bus``, the
+robot models ``scenario.twin.perturbation``; the seeds are the scenario's.
 
 Before anything runs, ``experiments.checks`` rejects what cannot run (ConfigError naming file, key
 and value) and returns one-line warnings for what runs but will not show what was asked.
@@ -21,34 +20,33 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..config import settings_from
 from ..contact.classify import Classifier, OracleClassifier
-from ..control.controller import Controller, ControllerSettings
-from ..control.detection import DetectionSettings, ThresholdSettings
-from ..control.estimators import EstimatorSettings, default_thresholds, resolve_kind
-from ..control.planner import ReactionSettings
+from ..control.controller import Controller
+from ..control.io import Command
 from ..control.reactions import STRATEGIES
-from ..control.squeeze import QuasiStaticSettings
-from ..control.trajectory import MotionLimits, PlannedTrajectory
+from ..control.settings import ControllerSettings, ThresholdSettings
+from ..control.trajectory import PlannedTrajectory
 from ..errors import ConfigError, InputError
 from ..model.params import RobotParams, read_params
 from ..model.robot import Robot
-from ..sim.model_error import ModelError
 from ..sim.obstacles import Obstacle
 from ..sim.placement import first_contact, place_clamping, place_collision
-from ..sim.runner import Channel, ClosedLoop
-from ..sim.sensors import SensorSettings
+from ..sim.runner import MODES, ClosedLoop
+from ..sim.settings import Channel, ParameterPerturbation
 from ..sim.twin import Twin
 from . import checks
 from .calibrate import Calibration, read_calibration
 from .logs import scenario_logging
-from .scenario import ObstacleSpec, Scenario
+from .metrics import run_metrics
+from .scenario import ObstacleSpec, Scenario, load_scenario
 
 log = logging.getLogger("parasafe.scenario")
 
@@ -64,46 +62,34 @@ def robot_params(scenario: Scenario) -> RobotParams:
         raise ConfigError(scenario.source, "robot", scenario.robot, f"robot file: {exc.problem}") from None
 
 
-def model_error(scenario: Scenario) -> ModelError:
-    """The twin's parameter error of the scenario's [twin] table (random part off with model_error = false)."""
-    tw = scenario.twin
-    random = tw.model_error
-    return ModelError(
-        mass=tw.mass_error if random else 0.0,
-        inertia=tw.inertia_error if random else 0.0,
-        friction=tw.friction_error if random else 0.0,
-        geometry=tw.geometry_error,
-        seed=scenario.seed,
-        mass_scale=tw.mass_scale,
-        inertia_scale=tw.inertia_scale,
-        friction_scale=tw.friction_scale,
-    )
+def perturbation(scenario: Scenario) -> ParameterPerturbation:
+    """The twin's parameter perturbation ([twin.perturbation]), seeded by the scenario."""
+    return dataclasses.replace(scenario.twin.perturbation, seed=scenario.seed)
 
 
 def robot_models(scenario: Scenario) -> tuple[RobotParams, RobotParams]:
     """(true parameters for the twin, nominal parameters for the controller; with a
-    ``controller.calibration`` file, the controller's carry its corrections)."""
-    true, nominal = model_error(scenario).apply(robot_params(scenario))
+    ``calibration`` file, the controller's carry its corrections)."""
+    true, nominal = perturbation(scenario).apply(robot_params(scenario))
     cal = calibration(scenario)
     return true, (nominal if cal is None else cal.apply(nominal))
 
 
 def estimator_kind(scenario: Scenario) -> str:
-    """The estimator the scenario runs: its ``controller.estimator``, with "auto" resolved for the
-    twin, which carries a platform IMU (``control.estimators.resolve_kind``)."""
-    return resolve_kind(scenario.controller.estimator, has_imu=True)
+    """The estimator the scenario runs on the twin ("auto" resolved at load: the twin has a platform IMU)."""
+    return scenario.controller.estimator.kind
 
 
 def calibration(scenario: Scenario) -> Calibration | None:
-    """The scenario's ``controller.calibration`` file, read (None: none)."""
-    path = scenario.controller.calibration
+    """The scenario's ``calibration`` file, read (None: none)."""
+    path = scenario.calibration
     if path is None:
         return None
     cal = read_calibration(path)
     if cal.estimator != estimator_kind(scenario):
         raise ConfigError(
             scenario.source,
-            "controller.calibration",
+            "calibration",
             path,
             f"was fitted for the {cal.estimator} estimator, the scenario runs {estimator_kind(scenario)}",
         )
@@ -111,50 +97,26 @@ def calibration(scenario: Scenario) -> Calibration | None:
 
 
 def thresholds(scenario: Scenario) -> ThresholdSettings:
-    """The detection thresholds: the estimator's tuned ones, or the calibration's, with the keys the
-    scenario sets (eps_r, accel_gain, velocity_gain, eps_g_factor) on top."""
-    c = scenario.controller
+    """The detection thresholds: the estimator's tuned ones, or a calibration file's, with the keys
+    the scenario writes in [controller.detection.thresholds] on top."""
+    th = scenario.controller.detection.thresholds
+    assert th is not None, "the scenario's controller carries its estimator's thresholds"
     cal = calibration(scenario)
-    th = default_thresholds(estimator_kind(scenario)) if cal is None else cal.thresholds
-    return dataclasses.replace(
-        th,
-        eps_g_factor=c.eps_g_factor,
-        floor=th.floor if c.eps_r is None else c.eps_r,
-        accel_gain=th.accel_gain if c.accel_gain is None else c.accel_gain,
-        velocity_gain=th.velocity_gain if c.velocity_gain is None else c.velocity_gain,
+    if cal is None:
+        return th
+    written = scenario.written("controller.detection.thresholds")
+    return settings_from(
+        ThresholdSettings, written, cal.thresholds, scenario.source, "controller.detection.thresholds."
     )
 
 
 # ------------------------------------------------------------------------- controller
 def controller_settings(scenario: Scenario) -> ControllerSettings:
-    """The controller's settings from the scenario's [controller] and [reaction] tables (SI).
-    Keys the scenario does not have keep ControllerSettings' own defaults."""
-    c, r = scenario.controller, scenario.reaction
-    return ControllerSettings(
-        stiffness=c.stiffness,  # a 3-tuple already (config.read_table)
-        damping_ratio=(c.damping_ratio,) * 3,
-        estimator=EstimatorSettings(kind=estimator_kind(scenario), gain=(c.observer_gain,) * 3),
-        detection=DetectionSettings(
-            thresholds=thresholds(scenario),
-            quasi_static=QuasiStaticSettings(
-                enabled=c.quasi_static, squeeze_N=c.squeeze_threshold, lever_m=c.squeeze_lever
-            ),
-        ),
-        reaction=ReactionSettings(
-            strategy=r.strategy,
-            stiffness=r.stiffness,
-            distance=r.distance,
-            opening_angle=r.opening_angle,
-            elbow_opening_angle=r.elbow_opening_angle,
-            clearance=r.clearance,
-            max_releases=r.max_releases,
-            eps_g_grace_s=r.eps_g_grace,
-            zero_g_settle_s=r.zero_g_settle,
-            torque_margin=r.torque_margin,
-            start_from=r.start_from,
-            limits=MotionLimits(r.max_velocity, r.max_acceleration, r.max_jerk),
-        ),
-    )
+    """The controller's settings: the scenario's [controller] table (SI), with ``thresholds``."""
+    c = scenario.controller
+    if scenario.calibration is None:
+        return c
+    return dataclasses.replace(c, detection=dataclasses.replace(c.detection, thresholds=thresholds(scenario)))
 
 
 def make_classifier(scenario: Scenario, model_dir: str | Path | None = None) -> Classifier:
@@ -163,9 +125,9 @@ def make_classifier(scenario: Scenario, model_dir: str | Path | None = None) -> 
     is the FNNs for strategy auto and the ground truth for a forced strategy: a user who forces
     the structure opening on a clamping scenario means that scenario's chain (asking the FNNs
     instead could silently turn the opening into a hold when they answer "collision")."""
-    kind = scenario.reaction.classifier if model_dir is None else str(model_dir)
+    kind = scenario.classifier if model_dir is None else str(model_dir)
     if kind == "auto":
-        kind = "default" if scenario.reaction.strategy == "auto" else "oracle"
+        kind = "default" if scenario.controller.reaction.strategy == "auto" else "oracle"
     ob = scenario.obstacle
     if kind == "oracle":
         if ob is None:
@@ -253,28 +215,38 @@ def planned_contact(robot: Robot, task: PlannedTrajectory, position: ArrayLike, 
 
 
 # ------------------------------------------------------------------------- twin and bus
-def sensor_settings(scenario: Scenario) -> SensorSettings:
-    return SensorSettings(noise_scale=scenario.twin.noise_scale, seed=scenario.seed)
-
-
 def make_twin(
     scenario: Scenario, params: RobotParams, obstacles: Iterable[Obstacle] = (), x0: ArrayLike | None = None
 ) -> Twin:
-    """The twin with the scenario's sensors and drives, at rest at x0 (default: motion.start)."""
+    """The twin with the scenario's sensors, IMU and drives, at rest at x0 (default: motion.start)."""
+    tw = scenario.twin
     return Twin(
         params,
         list(obstacles),
-        sensor_settings(scenario),
+        dataclasses.replace(tw.sensors, seed=scenario.seed),
         x0=scenario.start if x0 is None else x0,
-        torque_scale=scenario.twin.torque_scale,
+        torque_scale=tw.torque_scale,
+        imu=tw.imu,
     )
 
 
 def channel(scenario: Scenario) -> Channel:
-    return Channel(scenario.twin.delay_cycles, scenario.twin.drop_rate, scenario.seed)
+    """The bus of the scenario ([twin.bus]), seeded by the scenario."""
+    return dataclasses.replace(scenario.twin.bus, seed=scenario.seed)
 
 
 # ------------------------------------------------------------------------- the whole setup
+@dataclass
+class RunResult:
+    """One run: its scenario, the log (``sim.runner.ClosedLoop.run``'s arrays), metrics.json's
+    table and the twin's obstacle."""
+
+    scenario: Scenario
+    log: dict
+    metrics: dict
+    obstacle: Obstacle | None
+
+
 @dataclass
 class Setup:
     """Everything one run of a scenario needs, built and checked, nothing run yet."""
@@ -287,25 +259,91 @@ class Setup:
     planned: PlannedContact | None
     channel: Channel
     warnings: list[str] = field(default_factory=list)
+    model_dir: str | Path | None = None
+    _loop: ClosedLoop | None = field(default=None, repr=False)
 
     def loop(self) -> ClosedLoop:
-        """The closed loop of this setup (twin, controller, bus): ``step()`` runs one cycle."""
-        return ClosedLoop(self.twin, self.controller, self.channel)
+        """The closed loop of this setup (twin, controller, bus; one for the setup's life): ``step()``
+        runs one cycle, ``run(s)`` the next s seconds."""
+        if self._loop is None:
+            self._loop = ClosedLoop(self.twin, self.controller, self.channel)
+        return self._loop
+
+    def controller_for(self, task: PlannedTrajectory) -> Controller:
+        """A new controller (fresh estimator, detector and planner) with this setup's model and
+        settings, following ``task``; ``loop().controller = ...`` puts it on the running twin."""
+        return make_controller(self.scenario, self.controller.robot, task, self.model_dir, self.controller.settings)
 
     @property
     def check(self) -> dict | None:
         """The planned contact as metrics.json writes it (None without an obstacle)."""
         return None if self.planned is None else self.planned.as_dict()
 
-    def __iter__(self) -> Iterator[object]:
-        # unpacking as (twin, controller, obstacle, check), for code written before Setup
-        return iter((self.twin, self.controller, self.obstacle, self.check))
+    def run(
+        self,
+        duration: float | None = None,
+        progress: Callable[[int, int], object] | None = None,
+        on_step: Callable[[int, Twin, Command], object] | None = None,
+    ) -> RunResult:
+        """Run the scenario for ``duration`` s (default: its duration) and measure it: the log, and
+        metrics.json's table. ``progress(k, n)``: called every 100 cycles; ``on_step``: see
+        ``ClosedLoop.run``."""
+        sc = self.scenario
+        with scenario_logging(sc.name):
+            data = self.loop().run(sc.duration if duration is None else duration, progress, on_step)
+        ctl = self.controller
+        sup = ctl.supervisor
+        metrics = run_metrics(data, ctl.events, sc.obstacle, sup.reason, sup.trip_s)
+        metrics["scenario"] = sc.name
+        metrics["strategy"] = str(sc.controller.reaction.strategy)
+        metrics["requested_speed_m_s"] = sc.motion.speed
+        metrics["speed_m_s"] = sc.motion.speed  # the requested speed: the name metrics.json had before
+        metrics["supervisor_overruns"] = sup.overruns
+        metrics["warnings"] = list(self.warnings)
+        if self.obstacle is not None:
+            ob = self.obstacle
+            metrics["obstacle"] = {
+                "kind": ob.kind,
+                "position_m": list(ob.position),
+                "radius_m": ob.radius,
+                "region": ob.region,
+                "mount": ob.mount,
+                "stiffness_N_per_m": ob.stiffness,
+                "mass_kg": ob.mass,
+                "hold_stiffness_N_per_m": ob.hold_stiffness,
+                "chain": ob.chain,
+                **(self.check or {}),
+            }
+        ev = ctl.events
+        data["detection_s"] = np.array(np.nan if ev.detection_s is None else ev.detection_s)
+        data["reaction_start_s"] = np.array(np.nan if ev.reaction_start_s is None else ev.reaction_start_s)
+        assert ctl.detector is not None, "the first cycle makes the detector"
+        th = ctl.detector.thresholds
+        data["eps_r"] = np.asarray(th.floor, float)
+        data["eps_g"] = th.eps_g(data["eps_r"])
+        data["modes"] = np.array(MODES)
+        return RunResult(sc, data, metrics, self.obstacle)
 
 
-def build(scenario: Scenario, model_dir: str | Path | None = None, warn: bool = True) -> Setup:
-    """Twin, controller, obstacle, planned contact and bus of ``scenario``, checked before running:
-    ConfigError (file, key, value) for what cannot run; one-line warnings (logged unless ``warn``
-    is false, and kept in ``Setup.warnings``) for what runs but does not show what was asked."""
+def build(
+    scenario: Scenario | str | Path,
+    overrides: dict | None = None,
+    *,
+    model_dir: str | Path | None = None,
+    warn: bool = True,
+    obstacles_at: Sequence[np.ndarray | Sequence[float]] | None = None,
+) -> Setup:
+    """Twin, controller, obstacle, planned contact and bus of ``scenario`` (a Scenario, a file or a
+    shipped name) with ``overrides`` (keys in file units, as ``Scenario.replace`` takes them),
+    checked before running: ConfigError (file, key, value) for what cannot run; one-line warnings
+    (logged unless ``warn`` is false, and kept in ``Setup.warnings``) for what runs but does not show
+    what was asked. ``model_dir``: the classifier networks (default: the scenario's ``classifier``).
+    ``obstacles_at``: positions (m) of copies of the scenario's obstacle instead of the one placed
+    on the motion (the soak parks its obstacles and moves them itself)."""
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    if overrides:
+        scenario = scenario.replace(overrides)
     with scenario_logging(scenario.name):
         true_params, nominal_params = robot_models(scenario)
         twin_robot, model_robot = Robot(true_params), Robot(nominal_params)
@@ -314,19 +352,23 @@ def build(scenario: Scenario, model_dir: str | Path | None = None, warn: bool = 
         settings = controller_settings(scenario)
         checks.check_path(scenario, model_robot, task, settings.supervisor)
         warnings = checks.speed_warnings(scenario, task)
-        obstacle, planned = None, None
-        if scenario.obstacle is not None:
+        obstacle, planned, obstacles = None, None, []
+        if obstacles_at is not None:
+            spec = scenario.required_obstacle("obstacles_at")
+            obstacles = [obstacle_model(spec, p) for p in obstacles_at]
+        elif scenario.obstacle is not None:
             ob = scenario.obstacle
             if ob.position is not None:
                 checks.check_obstacle_position(scenario, twin_robot, ob.position, ob.radius)
             pos, pads = place_obstacle(scenario, twin_robot, task)
             checks.check_start_overlap(scenario, twin_robot, pos, ob.radius)
             obstacle = obstacle_model(ob, pos, pads)
+            obstacles = [obstacle]
             planned = planned_contact(twin_robot, task, pos, ob.radius)
             warnings += checks.contact_warnings(scenario, planned)
-        twin = make_twin(scenario, true_params, [obstacle] if obstacle else [])
+        twin = make_twin(scenario, true_params, obstacles)
         controller = make_controller(scenario, model_robot, task, model_dir, settings)
         if warn:
             for w in warnings:
                 log.warning("%s", w)
-    return Setup(scenario, twin, controller, task, obstacle, planned, channel(scenario), warnings)
+    return Setup(scenario, twin, controller, task, obstacle, planned, channel(scenario), warnings, model_dir)

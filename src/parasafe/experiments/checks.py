@@ -27,9 +27,8 @@ SPEED_REACHED = 0.99  # the task "reaches" the requested speed if its peak is wi
 
 
 def _file_value(scenario: Scenario, key: str):
-    """The value of ``table.key`` as the file writes it (for error messages)."""
-    table, _, name = key.partition(".")
-    return scenario.raw.get(table, {}).get(name) if name else scenario.raw.get(table)
+    """The value of the dotted ``key`` as the file writes it (for error messages)."""
+    return scenario.file_value(key)
 
 
 def _pose(x: np.ndarray) -> str:

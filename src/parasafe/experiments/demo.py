@@ -27,7 +27,7 @@ def _run_case(case, model_dir=None):
     if name == FREE:
         sc = sc.replace(motion={"speed": 0.4})
     else:
-        sc = sc.replace(reaction={"strategy": strategy})
+        sc = sc.replace(controller={"reaction": {"strategy": strategy}})
     return run(sc, model_dir=model_dir)
 
 

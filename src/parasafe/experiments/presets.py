@@ -19,14 +19,16 @@ from .scenario import Scenario
 
 PRESETS: dict[str, dict[str, dict]] = {
     "paper": {
-        "controller": {"estimator": "momentum", "quasi_static": False},
-        "reaction": {
-            "start_from": "desired",
-            "max_acceleration": [10.0, 10.0, 60.0],
-            "max_jerk": [1000.0, 1000.0, 6000.0],
-            "eps_g_grace": 0.0,
-            "zero_g_settle": 0.0,
-            "max_releases": 0,
+        "controller": {
+            "estimator": {"kind": "momentum"},
+            "detection": {"quasi_static": {"enabled": False}},
+            "reaction": {
+                "start_from": "desired",
+                "limits": {"acceleration": [10.0, 10.0, 60.0], "jerk": [1000.0, 1000.0, 6000.0]},
+                "eps_g_grace_s": 0.0,
+                "zero_g_settle_s": 0.0,
+                "max_releases": 0,
+            },
         },
     },
 }

@@ -1,424 +1,109 @@
-"""Scenario files (TOML): one experiment on the twin. Schema, defaults, validation, and the typed spec.
+"""Scenario files (TOML): one experiment on the twin, read onto the settings dataclasses the code runs.
 
-A scenario has two forms, converted once, at load:
+A scenario's tables are dataclasses, its keys their fields (``config.param``): ``[motion]`` is
+``MotionSpec``, ``[obstacle]`` ``ObstacleSpec``, ``[controller]`` with its sub-tables
+``control.settings.ControllerSettings`` (``[controller.estimator]``, ``[controller.detection.
+thresholds]``, ``[controller.reaction]``, ...), ``[twin]`` ``sim.settings.TwinSettings``; the top
+level is ``Scenario``. Each field's metadata holds its doc, the unit the file writes it in and the
+bounds of a file value, so the schema, the validation, docs/scenario.md and ``parasafe scenarios
+--keys`` come from the fields. A new key is one line in one dataclass (then ``python
+scripts/scenario_doc.py``).
 
-- the *file* (TOML), in the units people write: lengths in m, the platform angle phi and the
-  opening angle in **degrees**, stiffnesses in N/mm, angular rates in rad/s;
-- the *spec* (``Scenario`` and its frozen tables ``MotionSpec``, ``ObstacleSpec``,
-  ``ControllerSpec``, ``ReactionSpec``, ``TwinSpec``), in SI: m, **rad**, N/m, kg, s. Everything
-  below the file reader (build, run, metrics, the Python API) reads the spec only.
-
-Every key has a default (``parasafe scenarios --keys``, docs/scenario.md); unknown keys, wrong
-types, NaN and impossible values are rejected with file, key and value. ``Scenario.replace``
-takes changes in file units and validates them again. A path in ``robot`` is relative to the
-scenario file.
-
-A new key is three lines: a ``Field`` in SCENARIO_SCHEMA (with its file ``unit`` and ``to_si``
-factor), a field of the same name in the table's spec class (SI), and its use in
-``experiments.build`` (``controller_settings`` for the controller, ``obstacle_model`` for the
-obstacle, ``make_twin``/``model_error`` for the twin); then ``python scripts/scenario_doc.py``.
+Two forms, converted once, at load: the *file* in the units people write (the platform angle phi
+and the opening angles in **degrees**, stiffnesses in N/mm), and the *spec* (``Scenario``) in SI
+(rad, N/m). Everything below the file reader reads the spec only. Unknown keys, wrong types, NaN
+and impossible values are rejected with file, key and value. ``Scenario.replace`` takes changes
+in file units and validates them again. Keys renamed in this release (``RENAMED``) are still read,
+with a one-line warning. A path in ``robot`` or ``calibration`` is relative to the scenario file.
 """
 
 from __future__ import annotations
 
 import copy
+import dataclasses
+import logging
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..config import Field, fields, load_toml, markdown_table, read_table, to_si
+from ..config import (
+    Field,
+    Table,
+    fixed,
+    key_rows,
+    load_toml,
+    param,
+    read_keys,
+    schema_of,
+    settings_from,
+    table,
+)
+from ..config import keys_markdown as _keys_markdown
 from ..contact.iso_ts_15066 import REGIONS
-from ..control.controller import STIFFNESS_DEFAULT
-from ..control.detection import EPS_G_FACTOR_DEFAULT, EPS_R_DEFAULT
-from ..control.estimators import DEFAULT_ESTIMATOR, KINDS
-from ..control.estimators.momentum import OBSERVER_GAIN_DEFAULT
-from ..control.planner import START_FROM, ReactionSettings
-from ..control.reactions import STRATEGIES
-from ..control.squeeze import QuasiStaticSettings
-from ..control.trajectory import REACTION_LIMITS_DEFAULT, TASK_LIMITS_DEFAULT, PlannedTrajectory, plan_point_to_point
+from ..control.settings import TASK_LIMITS_DEFAULT, ControllerSettings, EstimatorSettings, resolve_kind
+from ..control.trajectory import PlannedTrajectory, plan_point_to_point
 from ..errors import ConfigError
+from ..sim.settings import TwinSettings
+
+log = logging.getLogger("parasafe.scenario")
 
 TESTBENCH = "planar_3rrr_testbench"  # the shipped robot file's name in a scenario
-DEG = float(np.pi / 180.0)
-MM = 1e3  # N/mm -> N/m
-SQUEEZE = QuasiStaticSettings()
-
-SCENARIO_SCHEMA = {
-    "name": Field("str", "", doc="label used in tables and plots (default: the file name)"),
-    "description": Field("str", "", doc="one line on what the scenario shows"),
-    "robot": Field(
-        "str",
-        TESTBENCH,
-        doc="the shipped test bench, or a robot file (a relative path is relative to the scenario file)",
-    ),
-    "duration": Field("float", 1.5, positive=True, high=600.0, unit="s", doc="simulated time"),
-    "seed": Field("int", 0, low=0, doc="seeds sensor noise and model error"),
-    "motion": {
-        "start": Field(
-            "vector",
-            (0.0, -0.10, 0.0),
-            length=3,
-            unit="m, m, deg",
-            to_si=(1.0, 1.0, DEG),
-            doc="start pose x, y, phi (robot at rest)",
-        ),
-        "goal": Field(
-            "vector", (0.0, 0.15, 0.0), length=3, unit="m, m, deg", to_si=(1.0, 1.0, DEG), doc="goal pose x, y, phi"
-        ),
-        "speed": Field(
-            "float",
-            0.25,
-            positive=True,
-            high=2.0,
-            unit="m/s",
-            doc="requested peak platform speed of the task (reached where the path is long enough)",
-        ),
-        "max_acceleration": Field(
-            "float",
-            TASK_LIMITS_DEFAULT.acceleration[0],
-            positive=True,
-            high=100.0,
-            unit="m/s^2",
-            doc="translational acceleration limit of the task trajectory",
-        ),
-        "max_jerk": Field(
-            "float",
-            TASK_LIMITS_DEFAULT.jerk[0],
-            positive=True,
-            high=1e5,
-            unit="m/s^3",
-            doc="translational jerk limit of the task trajectory",
-        ),
-        "max_rotation_speed": Field(
-            "float",
-            TASK_LIMITS_DEFAULT.velocity[2],
-            positive=True,
-            high=100.0,
-            unit="rad/s",
-            doc="platform rotation speed limit of the task trajectory",
-        ),
-        "max_rotation_acceleration": Field(
-            "float",
-            TASK_LIMITS_DEFAULT.acceleration[2],
-            positive=True,
-            high=1e4,
-            unit="rad/s^2",
-            doc="platform rotation acceleration limit of the task trajectory",
-        ),
-        "max_rotation_jerk": Field(
-            "float",
-            TASK_LIMITS_DEFAULT.jerk[2],
-            positive=True,
-            high=1e6,
-            unit="rad/s^3",
-            doc="platform rotation jerk limit of the task trajectory",
-        ),
-    },
-    "obstacle": {
-        "kind": Field(
-            "str",
-            "collision",
-            choices=("collision", "clamping"),
-            doc="a collision obstacle, or an object clamped in a chain's elbow",
-        ),
-        "body": Field(
-            "str", "platform", choices=("platform", "link"), doc="the body a collision obstacle is placed against"
-        ),
-        "chain": Field("int", 1, low=1, high=3, doc="chain of the link (collision) or of the clamped elbow"),
-        "link": Field("int", 2, low=1, high=2, doc="link 1 or 2 (collision with body = link)"),
-        "s": Field("float", 0.5, low=0.0, high=1.0, doc="where along the link, 0 = proximal joint"),
-        "at": Field(
-            "float",
-            0.5,
-            low=0.0,
-            high=1.0,
-            doc="placed where the body passes at this fraction of the motion's duration",
-        ),
-        "region": Field(
-            "str",
-            "hand_fingers",
-            choices=REGIONS,
-            doc="ISO/TS 15066 body region: its force limits, and by default its spring and effective mass",
-        ),
-        "mount": Field(
-            "str",
-            "held",
-            choices=("fixed", "held"),
-            doc="held: the region's effective mass held by the person's arm (a person); "
-            "fixed: the region's spring against ground (a measuring device, the paper's fixture)",
-        ),
-        "position": Field(
-            "vector", None, length=2, unit="m, m", doc="explicit obstacle centre (overrides the placement)"
-        ),
-        "radius": Field("float", 0.02, positive=True, high=0.2, unit="m", doc="obstacle radius"),
-        "stiffness": Field(
-            "float",
-            None,
-            positive=True,
-            high=1000.0,
-            unit="N/mm",
-            to_si=MM,
-            doc="the body region's spring behind each contact (default: the region's, ISO/TS 15066 Table A.2)",
-        ),
-        "anchor_stiffness": Field(
-            "float",
-            None,
-            positive=True,
-            high=1000.0,
-            unit="N/mm",
-            to_si=MM,
-            doc="mount held: the person's arm holding the region (default 1 N/mm, sim.obstacles.ARM_STIFFNESS_N_PER_M)",
-        ),
-        "mass": Field(
-            "float",
-            None,
-            positive=True,
-            high=100.0,
-            unit="kg",
-            doc="held: the moving mass behind the region's spring (default: the region's effective mass, Table A.3); "
-            "fixed: the contact plate (default 0.02 kg)",
-        ),
-        "damping_ratio": Field(
-            "float",
-            None,
-            low=0.0,
-            high=10.0,
-            doc="held: of the region's mass on the arm (default 1.0); fixed: of the contact plate (default 0.3)",
-        ),
-        "friction": Field("float", 0.0, low=0.0, high=2.0, doc="robot-obstacle contact friction coefficient"),
-    },
-    "controller": {
-        "stiffness": Field(
-            "vector",
-            (STIFFNESS_DEFAULT[0] / MM, STIFFNESS_DEFAULT[1] / MM, STIFFNESS_DEFAULT[2]),
-            length=3,
-            positive=True,
-            unit="N/mm, N/mm, Nm/rad",
-            to_si=(MM, MM, 1.0),
-            doc="K_d of eq. (6), the task's impedance",
-        ),
-        "damping_ratio": Field("float", 1.0, positive=True, high=10.0, doc="D_xi of eq. (7), all axes"),
-        "observer_gain": Field(
-            "float", OBSERVER_GAIN_DEFAULT, positive=True, high=500.0, unit="1/s", doc="k_o of eq. (9), all axes"
-        ),
-        "estimator": Field(
-            "str",
-            DEFAULT_ESTIMATOR,
-            choices=KINDS,
-            doc="the external-wrench estimator: momentum (the paper's observer, eq. 9-10), kalman (Kalman "
-            "filter on the momentum), fusion (platform IMU + encoders; the twin has the IMU) or auto (fusion "
-            "with an IMU, kalman without), docs/estimators.md",
-        ),
-        "eps_r": Field(
-            "vector",
-            None,
-            length=3,
-            positive=True,
-            unit="N, N, Nm",
-            doc="reaction thresholds (floor); default: the estimator's tuned floor (momentum: the paper's "
-            f"{EPS_R_DEFAULT})",
-        ),
-        "accel_gain": Field(
-            "vector",
-            None,
-            length=3,
-            low=0.0,
-            unit="N/(m/s^2), N/(m/s^2), Nm/(rad/s^2)",
-            doc="eps_r grows by this times the size of the commanded acceleration; default: the estimator's tuned gain",
-        ),
-        "velocity_gain": Field(
-            "vector",
-            None,
-            length=3,
-            low=0.0,
-            unit="N/(m/s), N/(m/s), Nm/(rad/s)",
-            doc="eps_r grows by this times the size of the commanded velocity; default: the estimator's tuned gain",
-        ),
-        "calibration": Field(
-            "str",
-            None,
-            doc="a file from `parasafe calibrate` (relative to the scenario file): its model corrections and "
-            "thresholds; the keys above still override its thresholds",
-        ),
-        "eps_g_factor": Field(
-            "float", EPS_G_FACTOR_DEFAULT, low=1.0001, high=100.0, doc="eps_g = eps_g_factor * eps_r (zero-g)"
-        ),
-        "quasi_static": Field("bool", True, doc="the squeeze detection path (control.squeeze) runs"),
-        "squeeze_threshold": Field(
-            "float",
-            SQUEEZE.squeeze_N,
-            positive=True,
-            high=500.0,
-            unit="N",
-            doc="quasi-static path: the squeeze at squeeze_lever from the elbow that counts as loaded",
-        ),
-        "squeeze_lever": Field(
-            "float",
-            SQUEEZE.lever_m,
-            positive=True,
-            high=0.6,
-            unit="m",
-            doc="quasi-static path: where along link 2 the squeeze is read (threshold torque = threshold x lever)",
-        ),
-    },
-    "reaction": {
-        "strategy": Field(
-            "str",
-            "auto",
-            choices=tuple(STRATEGIES),
-            doc="the reaction: none, zero_g, retraction, structure_opening, retraction+structure_opening, "
-            "elbow_opening, or auto (Algorithm 1 with the classifiers)",
-        ),
-        "classifier": Field(
-            "str",
-            "auto",
-            doc="who names collision/clamping and the chain: 'default' (the shipped FNNs), 'oracle' (the "
-            "scenario's ground truth), a model directory from `parasafe train`, or 'auto': the FNNs for "
-            "strategy auto, the scenario's own chain for a forced strategy",
-        ),
-        "stiffness": Field(
-            "float",
-            2.0,
-            low=0.0,
-            high=100.0,
-            unit="N/mm",
-            to_si=MM,
-            doc="translational stiffness after detection",
-        ),
-        "distance": Field("float", 0.05, low=0.0, high=0.5, unit="m", doc="d_react of eq. (15)"),
-        "opening_angle": Field(
-            "float", 5.0, low=0.0, high=45.0, unit="deg", to_si=DEG, doc="abs(gamma) of eq. (20), structure opening"
-        ),
-        "elbow_opening_angle": Field(
-            "float",
-            3.0,
-            positive=True,
-            high=45.0,
-            unit="deg",
-            to_si=DEG,
-            doc="elbow opening: how far beyond the squeeze's onset it opens the clamping angle",
-        ),
-        "clearance": Field(
-            "float",
-            0.008,
-            low=0.0,
-            high=0.1,
-            unit="m",
-            doc="elbow opening: how far both links' faces near the elbow move off the object",
-        ),
-        "max_releases": Field(
-            "int", 3, low=0, high=20, doc="elbow openings after a reaction while a squeeze stays loaded"
-        ),
-        "eps_g_grace": Field(
-            "float",
-            ReactionSettings().eps_g_grace_s,
-            low=0.0,
-            high=1.0,
-            unit="s",
-            doc="eps_g switches to zero-g only after a reaction has run this long and stopped the robot "
-            "moving into the contact (0: the paper, at once)",
-        ),
-        "zero_g_settle": Field(
-            "float",
-            ReactionSettings().zero_g_settle_s,
-            low=0.0,
-            high=10.0,
-            unit="s",
-            doc="zero-g comes to rest with this velocity time constant once no contact is detected "
-            "(0: the paper's zero-g, F_m = g_x)",
-        ),
-        "torque_margin": Field(
-            "float",
-            ReactionSettings().torque_margin,
-            low=0.05,
-            high=1.0,
-            doc="share of the motors' torque limit the reaction's acceleration may use",
-        ),
-        "start_from": Field(
-            "str",
-            ReactionSettings().start_from,
-            choices=START_FROM,
-            doc="the reaction trajectory starts at the desired state (the paper) or the measured one",
-        ),
-        "max_velocity": Field(
-            "vector",
-            REACTION_LIMITS_DEFAULT.velocity,
-            length=3,
-            positive=True,
-            unit="m/s, m/s, rad/s",
-            doc="reaction trajectory velocity limits",
-        ),
-        "max_acceleration": Field(
-            "vector",
-            REACTION_LIMITS_DEFAULT.acceleration,
-            length=3,
-            positive=True,
-            unit="m/s^2, m/s^2, rad/s^2",
-            doc="reaction trajectory acceleration limits",
-        ),
-        "max_jerk": Field(
-            "vector",
-            REACTION_LIMITS_DEFAULT.jerk,
-            length=3,
-            positive=True,
-            unit="m/s^3, m/s^3, rad/s^3",
-            doc="reaction trajectory jerk limits",
-        ),
-    },
-    "twin": {
-        "noise_scale": Field("float", 1.0, low=0.0, high=100.0, doc="multiplies the sensor noise (0: ideal sensors)"),
-        "model_error": Field("bool", True, doc="twin runs with perturbed masses, inertias and friction"),
-        "mass_error": Field("float", 0.05, low=0.0, high=0.9, doc="relative, uniform +-"),
-        "inertia_error": Field("float", 0.05, low=0.0, high=0.9, doc="relative, uniform +-"),
-        "friction_error": Field("float", 0.20, low=0.0, high=0.9, doc="relative, uniform +-"),
-        "geometry_error": Field("bool", False, doc="controller uses the symmetric nominal geometry"),
-        "mass_scale": Field(
-            "float",
-            1.0,
-            positive=True,
-            high=10.0,
-            doc="systematic: twin's masses = model's x this (after mass_error; 1.2 = 20 % heavier)",
-        ),
-        "inertia_scale": Field(
-            "float",
-            1.0,
-            positive=True,
-            high=10.0,
-            doc="systematic: twin's inertias = model's x this (after inertia_error)",
-        ),
-        "friction_scale": Field(
-            "float",
-            1.0,
-            positive=True,
-            high=10.0,
-            doc="systematic: twin's friction coefficients = model's x this (after friction_error)",
-        ),
-        "torque_scale": Field("float", 1.0, positive=True, high=2.0, doc="actual / commanded motor torque"),
-        "delay_cycles": Field("int", 0, low=0, high=100, doc="measurement delay in control cycles"),
-        "drop_rate": Field("float", 0.0, low=0.0, high=0.5, doc="probability a measurement is lost (stale)"),
-    },
-}
-
 Vec3 = tuple[float, float, float]
 
 
-# ------------------------------------------------------------------------- the typed spec (SI)
+# ------------------------------------------------------------------------- the tables (SI)
 @dataclass(frozen=True)
 class MotionSpec:
-    """The preplanned task: a rest-to-rest straight line in (x, y, phi). SI: m, rad, s."""
+    """The preplanned task: a rest-to-rest straight line in (x, y, phi), planned with Ruckig."""
 
-    start: Vec3  # m, m, rad
-    goal: Vec3  # m, m, rad
-    speed: float  # m/s, requested peak platform speed
-    max_acceleration: float  # m/s^2
-    max_jerk: float  # m/s^3
-    max_rotation_speed: float  # rad/s
-    max_rotation_acceleration: float  # rad/s^2
-    max_rotation_jerk: float  # rad/s^3
+    start: Vec3 = param((0.0, -0.10, 0.0), "start pose x, y, phi (robot at rest)", unit="m, m, deg")
+    goal: Vec3 = param((0.0, 0.15, 0.0), "goal pose x, y, phi", unit="m, m, deg")
+    speed: float = param(
+        0.25,
+        "requested peak platform speed of the task (reached where the path is long enough)",
+        unit="m/s",
+        positive=True,
+        high=2.0,
+    )
+    max_acceleration: float = param(
+        TASK_LIMITS_DEFAULT.acceleration[0],
+        "translational acceleration limit of the task trajectory",
+        unit="m/s^2",
+        positive=True,
+        high=100.0,
+    )
+    max_jerk: float = param(
+        TASK_LIMITS_DEFAULT.jerk[0],
+        "translational jerk limit of the task trajectory",
+        unit="m/s^3",
+        positive=True,
+        high=1e5,
+    )
+    max_rotation_speed: float = param(
+        TASK_LIMITS_DEFAULT.velocity[2],
+        "platform rotation speed limit of the task trajectory",
+        unit="rad/s",
+        positive=True,
+        high=100.0,
+    )
+    max_rotation_acceleration: float = param(
+        TASK_LIMITS_DEFAULT.acceleration[2],
+        "platform rotation acceleration limit of the task trajectory",
+        unit="rad/s^2",
+        positive=True,
+        high=1e4,
+    )
+    max_rotation_jerk: float = param(
+        TASK_LIMITS_DEFAULT.jerk[2],
+        "platform rotation jerk limit of the task trajectory",
+        unit="rad/s^3",
+        positive=True,
+        high=1e6,
+    )
 
     def plan(self, t0: float = 0.0) -> PlannedTrajectory:
         """The task trajectory (control.trajectory.plan_point_to_point with these limits), from t0 s."""
@@ -437,104 +122,98 @@ class MotionSpec:
 
 @dataclass(frozen=True)
 class ObstacleSpec:
-    """The obstacle: where it is placed and what it is. SI: m, N/m, kg."""
+    """The obstacle: where it is placed (sim.placement) and what it is (sim.obstacles.Obstacle)."""
 
-    kind: str  # "collision" | "clamping"
-    body: str  # "platform" | "link": the body a collision obstacle is placed against
-    chain: int  # 1..3
-    link: int  # 1 | 2
-    s: float  # fraction along the link, 0 = proximal joint
-    at: float  # fraction of the motion's duration at which the body meets it
-    region: str  # ISO/TS 15066 body region
-    position: tuple[float, float] | None  # m, explicit centre (None: placed on the motion)
-    radius: float  # m
-    stiffness: float | None  # N/m (None: the region's spring)
-    anchor_stiffness: float | None  # N/m, mount held: the arm (None: sim.obstacles' default)
-    mass: float | None  # kg (None: the body model's default)
-    damping_ratio: float | None  # (None: the body model's default)
-    friction: float
-    mount: str = "held"  # "fixed" | "held"
-
-
-@dataclass(frozen=True)
-class ControllerSpec:
-    """The controller's task impedance, estimator and thresholds. SI: N/m, Nm/rad, 1/s, N, Nm."""
-
-    stiffness: Vec3  # N/m, N/m, Nm/rad
-    damping_ratio: float
-    observer_gain: float  # 1/s
-    estimator: str  # control.estimators.ESTIMATORS
-    eps_r: Vec3 | None  # N, N, Nm (None: the estimator's tuned floor, or the calibration's)
-    accel_gain: Vec3 | None  # N/(m/s^2), N/(m/s^2), Nm/(rad/s^2)
-    velocity_gain: Vec3 | None  # N/(m/s), N/(m/s), Nm/(rad/s)
-    eps_g_factor: float
-    calibration: str | None  # the calibration file, resolved (None: none)
-    quasi_static: bool = True
-    squeeze_threshold: float = 15.0  # N
-    squeeze_lever: float = 0.07  # m
-
-
-@dataclass(frozen=True)
-class ReactionSpec:
-    """Algorithm 1's reaction. SI: N/m, m, rad; limits in m/s..., rad/s..."""
-
-    strategy: str
-    classifier: str
-    stiffness: float  # N/m
-    distance: float  # m
-    opening_angle: float  # rad
-    elbow_opening_angle: float  # rad
-    clearance: float  # m
-    max_releases: int
-    eps_g_grace: float  # s
-    zero_g_settle: float  # s
-    torque_margin: float
-    start_from: str
-    max_velocity: Vec3
-    max_acceleration: Vec3
-    max_jerk: Vec3
-
-
-@dataclass(frozen=True)
-class TwinSpec:
-    """How the twin differs from the controller's model: sensors, parameters, drives, bus."""
-
-    noise_scale: float
-    model_error: bool
-    mass_error: float
-    inertia_error: float
-    friction_error: float
-    geometry_error: bool
-    mass_scale: float
-    inertia_scale: float
-    friction_scale: float
-    torque_scale: float
-    delay_cycles: int
-    drop_rate: float
+    kind: str = param(
+        "collision", "a collision obstacle, or an object clamped in a chain's elbow", choices=("collision", "clamping")
+    )
+    body: str = param("platform", "the body a collision obstacle is placed against", choices=("platform", "link"))
+    chain: int = param(1, "chain of the link (collision) or of the clamped elbow", low=1, high=3)
+    link: int = param(2, "link 1 or 2 (collision with body = link)", low=1, high=2)
+    s: float = param(0.5, "where along the link, 0 = proximal joint", low=0.0, high=1.0)
+    at: float = param(0.5, "placed where the body passes at this fraction of the motion's duration", low=0.0, high=1.0)
+    region: str = param(
+        "hand_fingers",
+        "ISO/TS 15066 body region: its force limits, and by default its spring and effective mass",
+        choices=REGIONS,
+    )
+    mount: str = param(
+        "held",
+        "held: the region's effective mass held by the person's arm (a person); fixed: the region's spring "
+        "against ground (a measuring device, the paper's fixture)",
+        choices=("fixed", "held"),
+    )
+    position: tuple[float, float] | None = param(
+        None, "explicit obstacle centre (overrides the placement)", unit="m, m"
+    )
+    radius: float = param(0.02, "obstacle radius", unit="m", positive=True, high=0.2)
+    stiffness: float | None = param(
+        None,
+        "the body region's spring behind each contact (default: the region's, ISO/TS 15066 Table A.2)",
+        unit="N/mm",
+        positive=True,
+        high=1000.0,
+    )
+    anchor_stiffness: float | None = param(
+        None,
+        "mount held: the person's arm holding the region (default 1 N/mm, sim.obstacles.ARM_STIFFNESS_N_PER_M)",
+        unit="N/mm",
+        positive=True,
+        high=1000.0,
+    )
+    mass: float | None = param(
+        None,
+        "held: the moving mass behind the region's spring (default: the region's effective mass, Table A.3); "
+        "fixed: the contact plate (default 0.02 kg)",
+        unit="kg",
+        positive=True,
+        high=100.0,
+    )
+    damping_ratio: float | None = param(
+        None,
+        "held: of the region's mass on the arm (default 1.0); fixed: of the contact plate (default 0.3)",
+        low=0.0,
+        high=10.0,
+    )
+    friction: float = param(0.0, "robot-obstacle contact friction coefficient", low=0.0, high=2.0)
 
 
 @dataclass(frozen=True)
 class Scenario:
-    """A validated scenario in SI units (m, rad, N/m, kg, s); ``raw`` keeps the file's form.
+    """A validated scenario in SI units (m, rad, N/m, kg, s); ``raw`` keeps what the file wrote.
 
-    ``start``/``goal`` are (3,) arrays [x m, y m, phi rad]. ``robot`` is what the file says;
-    ``robot_file`` the resolved path (None: the shipped test bench).
+    ``controller`` is what the controller runs with on the twin: the estimator "auto" resolved (the
+    twin carries a platform IMU) and the thresholds the file does not write are the estimator's
+    tuned ones (a ``calibration`` file's, once ``experiments.build`` has read it). ``robot`` is
+    what the file says, ``robot_path`` the resolved file (None: the shipped test bench).
     """
 
-    name: str
-    description: str
-    robot: str
-    duration: float  # s
-    seed: int
-    motion: MotionSpec
-    obstacle: ObstacleSpec | None
-    controller: ControllerSpec
-    reaction: ReactionSpec
-    twin: TwinSpec
-    robot_path: str | None = None  # the robot file, resolved (None: the shipped test bench)
-    source: str = field(default="<dict>", compare=False)  # the file (or "<dict>") it was read from
-    base_dir: str | None = field(default=None, compare=False)  # where a relative robot path starts
-    raw: dict = field(default_factory=dict, compare=False, repr=False)  # validated, file units
+    name: str = param("", "label used in tables and plots (default: the file name)")
+    description: str = param("", "one line on what the scenario shows")
+    robot: str = param(
+        TESTBENCH, "the shipped test bench, or a robot file (a relative path is relative to the scenario file)"
+    )
+    duration: float = param(1.5, "simulated time", unit="s", positive=True, high=600.0)
+    seed: int = param(0, "seeds sensor noise, model error and lost frames", low=0)
+    classifier: str = param(
+        "auto",
+        "who names collision/clamping and the chain: 'default' (the shipped FNNs), 'oracle' (the scenario's "
+        "ground truth), a model directory from `parasafe train`, or 'auto': the FNNs for strategy auto, the "
+        "scenario's own chain for a forced strategy",
+    )
+    calibration: str | None = param(
+        None,
+        "a file from `parasafe calibrate` (relative to the scenario file): its model corrections and "
+        "thresholds; the [controller.detection.thresholds] keys still override its thresholds",
+    )
+    motion: MotionSpec = table(MotionSpec(), "the task (a rest-to-rest straight line)")
+    obstacle: ObstacleSpec | None = table(None, "the obstacle (optional: without it the run is a free motion)")
+    controller: ControllerSettings = table(ControllerSettings(), "the controller (control.settings)")
+    twin: TwinSettings = table(TwinSettings(), "how the simulated robot differs from the controller's model")
+    robot_path: str | None = fixed(None, "the robot file, resolved (None: the shipped test bench)")
+    source: str = fixed("<dict>", "the file (or <dict>) it was read from", compare=False)
+    base_dir: str | None = fixed(None, "where a relative robot path starts", compare=False)
+    raw: dict = fixed(why="what the file writes (file units)", default_factory=dict, compare=False, repr=False)
 
     @property
     def start(self) -> np.ndarray:
@@ -558,23 +237,208 @@ class Scenario:
             raise ConfigError(self.source, "obstacle", None, f"{what} needs an [obstacle] table")
         return self.obstacle
 
-    def replace(self, **tables: Any) -> Scenario:
-        """A copy with some keys changed, in file units, validated again: e.g.
-        ``replace(reaction={"strategy": "zero_g"})``, ``replace(duration=2.0)``,
-        ``replace(motion={"goal": [0.1, 0.0, 10.0]})`` (phi in deg), ``replace(obstacle=None)``."""
-        raw = self.as_dict()
-        for table, values in tables.items():
-            if isinstance(values, dict) and isinstance(raw.get(table), dict):
-                raw[table] = {**raw[table], **values}
-            elif table == "obstacle" and values is None:
-                raw.pop("obstacle", None)
-            else:
-                raw[table] = values
-        return scenario_from_dict(raw, source=f"{self.source} (modified)", base_dir=self.base_dir)
+    def replace(self, changes: dict | None = None, **tables: Any) -> Scenario:
+        """A copy with some keys changed, in file units, validated again: nested tables or dotted
+        keys, e.g. ``replace(controller={"reaction": {"strategy": "zero_g"}})``,
+        ``replace({"controller.reaction.strategy": "zero_g"})``, ``replace(duration=2.0)``,
+        ``replace(motion={"goal": [0.1, 0.0, 10.0]})`` (phi in deg), ``replace(obstacle=None)``.
+        A key set to None is removed (back to its default)."""
+        source = f"{self.source} (modified)"
+        raw = with_keys(self.as_dict(), {**(changes or {}), **tables}, source)
+        return scenario_from_dict(raw, source=source, base_dir=self.base_dir)
 
     def as_dict(self) -> dict:
-        """The scenario in file form (a TOML table: units of the file), a deep copy."""
+        """The scenario in file form (the keys it writes, as a TOML table in file units), a deep copy."""
         return copy.deepcopy(self.raw)
+
+    def written(self, key: str) -> dict:
+        """The keys the file writes in table ``key`` (dotted), validated and in SI (``config.read_keys``)."""
+        raw, spec = _get(self.raw, key), SCHEMA
+        for part in key.split("."):
+            spec = spec.keys[part]  # type: ignore[assignment]
+        return {} if raw is _ABSENT else read_keys(raw, spec, self.source, key + ".")
+
+    def file_value(self, key: str) -> Any:
+        """The value of the dotted ``key`` as the file writes it (its default, in file units, when
+        the file does not write it): for messages that quote the file."""
+        value = _get(self.raw, key)
+        return _default(key) if value is _ABSENT else value
+
+
+SCHEMA: Table = schema_of(Scenario)
+
+
+# ------------------------------------------------------------------------- renamed keys
+# Keys renamed when the tables became the settings dataclasses: old -> new. A file (or a replace)
+# with an old name is read as the new one, with a one-line warning, until the next release.
+RENAMED: dict[str, str] = {
+    "controller.estimator": "controller.estimator.kind",  # first: the old string makes room for the table
+    "controller.observer_gain": "controller.estimator.gain",
+    "controller.eps_r": "controller.detection.thresholds.floor",
+    "controller.accel_gain": "controller.detection.thresholds.accel_gain",
+    "controller.velocity_gain": "controller.detection.thresholds.velocity_gain",
+    "controller.eps_g_factor": "controller.detection.thresholds.eps_g_factor",
+    "controller.quasi_static": "controller.detection.quasi_static.enabled",
+    "controller.squeeze_threshold": "controller.detection.quasi_static.squeeze_N",
+    "controller.squeeze_lever": "controller.detection.quasi_static.lever_m",
+    "controller.calibration": "calibration",
+    "reaction.classifier": "classifier",
+    **{
+        f"reaction.{k}": f"controller.reaction.{k}"
+        for k in (
+            "strategy",
+            "stiffness",
+            "distance",
+            "opening_angle",
+            "elbow_opening_angle",
+            "clearance",
+            "max_releases",
+            "torque_margin",
+            "start_from",
+        )
+    },
+    "reaction.eps_g_grace": "controller.reaction.eps_g_grace_s",
+    "reaction.zero_g_settle": "controller.reaction.zero_g_settle_s",
+    "reaction.max_velocity": "controller.reaction.limits.velocity",
+    "reaction.max_acceleration": "controller.reaction.limits.acceleration",
+    "reaction.max_jerk": "controller.reaction.limits.jerk",
+    "twin.noise_scale": "twin.sensors.noise_scale",
+    "twin.mass_error": "twin.perturbation.mass",
+    "twin.inertia_error": "twin.perturbation.inertia",
+    "twin.friction_error": "twin.perturbation.friction",
+    "twin.geometry_error": "twin.perturbation.geometry",
+    "twin.mass_scale": "twin.perturbation.mass_scale",
+    "twin.inertia_scale": "twin.perturbation.inertia_scale",
+    "twin.friction_scale": "twin.perturbation.friction_scale",
+    "twin.delay_cycles": "twin.bus.delay_cycles",
+    "twin.drop_rate": "twin.bus.drop_rate",
+}
+# the random part of the model error switched off: twin.model_error = false
+NO_RANDOM_ERROR = {"twin.perturbation.mass": 0.0, "twin.perturbation.inertia": 0.0, "twin.perturbation.friction": 0.0}
+_ABSENT = object()
+_warned: set[str] = set()  # the old keys warned about: once each per process
+
+
+def _get(d: dict, key: str) -> Any:
+    for part in key.split("."):
+        if not isinstance(d, dict) or part not in d:
+            return _ABSENT
+        d = d[part]
+    return d
+
+
+def _put(d: dict, key: str, value: Any) -> None:
+    *tables, last = key.split(".")
+    for part in tables:
+        d = d.setdefault(part, {})
+    d[last] = value
+
+
+def _pop(d: dict, key: str) -> Any:
+    """Remove the leaf ``key`` (not a table) and the tables it leaves empty; its value or _ABSENT."""
+    *tables, last = key.split(".")
+    path = [d]
+    for part in tables:
+        if not isinstance(path[-1].get(part), dict):
+            return _ABSENT
+        path.append(path[-1][part])
+    if last not in path[-1] or isinstance(path[-1][last], dict):
+        return _ABSENT
+    value = path[-1].pop(last)
+    for parent, part, child in zip(reversed(path[:-1]), reversed(tables), reversed(path[1:])):
+        if not child:
+            del parent[part]
+    return value
+
+
+def _warn(old: str, text: str) -> None:
+    if old not in _warned:
+        _warned.add(old)
+        log.warning("%s", text)
+
+
+def _renamed(
+    raw: dict, source: str, renamed: dict[str, str] | None = None, notes: list[tuple[str, str]] | None = None
+) -> dict:
+    """``raw`` (file form) with the old key names (RENAMED, twin.model_error) read as the new ones, a
+    warning for each (logged now, or collected in ``notes`` as (old key, text) to log once the file
+    has been read); ``renamed`` collects new -> old (to name the old key in an error)."""
+    raw = copy.deepcopy(raw)
+    say = _warn if notes is None else lambda old, text: notes.append((old, text))
+    for old, new in RENAMED.items():
+        value = _pop(raw, old)
+        if value is _ABSENT:
+            continue
+        if _get(raw, new) is not _ABSENT:
+            raise ConfigError(source, old, value, f"is the old name of {new}, which the file also sets")
+        _put(raw, new, value)
+        if renamed is not None:
+            renamed[new] = old
+        say(
+            old, f"{source}: key '{old}' is now '{new}' (docs/scenario.md); the old name is read until the next release"
+        )
+    model_error = _pop(raw, "twin.model_error")
+    if model_error is not _ABSENT:
+        if not isinstance(model_error, bool):
+            raise ConfigError(source, "twin.model_error", model_error, "must be true or false")
+        if not model_error:
+            for key, value in NO_RANDOM_ERROR.items():
+                _put(raw, key, value)
+        say(
+            "twin.model_error",
+            f"{source}: key 'twin.model_error' is gone: false is [twin.perturbation] mass = inertia = friction = 0 "
+            "(docs/scenario.md); the old key is read until the next release",
+        )
+    for table_name in ("reaction",):  # a table that is gone: what is left in it is unknown
+        left = raw.pop(table_name, None)
+        if left:
+            key = next(iter(left))
+            raise ConfigError(
+                source, f"{table_name}.{key}", left[key], "unknown key ([reaction] is now [controller.reaction])"
+            )
+    return raw
+
+
+def with_keys(raw: dict, changes: dict, source: str = "<dict>") -> dict:
+    """The scenario table ``raw`` (file form) with ``changes`` set: nested tables or dotted keys in
+    file units (old names read as the new ones), tables merged key by key, None removing a key."""
+    return _merged(raw, _renamed(_nested(changes), source))
+
+
+def _nested(changes: dict) -> dict:
+    """``changes`` with dotted keys ("controller.reaction.strategy") as nested tables."""
+    out: dict = {}
+    for key, value in changes.items():
+        _put(out, key, value)
+    return out
+
+
+def _merged(raw: dict, changes: dict) -> dict:
+    """``raw`` with ``changes`` set: tables merged key by key, None removing a key or table."""
+    out = dict(raw)
+    for key, value in changes.items():
+        if value is None:
+            out.pop(key, None)
+        elif isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merged(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def _default(key: str) -> Any:
+    """The default of the dotted ``key`` as a file writes it (None: no such key)."""
+    spec = _spec(key)
+    return None if spec is None else spec.default
+
+
+def _spec(key: str) -> Field | None:
+    spec: Field | Table = SCHEMA
+    for part in key.split("."):
+        if not isinstance(spec, Table) or part not in spec.keys:
+            return None
+        spec = spec.keys[part]
+    return spec if isinstance(spec, Field) else None
 
 
 # ------------------------------------------------------------------------- reading
@@ -588,18 +452,39 @@ def resolve_robot(robot: str, base_dir: str | Path | None) -> Path | None:
     return p
 
 
-def _file_form(v: dict, has_obstacle: bool, name: str) -> dict:
-    """The validated values as a TOML-like table (lists, no None), for ``as_dict``/``replace``."""
-    out: dict[str, Any] = {}
-    for k, val in v.items():
-        if k == "obstacle" and not has_obstacle:
-            continue
-        if isinstance(val, dict):
-            out[k] = {kk: list(x) if isinstance(x, tuple) else x for kk, x in val.items() if x is not None}
-        else:
-            out[k] = val
-    out["name"] = name
-    return out
+def controller_for_twin(values: dict, source: str) -> ControllerSettings:
+    """The [controller] keys (``config.read_keys``: SI) on ControllerSettings' defaults, for the twin:
+    the estimator "auto" resolved (the twin has a platform IMU), and the thresholds the table does
+    not write the resolved estimator's tuned ones (``control.settings.DEFAULT_THRESHOLDS``)."""
+    default = ControllerSettings()
+    kind = resolve_kind(values.get("estimator", {}).get("kind", default.estimator.kind), has_imu=True)
+    values = _merged(values, {"estimator": {"kind": kind}})
+    base = dataclasses.replace(default, estimator=EstimatorSettings(kind=kind))  # tuned thresholds of ``kind``
+    return settings_from(ControllerSettings, values, base, source, "controller.")
+
+
+def _checks(v: dict, raw: dict, source: str) -> None:
+    """What the keys alone cannot say (between keys); poses compared as the file writes them (deg)."""
+    written = {k: _get(raw, f"motion.{k}") for k in ("start", "goal")}
+    pose = {k: np.array(_default(f"motion.{k}") if x is _ABSENT else x, float) for k, x in written.items()}
+    if np.allclose(pose["start"], pose["goal"]):
+        raise ConfigError(source, "motion.goal", written["goal"], "must differ from motion.start")
+    for key in ("start", "goal"):
+        if abs(pose[key][2]) > 90:
+            raise ConfigError(source, f"motion.{key}", written[key], "phi (deg) must be within +-90 deg")
+    ob = v.get("obstacle", {})
+    if ob.get("mount", ObstacleSpec().mount) == "fixed" and ob.get("anchor_stiffness") is not None:
+        raise ConfigError(
+            source,
+            "obstacle.anchor_stiffness",
+            _get(raw, "obstacle.anchor_stiffness"),
+            "is the arm of a held region; a fixed mount stands on ground (mount = 'fixed')",
+        )
+
+
+def _relative(path: str, base: str | None) -> Path:
+    p = Path(path).expanduser()
+    return Path(base) / p if not p.is_absolute() and base is not None else p
 
 
 def scenario_from_dict(
@@ -607,52 +492,46 @@ def scenario_from_dict(
 ) -> Scenario:
     """Validate a scenario table (file units, as TOML reads it) and convert it to the SI spec.
     ``base_dir``: where a relative ``robot`` path starts (default: the current directory)."""
-    has_obstacle = "obstacle" in raw
-    v = read_table(raw, SCENARIO_SCHEMA, source)
-    m = v["motion"]
-    if np.allclose(m["start"], m["goal"]):
-        raise ConfigError(source, "motion.goal", list(m["goal"]), "must differ from motion.start")
-    for key in ("start", "goal"):
-        if abs(m[key][2]) > 90:
-            raise ConfigError(source, f"motion.{key}", list(m[key]), "phi (deg) must be within +-90 deg")
-    if not v["robot"].strip():
-        raise ConfigError(source, "robot", v["robot"], "must name the test bench or a robot file")
-    base = None if base_dir is None else str(base_dir)
-    robot_file = resolve_robot(v["robot"], base)
-    if robot_file is not None and not robot_file.is_file():
-        raise ConfigError(source, "robot", v["robot"], f"no such robot file ({robot_file})")
-    if has_obstacle and v["obstacle"]["mount"] == "fixed" and v["obstacle"]["anchor_stiffness"] is not None:
-        raise ConfigError(
-            source,
-            "obstacle.anchor_stiffness",
-            v["obstacle"]["anchor_stiffness"],
-            "is the arm of a held region; a fixed mount stands on ground (mount = 'fixed')",
-        )
-    label = v["name"] or name or Path(source).stem
-    si = to_si(v, SCENARIO_SCHEMA)
-    cal = v["controller"]["calibration"]
-    if cal is not None:  # relative to the scenario file, as the robot file
-        cal_path = Path(cal).expanduser()
-        if not cal_path.is_absolute() and base is not None:
-            cal_path = Path(base) / cal_path
-        if not cal_path.is_file():
-            raise ConfigError(source, "controller.calibration", cal, f"no such calibration file ({cal_path})")
-        si["controller"]["calibration"] = str(cal_path)
+    renamed: dict[str, str] = {}
+    notes: list[tuple[str, str]] = []
+    raw = _renamed(raw, source, renamed, notes)
+    try:
+        v = read_keys(raw, SCHEMA, source)
+        _checks(v, raw, source)
+        base = None if base_dir is None else str(base_dir)
+        robot = v.get("robot", TESTBENCH)
+        if not robot.strip():
+            raise ConfigError(source, "robot", robot, "must name the test bench or a robot file")
+        robot_file = resolve_robot(robot, base)
+        if robot_file is not None and not robot_file.is_file():
+            raise ConfigError(source, "robot", robot, f"no such robot file ({robot_file})")
+        if v.get("calibration") is not None:  # relative to the scenario file, as the robot file
+            cal = _relative(v["calibration"], base)
+            if not cal.is_file():
+                raise ConfigError(source, "calibration", v["calibration"], f"no such calibration file ({cal})")
+            v["calibration"] = str(cal)
+        label = v.get("name") or name or Path(source).stem
+        tables = {
+            "motion": settings_from(MotionSpec, v.pop("motion", {}), file=source, prefix="motion."),
+            "obstacle": settings_from(ObstacleSpec, v.pop("obstacle"), file=source, prefix="obstacle.")
+            if "obstacle" in v
+            else None,
+            "controller": controller_for_twin(v.pop("controller", {}), source),
+            "twin": settings_from(TwinSettings, v.pop("twin", {}), file=source, prefix="twin."),
+        }
+    except ConfigError as exc:  # name the key the file wrote, also an old one
+        if exc.key in renamed:
+            raise ConfigError(exc.file, renamed[exc.key], exc.value, exc.problem) from None
+        raise
+    for old, text in notes:  # after the file has been read: a file with an error gets one line
+        _warn(old, text)
     return Scenario(
-        name=label,
-        description=v["description"],
-        robot=v["robot"],
-        duration=v["duration"],
-        seed=v["seed"],
-        motion=MotionSpec(**si["motion"]),
-        obstacle=ObstacleSpec(**si["obstacle"]) if has_obstacle else None,
-        controller=ControllerSpec(**si["controller"]),
-        reaction=ReactionSpec(**si["reaction"]),
-        twin=TwinSpec(**si["twin"]),
+        **{**v, "name": label},
+        **tables,
         robot_path=None if robot_file is None else str(robot_file),
         source=source,
         base_dir=base,
-        raw=_file_form(v, has_obstacle, label),
+        raw={**raw, "name": label},
     )
 
 
@@ -704,27 +583,23 @@ def scenario_files(paths: Iterable[str | Path]) -> list[Path]:
 
 
 # ------------------------------------------------------------------------- documentation
-def _default(f: Field) -> str:
-    if f.default is None:
-        return "none"
-    if isinstance(f.default, bool):
-        return str(f.default).lower()
-    if isinstance(f.default, str):
-        return f'"{f.default}"'
-    if isinstance(f.default, tuple):
-        return "[" + ", ".join(f"{x:g}" for x in f.default) + "]"
-    return f"{f.default:g}"
-
-
 def schema_rows() -> list[tuple[str, str, str, str]]:
     """(key, default as written in TOML, unit in the file, meaning) of every scenario key."""
     rows = []
-    for k, f in fields(SCENARIO_SCHEMA):
-        choices = f" (one of: {', '.join(f.choices)})" if f.choices and k != "reaction.strategy" else ""
-        rows.append((k, _default(f), f.unit, f.doc + choices))
+    for key, spec, default in key_rows(SCHEMA):
+        if isinstance(spec, Field):
+            rows.append((key, default.strip("`"), spec.unit, spec.doc))
     return rows
 
 
 def keys_markdown() -> str:
     """The key table of docs/scenario.md (``parasafe scenarios --keys --markdown``): the file's units."""
-    return markdown_table(SCENARIO_SCHEMA)
+    return _keys_markdown(SCHEMA)
+
+
+def renames_markdown() -> str:
+    """The renamed keys of docs/scenario.md: old name, new name."""
+    rows = ["| old key (read until the next release) | key |", "|---|---|"]
+    rows += [f"| `{old}` | `{new}` |" for old, new in RENAMED.items()]
+    rows.append("| `twin.model_error = false` | `[twin.perturbation]` `mass`, `inertia`, `friction` = 0 |")
+    return "\n".join(rows) + "\n"

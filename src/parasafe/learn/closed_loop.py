@@ -83,7 +83,8 @@ def run_case(spec: RunSpec, model: str = "default") -> dict:
     if motion is None:
         return {**truth, "status": "discarded: no motion on which the intended body is hit first"}
     goal, t_first = motion
-    sc = scenario_for(spec, goal, t_first, reaction={"strategy": "auto", "classifier": model}, after=AFTER_S)
+    changes = {"controller.reaction.strategy": "auto", "classifier": model}
+    sc = scenario_for(spec, goal, t_first, changes, after=AFTER_S)
     m = run(sc).metrics
     wrong = wrong_first_touch(spec, m["touched_bodies"])
     if wrong is not None:

@@ -355,11 +355,12 @@ def motion_for(spec: RunSpec) -> tuple[np.ndarray, float] | None:
     return _collision_motion(robot, spec, np.random.default_rng(np.random.SeedSequence([spec.seed, 1])))
 
 
-def scenario_for(spec: RunSpec, goal: np.ndarray, t_first: float, reaction: dict | None = None, after: float = 0.0):
+def scenario_for(spec: RunSpec, goal: np.ndarray, t_first: float, changes: dict | None = None, after: float = 0.0):
     """The scenario of one run: the body region on its mount, the default controller, reaction
     strategy "none" (the contact lasts; the run is cut ``window`` after the first detection).
-    ``reaction`` replaces the reaction table, ``after`` (s) lengthens the run (closed-loop runs)."""
-    from ..experiments.scenario import scenario_from_dict
+    ``changes``: scenario keys set on top (``Scenario.replace``'s form), ``after`` (s) lengthens the
+    run (closed-loop runs)."""
+    from ..experiments.scenario import scenario_from_dict, with_keys
 
     start = start_pose(spec.config)
     ob = {"kind": spec.kind, "radius": spec.radius, "at": spec.at, "region": spec.region, "mount": spec.mount}
@@ -381,9 +382,10 @@ def scenario_for(spec: RunSpec, goal: np.ndarray, t_first: float, reaction: dict
         "seed": spec.seed,
         "motion": {"start": (start * deg).tolist(), "goal": (goal * deg).tolist(), "speed": spec.speed},
         "obstacle": ob,
-        "reaction": {"strategy": "none"} if reaction is None else reaction,
+        "controller": {"reaction": {"strategy": "none"}},
     }
-    return scenario_from_dict(raw, source=f"<data set run {spec.run}>")
+    source = f"<data set run {spec.run}>"
+    return scenario_from_dict(with_keys(raw, changes or {}, source), source=source)
 
 
 CHUNK_S = 0.01  # s, the closed loop runs in pieces this long, so that a run ends soon after its window

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from ..control.estimators.fusion import ImuMount
+from ..control.settings import ImuMount
 from ..model.params import N_CHAINS, RobotParams
 
 # Physics at 0.5 ms, two substeps per 1 kHz control cycle.

@@ -10,7 +10,7 @@ MuJoCo gives their ideal readings; this module turns them into what the part wou
 - a latency of ``latency_cycles`` bus cycles between the sample instant and the controller.
 
 Defaults are the typical values of the Bosch BMI088 data sheet (BST-BMI088-DS001, rev. 1.9, held
-in control.estimators.fusion): accelerometer output noise density 160 ug/sqrt(Hz) (x, y; 190 on z)
+in control.settings): accelerometer output noise density 160 ug/sqrt(Hz) (x, y; 190 on z)
 at +-3 g, zero-g offset +-20 mg; gyroscope rate noise density 0.014 deg/s/sqrt(Hz), zero-rate
 offset +-1 deg/s. Their
 16-bit resolution (0.09 mg, 0.004 deg/s at the smallest ranges) is far below the noise and is left
@@ -26,48 +26,15 @@ belongs to the start of its last physics substep, ``t - TIMESTEP``; the sample's
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import dataclass
 
 import numpy as np
 
-from ..control.estimators.fusion import (
-    BMI088_ACCEL_NOISE_DENSITY,
-    BMI088_ACCEL_OFFSET,
-    BMI088_GYRO_NOISE_DENSITY,
-    BMI088_GYRO_OFFSET,
-    IMU_MOUNT_DEFAULT,
-    IMU_ODR_DEFAULT,
-    ImuMount,
-    sample_sigma,
-)
 from ..control.io import ImuSample
+from ..control.settings import sample_sigma
 from ..errors import InputError
+from .settings import ImuSettings
 
-
-@dataclass(frozen=True)
-class ImuSettings:
-    """The platform IMU of the twin (SI units). ``mount`` is where it sits on the platform: the
-    controller's estimator must be told the same mounting (``FusionSettings.mount``)."""
-
-    mount: ImuMount = IMU_MOUNT_DEFAULT
-    accel_noise_density: float = BMI088_ACCEL_NOISE_DENSITY  # m/s^2/sqrt(Hz)
-    accel_offset: float = BMI088_ACCEL_OFFSET  # m/s^2, offsets drawn uniformly in +-this per axis
-    gyro_noise_density: float = BMI088_GYRO_NOISE_DENSITY  # rad/s/sqrt(Hz)
-    gyro_offset: float = BMI088_GYRO_OFFSET  # rad/s
-    odr_hz: float = IMU_ODR_DEFAULT  # Hz, output data rate seen on the bus (1 kHz / n)
-    latency_cycles: int = 1  # bus cycles from the sample instant to the controller
-    noise_scale: float = 1.0  # multiplies noise and offsets (the twin's sensor noise scale)
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        for name in ("accel_noise_density", "accel_offset", "gyro_noise_density", "gyro_offset", "noise_scale"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v >= 0):
-                raise InputError(f"ImuSettings.{name} must be finite and >= 0, got {v!r}")
-        if not (np.isfinite(self.odr_hz) and self.odr_hz > 0):
-            raise InputError(f"ImuSettings.odr_hz must be > 0, got {self.odr_hz!r}")
-        if isinstance(self.latency_cycles, bool) or not isinstance(self.latency_cycles, int) or self.latency_cycles < 0:
-            raise InputError(f"ImuSettings.latency_cycles must be an integer >= 0, got {self.latency_cycles!r}")
+__all__ = ["Imu", "ImuSettings"]  # ImuSettings: declared in sim.settings
 
 
 class Imu:

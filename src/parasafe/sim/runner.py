@@ -1,14 +1,13 @@
 """Closed loop twin <-> controller at 1 kHz, with the measurement channel between them, logged.
 
 ``ClosedLoop.step()`` is the one control cycle every caller runs: ``parasafe run`` (through
-``run_closed_loop``), the offscreen renderer, the live viewer, the soak and the bench.
+``experiments.build.Setup.run``), the offscreen renderer, the live viewer, the soak and the bench.
 """
 
 from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -17,6 +16,7 @@ from ..control.controller import Controller
 from ..control.io import Command, Measurement
 from ..control.modes import MODE_LIST
 from ..model.robot import Robot
+from .settings import Channel
 from .twin import ContactReading, Twin
 
 MODES = tuple(str(m) for m in MODE_LIST)  # log["mode"] holds indices into this
@@ -25,15 +25,6 @@ MODES = tuple(str(m) for m in MODE_LIST)  # log["mode"] holds indices into this
 # micro-newtons while two surfaces separate; the bench's force-torque sensor has a noise floor
 # well above 0.05 N.
 CONTACT_EPS_N = 0.05
-
-
-@dataclass(frozen=True)
-class Channel:
-    """The bus between sensors and controller: delay in cycles and the chance a sample is lost."""
-
-    delay_cycles: int = 0
-    drop_rate: float = 0.0
-    seed: int = 0
 
 
 class MeasurementChannel:

@@ -2,35 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from ..control.io import Measurement
-from ..model.validation import as_number
+from .settings import SensorSettings
 
-
-@dataclass(frozen=True)
-class SensorSettings:
-    """Seeded sensor imperfections. Defaults are assumptions, not bench data sheets:
-
-    - active encoders 2^20 counts/rev (6 urad): absolute encoders of direct drives;
-    - passive encoders 2^14 counts/rev (0.022 deg): used only to seed the forward kinematics;
-    - torque read-back noise 0.05 Nm (1 sigma, 0.1 % of the 50 Nm peak): current measurement noise.
-    """
-
-    active_counts: int = 2**20
-    passive_counts: int = 2**14
-    torque_noise: float = 0.05  # Nm, standard deviation
-    noise_scale: float = 1.0  # multiplies every noise source (robustness sweeps: x1, x3, x10)
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        for name in ("active_counts", "passive_counts"):
-            as_number(getattr(self, name), f"SensorSettings.{name}", low=1, integer=True)
-        for name in ("torque_noise", "noise_scale"):
-            as_number(getattr(self, name), f"SensorSettings.{name}", low=0)
-        as_number(self.seed, "SensorSettings.seed", low=0, integer=True)
+__all__ = ["SensorSettings", "Sensors"]  # SensorSettings: declared in sim.settings
 
 
 class Sensors:

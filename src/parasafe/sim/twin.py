@@ -48,7 +48,7 @@ class ContactReading:
 class Twin:
     """MuJoCo twin of the bench driven at 1 kHz by motor torques.
 
-    ``params`` are the twin's *true* parameters (see sim.model_error); the
+    ``params`` are the twin's *true* parameters (see sim.settings.ParameterPerturbation); the
     controller may use different ones. ``imu``: the platform IMU (sim.imu; noise scaled and seeded
     with ``sensors``), or None for a robot without one (``Measurement.imu`` stays None).
     """

@@ -22,21 +22,19 @@ from ..config import json_default
 from ..control.controller import Controller, ControllerSettings
 from ..control.detection import ThresholdSettings, exceeds
 from ..control.estimators import EstimatorSettings, default_thresholds
-from ..control.planner import ReactionSettings
+from ..control.settings import ReactionSettings, Strategy
 from ..control.trajectory import plan_point_to_point
 from ..experiments.batch import parallel_map
 from ..experiments.bounds import contact_bounds
 from ..experiments.build import build
 from ..experiments.calibrate import MARGIN_DEFAULT, calibrate
-from ..experiments.metrics import run_metrics
 from ..experiments.replay import recorded_measurements, replay_step_times
 from ..experiments.scenario import load_scenario
 from ..model.params import read_params
 from ..model.robot import Robot
-from ..sim.model_error import ModelError
 from ..sim.obstacles import Obstacle
-from ..sim.runner import MODES, run_closed_loop
-from ..sim.sensors import SensorSettings
+from ..sim.runner import MODES, ClosedLoop
+from ..sim.settings import ParameterPerturbation, SensorSettings
 from ..sim.twin import CONTROL_DT, Twin
 
 ESTIMATOR_VARIANTS = {
@@ -114,7 +112,7 @@ def free_run(
     estimator: EstimatorSettings,
     motion: Motion,
     tail_s: float = 0.3,
-    model_error: ModelError | None = None,
+    model_error: ParameterPerturbation | None = None,
     model_params=None,
 ) -> dict:
     """One free motion without reaction; the log plus the commanded velocity and acceleration of
@@ -122,12 +120,13 @@ def free_run(
     the default error drawn with the motion's seed); the controller the robot file's parameters,
     or ``model_params``."""
     base = read_params()
-    true, nominal = (model_error if model_error is not None else ModelError(seed=motion.seed)).apply(base)
+    perturbation = model_error if model_error is not None else ParameterPerturbation(seed=motion.seed)
+    true, nominal = perturbation.apply(base)
     nominal = model_params if model_params is not None else nominal
     start = np.asarray(motion.start, float)
     twin = Twin(true, sensors=SensorSettings(seed=motion.seed), x0=start)
     task = plan_point_to_point(start, np.asarray(motion.goal, float), motion.speed, accel=TASK_ACCEL, jerk=TASK_JERK)
-    settings = ControllerSettings(estimator=estimator, reaction=ReactionSettings(strategy="none"))
+    settings = ControllerSettings(estimator=estimator, reaction=ReactionSettings(strategy=Strategy.NONE))
     ctl = Controller(Robot(nominal), task, settings)
     n = int(round((task.duration + tail_s) / CONTROL_DT))
     xd_d, xdd_d = np.zeros((n, 3)), np.zeros((n, 3))
@@ -135,7 +134,7 @@ def free_run(
     def record(k, tw, cmd):
         _, xd_d[k], xdd_d[k] = ctl.planner.desired(tw.time - CONTROL_DT)
 
-    log = run_closed_loop(twin, ctl, n * CONTROL_DT, on_step=record)
+    log = ClosedLoop(twin, ctl).run(n * CONTROL_DT, on_step=record)
     log["xd_d"], log["xdd_d"], log["modes"] = xd_d, xdd_d, np.array(MODES)
     log["fault"] = np.array(ctl.supervisor.reason or "")
     return log
@@ -158,14 +157,17 @@ def fixed(th: ThresholdSettings, F: np.ndarray, margin: float) -> ThresholdSetti
 def scenario_for(name: str, estimator: EstimatorSettings, th: ThresholdSettings):
     """A shipped scenario with this estimator and these thresholds, retraction from the measured state."""
     controller = {
-        "estimator": estimator.kind,
-        "observer_gain": float(estimator.gain[0]),
-        "eps_r": list(th.floor),
-        "accel_gain": list(th.accel_gain),
-        "velocity_gain": list(th.velocity_gain),
+        "estimator": {"kind": estimator.kind, "gain": list(estimator.gain)},
+        "detection": {
+            "thresholds": {
+                "floor": list(th.floor),
+                "accel_gain": list(th.accel_gain),
+                "velocity_gain": list(th.velocity_gain),
+            }
+        },
+        "reaction": {"strategy": "retraction", "start_from": "actual"},
     }
-    reaction = {"strategy": "retraction", "start_from": "actual"}
-    return load_scenario(name).replace(controller=controller, reaction=reaction)
+    return load_scenario(name).replace(controller=controller)
 
 
 def collision_run(name: str, estimator: EstimatorSettings, th: ThresholdSettings) -> dict:
@@ -173,9 +175,8 @@ def collision_run(name: str, estimator: EstimatorSettings, th: ThresholdSettings
     metrics of the run and the physics bound at its detection delay (``frontier``)."""
     sc = scenario_for(name, estimator, th)
     setup = build(sc, warn=False)
-    log = setup.loop().run(sc.duration)
-    ctl = setup.controller
-    m = run_metrics(log, ctl.events, sc.obstacle, ctl.supervisor.reason, ctl.supervisor.trip_s)
+    res = setup.run()
+    log, m, ctl = res.log, res.metrics, setup.controller
     out = {
         "scenario": name,
         "detected": m["detected"],

@@ -172,9 +172,22 @@ def cases(scale: Scale) -> list[Case]:
         for config in CONFIGS:
             base = configured(plat, config).replace(seed=seed)
             for strat in ("none", "zero_g", "retraction"):
-                out.append(Case("fig8a", strat, config, base.replace(reaction={"strategy": strat, "stiffness": 2.0})))
+                out.append(
+                    Case(
+                        "fig8a",
+                        strat,
+                        config,
+                        base.replace({"controller.reaction.strategy": strat, "controller.reaction.stiffness": 2.0}),
+                    )
+                )
             if config == "paper" and "actual" in scale.paper_starts:
-                sc = base.replace(reaction={"strategy": "retraction", "stiffness": 2.0, "start_from": "actual"})
+                sc = base.replace(
+                    {
+                        "controller.reaction.strategy": "retraction",
+                        "controller.reaction.stiffness": 2.0,
+                        "controller.reaction.start_from": "actual",
+                    }
+                )
                 out.append(Case("fig8a", "retraction (start from actual)", config, sc))
     # the paper's clamping figures were measured on its force-sensor fixture: the fixed mount
     clamp = load_scenario("clamping_chain1_0.05").replace(obstacle={"mount": "fixed"})  # Fig. 8b
@@ -182,7 +195,7 @@ def cases(scale: Scale) -> list[Case]:
     for config in CONFIGS:
         for strat in strategies + (("auto",) if config == "parasafe" else ()):
             sc = configured(clamp, config).replace(
-                reaction={"strategy": strat, "stiffness": 2.0, "classifier": "oracle"}
+                {"controller.reaction.strategy": strat, "controller.reaction.stiffness": 2.0, "classifier": "oracle"}
             )
             out.append(Case("fig8b", strat, config, sc))
     for kind, name in CONTACTS.items():
@@ -192,35 +205,40 @@ def cases(scale: Scale) -> list[Case]:
         variants = [("paper", start, _paper_strategy(kind)) for start in scale.paper_starts]
         variants.append(("parasafe", None, "auto"))  # Algorithm 1 as shipped, the chain given (oracle)
         for config, start, strat in variants:
-            reaction = {"strategy": strat, "classifier": "oracle"} | ({"start_from": start} if start else {})
+            reaction = {"controller.reaction.strategy": strat, "classifier": "oracle"} | (
+                {"controller.reaction.start_from": start} if start else {}
+            )
             suffix = f" ({start})" if config == "paper" else ""
             for k in scale.stiffnesses:  # Fig. 10: reaction stiffness at 0.4 m/s
-                sc = configured(base, config).replace(reaction={**reaction, "stiffness": k})
+                sc = configured(base, config).replace({**reaction, "controller.reaction.stiffness": k})
                 out.append(Case(f"fig10_{kind}", f"{k} N/mm{suffix}", config, sc))
             for v in scale.speeds:  # Fig. 11: platform speed
                 sc = _with_speed(configured(base, config), v, kind == "clamping")
                 out.append(
                     Case(
-                        f"fig11_{kind}", f"{v} m/s{suffix}", config, sc.replace(reaction={**reaction, "stiffness": 2.0})
+                        f"fig11_{kind}",
+                        f"{v} m/s{suffix}",
+                        config,
+                        sc.replace({**reaction, "controller.reaction.stiffness": 2.0}),
                     )
                 )
     plat4 = with_preset(load_scenario(CONTACTS["platform"]), "paper")  # reaction limits: release time vs force
     for acc in scale.limit_accels:
         for start in scale.paper_starts:
             reaction = {
-                "strategy": "retraction",
-                "start_from": start,
-                "max_acceleration": [acc, acc, 6 * acc],
-                "max_jerk": [100 * acc, 100 * acc, 600 * acc],
+                "controller.reaction.strategy": "retraction",
+                "controller.reaction.start_from": start,
+                "controller.reaction.limits.acceleration": [acc, acc, 6 * acc],
+                "controller.reaction.limits.jerk": [100 * acc, 100 * acc, 600 * acc],
             }
-            out.append(Case("limits", f"a_max {acc} m/s^2 ({start})", "paper", plat4.replace(reaction=reaction)))
+            out.append(Case("limits", f"a_max {acc} m/s^2 ({start})", "paper", plat4.replace(reaction)))
     for name in scale.closed_loop:  # Algorithm 1 with the FNNs, closed loop, parasafe's defaults
         out.append(
             Case(
                 "closed_loop_fnn",
                 name,
                 "parasafe",
-                load_scenario(name).replace(reaction={"strategy": "auto", "classifier": "default"}),
+                load_scenario(name).replace({"controller.reaction.strategy": "auto", "classifier": "default"}),
             )
         )
     for name in HIGH_SPEED:  # 1.0 and 1.5 m/s, as shipped
@@ -265,9 +283,9 @@ def _row(case: Case, m: dict, extra: dict) -> RunRow:
         "label": case.label,
         "config": case.config,
         "scenario": sc.name,
-        "strategy": sc.reaction.strategy,
-        "start_from": sc.reaction.start_from,
-        "reaction_stiffness_N_per_mm": round(sc.reaction.stiffness / 1e3, 6),
+        "strategy": str(sc.controller.reaction.strategy),
+        "start_from": sc.controller.reaction.start_from,
+        "reaction_stiffness_N_per_mm": round(sc.controller.reaction.stiffness / 1e3, 6),
         "speed_m_s": sc.motion.speed,
         "seed": sc.seed,
         "obstacle_kind": sc.obstacle.kind if sc.obstacle else None,  # the truth the classifiers are judged on
@@ -370,7 +388,7 @@ def _plots(pairs: list, out: Path) -> list[str]:
                     for r, c in pairs
                     if c.figure == f"{fig}_{kind}"
                     and c.config == config
-                    and (config != "paper" or c.scenario.reaction.start_from == "desired")
+                    and (config != "paper" or c.scenario.controller.reaction.start_from == "desired")
                 ]
                 plot(
                     sel,

@@ -43,67 +43,83 @@ QUICK_FREE = ("free_motion_0.42",)
 
 
 @dataclass(frozen=True)
-class Fault:
+class TwinFault:
+    """A fault injected into the twin (sensors, drives, true parameters, bus); the controller is
+    not told (not the supervisor's ``control.supervisor.Fault``, a reason code of a trip)."""
+
     name: str
     description: str
-    twin: dict = field(default_factory=dict)  # [twin] keys of the scenario file
+    twin: dict = field(default_factory=dict)  # [twin] keys of the scenario file (dotted below [twin])
     level: str = "required"  # "required": the levels the robot must pass; "stress": beyond them
 
 
 FAULTS = {
     f.name: f
     for f in (
-        Fault("nominal", "default sensor noise, 5 % mass/inertia and 20 % friction random model error"),
-        Fault(
-            "noise_x3", "sensor noise x3 (torque read-back sigma 0.15 Nm, encoders 3x coarser)", {"noise_scale": 3.0}
+        TwinFault("nominal", "default sensor noise, 5 % mass/inertia and 20 % friction random model error"),
+        TwinFault(
+            "noise_x3",
+            "sensor noise x3 (torque read-back sigma 0.15 Nm, encoders 3x coarser)",
+            {"sensors.noise_scale": 3.0},
         ),
-        Fault(
-            "noise_x10", "sensor noise x10 (torque read-back sigma 0.5 Nm, encoders 10x coarser)", {"noise_scale": 10.0}
+        TwinFault(
+            "noise_x10",
+            "sensor noise x10 (torque read-back sigma 0.5 Nm, encoders 10x coarser)",
+            {"sensors.noise_scale": 10.0},
         ),
-        Fault(
+        TwinFault(
             "torque+10%", "torque constant +10 %: the drives deliver 1.1 x the commanded torque", {"torque_scale": 1.1}
         ),
-        Fault(
+        TwinFault(
             "torque-10%", "torque constant -10 %: the drives deliver 0.9 x the commanded torque", {"torque_scale": 0.9}
         ),
-        Fault(
+        TwinFault(
             "mass_inertia+20%",
             "masses and inertias of the robot 20 % above the model",
-            {"mass_scale": 1.2, "inertia_scale": 1.2},
+            {"perturbation.mass_scale": 1.2, "perturbation.inertia_scale": 1.2},
         ),
-        Fault(
+        TwinFault(
             "mass_inertia-20%",
             "masses and inertias of the robot 20 % below the model",
-            {"mass_scale": 0.8, "inertia_scale": 0.8},
+            {"perturbation.mass_scale": 0.8, "perturbation.inertia_scale": 0.8},
         ),
-        Fault("friction+50%", "all joint friction 50 % above the model", {"friction_scale": 1.5}),
-        Fault("friction-50%", "all joint friction 50 % below the model", {"friction_scale": 0.5}),
-        Fault("delay_1", "measurements arrive one cycle (1 ms) late", {"delay_cycles": 1}),
-        Fault("delay_3", "measurements arrive three cycles (3 ms) late", {"delay_cycles": 3}),
-        Fault("drop_2%", "2 % of the measurements are lost (the controller sees the old sample)", {"drop_rate": 0.02}),
-        Fault("drop_10%", "10 % of the measurements are lost", {"drop_rate": 0.1}),
+        TwinFault("friction+50%", "all joint friction 50 % above the model", {"perturbation.friction_scale": 1.5}),
+        TwinFault("friction-50%", "all joint friction 50 % below the model", {"perturbation.friction_scale": 0.5}),
+        TwinFault("delay_1", "measurements arrive one cycle (1 ms) late", {"bus.delay_cycles": 1}),
+        TwinFault("delay_3", "measurements arrive three cycles (3 ms) late", {"bus.delay_cycles": 3}),
+        TwinFault(
+            "drop_2%", "2 % of the measurements are lost (the controller sees the old sample)", {"bus.drop_rate": 0.02}
+        ),
+        TwinFault("drop_10%", "10 % of the measurements are lost", {"bus.drop_rate": 0.1}),
         # beyond the required levels, to find where the method breaks
-        Fault("noise_x30", "stress: sensor noise x30", {"noise_scale": 30.0}, "stress"),
-        Fault(
-            "noise_x100", "stress: sensor noise x100 (torque read-back sigma 5 Nm)", {"noise_scale": 100.0}, "stress"
+        TwinFault("noise_x30", "stress: sensor noise x30", {"sensors.noise_scale": 30.0}, "stress"),
+        TwinFault(
+            "noise_x100",
+            "stress: sensor noise x100 (torque read-back sigma 5 Nm)",
+            {"sensors.noise_scale": 100.0},
+            "stress",
         ),
-        Fault("torque+30%", "stress: torque constant +30 %", {"torque_scale": 1.3}, "stress"),
-        Fault("torque-30%", "stress: torque constant -30 %", {"torque_scale": 0.7}, "stress"),
-        Fault(
+        TwinFault("torque+30%", "stress: torque constant +30 %", {"torque_scale": 1.3}, "stress"),
+        TwinFault("torque-30%", "stress: torque constant -30 %", {"torque_scale": 0.7}, "stress"),
+        TwinFault(
             "mass_inertia+50%",
             "stress: masses and inertias 50 % above the model",
-            {"mass_scale": 1.5, "inertia_scale": 1.5},
+            {"perturbation.mass_scale": 1.5, "perturbation.inertia_scale": 1.5},
             "stress",
         ),
-        Fault(
+        TwinFault(
             "mass_inertia-50%",
             "stress: masses and inertias 50 % below the model",
-            {"mass_scale": 0.5, "inertia_scale": 0.5},
+            {"perturbation.mass_scale": 0.5, "perturbation.inertia_scale": 0.5},
             "stress",
         ),
-        Fault("friction+200%", "stress: all joint friction 3 x the model", {"friction_scale": 3.0}, "stress"),
-        Fault("friction-90%", "stress: all joint friction 0.1 x the model", {"friction_scale": 0.1}, "stress"),
-        Fault("drop_30%", "stress: 30 % of the measurements are lost", {"drop_rate": 0.3}, "stress"),
+        TwinFault(
+            "friction+200%", "stress: all joint friction 3 x the model", {"perturbation.friction_scale": 3.0}, "stress"
+        ),
+        TwinFault(
+            "friction-90%", "stress: all joint friction 0.1 x the model", {"perturbation.friction_scale": 0.1}, "stress"
+        ),
+        TwinFault("drop_30%", "stress: 30 % of the measurements are lost", {"bus.drop_rate": 0.3}, "stress"),
     )
 }
 
@@ -201,7 +217,8 @@ def cases(quick: bool = False, faults=None) -> list[Case]:
     out = []
     for f in fault_names(faults):
         for name in contact + free:
-            sc = base[name].replace(twin=dict(FAULTS[f].twin), reaction={"classifier": "oracle"})
+            twin = {f"twin.{k}": v for k, v in FAULTS[f].twin.items()}
+            sc = base[name].replace({**twin, "classifier": "oracle"})
             out.append(Case(f, sc))
     return out
 
@@ -229,7 +246,7 @@ def run_case(case: Case) -> dict:
         "fault": case.fault,
         "scenario": sc.name,
         "kind": kind,
-        "strategy": sc.reaction.strategy,
+        "strategy": str(sc.controller.reaction.strategy),
         "detected": m["detected"],
         "false_detection": bool(m["detected"]) if kind == "free" else bool(m["false_detection"]),
         "contact": contact,

@@ -48,11 +48,10 @@ from ..config import json_default
 from ..control.controller import Controller
 from ..control.trajectory import hold
 from ..errors import InputError, ParasafeError
-from ..experiments.build import controller_settings, make_controller, make_twin, obstacle_model, robot_models
+from ..experiments.build import build
 from ..experiments.logs import scenario_logging
 from ..experiments.metrics import CONTACT_EPS_N, run_metrics
 from ..experiments.scenario import Scenario, scenario_from_dict
-from ..model.robot import Robot
 from ..sim.placement import body_gaps, first_contact, place_collision
 from ..sim.runner import ClosedLoop, no_contact_record
 from ..sim.twin import CONTROL_DT
@@ -83,7 +82,7 @@ class SoakSettings:
     tail_s: float = 0.4  # s after the task's end (reaction, release)
     max_extra_s: float = 1.5  # s more while the robot still moves or touches
     rest_speed: float = 2e-3  # m/s (and rad/s): "at rest"
-    # controller.estimator of the soak's scenario (None: the scenario default); another estimator
+    # controller.estimator.kind of the soak's scenario (None: the scenario default); another estimator
     # runs with its tuned thresholds and the reaction from the measured state (docs/estimators.md)
     estimator: str | None = None
 
@@ -119,8 +118,10 @@ def soak_scenario(s: SoakSettings) -> Scenario:
                 "mount": "fixed",
                 "stiffness": s.obstacle_stiffness,
             },
-            "reaction": {"strategy": "retraction", **({} if s.estimator is None else {"start_from": "actual"})},
-            **({} if s.estimator is None else {"controller": {"estimator": s.estimator}}),
+            "controller": {
+                "reaction": {"strategy": "retraction", **({} if s.estimator is None else {"start_from": "actual"})},
+                **({} if s.estimator is None else {"estimator": {"kind": s.estimator}}),
+            },
         },
         source="<soak>",
     )
@@ -154,17 +155,16 @@ class Soak:
         self.s = settings
         self.rng = np.random.default_rng(settings.seed)
         self.scenario = soak_scenario(settings)
-        true_params, nominal_params = robot_models(self.scenario)
         angles = 2 * np.pi * np.arange(settings.n_obstacles) / settings.n_obstacles
         self.parked = [settings.park_distance * np.array([np.cos(a), np.sin(a)]) for a in angles + np.pi / 4]
-        spec = self.scenario.required_obstacle("the soak")
-        obstacles = [obstacle_model(spec, p) for p in self.parked]
-        self.twin = make_twin(self.scenario, true_params, obstacles, x0=np.zeros(3))
-        self.robot = Robot(nominal_params)  # the controller's model
-        self.settings = controller_settings(self.scenario)
+        # one twin for the whole soak, its obstacles parked out of reach; a controller per episode
+        self.setup = build(self.scenario, warn=False, obstacles_at=self.parked)
+        self.twin = self.setup.twin
+        self.robot = self.setup.controller.robot  # the controller's model
+        self.settings = self.setup.controller.settings
         self.loop: ClosedLoop | None = None
         th = self.settings.detection.thresholds
-        assert th is not None, "controller_settings sets the scenario's thresholds"
+        assert th is not None, "the scenario's controller carries its thresholds"
         self.eps_r = np.asarray(th.floor, float)
         self.cycles = 0
         self.episodes: list[dict] = []
@@ -182,9 +182,8 @@ class Soak:
 
     def _controller(self, task) -> Controller:
         """A new controller (fresh observer and planner) for ``task``, on the running loop."""
-        ctl = make_controller(self.scenario, self.robot, task, settings=self.settings)
-        if self.loop is None:
-            self.loop = ClosedLoop(self.twin, ctl)
+        ctl = self.setup.controller_for(task)
+        self.loop = self.setup.loop()
         self.loop.controller = ctl
         return ctl
 

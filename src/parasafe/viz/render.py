@@ -451,7 +451,7 @@ def render_scenario(
         scenario = load_scenario(scenario)
     if not (np.isfinite(speed) and 0 < speed <= 10):
         raise RenderError(f"speed (slow-motion factor) must be in (0, 10], got {speed!r}")
-    setup = build(scenario, model_dir)
+    setup = build(scenario, model_dir=model_dir)
     twin, controller = setup.twin, setup.controller
     dt = twin.control_dt
     frame_dt = speed / fps
@@ -493,7 +493,7 @@ def render_scenario(
                     shoot(FrameState(cmd.mode, cmd.F_hat, cmd.x_d))
 
             with scenario_logging(scenario.name):
-                setup.loop().run(t_end + 0.5 * dt, on_step=on_step)
+                setup.run(t_end + 0.5 * dt, on_step=on_step)
         if writer.n == 0:
             raise RenderError("no frame fell in the window")
         writer.close()

@@ -43,8 +43,7 @@ class LiveRun:
         self.scenario = scenario
         self.model_dir = model_dir
         self.report = report or (lambda msg: None)
-        self._build = build
-        setup = build(scenario, model_dir)
+        self.setup = setup = build(scenario, model_dir=model_dir)
         self.twin, self.obstacle, self.channel = setup.twin, setup.obstacle, setup.channel
         self._new_loop(setup.controller)
 
@@ -65,7 +64,7 @@ class LiveRun:
 
     def restart(self) -> None:
         """Back to the scenario's start: same MjModel/MjData (the viewer keeps them), a fresh controller."""
-        controller = self._build(self.scenario, self.model_dir, warn=False).controller
+        controller = self.setup.controller_for(self.setup.task)
         self.twin.reset(self.scenario.start)
         self._new_loop(controller)
         self.restarted = True

@@ -41,92 +41,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy import signal
 
-from ...errors import InputError
 from ...model.robot import ModelState
 from ..io import ImuSample
+from ..settings import FusionSettings
 from .steady_state import integrator_chain, steady_state_gain, white_jerk_q
-
-G0 = 9.80665  # m/s^2, standard gravity (the data sheet's g)
-
-# Bosch BMI088 data sheet (BST-BMI088-DS001, rev. 1.9), typical values: accelerometer output noise
-# density 160 ug/sqrt(Hz) (x, y) at +-3 g, zero-g offset +-20 mg; gyroscope rate noise density
-# 0.014 deg/s/sqrt(Hz), zero-rate offset +-1 deg/s. sim.imu models the part with these numbers.
-BMI088_ACCEL_NOISE_DENSITY = 160e-6 * G0  # m/s^2/sqrt(Hz)
-BMI088_ACCEL_OFFSET = 20e-3 * G0  # m/s^2
-BMI088_GYRO_NOISE_DENSITY = float(np.deg2rad(0.014))  # rad/s/sqrt(Hz)
-BMI088_GYRO_OFFSET = float(np.deg2rad(1.0))  # rad/s
-IMU_ODR_DEFAULT = 1000.0  # Hz, one sample per bus cycle
-
-
-def sample_sigma(noise_density: float, odr_hz: float) -> float:
-    """1 sigma of one sample of a sensor of ``noise_density`` read at ``odr_hz``, its noise
-    bandwidth taken as ODR / 2 (the most a sample can carry)."""
-    return float(noise_density * np.sqrt(0.5 * odr_hz))
-
-
-@dataclass(frozen=True)
-class ImuMount:
-    """Where the IMU sits on the platform: ``position`` (m) of the sensor in the platform frame,
-    ``yaw`` (rad) of the sensor's x axis from the platform's x axis. Its z axis is the plane's normal."""
-
-    position: tuple[float, float] = (0.0, 0.0)
-    yaw: float = 0.0
-
-    def __post_init__(self) -> None:
-        p = np.asarray(self.position, float)
-        if p.shape != (2,) or not np.all(np.isfinite(p)) or not np.isfinite(self.yaw):
-            raise InputError(
-                f"IMU mount must be a finite position (2,) m and yaw rad, got {self.position!r}, {self.yaw!r}"
-            )
-        object.__setattr__(self, "position", (float(p[0]), float(p[1])))
-        object.__setattr__(self, "yaw", float(self.yaw))
-
-
-IMU_MOUNT_DEFAULT = ImuMount()  # at the platform's origin, axes along the platform's
-
-
-def _positive(name: str, value: ArrayLike, n: int) -> tuple[float, ...]:
-    a = np.broadcast_to(np.asarray(value, float), (n,))
-    if not np.all(np.isfinite(a)) or np.any(a <= 0):
-        raise InputError(f"fusion {name} must be {n} finite values > 0, got {np.asarray(value).tolist()}")
-    return tuple(float(v) for v in a)
-
-
-@dataclass(frozen=True)
-class FusionSettings:
-    """The IMU-fusion filter, SI units. Noise values are the filter's design, not the twin's truth.
-
-    mount: the IMU's place and orientation on the platform (must match the robot's).
-    pose_noise: 1 sigma of the FK pose (m, m, rad): the encoders' quantisation on the bench.
-    accel_noise, gyro_noise: 1 sigma of one IMU sample (m/s^2, rad/s), from the BMI088 data sheet.
-    jerk_density: white jerk driving the acceleration (m/s^2.5, m/s^2.5, rad/s^2.5): how fast the
-    filter lets the acceleration change; high on x, y (follow the accelerometer), lower on phi
-    (the angular acceleration only comes from differentiating the gyro).
-    accel_offset_density, gyro_offset_density: random walk of the offsets (m/s^2.5, rad/s^1.5).
-    max_wait_cycles: cycles an encoder sample waits for its IMU sample before it is filtered without.
-    imu_latency_cycles: the latency the stated responses (``wrench_response``) assume; the filter
-    itself pairs each IMU sample with its encoder cycle by time stamp, whatever the latency.
-    """
-
-    mount: ImuMount = IMU_MOUNT_DEFAULT
-    pose_noise: tuple[float, float, float] = (1.0e-6, 1.0e-6, 6.0e-6)
-    accel_noise: float = sample_sigma(BMI088_ACCEL_NOISE_DENSITY, IMU_ODR_DEFAULT)
-    gyro_noise: float = sample_sigma(BMI088_GYRO_NOISE_DENSITY, IMU_ODR_DEFAULT)
-    jerk_density: tuple[float, float, float] = (5.0, 5.0, 30.0)
-    accel_offset_density: float = 0.01
-    gyro_offset_density: float = 1e-3
-    max_wait_cycles: int = 5
-    imu_latency_cycles: int = 1  # the IMU's latency the stated responses assume (sim.imu's default)
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "pose_noise", _positive("pose_noise", self.pose_noise, 3))
-        object.__setattr__(self, "jerk_density", _positive("jerk_density", self.jerk_density, 3))
-        for name in ("accel_noise", "gyro_noise", "accel_offset_density", "gyro_offset_density"):
-            _positive(name, getattr(self, name), 1)
-        for name in ("max_wait_cycles", "imu_latency_cycles"):
-            w = getattr(self, name)
-            if isinstance(w, bool) or not isinstance(w, int) or w < (1 if name == "max_wait_cycles" else 0):
-                raise InputError(f"fusion {name} must be an integer >= 1, got {w!r}")
 
 
 @dataclass

@@ -24,7 +24,6 @@ poles s = ln(z) / h give K1 and K2 (``K1``, ``K2``); the tests hold the twin to 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -32,40 +31,8 @@ from numpy.typing import ArrayLike
 from ...errors import InputError
 from ...model.robot import ModelState
 from ..io import ImuSample
+from ..settings import KalmanSettings
 from .steady_state import continuous_poles, integrator_chain, steady_state_gain, white_jerk_q
-
-
-def _per_axis(name: str, value: ArrayLike) -> tuple[float, float, float]:
-    a = np.broadcast_to(np.asarray(value, float), (3,))
-    if not np.all(np.isfinite(a)) or np.any(a <= 0):
-        raise InputError(f"kalman {name} must be 3 finite values > 0 (x, y, phi), got {np.asarray(value).tolist()}")
-    return (float(a[0]), float(a[1]), float(a[2]))
-
-
-# The encoders' quantisation seen as a velocity: 1 sigma of (x_k - x_{k-1}) / 1 ms on the twin with
-# 2^20-count active encoders, measured in free motion (0.8-1.0 mm/s, 6.7 mrad/s).
-VELOCITY_NOISE_DEFAULT = (1.0e-3, 1.0e-3, 7.0e-3)  # m/s, m/s, rad/s
-# Random-walk density of the wrench, chosen for omega ~ 2 pi 75 Hz on x, y and ~ 2 pi 60 Hz on phi
-# with the bench's home inertia (3.9 kg, 0.052 kg m^2): a contact's force ramps at 1-4 N/ms, so the
-# filter must follow a ramp with a lag of ~3 ms (x, y); phi, with 7x the velocity noise, is slower.
-WRENCH_RATE_DENSITY_DEFAULT = (2.8e1, 2.8e1, 1.6)  # N/sqrt(s), N/sqrt(s), Nm/sqrt(s)
-
-
-@dataclass(frozen=True)
-class KalmanSettings:
-    """Noise parameters of the momentum Kalman filter, per axis (x, y, phi), SI units.
-
-    velocity_noise: 1 sigma of one cycle's finite-difference velocity of the FK pose (m/s, rad/s).
-    wrench_rate_density: sqrt(q), the spectral density of the wrench's random walk (N/sqrt(s),
-    Nm/sqrt(s)); higher follows faster and passes more noise.
-    """
-
-    velocity_noise: tuple[float, float, float] = VELOCITY_NOISE_DEFAULT
-    wrench_rate_density: tuple[float, float, float] = WRENCH_RATE_DENSITY_DEFAULT
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "velocity_noise", _per_axis("velocity_noise", self.velocity_noise))
-        object.__setattr__(self, "wrench_rate_density", _per_axis("wrench_rate_density", self.wrench_rate_density))
 
 
 class MomentumKalman:

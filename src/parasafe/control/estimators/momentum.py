@@ -15,8 +15,7 @@ from numpy.typing import ArrayLike
 from ...errors import InputError
 from ...model.robot import ModelState
 from ..io import ImuSample
-
-OBSERVER_GAIN_DEFAULT = 20.0  # 1/s, k_o = 1 / (50 ms) as on the bench (paper Sec. IV-A)
+from ..settings import OBSERVER_GAIN_DEFAULT
 
 
 class MomentumObserver:
