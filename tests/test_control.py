@@ -16,6 +16,7 @@ from parasafe.control.impedance import (
 )
 from parasafe.control.modes import Mode
 from parasafe.control.planner import ReactionSettings, ReactivePlanner
+from parasafe.control.settings import Strategy
 from parasafe.control.trajectory import hold, plan_point_to_point
 
 K = np.array([2000.0, 2000.0, 85.0])
@@ -113,7 +114,7 @@ def test_detection_starts_the_retraction_with_softer_stiffness(robot, state):
     p = _planner(robot, classifier=clf, stiffness=500.0)  # 0.5 N/mm after detection, 2 N/mm in the task
     F = np.array([0.0, -12.0, 0.0])
     _step(p, 0.2, F, state)
-    assert p.mode == "reaction" and p.events.detection_s == 0.2 and p.events.reaction == "retraction"
+    assert p.mode == "reaction" and p.events.detection_s == 0.2 and p.events.reactions == (Strategy.RETRACTION,)
     assert clf.calls == 1
     target = p.events.target
     np.testing.assert_allclose(target[:2], state.x[:2] + 0.05 * np.array([0.0, -1.0]), atol=1e-12)
@@ -137,7 +138,7 @@ def test_eps_g_switches_to_zero_g_and_latches(robot, state):
     p = _planner(robot, eps_g_grace_s=0.0)
     _step(p, 0.2, np.array([0.0, -12.0, 0.0]), state)
     out = _step(p, 0.21, np.array([0.0, -41.0, 0.0]), state)  # > eps_g = 4 eps_r
-    assert out.zero_g and p.mode == "zero_g" and p.events.reaction == "retraction->zero_g"
+    assert out.zero_g and p.mode == "zero_g" and p.events.reactions == (Strategy.RETRACTION, Strategy.ZERO_G)
     np.testing.assert_allclose(out.x_d, state.x)
     np.testing.assert_allclose(out.xd_d, 0)
     out = _step(p, 0.3, np.zeros(3), state)
@@ -152,14 +153,14 @@ def test_contact_persisting_after_the_reaction_falls_back_to_zero_g(robot, state
     assert not _step(p, end + 0.1, F, state).zero_g  # within persist_s: keep holding
     assert not _step(p, end + 0.2, np.zeros(3), state).zero_g  # released: no fallback
     out = _step(p, end + 0.21, F, state)  # still in contact after persist_s
-    assert out.zero_g and p.events.reaction == "retraction->zero_g"
+    assert out.zero_g and p.events.reactions == (Strategy.RETRACTION, Strategy.ZERO_G)
     assert "persists" in p.events.notes[-1]
 
 
 def test_zero_g_directly_above_eps_g(robot, state):
     p = _planner(robot, eps_g_grace_s=0.0)
     out = _step(p, 0.2, np.array([0.0, 0.0, 4.5]), state)  # moment beyond eps_g,3 = 4 Nm
-    assert out.zero_g and p.events.reaction == "zero_g"
+    assert out.zero_g and p.events.reactions == (Strategy.ZERO_G,)
 
 
 def _moving(robot, xd):
@@ -179,7 +180,10 @@ def test_eps_g_waits_until_the_reaction_has_acted(robot):
     assert not _step(p, 0.2, big, into).zero_g and p.mode == Mode.REACTION  # brakes, not zero-g
     assert not _step(p, 0.21, big, away).zero_g  # within the grace
     assert not _step(p, 0.23, big, into).zero_g  # still moving into the contact: braking helps
-    assert _step(p, 0.24, big, away).zero_g and p.events.reaction == "retraction->zero_g"  # disadvantageous
+    assert _step(p, 0.24, big, away).zero_g and p.events.reactions == (
+        Strategy.RETRACTION,
+        Strategy.ZERO_G,
+    )  # disadvantageous
 
 
 def test_strategy_zero_g_and_none(robot, state):
@@ -197,7 +201,7 @@ def test_clamping_classification_opens_the_classified_chain(robot):
     for chain in (1, 2, 3):
         p = _planner(robot, strategy="retraction+structure_opening", classifier=FixedClassifier(True, chain))
         _step(p, 0.2, np.array([5.0, -11.0, 0.2]), st)
-        assert p.events.reaction == "retraction+structure_opening"
+        assert p.events.reactions == (Strategy.RETRACTION_STRUCTURE_OPENING,)
         target = p.events.target
         grad = robot.elbow_angle_gradient(q, x)[chain - 1]
         assert np.sign(target[2] - x[2]) == -np.sign(grad)
@@ -211,7 +215,7 @@ def test_structure_opening_alone_holds_the_measured_translation(robot, state):
     p = _planner(robot, strategy="structure_opening", classifier=OracleClassifier("clamping", 2))
     _step(p, 0.2, np.array([0.0, -12.0, 0.0]), state)
     np.testing.assert_allclose(p.events.target[:2], state.x[:2])
-    assert p.events.reaction == "structure_opening"
+    assert p.events.reactions == (Strategy.STRUCTURE_OPENING,)
 
 
 def test_start_from_actual_uses_the_measured_state(robot, state):
@@ -274,9 +278,9 @@ def test_auto_opens_the_classified_chains_elbow(robot):
     for chain in (1, 2, 3):
         p = _planner(robot, classifier=FixedClassifier(True, chain))
         _step(p, 0.2, np.array([5.0, -11.0, 0.2]), st)
-        assert p.events.reaction == "elbow_opening"
+        assert p.events.reactions == (Strategy.ELBOW_OPENING,)
         q_open = robot.inverse_kinematics(p.events.target)
         assert (np.pi - q_open[3 * chain - 2]) > (np.pi - q[3 * chain - 2]) + np.deg2rad(2.9)
     p = _planner(robot, classifier=FixedClassifier(False, None))
     _step(p, 0.2, np.array([5.0, -11.0, 0.2]), st)
-    assert p.events.reaction == "retraction"
+    assert p.events.reactions == (Strategy.RETRACTION,)

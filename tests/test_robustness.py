@@ -25,23 +25,23 @@ def test_nominal_fault_no_false_detection_and_no_missed_contact(tmp_path):
     to and released; no free motion is detected; the supervisor never trips (the nominal fault:
     default sensor noise and model error). One test, so the runs happen once under xdist."""
     res = rob.robustness(tmp_path, faults=["nominal"], workers=1, show=False)
-    runs = res["runs"]
-    free = [r for r in runs if r["kind"] == "free"]
-    contact = [r for r in runs if r["kind"] != "free"]
-    assert sorted(r["scenario"] for r in free) == sorted(rob.FREE_SCENARIOS)
-    assert sorted(r["scenario"] for r in contact) == sorted(rob.CONTACT_SCENARIOS)
+    runs = res.runs
+    free = [r for r in runs if r.kind == "free"]
+    contact = [r for r in runs if r.kind != "free"]
+    assert sorted(r.scenario for r in free) == sorted(rob.FREE_SCENARIOS)
+    assert sorted(r.scenario for r in contact) == sorted(rob.CONTACT_SCENARIOS)
     for r in free:
-        assert not r["detected"], f"false detection in {r['scenario']}: {r}"
-        assert r["free_F_hat_ratio"] < rob.MARGIN_RATIO, r  # within the thresholds' fitted margin
+        assert not r.detected, f"false detection in {r.scenario}: {r}"
+        assert r.free_F_hat_ratio < rob.MARGIN_RATIO, r  # within the thresholds' fitted margin
     for r in contact:
-        assert r["contact"], f"{r['scenario']}: the robot never touched the obstacle"
-        assert r["detected"] and not r["false_detection"] and not r["missed"], r
-        assert r["released"], f"{r['scenario']} not released: {r}"
-    assert all(r["supervisor_fault"] is None for r in runs), [r["supervisor_fault"] for r in runs]
-    s = res["summary"][0]
-    assert s["fault"] == "nominal" and s["false_detections_free"] == 0 and s["missed_contacts"] == 0
-    assert s["unreleased"] == 0 and s["supervisor_trips"] == 0
-    assert res["findings"]["nominal"]["breaks"] == []
+        assert r.contact, f"{r.scenario}: the robot never touched the obstacle"
+        assert r.detected and not r.false_detection and not r.missed, r
+        assert r.released, f"{r.scenario} not released: {r}"
+    assert all(r.supervisor_fault is None for r in runs), [r.supervisor_fault for r in runs]
+    s = res.summary[0]
+    assert s.fault == "nominal" and s.false_detections_free == 0 and s.missed_contacts == 0
+    assert s.unreleased == 0 and s.supervisor_trips == 0
+    assert res.findings["nominal"]["breaks"] == []
 
 
 def test_quick_sweep_writes_table_plot_and_report(tmp_path):
@@ -76,7 +76,7 @@ def test_quick_sweep_writes_table_plot_and_report(tmp_path):
     assert len(runs) == 2 * n_scen and set(runs[0]) == set(rob.RUN_KEYS)
     data = json.loads((out / "robustness.json").read_text())
     assert {"summary", "runs", "findings", "fault_settings"} <= set(data)
-    assert data["fault_settings"]["drop_10%"] == {"drop_rate": 0.1}
+    assert data["fault_settings"]["drop_10%"] == {"bus.drop_rate": 0.1}  # [twin] keys
     report = (out / "report.md").read_text()
     assert "Where it breaks" in report and "| nominal |" in report and "| drop_10% |" in report
     drop = next(s for s in data["summary"] if s["fault"] == "drop_10%")
@@ -93,6 +93,9 @@ def test_unknown_fault_is_an_error(tmp_path):
 def test_findings_say_where_it_breaks():
     """The report's sentences come from the numbers."""
     base = dict(
+        final_force_N=0.0,
+        trip_s=None,
+        tripped_before_contact=False,
         kind="free",
         detected=False,
         false_detection=False,
@@ -109,9 +112,13 @@ def test_findings_say_where_it_breaks():
         strategy="auto",
     )
     rows = [
-        dict(base, fault="nominal", scenario="free_motion_0.42"),
-        dict(base, fault="noise_x10", scenario="free_motion_0.42", detected=True, free_F_hat_ratio=1.2),
-        dict(base, fault="noise_x10", scenario="free_motion_0.05", detected=True, free_F_hat_ratio=1.1),
+        rob.RobustnessRun(**dict(base, fault="nominal", scenario="free_motion_0.42")),
+        rob.RobustnessRun(
+            **dict(base, fault="noise_x10", scenario="free_motion_0.42", detected=True, free_F_hat_ratio=1.2)
+        ),
+        rob.RobustnessRun(
+            **dict(base, fault="noise_x10", scenario="free_motion_0.05", detected=True, free_F_hat_ratio=1.1)
+        ),
     ]
     found = rob.findings(rob.summarize(rows), rows)
     assert found["nominal"]["breaks"] == []

@@ -437,14 +437,14 @@ def robustness_table(summary: list, title: str) -> Table:
         t.add_column(col, justify="left" if col in ("fault", "trips") else "right")
     for s in summary:
         t.add_row(
-            s["fault"] + (" (stress)" if s["level"] == "stress" else ""),
-            f"{s['false_detections_free']}/{s['free_runs']}",
-            f"{s['missed_contacts']}/{s['contact_runs']}",
-            _fmt(s["max_contact_force_N"]),
-            f"{_fmt(s['max_collision_release_ms'], 0)} / {_fmt(s['max_clamping_release_ms'], 0)}",
-            str(s["unreleased"]),
-            _fmt(s["max_free_F_hat_ratio"], 2),
-            s["trip_codes"] or "0",
+            s.fault + (" (stress)" if s.level == "stress" else ""),
+            f"{s.false_detections_free}/{s.free_runs}",
+            f"{s.missed_contacts}/{s.contact_runs}",
+            _fmt(s.max_contact_force_N),
+            f"{_fmt(s.max_collision_release_ms, 0)} / {_fmt(s.max_clamping_release_ms, 0)}",
+            str(s.unreleased),
+            _fmt(s.max_free_F_hat_ratio, 2),
+            s.trip_codes or "0",
         )
     return t
 
@@ -462,10 +462,8 @@ def robustness(
     from .studies.robustness import robustness as run_robustness
 
     res = run_robustness(out, quick=quick, workers=workers, faults=fault or None)
-    console.print(
-        robustness_table(res["summary"], f"robustness sweep ({len(res['runs'])} runs, {res['wall_time_s']:.0f} s)")
-    )
-    for f, found in res["findings"].items():
+    console.print(robustness_table(res.summary, f"robustness sweep ({len(res.runs)} runs, {res.wall_time_s:.0f} s)"))
+    for f, found in res.findings.items():
         if found["breaks"]:
             console.print(f"[bold]{f}[/]: " + "; ".join(found["breaks"]), highlight=False)
     console.print(f"wrote {out}/robustness.csv, robustness_runs.csv, robustness.json, robustness.png, report.md")

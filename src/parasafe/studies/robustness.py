@@ -19,7 +19,7 @@ from __future__ import annotations
 import csv
 import json
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -123,50 +123,77 @@ FAULTS = {
     )
 }
 
-# one row per run (robustness_runs.csv) and one per fault (robustness.csv)
-RUN_KEYS = [
-    "fault",
-    "scenario",
-    "kind",
-    "strategy",
-    "detected",
-    "false_detection",
-    "contact",
-    "missed",
-    "detection_delay_ms",
-    "reaction",
-    "max_contact_force_N",
-    "reaction_to_release_ms",
-    "released",
-    "zero_g_triggered",
-    "final_force_N",
-    "supervisor_fault",
-    "trip_s",
-    "tripped_before_contact",
-    "free_F_hat_ratio",
-]
-SUMMARY_KEYS = [
-    "fault",
-    "level",
-    "description",
-    "runs",
-    "free_runs",
-    "false_detections_free",
-    "early_detections",
-    "contact_runs",
-    "no_contact",
-    "missed_contacts",
-    "max_contact_force_N",
-    "max_reaction_to_release_ms",
-    "max_collision_release_ms",
-    "max_clamping_release_ms",
-    "unreleased",
-    "zero_g_runs",
-    "max_collision_detection_ms",
-    "max_free_F_hat_ratio",
-    "supervisor_trips",
-    "trip_codes",
-]
+
+@dataclass(frozen=True)
+class RobustnessRun:
+    """One run of the sweep: a row of robustness_runs.csv."""
+
+    fault: str
+    scenario: str
+    kind: str  # "free" | "collision" | "clamping"
+    strategy: str
+    detected: bool
+    false_detection: bool
+    contact: bool
+    missed: bool
+    detection_delay_ms: float | None
+    reaction: str
+    max_contact_force_N: float
+    reaction_to_release_ms: float | None
+    released: bool | None  # None: no contact
+    zero_g_triggered: bool
+    final_force_N: float
+    supervisor_fault: str | None
+    trip_s: float | None
+    tripped_before_contact: bool
+    free_F_hat_ratio: float  # the largest |F^_j| / eps_r,j(t) before any contact
+
+
+@dataclass(frozen=True)
+class FaultSummary:
+    """One fault over its runs: a row of robustness.csv."""
+
+    fault: str
+    level: str
+    description: str
+    runs: int
+    free_runs: int
+    false_detections_free: int
+    early_detections: int
+    contact_runs: int
+    no_contact: int
+    missed_contacts: int
+    max_contact_force_N: float | None
+    max_reaction_to_release_ms: float | None
+    max_collision_release_ms: float | None
+    max_clamping_release_ms: float | None
+    unreleased: int
+    zero_g_runs: int
+    max_collision_detection_ms: float | None
+    max_free_F_hat_ratio: float | None
+    supervisor_trips: int
+    trip_codes: str
+
+
+@dataclass(frozen=True)
+class RobustnessResult:
+    """The sweep: per fault, per run, the findings in words (``findings``), and how it was run."""
+
+    summary: list[FaultSummary]
+    runs: list[RobustnessRun]
+    findings: dict[str, dict[str, list[str]]]
+    quick: bool
+    faults: list[str]
+    wall_time_s: float
+    fault_settings: dict[str, dict]  # fault -> its [twin] keys
+
+    def as_dict(self) -> dict:
+        """robustness.json's table."""
+        return asdict(self)
+
+
+RUN_KEYS = [f.name for f in fields(RobustnessRun)]  # the columns of robustness_runs.csv
+SUMMARY_KEYS = [f.name for f in fields(FaultSummary)]  # and of robustness.csv
 
 
 @dataclass(frozen=True)
@@ -227,7 +254,7 @@ def _kind(sc: Scenario) -> str:
     return "free" if sc.obstacle is None else sc.obstacle.kind
 
 
-def run_case(case: Case) -> dict:
+def run_case(case: Case) -> RobustnessRun:
     """One run; its row of robustness_runs.csv (the log is not kept)."""
     from ..experiments.run import run
 
@@ -242,169 +269,159 @@ def run_case(case: Case) -> dict:
     ok = np.all(np.isfinite(eps_t), axis=1)
     ratio = float((np.abs(log["F_hat"][free][ok]) / eps_t[ok]).max()) if ok.any() else 0.0
     kind = _kind(sc)
-    return {
-        "fault": case.fault,
-        "scenario": sc.name,
-        "kind": kind,
-        "strategy": str(sc.controller.reaction.strategy),
-        "detected": m["detected"],
-        "false_detection": bool(m["detected"]) if kind == "free" else bool(m["false_detection"]),
-        "contact": contact,
-        "missed": kind != "free" and contact and not m["detected"],
-        "detection_delay_ms": m["detection_delay_ms"],
-        "reaction": m["reaction"],
-        "max_contact_force_N": m["max_contact_force_N"],
-        "reaction_to_release_ms": m["reaction_to_release_ms"],
-        "released": m["released"] if contact else None,
-        "zero_g_triggered": m["zero_g_triggered"],
-        "final_force_N": round(float(log["f_contact"][-1].max()), 2) if log["f_contact"].size else 0.0,
-        "supervisor_fault": m["fault"],
-        "trip_s": m["fault_s"],
-        "tripped_before_contact": m["fault"] is not None
+    return RobustnessRun(
+        fault=case.fault,
+        scenario=sc.name,
+        kind=kind,
+        strategy=str(sc.controller.reaction.strategy),
+        detected=m["detected"],
+        false_detection=bool(m["detected"]) if kind == "free" else bool(m["false_detection"]),
+        contact=contact,
+        missed=kind != "free" and contact and not m["detected"],
+        detection_delay_ms=m["detection_delay_ms"],
+        reaction=m["reaction"],
+        max_contact_force_N=m["max_contact_force_N"],
+        reaction_to_release_ms=m["reaction_to_release_ms"],
+        released=m["released"] if contact else None,
+        zero_g_triggered=m["zero_g_triggered"],
+        final_force_N=round(float(log["f_contact"][-1].max()), 2) if log["f_contact"].size else 0.0,
+        supervisor_fault=m["fault"],
+        trip_s=m["fault_s"],
+        tripped_before_contact=m["fault"] is not None
         and m["fault_s"] is not None
         and (not contact or m["fault_s"] <= m["contact_start_s"]),
-        "free_F_hat_ratio": round(ratio, 3),
-    }
+        free_F_hat_ratio=round(ratio, 3),
+    )
 
 
-def summarize(rows: list[dict]) -> list[dict]:
+def summarize(rows: list[RobustnessRun]) -> list[FaultSummary]:
     """One row per fault (in the sweep's order) from the runs' rows."""
     out = []
-    for f in [f for f in FAULTS if any(r["fault"] == f for r in rows)]:
-        rs = [r for r in rows if r["fault"] == f]
-        free = [r for r in rs if r["kind"] == "free"]
-        con = [r for r in rs if r["kind"] != "free"]
-        touched = [r for r in con if r["contact"]]
-        forces = [r["max_contact_force_N"] for r in touched]
-        release = [r["reaction_to_release_ms"] for r in touched if r["reaction_to_release_ms"] is not None]
+    for f in [f for f in FAULTS if any(r.fault == f for r in rows)]:
+        rs = [r for r in rows if r.fault == f]
+        free = [r for r in rs if r.kind == "free"]
+        con = [r for r in rs if r.kind != "free"]
+        touched = [r for r in con if r.contact]
+        forces = [r.max_contact_force_N for r in touched]
+        release = [r.reaction_to_release_ms for r in touched if r.reaction_to_release_ms is not None]
         rel_coll = [
-            r["reaction_to_release_ms"]
-            for r in touched
-            if r["kind"] == "collision" and r["reaction_to_release_ms"] is not None
+            r.reaction_to_release_ms for r in touched if r.kind == "collision" and r.reaction_to_release_ms is not None
         ]
         rel_clamp = [
-            r["reaction_to_release_ms"]
-            for r in touched
-            if r["kind"] == "clamping" and r["reaction_to_release_ms"] is not None
+            r.reaction_to_release_ms for r in touched if r.kind == "clamping" and r.reaction_to_release_ms is not None
         ]
-        coll_det = [
-            r["detection_delay_ms"] for r in touched if r["kind"] == "collision" and r["detection_delay_ms"] is not None
-        ]
-        trips = [r for r in rs if r["supervisor_fault"]]
+        coll_det = [r.detection_delay_ms for r in touched if r.kind == "collision" and r.detection_delay_ms is not None]
+        trips = [r for r in rs if r.supervisor_fault]
         out.append(
-            {
-                "fault": f,
-                "level": FAULTS[f].level,
-                "description": FAULTS[f].description,
-                "runs": len(rs),
-                "free_runs": len(free),
-                "false_detections_free": sum(bool(r["detected"]) for r in free),
-                "early_detections": sum(bool(r["false_detection"]) for r in con),
-                "contact_runs": len(con),
-                "no_contact": len(con) - len(touched),
-                "missed_contacts": sum(bool(r["missed"]) for r in con),
-                "max_contact_force_N": round(max(forces), 1) if forces else None,
-                "max_reaction_to_release_ms": max(release) if release else None,
-                "max_collision_release_ms": max(rel_coll) if rel_coll else None,
-                "max_clamping_release_ms": max(rel_clamp) if rel_clamp else None,
-                "unreleased": sum(1 for r in touched if not r["released"]),
-                "zero_g_runs": sum(bool(r["zero_g_triggered"]) for r in rs),
-                "max_collision_detection_ms": max(coll_det) if coll_det else None,
-                "max_free_F_hat_ratio": max((r["free_F_hat_ratio"] for r in rs), default=None),
-                "supervisor_trips": len(trips),
-                "trip_codes": _trip_codes(trips, len(rs)),
-            }
+            FaultSummary(
+                fault=f,
+                level=FAULTS[f].level,
+                description=FAULTS[f].description,
+                runs=len(rs),
+                free_runs=len(free),
+                false_detections_free=sum(bool(r.detected) for r in free),
+                early_detections=sum(bool(r.false_detection) for r in con),
+                contact_runs=len(con),
+                no_contact=len(con) - len(touched),
+                missed_contacts=sum(bool(r.missed) for r in con),
+                max_contact_force_N=round(max(forces), 1) if forces else None,
+                max_reaction_to_release_ms=max(release) if release else None,
+                max_collision_release_ms=max(rel_coll) if rel_coll else None,
+                max_clamping_release_ms=max(rel_clamp) if rel_clamp else None,
+                unreleased=sum(1 for r in touched if not r.released),
+                zero_g_runs=sum(bool(r.zero_g_triggered) for r in rs),
+                max_collision_detection_ms=max(coll_det) if coll_det else None,
+                max_free_F_hat_ratio=max((r.free_F_hat_ratio for r in rs), default=None),
+                supervisor_trips=len(trips),
+                trip_codes=_trip_codes(trips, len(rs)),
+            )
         )
     return out
 
 
-def _trip_codes(trips: list[dict], n: int) -> str:
+def _trip_codes(trips: list[RobustnessRun], n: int) -> str:
     """'workspace_limit (clamping_chain1_0.4)', or 'stale_measurement in 10/10 runs' when many."""
     out = []
-    for code in dict.fromkeys(r["supervisor_fault"] for r in trips):
-        rs = [r for r in trips if r["supervisor_fault"] == code]
-        out.append(
-            f"{code} ({', '.join(r['scenario'] for r in rs)})" if len(rs) <= 2 else f"{code} in {len(rs)}/{n} runs"
-        )
+    for code in dict.fromkeys(r.supervisor_fault for r in trips):
+        rs = [r for r in trips if r.supervisor_fault == code]
+        out.append(f"{code} ({', '.join(r.scenario for r in rs)})" if len(rs) <= 2 else f"{code} in {len(rs)}/{n} runs")
     return "; ".join(out)
 
 
 def _names(rows, pred) -> str:
-    return ", ".join(r["scenario"] for r in rows if pred(r))
+    return ", ".join(r.scenario for r in rows if pred(r))
 
 
-def findings(summary: list[dict], rows: list[dict]) -> dict[str, dict]:
+def findings(summary: list[FaultSummary], rows: list[RobustnessRun]) -> dict[str, dict]:
     """Per fault: what breaks (false/missed/unreleased/trips) and what degrades (force, release
     time, free-motion margin) against the nominal run, as sentences."""
-    nominal = next((s for s in summary if s["fault"] == "nominal"), None)
+    nominal = next((s for s in summary if s.fault == "nominal"), None)
     out = {}
     for s in summary:
-        rs = [r for r in rows if r["fault"] == s["fault"]]
+        rs = [r for r in rows if r.fault == s.fault]
         breaks, degrades = [], []
-        if s["false_detections_free"]:
+        if s.false_detections_free:
             breaks.append(
-                f"{s['false_detections_free']} false detection(s) in free motion "
-                f"({_names(rs, lambda r: r['kind'] == 'free' and r['detected'])})"
+                f"{s.false_detections_free} false detection(s) in free motion "
+                f"({_names(rs, lambda r: r.kind == 'free' and r.detected)})"
             )
-        if s["early_detections"]:
+        if s.early_detections:
             breaks.append(
-                f"{s['early_detections']} detection(s) before the contact "
-                f"({_names(rs, lambda r: r['kind'] != 'free' and r['false_detection'])})"
+                f"{s.early_detections} detection(s) before the contact "
+                f"({_names(rs, lambda r: r.kind != 'free' and r.false_detection)})"
             )
-        if s["missed_contacts"]:
-            after_trip = sum(1 for r in rs if r["missed"] and r["tripped_before_contact"])
+        if s.missed_contacts:
+            after_trip = sum(1 for r in rs if r.missed and r.tripped_before_contact)
             why = (
                 ""
                 if not after_trip
                 else (
-                    f"; {'all' if after_trip == s['missed_contacts'] else after_trip} after the supervisor had tripped "
+                    f"; {'all' if after_trip == s.missed_contacts else after_trip} after the supervisor had tripped "
                     "into its safe state before the contact (no observer, no reaction: the robot coasts into it)"
                 )
             )
-            breaks.append(f"{s['missed_contacts']} missed contact(s) ({_names(rs, lambda r: r['missed'])}){why}")
-        if s["unreleased"]:
-            un = [r for r in rs if r["contact"] and r["kind"] != "free" and not r["released"]]
+            breaks.append(f"{s.missed_contacts} missed contact(s) ({_names(rs, lambda r: r.missed)}){why}")
+        if s.unreleased:
+            un = [r for r in rs if r.contact and r.kind != "free" and not r.released]
             breaks.append(
-                f"{s['unreleased']} contact(s) never released ("
-                + ", ".join(f"{r['scenario']}: {r['final_force_N']:.1f} N at the end" for r in un)
+                f"{s.unreleased} contact(s) never released ("
+                + ", ".join(f"{r.scenario}: {r.final_force_N:.1f} N at the end" for r in un)
                 + ")"
             )
-        if s["no_contact"]:
+        if s.no_contact:
             breaks.append(
-                f"{s['no_contact']} contact scenario(s) without any contact "
-                f"({_names(rs, lambda r: r['kind'] != 'free' and not r['contact'])})"
+                f"{s.no_contact} contact scenario(s) without any contact "
+                f"({_names(rs, lambda r: r.kind != 'free' and not r.contact)})"
             )
-        if s["supervisor_trips"]:
-            zg = sum(
-                1 for r in rs if r["supervisor_fault"] and r["zero_g_triggered"] and not r["tripped_before_contact"]
-            )
+        if s.supervisor_trips:
+            zg = sum(1 for r in rs if r.supervisor_fault and r.zero_g_triggered and not r.tripped_before_contact)
             where = (
                 ""
                 if not zg
                 else (
                     " (in zero-g after the contact: the robot yields and drifts on)"
-                    if zg == s["supervisor_trips"]
+                    if zg == s.supervisor_trips
                     else f" ({zg} of them in zero-g after the contact: the robot yields and drifts on)"
                 )
             )
-            breaks.append(f"supervisor trip(s): {s['trip_codes']}{where}")
+            breaks.append(f"supervisor trip(s): {s.trip_codes}{where}")
         if nominal is not None and s is not nominal:
-            fn, f = nominal["max_contact_force_N"], s["max_contact_force_N"]
+            fn, f = nominal.max_contact_force_N, s.max_contact_force_N
             if fn and f and f > 1.1 * fn:
                 degrades.append(f"max contact force {f:.0f} N vs {fn:.0f} N nominal (+{100 * (f / fn - 1):.0f} %)")
             for key, what in (("max_collision_release_ms", "collision"), ("max_clamping_release_ms", "clamping")):
-                rn, rt = nominal[key], s[key]
+                rn, rt = getattr(nominal, key), getattr(s, key)
                 if rn and rt and rt > 1.2 * rn and rt - rn >= 20:
                     degrades.append(f"slowest {what} release {rt:.0f} ms vs {rn:.0f} ms nominal")
-            dn, dt = nominal["max_collision_detection_ms"], s["max_collision_detection_ms"]
+            dn, dt = nominal.max_collision_detection_ms, s.max_collision_detection_ms
             if dn and dt and dt > 1.2 * dn and dt - dn >= 5:
                 degrades.append(f"slowest collision detection {dt:.0f} ms vs {dn:.0f} ms nominal")
-        ratio = s["max_free_F_hat_ratio"]
-        if ratio is not None and ratio >= MARGIN_RATIO and not s["false_detections_free"] and not s["early_detections"]:
+        ratio = s.max_free_F_hat_ratio
+        if ratio is not None and ratio >= MARGIN_RATIO and not s.false_detections_free and not s.early_detections:
             degrades.append(
                 f"|F^| before any contact reaches {100 * ratio:.0f} % of the threshold (little margin left)"
             )
-        out[s["fault"]] = {"breaks": breaks, "degrades": degrades}
+        out[s.fault] = {"breaks": breaks, "degrades": degrades}
     return out
 
 
@@ -412,7 +429,9 @@ def _fmt(v, digits=0, unit=""):
     return "-" if v is None else f"{v:.{digits}f}{unit}"
 
 
-def _report(summary: list[dict], rows: list[dict], quick: bool, faults: list[str], wall_s: float, path: Path) -> None:
+def _report(
+    summary: list[FaultSummary], rows: list[RobustnessRun], quick: bool, faults: list[str], wall_s: float, path: Path
+) -> None:
     found = findings(summary, rows)
     cmd = (
         "parasafe robustness"
@@ -434,10 +453,10 @@ def _report(summary: list[dict], rows: list[dict], quick: bool, faults: list[str
     ]
     for s in summary:
         lines.append(
-            f"| {s['fault']} | {s['level']} | {s['false_detections_free']}/{s['free_runs']} | "
-            f"{s['missed_contacts']}/{s['contact_runs']} | {_fmt(s['max_contact_force_N'], 1)} | "
-            f"{_fmt(s['max_collision_release_ms'])} / {_fmt(s['max_clamping_release_ms'])} | "
-            f"{s['unreleased']} | {_fmt(s['max_free_F_hat_ratio'], 2)} | {s['trip_codes'] or 0} |"
+            f"| {s.fault} | {s.level} | {s.false_detections_free}/{s.free_runs} | "
+            f"{s.missed_contacts}/{s.contact_runs} | {_fmt(s.max_contact_force_N, 1)} | "
+            f"{_fmt(s.max_collision_release_ms)} / {_fmt(s.max_clamping_release_ms)} | "
+            f"{s.unreleased} | {_fmt(s.max_free_F_hat_ratio, 2)} | {s.trip_codes or 0} |"
         )
     broken = [f for f in found if found[f]["breaks"]]
     degraded = [f for f in found if not found[f]["breaks"] and found[f]["degrades"]]
@@ -478,17 +497,17 @@ def _report(summary: list[dict], rows: list[dict], quick: bool, faults: list[str
     path.write_text("\n".join(lines) + "\n")
 
 
-def _group(r: dict) -> str:
-    if r["kind"] == "clamping":
+def _group(r: RobustnessRun) -> str:
+    if r.kind == "clamping":
         return "clamping"
-    return "platform" if r["scenario"].startswith("platform") else "link"
+    return "platform" if r.scenario.startswith("platform") else "link"
 
 
-def _plot(summary: list[dict], rows: list[dict], path: Path) -> None:
+def _plot(summary: list[FaultSummary], rows: list[RobustnessRun], path: Path) -> None:
     from matplotlib.figure import Figure
 
-    faults = [s["fault"] for s in summary]
-    groups = [g for g in ("platform", "link", "clamping") if any(_group(r) == g for r in rows if r["kind"] != "free")]
+    faults = [s.fault for s in summary]
+    groups = [g for g in ("platform", "link", "clamping") if any(_group(r) == g for r in rows if r.kind != "free")]
     x = np.arange(len(faults))
     w = 0.8 / max(len(groups), 1)
     fig = Figure(figsize=(max(7.0, 0.75 * len(faults) + 2), 7), layout="constrained")
@@ -501,13 +520,13 @@ def _plot(summary: list[dict], rows: list[dict], path: Path) -> None:
             vals = []
             for f in faults:
                 v = [
-                    r[key]
+                    getattr(r, key)
                     for r in rows
-                    if r["fault"] == f
-                    and r["kind"] != "free"
+                    if r.fault == f
+                    and r.kind != "free"
                     and _group(r) == g
-                    and r["contact"]
-                    and r[key] is not None
+                    and r.contact
+                    and getattr(r, key) is not None
                 ]
                 vals.append(max(v) if v else 0.0)
             ax.bar(x - 0.4 + w * (gi + 0.5), vals, w, label=g)
@@ -516,11 +535,11 @@ def _plot(summary: list[dict], rows: list[dict], path: Path) -> None:
     top = axes[0].get_ylim()[1]
     axes[0].set_ylim(0, top * 1.18)
     for i, s in enumerate(summary):
-        bad = s["false_detections_free"] or s["missed_contacts"] or s["early_detections"]
+        bad = s.false_detections_free or s.missed_contacts or s.early_detections
         axes[0].text(
             x[i],
             top * 1.03,
-            f"FD {s['false_detections_free']}\nM {s['missed_contacts']}",
+            f"FD {s.false_detections_free}\nM {s.missed_contacts}",
             ha="center",
             va="bottom",
             fontsize=7,
@@ -529,17 +548,17 @@ def _plot(summary: list[dict], rows: list[dict], path: Path) -> None:
     top = axes[1].get_ylim()[1]
     axes[1].set_ylim(0, top * 1.18)
     for i, s in enumerate(summary):
-        bad = s["unreleased"] or s["supervisor_trips"]
+        bad = s.unreleased or s.supervisor_trips
         axes[1].text(
             x[i],
             top * 1.03,
-            f"U {s['unreleased']}\nT {s['supervisor_trips']}",
+            f"U {s.unreleased}\nT {s.supervisor_trips}",
             ha="center",
             va="bottom",
             fontsize=7,
             color="red" if bad else "black",
         )
-    levels = [s["level"] for s in summary]
+    levels = [s.level for s in summary]
     if "stress" in levels and "required" in levels:  # the stress tier right of a line
         b = levels.index("stress") - 0.5
         for ax in axes:
@@ -558,19 +577,19 @@ def _plot(summary: list[dict], rows: list[dict], path: Path) -> None:
     fig.savefig(path, dpi=120)
 
 
-def _write_csv(path: Path, rows: list[dict], keys: list[str]) -> None:
+def _write_csv(path: Path, rows: list[RobustnessRun] | list[FaultSummary], keys: list[str]) -> None:
     with path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys, extrasaction="ignore")
+        w = csv.DictWriter(fh, fieldnames=keys)
         w.writeheader()
         for r in rows:
-            w.writerow(r)
+            w.writerow(asdict(r))
 
 
 def robustness(
     out: str | Path, quick: bool = False, workers: int | None = None, faults=None, show: bool = True
-) -> dict:
+) -> RobustnessResult:
     """Run the sweep; writes robustness.csv, robustness_runs.csv, robustness.json, robustness.png and
-    report.md to ``out`` and returns {"summary": per fault, "runs": per run, "findings", ...}.
+    report.md to ``out`` and returns the result (per fault, per run, the findings).
 
     ``faults``: names from FAULTS (default: all); ``quick``: 3 contact scenarios and 1 free motion."""
     out = Path(out)
@@ -584,16 +603,16 @@ def robustness(
     _write_csv(out / "robustness.csv", summary, SUMMARY_KEYS)
     _write_csv(out / "robustness_runs.csv", rows, RUN_KEYS)
     found = findings(summary, rows)
-    result = {
-        "summary": summary,
-        "runs": rows,
-        "findings": found,
-        "quick": quick,
-        "faults": names,
-        "wall_time_s": round(wall, 1),
-        "fault_settings": {f: FAULTS[f].twin for f in names},
-    }
-    (out / "robustness.json").write_text(json.dumps(result, indent=2) + "\n")
+    result = RobustnessResult(
+        summary=summary,
+        runs=rows,
+        findings=found,
+        quick=quick,
+        faults=names,
+        wall_time_s=round(wall, 1),
+        fault_settings={f: FAULTS[f].twin for f in names},
+    )
+    (out / "robustness.json").write_text(json.dumps(result.as_dict(), indent=2) + "\n")
     _plot(summary, rows, out / "robustness.png")
     _report(summary, rows, quick, names, wall, out / "report.md")
     return result
