@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import parasafe
-from parasafe.config import Field, key_rows, leaves, param, read_keys, schema_of, settings_from, table
+from parasafe.config import Field, key_rows, param, read_keys, schema_of, settings_from, table
 from parasafe.control.settings import ControllerSettings
 from parasafe.experiments.metrics import contact_interval, iso_check
 from parasafe.experiments.run import run, write
@@ -40,7 +40,7 @@ def test_defaults_are_documented_and_complete():
     sc = scenario_from_dict({"motion": {"speed": 0.1}})
     assert sc.obstacle is None  # no [obstacle] = free motion
     assert sc.duration == 1.5 and sc.motion.speed == 0.1 and sc.controller.reaction.strategy == "auto"
-    for key, spec in leaves(SCHEMA):
+    for key, spec, _ in key_rows(SCHEMA):
         assert spec.doc, f"{key} is documented"
         if isinstance(spec, Field):
             assert spec.kind in ("float", "int", "str", "bool", "vector"), key

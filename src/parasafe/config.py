@@ -20,7 +20,6 @@ import math
 import tomllib
 import types
 import typing
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -149,18 +148,6 @@ def _convert(value: Any, spec: Field, file: str, key: str) -> Any:
     raise AssertionError(f"unknown field kind {spec.kind}")
 
 
-def to_si(values: dict, schema: dict) -> dict:
-    """The validated ``values`` of ``read_table`` with every quantity in SI (``Field.to_si``)."""
-    out: dict = {}
-    for key, spec in schema.items():
-        v = values.get(key)
-        if isinstance(spec, dict):
-            out[key] = to_si(v if isinstance(v, dict) else {}, spec)
-        else:
-            out[key] = _si(v, spec)
-    return out
-
-
 def _si(v: Any, spec: Field) -> Any:
     """A validated file value in SI (``Field.to_si``)."""
     if spec.to_si is None or v is None:
@@ -170,27 +157,6 @@ def _si(v: Any, spec: Field) -> Any:
         return tuple(float(a) * f for a, f in zip(v, factors))
     assert not isinstance(spec.to_si, tuple), "a scalar has one factor"
     return float(v) * spec.to_si
-
-
-def fields(schema: dict, prefix: str = "") -> Iterator[tuple[str, Field]]:
-    """(dotted key, Field) of every leaf of ``schema``, in order."""
-    for key, spec in schema.items():
-        if isinstance(spec, dict):
-            yield from fields(spec, prefix + key + ".")
-        else:
-            yield prefix + key, spec
-
-
-def describe(schema: dict, prefix: str = "") -> list[tuple[str, str, str]]:
-    """(key, default, doc) rows for documentation and ``--help`` output."""
-    rows = []
-    for key, spec in schema.items():
-        if isinstance(spec, dict):
-            rows += describe(spec, prefix + key + ".")
-        else:
-            default = "required" if spec.default is REQUIRED else repr(spec.default)
-            rows.append((prefix + key, default, spec.doc))
-    return rows
 
 
 def markdown_table(schema: dict, prefix: str = "") -> str:
@@ -320,7 +286,6 @@ class Table:
     cls: type
     doc: str
     keys: dict[str, Field | Table]
-    optional: bool = False  # the parent's default is None: the table is there or not
     defaults: str = ""  # where its keys' defaults come from, when not the shown ones
 
 
@@ -365,7 +330,7 @@ def _hints(cls: type) -> dict[str, Any]:
     return typing.get_type_hints(cls)
 
 
-def schema_of(cls: type, default: Any = None, doc: str = "", optional: bool = False, defaults: str = "") -> Table:
+def schema_of(cls: type, default: Any = None, doc: str = "", defaults: str = "") -> Table:
     """The keys of settings dataclass ``cls``, each Field's default the value of ``default`` (an
     instance; None: the class's own defaults) in the file's unit. Every field must be declared
     with ``param``, ``table`` or ``fixed``."""
@@ -385,12 +350,12 @@ def schema_of(cls: type, default: Any = None, doc: str = "", optional: bool = Fa
         hint, _ = _unwrap(_hints(cls)[f.name])
         value = None if default is None else getattr(default, f.name)
         if isinstance(meta, Sub):
-            keys[f.name] = schema_of(hint, value, meta.doc, value is None, meta.defaults)
+            keys[f.name] = schema_of(hint, value, meta.doc, meta.defaults)
             continue
         kind, length, choices = _kind(hint, where)
         spec = dataclasses.replace(meta, kind=kind, length=length, choices=meta.choices or choices)
         keys[f.name] = dataclasses.replace(spec, default=file_value(spec, value))
-    return Table(cls, doc or (cls.__doc__ or "").strip().split("\n")[0], keys, optional, defaults)
+    return Table(cls, doc or (cls.__doc__ or "").strip().split("\n")[0], keys, defaults)
 
 
 def read_keys(table: Any, schema: Table, file: str, prefix: str = "") -> dict:
@@ -429,15 +394,6 @@ def settings_from(cls: type, values: dict, base: Any = None, file: str = "<dict>
         return dataclasses.replace(base, **changes)
     except InputError as exc:  # a rule between keys (the keys themselves were checked)
         raise ConfigError(file, prefix.rstrip(".") or "<root>", values, str(exc)) from None
-
-
-def leaves(schema: Table, prefix: str = "") -> Iterator[tuple[str, Field | Table]]:
-    """(dotted key, Field or Table) of every table and key of ``schema``, in declaration order, a
-    table before its keys."""
-    for key, spec in schema.keys.items():
-        yield prefix + key, spec
-        if isinstance(spec, Table):
-            yield from leaves(spec, prefix + key + ".")
 
 
 def toml_value(v: Any) -> str:
