@@ -511,7 +511,9 @@ class ReactionSettings:
     # detected any more, the damping M_x / zero_g_settle_s brings the robot to rest, instead of
     # letting it coast on into a workspace limit (where the supervisor would brake it) after a
     # contact pushed it away. While a contact is detected the robot yields as in the paper.
-    # 0.1 s: a platform pushed off at 0.5 m/s stops within 5 cm.
+    # 0.1 s: a platform pushed off at 0.5 m/s stops within 5 cm. 0 = the paper's zero-g (the
+    # default until the quasi-static path sees a squeeze the transient path misses: settling then
+    # would hold a hand that only the squeeze path can tell is still clamped).
     zero_g_settle_s: float = param(
         0.1,
         "zero-g comes to rest with this velocity time constant once no contact is detected (0: the paper's "
