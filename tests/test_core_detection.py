@@ -31,6 +31,7 @@ from parasafe.control.supervisor import (
     RELEASE_MAX,
     SAFE_STATE,
     Fault,
+    MeasurementCheck,
     Supervisor,
     SupervisorSettings,
     core_trip_message,
@@ -229,16 +230,13 @@ class Mirror:
         check_measurement, check_state, check_torque = sup.check_measurement, sup.check_state, sup.check_torque
         safe_torque, check_overrun = sup.safe_torque, sup.check_overrun
         core = self.sup
-        status_of = {None: _core.MeasurementCheck.NEW, "stale": _core.MeasurementCheck.STALE}
 
         def measurement_hook(m, imu_required=False):
             r = check_measurement(m, imu_required)
-            assert core.check_measurement(core_measurement(m), imu_required) == status_of.get(
-                r, _core.MeasurementCheck.FAULT
-            )
+            assert core.check_measurement(core_measurement(m), imu_required) == _core.MeasurementCheck[r.name]
             same_trip(sup, core)
             self.count["measurements"] += 1
-            self.count["stale measurements"] += r == "stale"
+            self.count["stale measurements"] += r is MeasurementCheck.STALE
             self.count["IMU checked"] += imu_required
             return r
 
@@ -280,11 +278,13 @@ SCENARIOS = {
 }
 
 
-def _lock_step(name: str, duration: float | None = None, trip_at: float | None = None, **changes) -> Mirror:
+def _lock_step(
+    name: str, duration: float | None = None, trip_at: float | None = None, changes: dict | None = None
+) -> Mirror:
     """Runs scenario ``name`` (with ``changes``) for ``duration`` s (default: the scenario's) with the
     compiled pieces mirroring the controller; ``trip_at`` (s): both supervisors trip (workspace_limit)
     then, as a fault the run itself does not reach."""
-    sc = load_scenario(name).replace(**changes)
+    sc = load_scenario(name).replace(changes or {})
     setup = build(sc, warn=False)
     ctl = setup.controller
     mirror = Mirror(ctl)
@@ -317,7 +317,7 @@ def test_the_compiled_detection_and_supervision_decide_as_the_python_ones_every_
 def test_lost_frames_are_bridged_and_timed_as_in_python():
     """A free motion on a bus that loses 5 % of the frames: the same stale verdicts and the same time
     since the last sample (more than one cycle after a loss) in every cycle."""
-    mirror = _lock_step("free_motion_0.42", 0.8, twin={"drop_rate": 0.05})
+    mirror = _lock_step("free_motion_0.42", 0.8, changes={"twin.bus.drop_rate": 0.05})
     assert mirror.count["stale measurements"] > 10 and mirror.count["samples after a loss"] > 10
     assert mirror.ctl.supervisor.reason is None
 
@@ -329,16 +329,16 @@ def test_the_compiled_release_filter_yields_to_a_squeeze_as_the_python_one():
     loaded and the release wrench decays after it; the compiled filter gives the same wrench."""
     task_end = 2.43  # s, the scenario's task ends
     mirror = _lock_step(
-        "clamping_chain1_0.05", duration=task_end + 1.5, trip_at=task_end + 0.3, reaction={"strategy": "none"}
+        "clamping_chain1_0.05",
+        duration=task_end + 1.5,
+        trip_at=task_end + 0.3,
+        changes={"controller.reaction.strategy": "none"},
     )
     assert mirror.count["braking, releasing"] > 100
     assert mirror.count["braking cycles"] > mirror.count["braking, releasing"]  # and the brake took over
 
 
 # --------------------------------------------------------------- each check on crafted inputs
-STATUS_OF = {None: _core.MeasurementCheck.NEW, "stale": _core.MeasurementCheck.STALE}
-
-
 def _meas(robot, x, seq, t=None, tau=(0.0, 0.0, 0.0), imu=None) -> Measurement:
     q = robot.inverse_kinematics(x)
     t = seq * 1e-3 if t is None else t
@@ -351,7 +351,7 @@ def _imu(t, acc=(0.0, 0.0, 9.81)) -> ImuSample:
 
 def _measure(py, core, m, imu_required=False):
     r = py.check_measurement(m, imu_required)
-    assert core.check_measurement(core_measurement(m), imu_required) == STATUS_OF.get(r, _core.MeasurementCheck.FAULT)
+    assert core.check_measurement(core_measurement(m), imu_required) == _core.MeasurementCheck[r.name]
     same_trip(py, core)
     return r
 
@@ -359,7 +359,7 @@ def _measure(py, core, m, imu_required=False):
 def _warm(robot, py, core, n=3, imu_required=False):
     for k in range(1, n + 1):
         imu = _imu(k * 1e-3) if imu_required else None
-        assert _measure(py, core, _meas(robot, np.zeros(3), k, imu=imu), imu_required) is None
+        assert _measure(py, core, _meas(robot, np.zeros(3), k, imu=imu), imu_required) is MeasurementCheck.NEW
     return n
 
 
@@ -407,7 +407,7 @@ def _stale(robot, py, core):
     k = _warm(robot, py, core)
     stale = _meas(robot, np.zeros(3), k, t=(k + 1) * 1e-3)
     for _ in range(SupervisorSettings().max_stale_cycles):  # lost frames: bridged
-        assert _measure(py, core, stale) == "stale" and not core.tripped
+        assert _measure(py, core, stale) is MeasurementCheck.STALE and not core.tripped
     _measure(py, core, stale)
 
 

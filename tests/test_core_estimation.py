@@ -36,9 +36,9 @@ RTOL_ELEMENTWISE = 1e-14
 # name -> (scenario, simulated seconds: through the first contact, its detection and the reaction, overrides)
 CASES = {
     "fusion": ("clamping_chain1_0.4", 0.45, {}),
-    "kalman": ("link2_collision_chain2_0.4", 0.4, {"controller": {"estimator": "kalman"}}),
-    "momentum": ("link2_collision_chain2_0.4", 0.4, {"controller": {"estimator": "momentum"}}),
-    "fusion_lost_frames": ("clamping_chain1_0.4", 0.45, {"twin": {"drop_rate": 0.1, "delay_cycles": 2}}),
+    "kalman": ("link2_collision_chain2_0.4", 0.4, {"controller.estimator.kind": "kalman"}),
+    "momentum": ("link2_collision_chain2_0.4", 0.4, {"controller.estimator.kind": "momentum"}),
+    "fusion_lost_frames": ("clamping_chain1_0.4", 0.45, {"twin.bus.drop_rate": 0.1, "twin.bus.delay_cycles": 2}),
 }
 
 
@@ -67,7 +67,7 @@ def recorded(case: str) -> Recording:
     """A twin run of ``CASES[case]``, with every estimator, velocity and stiffness call recorded."""
     name, duration, overrides = CASES[case]
     sc = load_scenario(name)
-    sc = sc.replace(**overrides) if overrides else sc
+    sc = sc.replace(overrides) if overrides else sc
     est: list[tuple] = []
     vel: list[tuple] = []
     stiff: list[tuple] = []

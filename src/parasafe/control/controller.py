@@ -25,7 +25,7 @@ from .io import Command, Measurement
 from .modes import Mode
 from .planner import PlannerEvents, ReactivePlanner
 from .settings import ControllerSettings, default_thresholds, positive3, resolve_kind
-from .supervisor import Supervisor
+from .supervisor import MeasurementCheck, Supervisor
 from .trajectory import PlannedTrajectory
 
 log = logging.getLogger("parasafe.control")
@@ -127,11 +127,11 @@ class Controller:
         estimator, detector = self._estimation(meas)
         sup = self.supervisor
         check = sup.check_measurement(meas, imu_required=estimator.uses_imu)
-        if check.stale and sup.last_command is not None:
+        if check is MeasurementCheck.STALE and sup.last_command is not None:
             return sup.last_command  # bridge a lost frame with the last command
         st: ModelState | None = None
         h = self.settings.dt
-        if check.fresh and not sup.tripped:
+        if check is MeasurementCheck.NEW and not sup.tripped:
             # time since the last new sample: 1 ms, or more after lost frames (bridged above);
             # differentiating and integrating over 1 ms would double the velocity after a lost frame
             h = self._elapsed(meas.t)
@@ -151,7 +151,7 @@ class Controller:
                 sup.check_state(st, meas.t)
         if sup.tripped or st is None:  # st is None only once tripped: a stale sample returned above
             release = None
-            if sup.safe_state == Mode.SAFE_BRAKE and check.fresh:
+            if sup.safe_state == Mode.SAFE_BRAKE and check is MeasurementCheck.NEW:
                 st, release = self._braking(meas, st)
             tau = sup.safe_torque(st if st is not None else self.cycle.model, self.velocity.value, release)
             x = st.x if st is not None else (self._x_guess if self._x_guess is not None else np.full(3, np.nan))

@@ -15,7 +15,6 @@ A trip latches until ``reset``. Reason codes are the members of ``Fault``.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
 from enum import StrEnum
 
 import numpy as np
@@ -54,21 +53,13 @@ class Fault(StrEnum):
     IMU_STALE = "imu_stale"
 
 
-@dataclass(frozen=True)
-class MeasurementCheck:
-    """What ``Supervisor.check_measurement`` found in one sample."""
+class MeasurementCheck(StrEnum):
+    """What ``Supervisor.check_measurement`` found in one sample (the core's ``_core.MeasurementCheck``)."""
 
-    stale: bool = False  # no new sample (the same sequence number): the last command is repeated
-    fault: Fault | None = None  # the supervisor has tripped (on this sample or before)
+    NEW = "new"  # a new sample that passed every check
+    STALE = "stale"  # no new sample (the same sequence number): the last command is repeated
+    FAULT = "fault"  # the supervisor has tripped, on this sample or before (``Supervisor.reason``)
 
-    @property
-    def fresh(self) -> bool:
-        """A new sample that passed every check."""
-        return not self.stale and self.fault is None
-
-
-FRESH = MeasurementCheck()
-STALE = MeasurementCheck(stale=True)
 
 _SENSORS = (Fault.MEASUREMENT_NONFINITE, Fault.MEASUREMENT_RANGE, Fault.ENCODER_JUMP, Fault.STALE_MEASUREMENT)
 _LIMITS = (
@@ -141,7 +132,8 @@ class Supervisor:
 
     # -------------------------------------------------------------- checks
     def _failed(self, reason: Fault | str, t: float, message: str) -> MeasurementCheck:
-        return MeasurementCheck(fault=self.trip(reason, t, message))
+        self.trip(reason, t, message)
+        return MeasurementCheck.FAULT
 
     def check_measurement(self, m: Measurement, imu_required: bool = False) -> MeasurementCheck:
         """Stale, non-finite, out-of-range or jumping sensor data; with ``imu_required`` (the
@@ -159,7 +151,7 @@ class Supervisor:
             self.stale += 1
             if self.stale > s.max_stale_cycles:
                 return self._failed("stale_measurement", t, f"{self.stale} cycles without new data")
-            return STALE
+            return MeasurementCheck.STALE
         self.stale = 0
         self._last_seq = m.seq
         try:
@@ -180,9 +172,9 @@ class Supervisor:
             if jump > s.encoder_jump:
                 return self._failed("encoder_jump", m.t, f"qa jumped by {np.rad2deg(jump):.2f} deg in one cycle")
         self._last_qa = v[:3]
-        if imu_required and (fault := self.check_imu(getattr(m, "imu", None), t)) is not None:
-            return MeasurementCheck(fault=fault)
-        return FRESH
+        if imu_required and self.check_imu(getattr(m, "imu", None), t) is not None:
+            return MeasurementCheck.FAULT
+        return MeasurementCheck.NEW
 
     def check_imu(self, imu: ImuSample | None, t: float) -> Fault | None:
         """The platform IMU sample of the measurement at ``t``: present, numbers of shape (3,),
