@@ -14,7 +14,7 @@ from parasafe.cli import app
 from parasafe.experiments.run import build
 from parasafe.experiments.scenario import load_scenario
 from parasafe.model.params import read_params
-from parasafe.sim.model_error import ModelError
+from parasafe.sim.settings import ParameterPerturbation
 from parasafe.studies import robustness as rob
 
 pytestmark = pytest.mark.slow
@@ -25,23 +25,23 @@ def test_nominal_fault_no_false_detection_and_no_missed_contact(tmp_path):
     to and released; no free motion is detected; the supervisor never trips (the nominal fault:
     default sensor noise and model error). One test, so the runs happen once under xdist."""
     res = rob.robustness(tmp_path, faults=["nominal"], workers=1, show=False)
-    runs = res["runs"]
-    free = [r for r in runs if r["kind"] == "free"]
-    contact = [r for r in runs if r["kind"] != "free"]
-    assert sorted(r["scenario"] for r in free) == sorted(rob.FREE_SCENARIOS)
-    assert sorted(r["scenario"] for r in contact) == sorted(rob.CONTACT_SCENARIOS)
+    runs = res.runs
+    free = [r for r in runs if r.kind == "free"]
+    contact = [r for r in runs if r.kind != "free"]
+    assert sorted(r.scenario for r in free) == sorted(rob.FREE_SCENARIOS)
+    assert sorted(r.scenario for r in contact) == sorted(rob.CONTACT_SCENARIOS)
     for r in free:
-        assert not r["detected"], f"false detection in {r['scenario']}: {r}"
-        assert r["free_F_hat_ratio"] < rob.MARGIN_RATIO, r  # within the thresholds' fitted margin
+        assert not r.detected, f"false detection in {r.scenario}: {r}"
+        assert r.free_F_hat_ratio < rob.MARGIN_RATIO, r  # within the thresholds' fitted margin
     for r in contact:
-        assert r["contact"], f"{r['scenario']}: the robot never touched the obstacle"
-        assert r["detected"] and not r["false_detection"] and not r["missed"], r
-        assert r["released"], f"{r['scenario']} not released: {r}"
-    assert all(r["supervisor_fault"] is None for r in runs), [r["supervisor_fault"] for r in runs]
-    s = res["summary"][0]
-    assert s["fault"] == "nominal" and s["false_detections_free"] == 0 and s["missed_contacts"] == 0
-    assert s["unreleased"] == 0 and s["supervisor_trips"] == 0
-    assert res["findings"]["nominal"]["breaks"] == []
+        assert r.contact, f"{r.scenario}: the robot never touched the obstacle"
+        assert r.detected and not r.false_detection and not r.missed, r
+        assert r.released, f"{r.scenario} not released: {r}"
+    assert all(r.supervisor_fault is None for r in runs), [r.supervisor_fault for r in runs]
+    s = res.summary[0]
+    assert s.fault == "nominal" and s.false_detections_free == 0 and s.missed_contacts == 0
+    assert s.unreleased == 0 and s.supervisor_trips == 0
+    assert res.findings["nominal"]["breaks"] == []
 
 
 def test_quick_sweep_writes_table_plot_and_report(tmp_path):
@@ -76,7 +76,7 @@ def test_quick_sweep_writes_table_plot_and_report(tmp_path):
     assert len(runs) == 2 * n_scen and set(runs[0]) == set(rob.RUN_KEYS)
     data = json.loads((out / "robustness.json").read_text())
     assert {"summary", "runs", "findings", "fault_settings"} <= set(data)
-    assert data["fault_settings"]["drop_10%"] == {"drop_rate": 0.1}
+    assert data["fault_settings"]["drop_10%"] == {"bus.drop_rate": 0.1}  # [twin] keys
     report = (out / "report.md").read_text()
     assert "Where it breaks" in report and "| nominal |" in report and "| drop_10% |" in report
     drop = next(s for s in data["summary"] if s["fault"] == "drop_10%")
@@ -93,6 +93,9 @@ def test_unknown_fault_is_an_error(tmp_path):
 def test_findings_say_where_it_breaks():
     """The report's sentences come from the numbers."""
     base = dict(
+        final_force_N=0.0,
+        trip_s=None,
+        tripped_before_contact=False,
         kind="free",
         detected=False,
         false_detection=False,
@@ -109,9 +112,13 @@ def test_findings_say_where_it_breaks():
         strategy="auto",
     )
     rows = [
-        dict(base, fault="nominal", scenario="free_motion_0.42"),
-        dict(base, fault="noise_x10", scenario="free_motion_0.42", detected=True, free_F_hat_ratio=1.2),
-        dict(base, fault="noise_x10", scenario="free_motion_0.05", detected=True, free_F_hat_ratio=1.1),
+        rob.RobustnessRun(**dict(base, fault="nominal", scenario="free_motion_0.42")),
+        rob.RobustnessRun(
+            **dict(base, fault="noise_x10", scenario="free_motion_0.42", detected=True, free_F_hat_ratio=1.2)
+        ),
+        rob.RobustnessRun(
+            **dict(base, fault="noise_x10", scenario="free_motion_0.05", detected=True, free_F_hat_ratio=1.1)
+        ),
     ]
     found = rob.findings(rob.summarize(rows), rows)
     assert found["nominal"]["breaks"] == []
@@ -121,9 +128,9 @@ def test_findings_say_where_it_breaks():
 def test_systematic_scales_reach_the_twin_only():
     """mass/inertia/friction_scale multiply the twin's true parameters; the controller keeps the file."""
     p = read_params()
-    true, nominal = ModelError.none().apply(p)
+    true, nominal = ParameterPerturbation.none().apply(p)
     assert nominal is p
-    t2, _ = ModelError(
+    t2, _ = ParameterPerturbation(
         mass=0.0, inertia=0.0, friction=0.0, mass_scale=1.2, inertia_scale=0.8, friction_scale=1.5
     ).apply(p)
     np.testing.assert_allclose(t2.m1, 1.2 * p.m1)
@@ -133,23 +140,31 @@ def test_systematic_scales_reach_the_twin_only():
     np.testing.assert_allclose(t2.active_coulomb, 1.5 * p.active_coulomb)
     np.testing.assert_allclose(t2.passive_viscous, 1.5 * p.passive_viscous)
     # on top of the random perturbation, which the scales do not change
-    r1, _ = ModelError(seed=3).apply(p)
-    r2, _ = ModelError(seed=3, mass_scale=1.2).apply(p)
+    r1, _ = ParameterPerturbation(seed=3).apply(p)
+    r2, _ = ParameterPerturbation(seed=3, mass_scale=1.2).apply(p)
     np.testing.assert_allclose(r2.m2, 1.2 * r1.m2)
     np.testing.assert_allclose(r2.i1, r1.i1)
     for bad in (0.0, -1.2, float("nan"), float("inf"), "1.2", True):
         with pytest.raises(ValueError, match="mass_scale"):
-            ModelError(mass_scale=bad)
+            ParameterPerturbation(mass_scale=bad)
     # scenario keys -> build
     sc = load_scenario("free_motion_0.42").replace(
-        twin={"model_error": False, "mass_scale": 1.2, "inertia_scale": 1.2, "friction_scale": 0.5},
-        reaction={"strategy": "retraction"},
+        {
+            "twin.perturbation.mass": 0.0,
+            "twin.perturbation.inertia": 0.0,
+            "twin.perturbation.friction": 0.0,
+            "twin.perturbation.mass_scale": 1.2,
+            "twin.perturbation.inertia_scale": 1.2,
+            "twin.perturbation.friction_scale": 0.5,
+            "controller.reaction.strategy": "retraction",
+        }
     )
-    twin, ctl, _, _ = build(sc)
+    setup = build(sc)
+    twin, ctl = setup.twin, setup.controller
     np.testing.assert_allclose(twin.params.m2, 1.2 * p.m2)
     np.testing.assert_allclose(twin.params.i1, 1.2 * p.i1)
     np.testing.assert_allclose(twin.params.active_viscous, 0.5 * p.active_viscous)
     np.testing.assert_allclose(ctl.robot.params.m2, p.m2)
     np.testing.assert_allclose(ctl.robot.params.active_viscous, p.active_viscous)
-    assert sc.twin.mass_scale == 1.2
-    assert load_scenario("free_motion_0.42").twin.friction_scale == 1.0  # documented default
+    assert sc.twin.perturbation.mass_scale == 1.2
+    assert load_scenario("free_motion_0.42").twin.perturbation.friction_scale == 1.0  # documented default
