@@ -26,8 +26,6 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 from parasafe.experiments.batch import parallel_map
 from parasafe.experiments.bounds import contact_bounds
 from parasafe.experiments.build import robot_models
@@ -117,10 +115,7 @@ def measure(case: Case) -> dict:
     res = run(sc)
     m, log = res.metrics, res.log
     b = contact_bounds(Robot(robot_models(sc)[0]), res.obstacle, log, m["detection_s"])
-    eps_t = log["eps_r_t"]
-    ok = np.all(np.isfinite(eps_t), axis=1)
-    free = ok & ((log["t"] < m["contact_start_s"]) if m["contact_start_s"] is not None else True)
-    share = float((np.abs(log["F_hat"][free]) / eps_t[free]).max()) if free.any() else 0.0
+    share = m["max_threshold_share_before_contact"] or 0.0
     out = {
         "detected": bool(m["detected"]),
         "detection_delay_ms": m["detection_delay_ms"],
@@ -132,7 +127,7 @@ def measure(case: Case) -> dict:
         "squeeze_held_at_end": bool(log["squeeze"][-1].max() > 0.0) if log["squeeze"].size else False,
         "fault": None if m["fault"] is None else str(m["fault"]),
         # the largest |F^| before any contact as a share of the detector's own threshold (1: detected)
-        "free_threshold_share": round(share, 3),
+        "free_threshold_share": share,
         "max_contact_force_2ms_N": m["max_contact_force_2ms_N"],
         # what `parasafe check` plans (kinematics) and the body the run touched first
         "planned_bodies": (m.get("obstacle") or {}).get("planned_bodies"),

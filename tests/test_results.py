@@ -15,22 +15,38 @@ import numpy as np
 import pytest
 
 from parasafe.control.planner import PlannerEvents
-from parasafe.experiments.metrics import CONTACT_EPS_N, iso_check, release, run_metrics
+from parasafe.experiments.metrics import (
+    CONTACT_EPS_N,
+    PRESS_ALLOWANCE_N,
+    PRESS_FACTOR,
+    Release,
+    iso_check,
+    press_check,
+    release,
+    run_metrics,
+)
 from parasafe.experiments.plots import compare_figure, contact_figure, title_of, window
 from parasafe.experiments.run import run, write
 from parasafe.experiments.scenario import keys_markdown, load_scenario, scenario_from_dict
+from parasafe.sim.twin import BODIES
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 
 
-def _log(f, squeeze=None, dt=1e-3):
-    """A minimal run log with the contact force ``f`` (and squeeze) per sample."""
+def _log(f, squeeze=None, dt=1e-3, body=None):
+    """A minimal run log with the contact force ``f`` (and squeeze, and per-body forces: name ->
+    force per sample) per sample."""
     f = np.asarray(f, float)
     n = f.size
+    f_body = np.zeros((n, 1, len(BODIES)))
+    for name, fb in (body or {}).items():
+        f_body[:, 0, BODIES.index(name)] = fb
     return {
         "t": np.arange(n) * dt,
         "f_contact": f[:, None],
         "squeeze": (np.zeros(n) if squeeze is None else np.asarray(squeeze, float))[:, None],
+        "f_body": f_body,
+        "bodies": np.array(BODIES),
         "F_hat": np.zeros((n, 3)),
         "x": np.zeros((n, 3)),
         "x_d": np.zeros((n, 3)),
@@ -39,39 +55,96 @@ def _log(f, squeeze=None, dt=1e-3):
     }
 
 
+def _with_contact(log):
+    """``log`` with the first contact's record a run writes (body, point velocity)."""
+    return {**log, "contact_body": np.array("chain1_link1"), "contact_point_velocity": np.full(2, np.nan)}
+
+
 # ------------------------------------------------------------------ released: one definition
 def test_a_clamped_object_never_squeezed_is_released_when_its_force_ends():
-    """Only one link touched the hand (no squeeze), then let go: released, judged on f_C."""
-    rel = release(_log([0, 5, 8, 3, 0, 0]), "clamping")
-    assert rel.released and rel.release_s == pytest.approx(0.003) and rel.signal == "f_contact"
+    """Only one link touched the hand (no squeeze), then let go: released at the first sample at or
+    below 0.5 N (not the last one above it), nothing after it."""
+    rel = release(_log([0, 5, 8, 3, 0, 0]))
+    assert rel.released and rel.release_s == pytest.approx(0.004) and rel.max_force_after_N == 0.0
 
 
-def test_a_squeeze_that_ends_releases_the_hand_though_one_link_still_touches_it():
-    f = [0, 5, 20, 20, 6, 6, 6]
-    squeeze = [0, 0, 15, 12, 0, 0, 0]
-    rel = release(_log(f, squeeze), "clamping")
-    assert rel.released and rel.release_s == pytest.approx(0.003) and rel.signal == "squeeze"
-    held = release(_log(f, [0, 0, 15, 12, 1, 1, 1]), "clamping")  # squeezed to the end
-    assert not held.released and held.release_s is None
+def test_a_link_pushed_harder_after_the_squeeze_ends_counts_as_not_released():
+    """The squeeze ends, but one link keeps pressing, harder than before: the hand is not free (the
+    squeeze-only rule called this released at 3 ms)."""
+    f = [0, 5, 20, 20, 25, 30, 30]
+    rel = release(_log(f, [0, 0, 15, 12, 0, 0, 0]))
+    assert rel.released is False and rel.release_s is None and rel.force_at_end_N == 30.0
+    # each link's force counts also when the sensor's f_C missed it (logged per body)
+    log = _log([0, 5, 8, 0, 0, 0], body={"chain1_link2": [0, 0, 0, 12, 12, 12]})
+    assert release(log).released is False and release(log).force_at_end_N == 12.0
 
 
-def test_a_collision_is_released_when_the_contact_force_ends_for_good():
-    assert release(_log([0, 3, 0, 4, 0, 0]), "collision").release_s == pytest.approx(0.003)
-    assert not release(_log([0, 3, 0, 4, 4, 4]), "collision").released  # still pressing at the end
-    assert not release(_log([0, 0, 0]), "collision").released  # no contact: nothing released
-    assert not release(_log([0, CONTACT_EPS_N, 0]), "collision").released  # at the threshold: not a contact
+def test_a_link_that_presses_again_after_a_release_is_not_released():
+    """Free for 250 ms (a release: at least 200 ms at or below 0.5 N), then a link presses again with 9 N:
+    released at the first quiet sample, but not for good; the metrics say how hard it pressed again."""
+    f = np.r_[0.0, 6.0, 6.0, np.zeros(250), np.full(20, 9.0), np.zeros(30)]
+    rel = release(_log(f))
+    assert rel.release_s == pytest.approx(0.003) and rel.released is False
+    assert rel.max_force_after_N == 9.0 and rel.force_at_end_N == 0.0
+    ev = PlannerEvents()
+    ev.reaction_start_s = 0.001
+    m = run_metrics(_with_contact(_log(f)), ev, None)
+    assert m["max_force_after_release_N"] == 9.0 and m["force_on_person_at_end_N"] == 0.0
+    assert m["released"] is False and "pressed again with 9.0 N" in title_of({**m, "scenario": "x"})
+
+
+def test_a_gap_shorter_than_200_ms_is_not_a_release():
+    """0.5 N or less for 150 ms and then a press again: the release is the later quiet stretch, to the end."""
+    f = np.r_[0.0, 6.0, np.full(150, 0.4), np.full(10, 7.0), np.full(50, 0.5)]
+    rel = release(_log(f))
+    assert rel.released and rel.release_s == pytest.approx(0.162) and rel.max_force_after_N == 0.5
+    assert release(_log([0, 3, 0.6, 4, 0.5, 0.2])).release_s == pytest.approx(0.004)  # quiet to the end
+    assert not release(_log([0, 3, 0, 4, 4, 4])).released  # still pressing at the end
+
+
+def test_a_run_without_contact_has_nothing_to_release():
+    for f in ([0, 0, 0], [0, CONTACT_EPS_N, 0]):  # at the contact threshold: not a contact
+        assert release(_log(f)) == Release(None, None, None, 0.0)
+    ev = PlannerEvents()
+    m = run_metrics(_with_contact(_log([0, 0, 0])), ev, None)
+    assert m["released"] is None and m["max_force_after_release_N"] is None and m["pressed_harder"] is None
+    assert title_of({**m, "scenario": "x"}).endswith("no contact")
 
 
 def test_metrics_and_title_use_the_same_release():
     ev = PlannerEvents()
     ev.reaction_start_s = 0.001
     for f, squeeze, released in (([0, 5, 8, 3, 0, 0], None, True), ([0, 5, 20, 20, 6], [0, 0, 15, 12, 3], False)):
-        log = _log(f, squeeze)
-        log.update(contact_body=np.array("chain1_link1"), contact_point_velocity=np.full(2, np.nan))
+        log = _with_contact(_log(f, squeeze))
         ob = scenario_from_dict({"obstacle": {"kind": "clamping"}}).obstacle
         m = run_metrics(log, ev, ob)
-        assert m["released"] is released is release(log, "clamping").released
+        assert m["released"] is released is release(log).released
         assert ("NOT released" in title_of({**m, "scenario": "x"})) is (not released)
+
+
+# ------------------------------------------------------------------ a reaction never presses harder
+def test_the_pressed_harder_check_allows_1_5_times_the_start_plus_5_n_or_the_braked_bound():
+    """8 N on the hand at the reaction start: up to 1.5 x 8 + 5 = 17 N after it is allowed, 18 N is not
+    (the measured held-hand case: 8 N before the reaction, 18-21 N after it); a braked bound of 25 N
+    (an approach the motors could not stop at once) allows the 18 N; a force before the reaction
+    start does not count."""
+    assert PRESS_FACTOR * 8.0 + PRESS_ALLOWANCE_N == 17.0
+    f = np.r_[np.linspace(0, 30, 50), np.full(50, 8.0), np.linspace(8, 18, 50), np.full(20, 1.0)]
+    log = _log(f)
+    t_react = log["t"][50]
+    c = press_check(log, t_react)
+    assert c.force_at_reaction_start_N == 8.0 and c.max_force_after_reaction_N == 18.0 and c.allowed_N == 17.0
+    assert c.pressed_harder and c.max_force_after_reaction_s == pytest.approx(log["t"][149])
+    assert not press_check(log, t_react, braked_bound_N=25.0).pressed_harder
+    assert press_check(log, t_react, braked_bound_N=25.0).allowed_N == 25.0
+    capped = f.copy()
+    capped[50:] = np.minimum(capped[50:], 16.9)
+    assert not press_check(_log(capped), t_react).pressed_harder
+    ev = PlannerEvents()
+    ev.reaction_start_s = float(t_react)
+    m = run_metrics(_with_contact(log), ev, None, braked_bound_N=None)
+    assert m["pressed_harder"] is True and m["allowed_force_after_reaction_N"] == 17.0
+    assert m["force_at_reaction_start_N"] == 8.0 and m["max_force_after_reaction_N"] == 18.0
 
 
 # ------------------------------------------------------------------ ISO/TS 15066

@@ -56,8 +56,12 @@ def test_a_two_sided_squeeze_of_the_iso_hand_grows_as_the_elbow_closes(mount):
     for b, f in zip(reading.bodies, reading.forces):
         per_link[b] = per_link.get(b, 0.0) + f
     pads = [np.linalg.norm(_xy(twin, f"obstacle0_pad{k}")) * HAND.spring_N_per_m for k in (0, 1)]
-    links = sorted(np.linalg.norm(per_link[b]) for b in ("chain1_link1", "chain1_link2"))
+    per_link_names = ["chain1_link1", "chain1_link2"]
+    links = sorted(np.linalg.norm(per_link[b]) for b in per_link_names)
     np.testing.assert_allclose(sorted(pads), links, rtol=0.02)
+    # the log's per-body forces on the hand are the same springs (link 1 and link 2 of chain 1)
+    np.testing.assert_allclose(sorted(log["f_body"][-1, 0, [1, 2]]), sorted(pads), rtol=0.02)
+    assert log["f_body"][-1, 0, [0, 3, 4, 5, 6]].max() == 0.0 and list(log["bodies"][1:3]) == per_link_names
     if mount == "held":
         arm = ARM_STIFFNESS_N_PER_M * np.linalg.norm(_xy(twin, "obstacle0"))
         assert arm == pytest.approx(np.linalg.norm(reading.total[0]), rel=0.05)

@@ -1,14 +1,18 @@
 """Metrics of one run, computed once here for metrics.json, the tables, the plots, the report and the tests.
 
-docs/results.md documents every key. Two definitions live here and nowhere else:
+docs/results.md documents every key. The definitions live here and nowhere else:
 
 - a contact is *on* while the force sensor reads more than CONTACT_EPS_N (``contact_interval``);
-- a contact is *released* (``release``) when the force with which the robot holds the object
-  has ended for good: from ``release_s`` to the end of the run it stays at or below
-  CONTACT_EPS_N. That force is the contact force f_C for a collision, and the squeeze (the
-  smaller of the two link forces: both links press) for a clamped object, since a hand that only
-  one link still touches is not trapped; a clamped object that was never squeezed was hit by one
-  link only and is judged by its f_C, like a collision.
+- the *force on the person* (``person_force``) is, per sample, the largest of every force the robot
+  exerts on an obstacle: each body's (the platform, each link), the sensor's f_C and the squeeze;
+- a contact is *released* (``release``) at the first sample at or below RELEASE_FORCE_N of the
+  force on the person from which it stays there for at least RELEASE_HOLD_S, or to the end of
+  the run; it stays released (``released``) if nothing presses above RELEASE_FORCE_N after it.
+  A run without contact has nothing to release (``released`` None);
+- a reaction *presses harder* (``press_check``) when the force on the person after the reaction
+  starts rises above PRESS_FACTOR times its value at the reaction start plus PRESS_ALLOWANCE_N,
+  or above the braked bound at the detection (``experiments.bounds``: the approach the motors
+  cannot stop at once) where that is larger.
 """
 
 from __future__ import annotations
@@ -23,7 +27,29 @@ from ..control.planner import PlannerEvents
 from ..sim.runner import CONTACT_EPS_N
 from .scenario import ObstacleSpec
 
-__all__ = ["CONTACT_EPS_N", "Release", "contact_interval", "iso_check", "release", "run_metrics"]
+__all__ = [
+    "CONTACT_EPS_N",
+    "PRESS_ALLOWANCE_N",
+    "PRESS_FACTOR",
+    "RELEASE_FORCE_N",
+    "RELEASE_HOLD_S",
+    "PressCheck",
+    "Release",
+    "contact_interval",
+    "iso_check",
+    "person_force",
+    "press_check",
+    "release",
+    "run_metrics",
+]
+
+RELEASE_FORCE_N = 0.5  # N: every force on the person at or below this ...
+RELEASE_HOLD_S = 0.2  # s: ... for at least this long (or to the end of the run) is a release
+# a reaction may raise the force on the person to PRESS_FACTOR x its value at the reaction start +
+# PRESS_ALLOWANCE_N (a stated allowance for the impedance's own spring and the sensor's noise), or
+# to the braked bound at the detection where that is larger
+PRESS_FACTOR = 1.5
+PRESS_ALLOWANCE_N = 5.0
 
 
 def contact_interval(t: np.ndarray, f: np.ndarray) -> tuple[float | None, float | None, bool]:
@@ -37,32 +63,80 @@ def contact_interval(t: np.ndarray, f: np.ndarray) -> tuple[float | None, float 
     return float(t[on[0]]), float(t[on[-1]]), True
 
 
+def person_force(log: dict) -> np.ndarray:
+    """(n,) N, the largest force the robot exerts on the person per sample: each body on each
+    obstacle (``f_body``, when logged), the sensor's f_C and the squeeze."""
+    parts = [contact_force(log)]
+    if log["squeeze"].size:
+        parts.append(log["squeeze"].max(axis=1))
+    body = log.get("f_body")
+    if body is not None and body.size:
+        parts.append(body.reshape(len(body), -1).max(axis=1))
+    return np.max(parts, axis=0)
+
+
 @dataclass(frozen=True)
 class Release:
-    """When the robot let go of the object (see the module docstring)."""
+    """When the robot let go of the person (see the module docstring)."""
 
-    released: bool  # the holding force has ended for good before the end of the run
-    release_s: float | None  # s, its last sample above CONTACT_EPS_N (None: not released or no contact)
-    signal: str  # "f_contact" | "squeeze": the force the rule was applied to
-
-
-def holding_force(log: dict, kind: str | None) -> tuple[np.ndarray, str]:
-    """(per-sample force with which the robot holds the object, its name); see ``release``."""
-    f = contact_force(log)
-    if kind == "clamping":
-        squeeze = log["squeeze"].max(axis=1) if log["squeeze"].shape[1] else np.zeros_like(f)
-        if np.any(squeeze > CONTACT_EPS_N):
-            return squeeze, "squeeze"
-    return f, "f_contact"
+    released: bool | None  # released and nothing pressed again; None: no contact
+    release_s: float | None  # s, the first sample of the release (None: not released or no contact)
+    max_force_after_N: float | None  # N, the largest force on the person after release_s
+    force_at_end_N: float  # N, the force on the person in the last sample
 
 
-def release(log: dict, kind: str | None) -> Release:
+def release(log: dict) -> Release:
     """The one definition of "released", for metrics, titles and plots (module docstring)."""
-    h, signal = holding_force(log, kind)
-    start, end, ended = contact_interval(log["t"], h)
-    if start is None and contact_interval(log["t"], contact_force(log))[0] is None:
-        return Release(False, None, signal)  # no contact at all: nothing to release
-    return Release(ended, end, signal)
+    p, t = person_force(log), log["t"]
+    end = float(p[-1]) if p.size else 0.0
+    touched = np.nonzero(p > CONTACT_EPS_N)[0]
+    if touched.size == 0:
+        return Release(None, None, None, end)  # no contact: nothing to release
+    above = p > RELEASE_FORCE_N
+    k0 = int(touched[0])
+    # candidate starts: the touch itself (a graze that never exceeds the force) and every fall to or below it
+    falls = np.nonzero(above[:-1] & ~above[1:])[0] + 1
+    for k in [k0, *falls[falls > k0]]:
+        if above[k]:
+            continue
+        again = np.nonzero(above[k:])[0]
+        if again.size == 0 or t[k + again[0]] - t[k] >= RELEASE_HOLD_S - 1e-9:
+            after = float(p[k:].max())
+            return Release(bool(after <= RELEASE_FORCE_N), float(t[k]), after, end)
+    return Release(False, None, None, end)
+
+
+@dataclass(frozen=True)
+class PressCheck:
+    """Did the reaction press harder on the person than physics forces (module docstring)?"""
+
+    force_at_reaction_start_N: float  # N, the force on the person at the reaction's start
+    max_force_after_reaction_N: float  # N, its largest value from the reaction's start on
+    max_force_after_reaction_s: float  # s, when
+    braked_bound_N: float | None  # N, the braked bound at the detection (None: not known)
+    allowed_N: float  # N, the largest force the check allows after the reaction's start
+    pressed_harder: bool
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "force_at_reaction_start_N": round(self.force_at_reaction_start_N, 3),
+            "max_force_after_reaction_N": round(self.max_force_after_reaction_N, 3),
+            "max_force_after_reaction_s": self.max_force_after_reaction_s,
+            "braked_bound_N": self.braked_bound_N,
+            "allowed_force_after_reaction_N": round(self.allowed_N, 3),
+            "pressed_harder": self.pressed_harder,
+        }
+
+
+def press_check(log: dict, reaction_start_s: float, braked_bound_N: float | None = None) -> PressCheck:
+    """The pressed-harder check of a run whose reaction started at ``reaction_start_s`` (s);
+    ``braked_bound_N``: ``experiments.bounds.contact_bounds``' braked_peak_N at the measured detection."""
+    p, t = person_force(log), log["t"]
+    k0 = min(int(np.searchsorted(t, reaction_start_s - 1e-9)), len(t) - 1)
+    f0 = float(p[k0])
+    k_max = k0 + int(np.argmax(p[k0:]))
+    allowed = max(PRESS_FACTOR * f0 + PRESS_ALLOWANCE_N, braked_bound_N or 0.0)
+    return PressCheck(f0, float(p[k_max]), float(t[k_max]), braked_bound_N, allowed, bool(p[k_max] > allowed))
 
 
 def contact_force(log: dict) -> np.ndarray:
@@ -113,6 +187,24 @@ def ms(a: float | None, b: float | None) -> float | None:
     return None if a is None or b is None else round((b - a) * 1e3, 3)
 
 
+def threshold_share(log: dict, before_s: float | None) -> float | None:
+    """The largest |F^_j| / eps_r,j of the cycles before ``before_s`` (s; the whole run if None) in which
+    the detector ran (1: it fires); None if it ran in none of them or the log has no thresholds."""
+    eps = log.get("eps_r_t")
+    if eps is None:
+        return None
+    ok = np.all(np.isfinite(eps), axis=1) & (log["t"] < before_s if before_s is not None else True)
+    return round(float((np.abs(log["F_hat"][ok]) / eps[ok]).max()), 3) if ok.any() else None
+
+
+def reaction_excursion(log: dict, reaction_start_s: float) -> tuple[float, float]:
+    """(mm, deg) the farthest the commanded pose x_d went from where the reaction started it: the
+    size of the reaction's steps (a retraction's distance, an elbow opening's motion)."""
+    k0 = min(int(np.searchsorted(log["t"], reaction_start_s - 1e-9)), len(log["t"]) - 1)
+    d = log["x_d"][k0:] - log["x_d"][k0]
+    return float(np.linalg.norm(d[:, :2], axis=1).max() * 1e3), float(np.rad2deg(np.abs(d[:, 2]).max()))
+
+
 def _speed(log: dict, before_s: float | None) -> float:
     """m/s, the largest true platform speed |xd[:2]| before ``before_s`` (the whole run if None)."""
     xd = log["xd"][:, :2]
@@ -126,13 +218,15 @@ def run_metrics(
     obstacle: ObstacleSpec | None,
     fault: str | None = None,
     fault_s: float | None = None,
+    braked_bound_N: float | None = None,
 ) -> dict[str, Any]:
-    """Every metric of one run from its log (``sim.runner.ClosedLoop.run``) and the planner's events."""
+    """Every metric of one run from its log (``sim.runner.ClosedLoop.run``) and the planner's events;
+    ``braked_bound_N``: the braked bound at the detection for the pressed-harder check (``press_check``)."""
     t = log["t"]
     f = contact_force(log)
     start, end, terminated = contact_interval(t, f)
     kind = None if obstacle is None else obstacle.kind
-    rel = release(log, kind)
+    rel = release(log)
     det = events.detection_s
     cls = events.classification
     v_point = log.get("contact_point_velocity")
@@ -160,8 +254,9 @@ def run_metrics(
         "contact_end_s": end,
         "release_s": rel.release_s,
         "released": rel.released,
-        "release_signal": rel.signal,
-        "reaction_to_release_ms": ms(events.reaction_start_s, rel.release_s) if rel.released else None,
+        "reaction_to_release_ms": ms(events.reaction_start_s, rel.release_s),
+        "max_force_after_release_N": None if rel.max_force_after_N is None else round(rel.max_force_after_N, 3),
+        "force_on_person_at_end_N": round(rel.force_at_end_N, 3),
         "reaction_to_contact_end_ms": ms(events.reaction_start_s, end) if terminated else None,
         "contact_total_ms": ms(start, end),
         "max_squeeze_N": round(float(log["squeeze"].max()), 3) if kind == "clamping" else None,
@@ -169,11 +264,19 @@ def run_metrics(
         # held for two cycles: a one-cycle spike (a held region's contact pad hitting at speed with
         # its own mass) is not in it; the ISO/TS 15066 check uses the largest force, this is beside it
         "max_contact_force_2ms_N": round(float(np.minimum(f[:-1], f[1:]).max()), 3) if f.size > 1 else 0.0,
+        "max_force_on_person_N": round(float(person_force(log).max()), 3) if f.size else 0.0,
         "max_force_after_reaction_N": None,
+        "max_force_after_reaction_s": None,
+        "force_at_reaction_start_N": None,
+        "allowed_force_after_reaction_N": None,
+        "braked_bound_N": braked_bound_N,
+        "pressed_harder": None,
         "terminated": terminated,
         "peak_speed_m_s": round(_speed(log, start), 4),
         "contact_body": str(log["contact_body"]) if start is not None and "contact_body" in log else None,
         "contact_point_speed_m_s": contact_point_speed,
+        "never_trapped_releases": events.releases,
+        "never_trapped_release_s": events.release_s,
         "zero_g_triggered": events.zero_g_s is not None,
         "zero_g_s": events.zero_g_s,
         "fault": fault,
@@ -184,11 +287,15 @@ def run_metrics(
             float(np.linalg.norm(log["x_d"][:, :2] - log["x"][:, :2], axis=1).max()) * 1e3, 3
         ),
         "max_loop_closure_error_mm": round(float(log["closure"].max()) * 1e3, 6),
+        "max_threshold_share_before_contact": threshold_share(log, start),
+        "max_reaction_excursion_mm": None,
+        "max_reaction_excursion_deg": None,
         "notes": list(events.notes),
     }
     if events.reaction_start_s is not None:
-        after = t >= events.reaction_start_s
-        m["max_force_after_reaction_N"] = round(float(f[after].max()), 3) if after.any() else 0.0
+        m.update(press_check(log, events.reaction_start_s, braked_bound_N).as_dict())
+        mm, deg = reaction_excursion(log, events.reaction_start_s)
+        m.update(max_reaction_excursion_mm=round(mm, 2), max_reaction_excursion_deg=round(deg, 2))
     if obstacle is not None:
         m["iso_ts_15066"] = iso_check(
             obstacle.region,

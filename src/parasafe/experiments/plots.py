@@ -1,37 +1,48 @@
 """Figures: the force over time of one run (paper Fig. 8 style) and comparisons of several runs.
 
-Every window covers the first touch, the detection and the release of each run shown (a clamping
-is detected 0.24-1.5 s after its first touch); detection and release are marked on the curve
-they belong to, in its colour, with the release taken from ``metrics.release`` (the one
-definition of "released"). Forces (N) and moments (Nm) never share an axis.
+Every window covers the first touch, the detection, the release and the whole contact of each run
+shown (a clamping is detected 0.24-1.5 s after its first touch and may press on for seconds);
+detection and release are marked on the curve they belong to, in its colour, with the release
+taken from ``metrics.release`` (the one definition of "released": every force on the person at or
+below 0.5 N), on the force on the person. Forces (N) and moments (Nm) never share an axis. Long
+titles wrap instead of running off the figure.
 """
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from .metrics import contact_force, holding_force
+from .metrics import person_force
 
 BEFORE_S = 0.1  # s shown before the first touch (contact.png)
 AFTER_S = 0.4  # s shown at least after it
 COMPARE_BEFORE_S = 0.02  # s before the first touch (comparison plots)
 COMPARE_AFTER_S = 0.3  # s at least after it
-MARGIN_S = 0.1  # s shown after the last detection or release
+MARGIN_S = 0.1  # s shown after the last detection, release or contact
 DETECT_MARKER, RELEASE_MARKER = "o", "s"
+TITLE_CHARS = 80  # a title line of a 7-inch figure at 10 pt
 
 
 def window(m: dict, t_end: float, before: float = BEFORE_S, after: float = AFTER_S) -> tuple[float, float]:
     """(t0, t1) s around one run: from ``before`` s before the first touch to at least ``after``
-    s after it, and past its detection and release by MARGIN_S; the whole run without contact."""
+    s after it, past its detection, release and the contact's end by MARGIN_S, and to the end of
+    the run while the contact is still on; the whole run without contact."""
     t0 = m.get("contact_start_s")
     if t0 is None:
         return 0.0, t_end
-    last = max([t0 + after] + [m[k] + MARGIN_S for k in ("detection_s", "release_s") if m.get(k) is not None])
-    return t0 - before, min(last, t_end)
+    if m.get("terminated") is False or m.get("released") is False:
+        return t0 - before, t_end  # still pressing at the end, or pressed again: all of it
+    ends = [m[k] + MARGIN_S for k in ("detection_s", "release_s", "contact_end_s") if m.get(k) is not None]
+    return t0 - before, min(max([t0 + after] + ends), t_end)
+
+
+def wrap(title: str, width: int = TITLE_CHARS) -> str:
+    return "\n".join(textwrap.wrap(title, width)) or title
 
 
 def _marker_legend(ax, extra=()):
@@ -45,24 +56,55 @@ def _marker_legend(ax, extra=()):
 def _mark(ax, t: np.ndarray, y: np.ndarray, m: dict, t0: float, color) -> None:
     """Detection and release markers on the curve (t, y) in its colour."""
     for key, marker in (("detection_s", DETECT_MARKER), ("release_s", RELEASE_MARKER)):
-        if m.get(key) is None or (key == "release_s" and not m.get("released")):
+        if m.get(key) is None:
             continue
-        i = min(int(np.searchsorted(t, m[key])), len(t) - 1)
+        i = min(int(np.searchsorted(t, m[key] - 1e-9)), len(t) - 1)
         ax.plot((t[i] - t0) * 1e3, y[i], marker, color=color, ms=7, mec="k", mew=0.6, zorder=5)
+
+
+def outcome(m: dict) -> str:
+    """How the contact ended, in a few words (``metrics.release`` and ``press_check``)."""
+    if m["contact_start_s"] is None:
+        return "no contact"
+    if m["released"]:
+        text = (
+            f"released {m['reaction_to_release_ms']:.0f} ms after reaction start"
+            if m["reaction_to_release_ms"] is not None
+            else "released"
+        )
+    elif m.get("release_s") is not None:
+        text = f"NOT released: pressed again with {m['max_force_after_release_N']:.1f} N after its release"
+    else:
+        text = f"NOT released: {m['force_on_person_at_end_N']:.1f} N on the person at the end"
+    if m.get("pressed_harder"):
+        text += (
+            f"; the reaction pressed harder ({m['max_force_after_reaction_N']:.1f} N after "
+            f"{m['force_at_reaction_start_N']:.1f} N at its start, allowed {m['allowed_force_after_reaction_N']:.1f} N)"
+        )
+    return text
 
 
 def title_of(m: dict) -> str:
     """The run's title: reaction, and whether (and how fast) the contact was released."""
-    title = f"{m.get('scenario', '')}: reaction {m['reaction']}"
-    if m["contact_start_s"] is None:
-        return title + ", no contact"
-    if m["released"]:
-        return title + (
-            f", released {m['reaction_to_release_ms']:.0f} ms after reaction start"
-            if m["reaction_to_release_ms"] is not None
-            else ", released"
-        )
-    return title + ", NOT released"
+    return f"{m.get('scenario', '')}: reaction {m['reaction']}, {outcome(m)}"
+
+
+def body_style(name: str) -> dict:
+    """Line colour by body (platform, link 1, link 2) and style by chain, apart from the estimate's blue."""
+    if name == "platform":
+        return {"color": "tab:olive", "ls": "-"}
+    chain, link = int(name[5]), int(name[-1])
+    return {"color": ("tab:green", "tab:purple")[link - 1], "ls": ("-", "-.", ":")[chain - 1]}
+
+
+def body_forces(log: dict) -> dict[str, np.ndarray]:
+    """Each robot body's force on the person (N per sample, the largest over the obstacles), for the
+    bodies that touched it."""
+    f = log.get("f_body")
+    if f is None or not f.size:
+        return {}
+    per_body = f.max(axis=1)
+    return {str(b): per_body[:, j] for j, b in enumerate(log["bodies"]) if per_body[:, j].max() > 0.0}
 
 
 def contact_plot(result, path: Path) -> None:
@@ -72,12 +114,12 @@ def contact_plot(result, path: Path) -> None:
 
 
 def contact_figure(result):
-    """Contact force and the estimate over time (top), the estimated and true force components in N
-    (middle) and the moment in Nm (bottom), with the thresholds; detection and release marked."""
+    """The forces on the person over time (top: each body's, the squeeze, the true force on the
+    platform and the estimate), the estimated and true force components in N (middle) and the
+    moment in Nm (bottom), with the thresholds; detection, reaction start and release marked."""
     log, m = result.log, result.metrics
     t = log["t"]
-    kind = None if result.scenario.obstacle is None else result.scenario.obstacle.kind
-    f = contact_force(log)
+    p = person_force(log)
     t0 = m["contact_start_s"] if m["contact_start_s"] is not None else 0.0
     a, b = window(m, float(t[-1]))
     w = (t >= a) & (t <= b)
@@ -85,10 +127,13 @@ def contact_figure(result):
     fig = Figure(figsize=(7.5, 8.0), constrained_layout=True)
     axes = fig.subplots(3, 1, sharex=True)
     ax = axes[0]
-    ax.plot(tt, f[w], color="k", lw=1.6, label="true contact force $f_C$ (force sensor)")
-    held, signal = holding_force(log, kind)
-    if signal == "squeeze":
-        ax.plot(tt, held[w], color="tab:brown", lw=1.0, label="squeeze (both links)")
+    ax.plot(tt, p[w], color="k", lw=1.6, label="force on the person (the largest)")
+    bodies = body_forces(log)
+    if len(bodies) > 1:
+        for name, f in bodies.items():
+            ax.plot(tt, f[w], lw=0.9, label=name.replace("_", " "), **body_style(name))
+    if log["squeeze"].size and log["squeeze"].max() > 0.0:
+        ax.plot(tt, log["squeeze"].max(axis=1)[w], color="tab:brown", lw=1.0, ls="--", label="squeeze (both links)")
     ax.plot(
         tt,
         np.linalg.norm(log["F_true"][w, :2], axis=1),
@@ -104,16 +149,16 @@ def contact_figure(result):
         lw=1.2,
         label=r"estimate $\|\hat F_{ext,t}\|$",
     )
-    # detection on the estimate, release on the force the release is judged on
+    # detection on the estimate, release on the force on the person
     _mark(ax, t, np.linalg.norm(log["F_hat"][:, :2], axis=1), {**m, "release_s": None}, t0, "tab:blue")
-    _mark(ax, t, held, {**m, "detection_s": None}, t0, "tab:brown" if signal == "squeeze" else "k")
+    _mark(ax, t, p, {**m, "detection_s": None}, t0, "k")
     if m.get("reaction_start_s") is not None:
         ax.axvline((m["reaction_start_s"] - t0) * 1e3, color="0.4", lw=0.8, ls=":")
     ax.set_ylabel("force (N)")
     reaction_line = Line2D([], [], color="0.4", lw=0.8, ls=":")
     handles, labels = _marker_legend(ax, [reaction_line])
     ax.legend(handles, labels + ["reaction start"], loc="upper left", fontsize=7)
-    ax.set_title(title_of(m), fontsize=10)
+    ax.set_title(wrap(title_of(m)), fontsize=10)
     eps_r, eps_g = log["eps_r"], log["eps_g"]
     for ax, axes_j, unit in ((axes[1], (0, 1), "N"), (axes[2], (2,), "Nm")):
         for j, color in zip(axes_j, ("tab:red", "tab:purple") if unit == "N" else ("tab:gray",)):
@@ -144,17 +189,23 @@ def compare_plot(
     fig.savefig(path, dpi=120)
 
 
-def compare_figure(
-    results: list, labels: list[str], title: str, normalize: bool = False, window_s: float = COMPARE_AFTER_S
-):
-    """Contact force of several runs over time from their contact start, detection and release marked
-    in each curve's colour. ``normalize``: absolute force (left) next to the force over each
-    run's peak (right). The window covers every run's detection and release."""
-    runs = [(r, lab) for r, lab in zip(results, labels) if r.metrics["contact_start_s"] is not None]
+def _compare_span(runs: list, window_s: float) -> float:
+    """s after the contact start that covers every run's detection, release and contact."""
     after = window_s
     for r, _ in runs:
         a, b = window(r.metrics, float(r.log["t"][-1]), COMPARE_BEFORE_S, window_s)
         after = max(after, b - r.metrics["contact_start_s"])
+    return after
+
+
+def compare_figure(
+    results: list, labels: list[str], title: str, normalize: bool = False, window_s: float = COMPARE_AFTER_S
+):
+    """The force on the person of several runs over time from their contact start, detection and
+    release marked in each curve's colour. ``normalize``: absolute force (left) next to the force
+    over each run's peak (right). The window covers every run's detection, release and contact."""
+    runs = [(r, lab) for r, lab in zip(results, labels) if r.metrics["contact_start_s"] is not None]
+    after = _compare_span(runs, window_s)
     ncols = 2 if normalize else 1
     fig = Figure(figsize=(7.0 * ncols, 4.2), constrained_layout=True)
     axes = fig.subplots(1, ncols, squeeze=False)
@@ -162,19 +213,57 @@ def compare_figure(
         ax = axes[0, col]
         for res, label in runs:
             log, m = res.log, res.metrics
-            t, f = log["t"], contact_force(log)
+            t, f = log["t"], person_force(log)
             t0 = m["contact_start_s"]
             w = (t >= t0 - COMPARE_BEFORE_S) & (t <= t0 + after)
             scale = f.max() if col == 1 and f.max() > 0 else 1.0
             (line,) = ax.plot((t[w] - t0) * 1e3, f[w] / scale, lw=1.4, label=label)
-            kind = None if res.scenario.obstacle is None else res.scenario.obstacle.kind
-            held, _ = holding_force(log, kind)
-            _mark(ax, t, f / scale, {**m, "release_s": None}, t0, line.get_color())
-            _mark(ax, t, held / scale, {**m, "detection_s": None}, t0, line.get_color())
+            _mark(ax, t, f / scale, m, t0, line.get_color())
         ax.set_xlabel("time from contact start (ms)")
-        ax.set_ylabel("contact force / its peak" if col == 1 else "contact force $f_C$ (N)")
+        ax.set_ylabel("force on the person / its peak" if col == 1 else "force on the person (N)")
         handles, labs = _marker_legend(ax)
         ax.legend(handles, labs, fontsize=8)
         ax.grid(alpha=0.3)
-    fig.suptitle(title, fontsize=10)
+    fig.suptitle(wrap(title, int(TITLE_CHARS * ncols)), fontsize=10)
+    return fig
+
+
+def forces_plot(results: list, labels: list[str], path: Path, title: str) -> None:
+    """The per-run force panels (``forces_figure``) written to ``path``."""
+    forces_figure(results, labels, title).savefig(path, dpi=120)
+
+
+def forces_figure(results: list, labels: list[str], title: str, window_s: float = COMPARE_AFTER_S):
+    """One panel per run, on one time axis from each run's contact start: every body's force on the
+    person and the squeeze, the reaction start, detection and release; the panel's title says how
+    the contact ended (``outcome``)."""
+    runs = [(r, lab) for r, lab in zip(results, labels) if r.metrics["contact_start_s"] is not None]
+    after = _compare_span(runs, window_s)
+    fig = Figure(figsize=(8.0, 1.9 * len(runs) + 0.8), constrained_layout=True)
+    axes = fig.subplots(len(runs), 1, sharex=True, squeeze=False)
+    for ax, (res, label) in zip(axes[:, 0], runs):
+        log, m = res.log, res.metrics
+        t, t0 = log["t"], m["contact_start_s"]
+        w = (t >= t0 - COMPARE_BEFORE_S) & (t <= t0 + after)
+        tt = (t[w] - t0) * 1e3
+        for name, f in body_forces(log).items():
+            ax.plot(tt, f[w], lw=1.2, label=name.replace("_", " "), **body_style(name))
+        if log["squeeze"].size and log["squeeze"].max() > 0.0:
+            ax.plot(tt, log["squeeze"].max(axis=1)[w], lw=1.0, ls="--", color="tab:brown", label="squeeze")
+        _mark(ax, t, person_force(log), m, t0, "k")
+        if m.get("reaction_start_s") is not None:
+            ax.axvline((m["reaction_start_s"] - t0) * 1e3, color="0.4", lw=0.8, ls=":")
+        ax.set_title(wrap(f"{label}: {m['reaction']}, {outcome(m)}", 100), fontsize=8, loc="left")
+        ax.set_ylabel("N")
+        ax.grid(alpha=0.3)
+    handles, labs = _marker_legend(axes[0, 0], [Line2D([], [], color="0.4", lw=0.8, ls=":")])
+    labs = labs + ["reaction start"]
+    for ax in axes[1:, 0]:  # every body and the squeeze in one legend
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            if lab not in labs:
+                handles.insert(0, h)
+                labs.insert(0, lab)
+    axes[0, 0].legend(handles, labs, fontsize=7, ncol=4, loc="upper right")
+    axes[-1, 0].set_xlabel("time from contact start (ms)")
+    fig.suptitle(wrap(title, 100), fontsize=10)
     return fig

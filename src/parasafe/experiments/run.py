@@ -13,6 +13,7 @@ import numpy as np
 from ..config import json_default
 from ..sim.obstacles import Obstacle
 from ..sim.runner import MODES
+from .bounds import contact_bounds
 from .build import build, make_classifier
 from .logs import scenario_logging
 from .metrics import run_metrics
@@ -35,18 +36,22 @@ def run(
     scenario: Scenario | str | Path,
     model_dir: str | Path | None = None,
     progress: Callable[[int, int], object] | None = None,
+    warn: bool = True,
 ) -> RunResult:
     """Build the scenario (checked before running), run it for its duration (s), and measure it.
     ``model_dir``: the classifier networks (default: the shipped ones); ``progress(k, n)``: called
-    every 100 cycles with the cycles done and the total."""
+    every 100 cycles with the cycles done and the total; ``warn``: log the checks' warnings (they
+    are in ``metrics["warnings"]`` either way)."""
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     with scenario_logging(scenario.name):
-        setup = build(scenario, model_dir)
+        setup = build(scenario, model_dir, warn)
         data = setup.loop().run(scenario.duration, progress)
     controller = setup.controller
     sup = controller.supervisor
-    metrics = run_metrics(data, controller.events, scenario.obstacle, sup.reason, sup.trip_s)
+    # the pressed-harder check allows what braking from the measured detection cannot stop
+    braked = contact_bounds(setup.twin.robot, setup.obstacle, data, controller.events.detection_s)["braked_peak_N"]
+    metrics = run_metrics(data, controller.events, scenario.obstacle, sup.reason, sup.trip_s, braked)
     metrics["scenario"] = scenario.name
     metrics["strategy"] = scenario.reaction.strategy
     metrics["requested_speed_m_s"] = scenario.motion.speed

@@ -92,6 +92,21 @@ def place_clamping(
     return B + np.linalg.solve(np.array([n1, n2]), np.array([r, r])), np.array([-n1, -n2])
 
 
+def elbow_closing_goal(robot: Robot, start: np.ndarray, chain: int, length: float) -> np.ndarray:
+    """(3,) the goal of a straight platform translation of ``length`` (m) from ``start`` that closes
+    chain ``chain``'s elbow while its link 1 stays nearly still: the direction in the null space of
+    the qa row of J_qx at the start (qa does not move, to first order), signed so that qp grows. An
+    object against link 1 is then squeezed by link 2 (a clamping)."""
+    chain = check_chain(chain)
+    start = as_vector(start, 3, "start pose [x m, y m, phi rad]")
+    J = robot.jacobian_q_x(robot.inverse_kinematics(start), start)
+    a, p = J[3 * (chain - 1), :2], J[3 * (chain - 1) + 1, :2]
+    d = np.array([-a[1], a[0]]) / np.linalg.norm(a)
+    if p @ d < 0:
+        d = -d
+    return start + as_number(length, "length (m)", low=0, low_open=True) * np.array([d[0], d[1], 0.0])
+
+
 def body_gaps(robot: Robot, x: np.ndarray, centre: np.ndarray, radius: float) -> dict[str, float]:
     """Surface gap (m, negative = overlap) between an obstacle (centre (2,) m, radius m) and every
     robot body at pose x (3,): the platform disc and each link's capsule."""

@@ -17,7 +17,7 @@ from ..control.controller import Controller
 from ..control.io import Command, Measurement
 from ..control.modes import MODE_LIST
 from ..model.robot import Robot
-from .twin import ContactReading, Twin
+from .twin import BODIES, ContactReading, Twin
 
 MODES = tuple(str(m) for m in MODE_LIST)  # log["mode"] holds indices into this
 
@@ -135,7 +135,8 @@ class ClosedLoop:
         F_hat, eps_r_t (the detector's reaction thresholds of the cycle: they follow the commanded
         motion; NaN where no detection ran, e.g. in a safe state), F_true (true external wrench on
         the platform coordinates), f_contact (per obstacle:
-        the force sensor's reading), squeeze (per clamped object), tau, mode (index into MODES),
+        the force sensor's reading), squeeze (per clamped object), f_body (per obstacle and robot body
+        of ``bodies``: the force that body exerts on it), tau, mode (index into MODES),
         closure (loop-closure error, m), the bodies touched and when, and the first contact's
         point record (``first_contact_record``; NaN without a contact).
 
@@ -154,6 +155,7 @@ class ClosedLoop:
         log["t"] = np.zeros(n)
         log["f_contact"] = np.zeros((n, n_ob))
         log["squeeze"] = np.zeros((n, n_ob))
+        log["f_body"] = np.zeros((n, n_ob, len(BODIES)))
         log["mode"] = np.zeros(n, dtype=np.int8)
         log["closure"] = np.zeros(n)
         touched: dict[str, float] = {}
@@ -169,6 +171,7 @@ class ClosedLoop:
                 c = twin.contact()
                 log["f_contact"][k] = c.force
                 log["squeeze"][k] = c.squeeze
+                log["f_body"][k] = c.body_force
                 log["F_true"][k] = c.wrench_x
                 for b in c.bodies:
                     touched.setdefault(b, twin.time)
@@ -192,6 +195,7 @@ class ClosedLoop:
             if progress is not None and k % 100 == 0:
                 progress(k, n)
         bodies = sorted(touched, key=touched.__getitem__)  # in the order they were first touched
+        log["bodies"] = np.array(BODIES)
         log["touched_bodies"] = np.array(bodies)
         log["touched_times"] = np.array([touched[b] for b in bodies])
         log.update(first if first is not None else no_contact_record())

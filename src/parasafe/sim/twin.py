@@ -20,6 +20,8 @@ from .obstacles import Obstacle
 from .sensors import Sensors, SensorSettings
 
 CONTROL_DT = 1e-3  # s, the bench's 1 kHz cycle
+# the robot's bodies that can touch an obstacle, in the order of ContactReading.body_force's columns
+BODIES = ("platform",) + tuple(f"chain{i + 1}_link{k}" for i in range(N_CHAINS) for k in (1, 2))
 
 
 @dataclass
@@ -39,6 +41,7 @@ class ContactReading:
     obstacle: np.ndarray  # (k,) obstacle index of each contact
     wrench_x: np.ndarray  # (3,) true external wrench the environment exerts on the platform coordinates
     # (Twin.platform_wrench: from MuJoCo's contact and loop-closure Jacobians, not the controller's model)
+    body_force: np.ndarray  # (n_obstacles, len(BODIES)) |force| each robot body exerts on each obstacle
 
     @property
     def max_force(self) -> float:
@@ -276,11 +279,13 @@ class Twin:
         total = np.zeros((n_ob, 2))
         f_c = np.zeros(n_ob)
         squeeze = np.zeros(n_ob)
+        body_force = np.zeros((n_ob, len(BODIES)))
         for j, ob in enumerate(self.obstacles):
             sel = obstacle == j
             total[j] = forces[sel].sum(axis=0)
+            per_body = self._per_body(bodies, sel, forces)
+            body_force[j] = [per_body.get(b, 0.0) for b in BODIES]
             if ob.kind == "clamping":
-                per_body = self._per_body(bodies, sel, forces)
                 f_c[j] = max(per_body.values(), default=0.0)
                 squeeze[j] = min(
                     per_body.get(f"chain{ob.chain}_link1", 0.0), per_body.get(f"chain{ob.chain}_link2", 0.0)
@@ -289,7 +294,7 @@ class Twin:
                 f_c[j] = np.linalg.norm(total[j])
         # the forces on the robot are minus those it exerts on the obstacles
         wrench = self.platform_wrench(points, -forces, bodies) if len(bodies) else np.zeros(3)
-        return ContactReading(f_c, squeeze, total, points, forces, bodies, obstacle, wrench)
+        return ContactReading(f_c, squeeze, total, points, forces, bodies, obstacle, wrench, body_force)
 
     @staticmethod
     def _per_body(bodies: list, sel: np.ndarray, forces: np.ndarray) -> dict:
