@@ -34,6 +34,7 @@ from ..control.detection import DetectionSettings, ThresholdSettings
 from ..control.estimators import EstimatorSettings, default_thresholds, resolve_kind
 from ..control.planner import ReactionSettings
 from ..control.reactions import STRATEGIES
+from ..control.speed_limit import SpeedCap
 from ..control.squeeze import QuasiStaticSettings
 from ..control.trajectory import MotionLimits, PlannedTrajectory
 from ..errors import ConfigError, InputError
@@ -252,6 +253,19 @@ def planned_contact(robot: Robot, task: PlannedTrajectory, position: ArrayLike, 
     return PlannedContact(t, tuple(bodies))
 
 
+# ------------------------------------------------------------------------- the task
+def plan_task(scenario: Scenario, robot: Robot) -> tuple[PlannedTrajectory, SpeedCap | None]:
+    """(the task, its ISO/TS 15066 speed cap or None): with ``motion.body_region`` every robot point
+    is kept at the permitted speed for it on ``robot`` (the controller's model; control.speed_limit)."""
+    m = scenario.motion
+    if m.body_region is None:
+        return m.plan(), None
+    try:
+        return m.speed_cap(robot)
+    except InputError as exc:
+        raise ConfigError(scenario.source, "motion.body_region", m.body_region, str(exc)) from None
+
+
 # ------------------------------------------------------------------------- twin and bus
 def sensor_settings(scenario: Scenario) -> SensorSettings:
     return SensorSettings(noise_scale=scenario.twin.noise_scale, seed=scenario.seed)
@@ -287,6 +301,7 @@ class Setup:
     planned: PlannedContact | None
     channel: Channel
     warnings: list[str] = field(default_factory=list)
+    speed_cap: SpeedCap | None = None  # the ISO/TS 15066 speed cap of a task with motion.body_region
 
     def loop(self) -> ClosedLoop:
         """The closed loop of this setup (twin, controller, bus): ``step()`` runs one cycle."""
@@ -310,10 +325,11 @@ def build(scenario: Scenario, model_dir: str | Path | None = None, warn: bool = 
         true_params, nominal_params = robot_models(scenario)
         twin_robot, model_robot = Robot(true_params), Robot(nominal_params)
         checks.check_start(scenario, twin_robot)
-        task = scenario.motion.plan()
+        task, cap = plan_task(scenario, model_robot)
         settings = controller_settings(scenario)
         checks.check_path(scenario, model_robot, task, settings.supervisor)
-        warnings = checks.speed_warnings(scenario, task)
+        # a capped task does not reach motion.speed by design: the cap's own line says why
+        warnings = [cap.message()] if cap is not None and cap.capped else checks.speed_warnings(scenario, task)
         obstacle, planned = None, None
         if scenario.obstacle is not None:
             ob = scenario.obstacle
@@ -329,4 +345,4 @@ def build(scenario: Scenario, model_dir: str | Path | None = None, warn: bool = 
         if warn:
             for w in warnings:
                 log.warning("%s", w)
-    return Setup(scenario, twin, controller, task, obstacle, planned, channel(scenario), warnings)
+    return Setup(scenario, twin, controller, task, obstacle, planned, channel(scenario), warnings, cap)

@@ -58,6 +58,7 @@ def run(
     metrics["speed_m_s"] = scenario.motion.speed  # the requested speed: the name metrics.json had before
     metrics["supervisor_overruns"] = sup.overruns
     metrics["warnings"] = list(setup.warnings)
+    metrics["speed_cap"] = None if setup.speed_cap is None else setup.speed_cap.as_dict()
     if setup.obstacle is not None:
         ob = setup.obstacle
         metrics["obstacle"] = {

@@ -31,16 +31,18 @@ from typing import Any
 import numpy as np
 
 from ..config import Field, fields, load_toml, markdown_table, read_table, to_si
-from ..contact.iso_ts_15066 import REGIONS
+from ..contact.iso_ts_15066 import REGIONS, body_region
 from ..control.controller import STIFFNESS_DEFAULT
 from ..control.detection import EPS_G_FACTOR_DEFAULT, EPS_R_DEFAULT
 from ..control.estimators import DEFAULT_ESTIMATOR, KINDS
 from ..control.estimators.momentum import OBSERVER_GAIN_DEFAULT
 from ..control.planner import START_FROM, ReactionSettings
 from ..control.reactions import STRATEGIES
+from ..control.speed_limit import SpeedCap, cap_task_speed
 from ..control.squeeze import QuasiStaticSettings
 from ..control.trajectory import REACTION_LIMITS_DEFAULT, TASK_LIMITS_DEFAULT, PlannedTrajectory, plan_point_to_point
-from ..errors import ConfigError
+from ..errors import ConfigError, InputError
+from ..model.robot import Robot
 
 TESTBENCH = "planar_3rrr_testbench"  # the shipped robot file's name in a scenario
 DEG = float(np.pi / 180.0)
@@ -116,6 +118,14 @@ SCENARIO_SCHEMA = {
             high=1e6,
             unit="rad/s^3",
             doc="platform rotation jerk limit of the task trajectory",
+        ),
+        "body_region": Field(
+            "str",
+            None,
+            choices=REGIONS,
+            doc="the ISO/TS 15066 body region the task expects to meet: every robot point's speed is capped at "
+            "the Annex A.3.2 permitted speed for that region and the point's reflected mass (power and force "
+            "limiting; none: no cap)",
         ),
     },
     "obstacle": {
@@ -419,17 +429,40 @@ class MotionSpec:
     max_rotation_speed: float  # rad/s
     max_rotation_acceleration: float  # rad/s^2
     max_rotation_jerk: float  # rad/s^3
+    body_region: str | None = None  # ISO/TS 15066 region the task expects to meet (None: no speed cap)
 
-    def plan(self, t0: float = 0.0) -> PlannedTrajectory:
-        """The task trajectory (control.trajectory.plan_point_to_point with these limits), from t0 s."""
+    def plan(self, t0: float = 0.0, robot: Robot | None = None) -> PlannedTrajectory:
+        """The task trajectory (control.trajectory.plan_point_to_point with these limits), from t0 s;
+        with a ``body_region``, its speed capped for it on ``robot`` (``speed_cap``)."""
+        return self.speed_cap(robot, t0)[0] if self.body_region is not None else self._plan(1.0, t0)
+
+    def speed_cap(self, robot: Robot | None, t0: float = 0.0) -> tuple[PlannedTrajectory, SpeedCap]:
+        """(the task, the ISO/TS 15066 speed cap it got) for ``body_region`` on ``robot`` (the
+        controller's model): control.speed_limit.cap_task_speed over the platform's rim and the links."""
+        from ..sim.builder import PLATFORM_COLLISION_RADIUS  # the platform's outline (not at import: MuJoCo)
+
+        if self.body_region is None or robot is None:
+            raise InputError("the speed cap needs motion.body_region and the robot (plan(robot=...))")
+        return cap_task_speed(
+            robot,
+            np.array(self.start),
+            np.array(self.goal),
+            self.speed,
+            lambda factor: self._plan(factor, t0),
+            body_region(self.body_region),
+            PLATFORM_COLLISION_RADIUS,
+        )
+
+    def _plan(self, factor: float, t0: float) -> PlannedTrajectory:
+        """The task with its speed limits times ``factor``."""
         return plan_point_to_point(
             self.start,
             self.goal,
-            self.speed,
+            self.speed * factor,
             t0=t0,
             accel=self.max_acceleration,
             jerk=self.max_jerk,
-            rot_speed=self.max_rotation_speed,
+            rot_speed=self.max_rotation_speed * factor,
             rot_accel=self.max_rotation_acceleration,
             rot_jerk=self.max_rotation_jerk,
         )
@@ -561,11 +594,12 @@ class Scenario:
     def replace(self, **tables: Any) -> Scenario:
         """A copy with some keys changed, in file units, validated again: e.g.
         ``replace(reaction={"strategy": "zero_g"})``, ``replace(duration=2.0)``,
-        ``replace(motion={"goal": [0.1, 0.0, 10.0]})`` (phi in deg), ``replace(obstacle=None)``."""
+        ``replace(motion={"goal": [0.1, 0.0, 10.0]})`` (phi in deg), ``replace(obstacle=None)``;
+        a key set to None goes back to its default (``replace(motion={"body_region": None})``)."""
         raw = self.as_dict()
         for table, values in tables.items():
             if isinstance(values, dict) and isinstance(raw.get(table), dict):
-                raw[table] = {**raw[table], **values}
+                raw[table] = {k: v for k, v in {**raw[table], **values}.items() if v is not None}
             elif table == "obstacle" and values is None:
                 raw.pop("obstacle", None)
             else:
