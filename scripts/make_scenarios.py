@@ -8,8 +8,9 @@ the contact point moving as squarely as possible into the obstacle:
   - clampings: the motion that closes the elbow of the chain while its link 1
     stays nearly still (platform velocity in the null space of the qa_i row of
     J_qx), so the object resting against link 1 is squeezed by link 2. The object is
-    a held ISO/TS 15066 hand (the defaults of sim.obstacles); collisions stand against
-    the paper's 10 N/mm fixture (PAPER_FIXTURE).
+    the ISO/TS 15066 hand held by the person's arm (the defaults of sim.obstacles: a
+    1 N/mm arm), and, as the arm's range, held by 5 and 20 N/mm arms and fixed on
+    ground (ARMS); collisions stand against the paper's 10 N/mm fixture (PAPER_FIXTURE).
 Run: python scripts/make_scenarios.py  (rewrites the files; review the diff)
 """
 
@@ -21,13 +22,21 @@ import numpy as np
 
 import parasafe
 from parasafe.control.trajectory import plan_point_to_point
-from parasafe.sim.placement import body_gaps, first_contact, place_collision
+from parasafe.sim.placement import body_gaps, elbow_closing_goal, first_contact, place_collision
 
 OUT = Path(__file__).resolve().parents[1] / "src" / "parasafe" / "experiments" / "scenarios"
 # collisions reproduce the paper against its force-sensor fixture: 10 N/mm against ground makes the
 # 50 N peak of Fig. 8a at 0.25 m/s (docs/design.md); clampings are a person's hand (the defaults: the
 # ISO/TS 15066 hand, 75 N/mm, 0.6 kg, held by a 1 N/mm arm; sim.obstacles)
 PAPER_FIXTURE = {"mount": "fixed", "stiffness": 10.0}
+# (name suffix, [obstacle] keys, what) of the clamped hand's mounts: held by a 1 N/mm arm (the default),
+# a 5 and a 20 N/mm arm, and fixed on ground
+ARMS = (
+    ("", {}, "a held hand"),
+    ("_arm5", {"anchor_stiffness": 5.0}, "a hand held by a 5 N/mm arm"),
+    ("_arm20", {"anchor_stiffness": 20.0}, "a hand held by a 20 N/mm arm"),
+    ("_fixed", {"mount": "fixed"}, "a hand fixed on ground"),
+)
 robot = parasafe.load_robot()
 HOME = np.zeros(3)
 
@@ -36,7 +45,7 @@ def fmt(v):
     return "[" + ", ".join(f"{x:.4f}" for x in v) + "]"
 
 
-def write(name, description, start, goal, speed, duration, obstacle: dict | None, reaction: dict):
+def write(name, description, start, goal, speed, duration, obstacle: dict | None, reaction: dict, motion=None):
     lines = [
         f'description = "{description}"',
         f"duration = {duration}",
@@ -45,7 +54,7 @@ def write(name, description, start, goal, speed, duration, obstacle: dict | None
         f"start = {fmt(start)}",
         f"goal = {fmt(goal)}",
         f"speed = {speed}",
-    ]
+    ] + [f"{k} = {v!r}".replace("'", '"') for k, v in (motion or {}).items()]
     if obstacle:
         lines += ["", "[obstacle]"] + [f"{k} = {v!r}".replace("'", '"') for k, v in obstacle.items()]
     lines += ["", "[reaction]"] + [f"{k} = {v!r}".replace("'", '"') for k, v in reaction.items()]
@@ -91,16 +100,6 @@ def fraction_before_goal(start, goal, speed, remaining):
     speed_there = np.linalg.norm(task.at(ts[k])[1][:2])
     assert speed_there > 0.99 * speed, "contact would not happen at full speed"
     return float((ts[k] - task.start_time) / task.duration)
-
-
-def clamping_motion(chain, length):
-    q = robot.inverse_kinematics(HOME)
-    J = robot.jacobian_q_x(q, HOME)
-    a, p = J[3 * (chain - 1), :2], J[3 * (chain - 1) + 1, :2]
-    d = np.array([-a[1], a[0]]) / np.linalg.norm(a)
-    if p @ d < 0:
-        d = -d
-    return HOME + length * np.array([d[0], d[1], 0.0])
 
 
 if __name__ == "__main__":
@@ -161,11 +160,13 @@ if __name__ == "__main__":
         )
     for speed in (1.0, 1.5):
         # a person's lower arm (ISO/TS 15066: 40 N/mm, 2 kg, held by the arm) met by the platform
-        # at full speed in the middle of a 0.4 m motion
+        # at full speed in the middle of a 0.4 m motion; the task expects the lower arm, so its speed
+        # is capped at the permitted speed of ISO/TS 15066 A.3.2 (motion.body_region)
         start, goal = np.array([0, -0.20, 0.0]), np.array([0, 0.20, 0.0])
         write(
             f"lower_arm_collision_{speed}",
-            f"Platform collision with a held lower arm (ISO/TS 15066) at {speed} m/s",
+            f"Platform collision with a held lower arm (ISO/TS 15066) at {speed} m/s, every robot point's "
+            "speed limited for the lower arm (ISO/TS 15066 A.3.2)",
             start,
             goal,
             speed,
@@ -177,6 +178,7 @@ if __name__ == "__main__":
                 "region": "lower_arm_wrist",
             },
             {"strategy": "retraction"},
+            motion={"body_region": "lower_arm_wrist"},
         )
     for chain in (1, 2, 3):
         for link in (1, 2):
@@ -202,15 +204,18 @@ if __name__ == "__main__":
                 {"strategy": "retraction"},
             )
         for speed, duration in ((0.05, 4.0), (0.4, 2.0)):
-            goal = clamping_motion(chain, 0.12)
-            write(
-                f"clamping_chain{chain}_{speed}",
-                f"Clamping of a held hand (ISO/TS 15066) in the elbow of chain {chain} at {speed} m/s "
-                "(paper Fig. 8b, 10d, 11d with mount = 'fixed')",
-                HOME,
-                goal,
-                speed,
-                duration,
-                {"kind": "clamping", "chain": chain, "at": 0.3, "region": "hand_fingers"},
-                {"strategy": "auto"},
-            )
+            goal = elbow_closing_goal(robot, HOME, chain, 0.12)
+            # the person's arm as a range: the default 1 N/mm arm is the optimistic end; 5 and 20 N/mm
+            # arms and the fixed mount (a hand braced against something) squeeze harder
+            for suffix, mount, what in ARMS:
+                write(
+                    f"clamping_chain{chain}_{speed}{suffix}",
+                    f"Clamping of {what} (ISO/TS 15066) in the elbow of chain {chain} at {speed} m/s"
+                    + (" (paper Fig. 8b, 10d, 11d with mount = 'fixed')" if not suffix else ""),
+                    HOME,
+                    goal,
+                    speed,
+                    duration,
+                    {"kind": "clamping", "chain": chain, "at": 0.3, "region": "hand_fingers", **mount},
+                    {"strategy": "auto"},
+                )
