@@ -784,6 +784,35 @@ def estimators_cmd(
     console.print(f"wrote {out}/estimators.csv, runs.csv, thresholds.json, estimators.md")
 
 
+study_app = typer.Typer(no_args_is_help=True, help="Studies that look for failures on their own.")
+app.add_typer(study_app, name="study")
+
+
+@study_app.command("clamping")
+@_friendly
+def study_clamping(
+    poses: int = typer.Option(60, min=0, help="random clampings (pose, chain, speed 0.05-0.4 m/s, mount)"),
+    squeezes: int = typer.Option(12, min=0, help="slow squeezes that settle low at the task's end"),
+    free: int = typer.Option(6, min=0, help="random free motions (0.4-1.5 m/s), besides the shipped ones"),
+    noise: list[float] = typer.Option([1.0, 2.0, 3.0], help="sensor noise scales of the free motions (repeat)"),
+    library_runs: bool = typer.Option(True, "--library/--no-library", help="also every shipped scenario"),
+    seed: int = typer.Option(0, min=0, help="seeds the draws"),
+    out: Path = typer.Option(
+        Path("out/study_clamping"), help="writes rows.csv, summary.md, summary.json, failures.png"
+    ),
+    workers: int | None = typer.Option(None, min=1, help="parallel workers (default: all cores)"),
+):
+    """Random clampings, the shipped scenarios, slow squeezes and free motions at 1x-3x noise, each run
+    classed by its failures (pressed harder, above 140 N, supervisor trip, not released, trapped at low
+    squeeze, wrong decision, elbow-opening step halved or too large, false detection), counted in a table."""
+    from .studies.failures import Sizes, clamping_failure_study
+
+    sizes = Sizes(poses, squeezes, free, library_runs, tuple(noise), seed)
+    clamping_failure_study(out, sizes, workers)
+    typer.echo((out / "summary.md").read_text())
+    console.print(f"wrote {out}/rows.csv, summary.md, summary.json, failures.png", highlight=False)
+
+
 def main() -> None:  # pragma: no cover
     app()
 

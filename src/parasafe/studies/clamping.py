@@ -20,20 +20,19 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..experiments.batch import parallel_map
 from ..experiments.bounds import contact_bounds
-from ..experiments.build import build
-from ..experiments.logs import scenario_logging
-from ..experiments.metrics import CONTACT_EPS_N, run_metrics
+from ..experiments.build import robot_models
+from ..experiments.metrics import CONTACT_EPS_N
+from ..experiments.run import run
 from ..experiments.scenario import Scenario, load_scenario
+from ..model.robot import Robot
 from ..sim.obstacles import Obstacle
-from ..sim.runner import Channel, run_closed_loop
-from ..sim.twin import Twin
 
 # the object models, as scenario [obstacle] keys (file units: N/mm)
 MODELS: dict[str, dict[str, object]] = {
@@ -59,7 +58,6 @@ class ClampingCase:
     start_from: str = "desired"
     seed: int = 0
     label: str = ""
-    settings: tuple = ()  # ((name, value), ...): control.planner.ReactionSettings fields to change
 
 
 def scenario(case: ClampingCase) -> Scenario:
@@ -81,41 +79,29 @@ def scenario(case: ClampingCase) -> Scenario:
     )
 
 
-def build_case(case: ClampingCase):
-    """(scenario, twin, controller, obstacle) of a case (experiments.build), with the case's
-    ReactionSettings changes applied to the planner."""
-    sc = scenario(case)
-    setup = build(sc, warn=False)
-    controller = setup.controller
-    if case.settings:
-        planner = controller.planner
-        planner.settings = replace(planner.settings, **dict(case.settings))
-    return sc, setup.twin, controller, setup.obstacle
-
-
-def passive_bound(twin: Twin, obstacle: Obstacle, log: dict) -> dict:
+def passive_bound(robot: Robot, obstacle: Obstacle, log: dict) -> dict:
     """The first peak physics allows without any reaction: v_c sqrt(k m_c) with v_c a link's
     approach speed along the contact normal, m_c the robot's reflected mass there in series with a
     held region's mass, k the region's spring; the larger over both links, each taken at the first
-    touch and at the squeeze's onset (``experiments.bounds.contact_bounds``, the one home of the bound)."""
-    b = contact_bounds(twin.robot, obstacle, log)
+    touch and at the squeeze's onset (``experiments.bounds.contact_bounds``, the one home of the bound).
+    ``robot``: the twin's true robot."""
+    b = contact_bounds(robot, obstacle, log)
     return {"v_c_m_s": b["approach_speed_m_s"], "m_c_kg": b["impact_mass_kg"], "passive_bound_N": b["passive_peak_N"]}
 
 
 def run_case(case: ClampingCase) -> dict:
     """One case: its table row and its (reduced) log."""
-    sc, twin, controller, obstacle = build_case(case)
+    sc = scenario(case)
     # a supervisor's warning names its run (a batch interleaves many)
     name = f"{sc.name} ({case.model}, {case.speed:g} m/s, {case.strategy}, from {case.start_from})"
-    with scenario_logging(name):
-        data = run_closed_loop(twin, controller, sc.duration, Channel())
-    ev, sup = controller.events, controller.supervisor
-    m = run_metrics(data, ev, sc.obstacle, sup.reason, sup.trip_s)
+    res = run(sc.replace(name=name), warn=False)
+    m, data, obstacle = res.metrics, res.log, res.obstacle
+    assert obstacle is not None, "a clamping case has its object"
     t, sq = data["t"], data["squeeze"][:, 0]
-    k_det = None if ev.detection_s is None else int(np.searchsorted(t, ev.detection_s))
-    # released by the strategy's own reaction: the squeeze was gone before any fallback (zero-g, or
+    k_det = None if m["detection_s"] is None else int(np.searchsorted(t, m["detection_s"]))
+    # released by the strategy's own reaction: the hand was free before any fallback (zero-g, or
     # a release of the never-trapped logic) acted
-    fallbacks = [s for s in (ev.zero_g_s, ev.release_s) if s is not None]
+    fallbacks = [s for s in (m["zero_g_s"], m["never_trapped_release_s"]) if s is not None]
     by_reaction = bool(m["released"] and (not fallbacks or m["release_s"] <= min(fallbacks)))
     row = {
         "label": case.label,
@@ -129,17 +115,21 @@ def run_case(case: ClampingCase) -> dict:
         "reaction_stiffness_N_per_mm": case.reaction_stiffness,
         "seed": case.seed,
         "detected": m["detected"],
-        "detection_path": ev.detection_path,
+        "detection_path": m["detection_path"],
         "detection_delay_ms": m["detection_delay_ms"],
         "squeeze_at_detection_N": None if k_det is None else round(float(sq[min(k_det, len(sq) - 1)]), 1),
         "max_squeeze_N": round(float(sq.max()), 1),
         "max_link_force_N": round(float(data["f_contact"].max()), 1),
-        **passive_bound(twin, obstacle, data),
+        **passive_bound(Robot(robot_models(sc)[0]), obstacle, data),
         "reaction": m["reaction"],
         "reaction_to_release_ms": m["reaction_to_release_ms"],
+        "released": m["released"],
         "released_by_reaction": by_reaction,
+        "pressed_harder": m["pressed_harder"],
+        "max_force_after_release_N": m["max_force_after_release_N"],
+        "force_on_person_at_end_N": m["force_on_person_at_end_N"],
         "zero_g": m["zero_g_triggered"],
-        "releases": ev.releases,
+        "releases": m["never_trapped_releases"],
         "fault": None if m["fault"] is None else str(m["fault"]),
         "squeeze_held_at_end": bool(sq[-1] > CONTACT_EPS_N),
         "contact_ms": _contact_ms(t, data["f_contact"][:, 0]),
@@ -148,7 +138,7 @@ def run_case(case: ClampingCase) -> dict:
         "iso_ok": m["iso_ts_15066"]["ok"],
     }
     log = {k: data[k] for k in LOG_KEYS}
-    log["reaction_start_s"] = ev.reaction_start_s
+    log["reaction_start_s"] = m["reaction_start_s"]
     log["contact_start_s"] = m["contact_start_s"]
     return {"row": row, "log": log}
 
