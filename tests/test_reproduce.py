@@ -228,6 +228,15 @@ def test_estimator_and_clamping_tables_are_the_studies_numbers(smoke):
     line = next(x for x in text.splitlines() if x.startswith("Clamping targets"))
     held = sum(r["squeeze_held_at_end"] != "True" for r in iso)
     assert f"no squeeze held at the end: {held}/{len(iso)}" in line
+    # the clamping targets over the person's arm: one row per mount, counted from its runs
+    arm = list(csv.DictReader((out / "clamping_arm_range.csv").open()))
+    assert {r["model"] for r in arm} == {"held", "held_5", "held_20", "fixed"}
+    for mount, model in (("held, 1 N/mm arm", "held"), ("held, 20 N/mm arm", "held_20"), ("fixed", "fixed")):
+        sel = [r for r in arm if r["model"] == model]
+        cells = report_row(text, mount, str(len(sel)))
+        assert cells[2] == str(sum(r["detected"] == "True" for r in sel))
+        assert cells[7] == str(sum(r["pressed_harder"] != "True" for r in sel))
+        assert float(cells[9]) == max(float(r["max_force_on_person_N"]) for r in sel)
 
 
 def test_the_report_is_made_of_the_files_alone(smoke, tmp_path):

@@ -33,13 +33,18 @@ from ..experiments.run import run
 from ..experiments.scenario import Scenario, load_scenario
 from ..model.robot import Robot
 from ..sim.obstacles import Obstacle
+from .failures import failures, row_of
 
 # the object models, as scenario [obstacle] keys (file units: N/mm)
 MODELS: dict[str, dict[str, object]] = {
     "fixed": {"mount": "fixed"},
     "held": {"mount": "held"},
     "soft": {"mount": "held", "stiffness": 10.0, "anchor_stiffness": 10.0, "mass": 0.3, "damping_ratio": 1.0},
+    # the person's arm as a range: the default 1 N/mm arm ("held") is its optimistic end
+    "held_5": {"mount": "held", "anchor_stiffness": 5.0},
+    "held_20": {"mount": "held", "anchor_stiffness": 20.0},
 }
+ARM_RANGE = ("held", "held_5", "held_20", "fixed")  # 1, 5, 20 N/mm and the fixed mount
 SPEEDS = (0.05, 0.25, 0.4)  # m/s, the paper's slowest and fastest speeds and one between
 STRATEGIES = ("zero_g", "retraction", "structure_opening", "retraction+structure_opening", "elbow_opening")
 PAPER_RELEASE_MS = 110.0  # Fig. 8b: every clamping released within 110 ms of the reaction's start
@@ -58,6 +63,7 @@ class ClampingCase:
     start_from: str = "desired"
     seed: int = 0
     label: str = ""
+    classifier: str = "oracle"  # the scenario's truth (compares reactions); "default": the shipped networks
 
 
 def scenario(case: ClampingCase) -> Scenario:
@@ -72,7 +78,7 @@ def scenario(case: ClampingCase) -> Scenario:
         obstacle={"region": case.region, **MODELS[case.model]},
         reaction={
             "strategy": case.strategy,
-            "classifier": "oracle",
+            "classifier": case.classifier,
             "stiffness": case.reaction_stiffness,
             "start_from": case.start_from,
         },
@@ -114,12 +120,16 @@ def run_case(case: ClampingCase) -> dict:
         "start_from": case.start_from,
         "reaction_stiffness_N_per_mm": case.reaction_stiffness,
         "seed": case.seed,
+        "classifier": case.classifier,
         "detected": m["detected"],
         "detection_path": m["detection_path"],
+        "decided_as": m["decided_as"],
+        "decided_chain": m["decided_chain"],
         "detection_delay_ms": m["detection_delay_ms"],
         "squeeze_at_detection_N": None if k_det is None else round(float(sq[min(k_det, len(sq) - 1)]), 1),
         "max_squeeze_N": round(float(sq.max()), 1),
         "max_link_force_N": round(float(data["f_contact"].max()), 1),
+        "max_force_on_person_N": m["max_force_on_person_N"],
         **passive_bound(Robot(robot_models(sc)[0]), obstacle, data),
         "reaction": m["reaction"],
         "reaction_to_release_ms": m["reaction_to_release_ms"],
@@ -136,6 +146,8 @@ def run_case(case: ClampingCase) -> dict:
         # the metrics' one ISO/TS 15066 check: a clamping against the region's quasi-static limit
         "iso_limit_N": m["iso_ts_15066"]["limit_N"],
         "iso_ok": m["iso_ts_15066"]["ok"],
+        # the failure classes of studies.failures (the one definition of each)
+        "failures": ";".join(failures(row_of(m, data, sc, "clamping", case.label, case.model))),
     }
     log = {k: data[k] for k in LOG_KEYS}
     log["reaction_start_s"] = m["reaction_start_s"]
@@ -223,6 +235,66 @@ def best_strategy(summary: list[dict], start_from: str = "desired") -> str:
 def iso_cases(speeds=SPEEDS, chains=(1, 2, 3), strategy="auto", seed=0):
     """Held-hand clampings with Algorithm 1 as shipped (``auto``)."""
     return [ClampingCase(chain=c, speed=v, model="held", strategy=strategy, seed=seed) for v in speeds for c in chains]
+
+
+def arm_range_cases(speeds=SPEEDS, chains=(1, 2, 3), seed=0):
+    """Algorithm 1 as shipped (``auto``, the shipped networks) on the hand held by a 1, 5 and 20 N/mm
+    arm and fixed on ground."""
+    return [
+        ClampingCase(chain=c, speed=v, model=mdl, strategy="auto", seed=seed, classifier="default")
+        for mdl in ARM_RANGE
+        for v in speeds
+        for c in chains
+    ]
+
+
+# (column, the failure class of studies.failures a run must not show) of the targets over the arm range
+ARM_TARGETS = (
+    ("detected", "not_detected"),
+    ("right chain", "wrong_decision"),
+    ("no trip", "supervisor_trip"),
+    ("<= 140 N", "above_limit"),
+    ("released, <= 0.5 N at the end", "not_released"),
+    ("not pressed harder", "pressed_harder"),
+)
+
+
+def arm_range_table(rows: list[dict]) -> list[dict]:
+    """Per mount of ``ARM_RANGE``: how many runs meet each clamping target (``ARM_TARGETS``), all of
+    them, and the largest force on the hand."""
+    out = []
+    for mdl in ARM_RANGE:
+        sel = [r for r in rows if r["model"] == mdl]
+        if not sel:
+            continue
+        k = (MODELS[mdl].get("anchor_stiffness") or 1.0) if mdl != "fixed" else None
+        row: dict = {"mount": "fixed" if k is None else f"held, {k:g} N/mm arm", "runs": len(sel)}
+        shown = [set(str(r["failures"] or "").split(";")) for r in sel]
+        for name, cls in ARM_TARGETS:
+            row[name] = sum(cls not in f for f in shown)
+        row["all targets"] = sum(not any(cls in f for _, cls in ARM_TARGETS) for f in shown)
+        row["max force (N)"] = max(r["max_force_on_person_N"] or 0.0 for r in sel)
+        out.append(row)
+    return out
+
+
+def arm_range_section(rows: list[dict]) -> list[str]:
+    """The report's table of the clamping targets over the person's arm (``arm_range_table``)."""
+    speeds = sorted({r["speed_m_s"] for r in rows})
+    chains = sorted({r["chain"] for r in rows})
+    return [
+        "Algorithm 1 as shipped (`auto`, the shipped networks) on the ISO/TS 15066 hand held by a 1, 5 and 20 N/mm "
+        "arm and fixed on ground; chains "
+        + ", ".join(str(c) for c in chains)
+        + " at "
+        + ", ".join(f"{v:g}" for v in speeds)
+        + " m/s (`studies.clamping.arm_range_cases`, clamping_arm_range.csv). Runs meeting each target: detected, "
+        "decided as a clamping of the right chain, no supervisor trip, at most 140 N, at most 0.5 N on the hand at "
+        "the end, released (every force <= 0.5 N for 200 ms, nothing again), not pressed harder after the "
+        "reaction started (1.5 x its value then + 5 N, or the braked bound).",
+        "",
+        markdown_table(arm_range_table(rows), list(arm_range_table(rows)[0]) if rows else []),
+    ]
 
 
 def paper_cases(quick: bool = False):

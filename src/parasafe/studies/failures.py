@@ -286,17 +286,20 @@ ROW_KEYS = (
 )
 
 
-def _row(case: StudyCase, m: dict, log: dict) -> dict:
-    sc, ob = case.scenario, case.scenario.obstacle
+def row_of(
+    m: dict, log: dict, sc: Scenario, family: str, label: str = "", mount: str = "", rest_s: float | None = None
+) -> dict:
+    """The study's row of one run (``ROW_KEYS``, failures still empty) from its metrics and log."""
+    ob = sc.obstacle
     notes = m["notes"]
     row = {k: m.get(k) for k in ROW_KEYS}
     row.update(
-        family=case.family,
-        label=case.label,
+        family=family,
+        label=label,
         scenario=sc.name,
         kind="free" if ob is None else ob.kind,
         chain=None if ob is None or ob.kind != "clamping" else ob.chain,
-        mount=case.mount,
+        mount=mount,
         speed_m_s=sc.motion.speed,
         noise_scale=sc.twin.noise_scale,
         limit_N=None if m["iso_ts_15066"] is None else m["iso_ts_15066"]["limit_N"],
@@ -305,8 +308,9 @@ def _row(case: StudyCase, m: dict, log: dict) -> dict:
         fault=None if m["fault"] is None else str(m["fault"]),
         halvings=sum("halved" in n for n in notes),
         no_opening=any("no elbow opening inside the limits" in n for n in notes),
-        rest_s=case.rest_s,
+        rest_s=rest_s,
         settled_squeeze_N=None,
+        failures="",
     )
     return row
 
@@ -314,7 +318,7 @@ def _row(case: StudyCase, m: dict, log: dict) -> dict:
 def measure(case: StudyCase) -> dict:
     """One case's row (with its failure classes); a slow squeeze runs blind first for its settled squeeze."""
     res = run(case.scenario, warn=False)
-    row = _row(case, res.metrics, res.log)
+    row = row_of(res.metrics, res.log, case.scenario, case.family, case.label, case.mount, case.rest_s)
     if case.family == "slow_squeeze":
         blind = case.scenario.replace(controller={"quasi_static": False}, reaction={"strategy": "none"})
         log = run(blind, warn=False).log

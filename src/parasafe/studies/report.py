@@ -881,6 +881,12 @@ def write_report(path: Path, rows: list[RunRow], s: dict) -> None:
         "",
         *clamping_section(s),
         "",
+        # the clamping targets over the person's arm (studies.clamping builds the table)
+        *(
+            ["### Clamping targets over the person's arm", "", *clamping.arm_range_section(s["clamping_arm_range"]), ""]
+            if s.get("clamping_arm_range")
+            else []
+        ),
         "## ISO/TS 15066: every contact against its body region",
         "",
         "Force: collisions against the region's transient limit (the quasi-static one where the standard allows no "

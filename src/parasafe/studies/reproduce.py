@@ -91,6 +91,8 @@ class Scale:
     clamping_starts: tuple = ("actual", "desired")
     iso_speeds: tuple = clamping.SPEEDS  # the held-hand ISO/TS 15066 table
     iso_chains: tuple = (1, 2, 3)
+    arm_speeds: tuple = clamping.SPEEDS  # the clamping targets over the person's arm (1, 5, 20 N/mm, fixed)
+    arm_chains: tuple = (1, 2, 3)
     estimators: StudySettings = field(
         default_factory=lambda: StudySettings(variants=("momentum", "kalman", "fusion"), cycle_time=False)
     )
@@ -106,6 +108,7 @@ QUICK = Scale(
     clamping_speeds=(0.05, 0.4),
     clamping_chains=(1,),
     clamping_starts=("actual",),
+    arm_speeds=(0.05, 0.4),
     estimators=StudySettings(
         calibration_motions=8, test_minutes=0.25, variants=("momentum", "kalman", "fusion"), cycle_time=False
     ),
@@ -123,6 +126,8 @@ SMOKE = Scale(  # every section with the fewest runs that still make each claim 
     clamping_starts=("actual",),
     iso_speeds=(0.4,),
     iso_chains=(1,),
+    arm_speeds=(0.4,),
+    arm_chains=(1,),
     estimators=StudySettings(
         calibration_motions=3,
         test_minutes=0.05,
@@ -229,14 +234,15 @@ def cases(scale: Scale) -> list[Case]:
     return out
 
 
-def clamping_jobs(scale: Scale) -> tuple[list, list]:
-    """(the clamping reactions compared on the same runs, the held-hand ISO/TS 15066 runs):
-    ``studies.clamping`` cases."""
+def clamping_jobs(scale: Scale) -> tuple[list, list, list]:
+    """(the clamping reactions compared on the same runs, the held-hand ISO/TS 15066 runs, the
+    clamping targets over the person's arm): ``studies.clamping`` cases."""
     comparison = clamping.comparison_cases(
         speeds=scale.clamping_speeds, chains=scale.clamping_chains, starts=scale.clamping_starts
     )
     iso = clamping.iso_cases(speeds=scale.iso_speeds, chains=scale.iso_chains)
-    return comparison, iso
+    arm = clamping.arm_range_cases(speeds=scale.arm_speeds, chains=scale.arm_chains)
+    return comparison, iso, arm
 
 
 LOG_KEYS = ("t", "f_contact", "squeeze", "F_hat", "F_true", "eps_r", "eps_g")
@@ -393,18 +399,19 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, scale:
     workers = workers or default_workers()
     t0 = time.perf_counter()
     cs = cases(scale)
-    comparison, iso = clamping_jobs(scale)
+    comparison, iso, arm = clamping_jobs(scale)
     # the longest runs first, so that the last worker does not finish alone
-    jobs = list(comparison) + list(iso) + cs
+    jobs = list(comparison) + list(iso) + list(arm) + cs
     order = sorted(range(len(jobs)), key=lambda i: -_cost(jobs[i]))
     done = parallel_map(_job, [jobs[i] for i in order], "reproduce runs", workers)
     results: list[Any] = [None] * len(jobs)
     for i, r in zip(order, done):
         results[i] = r
-    n_comp, n_iso = len(comparison), len(iso)
+    n_comp, n_iso, n_arm = len(comparison), len(iso), len(arm)
     comparison_rows: list[dict] = results[:n_comp]
     iso_rows: list[dict] = results[n_comp : n_comp + n_iso]
-    runs: list[tuple[RunResult, dict]] = results[n_comp + n_iso :]  # (the run, its physics bounds)
+    arm_rows: list[dict] = results[n_comp + n_iso : n_comp + n_iso + n_arm]
+    runs: list[tuple[RunResult, dict]] = results[n_comp + n_iso + n_arm :]  # (the run, its physics bounds)
     pairs = [(res, c) for (res, _), c in zip(runs, cs)]
     rows = [_row(c, res.metrics, bounds) for (res, bounds), c in zip(runs, cs)]
     _write_csv(out / "all_runs.csv", rows)
@@ -412,6 +419,8 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, scale:
         _write_csv(out / f"{fig}.csv", [r for r in rows if r.figure.startswith(fig)])
     clamping.write_csv(out / "clamping_comparison.csv", comparison_rows)
     clamping.write_csv(out / "clamping_iso.csv", iso_rows)
+    if arm_rows:
+        clamping.write_csv(out / "clamping_arm_range.csv", arm_rows)
     figures = _plots(pairs, out)
     fig7 = _fig7(out)
     figures.append("fig7_confusion.png")
@@ -424,7 +433,7 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, scale:
         "quick": scale is QUICK,
         "workers": workers,
         "runs": len(rows),
-        "clamping_runs": len(comparison_rows) + len(iso_rows),
+        "clamping_runs": len(comparison_rows) + len(iso_rows) + len(arm_rows),
         "wall_time_s": round(wall, 1),
         "runs_wall_time_s": round(runs_s, 1),
         "estimator_study_wall_time_s": round(wall - runs_s, 1),
@@ -436,6 +445,7 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, scale:
         "clamping_grid": {"chains": list(scale.clamping_chains), "speeds": list(scale.clamping_speeds)},
         "clamping_summary": clamping.summarise(comparison_rows),
         "clamping_iso": iso_rows,
+        "clamping_arm_range": arm_rows,
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
     write_report(out / "report.md", rows, summary)
