@@ -86,6 +86,8 @@ def results_table(rows: list, title: str) -> Table:
         "max force N",
         "reaction to release ms",
         "released",
+        "pressed harder",
+        "on the person at the end N",
         "zero-g",
         "ISO/TS 15066",
         "fault",
@@ -100,6 +102,8 @@ def results_table(rows: list, title: str) -> Table:
             _fmt(m["max_contact_force_N"]),
             _fmt(m["reaction_to_release_ms"], 0),
             _fmt(m["released"]) if m["contact_start_s"] is not None else "-",
+            _fmt(m["pressed_harder"]),
+            _fmt(m["force_on_person_at_end_N"]),
             _fmt(m["zero_g_triggered"]),
             (m.get("iso_ts_15066") or {}).get("status", "-"),
             m["fault"] or "",
@@ -116,7 +120,8 @@ def demo(
     verbose: bool = False,
 ):
     """Free motion at 0.4 m/s, a platform collision at 0.25 m/s (no reaction, zero-g, retraction) and a
-    clamping at 0.05 m/s (zero-g, retraction, structure opening, both): table and plots."""
+    clamping at 0.05 m/s (parasafe's default next to the paper's zero-g, retraction, structure opening,
+    both): table and plots."""
     _setup_logging(verbose)
     from .experiments.demo import run_demo
 

@@ -1,16 +1,23 @@
-"""The headline demo: free motion, a platform collision and a clamping on the twin, every reaction."""
+"""The headline demo: free motion, a platform collision and a clamping on the twin, every reaction.
+
+The clamping runs parasafe's default (``auto``: Algorithm 1 with the shipped networks, the elbow
+opening) next to the paper's strategies forced (parasafe's defaults otherwise, the scenario's chain);
+its figure draws each link's force and the squeeze per run."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 from .batch import parallel_map
-from .plots import compare_plot
+from .plots import compare_plot, forces_plot
 from .run import run, write
 from .scenario import load_scenario
 
 COLLISION = ("platform_collision_0.25", ("none", "zero_g", "retraction"))
-CLAMPING = ("clamping_chain1_0.05", ("zero_g", "retraction", "structure_opening", "retraction+structure_opening"))
+CLAMPING = (
+    "clamping_chain1_0.05",
+    ("auto", "zero_g", "retraction", "structure_opening", "retraction+structure_opening"),
+)
 FREE = "free_motion_0.42"
 
 
@@ -45,12 +52,10 @@ def run_demo(out: Path, model_dir=None, workers: int | None = None) -> list:
         "Platform collision, 0.25 m/s, 10 N/mm (cf. paper Fig. 8a)",
     )
     clamp = [r for (n, _), r in zip(cases, results) if n == CLAMPING[0]]
-    compare_plot(
+    forces_plot(
         clamp,
-        list(CLAMPING[1]),
+        ["parasafe's default (auto)"] + [f"paper's {s}" for s in CLAMPING[1][1:]],
         out / "clamping.png",
-        "Clamping at chain 1, 0.05 m/s (cf. paper Fig. 8b)",
-        normalize=True,
-        window_s=2.5,
+        "Held hand clamped at chain 1, 0.05 m/s: each link's force on the hand and the squeeze (cf. paper Fig. 8b)",
     )
     return list(zip(cases, results))

@@ -17,7 +17,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from .metrics import person_force
+from .metrics import RELEASE_FORCE_N, person_force
 
 BEFORE_S = 0.1  # s shown before the first touch (contact.png)
 AFTER_S = 0.4  # s shown at least after it
@@ -28,14 +28,18 @@ DETECT_MARKER, RELEASE_MARKER = "o", "s"
 TITLE_CHARS = 80  # a title line of a 7-inch figure at 10 pt
 
 
-def window(m: dict, t_end: float, before: float = BEFORE_S, after: float = AFTER_S) -> tuple[float, float]:
+def window(
+    m: dict, t_end: float, before: float = BEFORE_S, after: float = AFTER_S, to_end: bool = True
+) -> tuple[float, float]:
     """(t0, t1) s around one run: from ``before`` s before the first touch to at least ``after``
-    s after it, past its detection, release and the contact's end by MARGIN_S, and to the end of
-    the run while the contact is still on; the whole run without contact."""
+    s after it, past its detection, release and the contact's end by MARGIN_S, and (``to_end``)
+    to the end of the run while the contact is still on or pressed again; the whole run without
+    contact. A comparison of several runs leaves ``to_end`` off: a contact that never ends has no
+    end to show, and the other runs' windows decide."""
     t0 = m.get("contact_start_s")
     if t0 is None:
         return 0.0, t_end
-    if m.get("terminated") is False or m.get("released") is False:
+    if to_end and (m.get("terminated") is False or m.get("released") is False):
         return t0 - before, t_end  # still pressing at the end, or pressed again: all of it
     ends = [m[k] + MARGIN_S for k in ("detection_s", "release_s", "contact_end_s") if m.get(k) is not None]
     return t0 - before, min(max([t0 + after] + ends), t_end)
@@ -190,11 +194,19 @@ def compare_plot(
 
 
 def _compare_span(runs: list, window_s: float) -> float:
-    """s after the contact start that covers every run's detection, release and contact."""
+    """s after the contact start that covers every run's detection, release and contact; for a
+    contact still on at the end, its last crossing of the release force (where what stays on the
+    person begins) and MARGIN_S after it."""
     after = window_s
     for r, _ in runs:
-        a, b = window(r.metrics, float(r.log["t"][-1]), COMPARE_BEFORE_S, window_s)
-        after = max(after, b - r.metrics["contact_start_s"])
+        m, t = r.metrics, r.log["t"]
+        a, b = window(m, float(t[-1]), COMPARE_BEFORE_S, window_s, to_end=False)
+        after = max(after, b - m["contact_start_s"])
+        if m.get("terminated") is False or m.get("released") is False:
+            above = person_force(r.log) > RELEASE_FORCE_N
+            cross = np.nonzero(above[1:] != above[:-1])[0]
+            if cross.size:
+                after = max(after, min(float(t[cross[-1] + 1]) + 2 * MARGIN_S, float(t[-1])) - m["contact_start_s"])
     return after
 
 
@@ -263,7 +275,7 @@ def forces_figure(results: list, labels: list[str], title: str, window_s: float 
             if lab not in labs:
                 handles.insert(0, h)
                 labs.insert(0, lab)
-    axes[0, 0].legend(handles, labs, fontsize=7, ncol=4, loc="upper right")
+    fig.legend(handles, labs, fontsize=7, ncol=len(labs), loc="outside lower center")
     axes[-1, 0].set_xlabel("time from contact start (ms)")
     fig.suptitle(wrap(title, 100), fontsize=10)
     return fig
