@@ -2,6 +2,7 @@
 strategy, estimator and safe state, and on a short soak: ``tests/golden/controller_replay.npz``.
 
     python scripts/record_controller_replay.py            # rewrite the file
+    python scripts/record_controller_replay.py --new      # add the cases it does not hold, keep the others
 
 Per controller and cycle: the commanded torques (float64), the mode and the fault, and a CRC-32 of
 the measurement it was computed from. ``tests/test_controller_replay.py`` runs the same cases
@@ -116,11 +117,38 @@ def events(ctl: Controller) -> dict:
     }
 
 
-def record() -> dict[str, np.ndarray]:
+ARRAYS = ("crc", "tau", "mode", "fault")
+
+
+def kept_recordings(keep_all_but: set[str]) -> dict[str, list[tuple[dict, dict]]]:
+    """label -> [(index entry, arrays), ...] of the cases in the existing file whose spec is unchanged,
+    except the labels ``keep_all_but`` (to be recorded again)."""
+    if not OUT.is_file():
+        return {}
+    old = np.load(OUT)
+    specs = dict(cases())
+    out: dict[str, list[tuple[dict, dict]]] = {}
+    for r in json.loads(str(old["index"])):
+        label = r["label"]
+        spec = {k: v for k, v in r.items() if k not in ("key", "case", "label", "events")}
+        if label in keep_all_but or specs.get(label) != spec:
+            continue
+        out.setdefault(label, []).append((r, {a: old[f"{r['key']}/{a}"] for a in ARRAYS}))
+    return out
+
+
+def record(keep: dict[str, list[tuple[dict, dict]]] | None = None) -> dict[str, np.ndarray]:
+    """Every case, recorded; those in ``keep`` (``kept_recordings``) copied from the existing file."""
     runs: list[dict] = []
     arrays: dict[str, np.ndarray] = {}
     all_cases = cases()
     for i, (label, spec) in enumerate(all_cases):
+        if keep and label in keep:
+            for j, (entry, arr) in enumerate(keep[label]):
+                key = f"{i:02d}.{j:02d}"
+                arrays.update({f"{key}/{a}": v for a, v in arr.items()})
+                runs.append({**entry, "key": key, "case": i})
+            continue
         print(f"[{i + 1}/{len(all_cases)}] {label}", file=sys.stderr)
         controllers: list[Controller] = []
         rows: dict[int, list] = {}
@@ -149,8 +177,15 @@ def record() -> dict[str, np.ndarray]:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.parse_args()
-    data = record()
+    ap.add_argument(
+        "--new",
+        action="store_true",
+        help="record only the cases the file does not hold (a new shipped scenario) and those given with --again; "
+        "keep the others as recorded",
+    )
+    ap.add_argument("--again", nargs="*", default=[], metavar="LABEL", help="with --new: record these cases again")
+    args = ap.parse_args()
+    data = record(kept_recordings(set(args.again)) if args.new else None)
     OUT.parent.mkdir(parents=True, exist_ok=True)
     np.savez_compressed(OUT, **data)
     print(f"wrote {OUT} ({OUT.stat().st_size / 1e6:.1f} MB, {len(json.loads(str(data['index'])))} controllers)")
