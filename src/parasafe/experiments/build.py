@@ -33,6 +33,7 @@ from ..control.controller import Controller
 from ..control.io import Command
 from ..control.reactions import STRATEGIES
 from ..control.settings import ControllerSettings, ThresholdSettings
+from ..control.speed_limit import SpeedCap
 from ..control.trajectory import PlannedTrajectory
 from ..errors import ConfigError, InputError
 from ..model.params import RobotParams, read_params
@@ -43,6 +44,7 @@ from ..sim.runner import MODES, ClosedLoop
 from ..sim.settings import Channel, ParameterPerturbation
 from ..sim.twin import Twin
 from . import checks
+from .bounds import contact_bounds
 from .calibrate import Calibration, read_calibration
 from .logs import scenario_logging
 from .metrics import run_metrics
@@ -230,6 +232,18 @@ def make_twin(
     )
 
 
+def plan_task(scenario: Scenario, robot: Robot) -> tuple[PlannedTrajectory, SpeedCap | None]:
+    """(the task, its ISO/TS 15066 speed cap or None): with ``motion.body_region`` every robot point
+    is kept at the permitted speed for it on ``robot`` (the controller's model; control.speed_limit)."""
+    m = scenario.motion
+    if m.body_region is None:
+        return m.plan(), None
+    try:
+        return m.speed_cap(robot)
+    except InputError as exc:
+        raise ConfigError(scenario.source, "motion.body_region", m.body_region, str(exc)) from None
+
+
 def channel(scenario: Scenario) -> Channel:
     """The bus of the scenario ([twin.bus]), seeded by the scenario."""
     return dataclasses.replace(scenario.twin.bus, seed=scenario.seed)
@@ -260,6 +274,7 @@ class Setup:
     channel: Channel
     warnings: list[str] = field(default_factory=list)
     model_dir: str | Path | None = None
+    speed_cap: SpeedCap | None = None  # the ISO/TS 15066 speed cap of a task with motion.body_region
     _loop: ClosedLoop | None = field(default=None, repr=False)
 
     def loop(self) -> ClosedLoop:
@@ -293,13 +308,16 @@ class Setup:
             data = self.loop().run(sc.duration if duration is None else duration, progress, on_step)
         ctl = self.controller
         sup = ctl.supervisor
-        metrics = run_metrics(data, ctl.events, sc.obstacle, sup.reason, sup.trip_s)
+        # the pressed-harder check allows what braking from the measured detection cannot stop
+        braked = contact_bounds(self.twin.robot, self.obstacle, data, ctl.events.detection_s)["braked_peak_N"]
+        metrics = run_metrics(data, ctl.events, sc.obstacle, sup.reason, sup.trip_s, braked)
         metrics["scenario"] = sc.name
         metrics["strategy"] = str(sc.controller.reaction.strategy)
         metrics["requested_speed_m_s"] = sc.motion.speed
         metrics["speed_m_s"] = sc.motion.speed  # the requested speed: the name metrics.json had before
         metrics["supervisor_overruns"] = sup.overruns
         metrics["warnings"] = list(self.warnings)
+        metrics["speed_cap"] = None if self.speed_cap is None else self.speed_cap.as_dict()
         if self.obstacle is not None:
             ob = self.obstacle
             metrics["obstacle"] = {
@@ -348,10 +366,11 @@ def build(
         true_params, nominal_params = robot_models(scenario)
         twin_robot, model_robot = Robot(true_params), Robot(nominal_params)
         checks.check_start(scenario, twin_robot)
-        task = scenario.motion.plan()
+        task, cap = plan_task(scenario, model_robot)
         settings = controller_settings(scenario)
         checks.check_path(scenario, model_robot, task, settings.supervisor)
-        warnings = checks.speed_warnings(scenario, task)
+        # a capped task does not reach motion.speed by design: the cap's own line says why
+        warnings = [cap.message()] if cap is not None and cap.capped else checks.speed_warnings(scenario, task)
         obstacle, planned, obstacles = None, None, []
         if obstacles_at is not None:
             spec = scenario.required_obstacle("obstacles_at")
@@ -371,4 +390,4 @@ def build(
         if warn:
             for w in warnings:
                 log.warning("%s", w)
-    return Setup(scenario, twin, controller, task, obstacle, planned, channel(scenario), warnings, model_dir)
+    return Setup(scenario, twin, controller, task, obstacle, planned, channel(scenario), warnings, model_dir, cap)

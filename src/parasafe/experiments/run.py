@@ -19,12 +19,14 @@ def run(
     scenario: Scenario | str | Path,
     model_dir: str | Path | None = None,
     progress: Callable[[int, int], object] | None = None,
+    warn: bool = True,
 ) -> RunResult:
     """``build(scenario, model_dir=model_dir).run(progress=progress)``: build the scenario (checked
     before running), run it for its duration (s), and measure it. ``model_dir``: the classifier
     networks (default: the scenario's); ``progress(k, n)``: called every 100 cycles with the cycles
-    done and the total."""
-    return build(scenario, model_dir=model_dir).run(progress=progress)
+    done and the total; ``warn``: log the checks' warnings (they are in ``metrics["warnings"]``
+    either way)."""
+    return build(scenario, model_dir=model_dir, warn=warn).run(progress=progress)
 
 
 def write(result: RunResult, out: str | Path, plot: bool = True) -> Path:

@@ -43,10 +43,12 @@ from ..config import (
     table,
 )
 from ..config import keys_markdown as _keys_markdown
-from ..contact.iso_ts_15066 import REGIONS
+from ..contact.iso_ts_15066 import REGIONS, body_region
 from ..control.settings import TASK_LIMITS_DEFAULT, ControllerSettings, EstimatorSettings, resolve_kind
+from ..control.speed_limit import SpeedCap, cap_task_speed
 from ..control.trajectory import PlannedTrajectory, plan_point_to_point
-from ..errors import ConfigError
+from ..errors import ConfigError, InputError
+from ..model.robot import Robot
 from ..sim.settings import TwinSettings
 
 log = logging.getLogger("parasafe.scenario")
@@ -105,16 +107,46 @@ class MotionSpec:
         high=1e6,
     )
 
-    def plan(self, t0: float = 0.0) -> PlannedTrajectory:
-        """The task trajectory (control.trajectory.plan_point_to_point with these limits), from t0 s."""
+    body_region: str | None = param(
+        None,
+        "the ISO/TS 15066 body region the task expects to meet: every robot point's speed is capped at "
+        "the Annex A.3.2 permitted speed for that region and the point's reflected mass (power and force "
+        "limiting; none: no cap)",
+        choices=REGIONS,
+    )
+
+    def plan(self, t0: float = 0.0, robot: Robot | None = None) -> PlannedTrajectory:
+        """The task trajectory (control.trajectory.plan_point_to_point with these limits), from t0 s;
+        with a ``body_region``, its speed capped for it on ``robot`` (``speed_cap``)."""
+        return self.speed_cap(robot, t0)[0] if self.body_region is not None else self._plan(1.0, t0)
+
+    def speed_cap(self, robot: Robot | None, t0: float = 0.0) -> tuple[PlannedTrajectory, SpeedCap]:
+        """(the task, the ISO/TS 15066 speed cap it got) for ``body_region`` on ``robot`` (the
+        controller's model): control.speed_limit.cap_task_speed over the platform's rim and the links."""
+        from ..sim.builder import PLATFORM_COLLISION_RADIUS  # the platform's outline (not at import: MuJoCo)
+
+        if self.body_region is None or robot is None:
+            raise InputError("the speed cap needs motion.body_region and the robot (plan(robot=...))")
+        return cap_task_speed(
+            robot,
+            np.array(self.start),
+            np.array(self.goal),
+            self.speed,
+            lambda factor: self._plan(factor, t0),
+            body_region(self.body_region),
+            PLATFORM_COLLISION_RADIUS,
+        )
+
+    def _plan(self, factor: float, t0: float) -> PlannedTrajectory:
+        """The task with its speed limits times ``factor``."""
         return plan_point_to_point(
             self.start,
             self.goal,
-            self.speed,
+            self.speed * factor,
             t0=t0,
             accel=self.max_acceleration,
             jerk=self.max_jerk,
-            rot_speed=self.max_rotation_speed,
+            rot_speed=self.max_rotation_speed * factor,
             rot_accel=self.max_rotation_acceleration,
             rot_jerk=self.max_rotation_jerk,
         )

@@ -20,27 +20,31 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..experiments.batch import parallel_map
 from ..experiments.bounds import contact_bounds
-from ..experiments.build import build
-from ..experiments.logs import scenario_logging
-from ..experiments.metrics import CONTACT_EPS_N, run_metrics
+from ..experiments.build import robot_models
+from ..experiments.metrics import CONTACT_EPS_N
+from ..experiments.run import run
 from ..experiments.scenario import Scenario, load_scenario
+from ..model.robot import Robot
 from ..sim.obstacles import Obstacle
-from ..sim.runner import Channel, run_closed_loop
-from ..sim.twin import Twin
+from .failures import failures, row_of
 
 # the object models, as scenario [obstacle] keys (file units: N/mm)
 MODELS: dict[str, dict[str, object]] = {
     "fixed": {"mount": "fixed"},
     "held": {"mount": "held"},
     "soft": {"mount": "held", "stiffness": 10.0, "anchor_stiffness": 10.0, "mass": 0.3, "damping_ratio": 1.0},
+    # the person's arm as a range: the default 1 N/mm arm ("held") is its optimistic end
+    "held_5": {"mount": "held", "anchor_stiffness": 5.0},
+    "held_20": {"mount": "held", "anchor_stiffness": 20.0},
 }
+ARM_RANGE = ("held", "held_5", "held_20", "fixed")  # 1, 5, 20 N/mm and the fixed mount
 SPEEDS = (0.05, 0.25, 0.4)  # m/s, the paper's slowest and fastest speeds and one between
 STRATEGIES = ("zero_g", "retraction", "structure_opening", "retraction+structure_opening", "elbow_opening")
 PAPER_RELEASE_MS = 110.0  # Fig. 8b: every clamping released within 110 ms of the reaction's start
@@ -59,7 +63,7 @@ class ClampingCase:
     start_from: str = "desired"
     seed: int = 0
     label: str = ""
-    settings: tuple = ()  # ((name, value), ...): control.planner.ReactionSettings fields to change
+    classifier: str = "oracle"  # the scenario's truth (compares reactions); "default": the shipped networks
 
 
 def scenario(case: ClampingCase) -> Scenario:
@@ -72,50 +76,40 @@ def scenario(case: ClampingCase) -> Scenario:
         duration=round(task.duration + 1.5, 3),
         motion={"speed": case.speed},
         obstacle={"region": case.region, **MODELS[case.model]},
-        reaction={
-            "strategy": case.strategy,
-            "classifier": "oracle",
-            "stiffness": case.reaction_stiffness,
-            "start_from": case.start_from,
+        classifier=case.classifier,
+        controller={
+            "reaction": {
+                "strategy": case.strategy,
+                "stiffness": case.reaction_stiffness,
+                "start_from": case.start_from,
+            }
         },
     )
 
 
-def build_case(case: ClampingCase):
-    """(scenario, twin, controller, obstacle) of a case (experiments.build), with the case's
-    ReactionSettings changes applied to the planner."""
-    sc = scenario(case)
-    setup = build(sc, warn=False)
-    controller = setup.controller
-    if case.settings:
-        planner = controller.planner
-        planner.settings = replace(planner.settings, **dict(case.settings))
-    return sc, setup.twin, controller, setup.obstacle
-
-
-def passive_bound(twin: Twin, obstacle: Obstacle, log: dict) -> dict:
+def passive_bound(robot: Robot, obstacle: Obstacle, log: dict) -> dict:
     """The first peak physics allows without any reaction: v_c sqrt(k m_c) with v_c a link's
     approach speed along the contact normal, m_c the robot's reflected mass there in series with a
     held region's mass, k the region's spring; the larger over both links, each taken at the first
-    touch and at the squeeze's onset (``experiments.bounds.contact_bounds``, the one home of the bound)."""
-    b = contact_bounds(twin.robot, obstacle, log)
+    touch and at the squeeze's onset (``experiments.bounds.contact_bounds``, the one home of the bound).
+    ``robot``: the twin's true robot."""
+    b = contact_bounds(robot, obstacle, log)
     return {"v_c_m_s": b["approach_speed_m_s"], "m_c_kg": b["impact_mass_kg"], "passive_bound_N": b["passive_peak_N"]}
 
 
 def run_case(case: ClampingCase) -> dict:
     """One case: its table row and its (reduced) log."""
-    sc, twin, controller, obstacle = build_case(case)
+    sc = scenario(case)
     # a supervisor's warning names its run (a batch interleaves many)
     name = f"{sc.name} ({case.model}, {case.speed:g} m/s, {case.strategy}, from {case.start_from})"
-    with scenario_logging(name):
-        data = run_closed_loop(twin, controller, sc.duration, Channel())
-    ev, sup = controller.events, controller.supervisor
-    m = run_metrics(data, ev, sc.obstacle, sup.reason, sup.trip_s)
+    res = run(sc.replace(name=name), warn=False)
+    m, data, obstacle = res.metrics, res.log, res.obstacle
+    assert obstacle is not None, "a clamping case has its object"
     t, sq = data["t"], data["squeeze"][:, 0]
-    k_det = None if ev.detection_s is None else int(np.searchsorted(t, ev.detection_s))
-    # released by the strategy's own reaction: the squeeze was gone before any fallback (zero-g, or
+    k_det = None if m["detection_s"] is None else int(np.searchsorted(t, m["detection_s"]))
+    # released by the strategy's own reaction: the hand was free before any fallback (zero-g, or
     # a release of the never-trapped logic) acted
-    fallbacks = [s for s in (ev.zero_g_s, ev.release_s) if s is not None]
+    fallbacks = [s for s in (m["zero_g_s"], m["never_trapped_release_s"]) if s is not None]
     by_reaction = bool(m["released"] and (not fallbacks or m["release_s"] <= min(fallbacks)))
     row = {
         "label": case.label,
@@ -128,27 +122,37 @@ def run_case(case: ClampingCase) -> dict:
         "start_from": case.start_from,
         "reaction_stiffness_N_per_mm": case.reaction_stiffness,
         "seed": case.seed,
+        "classifier": case.classifier,
         "detected": m["detected"],
-        "detection_path": ev.detection_path,
+        "detection_path": m["detection_path"],
+        "decided_as": m["decided_as"],
+        "decided_chain": m["decided_chain"],
         "detection_delay_ms": m["detection_delay_ms"],
         "squeeze_at_detection_N": None if k_det is None else round(float(sq[min(k_det, len(sq) - 1)]), 1),
         "max_squeeze_N": round(float(sq.max()), 1),
         "max_link_force_N": round(float(data["f_contact"].max()), 1),
-        **passive_bound(twin, obstacle, data),
+        "max_force_on_person_N": m["max_force_on_person_N"],
+        **passive_bound(Robot(robot_models(sc)[0]), obstacle, data),
         "reaction": m["reaction"],
         "reaction_to_release_ms": m["reaction_to_release_ms"],
+        "released": m["released"],
         "released_by_reaction": by_reaction,
+        "pressed_harder": m["pressed_harder"],
+        "max_force_after_release_N": m["max_force_after_release_N"],
+        "force_on_person_at_end_N": m["force_on_person_at_end_N"],
         "zero_g": m["zero_g_triggered"],
-        "releases": ev.releases,
+        "releases": m["never_trapped_releases"],
         "fault": None if m["fault"] is None else str(m["fault"]),
         "squeeze_held_at_end": bool(sq[-1] > CONTACT_EPS_N),
         "contact_ms": _contact_ms(t, data["f_contact"][:, 0]),
         # the metrics' one ISO/TS 15066 check: a clamping against the region's quasi-static limit
         "iso_limit_N": m["iso_ts_15066"]["limit_N"],
         "iso_ok": m["iso_ts_15066"]["ok"],
+        # the failure classes of studies.failures (the one definition of each)
+        "failures": ";".join(failures(row_of(m, data, sc, "clamping", case.label, case.model))),
     }
     log = {k: data[k] for k in LOG_KEYS}
-    log["reaction_start_s"] = ev.reaction_start_s
+    log["reaction_start_s"] = m["reaction_start_s"]
     log["contact_start_s"] = m["contact_start_s"]
     return {"row": row, "log": log}
 
@@ -233,6 +237,66 @@ def best_strategy(summary: list[dict], start_from: str = "desired") -> str:
 def iso_cases(speeds=SPEEDS, chains=(1, 2, 3), strategy="auto", seed=0):
     """Held-hand clampings with Algorithm 1 as shipped (``auto``)."""
     return [ClampingCase(chain=c, speed=v, model="held", strategy=strategy, seed=seed) for v in speeds for c in chains]
+
+
+def arm_range_cases(speeds=SPEEDS, chains=(1, 2, 3), seed=0):
+    """Algorithm 1 as shipped (``auto``, the shipped networks) on the hand held by a 1, 5 and 20 N/mm
+    arm and fixed on ground."""
+    return [
+        ClampingCase(chain=c, speed=v, model=mdl, strategy="auto", seed=seed, classifier="default")
+        for mdl in ARM_RANGE
+        for v in speeds
+        for c in chains
+    ]
+
+
+# (column, the failure class of studies.failures a run must not show) of the targets over the arm range
+ARM_TARGETS = (
+    ("detected", "not_detected"),
+    ("right chain", "wrong_decision"),
+    ("no trip", "supervisor_trip"),
+    ("<= 140 N", "above_limit"),
+    ("released, <= 0.5 N at the end", "not_released"),
+    ("not pressed harder", "pressed_harder"),
+)
+
+
+def arm_range_table(rows: list[dict]) -> list[dict]:
+    """Per mount of ``ARM_RANGE``: how many runs meet each clamping target (``ARM_TARGETS``), all of
+    them, and the largest force on the hand."""
+    out = []
+    for mdl in ARM_RANGE:
+        sel = [r for r in rows if r["model"] == mdl]
+        if not sel:
+            continue
+        k = (MODELS[mdl].get("anchor_stiffness") or 1.0) if mdl != "fixed" else None
+        row: dict = {"mount": "fixed" if k is None else f"held, {k:g} N/mm arm", "runs": len(sel)}
+        shown = [set(str(r["failures"] or "").split(";")) for r in sel]
+        for name, cls in ARM_TARGETS:
+            row[name] = sum(cls not in f for f in shown)
+        row["all targets"] = sum(not any(cls in f for _, cls in ARM_TARGETS) for f in shown)
+        row["max force (N)"] = max(r["max_force_on_person_N"] or 0.0 for r in sel)
+        out.append(row)
+    return out
+
+
+def arm_range_section(rows: list[dict]) -> list[str]:
+    """The report's table of the clamping targets over the person's arm (``arm_range_table``)."""
+    speeds = sorted({r["speed_m_s"] for r in rows})
+    chains = sorted({r["chain"] for r in rows})
+    return [
+        "Algorithm 1 as shipped (`auto`, the shipped networks) on the ISO/TS 15066 hand held by a 1, 5 and 20 N/mm "
+        "arm and fixed on ground; chains "
+        + ", ".join(str(c) for c in chains)
+        + " at "
+        + ", ".join(f"{v:g}" for v in speeds)
+        + " m/s (`studies.clamping.arm_range_cases`, clamping_arm_range.csv). Runs meeting each target: detected, "
+        "decided as a clamping of the right chain, no supervisor trip, at most 140 N, at most 0.5 N on the hand at "
+        "the end, released (every force <= 0.5 N for 200 ms, nothing again), not pressed harder after the "
+        "reaction started (1.5 x its value then + 5 N, or the braked bound).",
+        "",
+        markdown_table(arm_range_table(rows), list(arm_range_table(rows)[0]) if rows else []),
+    ]
 
 
 def paper_cases(quick: bool = False):
