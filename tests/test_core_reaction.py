@@ -473,7 +473,7 @@ def test_the_elbow_opening_equals_the_reference_at_random_poses(robot, poses):
     constraint binds, the step's first-order opening equals the angle to rounding, and for a
     multiple of INCREMENT the number of increments, ceil(opening / INCREMENT), is decided by that
     rounding (either implementation may take one more)."""
-    m = Margins()
+    m = SupervisorSettings().margins()
     done = halved = 0
     for k, (x, q) in enumerate(poses[100:112]):
         for chain in (1, 2, 3):
@@ -492,7 +492,7 @@ def test_the_pieces_of_the_step_equal_the_reference(robot, poses):
     and infeasible ones) and the limit check, piece by piece."""
     rng = np.random.default_rng(6)
     w = np.array([1.0, 1.0, 0.107**2])
-    m = Margins().with_room()
+    m = SupervisorSettings().margins().with_room()
     borderline = 0
     for x, q in poses[:20]:
         for chain in (1, 2, 3):
@@ -534,7 +534,7 @@ def test_the_step_in_slices_is_the_whole_step(robot, poses):
     """OpeningStepper makes one attempt per call, each within one attempt's bound (1 + MAX_INCREMENTS
     linear steps, 1 + MAX_INCREMENTS + PATH_SAMPLES + 1 inverse kinematics), at most MAX_HALVINGS + 1
     calls, and ends with opening_step's result."""
-    m = Margins().core()
+    m = SupervisorSettings().margins().core()
     cases = [(x, q, np.deg2rad(3.0)) for x, q in poses[:5]]
     x = np.array([0.0, 0.0, np.deg2rad(38.0)])
     cases.append((x, robot.inverse_kinematics(x), np.deg2rad(19.0)))  # halved to the end
@@ -562,7 +562,7 @@ def test_an_absurd_opening_is_refused_within_the_bound(robot, poses):
     """An opening far beyond the settings' bound (89 deg at most) needs more increments than the
     core allows: refused as too large and halved, with the work still within the stated bound."""
     x, q = poses[0]
-    step = _core.opening_step(robot.core, q, x, 1, np.deg2rad(170.0), 0.008, Margins().core())
+    step = _core.opening_step(robot.core, q, x, 1, np.deg2rad(170.0), 0.008, SupervisorSettings().margins().core())
     assert step.notes[0].code == _core.NoteCode.OPENING_HALVED and step.notes[0].i == _core.Violation.STEP_TOO_LARGE
     assert step.work.linear_steps <= MAX_LINEAR_STEPS and step.work.inverse_kinematics <= MAX_IK
 

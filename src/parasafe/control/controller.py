@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -207,7 +208,7 @@ class Controller:
         # last newtons of a squeeze are below what the estimate resolves, and stopping the yield at
         # once left 0.6 N squeezed, held by the drives' friction.
         target = F_hat if self._brake_squeeze is not None else np.zeros(3)
-        self._release_F += (1.0 - np.exp(-h / RELEASE_FILTER_S)) * (target - self._release_F)
+        self._release_F += (1.0 - math.exp(-h / RELEASE_FILTER_S)) * (target - self._release_F)
         if self._brake_squeeze is None and np.max(np.abs(self._release_F)) < RELEASE_DONE_N:
             self._release_F = np.zeros(3)
             return st, None

@@ -3,6 +3,8 @@ first-order low-pass at 30 Hz (docs/design.md, "Test bench")."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..model.validation import as_number
@@ -22,7 +24,7 @@ class VelocityEstimator:
         self.n = int(as_number(n, "n", low=1, integer=True))
         self.dt = as_number(dt, "dt", low=0, low_open=True)
         self.cutoff_hz = as_number(cutoff_hz, "cutoff_hz", low=0, low_open=True)
-        self.alpha = 1.0 - np.exp(-2.0 * np.pi * self.cutoff_hz * self.dt)
+        self.alpha = 1.0 - math.exp(-2.0 * math.pi * self.cutoff_hz * self.dt)
         self.reset()
 
     def reset(self, q: np.ndarray | None = None) -> None:
@@ -38,7 +40,7 @@ class VelocityEstimator:
         if self._last is not None:
             h = self.dt if dt is None else dt
             raw = (q - self._last) / h
-            alpha = self.alpha if h == self.dt else 1.0 - np.exp(-2.0 * np.pi * self.cutoff_hz * h)
+            alpha = self.alpha if h == self.dt else 1.0 - math.exp(-2.0 * math.pi * self.cutoff_hz * h)
             self.value = self.value + alpha * (raw - self.value)
         self._last = q.copy()
         return self.value

@@ -76,8 +76,8 @@ class QuasiStaticPath:
         self.settings = settings
         self.dt = dt
         s = settings
-        self._alpha = 1.0 if s.time_constant_s <= 0 else 1.0 - float(np.exp(-dt / s.time_constant_s))
-        self._hold = 0.0 if s.accel_hold_s <= 0 else float(np.exp(-dt / s.accel_hold_s))
+        self._alpha = 1.0 if s.time_constant_s <= 0 else 1.0 - math.exp(-dt / s.time_constant_s)
+        self._hold = 0.0 if s.accel_hold_s <= 0 else math.exp(-dt / s.accel_hold_s)
         self.reset()
 
     def reset(self) -> None:
