@@ -172,6 +172,523 @@ class Command:
     @fault.setter
     def fault(self, arg: Fault, /) -> None: ...
 
+PROTOCOL_MAGIC: int = 1178686288
+
+PROTOCOL_VERSION: int = 1
+
+HEADER_SIZE: int = 24
+
+HELLO_SIZE: int = 32
+
+WELCOME_SIZE: int = 48
+
+MEASUREMENT_SIZE: int = 200
+
+COMMAND_SIZE: int = 64
+
+BYE_SIZE: int = 28
+
+class PacketKind(enum.IntEnum):
+    HELLO = 1
+
+    WELCOME = 2
+
+    MEASUREMENT = 3
+
+    COMMAND = 4
+
+    BYE = 5
+
+class DecodeStatus(enum.IntEnum):
+    OK = 0
+
+    SIZE = 1
+
+    CHECKSUM = 2
+
+    MAGIC = 3
+
+    VERSION = 4
+
+    KIND = 5
+
+    RANGE = 6
+
+def crc32(data: bytes) -> int:
+    """CRC-32 (IEEE 802.3, as zlib.crc32)"""
+
+class HelloPacket:
+    def __init__(self) -> None: ...
+
+    @property
+    def session(self) -> int: ...
+
+    @session.setter
+    def session(self, arg: int, /) -> None: ...
+
+    @property
+    def period_ns(self) -> int: ...
+
+    @period_ns.setter
+    def period_ns(self, arg: int, /) -> None: ...
+
+class WelcomePacket:
+    def __init__(self) -> None: ...
+
+    @property
+    def session(self) -> int: ...
+
+    @session.setter
+    def session(self, arg: int, /) -> None: ...
+
+    @property
+    def period_ns(self) -> int: ...
+
+    @period_ns.setter
+    def period_ns(self, arg: int, /) -> None: ...
+
+    @property
+    def watchdog_cycles(self) -> int: ...
+
+    @watchdog_cycles.setter
+    def watchdog_cycles(self, arg: int, /) -> None: ...
+
+    @property
+    def has_imu(self) -> bool: ...
+
+    @has_imu.setter
+    def has_imu(self, arg: bool, /) -> None: ...
+
+    @property
+    def torque_limit(self) -> float: ...
+
+    @torque_limit.setter
+    def torque_limit(self, arg: float, /) -> None: ...
+
+class MeasurementPacket:
+    def __init__(self) -> None: ...
+
+    @property
+    def session(self) -> int: ...
+
+    @session.setter
+    def session(self, arg: int, /) -> None: ...
+
+    @property
+    def ack(self) -> int: ...
+
+    @ack.setter
+    def ack(self, arg: int, /) -> None: ...
+
+    @property
+    def send_ns(self) -> int: ...
+
+    @send_ns.setter
+    def send_ns(self, arg: int, /) -> None: ...
+
+    @property
+    def braking(self) -> bool: ...
+
+    @braking.setter
+    def braking(self, arg: bool, /) -> None: ...
+
+    @property
+    def missed_commands(self) -> int: ...
+
+    @missed_commands.setter
+    def missed_commands(self, arg: int, /) -> None: ...
+
+    @property
+    def commands_ok(self) -> int: ...
+
+    @commands_ok.setter
+    def commands_ok(self, arg: int, /) -> None: ...
+
+    @property
+    def m(self) -> Measurement: ...
+
+    @m.setter
+    def m(self, arg: Measurement, /) -> None: ...
+
+class CommandPacket:
+    def __init__(self) -> None: ...
+
+    @property
+    def session(self) -> int: ...
+
+    @session.setter
+    def session(self, arg: int, /) -> None: ...
+
+    @property
+    def seq(self) -> int: ...
+
+    @seq.setter
+    def seq(self, arg: int, /) -> None: ...
+
+    @property
+    def ack(self) -> int: ...
+
+    @ack.setter
+    def ack(self, arg: int, /) -> None: ...
+
+    @property
+    def reset(self) -> bool: ...
+
+    @reset.setter
+    def reset(self, arg: bool, /) -> None: ...
+
+    @property
+    def tau(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @tau.setter
+    def tau(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], /) -> None: ...
+
+    @property
+    def mode(self) -> Mode: ...
+
+    @mode.setter
+    def mode(self, arg: Mode, /) -> None: ...
+
+    @property
+    def fault(self) -> Fault: ...
+
+    @fault.setter
+    def fault(self, arg: Fault, /) -> None: ...
+
+class ByePacket:
+    def __init__(self) -> None: ...
+
+    @property
+    def session(self) -> int: ...
+
+    @session.setter
+    def session(self, arg: int, /) -> None: ...
+
+    @property
+    def seq(self) -> int: ...
+
+    @seq.setter
+    def seq(self, arg: int, /) -> None: ...
+
+@overload
+def encode(packet: HelloPacket) -> bytes: ...
+
+@overload
+def encode(packet: WelcomePacket) -> bytes: ...
+
+@overload
+def encode(packet: MeasurementPacket) -> bytes: ...
+
+@overload
+def encode(packet: CommandPacket) -> bytes: ...
+
+@overload
+def encode(packet: ByePacket) -> bytes: ...
+
+def check_packet(data: bytes) -> tuple:
+    """(status, kind or None) of a datagram"""
+
+def decode_hello(data: bytes) -> tuple: ...
+
+def decode_welcome(data: bytes) -> tuple: ...
+
+def decode_measurement(data: bytes) -> tuple: ...
+
+def decode_command(data: bytes) -> tuple: ...
+
+def decode_bye(data: bytes) -> tuple: ...
+
+class SequenceVerdict(enum.IntEnum):
+    NEW = 0
+
+    DUPLICATE = 1
+
+    REORDERED = 2
+
+class SequenceTracker:
+    """new / duplicate / reordered, and the gaps, of one stream"""
+
+    def __init__(self) -> None: ...
+
+    def classify(self, seq: int) -> tuple:
+        """(verdict, change of the lost count)"""
+
+    @property
+    def newest(self) -> int: ...
+
+    def reset(self) -> None: ...
+
+def monotonic_ns() -> int: ...
+
+def sleep_until_ns(t_ns: int) -> None: ...
+
+def available_cpus() -> int: ...
+
+def apply_realtime(priority: int, cpu: int = -1, lock_memory: bool = True) -> dict:
+    """real-time set-up of the calling thread (realtime.hpp)"""
+
+class Pacer:
+    """absolute-deadline pacing (clock_nanosleep TIMER_ABSTIME)"""
+
+    def __init__(self, period_ns: int) -> None: ...
+
+    def start(self, t0_ns: int) -> None: ...
+
+    def wait(self) -> int:
+        """sleep to the next deadline; returns it"""
+
+    @property
+    def period_ns(self) -> int: ...
+
+    @property
+    def next_ns(self) -> int: ...
+
+class DeadlineStats:
+    """per-cycle jitter, compute time and missed deadlines"""
+
+    def __init__(self, deadline_ns: int) -> None: ...
+
+    def add(self, expected_ns: int, start_ns: int, end_ns: int) -> tuple:
+        """(jitter_ns, compute_ns, missed)"""
+
+    def summary(self) -> dict: ...
+
+class ReadStatus(enum.IntEnum):
+    NEW = 0
+
+    TIMEOUT = 1
+
+    CLOSED = 2
+
+class RobotInterface:
+    """read a measurement with a deadline, write a command"""
+
+    def read(self, timeout_s: float) -> tuple: ...
+
+    def write(self, command: Command, ack: int, reset: bool = False) -> None: ...
+
+    def stats(self) -> dict: ...
+
+    def status(self) -> dict: ...
+
+class UdpRobot(RobotInterface):
+    """the robot across UDP (docs/protocol.md)"""
+
+    def __init__(self) -> None: ...
+
+    def open(self, host: str, port: int, period_s: float, timeout_s: float) -> tuple:
+        """(opened, one-line reason if not)"""
+
+    def close(self) -> None: ...
+
+    @property
+    def is_open(self) -> bool: ...
+
+    @property
+    def session(self) -> int: ...
+
+    @property
+    def welcome(self) -> WelcomePacket: ...
+
+class CommandSlot:
+    @property
+    def command(self) -> Command: ...
+
+    @property
+    def ack(self) -> int: ...
+
+    @property
+    def reset(self) -> bool: ...
+
+class InProcessRobot(RobotInterface):
+    """the robot in this process (lock-step simulation)"""
+
+    def __init__(self) -> None: ...
+
+    def put(self, measurement: Measurement) -> None: ...
+
+    def take(self, timeout_s: float) -> object:
+        """the loop's newest command, or None after timeout_s"""
+
+    def set_braking(self, braking: bool) -> None: ...
+
+    def close(self) -> None: ...
+
+class Cycle:
+    """what the real-time loop drives (cycle.hpp)"""
+
+    def step(self, arg: Measurement, /) -> Command: ...
+
+class PdConfig:
+    def __init__(self) -> None: ...
+
+    @property
+    def kp(self) -> float: ...
+
+    @kp.setter
+    def kp(self, arg: float, /) -> None: ...
+
+    @property
+    def kd(self) -> float: ...
+
+    @kd.setter
+    def kd(self, arg: float, /) -> None: ...
+
+    @property
+    def max_stale_cycles(self) -> int: ...
+
+    @max_stale_cycles.setter
+    def max_stale_cycles(self, arg: int, /) -> None: ...
+
+    @property
+    def dt(self) -> float: ...
+
+    @dt.setter
+    def dt(self, arg: float, /) -> None: ...
+
+class PdCycle(Cycle):
+    """the stand-in cycle: a joint PD on the task, zero torque when data stop"""
+
+    def __init__(self, robot: Robot, config: PdConfig) -> None: ...
+
+    def set_task(self, task: Trajectory) -> None: ...
+
+    def request_reset(self) -> None: ...
+
+    @property
+    def tripped(self) -> bool: ...
+
+    @property
+    def fault(self) -> Fault: ...
+
+    @property
+    def stale(self) -> int: ...
+
+class EventKind(enum.IntEnum):
+    STARTED = 0
+
+    MODE_CHANGE = 1
+
+    FAULT = 2
+
+    MEASUREMENTS_LOST = 3
+
+    MEASUREMENTS_BACK = 4
+
+    DEADLINE_MISSED = 5
+
+    ROBOT_BRAKING = 6
+
+    ROBOT_RELEASED = 7
+
+    ROBOT_CLOSED = 8
+
+    ROBOT_SILENT = 9
+
+class LoopConfig:
+    def __init__(self) -> None: ...
+
+    @property
+    def period(self) -> float: ...
+
+    @period.setter
+    def period(self, arg: float, /) -> None: ...
+
+    @property
+    def deadline(self) -> float: ...
+
+    @deadline.setter
+    def deadline(self, arg: float, /) -> None: ...
+
+    @property
+    def read_timeout(self) -> float: ...
+
+    @read_timeout.setter
+    def read_timeout(self, arg: float, /) -> None: ...
+
+    @property
+    def start_timeout(self) -> float: ...
+
+    @start_timeout.setter
+    def start_timeout(self, arg: float, /) -> None: ...
+
+    @property
+    def silence_timeout(self) -> float: ...
+
+    @silence_timeout.setter
+    def silence_timeout(self, arg: float, /) -> None: ...
+
+    @property
+    def lockstep(self) -> bool: ...
+
+    @lockstep.setter
+    def lockstep(self, arg: bool, /) -> None: ...
+
+    @property
+    def priority(self) -> int: ...
+
+    @priority.setter
+    def priority(self, arg: int, /) -> None: ...
+
+    @property
+    def cpu(self) -> int: ...
+
+    @cpu.setter
+    def cpu(self, arg: int, /) -> None: ...
+
+    @property
+    def lock_memory(self) -> bool: ...
+
+    @lock_memory.setter
+    def lock_memory(self, arg: bool, /) -> None: ...
+
+    @property
+    def record_capacity(self) -> int: ...
+
+    @record_capacity.setter
+    def record_capacity(self, arg: int, /) -> None: ...
+
+    @property
+    def event_capacity(self) -> int: ...
+
+    @event_capacity.setter
+    def event_capacity(self, arg: int, /) -> None: ...
+
+class RealtimeLoop:
+    """the real-time loop's thread (realtime_loop.hpp)"""
+
+    def __init__(self, robot: RobotInterface, cycle: Cycle, config: LoopConfig) -> None: ...
+
+    def start(self, stop_time: float = float('inf')) -> bool: ...
+
+    def stop(self) -> None: ...
+
+    def wait(self, timeout_s: float) -> bool:
+        """wait up to timeout_s for the loop to end by itself; True if it has"""
+
+    @property
+    def running(self) -> bool: ...
+
+    @property
+    def finished(self) -> bool: ...
+
+    def request_robot_reset(self, cycles: int) -> None: ...
+
+    def drain_records(self) -> dict:
+        """the per-cycle records waiting in the ring, as columns"""
+
+    def drain_events(self) -> list[tuple]:
+        """[(cycle, t, kind, code, value)] waiting in the event ring"""
+
+    def counters(self) -> dict:
+        """live counters"""
+
+    def stats(self) -> dict:
+        """deadline statistics (after the loop has ended)"""
+
+    @property
+    def realtime(self) -> dict: ...
+
 class Status(enum.IntEnum):
     OK = 0
 

@@ -5,6 +5,8 @@ NB_MODULE(_core, m) {
   m.doc() = "parasafe's real-time core: the 1 kHz cycle, compiled (C++17, Eigen)";
   m.attr("compiler") = __VERSION__;
   parasafe::bindings::bind_io(m);
+  // before the parts whose classes derive from its Cycle (a cycle the real-time loop drives)
+  parasafe::bindings::bind_bridge(m);
   parasafe::bindings::bind_model(m);
   parasafe::bindings::bind_control(m);
   parasafe::bindings::bind_estimation(m);
