@@ -137,7 +137,8 @@ class ClosedLoop:
         the platform coordinates), f_contact (per obstacle:
         the force sensor's reading), squeeze (per clamped object), tau, mode (index into MODES),
         closure (loop-closure error, m), the bodies touched and when, and the first contact's
-        point record (``first_contact_record``; NaN without a contact).
+        point record (``first_contact_record``; NaN without a contact). The twin's part of it is
+        ``GroundTruthLog``'s.
 
         ``on_step(k, twin, cmd)``, if given, is called at the end of every cycle: the twin has
         applied ``cmd`` (computed from the sample at t_k) and stands at t_k + dt (viz.render
@@ -145,35 +146,17 @@ class ClosedLoop:
         """
         twin, controller = self.twin, self.controller
         n = int(round(duration / twin.control_dt))
-        n_ob = len(twin.obstacles)
-        log: dict[str, np.ndarray] = {
-            k: np.zeros((n, 3)) for k in ("x", "x_est", "xd_est", "x_d", "F_hat", "F_true", "tau", "xd")
-        }
+        truth = GroundTruthLog(twin, n)
+        log = truth.log
+        for key in ("x_est", "xd_est", "x_d", "F_hat"):
+            log[key] = np.zeros((n, 3))
         log["eps_r_t"] = np.full((n, 3), np.nan)
         log["q_est"] = np.zeros((n, 9))
-        log["t"] = np.zeros(n)
-        log["f_contact"] = np.zeros((n, n_ob))
-        log["squeeze"] = np.zeros((n, n_ob))
         log["mode"] = np.zeros(n, dtype=np.int8)
-        log["closure"] = np.zeros(n)
-        touched: dict[str, float] = {}
-        first: dict[str, np.ndarray] | None = None
         for k in range(n):
             controller = self.controller
             # one row = the state at the sample time t_k and the command computed from that sample
-            log["t"][k] = twin.time
-            log["x"][k] = twin.true_x()
-            log["xd"][k] = twin.true_xd()
-            log["closure"][k] = twin.loop_closure_error()
-            if n_ob and twin.data.ncon:
-                c = twin.contact()
-                log["f_contact"][k] = c.force
-                log["squeeze"][k] = c.squeeze
-                log["F_true"][k] = c.wrench_x
-                for b in c.bodies:
-                    touched.setdefault(b, twin.time)
-                if first is None and c.max_force > CONTACT_EPS_N:
-                    first = first_contact_record(twin, c)
+            truth.record(k)
             cmd = self.step()
             log["x_est"][k] = cmd.x
             st = controller.cycle.model
@@ -191,10 +174,51 @@ class ClosedLoop:
                 on_step(k, twin, cmd)
             if progress is not None and k % 100 == 0:
                 progress(k, n)
-        bodies = sorted(touched, key=touched.__getitem__)  # in the order they were first touched
+        return truth.finish()
+
+
+class GroundTruthLog:
+    """What the twin knows at each sample of a run of ``n`` cycles, as ``ClosedLoop.run`` logs it
+    (the same rows for the lock-step run and the bridge's twin server): t, x, xd, closure,
+    f_contact, squeeze, F_true (``record``), tau (the torque applied from that sample on: set by
+    the caller once applied), the bodies touched and when, and the first contact's point record
+    (``finish``)."""
+
+    def __init__(self, twin: Twin, n: int):
+        self.twin = twin
+        n_ob = len(twin.obstacles)
+        self.log: dict[str, np.ndarray] = {k: np.zeros((n, 3)) for k in ("x", "xd", "F_true", "tau")}
+        self.log["t"] = np.zeros(n)
+        self.log["f_contact"] = np.zeros((n, n_ob))
+        self.log["squeeze"] = np.zeros((n, n_ob))
+        self.log["closure"] = np.zeros(n)
+        self.touched: dict[str, float] = {}
+        self.first: dict[str, np.ndarray] | None = None
+
+    def record(self, k: int) -> None:
+        """Row k: the twin's state now (at the sample t_k)."""
+        twin, log = self.twin, self.log
+        log["t"][k] = twin.time
+        log["x"][k] = twin.true_x()
+        log["xd"][k] = twin.true_xd()
+        log["closure"][k] = twin.loop_closure_error()
+        if twin.obstacles and twin.data.ncon:
+            c = twin.contact()
+            log["f_contact"][k] = c.force
+            log["squeeze"][k] = c.squeeze
+            log["F_true"][k] = c.wrench_x
+            for b in c.bodies:
+                self.touched.setdefault(b, twin.time)
+            if self.first is None and c.max_force > CONTACT_EPS_N:
+                self.first = first_contact_record(twin, c)
+
+    def finish(self) -> dict[str, np.ndarray]:
+        """The log with the touched bodies (in the order they were first touched) and the first contact."""
+        log, touched = self.log, self.touched
+        bodies = sorted(touched, key=touched.__getitem__)
         log["touched_bodies"] = np.array(bodies)
         log["touched_times"] = np.array([touched[b] for b in bodies])
-        log.update(first if first is not None else no_contact_record())
+        log.update(self.first if self.first is not None else no_contact_record())
         return log
 
 
