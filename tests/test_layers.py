@@ -62,10 +62,12 @@ def test_the_layer_check_fails_on_a_function_level_cycle(tmp_path):
 def test_parasafe_packages_import_downward_only_and_the_real_time_core_never_loads_mujoco():
     res = _lint_imports(ROOT / "src", ROOT / "pyproject.toml")
     assert res.returncode == 0, res.stdout + res.stderr
-    assert "6 kept, 0 broken" in res.stdout
+    assert "7 kept, 0 broken" in res.stdout
 
 
-@pytest.mark.parametrize("packages", [("parasafe.model", "parasafe.contact", "parasafe.control")])
+@pytest.mark.parametrize(
+    "packages", [("parasafe.model", "parasafe.contact", "parasafe.control"), ("parasafe.bridge.control",)]
+)
 def test_importing_the_real_time_packages_loads_no_mujoco(packages):
     """In a fresh interpreter: what runs on the robot's real-time computer never loads MuJoCo
     (nor the learning and plotting stacks)."""

@@ -156,14 +156,28 @@ def run_cmd(
         None, help="run with a named configuration: paper (the IROS 2023 controller; experiments.presets)"
     ),
     workers: int | None = typer.Option(None, min=1, help="parallel workers for several scenarios (default: all cores)"),
+    bridge: bool = typer.Option(
+        False, "--bridge", help="twin server and controller as two processes at wall-clock time (docs/protocol.md)"
+    ),
+    fault: list[str] = typer.Option(
+        [],
+        "--fault",
+        help="with --bridge: inject loss=10%, delay=2, duplicate=1%, reorder=1%, corrupt=1%, "
+        "kill-controller=T or kill-twin=T (s); KIND:measurements=... or KIND:commands=... for one direction",
+    ),
+    cpu: int = typer.Option(-1, help="with --bridge: pin the controller's real-time loop to this CPU (-1: any)"),
     verbose: bool = False,
 ):
     """Run scenarios on the twin; each writes metrics.json, log.npz and contact.png, several also a
-    summary.csv. Every scenario is checked before the first one runs."""
+    summary.csv. Every scenario is checked before the first one runs. With --bridge: one scenario,
+    the twin and the controller in two processes, plus bridge.json (deadline and packet statistics)."""
     _setup_logging(verbose)
     from .experiments.build import build
     from .experiments.run import run, write
 
+    if bridge or fault:
+        _run_bridged(scenarios, out, fault, cpu, model=model, strategy=strategy, preset=preset, workers=workers)
+        return
     scs = _load(scenarios, strategy, preset)
     if len(scs) == 1:
         sc = scs[0]
@@ -182,6 +196,112 @@ def run_cmd(
     metrics = [json.loads((Path(r["out"]) / "metrics.json").read_text()) for r in rows]
     console.print(results_table(metrics, f"{len(rows)} runs"))
     console.print(f"wrote {len(rows)} run directories and {out}/summary.csv")
+
+
+def _run_bridged(scenarios: list[str], out: Path | None, fault: list[str], cpu: int, **not_with_bridge) -> None:
+    from .bridge.control import check_cpu
+    from .experiments.bridged import faults_from, run_bridged
+    from .experiments.scenario import load_scenario
+
+    given = [f"--{k}" for k, v in not_with_bridge.items() if v is not None]
+    if given:
+        raise InputError(f"{', '.join(given)}: not with --bridge (the bridge runs the stand-in cycle for now)")
+    if len(scenarios) != 1:
+        raise InputError(f"--bridge runs one scenario, got {len(scenarios)}")
+    check_cpu(cpu)
+    faults = faults_from(fault)
+    sc = load_scenario(scenarios[0])
+    out = out or Path("out") / f"{sc.name}_bridge"
+    res, b = run_bridged(sc, out, faults, cpu)
+    console.print(results_table([res.metrics], f"{sc.name} (bridge)"))
+    console.print(bridge_table(b))
+    console.print(f"wrote {out}/metrics.json, log.npz, contact.png, bridge.json")
+
+
+def bridge_table(b: dict) -> Table:
+    t = Table(title="bridge: the controller's real-time loop and the packets")
+    t.add_column("quantity")
+    t.add_column("value", justify="right")
+
+    def pct(d: dict | None) -> str:
+        if not d or d.get("median") is None:
+            return "-"
+        return " / ".join(f"{d[k]:.1f}" for k in ("median", "p99", "p99.9", "max"))
+
+    p = b["packets"]
+    rows = [
+        ("controller cycles (fresh measurements)", _fmt(b["cycles"])),
+        (
+            "missed deadlines (fraction, longest run)",
+            f"{_fmt(b['missed_deadlines'])} ({_fmt(b['missed_deadlines_fraction'], 5)}, "
+            f"{_fmt(b['max_consecutive_missed'])})",
+        ),
+        ("cycle start jitter median / p99 / p99.9 / max (us)", pct(b["jitter_us"])),
+        ("compute median / p99 / p99.9 / max (us)", pct(b["compute_us"])),
+        ("twin send to controller start (us)", pct(b["latency_us"])),
+        (
+            "packets lost / late / duplicated / reordered / corrupt",
+            " / ".join(_fmt(p[k]) for k in ("lost", "late", "duplicated", "reordered", "corrupt")),
+        ),
+        ("watchdog events", ", ".join(f"{e['event']} at {e['t']:.3f} s" for e in b["watchdog_events"]) or "none"),
+        ("twin loop jitter median / p99 / p99.9 / max (us)", pct(b["twin"]["jitter_us"])),
+    ]
+    for k, v in rows:
+        t.add_row(k, v)
+    return t
+
+
+@app.command("serve-twin")
+@_friendly
+def serve_twin(
+    scenario: str = typer.Argument(..., help="scenario file or name of a shipped scenario"),
+    port: int = typer.Option(5555, help="UDP port to listen on (0: any free one; the line printed names it)"),
+    host: str = typer.Option("127.0.0.1", help="address to listen on"),
+    out: Path = typer.Option(Path("out/twin"), help="writes twin.npz (ground truth) and twin.json here"),
+    fault: list[str] = typer.Option([], "--fault", help="faults to inject (as for run --bridge)"),
+    seed: int = typer.Option(0, help="seeds the injected faults"),
+    verbose: bool = False,
+):
+    """The scenario's MuJoCo twin as a robot on UDP (docs/protocol.md): 1 kHz at wall-clock pace,
+    a measurement every cycle, the received torques applied, the drives' watchdog; for the
+    scenario's duration after a controller said hello."""
+    _setup_logging(verbose)
+    from .experiments.bridged import faults_from, serve
+    from .experiments.scenario import load_scenario
+
+    faults = faults_from(fault, seed)
+    sc = load_scenario(scenario)
+    summary = serve(sc, port, out, faults, host=host, announce=lambda line: print(line, flush=True))
+    console.print(f"twin ended ({summary['ended']}); wrote {out}/twin.npz, twin.json")
+
+
+@app.command("control")
+@_friendly
+def control_cmd(
+    scenario: str = typer.Argument(..., help="scenario file or name of a shipped scenario"),
+    robot: str = typer.Option(..., "--robot", help="the robot: udp://HOST:PORT (parasafe serve-twin)"),
+    cpu: int = typer.Option(-1, help="pin the real-time loop to this CPU (-1: any)"),
+    out: Path = typer.Option(Path("out/control"), help="writes the flight recorder and control.json here"),
+    timeout: float = typer.Option(5.0, help="s to wait for the robot's answer to the handshake"),
+    die_at: float | None = typer.Option(None, hidden=True, help="fault injection: SIGKILL at this robot time (s)"),
+    verbose: bool = False,
+):
+    """The controller process: the real-time loop (SCHED_FIFO where permitted) drives the cycle
+    through the UDP robot interface until the robot ends the session."""
+    _setup_logging(verbose)
+    from .bridge.control import check_cpu
+    from .bridge.settings import LoopSettings
+    from .experiments.bridged import control
+    from .experiments.scenario import load_scenario
+
+    check_cpu(cpu)
+    sc = load_scenario(scenario)
+    result = control(sc, robot, out, LoopSettings(cpu=cpu, connect_timeout=timeout), die_at=die_at)
+    s = result["stats"]
+    console.print(
+        f"controller ended ({result['ended']}): {s['cycles']} cycles, {s['missed_deadlines']} missed deadlines, "
+        f"jitter p99 {s['jitter_us']['p99']:.1f} us; wrote {out}/control.json, records.bin, events.jsonl"
+    )
 
 
 @app.command()

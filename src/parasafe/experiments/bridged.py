@@ -1,0 +1,128 @@
+"""A scenario across the bridge (docs/protocol.md): the twin server of a scenario, the controller
+process of a scenario, and ``parasafe run --bridge``, which runs both at wall-clock time and writes
+the usual run directory (metrics.json, log.npz, contact.png) plus bridge.json."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from ..bridge.control import read_events, read_records, run_control, stand_in_cycle
+from ..bridge.faults import BridgeFaults, parse_faults
+from ..bridge.launch import READY, launch
+from ..bridge.merge import bridge_summary, merge_logs
+from ..bridge.settings import DriveSettings, LoopSettings, PdSettings
+from ..bridge.twin_server import TwinServer
+from ..config import json_default
+from ..control.planner import PlannerEvents
+from ..model.robot import Robot
+from ..sim.runner import MODES
+from .build import build, controller_settings, robot_models, thresholds
+from .metrics import run_metrics
+from .run import RunResult, write
+from .scenario import Scenario, load_scenario
+
+TWIN_LOG, TWIN_JSON = "twin.npz", "twin.json"
+
+
+def serve(
+    scenario: Scenario,
+    port: int,
+    out: Path,
+    faults: BridgeFaults = BridgeFaults(),
+    drive: DriveSettings = DriveSettings(),
+    host: str = "127.0.0.1",
+    announce: Callable[[str], object] = print,
+) -> dict:
+    """Serve the scenario's twin on ``host:port`` (0: any free port) for the scenario's duration
+    once a controller has said hello; writes twin.npz and twin.json into ``out``."""
+    setup = build(scenario, warn=True)
+    server = TwinServer(setup.twin, port, drive, faults, host)
+    try:
+        announce(f"{READY}{server.address[0]}:{server.port}")
+        server.wait_for_controller()
+        result = server.run(scenario.duration)
+    finally:
+        server.close()
+    out.mkdir(parents=True, exist_ok=True)
+    arrays: dict = result.log
+    np.savez_compressed(out / TWIN_LOG, **arrays)
+    summary = result.summary()
+    (out / TWIN_JSON).write_text(json.dumps(summary, indent=2, default=json_default) + "\n")
+    return summary
+
+
+def control(
+    scenario: Scenario,
+    url: str,
+    out: Path,
+    loop: LoopSettings = LoopSettings(),
+    pd: PdSettings = PdSettings(),
+    die_at: float | None = None,
+) -> dict:
+    """The controller process of the scenario: the stand-in cycle on its task (nominal model)
+    through the real-time loop, against the robot at ``url``; writes the flight recorder and
+    control.json into ``out``."""
+    _, nominal = robot_models(scenario)
+    dt = controller_settings(scenario).dt
+    cycle = stand_in_cycle(Robot(nominal), scenario.motion.plan(), pd, dt)
+    return run_control(url, cycle, dt, loop, out, die_at=die_at).__dict__
+
+
+def run_bridged(
+    scenario: Scenario | str | Path,
+    out: Path,
+    faults: BridgeFaults = BridgeFaults(),
+    cpu: int = -1,
+    keep_parts: bool = False,
+) -> tuple[RunResult, dict]:
+    """Run the scenario with the twin server and the controller as two processes on this machine
+    at wall-clock time; write metrics.json, log.npz, contact.png and bridge.json into ``out``
+    (``keep_parts``: also the two processes' own outputs, in out/twin and out/control)."""
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    out = Path(out)
+    work = out if keep_parts else Path(tempfile.mkdtemp(prefix="parasafe-bridge-"))
+    try:
+        launched = launch(str(scenario.source), work, faults, scenario.duration, cpu)
+        twin_log = dict(np.load(launched.twin_dir / TWIN_LOG))
+        twin = json.loads((launched.twin_dir / TWIN_JSON).read_text())
+        control_json = launched.control_dir / "control.json"
+        control_run = json.loads(control_json.read_text()) if control_json.exists() else None
+        records = read_records(launched.control_dir)
+        events = read_events(launched.control_dir)
+    finally:
+        if not keep_parts:
+            shutil.rmtree(work, ignore_errors=True)
+    log = merge_logs(twin_log, records)
+    log["modes"] = np.array(MODES)
+    # what the lock-step run adds from the controller (run.run): the detector's threshold floor
+    # the scenario configures, and no detection or reaction by the stand-in
+    th = thresholds(scenario)
+    log["eps_r"] = np.asarray(th.floor, float)
+    log["eps_g"] = th.eps_g(log["eps_r"])
+    log["detection_s"] = np.array(np.nan)
+    log["reaction_start_s"] = np.array(np.nan)
+    faults_seen = [e for e in events if e["event"] == "fault"]
+    fault = faults_seen[0]["fault"] if faults_seen else None
+    fault_s = faults_seen[0]["t"] if faults_seen else None
+    # the stand-in cycle detects nothing: no planner events until the controller plugs in
+    metrics = run_metrics(log, PlannerEvents(), scenario.obstacle, fault, fault_s)
+    metrics["scenario"] = scenario.name
+    metrics["bridge"] = True
+    metrics["controller"] = "stand-in joint PD (src/core/pd_cycle.hpp)"
+    bridge = bridge_summary(control_run, twin, log, faults.as_dict())
+    bridge["controller_events"] = events
+    result = RunResult(scenario, log, metrics, None)
+    write(result, out)
+    (out / "bridge.json").write_text(json.dumps(bridge, indent=2, default=json_default) + "\n")
+    return result, bridge
+
+
+def faults_from(specs: list[str], seed: int = 0) -> BridgeFaults:
+    return parse_faults(specs, seed)
