@@ -40,7 +40,12 @@ def measurement(rng: np.random.Generator, imu: bool = True) -> _core.Measurement
     m.qa, m.qp, m.tau = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3) * 50
     if imu:
         s = _core.ImuSample()
-        s.t, s.seq, s.acc, s.gyro = float(rng.normal()), int(rng.integers(0, 2**62)), rng.normal(size=3), rng.normal(size=3)
+        s.t, s.seq, s.acc, s.gyro = (
+            float(rng.normal()),
+            int(rng.integers(0, 2**62)),
+            rng.normal(size=3),
+            rng.normal(size=3),
+        )
         m.has_imu, m.imu = True, s
     p.m = m
     return p
@@ -99,7 +104,14 @@ def test_command_hello_welcome_bye_round_trip():
         c = command(rng)
         status, d = _core.decode_command(_core.encode(c))
         assert status == _core.DecodeStatus.OK
-        assert (d.session, d.seq, d.ack, d.reset, d.mode, d.fault) == (c.session, c.seq, c.ack, c.reset, c.mode, c.fault)
+        assert (d.session, d.seq, d.ack, d.reset, d.mode, d.fault) == (
+            c.session,
+            c.seq,
+            c.ack,
+            c.reset,
+            c.mode,
+            c.fault,
+        )
         np.testing.assert_array_equal(d.tau, c.tau)
     h = _core.HelloPacket()
     h.session, h.period_ns = 0xDEADBEEF, 1_000_000

@@ -51,6 +51,9 @@ bool UdpRobot::open(const std::string& host, int port, std::int64_t period_ns, d
     close();
     return false;
   }
+  closed_ = false;
+  command_seq_ = 0;
+  seq_.reset();
   std::random_device rd;
   do session_ = rd();
   while (session_ == 0);
@@ -101,7 +104,7 @@ void UdpRobot::close() {
   fd_ = -1;
 }
 
-bool UdpRobot::receive_one(bool& got_new, bool& closed) {
+bool UdpRobot::receive_one(bool& got_new) {
   const ssize_t n = recv(fd_, rx_, sizeof rx_, MSG_DONTWAIT);
   if (n < 0) {
     // ECONNREFUSED: the ICMP error of an earlier send (the robot's port is closed), reported
@@ -117,7 +120,7 @@ bool UdpRobot::receive_one(bool& got_new, bool& closed) {
   }
   if (kind == PacketKind::kBye) {
     ByePacket bye;
-    if (decode(rx_, size, bye) == DecodeStatus::kOk && bye.session == session_) closed = true;
+    if (decode(rx_, size, bye) == DecodeStatus::kOk && bye.session == session_) closed_ = true;
     return true;
   }
   if (kind != PacketKind::kMeasurement) return true;  // a repeated WELCOME: nothing new
@@ -143,13 +146,13 @@ bool UdpRobot::receive_one(bool& got_new, bool& closed) {
 }
 
 ReadStatus UdpRobot::read(Measurement& m, std::int64_t deadline_ns) {
-  bool got_new = false, closed = false;
+  bool got_new = false;
   while (true) {
     // everything that is already there: the newest measurement wins (as libfranka's client does)
-    while (receive_one(got_new, closed)) {
+    while (receive_one(got_new)) {
     }
-    if (got_new) break;
-    if (closed) return ReadStatus::kClosed;
+    if (got_new) break;  // a goodbye behind it ends the next read
+    if (closed_) return ReadStatus::kClosed;
     const std::int64_t now = monotonic_ns();
     if (now >= deadline_ns) {
       LinkCounters::add(counters_.timeouts);

@@ -507,7 +507,7 @@ class InProcessRobot(RobotInterface):
 
     def put(self, measurement: Measurement) -> None: ...
 
-    def take(self, timeout_s: float) -> object:
+    def take(self, timeout_s: float) -> CommandSlot | None:
         """the loop's newest command, or None after timeout_s"""
 
     def set_braking(self, braking: bool) -> None: ...

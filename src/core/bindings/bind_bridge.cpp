@@ -3,12 +3,14 @@
 // release the GIL.
 #include <nanobind/eigen/dense.h>
 #include <nanobind/ndarray.h>
+#include <nanobind/stl/optional.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <vector>
 
 #include "bindings.hpp"
@@ -367,14 +369,15 @@ void bind_bridge(nb::module_& m) {
       .def("put", &InProcessRobot::put, "measurement"_a)
       .def(
           "take",
-          [](InProcessRobot& r, double timeout_s) -> nb::object {
+          [](InProcessRobot& r, double timeout_s) -> std::optional<CommandSlot> {
             CommandSlot s;
             bool ok;
             {
               nb::gil_scoped_release release;
               ok = r.take(s, deadline_after(timeout_s));
             }
-            return ok ? nb::cast(s) : nb::none();
+            if (!ok) return std::nullopt;
+            return s;
           },
           "timeout_s"_a, "the loop's newest command, or None after timeout_s")
       .def("set_braking", &InProcessRobot::set_braking, "braking"_a)

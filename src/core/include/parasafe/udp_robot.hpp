@@ -36,7 +36,7 @@ class UdpRobot : public RobotInterface {
 
  private:
   // one datagram: a new measurement goes to ``candidate_``; false when the socket is empty
-  bool receive_one(bool& got_new, bool& closed);
+  bool receive_one(bool& got_new);
 
   int fd_ = -1;
   std::uint32_t session_ = 0;
@@ -44,6 +44,7 @@ class UdpRobot : public RobotInterface {
   SequenceTracker seq_;
   LinkCounters counters_;
   std::uint64_t command_seq_ = 0;
+  bool closed_ = false;  // the robot said goodbye
   MeasurementPacket candidate_;
   std::atomic<bool> braking_{false};
   std::atomic<std::uint32_t> missed_commands_{0}, commands_ok_{100};
