@@ -101,11 +101,11 @@ def test_the_twin_brakes_three_cycles_after_the_controller_dies(scenario_file, t
     (brake,) = b["watchdog_events"]
     assert brake["event"] == "brake" and brake["missing_cycles"] == 3
     seq = log["command_seq"]
-    last = int(np.nonzero(np.diff(seq) > 0)[0][-1] + 1)  # the last row whose command was new
-    # that command arrived in cycle last + 1; cycles last + 2, + 3 and + 4 had none: brake in + 4
-    assert brake["cycle"] == last + 4
+    last = int(np.nonzero(np.diff(seq) > 0)[0][-1] + 1)  # the last row (cycle) whose command was new
+    # cycles last + 1, + 2 and + 3 had none: the third brakes, from its own sample on
+    assert brake["cycle"] == last + 3
     braking = np.nonzero(log["braking"])[0]
-    assert braking[0] == brake["cycle"] - 1 and braking[-1] == len(log["t"]) - 1  # held to the end
+    assert braking[0] == brake["cycle"] and braking[-1] == len(log["t"]) - 1  # held to the end
     assert np.all(np.diff(braking) == 1)
     D, lim = DriveSettings().brake_damping, 50.0
     np.testing.assert_array_equal(log["tau_cmd"][braking], np.clip(-D * log["qd_a"][braking], -lim, lim))
@@ -120,7 +120,10 @@ def test_the_twin_brakes_three_cycles_after_the_controller_dies(scenario_file, t
     k = first_irregular
     np.testing.assert_array_equal(log["x"][:k], ref["x"][:k])
     np.testing.assert_array_equal(log["tau"][:k], ref["tau"][:k])
-    np.testing.assert_array_equal(log["x_d"][:k], ref["x_d"][:k])
+    have = log["fresh"][:k]  # rows whose record reached the flight recorder before the kill
+    assert have.sum() >= 0.9 * k
+    np.testing.assert_array_equal(log["x_d"][:k][have], ref["x_d"][:k][have])
+    np.testing.assert_array_equal(log["x_est"][:k][have], ref["x_est"][:k][have])
 
 
 def test_the_controller_turns_its_torque_off_when_the_twin_falls_silent(scenario_file, tmp_path):

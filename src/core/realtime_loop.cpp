@@ -85,7 +85,7 @@ void RealtimeLoop::run() {
   bool have = false;          // a first measurement arrived
   std::int64_t offset = 0;    // expected arrival = robot time + offset (ns)
   std::int64_t grid_t = 0;    // robot time of the current cycle (ns)
-  std::int64_t cycle = 0, missing_run = 0;
+  std::int64_t cycle = 0, missing_run = 0, fresh_seen = 0;
   std::int64_t last_new = monotonic_ns();
   const std::int64_t first_deadline = last_new + start_timeout_ns_;
   Mode mode = Mode::kTask;
@@ -112,12 +112,15 @@ void RealtimeLoop::run() {
     if (fresh) {
       const std::int64_t t_ns = to_ns(m.t);
       if (!have) {
-        offset = start - t_ns;
         have = true;
         emit(EventKind::kStarted, cycle, m.t, rt_.fifo ? 1 : 0);
-      } else {
-        offset = std::min(offset + kOffsetLeakNs, start - t_ns);
       }
+      // the first sample waited for the loop to start and the robot's clock starts with the
+      // answer to it (docs/protocol.md, "The session"): the grid anchors on the second one
+      if (++fresh_seen <= 2)
+        offset = start - t_ns;
+      else
+        offset = std::min(offset + kOffsetLeakNs, start - t_ns);
       grid_t = t_ns;
       if (!cfg_.lockstep) {  // lock-step: no clock, every cycle starts when expected
         expected = t_ns + offset;

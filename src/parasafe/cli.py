@@ -166,6 +166,9 @@ def run_cmd(
         "kill-controller=T or kill-twin=T (s); KIND:measurements=... or KIND:commands=... for one direction",
     ),
     cpu: int = typer.Option(-1, help="with --bridge: pin the controller's real-time loop to this CPU (-1: any)"),
+    duration: float | None = typer.Option(
+        None, help="with --bridge: run this many s (default: the scenario's; beyond its motion the robot holds)"
+    ),
     verbose: bool = False,
 ):
     """Run scenarios on the twin; each writes metrics.json, log.npz and contact.png, several also a
@@ -176,7 +179,9 @@ def run_cmd(
     from .experiments.run import run, write
 
     if bridge or fault:
-        _run_bridged(scenarios, out, fault, cpu, model=model, strategy=strategy, preset=preset, workers=workers)
+        _run_bridged(
+            scenarios, out, fault, cpu, duration, model=model, strategy=strategy, preset=preset, workers=workers
+        )
         return
     scs = _load(scenarios, strategy, preset)
     if len(scs) == 1:
@@ -198,7 +203,9 @@ def run_cmd(
     console.print(f"wrote {len(rows)} run directories and {out}/summary.csv")
 
 
-def _run_bridged(scenarios: list[str], out: Path | None, fault: list[str], cpu: int, **not_with_bridge) -> None:
+def _run_bridged(
+    scenarios: list[str], out: Path | None, fault: list[str], cpu: int, duration: float | None, **not_with_bridge
+) -> None:
     from .bridge.control import check_cpu
     from .experiments.bridged import faults_from, run_bridged
     from .experiments.scenario import load_scenario
@@ -210,9 +217,11 @@ def _run_bridged(scenarios: list[str], out: Path | None, fault: list[str], cpu: 
         raise InputError(f"--bridge runs one scenario, got {len(scenarios)}")
     check_cpu(cpu)
     faults = faults_from(fault)
+    if duration is not None and not duration > 0:
+        raise InputError(f"--duration must be > 0 s, got {duration}")
     sc = load_scenario(scenarios[0])
     out = out or Path("out") / f"{sc.name}_bridge"
-    res, b = run_bridged(sc, out, faults, cpu)
+    res, b = run_bridged(sc, out, faults, cpu, duration=duration)
     console.print(results_table([res.metrics], f"{sc.name} (bridge)"))
     console.print(bridge_table(b))
     console.print(f"wrote {out}/metrics.json, log.npz, contact.png, bridge.json")
@@ -260,6 +269,7 @@ def serve_twin(
     out: Path = typer.Option(Path("out/twin"), help="writes twin.npz (ground truth) and twin.json here"),
     fault: list[str] = typer.Option([], "--fault", help="faults to inject (as for run --bridge)"),
     seed: int = typer.Option(0, help="seeds the injected faults"),
+    duration: float | None = typer.Option(None, help="s to serve (default: the scenario's duration)"),
     verbose: bool = False,
 ):
     """The scenario's MuJoCo twin as a robot on UDP (docs/protocol.md): 1 kHz at wall-clock pace,
@@ -271,7 +281,9 @@ def serve_twin(
 
     faults = faults_from(fault, seed)
     sc = load_scenario(scenario)
-    summary = serve(sc, port, out, faults, host=host, announce=lambda line: print(line, flush=True))
+    if duration is not None and not duration > 0:
+        raise InputError(f"--duration must be > 0 s, got {duration}")
+    summary = serve(sc, port, out, faults, host=host, announce=lambda line: print(line, flush=True), duration=duration)
     console.print(f"twin ended ({summary['ended']}); wrote {out}/twin.npz, twin.json")
 
 

@@ -63,6 +63,7 @@ def launch(
     log_flag = ["--verbose"] if verbose else []
     port = free_udp_port()
     twin_args = ["serve-twin", scenario, "--port", str(port), "--out", str(twin_dir), "--seed", str(faults.seed)]
+    twin_args += ["--duration", repr(duration)]
     twin_args += [a for spec in faults.specs if not spec.startswith("kill-controller") for a in ("--fault", spec)]
     control_args = ["control", scenario, "--robot", f"udp://127.0.0.1:{port}", "--out", str(control_dir)]
     control_args += ["--cpu", str(cpu), "--timeout", str(START_TIMEOUT_S)]

@@ -44,6 +44,7 @@ def merge_logs(twin: dict[str, np.ndarray], records: np.ndarray) -> dict[str, np
     latency = np.full(n, np.nan)
     if used.any():
         latency[used] = (fresh["start_ns"][rows[used]] - twin["send_ns"][used]) * 1e-3
+    latency[:1] = np.nan  # sample 0 waits for the controller's loop to start (docs/protocol.md, "The session")
     log["latency_us"] = latency  # the twin's send to the controller's cycle start (one host only)
     return log
 

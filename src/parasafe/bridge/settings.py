@@ -65,6 +65,9 @@ class DriveSettings:
 
     watchdog_cycles: int = 3
     brake_damping: float = 5.0  # Nm s/rad per joint: a time constant of ~0.1 s on the bench's links
+    # s after sending a measurement that the twin waits for its answer before integrating the cycle
+    # without it: a bit more than the controller's deadline, leaving the twin 0.4 ms of its 1 ms cycle
+    command_window: float = 0.6e-3
     priority: int = 70  # SCHED_FIFO priority of the twin's loop where permitted (below the controller's)
     hello_timeout: float = 120.0  # s to wait for a controller (it builds its scenario first)
 
@@ -73,3 +76,4 @@ class DriveSettings:
         as_number(self.brake_damping, "DriveSettings.brake_damping", low=0)
         as_number(self.priority, "DriveSettings.priority", low=0, high=99, integer=True)
         as_number(self.hello_timeout, "DriveSettings.hello_timeout", low=0, low_open=True)
+        as_number(self.command_window, "DriveSettings.command_window", low=0)

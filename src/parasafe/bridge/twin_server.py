@@ -1,12 +1,12 @@
 """The twin as a robot on the network (``parasafe serve-twin``): MuJoCo at wall-clock pace, 1 kHz,
 one measurement out and one command in per cycle (docs/protocol.md), with the drives' watchdog.
 
-Cycle k wakes at its absolute deadline t0 + k * dt. It takes the newest valid command that
-arrived since the last cycle (computed from measurement k - 1), steps the physics over
-[t_{k-1}, t_k] with it (the lock-step run's order: a command computed from the sample at t_{k-1}
-acts until t_k), sends measurement k and logs the ground truth of sample k as the lock-step run
-does (``sim.runner.GroundTruthLog``). Without a new valid command it holds the last torque; after
-``watchdog_cycles`` such cycles the drives brake (``DriveSettings``) until a reset request.
+Cycle k wakes at its absolute deadline t0 + k * dt and sends measurement k first (so that its
+timing is the clock's, not the physics'), logs the ground truth of sample k as the lock-step run
+does (``sim.runner.GroundTruthLog``), waits up to ``command_window`` for the controller's answer,
+and integrates the physics over [t_k, t_{k+1}] with it: the lock-step run's order. Without a new
+valid command it holds the last torque; after ``watchdog_cycles`` such cycles the drives brake
+(``DriveSettings``) until a reset request.
 """
 
 from __future__ import annotations
@@ -67,6 +67,64 @@ class CommandCounts:
 
     def as_dict(self) -> dict[str, int]:
         return dict(self.__dict__)
+
+
+class _Drives:
+    """The three drives: the torque they apply, their watchdog and its brake (docs/protocol.md,
+    "Watchdogs")."""
+
+    def __init__(self, settings: DriveSettings, torque_limit: float):
+        self.s, self.lim = settings, torque_limit
+        self.tau = np.zeros(3)  # held between commands
+        self.applied_seq = self.applied_ack = 0
+        self.missing = 0  # consecutive cycles without a new valid command
+        self.braking = False
+        self.recent = deque([True] * COMMAND_WINDOW, maxlen=COMMAND_WINDOW)
+        self.commands_ok = COMMAND_WINDOW
+        self.events: list[dict] = []
+
+    def torque(
+        self,
+        k: int,
+        t: float,
+        command: _core.CommandPacket | None,
+        sent_seq: int,
+        counts: CommandCounts,
+        qd_a: np.ndarray,
+    ) -> np.ndarray:
+        """The torque from sample k (at robot time t) on, given the cycle's new valid command (or
+        None) and the drives' own joint velocity."""
+        ok = command is not None
+        self.commands_ok += int(ok) - int(self.recent[0])
+        self.recent.append(ok)
+        if command is not None:
+            counts.valid += 1
+            if command.ack < sent_seq:
+                counts.late += 1
+            self.missing = 0
+            if self.braking and command.reset:
+                self.braking = False
+                self.events.append({"cycle": k, "t": t, "event": "reset", "command_seq": command.seq})
+            self.applied_seq, self.applied_ack = command.seq, command.ack
+            if not self.braking:
+                self.tau = np.asarray(command.tau, float)
+        else:
+            self.missing += 1
+            counts.missing_cycles += 1
+            if self.missing >= self.s.watchdog_cycles and not self.braking:
+                self.braking = True
+                self.events.append(
+                    {
+                        "cycle": k,
+                        "t": t,
+                        "event": "brake",
+                        "missing_cycles": self.missing,
+                        "last_command_seq": self.applied_seq,
+                    }
+                )
+        if self.braking:  # each drive damps its own velocity, within the motor's torque
+            self.tau = np.clip(-self.s.brake_damping * qd_a, -self.lim, self.lim)
+        return self.tau
 
 
 @dataclass
@@ -167,11 +225,11 @@ class TwinServer:
         """Serve ``duration`` s of wall-clock time (after ``wait_for_controller``)."""
         if self.peer is None:
             raise InputError("no controller: call wait_for_controller() first")
-        twin, drive, faults = self.twin, self.drive, self.faults
+        twin, drive, faults, peer = self.twin, self.drive, self.faults, self.peer
         n = int(round(duration / twin.control_dt))
         truth = GroundTruthLog(twin, n)
         lg = truth.log
-        lg["braking"] = np.zeros(n, dtype=bool)
+        lg["braking"] = np.zeros(n, dtype=bool)  # the drives braked from sample k on
         lg["tau_cmd"] = np.zeros((n, 3))  # the torque the drives were told to apply from sample k on
         lg["qd_a"] = np.zeros((n, 3))  # the drives' own joint velocity at sample k (what the brake damps)
         lg["command_seq"] = np.zeros(n, dtype=np.int64)  # the command applied from sample k on (0: none)
@@ -182,35 +240,24 @@ class TwinServer:
         cmd_link = Injector(faults.commands, faults.seed * 2 + 2)
         counts = CommandCounts()
         tracker = _core.SequenceTracker()
-        events: list[dict] = []
-        recent = deque([True] * COMMAND_WINDOW, maxlen=COMMAND_WINDOW)
-        lim = float(twin.params.torque_limit)
+        drives = _Drives(drive, float(twin.params.torque_limit))
         stats = _core.DeadlineStats(self.period_ns)
         realtime = _core.apply_realtime(drive.priority, -1, True)
         if realtime["warning"]:
             log.warning("twin server: %s", realtime["warning"])
-        tau = np.zeros(3)  # the torque the drives apply (held between commands)
-        applied_seq = applied_ack = 0
-        missing = 0
-        braking = False
-        sent_seq = 0  # the newest measurement sent
-        die_at = faults.kill_twin_s
-        ended = "duration"
+        window_ns = int(round(drive.command_window * 1e9))
         pkt = _core.MeasurementPacket()
         pkt.session = self.session
         pacer = _core.Pacer(self.period_ns)
-        gc.collect()
-        gc.freeze()  # the objects made so far are never scanned again
-        gc.disable()  # no collection pauses in the loop (reference counting still frees)
-        k = 0
-        peer = self.peer
+        sent_seq = 0  # the newest measurement sent
 
-        def send_measurement(k: int) -> None:
+        def send(k: int) -> None:
+            """Measurement k to the controller (through the injected faults), then sample k's log row."""
             nonlocal sent_seq
             m = twin.last_measurement
             pkt.m = core_measurement(m)
-            pkt.ack, pkt.braking = applied_seq, braking
-            pkt.missed_commands, pkt.commands_ok = missing, sum(recent)
+            pkt.ack, pkt.braking = drives.applied_seq, drives.braking
+            pkt.missed_commands, pkt.commands_ok = drives.missing, drives.commands_ok
             pkt.send_ns = _core.monotonic_ns()
             meas_link.push(k, _core.encode(pkt))
             for data in meas_link.due(k):
@@ -220,88 +267,62 @@ class TwinServer:
                     pass  # the controller's port is gone: the watchdog handles its silence
             sent_seq = int(m.seq)
             lg["send_ns"][k], lg["seq"][k] = pkt.send_ns, sent_seq
+            truth.record(k)
+            lg["qd_a"][k] = twin.true_qd_a()
 
+        def step(k: int, command: _core.CommandPacket | None) -> None:
+            """The drives' torque from sample k on (the command, held, or the brake), integrated."""
+            tau = drives.torque(k, twin.time, command, sent_seq, counts, lg["qd_a"][k])
+            twin.step(tau)
+            lg["tau_cmd"][k], lg["tau"][k], lg["braking"][k] = tau, twin.tau_applied, drives.braking
+            lg["command_seq"][k], lg["command_ack"][k] = drives.applied_seq, drives.applied_ack
+
+        ended, rows = "duration", n
+        gc.collect()
+        gc.freeze()  # the objects made so far are never scanned again
+        gc.disable()  # no collection pauses in the loop (reference counting still frees)
         try:
             # sample 0 goes out until the controller answers it: its first command starts the clock
-            # (docs/protocol.md, "Start"), so that a slow start of the controller costs no cycle
-            send_measurement(0)
-            truth.record(0)
-            lg["qd_a"][0] = twin.true_qd_a()
-            started = self._first_command(send_measurement, cmd_link, tracker, counts)
-            first = None if isinstance(started, _Bye) else started
-            if isinstance(started, _Bye):
-                ended = "bye"
-            pacer.start(_core.monotonic_ns())
-            # cycles 1..n-1 send measurements 1..n-1; cycle n only applies the answer to the last one
-            for k in range(1, n + 1):
-                if ended == "bye":
-                    break
+            # (docs/protocol.md, "The session"), so that a slow start of the controller costs no cycle
+            send(0)
+            first = self._first_command(send, cmd_link, tracker, counts)
+            if isinstance(first, _Bye):
+                ended, rows = "bye", 0
+            else:
+                step(0, first)
+                pacer.start(_core.monotonic_ns() + self.period_ns)
+            for k in range(1, n if ended == "duration" else 1):
                 expected = pacer.wait()
                 start = _core.monotonic_ns()
-                newest = self._receive(k, cmd_link, tracker, counts)
-                if isinstance(newest, _Bye):
-                    ended = "bye"
+                if faults.kill_twin_s is not None and twin.time >= faults.kill_twin_s - 1e-9:
+                    ended, rows = "died", k  # silent from here: no measurement, no goodbye
                     break
-                if first is not None:  # the command that started the clock acts in cycle 1
-                    if newest is None:
-                        newest = first
-                    else:
-                        counts.superseded += 1
-                    first = None
-                if newest is not None:
-                    counts.valid += 1
-                    if newest.ack < sent_seq:
-                        counts.late += 1
-                    missing = 0
-                    recent.append(True)
-                    if braking and newest.reset:
-                        braking = False
-                        events.append({"cycle": k, "t": twin.time, "event": "reset", "command_seq": newest.seq})
-                    applied_seq, applied_ack = newest.seq, newest.ack
-                    if not braking:
-                        tau = np.asarray(newest.tau, float)
-                else:
-                    missing += 1
-                    counts.missing_cycles += 1
-                    recent.append(False)
-                    if missing >= drive.watchdog_cycles and not braking:
-                        braking = True
-                        events.append(
-                            {
-                                "cycle": k,
-                                "t": twin.time,
-                                "event": "brake",
-                                "missing_cycles": missing,
-                                "last_command_seq": applied_seq,
-                            }
-                        )
-                if braking:  # the drives' own damping on their own velocity, within the motor limit
-                    tau = np.clip(-drive.brake_damping * twin.true_qd_a(), -lim, lim)
-                twin.step(tau)
-                lg["tau_cmd"][k - 1], lg["tau"][k - 1] = tau, twin.tau_applied
-                lg["braking"][k - 1] = braking
-                lg["command_seq"][k - 1], lg["command_ack"][k - 1] = applied_seq, applied_ack
-                if k == n or (die_at is not None and twin.time >= die_at - 1e-9):
-                    ended = "duration" if k == n else "died"
+                send(k)
+                command = self._await_command(k, sent_seq, expected + window_ns, cmd_link, tracker, counts)
+                if isinstance(command, _Bye):
+                    ended, rows = "bye", k  # sample k was sent, its torque never applied
                     break
-                send_measurement(k)
-                truth.record(k)
-                lg["qd_a"][k] = twin.true_qd_a()
+                step(k, command)
                 stats.add(expected, start, _core.monotonic_ns())
                 if progress is not None and k % 100 == 0:
                     progress(k, n)
         finally:
             gc.enable()
             gc.unfreeze()
-        # complete rows: those whose torque was applied (a goodbye ends before cycle k's step)
-        rows = {"duration": n, "died": k, "bye": max(k - 1, 0)}[ended]
         if rows < n:
             for key in list(lg):
                 lg[key] = lg[key][:rows]
         if ended != "died":
             self.say_bye()
         return TwinRun(
-            truth.finish(), events, counts, meas_link.counts, cmd_link.counts, stats.summary(), realtime, ended
+            truth.finish(),
+            drives.events,
+            counts,
+            meas_link.counts,
+            cmd_link.counts,
+            stats.summary(),
+            realtime,
+            ended,
         )
 
     def _first_command(
@@ -329,11 +350,38 @@ class TwinServer:
                 resend = now + 100_000_000
             select.select([self.sock], [], [], 1e-3)
 
+    def _await_command(
+        self,
+        k: int,
+        seq: int,
+        until_ns: int,
+        link: Injector,
+        tracker: _core.SequenceTracker,
+        counts: CommandCounts,
+    ) -> _core.CommandPacket | _Bye | None:
+        """The newest new valid command of cycle k: waits until the answer to measurement ``seq``
+        has come or ``until_ns`` has passed (then an older one, or None)."""
+        newest: _core.CommandPacket | None = None
+        while True:
+            got = self._receive(k, link, tracker, counts)
+            if isinstance(got, _Bye):
+                return got
+            if got is not None:
+                if newest is not None:
+                    counts.superseded += 1
+                newest = got
+                if newest.ack >= seq:
+                    return newest
+            left = until_ns - _core.monotonic_ns()
+            if left <= 0:
+                return newest
+            select.select([self.sock], [], [], left * 1e-9)
+
     def _receive(
         self, k: int, link: Injector, tracker: _core.SequenceTracker, counts: CommandCounts
     ) -> _core.CommandPacket | _Bye | None:
-        """The newest new valid command that arrived since the last cycle (through the injected
-        faults), None if there is none, ``_BYE`` if the controller said goodbye; counts the rest."""
+        """The newest new valid command that arrived (through the injected faults, due at cycle k),
+        None if there is none, ``_BYE`` if the controller said goodbye; counts the rest."""
         while True:
             try:
                 data = self.sock.recv(2048)
@@ -346,11 +394,13 @@ class TwinServer:
         for data in link.due(k):
             counts.received += 1
             status, c = _core.decode_command(data)
-            if status != _core.DecodeStatus.OK or c.session != self.session:
+            if status != _core.DecodeStatus.OK or c is None or c.session != self.session:
                 kind = _core.check_packet(data)[1]
-                if kind == _core.PacketKind.BYE and _core.decode_bye(data)[1].session == self.session:
-                    return _BYE
-                if kind != _core.PacketKind.HELLO:  # a repeated hello is no fault
+                if kind == _core.PacketKind.BYE:
+                    bye = _core.decode_bye(data)[1]
+                    if bye is not None and bye.session == self.session:
+                        return _BYE
+                if kind not in (_core.PacketKind.HELLO, _core.PacketKind.BYE):  # a repeated hello is no fault
                     counts.corrupt += 1
                 continue
             verdict, lost_delta = tracker.classify(c.seq)

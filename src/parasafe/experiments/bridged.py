@@ -20,6 +20,7 @@ from ..bridge.settings import DriveSettings, LoopSettings, PdSettings
 from ..bridge.twin_server import TwinServer
 from ..config import json_default
 from ..control.planner import PlannerEvents
+from ..errors import InputError
 from ..model.robot import Robot
 from ..sim.runner import MODES
 from .build import build, controller_settings, robot_models, thresholds
@@ -38,15 +39,16 @@ def serve(
     drive: DriveSettings = DriveSettings(),
     host: str = "127.0.0.1",
     announce: Callable[[str], object] = print,
+    duration: float | None = None,
 ) -> dict:
-    """Serve the scenario's twin on ``host:port`` (0: any free port) for the scenario's duration
-    once a controller has said hello; writes twin.npz and twin.json into ``out``."""
+    """Serve the scenario's twin on ``host:port`` (0: any free port) for ``duration`` s (default:
+    the scenario's) once a controller has said hello; writes twin.npz and twin.json into ``out``."""
     setup = build(scenario, warn=True)
     server = TwinServer(setup.twin, port, drive, faults, host)
     try:
         announce(f"{READY}{server.address[0]}:{server.port}")
         server.wait_for_controller()
-        result = server.run(scenario.duration)
+        result = server.run(scenario.duration if duration is None else duration)
     finally:
         server.close()
     out.mkdir(parents=True, exist_ok=True)
@@ -80,16 +82,20 @@ def run_bridged(
     faults: BridgeFaults = BridgeFaults(),
     cpu: int = -1,
     keep_parts: bool = False,
+    duration: float | None = None,
 ) -> tuple[RunResult, dict]:
     """Run the scenario with the twin server and the controller as two processes on this machine
-    at wall-clock time; write metrics.json, log.npz, contact.png and bridge.json into ``out``
+    at wall-clock time, for ``duration`` s (default: the scenario's; longer: the robot holds at
+    the goal); write metrics.json, log.npz, contact.png and bridge.json into ``out``
     (``keep_parts``: also the two processes' own outputs, in out/twin and out/control)."""
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     out = Path(out)
     work = out if keep_parts else Path(tempfile.mkdtemp(prefix="parasafe-bridge-"))
     try:
-        launched = launch(str(scenario.source), work, faults, scenario.duration, cpu)
+        if not Path(scenario.source).is_file():
+            raise InputError(f"--bridge runs a scenario from its file (both processes read it), got {scenario.source}")
+        launched = launch(str(scenario.source), work, faults, scenario.duration if duration is None else duration, cpu)
         twin_log = dict(np.load(launched.twin_dir / TWIN_LOG))
         twin = json.loads((launched.twin_dir / TWIN_JSON).read_text())
         control_json = launched.control_dir / "control.json"
