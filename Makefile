@@ -4,7 +4,7 @@ PY := $(VENV)/bin/python
 PARASAFE := $(VENV)/bin/parasafe
 export MUJOCO_GL ?= egl
 
-.PHONY: demo test lint bench reproduce clean
+.PHONY: demo test lint bench reproduce clean cpp-test
 
 # the compiled core's sources: a change rebuilds it (incrementally, in build/)
 CORE_SOURCES := CMakeLists.txt $(shell find src/core -type f 2>/dev/null)
@@ -36,6 +36,13 @@ lint: $(VENV)/.installed-test
 
 test: lint
 	$(PY) -m pytest -q -n 2 tests
+
+# the C++ tests of the core (src/core/tests/*.cpp), built against the same sources
+cpp-test: $(VENV)/.installed
+	cmake -G Ninja -S . -B build/cpp-tests -DPARASAFE_CPP_TESTS=ON -DPARASAFE_PYTHON_MODULE=OFF \
+		-DPython_EXECUTABLE=$(abspath $(PY)) -DCMAKE_BUILD_TYPE=Release > /dev/null
+	cmake --build build/cpp-tests
+	for t in build/cpp-tests/test_*; do $$t || exit 1; done
 
 bench: $(VENV)/.installed
 	$(PARASAFE) bench --json out/bench.json

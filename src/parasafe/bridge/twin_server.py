@@ -286,11 +286,12 @@ class TwinServer:
             # (docs/protocol.md, "The session"), so that a slow start of the controller costs no cycle
             send(0)
             first = self._first_command(send, cmd_link, tracker, counts)
+            t0 = _core.monotonic_ns()  # the clock's origin: the first command's arrival
             if isinstance(first, _Bye):
                 ended, rows = "bye", 0
             else:
                 step(0, first)
-                pacer.start(_core.monotonic_ns() + self.period_ns)
+                pacer.start(t0 + self.period_ns)
             for k in range(1, n if ended == "duration" else 1):
                 expected = pacer.wait()
                 start = _core.monotonic_ns()
