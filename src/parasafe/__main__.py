@@ -1,5 +1,6 @@
 """``python -m parasafe``: the command line (the bridge starts its processes so)."""
 
-from parasafe.cli import app
+if __name__ == "__main__":
+    from parasafe.cli import app
 
-app()
+    app()
