@@ -254,10 +254,21 @@ def bridge_table(b: dict) -> Table:
         ),
         ("watchdog events", ", ".join(f"{e['event']} at {e['t']:.3f} s" for e in b["watchdog_events"]) or "none"),
         ("twin loop jitter median / p99 / p99.9 / max (us)", pct(b["twin"]["jitter_us"])),
+        ("real-time set-up: controller / twin", f"{_rt(b['controller'])} / {_rt(b['twin'])}"),
     ]
     for k, v in rows:
         t.add_row(k, v)
     return t
+
+
+def _rt(side: dict | None) -> str:
+    """How a bridge process's loop was scheduled: SCHED_FIFO (and memory locked), or its warning."""
+    if not side:
+        return "-"
+    rt = side["realtime"]
+    if rt["warning"]:
+        return rt["warning"]
+    return ("SCHED_FIFO" if rt["fifo"] else "normal") + (", memory locked" if rt["locked"] else "")
 
 
 @app.command("serve-twin")
