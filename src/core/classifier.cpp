@@ -8,16 +8,6 @@
 
 namespace parasafe {
 
-std::uint32_t crc32(const std::uint8_t* data, std::size_t size) {
-  // the reflected CRC-32 of zlib (polynomial 0xEDB88320), bit by bit: construction time only
-  std::uint32_t crc = 0xFFFFFFFFu;
-  for (std::size_t i = 0; i < size; ++i) {
-    crc ^= data[i];
-    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
-  }
-  return crc ^ 0xFFFFFFFFu;
-}
-
 namespace {
 
 // Little-endian fields, read independently of the machine's byte order

@@ -97,7 +97,9 @@ void bind_reaction(nb::module_& m) {
   activations.append("tanh");
   m.attr("FNN_OUTPUTS") = outputs;
   m.attr("FNN_ACTIVATIONS") = activations;
-  m.def("crc32", [](nb::bytes b) { return crc32(static_cast<const std::uint8_t*>(b.data()), b.size()); }, "data"_a);
+  m.def(
+      "crc32", [](nb::bytes b) { return crc32(static_cast<const std::uint8_t*>(b.data()), b.size()); }, "data"_a,
+      "zlib's CRC-32: the weights file's and every bridge packet's checksum");
 
   // events.hpp's Classification, Note and codes are bound here (the pieces that make them)
   nb::class_<Classification>(m, "Classification", "Algorithm 1's answer (chain 0: none)")

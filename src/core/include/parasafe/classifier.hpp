@@ -8,6 +8,8 @@
 // rows. classify() is then one pass of small dense products, with no heap and no exceptions.
 #pragma once
 
+#include "parasafe/crc32.hpp"
+
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -122,6 +124,5 @@ struct OracleClassifier {
   Classification classify() const;
 };
 
-std::uint32_t crc32(const std::uint8_t* data, std::size_t size);  // zlib's CRC-32 (the file's checksum)
 
 }  // namespace parasafe
