@@ -23,7 +23,8 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE PATHS "${CMEEL_PREFIX}" NO_DEFAULT_PA
 file(GLOB CORE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.cpp")
 add_library(parasafe_core STATIC ${CORE_SOURCES})
 target_include_directories(parasafe_core PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/src/core/include")
-target_link_libraries(parasafe_core PUBLIC Eigen3::Eigen)
+find_package(Threads REQUIRED)  # the real-time loop's own thread
+target_link_libraries(parasafe_core PUBLIC Eigen3::Eigen Threads::Threads)
 # strict IEEE arithmetic (no -ffast-math): the core's results equal the reference's to rounding
 target_compile_options(parasafe_core PRIVATE -Wall -Wextra -Wpedantic -Werror=return-type)
 
@@ -37,4 +38,15 @@ if(PARASAFE_PYTHON_MODULE)
   nanobind_add_module(_core NB_STATIC ${BINDING_SOURCES})
   target_link_libraries(_core PRIVATE parasafe_core)
   install(TARGETS _core LIBRARY DESTINATION parasafe)
+endif()
+
+# the C++ tests of src/core/tests (make cpp-test; tests/test_bridge_realtime.py builds them too)
+option(PARASAFE_CPP_TESTS "build the C++ tests in src/core/tests" OFF)
+if(PARASAFE_CPP_TESTS)
+  file(GLOB CPP_TESTS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/core/tests/test_*.cpp")
+  foreach(test_source ${CPP_TESTS})
+    get_filename_component(test_name "${test_source}" NAME_WE)
+    add_executable(${test_name} "${test_source}")
+    target_link_libraries(${test_name} PRIVATE parasafe_core)
+  endforeach()
 endif()

@@ -42,7 +42,7 @@ cpp-test: $(VENV)/.installed
 	cmake -G Ninja -S . -B build/cpp-tests -DPARASAFE_CPP_TESTS=ON -DPARASAFE_PYTHON_MODULE=OFF \
 		-DPython_EXECUTABLE=$(abspath $(PY)) -DCMAKE_BUILD_TYPE=Release > /dev/null
 	cmake --build build/cpp-tests
-	for t in build/cpp-tests/test_*; do $$t || exit 1; done
+	for t in build/cpp-tests/test_*; do $$t src/parasafe/data/classifier/weights.bin || exit 1; done  # the weights: test_reaction_no_heap
 
 bench: $(VENV)/.installed
 	$(PARASAFE) bench --json out/bench.json

@@ -576,7 +576,7 @@ def test_the_per_detection_functions_allocate_nothing(tmp_path):
 
     eigen = Path(cmeel.__file__).resolve().parent.parent / "cmeel.prefix" / "include" / "eigen3"
     core = ROOT / "src" / "core"
-    parts = ("model", "chain", "features", "line_of_action", "classifier", "elbow_opening", "reactions")
+    parts = ("model", "chain", "features", "line_of_action", "crc32", "classifier", "elbow_opening", "reactions")
     sources = [core / "tests" / "test_reaction_no_heap.cpp", *(core / f"{p}.cpp" for p in parts)]
     exe = tmp_path / "test_reaction_no_heap"
     cxx = os.environ.get("CXX", "c++")
