@@ -195,18 +195,32 @@ def test_bench_reports_the_yardstick_and_marks_each_target_met_or_missed(tmp_pat
     --strict makes the miss the exit status."""
     import parasafe.studies.bench as bench_module
 
+    def stats(median: float, p99: float) -> dict:
+        return {"median": median, "p99": p99, "p99.9": 2 * p99, "max": 3 * p99, "n": 100}
+
     figures = {
-        "reference_numpy_solve3_us": {"median": 4.0, "p99": 9.0, "n": 100},
-        "model_update_us": {"median": 40.0, "p99": 90.0, "n": 100},
-        "controller_cycle_us": {"median": 260.0, "p99": 450.0, "n": 100},  # above its 200 us target
+        "reference_numpy_solve3_us": stats(4.0, 9.0),
+        "model_update_us": stats(40.0, 90.0),
+        "controller_cycle_us": stats(260.0, 450.0),  # above its 200 us target
+        "elbow_opening_us": {"whole": stats(12.0, 27.0), "slice": stats(6.0, 8.0)},  # a figure of figures
         "twin_realtime_factor": 25.0,
     }
-    monkeypatch.setattr(bench_module, "run_bench", lambda progress, with_reproduce: dict(figures))
-    res = runner.invoke(app, ["bench", "--no-reproduce", "--json", str(tmp_path / "b.json")])
+    asked: list[int | None] = []
+
+    def fake(progress, with_reproduce, cycles):
+        asked.append(cycles)
+        return dict(figures)
+
+    monkeypatch.setattr(bench_module, "run_bench", fake)
+    res = runner.invoke(app, ["bench", "--no-reproduce", "--cycles", "5000", "--json", str(tmp_path / "b.json")])
     assert res.exit_code == 0, res.output
+    assert asked == [5000]
     assert "median 4.0 us" in res.output and "targets missed: controller_cycle_us" in res.output
     assert "MISSED" in res.output and "65.0" in res.output  # 260 us = 65 yardsticks
+    assert "elbow_opening_us whole" in res.output and "elbow_opening_us slice" in res.output
+    assert "1350.0" in res.output  # the cycle's max (3 x 450 us), a column of its own
     assert json.loads((tmp_path / "b.json").read_text())["targets_missed"] == ["controller_cycle_us"]
+    assert runner.invoke(app, ["bench", "--no-reproduce", "--cycles", "10"]).exit_code == 2  # below 100
     assert runner.invoke(app, ["bench", "--no-reproduce", "--strict"]).exit_code == 1
-    figures["controller_cycle_us"] = {"median": 150.0, "p99": 300.0, "n": 100}
+    figures["controller_cycle_us"] = stats(150.0, 300.0)
     assert runner.invoke(app, ["bench", "--no-reproduce", "--strict"]).exit_code == 0

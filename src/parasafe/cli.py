@@ -277,6 +277,13 @@ def _rt(side: dict | None) -> str:
     return ("SCHED_FIFO" if rt["fifo"] else "normal") + (", memory locked" if rt["locked"] else "")
 
 
+def _parts(name: str, v: object) -> list[tuple[str, object]]:
+    """A bench figure as table rows: itself, or each of its parts (a figure of figures)."""
+    if isinstance(v, dict) and "median" not in v:
+        return [(f"{name} {part}", figure) for part, figure in v.items()]
+    return [(name, v)]
+
+
 @app.command("serve-twin")
 @_friendly
 def serve_twin(
@@ -426,6 +433,9 @@ def bench(
     json_out: Path | None = typer.Option(None, "--json", help="also write the figures as JSON"),
     reproduce: bool = typer.Option(True, help="also time `parasafe reproduce --quick` (see its --help)"),
     strict: bool = typer.Option(False, "--strict", help="exit status 1 when a figure misses its target"),
+    cycles: int | None = typer.Option(
+        None, "--cycles", min=100, help="controller cycles to time (default: one replay of the recorded run)"
+    ),
 ):
     """Timing of the 1 kHz pieces on one core (model update, controller cycle, classifier, twin) and the
     wall time of `reproduce --quick`, each beside this machine's yardstick (a NumPy 3x3 solve timed
@@ -434,22 +444,24 @@ def bench(
     from .studies.bench import run_bench, target_met, target_text
 
     # plain progress lines, no live spinner: its refresh thread would take the GIL from the timed loops
-    res = run_bench(lambda name: console.print(f"benchmarking {name} ..."), with_reproduce=reproduce)
+    res = run_bench(lambda name: console.print(f"benchmarking {name} ..."), with_reproduce=reproduce, cycles=cycles)
     yardstick = res["reference_numpy_solve3_us"]["median"]
     t = Table(title="parasafe bench (one core of this machine)")
-    for c in ("quantity", "median", "p99", "in yardsticks", "target", "met"):
+    for c in ("quantity", "median", "p99", "p99.9", "max", "in yardsticks", "target", "met"):
         t.add_column(c)
     missed = []
-    for k, v in res.items():
-        met = target_met(k, v)
+    for name, v in res.items():
+        met = target_met(name, v)
         if met is False:
-            missed.append(k)
+            missed.append(name)
         mark = {None: "", True: "yes", False: "[bold red]MISSED[/]"}[met]
-        target = target_text(k) if met is not None else ""
-        if isinstance(v, dict):
-            t.add_row(k, f"{v['median']:.1f}", f"{v['p99']:.1f}", f"{v['median'] / yardstick:.1f}", target, mark)
-        else:
-            t.add_row(k, "-" if v is None else f"{v}", "", "", target, mark)
+        target = target_text(name) if met is not None else ""
+        for label, figure in _parts(name, v):
+            if isinstance(figure, dict):
+                cells = [f"{figure[s]:.1f}" for s in ("median", "p99", "p99.9", "max")]
+                t.add_row(label, *cells, f"{figure['median'] / yardstick:.1f}", target, mark)
+            else:
+                t.add_row(label, "-" if figure is None else f"{figure}", "", "", "", "", target, mark)
     console.print(t)
     console.print(
         f"yardstick: numpy.linalg.solve of a 3x3 system, median {yardstick:.1f} us on this machine now; "

@@ -21,7 +21,17 @@ from ..experiments.scenario import load_scenario
 
 def _stats(samples_s: list[float]) -> dict:
     a = np.asarray(samples_s) * 1e6
-    return {"median": round(float(np.median(a)), 2), "p99": round(float(np.percentile(a, 99)), 2), "n": int(a.size)}
+    pct = {k: round(float(np.percentile(a, q)), 2) for k, q in (("median", 50), ("p99", 99), ("p99.9", 99.9))}
+    return {**pct, "max": round(float(a.max()), 2), "n": int(a.size)}
+
+
+def _timed(fn: Callable[[], object], n: int) -> list[float]:
+    times = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return times
 
 
 def bench_model_update(n: int = 5000) -> dict:
@@ -42,10 +52,63 @@ def bench_model_update(n: int = 5000) -> dict:
     return _stats(times[50:])
 
 
-def bench_controller(scenario: str = "platform_collision_0.25") -> dict:
-    """Controller.step replayed on the measurements of a recorded run (task, detection, reaction)."""
+def bench_core_model_update(n: int = 5000) -> dict:
+    """The compiled model update (parasafe._core.Robot.model_update) on its own, called from Python:
+    ``model_update_us`` minus this is the Python wrapper's validation and array copies."""
+    from ..model.robot import load_robot
+
+    robot = load_robot()
+    x = np.array([0.02, -0.01, 0.05])
+    qa = robot.inverse_kinematics(x)[0::3]
+    qd = np.array([0.1, -0.2, 0.05])
+    return _stats(_timed(lambda: robot.core.model_update(qa, qd, x), n)[50:])
+
+
+def bench_call_overhead(n: int = 20000) -> dict:
+    """One call from Python into the core that does nothing worth timing (wrap_angle of a float):
+    what every Python-side call into the core costs."""
+    from .. import _core
+
+    return _stats(_timed(lambda: _core.wrap_angle(0.1), n)[100:])
+
+
+def bench_elbow_opening(n_poses: int = 60) -> dict:
+    """The elbow-opening step (parasafe._core.opening_step, the shipped reaction settings and the
+    supervisor's margins) at random poses and every chain: the whole step, and the longest single
+    attempt of it (OpeningStepper.step, the slice a cycle can afford)."""
+    from .. import _core
+    from ..control.settings import ReactionSettings, SupervisorSettings
+    from ..model.robot import load_robot
+
+    robot, rs = load_robot(), ReactionSettings()
+    margins = SupervisorSettings().margins().core()
+    rng = np.random.default_rng(1)
+    whole, slices = [], []
+    while len(whole) < 3 * n_poses:
+        x = np.array([rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-0.4, 0.4)])
+        try:
+            q = robot.inverse_kinematics(x)
+        except ParasafeError:
+            continue
+        for chain in (1, 2, 3):
+            args = (robot.core, q, x, chain, rs.elbow_opening_angle, rs.clearance, margins)
+            whole += _timed(lambda a=args: _core.opening_step(*a), 1)
+            stepper = _core.OpeningStepper()
+            stepper.start(*args)
+            while not stepper.done:
+                slices += _timed(stepper.step, 1)
+    return {"whole": _stats(whole), "slice": _stats(slices)}
+
+
+def bench_controller(scenario: str = "platform_collision_0.25", cycles: int | None = None) -> dict:
+    """Controller.step replayed on the measurements of a recorded run (task, detection, reaction);
+    ``cycles``: at least this many timed cycles (the recording replayed again by fresh controllers)."""
     sc = load_scenario(scenario)
-    return _stats(replay_step_times(sc, recorded_measurements(sc)))
+    meas = recorded_measurements(sc)
+    times = replay_step_times(sc, meas)
+    while cycles is not None and len(times) < cycles:
+        times += replay_step_times(sc, meas)
+    return _stats(times if cycles is None else times[:cycles])
 
 
 def bench_twin(seconds: float = 1.0, repeats: int = 5) -> float:
@@ -144,12 +207,17 @@ def target_met(name: str, measured: dict | float | None) -> bool | None:
     return bool(v <= value) if op == "<=" else bool(v >= value)
 
 
-def run_bench(progress=None, with_reproduce: bool = True) -> dict:
+def run_bench(progress=None, with_reproduce: bool = True, cycles: int | None = None) -> dict:
+    """Every figure of ``parasafe bench``; ``cycles``: the controller cycles to time (default: one
+    replay of the recorded run, ~1500)."""
     steps: list[tuple[str, Callable[[], dict | float]]] = [
         ("reference_numpy_solve3_us", bench_reference),
+        ("core_call_overhead_us", bench_call_overhead),
         ("model_update_us", bench_model_update),
-        ("controller_cycle_us", bench_controller),
+        ("core_model_update_us", bench_core_model_update),
+        ("controller_cycle_us", lambda: bench_controller(cycles=cycles)),
         ("classifier_us", bench_classifier),
+        ("elbow_opening_us", bench_elbow_opening),
         ("twin_realtime_factor", bench_twin),
     ]
     if with_reproduce:
