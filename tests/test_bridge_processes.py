@@ -1,6 +1,7 @@
 """The bridge as two processes at wall-clock time (``parasafe run --bridge``): the run directory,
-the lock-step equivalence, and each injected fault on a short scenario (0.6 s). The controller
-is the stand-in cycle until the compiled controller plugs in (docs/protocol.md)."""
+the lock-step equivalence, and each injected fault on a short scenario (0.6 s), with the C++
+stand-in cycle (``--stand-in``): the loop, the link and the watchdogs on their own, whose
+deadlines a Python cycle does not hold on a loaded machine (tests/test_bridge_controller.py)."""
 
 from __future__ import annotations
 
@@ -45,7 +46,7 @@ def scenario_file(tmp_path_factory) -> Path:
 
 
 def bridged(scenario_file: Path, out: Path, *faults: str):
-    res, b = run_bridged(scenario_file, out, parse_faults(faults), keep_parts=True)
+    res, b = run_bridged(scenario_file, out, parse_faults(faults), keep_parts=True, stand_in=True)
     records = np.fromfile(out / "control" / "records.bin", dtype=_record_dtype())
     return res.log, b, records
 

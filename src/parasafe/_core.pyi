@@ -1,5 +1,6 @@
 """parasafe's real-time core: the 1 kHz cycle, compiled (C++17, Eigen)"""
 
+from collections.abc import Callable
 import enum
 from typing import Annotated, overload
 
@@ -515,6 +516,19 @@ class Cycle:
     """what the real-time loop drives (cycle.hpp)"""
 
     def step(self, arg: Measurement, /) -> Command: ...
+
+class PythonCycle(Cycle):
+    """
+    a cycle written in Python (Measurement -> Command); takes the GIL on the loop's thread
+    """
+
+    def __init__(self, step: Callable) -> None: ...
+
+    @property
+    def error(self) -> str: ...
+
+    @property
+    def calls(self) -> int: ...
 
 class PdConfig:
     def __init__(self) -> None: ...

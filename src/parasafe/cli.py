@@ -175,6 +175,9 @@ def run_cmd(
     duration: float | None = typer.Option(
         None, help="with --bridge: run this many s (default: the scenario's; beyond its motion the robot holds)"
     ),
+    stand_in: bool = typer.Option(
+        False, "--stand-in", help="with --bridge: the joint-PD stand-in cycle (C++) instead of the controller"
+    ),
     verbose: bool = False,
 ):
     """Run scenarios on the twin; each writes metrics.json, log.npz and contact.png, several also a
@@ -184,9 +187,18 @@ def run_cmd(
     from .experiments.build import build
     from .experiments.run import run, write
 
-    if bridge or fault:
+    if bridge or fault or stand_in:
         _run_bridged(
-            scenarios, out, fault, cpu, duration, model=model, strategy=strategy, preset=preset, workers=workers
+            scenarios,
+            out,
+            fault,
+            cpu,
+            duration,
+            stand_in,
+            model=model,
+            strategy=strategy,
+            preset=preset,
+            workers=workers,
         )
         return
     scs = _load(scenarios, strategy, preset)
@@ -210,7 +222,13 @@ def run_cmd(
 
 
 def _run_bridged(
-    scenarios: list[str], out: Path | None, fault: list[str], cpu: int, duration: float | None, **not_with_bridge
+    scenarios: list[str],
+    out: Path | None,
+    fault: list[str],
+    cpu: int,
+    duration: float | None,
+    stand_in: bool,
+    **not_with_bridge,
 ) -> None:
     from .bridge.control import check_cpu
     from .experiments.bridged import faults_from, run_bridged
@@ -218,7 +236,7 @@ def _run_bridged(
 
     given = [f"--{k}" for k, v in not_with_bridge.items() if v is not None]
     if given:
-        raise InputError(f"{', '.join(given)}: not with --bridge (the bridge runs the stand-in cycle for now)")
+        raise InputError(f"{', '.join(given)}: not with --bridge (both processes read the scenario file as it is)")
     if len(scenarios) != 1:
         raise InputError(f"--bridge runs one scenario, got {len(scenarios)}")
     check_cpu(cpu)
@@ -227,7 +245,7 @@ def _run_bridged(
         raise InputError(f"--duration must be > 0 s, got {duration}")
     sc = load_scenario(scenarios[0])
     out = out or Path("out") / f"{sc.name}_bridge"
-    res, b = run_bridged(sc, out, faults, cpu, duration=duration)
+    res, b = run_bridged(sc, out, faults, cpu, duration=duration, stand_in=stand_in)
     console.print(results_table([res.metrics], f"{sc.name} (bridge)"))
     console.print(bridge_table(b))
     console.print(f"wrote {out}/metrics.json, log.npz, contact.png, bridge.json")
@@ -320,10 +338,14 @@ def control_cmd(
     out: Path = typer.Option(Path("out/control"), help="writes the flight recorder and control.json here"),
     timeout: float = typer.Option(5.0, help="s to wait for the robot's answer to the handshake"),
     die_at: float | None = typer.Option(None, hidden=True, help="fault injection: SIGKILL at this robot time (s)"),
+    stand_in: bool = typer.Option(
+        False, "--stand-in", help="run the joint-PD stand-in cycle (C++) instead of the scenario's controller"
+    ),
     verbose: bool = False,
 ):
     """The controller process: the real-time loop (SCHED_FIFO where permitted) drives the cycle
-    through the UDP robot interface until the robot ends the session."""
+    (the scenario's controller, or --stand-in) through the UDP robot interface until the robot
+    ends the session."""
     _setup_logging(verbose)
     from .bridge.control import check_cpu
     from .bridge.settings import LoopSettings
@@ -332,7 +354,7 @@ def control_cmd(
 
     check_cpu(cpu)
     sc = load_scenario(scenario)
-    result = control(sc, robot, out, LoopSettings(cpu=cpu, connect_timeout=timeout), die_at=die_at)
+    result = control(sc, robot, out, LoopSettings(cpu=cpu, connect_timeout=timeout), die_at=die_at, stand_in=stand_in)
     s = result["stats"]
     console.print(
         f"controller ended ({result['ended']}): {s['cycles']} cycles, {s['missed_deadlines']} missed deadlines, "

@@ -30,6 +30,39 @@ namespace {
 
 using Bytes = nb::bytes;
 
+// A cycle written in Python (a callable: Measurement -> Command), for running today's Python
+// Controller through the real-time loop until the compiled controller replaces it. It takes the
+// GIL and allocates on the loop's thread, which the compiled cycles never do (docs/core.md);
+// an exception or a bad return value gives zero torque in safe_torque_off, and the first error's
+// text is kept for the caller.
+class PythonCycle final : public Cycle {
+ public:
+  explicit PythonCycle(nb::callable fn) : fn_(std::move(fn)) {}
+  ~PythonCycle() override {
+    nb::gil_scoped_acquire gil;
+    fn_.reset();
+  }
+  void step(const Measurement& measurement, Command& command) override {
+    nb::gil_scoped_acquire gil;
+    try {
+      command = nb::cast<Command>(fn_(measurement));
+      ++calls_;
+    } catch (const std::exception& e) {
+      if (error_.empty()) error_ = e.what();
+      command = Command{};
+      command.mode = Mode::kSafeTorqueOff;
+      command.x = command.x_d = Vec3::Constant(std::nan(""));
+    }
+  }
+  const std::string& error() const { return error_; }
+  std::int64_t calls() const { return calls_; }
+
+ private:
+  nb::object fn_;
+  std::string error_;
+  std::int64_t calls_ = 0;
+};
+
 template <typename Packet, std::size_t Size>
 Bytes encode_packet(const Packet& p) {
   std::uint8_t buf[Size];
@@ -387,6 +420,11 @@ void bind_bridge(nb::module_& m) {
         c.step(meas, cmd);
         return cmd;
       });
+  nb::class_<PythonCycle, Cycle>(m, "PythonCycle",
+                                 "a cycle written in Python (Measurement -> Command); takes the GIL on the loop's thread")
+      .def(nb::init<nb::callable>(), "step"_a)
+      .def_prop_ro("error", &PythonCycle::error)
+      .def_prop_ro("calls", &PythonCycle::calls);
   nb::class_<PdConfig>(m, "PdConfig")
       .def(nb::init<>())
       .def_rw("kp", &PdConfig::kp)

@@ -53,11 +53,13 @@ def launch(
     duration: float,
     cpu: int = -1,
     verbose: bool = False,
+    stand_in: bool = False,
 ) -> Launched:
     """Run the twin server and the controller for ``scenario`` until both end (the twin after
     ``duration`` s, then it says goodbye). Both start at once (the controller repeats its hello
     until the twin listens). InputError with the failing process's one line when one of them
-    rejects its input (exit status 2)."""
+    rejects its input (exit status 2). ``stand_in``: the controller process runs the joint-PD
+    stand-in cycle instead of the controller."""
     twin_dir, control_dir = work / "twin", work / "control"
     work.mkdir(parents=True, exist_ok=True)
     log_flag = ["--verbose"] if verbose else []
@@ -66,7 +68,7 @@ def launch(
     twin_args += ["--duration", repr(duration)]
     twin_args += [a for spec in faults.specs if not spec.startswith("kill-controller") for a in ("--fault", spec)]
     control_args = ["control", scenario, "--robot", f"udp://127.0.0.1:{port}", "--out", str(control_dir)]
-    control_args += ["--cpu", str(cpu), "--timeout", str(START_TIMEOUT_S)]
+    control_args += ["--cpu", str(cpu), "--timeout", str(START_TIMEOUT_S)] + (["--stand-in"] if stand_in else [])
     if faults.kill_controller_s is not None:
         control_args += ["--die-at", repr(faults.kill_controller_s)]
     twin_err_path, control_err_path = work / "twin.stderr", work / "control.stderr"

@@ -5,6 +5,7 @@ the usual run directory (metrics.json, log.npz, contact.png) plus bridge.json.""
 from __future__ import annotations
 
 import json
+import pickle
 import shutil
 import tempfile
 from collections.abc import Callable
@@ -12,7 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..bridge.control import read_events, read_records, run_control, stand_in_cycle
+from .. import _core
+from ..bridge.control import controller_cycle, read_events, read_records, run_control, stand_in_cycle
 from ..bridge.faults import BridgeFaults, parse_faults
 from ..bridge.launch import READY, launch
 from ..bridge.merge import bridge_summary, merge_logs
@@ -22,13 +24,12 @@ from ..config import json_default
 from ..control.planner import PlannerEvents
 from ..errors import InputError
 from ..model.robot import Robot
-from ..sim.runner import MODES
-from .build import build, controller_settings, robot_models, thresholds
-from .metrics import run_metrics
+from .build import Outcome, build, controller_settings, robot_models, thresholds
 from .run import RunResult, write
 from .scenario import Scenario, load_scenario
 
 TWIN_LOG, TWIN_JSON = "twin.npz", "twin.json"
+OUTCOME = "outcome.pkl"  # the controller process's Outcome (experiments.build), for the parent's metrics
 
 
 def serve(
@@ -66,14 +67,29 @@ def control(
     loop: LoopSettings = LoopSettings(),
     pd: PdSettings = PdSettings(),
     die_at: float | None = None,
+    stand_in: bool = False,
 ) -> dict:
-    """The controller process of the scenario: the stand-in cycle on its task (nominal model)
-    through the real-time loop, against the robot at ``url``; writes the flight recorder and
-    control.json into ``out``."""
-    _, nominal = robot_models(scenario)
+    """The controller process of the scenario against the robot at ``url``: the scenario's
+    controller (built as the lock-step run builds it) through the real-time loop, or with
+    ``stand_in`` the joint-PD stand-in cycle on its task; writes the flight recorder, control.json
+    and (the controller) outcome.pkl into ``out``."""
     dt = controller_settings(scenario).dt
-    cycle = stand_in_cycle(Robot(nominal), scenario.motion.plan(), pd, dt)
-    return run_control(url, cycle, dt, loop, out, die_at=die_at).__dict__
+    controller = None
+    cycle: _core.Cycle
+    if stand_in:
+        _, nominal = robot_models(scenario)
+        cycle = stand_in_cycle(Robot(nominal), scenario.motion.plan(), pd, dt)
+    else:
+        controller = build(scenario, warn=False).controller
+        cycle = controller_cycle(controller)
+    result = run_control(url, cycle, dt, loop, out, die_at=die_at).__dict__
+    if controller is not None:
+        assert isinstance(cycle, _core.PythonCycle)
+        error = cycle.error
+        if error:
+            raise InputError(f"the controller's cycle raised: {error}")
+        (out / OUTCOME).write_bytes(pickle.dumps(Outcome.of(controller)))
+    return result
 
 
 def run_bridged(
@@ -83,11 +99,13 @@ def run_bridged(
     cpu: int = -1,
     keep_parts: bool = False,
     duration: float | None = None,
+    stand_in: bool = False,
 ) -> tuple[RunResult, dict]:
     """Run the scenario with the twin server and the controller as two processes on this machine
     at wall-clock time, for ``duration`` s (default: the scenario's; longer: the robot holds at
     the goal); write metrics.json, log.npz, contact.png and bridge.json into ``out``
-    (``keep_parts``: also the two processes' own outputs, in out/twin and out/control)."""
+    (``keep_parts``: also the two processes' own outputs, in out/twin and out/control).
+    ``stand_in``: the joint-PD stand-in cycle instead of the scenario's controller."""
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     out = Path(out)
@@ -95,36 +113,31 @@ def run_bridged(
     try:
         if not Path(scenario.source).is_file():
             raise InputError(f"--bridge runs a scenario from its file (both processes read it), got {scenario.source}")
-        launched = launch(str(scenario.source), work, faults, scenario.duration if duration is None else duration, cpu)
+        run_s = scenario.duration if duration is None else duration
+        launched = launch(str(scenario.source), work, faults, run_s, cpu, stand_in=stand_in)
         twin_log = dict(np.load(launched.twin_dir / TWIN_LOG))
         twin = json.loads((launched.twin_dir / TWIN_JSON).read_text())
         control_json = launched.control_dir / "control.json"
         control_run = json.loads(control_json.read_text()) if control_json.exists() else None
         records = read_records(launched.control_dir)
         events = read_events(launched.control_dir)
+        outcome_file = launched.control_dir / OUTCOME
+        outcome: Outcome | None = pickle.loads(outcome_file.read_bytes()) if outcome_file.exists() else None
     finally:
         if not keep_parts:
             shutil.rmtree(work, ignore_errors=True)
     log = merge_logs(twin_log, records)
-    log["modes"] = np.array(MODES)
-    # what the lock-step run adds from the controller (run.run): the detector's threshold floor
-    # the scenario configures, and no detection or reaction by the stand-in
-    th = thresholds(scenario)
-    log["eps_r"] = np.asarray(th.floor, float)
-    log["eps_g"] = th.eps_g(log["eps_r"])
-    log["detection_s"] = np.array(np.nan)
-    log["reaction_start_s"] = np.array(np.nan)
     faults_seen = [e for e in events if e["event"] == "fault"]
     fault = faults_seen[0]["fault"] if faults_seen else None
     fault_s = faults_seen[0]["t"] if faults_seen else None
-    # the stand-in cycle detects nothing: no planner events until the controller plugs in
-    metrics = run_metrics(log, PlannerEvents(), scenario.obstacle, fault, fault_s)
-    metrics["scenario"] = scenario.name
+    if outcome is None:  # the stand-in (it detects nothing), or a controller killed before it wrote
+        outcome = Outcome(PlannerEvents(), fault, fault_s, 0, thresholds(scenario))
+    result = build(scenario, warn=False).measure(log, outcome)
+    metrics = result.metrics
     metrics["bridge"] = True
-    metrics["controller"] = "stand-in joint PD (src/core/pd_cycle.hpp)"
+    metrics["controller"] = "stand-in joint PD (src/core/pd_cycle.hpp)" if stand_in else "parasafe.Controller (Python)"
     bridge = bridge_summary(control_run, twin, log, faults.as_dict())
     bridge["controller_events"] = events
-    result = RunResult(scenario, log, metrics, None)
     write(result, out)
     (out / "bridge.json").write_text(json.dumps(bridge, indent=2, default=json_default) + "\n")
     return result, bridge

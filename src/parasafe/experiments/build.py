@@ -31,6 +31,7 @@ from ..config import settings_from
 from ..contact.classify import Classifier, OracleClassifier
 from ..control.controller import Controller
 from ..control.io import Command
+from ..control.planner import PlannerEvents
 from ..control.reactions import STRATEGIES
 from ..control.settings import ControllerSettings, ThresholdSettings
 from ..control.speed_limit import SpeedCap
@@ -306,16 +307,22 @@ class Setup:
         sc = self.scenario
         with scenario_logging(sc.name):
             data = self.loop().run(sc.duration if duration is None else duration, progress, on_step)
-        ctl = self.controller
-        sup = ctl.supervisor
+        return self.measure(data, Outcome.of(self.controller))
+
+    def measure(self, data: dict, outcome: Outcome) -> RunResult:
+        """The run's result from its log (``ClosedLoop.run``'s arrays) and what its controller
+        left (``Outcome``): metrics.json's table, and the log with the detection, the reaction
+        start and the thresholds added. A bridged run measures itself here too."""
+        sc = self.scenario
+        ev = outcome.events
         # the pressed-harder check allows what braking from the measured detection cannot stop
-        braked = contact_bounds(self.twin.robot, self.obstacle, data, ctl.events.detection_s)["braked_peak_N"]
-        metrics = run_metrics(data, ctl.events, sc.obstacle, sup.reason, sup.trip_s, braked)
+        braked = contact_bounds(self.twin.robot, self.obstacle, data, ev.detection_s)["braked_peak_N"]
+        metrics = run_metrics(data, ev, sc.obstacle, outcome.reason, outcome.trip_s, braked)
         metrics["scenario"] = sc.name
         metrics["strategy"] = str(sc.controller.reaction.strategy)
         metrics["requested_speed_m_s"] = sc.motion.speed
         metrics["speed_m_s"] = sc.motion.speed  # the requested speed: the name metrics.json had before
-        metrics["supervisor_overruns"] = sup.overruns
+        metrics["supervisor_overruns"] = outcome.overruns
         metrics["warnings"] = list(self.warnings)
         metrics["speed_cap"] = None if self.speed_cap is None else self.speed_cap.as_dict()
         if self.obstacle is not None:
@@ -332,15 +339,33 @@ class Setup:
                 "chain": ob.chain,
                 **(self.check or {}),
             }
-        ev = ctl.events
         data["detection_s"] = np.array(np.nan if ev.detection_s is None else ev.detection_s)
         data["reaction_start_s"] = np.array(np.nan if ev.reaction_start_s is None else ev.reaction_start_s)
-        assert ctl.detector is not None, "the first cycle makes the detector"
-        th = ctl.detector.thresholds
+        th = outcome.thresholds
         data["eps_r"] = np.asarray(th.floor, float)
         data["eps_g"] = th.eps_g(data["eps_r"])
         data["modes"] = np.array(MODES)
         return RunResult(sc, data, metrics, self.obstacle)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What a controller leaves of a run for measuring it (picklable: the bridge's controller
+    process hands it to the parent): the planner's events, the supervisor's trip and overruns,
+    the detector's thresholds."""
+
+    events: PlannerEvents
+    reason: str | None
+    trip_s: float | None
+    overruns: int
+    thresholds: ThresholdSettings
+
+    @classmethod
+    def of(cls, controller: Controller) -> Outcome:
+        sup = controller.supervisor
+        assert controller.detector is not None, "the first cycle makes the detector"
+        reason = None if sup.reason is None else str(sup.reason)
+        return cls(controller.events, reason, sup.trip_s, sup.overruns, controller.detector.thresholds)
 
 
 def build(

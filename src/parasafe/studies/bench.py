@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -83,7 +84,8 @@ def bench_elbow_opening(n_poses: int = 60) -> dict:
     robot, rs = load_robot(), ReactionSettings()
     margins = SupervisorSettings().margins().core()
     rng = np.random.default_rng(1)
-    whole, slices = [], []
+    whole: list[float] = []
+    slices: list[float] = []
     while len(whole) < 3 * n_poses:
         x = np.array([rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-0.4, 0.4)])
         try:
@@ -92,7 +94,7 @@ def bench_elbow_opening(n_poses: int = 60) -> dict:
             continue
         for chain in (1, 2, 3):
             args = (robot.core, q, x, chain, rs.elbow_opening_angle, rs.clearance, margins)
-            whole += _timed(lambda a=args: _core.opening_step(*a), 1)
+            whole += _timed(partial(_core.opening_step, *args), 1)
             stepper = _core.OpeningStepper()
             stepper.start(*args)
             while not stepper.done:
