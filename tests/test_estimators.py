@@ -21,7 +21,7 @@ from parasafe.control.planner import ReactionSettings
 from parasafe.control.trajectory import plan_point_to_point
 from parasafe.sim.builder import TIMESTEP
 from parasafe.sim.imu import ImuSettings
-from parasafe.sim.runner import run_closed_loop
+from parasafe.sim.runner import ClosedLoop
 from parasafe.sim.sensors import SensorSettings
 from parasafe.sim.settings import ParameterPerturbation
 from parasafe.sim.twin import CONTROL_DT, Twin
@@ -179,7 +179,7 @@ def test_no_detection_in_a_fast_free_motion_with_model_error(kind):
     task = plan_point_to_point(start, goal, 1.5, accel=12.0, jerk=200.0)
     settings = ControllerSettings(estimator=EstimatorSettings(kind=kind), reaction=ReactionSettings("retraction"))
     ctl = Controller(parasafe.Robot(nominal), task, settings)
-    log = run_closed_loop(twin, ctl, task.duration + 0.3)
+    log = ClosedLoop(twin, ctl).run(task.duration + 0.3)
     assert np.linalg.norm(log["xd"][:, :2], axis=1).max() > 1.2  # it was fast
     assert ctl.events.detection_s is None, (kind, ctl.events.detection_s, np.abs(log["F_hat"]).max(axis=0))
     assert ctl.supervisor.reason is None
@@ -205,7 +205,7 @@ def test_the_auto_estimator_is_the_best_the_sensors_allow(robot, imu, kind):
     task = plan_point_to_point(np.zeros(3), np.array([0.0, 0.05, 0.0]), 0.2)
     ctl = Controller(robot, task, ControllerSettings(reaction=ReactionSettings(strategy="none")))
     assert ControllerSettings().estimator.kind == "auto" and ctl.estimator is None
-    run_closed_loop(twin, ctl, 0.3)
+    ClosedLoop(twin, ctl).run(0.3)
     assert ctl.estimator_kind == kind and ctl.estimator.name == kind
     assert ctl.detector.thresholds == default_thresholds(kind)
     assert ctl.supervisor.reason is None and not ctl.events.detection_s

@@ -215,15 +215,3 @@ class GroundTruthLog:
         log["touched_times"] = np.array([touched[b] for b in bodies])
         log.update(self.first if self.first is not None else no_contact_record())
         return log
-
-
-def run_closed_loop(
-    twin: Twin,
-    controller: Controller,
-    duration: float,
-    channel: Channel = Channel(),
-    progress: Callable[[int, int], object] | None = None,
-    on_step: Callable[[int, Twin, Command], object] | None = None,
-) -> dict[str, np.ndarray]:
-    """``ClosedLoop(twin, controller, channel).run(duration, progress, on_step)``: see there."""
-    return ClosedLoop(twin, controller, channel).run(duration, progress, on_step)
