@@ -420,6 +420,20 @@ def _imu_case(imu_of_t):
     return act
 
 
+def _imu_missing(robot, py, core):
+    """Measurements without an IMU sample: bridged while the newest sample is at most imu_max_age_s
+    old, then imu_missing (the same cycle on both)."""
+    k = _warm(robot, py, core, imu_required=True)
+    newest, max_age = k * 1e-3, SupervisorSettings().imu_max_age_s
+    for seq in range(k + 1, k + 30):
+        t = seq * 1e-3
+        r = _measure(py, core, _meas(robot, np.zeros(3), seq, imu=None), imu_required=True)
+        assert (r is MeasurementCheck.FAULT) == (t - newest > max_age), t
+        if r is MeasurementCheck.FAULT:
+            return
+    raise AssertionError("a missing IMU never tripped")
+
+
 def _model_failure(qa_x0):
     """A model update that fails: the Python controller trips with the model's error as its message
     (Controller.step), the compiled supervisor from the failed state (check_model)."""
@@ -496,7 +510,7 @@ CASES = [
     ("measurement_range", {}, None, _range("tau", [0.0, 90.0, 0.0])),
     ("encoder_jump", {}, None, _encoder_jump),
     ("stale_measurement", {}, None, _stale),
-    ("imu_missing", {}, None, _imu_case(lambda t: None)),
+    ("imu_missing", {}, None, _imu_missing),
     ("imu_nonfinite", {}, None, _imu_case(lambda t: _imu(t, (0.0, np.nan, 9.81)))),
     ("imu_stale", {}, None, _imu_case(lambda t: _imu(t - 0.02))),
     ("fk_failed", {}, None, _model_failure(lambda r: (np.array([2.6, -2.6, 2.6]), np.zeros(3)))),

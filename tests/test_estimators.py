@@ -203,8 +203,9 @@ def test_the_auto_estimator_is_the_best_the_sensors_allow(robot, imu, kind):
     thresholds it was tuned for. Neither trips the supervisor."""
     twin = Twin(robot.params, imu=imu, x0=np.zeros(3))
     task = plan_point_to_point(np.zeros(3), np.array([0.0, 0.05, 0.0]), 0.2)
-    ctl = Controller(robot, task, ControllerSettings(reaction=ReactionSettings(strategy="none")))
-    assert ControllerSettings().estimator.kind == "auto" and ctl.estimator is None
+    declared = EstimatorSettings(kind="auto", platform_imu=imu is not None)  # the robot's declared sensors
+    ctl = Controller(robot, task, ControllerSettings(estimator=declared, reaction=ReactionSettings(strategy="none")))
+    assert ControllerSettings().estimator.kind == "auto" and ctl.estimator_kind == kind  # at construction
     run_closed_loop(twin, ctl, 0.3)
     assert ctl.estimator_kind == kind and ctl.estimator.name == kind
     assert ctl.detector.thresholds == default_thresholds(kind)

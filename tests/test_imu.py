@@ -150,11 +150,32 @@ def test_an_estimator_without_imu_does_not_need_one(kind):
     ],
 )
 def test_a_bad_imu_sample_brakes_the_fusion_safely(edit, fault):
-    """The fusion needs the IMU: a missing, non-finite, malformed or stale (older than 10 ms) sample
-    trips the supervisor into the brake (encoders and model still hold), with finite torques."""
+    """The fusion needs the IMU: a non-finite, malformed or stale (older than 10 ms) sample trips the
+    supervisor into the brake (encoders and model still hold), with finite torques; missing samples
+    are bridged until the newest one is older than imu_max_age_s."""
     twin = Twin(parasafe.load_robot().params, x0=np.zeros(3))
     ctl = _controller("fusion")
-    cmds = _cycles(ctl, twin, 60, edit=lambda k, m: edit(k, m) if k >= 20 else m)
+    newest = []
+    cmds = _cycles(ctl, twin, 60, edit=lambda k, m: edit(k, m) if k >= 20 else (newest.append(m.imu.t), m)[1])
     assert ctl.supervisor.reason == fault
     assert cmds[-1].mode == Mode.SAFE_BRAKE
-    assert ctl.supervisor.trip_s == pytest.approx(0.02)
+    if fault == "imu_missing":  # the first cycle (1 ms apart) whose newest sample is too old
+        max_age = ctl.settings.supervisor.imu_max_age_s
+        assert max_age < ctl.supervisor.trip_s - newest[-1] <= max_age + 1e-3 + 1e-9
+    else:
+        assert ctl.supervisor.trip_s == pytest.approx(0.02)
+
+
+def test_auto_with_a_declared_imu_runs_the_fusion_when_the_first_frame_has_no_sample():
+    """ "auto" is resolved at construction by the declared sensors, not by the first frame: a robot
+    that declares its platform IMU runs the fusion even when the first bus frame carries no IMU
+    sample (and its first cycles lack one), and the supervisor bridges those cycles."""
+    twin = Twin(parasafe.load_robot().params, x0=np.zeros(3))
+    settings = ControllerSettings(
+        estimator=EstimatorSettings(kind="auto", platform_imu=True), reaction=ReactionSettings("none")
+    )
+    ctl = Controller(parasafe.load_robot(), hold(np.zeros(3)), settings)
+    assert ctl.estimator_kind == "fusion"
+    _cycles(ctl, twin, 200, edit=lambda k, m: dataclasses.replace(m, imu=None) if k < 3 else m)
+    assert ctl.estimator.name == "fusion" and ctl.estimator.uses_imu
+    assert ctl.supervisor.reason is None and not ctl.events.detection_s

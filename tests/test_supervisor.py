@@ -157,8 +157,13 @@ def test_active_joint_limit(caplog):
     # qa1 = 25.5 deg at home: within the 2 deg margin of the 27 deg limit
     cmd = ctl.step(_meas(tight, np.zeros(3), 1))
     _assert_safe(cmd, "joint_limit", caplog)
-    # braking: the torque opposes the joint velocity (here zero: pure gravity compensation = 0)
-    np.testing.assert_allclose(cmd.tau, 0.0, atol=1e-12)
+    # braking at rest (zero velocity, zero gravity on the bench): only the virtual wall acts, a spring
+    # that pushes each joint inside the trip value less its band back towards it
+    s = SupervisorSettings()
+    inside = np.deg2rad(27.0) - s.joint_limit_margin - s.wall_band_joint
+    qa = tight.inverse_kinematics(np.zeros(3))[0::3]
+    np.testing.assert_allclose(cmd.tau, -s.wall_joint_stiffness * np.maximum(qa - inside, 0.0), atol=1e-9)
+    assert np.all(cmd.tau < 0.0)
 
 
 def test_workspace_limit(robot, caplog):

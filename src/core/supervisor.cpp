@@ -1,5 +1,8 @@
 #include "parasafe/supervisor.hpp"
 
+#include "parasafe/impedance.hpp"
+
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -79,6 +82,8 @@ void Supervisor::reset() {
   last_seq_ = 0;
   has_last_qa_ = false;
   last_qa_.setZero();
+  has_imu_t_ = false;
+  imu_t_ = 0.0;
   has_last_command_ = false;
   last_command_ = Command();
 }
@@ -136,7 +141,18 @@ MeasurementCheck Supervisor::check_measurement(const Measurement& m, bool imu_re
 }
 
 Fault Supervisor::check_imu(const Measurement& m, double t) {
-  if (!m.has_imu) return trip(Fault::kImuMissing, t);
+  if (!m.has_imu) {
+    if (!has_imu_t_) {
+      has_imu_t_ = true;
+      imu_t_ = t;
+    }
+    const double age = t - imu_t_;
+    if (age <= c_.imu_max_age_s) return Fault::kNone;
+    Trip d = trip_of(Fault::kImuMissing, t);
+    d.value = age;
+    d.limit = c_.imu_max_age_s;
+    return trip(d);
+  }
   const ImuSample& imu = m.imu;
   if (!(std::isfinite(imu.t) && finite(imu.acc) && finite(imu.gyro))) {
     Trip d = trip_of(Fault::kImuNonfinite, t);
@@ -144,6 +160,8 @@ Fault Supervisor::check_imu(const Measurement& m, double t) {
     return trip(d);
   }
   const double age = t - imu.t;
+  imu_t_ = has_imu_t_ ? std::max(imu_t_, imu.t) : imu.t;
+  has_imu_t_ = true;
   if (age > c_.imu_max_age_s) {
     Trip d = trip_of(Fault::kImuStale, t);
     d.value = age;
@@ -242,21 +260,60 @@ void Supervisor::check_overrun(double duration_s, const Command& cmd) {
   }
 }
 
+Vec3 Supervisor::toward_inside(const Vec3& x, const Vec3& F) const {
+  const Vec3 limit(c_.workspace_xy, c_.workspace_xy, c_.workspace_phi);
+  const Vec3 band(c_.wall_band_xy, c_.wall_band_xy, c_.wall_band_phi);
+  Vec3 out = F;
+  for (int j = 0; j < 3; ++j) {
+    const double depth = std::max(band[j] - (limit[j] - std::abs(x[j])), 0.0);
+    const double sign = x[j] < 0.0 ? -1.0 : 1.0;
+    if (depth > 0.0 && F[j] * sign > 0.0) out[j] = 0.0;
+  }
+  return out;
+}
+
+void Supervisor::wall(const ModelState& st, const Vec3& qd_a, Vec3& F, Vec3& tau) const {
+  const Vec3 limit(c_.workspace_xy, c_.workspace_xy, c_.workspace_phi);
+  const Vec3 band(c_.wall_band_xy, c_.wall_band_xy, c_.wall_band_phi);
+  for (int j = 0; j < 3; ++j) {
+    const double depth = std::max(band[j] - (limit[j] - std::abs(st.x[j])), 0.0);
+    const double sign = st.x[j] < 0.0 ? -1.0 : 1.0;
+    const double K = c_.wall_stiffness[j];
+    const bool outward = depth > 0.0 && st.xd[j] * sign > 0.0;
+    F[j] = -K * depth * sign - (outward ? 2.0 * std::sqrt(K * st.M(j, j)) : 0.0) * st.xd[j];
+  }
+  const double lo = robot_->p.qa_min + c_.joint_limit_margin + c_.wall_band_joint;
+  const double hi = robot_->p.qa_max - c_.joint_limit_margin - c_.wall_band_joint;
+  for (int i = 0; i < kChains; ++i) {
+    const double qa = st.qa[i], qd = qd_a[i];
+    double t = c_.wall_joint_stiffness * (std::max(lo - qa, 0.0) - std::max(qa - hi, 0.0));
+    if ((qa < lo && qd < 0.0) || (qa > hi && qd > 0.0)) t -= c_.brake_damping * qd;
+    tau[i] = t;
+  }
+}
+
 Vec3 Supervisor::safe_torque(const ModelState* st, const Vec3& qd_a, const Vec3* release) const {
   const double lim = robot_->p.torque_limit;
   const Mode mode = safe_state();
   Vec3 tau = Vec3::Zero();
+  if (mode != Mode::kSafeZeroG && mode != Mode::kSafeBrake) return tau;
   // the model, where its gravity and Jacobian can be used
   const ModelState* model = (st != nullptr && finite(st->g) && st->J_xqa.allFinite()) ? st : nullptr;
-  if ((mode == Mode::kSafeZeroG || mode == Mode::kSafeBrake) && model != nullptr)
-    tau = model->J_xqa.transpose() * model->g;
-  bool releasing = false;
-  if (mode == Mode::kSafeBrake && release != nullptr && model != nullptr && finite(*release)) {
-    releasing = true;
-    const Vec3 F = release->cwiseMax(-c_.release_max).cwiseMin(c_.release_max);
-    tau = tau + model->J_xqa.transpose() * F;
+  const bool qd_ok = finite(qd_a);
+  if (model == nullptr) {  // no model: damp the measured motor velocities alone
+    if (qd_ok) tau = -c_.brake_damping * qd_a;
+  } else {
+    Vec3 F = mode == Mode::kSafeZeroG ? zero_g_force(*model, c_.zero_g_damping_s) : model->g;
+    bool releasing = false;
+    if (mode == Mode::kSafeBrake && release != nullptr && finite(*release)) {
+      releasing = true;
+      F = F + toward_inside(model->x, release->cwiseMax(-c_.release_max).cwiseMin(c_.release_max));
+    }
+    Vec3 F_wall, tau_wall;
+    wall(*model, qd_ok ? qd_a : Vec3::Zero().eval(), F_wall, tau_wall);
+    tau = model->J_xqa.transpose() * (F + F_wall) + tau_wall;
+    if (mode == Mode::kSafeBrake && qd_ok) tau = tau - (releasing ? c_.release_damping : c_.brake_damping) * qd_a;
   }
-  if (mode == Mode::kSafeBrake && finite(qd_a)) tau = tau - (releasing ? c_.release_damping : c_.brake_damping) * qd_a;
   for (int j = 0; j < 3; ++j) {
     const double v = std::isfinite(tau[j]) ? tau[j] : 0.0;
     tau[j] = v < -lim ? -lim : (v > lim ? lim : v);

@@ -118,6 +118,12 @@ void bind_supervisor(nb::module_& m) {
       .def_rw("torque_readback_factor", &SupervisorConfig::torque_readback_factor)
       .def_rw("brake_damping", &SupervisorConfig::brake_damping)
       .def_rw("release_damping", &SupervisorConfig::release_damping)
+      .def_rw("zero_g_damping_s", &SupervisorConfig::zero_g_damping_s)
+      .def_rw("wall_band_xy", &SupervisorConfig::wall_band_xy)
+      .def_rw("wall_band_phi", &SupervisorConfig::wall_band_phi)
+      .def_rw("wall_band_joint", &SupervisorConfig::wall_band_joint)
+      .def_rw("wall_stiffness", &SupervisorConfig::wall_stiffness)
+      .def_rw("wall_joint_stiffness", &SupervisorConfig::wall_joint_stiffness)
       .def_rw("cycle_budget_s", &SupervisorConfig::cycle_budget_s)
       .def_prop_rw(
           "overrun", [](const SupervisorConfig& c) { return std::string(c.overrun == OverrunPolicy::kTrip ? "trip" : "count"); },

@@ -72,11 +72,11 @@ class Controller:
         self.K = positive3("stiffness", settings.stiffness)
         self.D_xi = positive3("damping_ratio", settings.damping_ratio)
         self.velocity = VelocityEstimator(3, settings.dt)
-        # "auto" picks the estimator by the first measurement's sensors (_start_estimation)
-        self.estimator: Estimator | None = None
-        self.detector: Detector | None = None
-        if settings.estimator.kind != "auto":
-            self._start_estimation(has_imu=False)
+        # "auto" is resolved here, by the declared sensors (EstimatorSettings.platform_imu): a first
+        # frame that happens to lack an IMU sample must not pick the estimator for the whole run
+        self.estimator: Estimator
+        self.detector: Detector
+        self._start_estimation(has_imu=settings.estimator.platform_imu)
         self.planner = ReactivePlanner(
             robot,
             task,
@@ -93,6 +93,7 @@ class Controller:
         self._t_last: float | None = None  # time stamp of the last new sample
         self._brake_squeeze: int | None = None  # while braking: the chain whose elbow is being released
         self._release_F = np.zeros(3)  # while braking: the filtered wrench the brake adds to release it
+        self._no_model_logged = False  # a safe state without a model is logged once
 
     def _start_estimation(self, has_imu: bool) -> tuple[Estimator, Detector]:
         """The estimator (``control.estimators.resolve_kind``: "auto" by ``has_imu``) and the detector
@@ -107,9 +108,7 @@ class Controller:
         return estimator, detector
 
     def _estimation(self, meas: Measurement) -> tuple[Estimator, Detector]:
-        """The estimator and the detector; for "auto", made on the first measurement."""
-        if self.estimator is None or self.detector is None:
-            return self._start_estimation(has_imu=getattr(meas, "imu", None) is not None)
+        """The estimator and the detector (made at construction)."""
         return self.estimator, self.detector
 
     @property
@@ -151,11 +150,16 @@ class Controller:
                 self._x_guess = st.x
                 sup.check_state(st, meas.t)
         if sup.tripped or st is None:  # st is None only once tripped: a stale sample returned above
+            # Every safe state acts on the robot as it moves now: each new sample that passed the
+            # checks updates the velocity, the model and the estimate (never the trip cycle's).
             release = None
-            if sup.safe_state == Mode.SAFE_BRAKE and check is MeasurementCheck.NEW:
-                st, release = self._braking(meas, st)
-            tau = sup.safe_torque(st if st is not None else self.cycle.model, self.velocity.value, release)
-            x = st.x if st is not None else (self._x_guess if self._x_guess is not None else np.full(3, np.nan))
+            if check is MeasurementCheck.NEW:
+                if sup.safe_state == Mode.SAFE_BRAKE:
+                    st, release = self._braking(meas, st)
+                else:
+                    st = self._tracking(meas, st)[0]
+            tau = sup.safe_torque(st, self.velocity.value, release)
+            x = st.x if st is not None else np.full(3, np.nan)
             return self._finish(Command(tau, self.mode, x, self.cycle.x_d, self.cycle.F_hat, sup.reason), st, t_start)
         F_m_measured = _core.solve3(st.J_xqa.T, np.asarray(meas.tau, float))  # J_xqa^-T tau
         F_hat = estimator.update(st, F_m_measured, h, getattr(meas, "imu", None), meas.t)
@@ -176,24 +180,10 @@ class Controller:
         robot (the brake damps the measured velocity, not the one at the trip), and the squeeze path
         keeps watching; a loaded elbow returns the estimated contact wrench, which the brake adds so
         that the robot yields to the squeeze (never a trapped hand, control.supervisor)."""
-        estimator, detector = self._estimation(meas)  # made by this cycle's step already
-        if st is None:  # the cycles after the trip
-            if self._x_guess is None:
-                return None, None
-            h = self._elapsed(meas.t)
-            qd_a = self.velocity.update(meas.qa, h)
-            try:
-                st = self.robot.update_unchecked(meas.qa, qd_a, self._x_guess)
-            except ParasafeError:
-                return None, None
-            self._x_guess = st.x
-        else:
-            h = self.settings.dt
-        F_m_measured = _core.solve3(st.J_xqa.T, np.asarray(meas.tau, float))
-        F_hat = estimator.update(st, F_m_measured, h, getattr(meas, "imu", None))
-        zero = np.zeros(3)
-        det = detector.update(meas.t, F_hat, st, zero, zero)
-        self.cycle.F_hat, self.cycle.detection = F_hat, det
+        st, det, h = self._tracking(meas, st)
+        if st is None or det is None:
+            return None, None
+        F_hat = self.cycle.F_hat
         # the chain loaded, until its elbow torque is back below the squeeze's onset level; a release
         # only once the brake has slowed the robot (where the estimate is free of dynamic model error)
         slow = bool(np.all(np.abs(st.xd) < self.settings.reaction.rest_speed))
@@ -213,6 +203,34 @@ class Controller:
             self._release_F = np.zeros(3)
             return st, None
         return st, self._release_F.copy()
+
+    def _tracking(self, meas: Measurement, st: ModelState | None) -> tuple[ModelState | None, Detection | None, float]:
+        """In a safe state, on a new sample that passed the checks: the velocity, the model and the
+        estimate follow the robot (``st``: this cycle's model when the trip came in this cycle, None
+        in the cycles after). (None, None) when the model cannot be updated: the safe state then damps
+        the measured motor velocities alone (control.supervisor), logged once. Also returns the time
+        since the previous sample (s)."""
+        estimator, detector = self._estimation(meas)
+        h = self.settings.dt
+        if st is None:  # the cycles after the trip
+            h = self._elapsed(meas.t)
+            qd_a = self.velocity.update(meas.qa, h)
+            if self._x_guess is not None:
+                try:
+                    st = self.robot.update_unchecked(meas.qa, qd_a, self._x_guess)
+                except ParasafeError as exc:
+                    if not self._no_model_logged:
+                        log.warning("t=%.3f s, %s without a model (%s): joint-space damping", meas.t, self.mode, exc)
+                        self._no_model_logged = True
+            if st is None:
+                return None, None, h
+            self._x_guess = st.x
+        F_m_measured = _core.solve3(st.J_xqa.T, np.asarray(meas.tau, float))
+        F_hat = estimator.update(st, F_m_measured, h, getattr(meas, "imu", None), meas.t)
+        zero = np.zeros(3)
+        det = detector.update(meas.t, F_hat, st, zero, zero)
+        self.cycle.F_hat, self.cycle.detection = F_hat, det
+        return st, det, h
 
     def _elapsed(self, t: float) -> float:
         """s since the previous new sample, from the time stamps; the nominal cycle for the

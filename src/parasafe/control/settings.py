@@ -244,8 +244,8 @@ class FusionSettings:
 
 
 ESTIMATORS = ("momentum", "kalman", "fusion")
-# "auto": the best estimator the robot's sensors allow (resolve_kind): the IMU fusion when the
-# measurements carry a platform IMU sample, else the Kalman filter on the momentum.
+# "auto": the best estimator the robot's declared sensors allow (resolve_kind): the IMU fusion when
+# it has a platform IMU (EstimatorSettings.platform_imu), else the Kalman filter on the momentum.
 KINDS = (*ESTIMATORS, "auto")
 # The default estimator of the controller and of a scenario: the best the robot's sensors allow
 # (the comparison of studies.estimators, docs/estimators.md): "fusion" with a platform IMU
@@ -270,9 +270,14 @@ class EstimatorSettings:
     kind: str = param(
         "momentum",
         "momentum (the paper's observer, eq. 9-10), kalman (Kalman filter on the momentum), fusion (platform "
-        "IMU + encoders; the twin has the IMU) or auto (fusion with an IMU, kalman without, decided by the "
-        "first measurement), docs/estimators.md",
+        "IMU + encoders; the twin has the IMU) or auto (fusion with an IMU, kalman without, decided at "
+        "construction by platform_imu), docs/estimators.md",
         choices=KINDS,
+    )
+    platform_imu: bool = param(
+        False,
+        "the robot has a platform IMU whose samples come with the measurements (the declared sensors auto "
+        "resolves by, never the first frame; a scenario's twin has one)",
     )
     gain: Vec3 = param(
         (OBSERVER_GAIN_DEFAULT,) * 3,
@@ -635,6 +640,42 @@ class SupervisorSettings:
     release_damping: float = param(
         1.0, "the damping while braking yields to a squeeze", unit="Nm s/rad", low=0.0, high=100.0
     )
+    # Every safe state with a model keeps the robot inside the limits above (control.supervisor,
+    # docs/controller_api.md "Safe states"): zero-g is damped, and a virtual wall pushes back near a limit.
+    zero_g_damping_s: float = param(
+        0.1,
+        "safe_zero_g's damping M_x / this: a free platform's velocity decays with this time constant, so "
+        "it stops within its speed x this",
+        unit="s",
+        positive=True,
+        high=10.0,
+    )
+    wall_band_xy: float = param(
+        0.02, "the virtual wall acts this far inside the workspace's |x|, |y| limit", unit="m", positive=True, high=0.5
+    )
+    wall_band_phi: float = param(
+        float(np.deg2rad(3.0)),
+        "the virtual wall acts this far inside the workspace's |phi| limit",
+        unit="deg",
+        positive=True,
+        high=45.0,
+    )
+    wall_band_joint: float = param(
+        float(np.deg2rad(3.0)),
+        "the virtual wall acts this far inside the active joints' trip values",
+        unit="deg",
+        positive=True,
+        high=45.0,
+    )
+    wall_stiffness: Vec3 = param(
+        (2.0e4, 2.0e4, 300.0),
+        "the virtual wall's spring on x, y, phi (critically damped on M_x's diagonal while moving outward)",
+        unit="N/m, N/m, Nm/rad",
+        positive=True,
+    )
+    wall_joint_stiffness: float = param(
+        300.0, "the virtual wall's spring at an active joint", unit="Nm/rad", positive=True, high=1e5
+    )
     cycle_budget_s: float = param(1e-3, "a cycle longer than this is an overrun", unit="s", positive=True, high=1.0)
     overrun: str = param(
         "count",
@@ -663,6 +704,9 @@ class SupervisorSettings:
         n("max_stale_cycles", low=0, integer=True)
         n("torque_readback_factor", low=0, low_open=True)
         n("brake_damping", low=0)
+        for name in ("zero_g_damping_s", "wall_band_xy", "wall_band_phi", "wall_band_joint", "wall_joint_stiffness"):
+            n(name, low=0, low_open=True)
+        object.__setattr__(self, "wall_stiffness", _vec3("supervisor", "wall_stiffness", self.wall_stiffness))
         n("cycle_budget_s", low=0, low_open=True)
         if self.overrun not in ("trip", "count"):
             raise InputError(f"SupervisorSettings.overrun must be 'trip' or 'count', got {self.overrun!r}")
@@ -686,9 +730,9 @@ STIFFNESS_DEFAULT = (2000.0, 2000.0, 85.0)  # N/m, N/m, Nm/rad: the bench (paper
 @dataclass(frozen=True)
 class ControllerSettings:
     """Everything the controller is configured with. The estimator defaults to DEFAULT_ESTIMATOR
-    ("auto": the IMU fusion when the measurements carry a platform IMU sample, else the momentum
-    Kalman filter); detection thresholds left at None become those the estimator was tuned for
-    (``default_thresholds``), for "auto" once the first measurement has told which estimator runs."""
+    ("auto": the IMU fusion when the robot declares a platform IMU, ``EstimatorSettings.platform_imu``,
+    else the momentum Kalman filter); detection thresholds left at None become those the estimator
+    was tuned for (``default_thresholds``), for "auto" when the controller resolves it."""
 
     stiffness: Vec3 = param(
         STIFFNESS_DEFAULT, "K_d of eq. (6), the task's impedance", unit="N/mm, N/mm, Nm/rad", positive=True

@@ -1,13 +1,21 @@
 """Safety supervisor: every fault leads to a defined safe state and a reason code, never a bad torque.
 
-Safe states:
-- ``safe_zero_g``: F_m = g_x, the robot yields to any force (the model is still valid);
+Safe states (docs/controller_api.md, "Safe states"); the controller updates the model from every
+new measurement in each of them, so they act on the robot as it moves now:
+- ``safe_zero_g``: F_m = g_x - M_x xd / zero_g_damping_s: the robot yields to any force, and a free
+  platform's velocity decays with that time constant (it stops within speed x zero_g_damping_s);
 - ``safe_brake``: joint-space damping to standstill, tau = g + (-D_brake qd_a); used where
   zero-g is unsafe because the robot would coast on into a singularity, a limit or
   another chain. While braking, an elbow the quasi-static path finds loaded is released: the
-  brake yields instead and adds the estimated contact wrench (``safe_torque``);
+  brake yields instead and adds the estimated contact wrench (``safe_torque``), never towards a
+  limit the robot is near;
 - ``safe_torque_off``: tau = 0, when the sensors themselves cannot be trusted (a brake
-  would act on garbage). On the horizontal bench this equals zero-g.
+  would act on garbage). On the horizontal bench this equals zero-g without damping.
+
+In zero-g and the brake a virtual wall (``wall_torque``) pushes back, motor-limited, within a band
+inside the workspace and the active joints' trip values; the type-II singularity (about phi = 48
+deg) lies beyond the |phi| limit it holds. Without a model (the forward kinematics failed) both
+damp the measured motor velocities alone, tau = -D_brake qd_a (the controller logs it).
 
 A trip latches until ``reset``. Reason codes are the members of ``Fault``.
 """
@@ -23,6 +31,7 @@ from .. import _core
 from ..errors import InputError
 from ..model.robot import ModelState, Robot, update_error
 from ..model.validation import as_number
+from .impedance import zero_g_force
 from .io import Command, ImuSample, Measurement
 from .modes import Mode
 from .settings import SupervisorSettings
@@ -117,6 +126,7 @@ class Supervisor:
         self.stale = 0
         self._last_seq: int | None = None
         self._last_qa: np.ndarray | None = None
+        self._imu_t: float | None = None  # s: the newest IMU sample's time stamp (the first sample's t before one)
         self.last_command: Command | None = None
 
     @property
@@ -177,10 +187,19 @@ class Supervisor:
         return MeasurementCheck.NEW
 
     def check_imu(self, imu: ImuSample | None, t: float) -> Fault | None:
-        """The platform IMU sample of the measurement at ``t``: present, numbers of shape (3,),
-        finite, and taken at most ``imu_max_age_s`` before ``t``."""
+        """The platform IMU sample of the measurement at ``t``: numbers of shape (3,), finite, and
+        taken at most ``imu_max_age_s`` before ``t``. A measurement without one is bridged (the
+        fusion filters the cycle on the encoders alone) while the newest sample seen, or before
+        any the first measurement, is at most ``imu_max_age_s`` old."""
         if imu is None:
-            return self.trip("imu_missing", t, "the estimator uses the platform IMU, but the measurement has none")
+            if self._imu_t is None:
+                self._imu_t = t
+            age = t - self._imu_t
+            if not age <= self.s.imu_max_age_s:
+                return self.trip(
+                    "imu_missing", t, f"the estimator uses the platform IMU, but none for {age * 1e3:.1f} ms"
+                )
+            return None
         try:
             parts = [np.asarray(a) for a in (imu.acc, imu.gyro)]
             ok = all(p.shape == (3,) and p.dtype.kind in "iuf" for p in parts) and _is_real(imu.t)
@@ -191,6 +210,7 @@ class Supervisor:
         if not (np.isfinite(float(imu.t)) and all(np.isfinite(p).all() for p in parts)):
             return self.trip("imu_nonfinite", t, f"IMU t={imu.t}, acc={imu.acc}, gyro={imu.gyro}")
         age = t - float(imu.t)
+        self._imu_t = float(imu.t) if self._imu_t is None else max(self._imu_t, float(imu.t))
         if age > self.s.imu_max_age_s:
             return self.trip("imu_stale", t, f"newest IMU sample is {age * 1e3:.1f} ms old")
         return None
@@ -256,23 +276,59 @@ class Supervisor:
         1.6 s after the trip. Braking never holds a squeeze."""
         lim = self.robot.params.torque_limit
         tau = np.zeros(3)
+        if self.safe_state not in (Mode.SAFE_ZERO_G, Mode.SAFE_BRAKE):
+            return tau
         # the model, where its gravity and Jacobian can be used
         model = st if st is not None and np.all(np.isfinite(st.g)) and np.all(np.isfinite(st.J_xqa)) else None
-        if self.safe_state in (Mode.SAFE_ZERO_G, Mode.SAFE_BRAKE) and model is not None:
-            tau = model.J_xqa.T @ model.g
+        qd_ok = bool(np.all(np.isfinite(qd_a)))
+        if model is None:  # no model: damp the measured motor velocities alone
+            tau = -self.s.brake_damping * qd_a if qd_ok else tau
+            return np.clip(np.where(np.isfinite(tau), tau, 0.0), -lim, lim)
+        if self.safe_state == Mode.SAFE_ZERO_G:
+            F = zero_g_force(model, self.s.zero_g_damping_s)
+        else:
+            F = model.g.copy()
         releasing = False
-        if (
-            self.safe_state == Mode.SAFE_BRAKE
-            and release is not None
-            and model is not None
-            and np.all(np.isfinite(release))
-        ):
+        if self.safe_state == Mode.SAFE_BRAKE and release is not None and np.all(np.isfinite(release)):
             releasing = True
-            tau = tau + model.J_xqa.T @ np.clip(release, -RELEASE_MAX, RELEASE_MAX)
-        if self.safe_state == Mode.SAFE_BRAKE and np.all(np.isfinite(qd_a)):
+            F = F + self.toward_inside(model.x, np.clip(release, -RELEASE_MAX, RELEASE_MAX))
+        F_wall, tau_wall = self.wall(model, qd_a if qd_ok else np.zeros(3))
+        tau = model.J_xqa.T @ (F + F_wall) + tau_wall
+        if self.safe_state == Mode.SAFE_BRAKE and qd_ok:
             tau = tau - (self.s.release_damping if releasing else self.s.brake_damping) * qd_a
         tau = np.where(np.isfinite(tau), tau, 0.0)
         return np.clip(tau, -lim, lim)
+
+    def _band(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(how deep x is in the wall's band, per axis x, y, phi (0 outside it), the outward sign)."""
+        s = self.s
+        limit = np.array([s.workspace_xy, s.workspace_xy, s.workspace_phi])
+        band = np.array([s.wall_band_xy, s.wall_band_xy, s.wall_band_phi])
+        depth = np.maximum(band - (limit - np.abs(x)), 0.0)
+        return depth, np.where(x < 0.0, -1.0, 1.0)
+
+    def toward_inside(self, x: np.ndarray, F: np.ndarray) -> np.ndarray:
+        """``F`` without the components that push the platform outward where it is in the wall's band:
+        a yielding brake never moves the robot towards a limit it is near."""
+        depth, out = self._band(x)
+        return np.where((depth > 0.0) & (F * out > 0.0), 0.0, F)
+
+    def wall(self, st: ModelState, qd_a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The virtual wall: (the wrench on x, y, phi, the torques at the active joints) that push
+        ``st`` back inside, a spring on how deep it is in the band (``wall_band_*``) and, while it
+        moves outward, critical damping 2 sqrt(K M_jj) (at a joint: brake_damping on the measured
+        ``qd_a``); zero away from the limits. The motor limit
+        caps it (``safe_torque``'s clip): a motor-limited push back."""
+        s = self.s
+        depth, out = self._band(st.x)
+        K = np.asarray(s.wall_stiffness)
+        outward = (depth > 0.0) & (st.xd * out > 0.0)
+        F = -K * depth * out - np.where(outward, 2.0 * np.sqrt(K * np.diag(st.M)), 0.0) * st.xd
+        lo, hi = self.lo + s.joint_limit_margin + s.wall_band_joint, self.hi - s.joint_limit_margin - s.wall_band_joint
+        qa, qd = st.qa, qd_a
+        tau = s.wall_joint_stiffness * (np.maximum(lo - qa, 0.0) - np.maximum(qa - hi, 0.0))
+        tau = tau - np.where(((qa < lo) & (qd < 0.0)) | ((qa > hi) & (qd > 0.0)), s.brake_damping, 0.0) * qd
+        return F, tau
 
 
 def core_trip_message(trip: _core.Trip) -> str:
@@ -313,7 +369,7 @@ def core_trip_message(trip: _core.Trip) -> str:
     if f == Fault.OVERRUN:
         return f"cycle took {d.value * 1e6:.0f} us"
     if f == Fault.IMU_MISSING:
-        return "the estimator uses the platform IMU, but the measurement has none"
+        return f"the estimator uses the platform IMU, but none for {d.value * 1e3:.1f} ms"
     if f == Fault.IMU_NONFINITE:
         return f"IMU t={d.imu.t}, acc={d.imu.acc}, gyro={d.imu.gyro}"
     if f == Fault.IMU_STALE:

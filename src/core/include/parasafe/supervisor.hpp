@@ -1,8 +1,10 @@
 // The safety supervisor (control/supervisor.py): every fault leads to a defined safe state and a
-// reason code, never a bad torque. Safe states: safe_zero_g (F_m = g_x, the robot yields to any
-// force), safe_brake (joint-space damping to standstill; while braking, a loaded elbow is
-// released: the brake yields and adds the estimated contact wrench), safe_torque_off (tau = 0,
-// the sensors cannot be trusted). A trip latches the first fault until reset().
+// reason code, never a bad torque. Safe states: safe_zero_g (F_m = g_x - M_x xd / zero_g_damping_s,
+// the robot yields to any force and comes to rest), safe_brake (joint-space damping to standstill;
+// while braking, a loaded elbow is released: the brake yields and adds the estimated contact
+// wrench, never outward near a limit), safe_torque_off (tau = 0, the sensors cannot be trusted).
+// Zero-g and the brake add a virtual wall near the workspace and joint limits; without a model
+// they damp the measured motor velocities alone. A trip latches the first fault until reset().
 //
 // What Python's check_measurement also rejects, non-numbers (a sequence number that is no integer,
 // a time stamp that is no number, arrays of the wrong shape, a malformed IMU sample: imu_invalid),
@@ -35,6 +37,12 @@ struct SupervisorConfig {
   double torque_readback_factor = 0.0;  // read-back torque beyond this x the motor limit is out of range
   double brake_damping = 0.0;       // Nm s/rad per active joint
   double release_damping = 0.0;     // Nm s/rad per active joint while braking yields to a squeeze
+  double zero_g_damping_s = 0.1;    // s: safe_zero_g's damping M_x / this
+  double wall_band_xy = 0.0;        // m: the virtual wall acts this far inside |x|, |y| <= workspace_xy
+  double wall_band_phi = 0.0;       // rad: ... and inside |phi| <= workspace_phi
+  double wall_band_joint = 0.0;     // rad: ... and inside the active joints' trip values
+  Vec3 wall_stiffness = Vec3::Zero();  // N/m, N/m, Nm/rad: the wall's spring on x, y, phi
+  double wall_joint_stiffness = 0.0;   // Nm/rad: the wall's spring at an active joint
   double cycle_budget_s = 0.0;      // s: a longer cycle is an overrun
   OverrunPolicy overrun = OverrunPolicy::kCount;
   double imu_max_age_s = 0.0;       // s: an older newest IMU sample is stale
@@ -85,7 +93,9 @@ class Supervisor {
   // Stale (repeated sequence number: bridged up to max_stale_cycles, then a trip), non-finite,
   // out-of-range or jumping sensor data; with imu_required also a missing, non-finite or stale IMU.
   MeasurementCheck check_measurement(const Measurement& m, bool imu_required);
-  // The IMU sample of the measurement at t: kNone, or the latched fault once it trips.
+  // The IMU sample of the measurement at t: kNone, or the latched fault once it trips. A
+  // measurement without one is bridged while the newest sample seen (before any: the first
+  // measurement) is at most imu_max_age_s old.
   Fault check_imu(const Measurement& m, double t);
   // A failed model update (st.status): singularity (type I or II) or fk_failed; true when it tripped.
   bool check_model(const ModelState& st, double t);
@@ -100,6 +110,11 @@ class Supervisor {
   // The current safe state's torque, finite and within the motor limit for any input. st: the
   // latest model (nullptr: none); release (safe_brake only): the filtered F^ while an elbow is loaded.
   Vec3 safe_torque(const ModelState* st, const Vec3& qd_a, const Vec3* release) const;
+  // The virtual wall near the workspace and joint limits (zero away from them): the wrench on x, y,
+  // phi and the torques at the active joints that push st back inside.
+  void wall(const ModelState& st, const Vec3& qd_a, Vec3& F, Vec3& tau) const;
+  // F without its components that push outward where the platform is in the wall's band.
+  Vec3 toward_inside(const Vec3& x, const Vec3& F) const;
 
  private:
   const Robot* robot_;
@@ -111,6 +126,8 @@ class Supervisor {
   std::int64_t last_seq_ = 0;
   bool has_last_qa_ = false;
   Vec3 last_qa_ = Vec3::Zero();
+  bool has_imu_t_ = false;
+  double imu_t_ = 0.0;  // s: the newest IMU sample's time stamp (the first measurement's before one)
   bool has_last_command_ = false;
   Command last_command_;
 };
