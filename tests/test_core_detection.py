@@ -212,7 +212,9 @@ class Mirror:
                 c.quasi_static,
                 c.chain,
             ), t
-            self._worse("eps_r (N, Nm)", close(det.eps_r, c.eps_r))
+            self._worse("eps_r (N, Nm)", close(det.eps_r, c.eps_r))  # with the online noise's raise
+            self._worse("noise raise (N, Nm)", close(detector.noise.raise_, self.detector.noise_raise))
+            assert self.detector.noise_warned == (detector.noise.warning is not None), t
             self._worse("eps_g (N, Nm)", close(det.eps_g, c.eps_g))
             for name, err in same_squeeze(det.squeeze, c.squeeze).items():
                 self._worse(name, err)
@@ -320,6 +322,17 @@ def test_lost_frames_are_bridged_and_timed_as_in_python():
     mirror = _lock_step("free_motion_0.42", 0.8, changes={"twin.bus.drop_rate": 0.05})
     assert mirror.count["stale measurements"] > 10 and mirror.count["samples after a loss"] > 10
     assert mirror.ctl.supervisor.reason is None
+
+
+@pytest.mark.slow
+def test_the_compiled_online_noise_floor_rises_and_warns_as_the_python_one():
+    """A free motion at 10x sensor noise, no reaction: the online noise raises the floor (the same
+    raise every cycle, Mirror) and warns once, in the same cycle on both."""
+    changes = {"twin.sensors.noise_scale": 10.0, "controller.reaction.strategy": "none"}
+    mirror = _lock_step("free_motion_0.42", 1.0, changes=changes)
+    det = mirror.ctl.detector
+    assert det.noise.warning is not None and mirror.detector.noise_warned
+    assert np.all(mirror.detector.noise_raise > 0.0)
 
 
 @pytest.mark.slow

@@ -1,23 +1,66 @@
 #include "parasafe/detection.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 namespace parasafe {
 
+NoiseMonitor::NoiseMonitor(const ThresholdConfig& config, double dt)
+    : c_(config),
+      dt_(dt),
+      a_mean_(1.0 - std::exp(-dt / config.noise_mean_s)),
+      a_var_(1.0 - std::exp(-dt / config.noise_window_s)) {
+  reset();
+}
+
+void NoiseMonitor::reset() {
+  started_ = false;
+  mean_.setZero();
+  var_ = c_.noise.cwiseProduct(c_.noise);
+  raise_.setZero();
+  above_ = 0;
+  warned_ = false;
+}
+
+void NoiseMonitor::update(const Vec3& F_hat, bool detected) {
+  if (!started_) {
+    started_ = true;
+    mean_ = F_hat;
+    return;
+  }
+  const Vec3 d = F_hat - mean_;
+  mean_ = mean_ + a_mean_ * d;
+  bool above = false;
+  for (int j = 0; j < 3; ++j) {
+    const double dd = d[j] * d[j];
+    if (!detected && c_.noise[j] > 0.0 && dd <= c_.noise_gate * c_.noise_gate * var_[j])
+      var_[j] = var_[j] + a_var_ * (dd - var_[j]);
+    const double sigma = std::sqrt(var_[j]);
+    raise_[j] = c_.noise_gain * std::max(sigma - c_.noise[j], 0.0);
+    if (c_.noise[j] > 0.0 && sigma > c_.noise_warn_ratio * c_.noise[j]) above = true;
+  }
+  above_ = above ? above_ + 1 : 0;
+  if (!warned_ && above_ * dt_ >= c_.noise_window_s) warned_ = true;
+}
+
 Detector::Detector(const DetectionConfig& config, double dt)
-    : thresholds_(config.thresholds), squeeze_(config.quasi_static, dt) {}
+    : thresholds_(config.thresholds), squeeze_(config.quasi_static, dt), noise_(config.thresholds, dt) {}
 
 void Detector::reset() {
   squeeze_.reset();
+  noise_.reset();
   out_ = Detection();
 }
 
 const Detection& Detector::update(const Vec3& F_hat, const ModelState& st, const Vec3& xd_d, const Vec3& xdd_d) {
-  out_.eps_r = eps_r(thresholds_, xd_d, xdd_d);
+  out_.eps_r = eps_r(thresholds_, xd_d, xdd_d) + noise_.raise();  // the floor raised by the online noise
   out_.eps_g = eps_g(thresholds_, out_.eps_r);
   out_.squeeze = squeeze_.update(F_hat, st, xdd_d);
   out_.transient = exceeds(F_hat, out_.eps_r);
   out_.gross = exceeds(F_hat, out_.eps_g);
   out_.quasi_static = out_.squeeze.loaded;
   out_.chain = out_.squeeze.chain;
+  noise_.update(F_hat, out_.transient || out_.quasi_static);
   return out_;
 }
 

@@ -716,6 +716,42 @@ class ThresholdConfig:
     @eps_g_min.setter
     def eps_g_min(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], /) -> None: ...
 
+    @property
+    def noise(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @noise.setter
+    def noise(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], /) -> None: ...
+
+    @property
+    def noise_gain(self) -> float: ...
+
+    @noise_gain.setter
+    def noise_gain(self, arg: float, /) -> None: ...
+
+    @property
+    def noise_mean_s(self) -> float: ...
+
+    @noise_mean_s.setter
+    def noise_mean_s(self, arg: float, /) -> None: ...
+
+    @property
+    def noise_window_s(self) -> float: ...
+
+    @noise_window_s.setter
+    def noise_window_s(self, arg: float, /) -> None: ...
+
+    @property
+    def noise_gate(self) -> float: ...
+
+    @noise_gate.setter
+    def noise_gate(self, arg: float, /) -> None: ...
+
+    @property
+    def noise_warn_ratio(self) -> float: ...
+
+    @noise_warn_ratio.setter
+    def noise_warn_ratio(self, arg: float, /) -> None: ...
+
 def eps_r(config: ThresholdConfig, xd_d: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], xdd_d: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
 
 def eps_g(config: ThresholdConfig, eps_r: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
@@ -891,6 +927,20 @@ class Detector:
 
     @property
     def squeeze_threshold(self) -> float: ...
+
+    @property
+    def noise_raise(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """N, N, Nm: how far the online noise raises the floor"""
+
+    @property
+    def noise_sigma(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """N, N, Nm: the online noise estimate (1 sigma)"""
+
+    @property
+    def noise_warned(self) -> bool:
+        """
+        the noise has stayed above noise_warn_ratio x the calibrated level for noise_window_s
+        """
 
 class MeasurementCheck(enum.IntEnum):
     NEW = 0

@@ -30,7 +30,13 @@ void bind_thresholds(nb::module_& m) {
       .def_rw("accel_gain", &ThresholdConfig::accel_gain)
       .def_rw("velocity_gain", &ThresholdConfig::velocity_gain)
       .def_rw("eps_g_factor", &ThresholdConfig::eps_g_factor)
-      .def_rw("eps_g_min", &ThresholdConfig::eps_g_min);
+      .def_rw("eps_g_min", &ThresholdConfig::eps_g_min)
+      .def_rw("noise", &ThresholdConfig::noise)
+      .def_rw("noise_gain", &ThresholdConfig::noise_gain)
+      .def_rw("noise_mean_s", &ThresholdConfig::noise_mean_s)
+      .def_rw("noise_window_s", &ThresholdConfig::noise_window_s)
+      .def_rw("noise_gate", &ThresholdConfig::noise_gate)
+      .def_rw("noise_warn_ratio", &ThresholdConfig::noise_warn_ratio);
   m.def("eps_r", &eps_r, "config"_a, "xd_d"_a, "xdd_d"_a);
   m.def("eps_g", &eps_g, "config"_a, "eps_r"_a);
   m.def("exceeds", &exceeds, "F"_a, "eps"_a);
@@ -96,7 +102,13 @@ void bind_detector(nb::module_& m) {
             return d.update(F_hat, st, xd_d, xdd_d);
           },
           "F_hat"_a, "st"_a, "xd_d"_a, "xdd_d"_a)
-      .def_prop_ro("squeeze_threshold", [](const Detector& d) { return d.squeeze().threshold(); });
+      .def_prop_ro("squeeze_threshold", [](const Detector& d) { return d.squeeze().threshold(); })
+      .def_prop_ro("noise_raise", [](const Detector& d) { return d.noise().raise(); },
+                   "N, N, Nm: how far the online noise raises the floor")
+      .def_prop_ro("noise_sigma", [](const Detector& d) { return d.noise().sigma(); },
+                   "N, N, Nm: the online noise estimate (1 sigma)")
+      .def_prop_ro("noise_warned", [](const Detector& d) { return d.noise().warned(); },
+                   "the noise has stayed above noise_warn_ratio x the calibrated level for noise_window_s");
 }
 
 void bind_supervisor(nb::module_& m) {

@@ -94,6 +94,8 @@ class Controller:
         self._brake_squeeze: int | None = None  # while braking: the chain whose elbow is being released
         self._release_F = np.zeros(3)  # while braking: the filtered wrench the brake adds to release it
         self._no_model_logged = False  # a safe state without a model is logged once
+        self._noise_warned = False
+        self.warnings: list[str] = []  # one-line warnings of the run (metrics.json "warnings")
 
     def _start_estimation(self, has_imu: bool) -> tuple[Estimator, Detector]:
         """The estimator (``control.estimators.resolve_kind``: "auto" by ``has_imu``) and the detector
@@ -165,6 +167,10 @@ class Controller:
         F_hat = estimator.update(st, F_m_measured, h, getattr(meas, "imu", None), meas.t)
         _, xd_d, xdd_d = self.planner.desired(meas.t)
         det = detector.update(meas.t, F_hat, st, xd_d, xdd_d)
+        if detector.noise.warning is not None and not self._noise_warned:
+            self._noise_warned = True  # once: the noise is above the calibrated level, the thresholds rise
+            log.warning("%s", detector.noise.warning)
+            self.warnings.append(detector.noise.warning)
         out = self.planner.step(meas.t, F_hat, det, st)
         if out.zero_g:
             F_m = zero_g_force(st, out.settle_s)

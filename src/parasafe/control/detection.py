@@ -9,12 +9,18 @@ Two paths run every cycle on the estimate F^ of ``control.estimators``:
 - the *quasi-static* path (``control.squeeze``): a slow squeeze of a chain's elbow that stays
   below eps_r.
 
+The floor holds at the noise it was fitted at (``ThresholdSettings.noise``). ``NoiseMonitor``
+measures the estimate's noise online, 1 sigma of F^ about its short mean while no contact is
+detected, and raises the floor by ``noise_gain`` x what exceeds the calibrated level; far above it
+the detector warns once, with the detection delay the raise costs (``NoiseMonitor.warning``).
+
 ``exceeds`` is the one detection predicate: the planner, the data set generator and the metrics
 use it, so "detected" means the same everywhere.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,7 +29,14 @@ from ..model.robot import ModelState
 from .settings import DetectionSettings, ThresholdSettings
 from .squeeze import QuasiStaticPath, SqueezeReading
 
-__all__ = ["Detection", "DetectionSettings", "Detector", "ThresholdSettings", "exceeds"]  # settings: control.settings
+__all__ = [
+    "Detection",
+    "DetectionSettings",
+    "Detector",
+    "NoiseMonitor",
+    "ThresholdSettings",
+    "exceeds",
+]  # settings: control.settings
 
 
 def exceeds(F: np.ndarray, eps: np.ndarray) -> bool:
@@ -48,6 +61,69 @@ class Detection:
         return self.transient or self.quasi_static
 
 
+# The slowest contact onset the delay a raised floor costs is stated for: a force ramping at 1 N/ms
+# (the 1-4 N/ms of a contact, control.settings WRENCH_RATE_DENSITY_DEFAULT) on x, y, and that
+# force at the platform radius (0.107 m) on phi.
+CONTACT_RAMP_PER_S = np.array([1000.0, 1000.0, 107.0])  # N/s, N/s, Nm/s
+
+
+class NoiseMonitor:
+    """The estimate's noise, online: per axis, m <- m + a_m (F^ - m) (time constant noise_mean_s)
+    and, while no contact is detected, var <- var + a_v ((F^ - m)^2 - var) (noise_window_s) for the
+    samples within noise_gate sigma of m (a contact's onset is left out). The variance starts at
+    the calibrated level; ``raise_`` = noise_gain x max(sigma - noise, 0), zero on an axis whose
+    calibrated noise is 0."""
+
+    def __init__(self, thresholds: ThresholdSettings, dt: float):
+        th = self.thresholds = thresholds
+        self.dt = dt
+        self.noise = np.asarray(th.noise, float)
+        self.a_mean = 1.0 - math.exp(-dt / th.noise_mean_s)
+        self.a_var = 1.0 - math.exp(-dt / th.noise_window_s)
+        self.reset()
+
+    def reset(self) -> None:
+        self.mean: np.ndarray | None = None
+        self.var = self.noise**2
+        self.raise_ = np.zeros(3)
+        self.above = 0  # cycles in a row with sigma above noise_warn_ratio x noise
+        self.warning: str | None = None  # the one warning, once given
+
+    @property
+    def sigma(self) -> np.ndarray:
+        return np.sqrt(self.var)
+
+    def update(self, t: float, F_hat: np.ndarray, detected: bool) -> None:
+        th = self.thresholds
+        if self.mean is None:
+            self.mean = np.array(F_hat, float)
+            return
+        d = F_hat - self.mean
+        self.mean = self.mean + self.a_mean * d
+        if not detected:
+            ok = (self.noise > 0.0) & (d * d <= th.noise_gate * th.noise_gate * self.var)
+            self.var = np.where(ok, self.var + self.a_var * (d * d - self.var), self.var)
+        self.raise_ = th.noise_gain * np.maximum(np.sqrt(self.var) - self.noise, 0.0)
+        self._watch(t)
+
+    def _watch(self, t: float) -> None:
+        """The warning: once sigma has stayed above noise_warn_ratio x the calibrated level (on a
+        calibrated axis) for noise_window_s."""
+        th = self.thresholds
+        sigma = np.sqrt(self.var)
+        above = bool(np.any((self.noise > 0.0) & (sigma > th.noise_warn_ratio * self.noise)))
+        self.above = self.above + 1 if above else 0
+        if self.warning is None and self.above * self.dt >= th.noise_window_s:
+            ratio = np.max(sigma[self.noise > 0.0] / self.noise[self.noise > 0.0])
+            delay_ms = 1e3 * self.raise_ / CONTACT_RAMP_PER_S
+            self.warning = (
+                f"t={t:.3f} s: the estimate's noise is {ratio:.1f} x its calibrated level (1 sigma "
+                f"{np.round(sigma, 3).tolist()} against {np.round(self.noise, 3).tolist()} N, N, Nm): "
+                f"detection thresholds raised by {np.round(self.raise_, 2).tolist()} N, N, Nm, a contact ramping "
+                f"at 1 N/ms (0.107 Nm/ms on phi) is detected up to {delay_ms.max():.1f} ms later"
+            )
+
+
 class Detector:
     """Both detection paths; ``update`` once per cycle after the estimator."""
 
@@ -55,16 +131,20 @@ class Detector:
         self.settings = settings
         self.thresholds = settings.thresholds if settings.thresholds is not None else ThresholdSettings()
         self.squeeze = QuasiStaticPath(settings.quasi_static, dt)
+        self.noise = NoiseMonitor(self.thresholds, dt)
         self.last: Detection | None = None
 
     def reset(self) -> None:
         self.last = None
         self.squeeze.reset()
+        self.noise.reset()
 
     def update(self, t: float, F_hat: np.ndarray, st: ModelState, xd_d: np.ndarray, xdd_d: np.ndarray) -> Detection:
         th = self.thresholds
-        eps_r = th.eps_r(xd_d, xdd_d)
+        eps_r = th.eps_r(xd_d, xdd_d) + self.noise.raise_  # the floor raised by the online noise
         eps_g = th.eps_g(eps_r)
         sq = self.squeeze.update(F_hat, st, xdd_d)
-        self.last = Detection(exceeds(F_hat, eps_r), exceeds(F_hat, eps_g), sq.loaded, eps_r, eps_g, sq.chain, sq)
-        return self.last
+        det = Detection(exceeds(F_hat, eps_r), exceeds(F_hat, eps_g), sq.loaded, eps_r, eps_g, sq.chain, sq)
+        self.noise.update(t, np.asarray(F_hat, float), det.detected)
+        self.last = det
+        return det

@@ -334,6 +334,40 @@ class ThresholdSettings:
     eps_g_min: Vec3 = param(
         EPS_G_MIN_DEFAULT, "eps_g never drops below this (the paper's 4 x eps_r)", unit="N, N, Nm", low=0.0
     )
+    # The floor follows the noise the estimate shows online (control.detection.NoiseMonitor): the
+    # fit above holds at the noise it was fitted at (``noise``); noisier sensors raise the floor.
+    noise: Vec3 = param(
+        (0.0, 0.0, 0.0),
+        "the calibrated noise: 1 sigma of F^ about its noise_mean_s mean in free motion where the floor was "
+        "fitted (the largest the online estimate reached there); 0: that axis's floor is not raised",
+        unit="N, N, Nm",
+        low=0.0,
+    )
+    noise_gain: float = param(
+        6.0,
+        "the floor grows by this x the online noise above the calibrated level (the fit's 1.5 margin on a "
+        "4 sigma peak)",
+        low=0.0,
+        high=100.0,
+    )
+    noise_mean_s: float = param(
+        0.01, "the online noise is F^ about its low-pass of this time constant", unit="s", positive=True, high=1.0
+    )
+    noise_window_s: float = param(
+        0.2, "the online noise's variance averages over this time constant", unit="s", positive=True, high=100.0
+    )
+    noise_gate: float = param(
+        4.0,
+        "a sample farther than this x sigma from the mean is left out of the variance (a contact's onset)",
+        positive=True,
+        high=100.0,
+    )
+    noise_warn_ratio: float = param(
+        4.0,
+        "one warning once the online noise stays above this x the calibrated level for noise_window_s",
+        positive=True,
+        high=1000.0,
+    )
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "floor", _vec3("detection", "floor (eps_r)", self.floor, positive=True))
@@ -342,6 +376,11 @@ class ThresholdSettings:
             self, "velocity_gain", _vec3("detection", "velocity_gain", self.velocity_gain, positive=False)
         )
         object.__setattr__(self, "eps_g_min", _vec3("detection", "eps_g_min", self.eps_g_min, positive=False))
+        object.__setattr__(self, "noise", _vec3("detection", "noise", self.noise, positive=False))
+        for name in ("noise_gain", "noise_mean_s", "noise_window_s", "noise_gate", "noise_warn_ratio"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v >= 0 and (v > 0 or name == "noise_gain")):
+                raise InputError(f"detection {name} must be finite and > 0, got {v!r}")
         if not (np.isfinite(self.eps_g_factor) and self.eps_g_factor > 1.0):
             raise InputError(f"eps_g_factor must be > 1 (eps_r < eps_g), got {self.eps_g_factor!r}")
 
@@ -362,10 +401,13 @@ class ThresholdSettings:
 # seed 0) calibrates them on 60 random free motions at 0.05-1.5 m/s (log-uniform) with the default
 # model error, 1.5x above the worst estimate (its thresholds.json, rounded up). The momentum observer
 # keeps the paper's fixed thresholds (Sec. IV-C) for reproduction.
+# Their calibrated noise (``noise``): the largest online noise estimate (control.detection.NoiseMonitor)
+# on the 6 shipped and 6 random free motions of studies.failures.free_motions (seed 0) at 1x sensor
+# noise, rounded up (docs/estimators.md); the paper's observer keeps its fixed thresholds (0: not raised).
 DEFAULT_THRESHOLDS = {
     "momentum": ThresholdSettings(),
-    "kalman": ThresholdSettings(floor=(5.63, 5.86, 0.62), accel_gain=(1.896, 1.989, 0.0)),
-    "fusion": ThresholdSettings(floor=(4.02, 4.56, 0.46), accel_gain=(2.261, 1.672, 0.291)),
+    "kalman": ThresholdSettings(floor=(5.63, 5.86, 0.62), accel_gain=(1.896, 1.989, 0.0), noise=(0.94, 0.94, 0.057)),
+    "fusion": ThresholdSettings(floor=(4.02, 4.56, 0.46), accel_gain=(2.261, 1.672, 0.291), noise=(0.37, 0.37, 0.065)),
 }
 
 

@@ -316,7 +316,7 @@ class Setup:
         metrics["requested_speed_m_s"] = sc.motion.speed
         metrics["speed_m_s"] = sc.motion.speed  # the requested speed: the name metrics.json had before
         metrics["supervisor_overruns"] = sup.overruns
-        metrics["warnings"] = list(self.warnings)
+        metrics["warnings"] = list(self.warnings) + list(ctl.warnings)  # the build's, then the run's
         metrics["speed_cap"] = None if self.speed_cap is None else self.speed_cap.as_dict()
         if self.obstacle is not None:
             ob = self.obstacle

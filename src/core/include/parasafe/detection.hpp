@@ -26,6 +26,30 @@ struct Detection {
   bool detected() const { return transient || quasi_static; }
 };
 
+// The estimate's noise, online (control.detection.NoiseMonitor): per axis m <- m + a_m (F^ - m)
+// and, while no contact is detected, var <- var + a_v ((F^ - m)^2 - var) for the samples within
+// noise_gate sigma of m; the variance starts at the calibrated level. raise = noise_gain x
+// max(sigma - noise, 0), zero on an axis whose calibrated noise is 0.
+class NoiseMonitor {
+ public:
+  NoiseMonitor(const ThresholdConfig& config, double dt);
+  void reset();
+  void update(const Vec3& F_hat, bool detected);
+  const Vec3& raise() const { return raise_; }
+  Vec3 sigma() const { return var_.cwiseSqrt(); }
+  const Vec3& mean() const { return mean_; }
+  // sigma has stayed above noise_warn_ratio x noise (a calibrated axis) for noise_window_s
+  bool warned() const { return warned_; }
+
+ private:
+  ThresholdConfig c_;
+  double dt_, a_mean_, a_var_;
+  bool started_ = false;
+  Vec3 mean_ = Vec3::Zero(), var_ = Vec3::Zero(), raise_ = Vec3::Zero();
+  int above_ = 0;
+  bool warned_ = false;
+};
+
 class Detector {
  public:
   Detector(const DetectionConfig& config, double dt);
@@ -34,10 +58,12 @@ class Detector {
   const Detection& update(const Vec3& F_hat, const ModelState& st, const Vec3& xd_d, const Vec3& xdd_d);
   const Detection& last() const { return out_; }
   const QuasiStaticPath& squeeze() const { return squeeze_; }
+  const NoiseMonitor& noise() const { return noise_; }
 
  private:
   ThresholdConfig thresholds_;
   QuasiStaticPath squeeze_;
+  NoiseMonitor noise_;
   Detection out_;
 };
 

@@ -15,6 +15,13 @@ struct ThresholdConfig {
   Vec3 velocity_gain = Vec3::Zero();  // N per m/s (Nm per rad/s for phi)
   double eps_g_factor = 0.0;          // eps_g = eps_g_factor eps_r ...
   Vec3 eps_g_min = Vec3::Zero();      // ... but never below this (zero-g means a large wrench)
+  // the floor raised by the estimate's online noise (detection.hpp NoiseMonitor)
+  Vec3 noise = Vec3::Zero();      // N, N, Nm: the calibrated noise (1 sigma); 0: that axis not raised
+  double noise_gain = 0.0;        // the floor grows by this x the noise above the calibrated level
+  double noise_mean_s = 0.01;     // s: the noise is F^ about its low-pass of this time constant
+  double noise_window_s = 0.2;    // s: the variance's time constant
+  double noise_gate = 4.0;        // a sample farther than this x sigma from the mean is left out
+  double noise_warn_ratio = 4.0;  // warn once sigma stays above this x noise for noise_window_s
 };
 
 // eps_r = floor + accel_gain |xdd_d| + velocity_gain |xd_d| (per axis)
