@@ -20,6 +20,7 @@ use it, so "detected" means the same everywhere.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -122,6 +123,23 @@ class NoiseMonitor:
                 f"detection thresholds raised by {np.round(self.raise_, 2).tolist()} N, N, Nm, a contact ramping "
                 f"at 1 N/ms (0.107 Nm/ms on phi) is detected up to {delay_ms.max():.1f} ms later"
             )
+
+
+def noise_level(F_hat: np.ndarray, dt: float, thresholds: ThresholdSettings = ThresholdSettings()) -> np.ndarray:
+    """(3,) the largest 1 sigma ``NoiseMonitor`` (with ``thresholds``' time constants and gate)
+    reaches on the free-motion estimates ``F_hat`` (n, 3), sampled every ``dt`` s, after its first
+    noise_window_s: the calibrated level ``ThresholdSettings.noise`` of that estimator. The monitor
+    starts from the variance of one sample's change, halved (white noise's per sample)."""
+    F = np.asarray(F_hat, float)
+    start = np.sqrt(np.maximum(0.5 * np.var(np.diff(F, axis=0), axis=0), 1e-12))
+    monitor = NoiseMonitor(dataclasses.replace(thresholds, noise=tuple(float(v) for v in start)), dt)
+    skip = int(math.ceil(thresholds.noise_window_s / dt))
+    worst = np.zeros(3)
+    for k, f in enumerate(F):
+        monitor.update(k * dt, f, False)
+        if k >= skip:
+            worst = np.maximum(worst, monitor.sigma)
+    return worst
 
 
 class Detector:

@@ -22,7 +22,9 @@ Two steps:
    that stays ``margin`` times above |F^| of every free-motion sample. The estimate the corrected
    model would give is F^ + H[P_corrected - P_file], H the estimator's own response to an error of
    the model's wrench (``model_error_response``), P the model's motor wrench: the
-   estimate of the corrected controller is predicted without running it again.
+   estimate of the corrected controller is predicted without running it again. Their calibrated
+   noise (``ThresholdSettings.noise``, what the controller raises the floor above online) is the
+   largest 1 sigma the online monitor reaches on the logs' F^ (``control.detection.noise_level``).
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ import numpy as np
 from scipy.optimize import linprog
 from scipy.signal import lfilter, savgol_filter
 
-from ..control.detection import ThresholdSettings
+from ..control.detection import ThresholdSettings, noise_level
 from ..control.estimators import EstimatorSettings, make_estimator
 from ..errors import ConfigError, InputError
 from ..model.params import RobotParams
@@ -116,6 +118,7 @@ class Calibration:
             f"floor = {vec(th.floor)}  # N, N, Nm",
             f"accel_gain = {vec(th.accel_gain)}  # N per m/s^2, Nm per rad/s^2",
             f"velocity_gain = {vec(th.velocity_gain)}  # N per m/s, Nm per rad/s",
+            f"noise = {vec(th.noise)}  # N, N, Nm: the calibrated noise, 1 sigma of F_hat online",
         ]
         return "\n".join(lines) + "\n"
 
@@ -135,7 +138,10 @@ def read_calibration(path: str | Path) -> Calibration:
             friction_scale=friction,
             identified={k: tuple(v) for k, v in raw.get("identified", {}).items()},
             thresholds=ThresholdSettings(
-                floor=tuple(th["floor"]), accel_gain=tuple(th["accel_gain"]), velocity_gain=tuple(th["velocity_gain"])
+                floor=tuple(th["floor"]),
+                accel_gain=tuple(th["accel_gain"]),
+                velocity_gain=tuple(th["velocity_gain"]),
+                noise=tuple(th.get("noise", (0.0, 0.0, 0.0))),  # a file without it: the floor is not raised
             ),
             samples=0,
             logs=[],
@@ -315,6 +321,8 @@ def calibrate(
         for j, (b, a) in enumerate(est.model_error_response()):
             F_corr[rows, j] += lfilter(b, a, delta[rows, j])
     thresholds = _fit_thresholds(F_corr, s.xd_d, s.xdd_d, margin)
+    noise = np.max([noise_level(lg.F_hat[lg.task], dt) for lg in loaded], axis=0)
+    thresholds = dataclasses.replace(thresholds, noise=tuple(float(v) for v in noise.round(4)))
     base = estimator.kind
     return Calibration(
         estimator=base,

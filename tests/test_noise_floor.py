@@ -1,0 +1,71 @@
+"""The detection floor follows the estimate's online noise (control.detection.NoiseMonitor): at 3x sensor
+noise the free motions that the thresholds fitted at 1x false-detect run without a detection, at
+10x the controller warns once that its noise is above the calibrated level and states the delay the
+raised floor costs, and `parasafe calibrate` fits the calibrated level from logs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from parasafe.control.detection import CONTACT_RAMP_PER_S, NoiseMonitor, noise_level
+from parasafe.control.settings import ThresholdSettings, default_thresholds
+from parasafe.experiments.run import run
+from parasafe.experiments.scenario import load_scenario
+
+
+@pytest.mark.parametrize("name", ["free_motion_1.0", "free_motion_1.5"])
+def test_free_motion_at_3x_noise_is_not_detected(name):
+    """At 3x sensor noise (twin.sensors.noise_scale) the 1x thresholds alone false-detect these
+    motions (mostly on M_z); the floor raised by the online noise does not, and the noise stays below
+    the warning level (4x)."""
+    sc = load_scenario(name).replace({"twin.sensors.noise_scale": 3.0})
+    res = run(sc, warn=False)
+    det = res.metrics["detection_s"]
+    assert det is None or det != det, det  # no detection (None or NaN)
+    eps = res.log["eps_r_t"][np.all(np.isfinite(res.log["eps_r_t"]), axis=1)]
+    # the motion runs along y at constant x and phi: there eps_r without the raise is the floor
+    floor = np.asarray(default_thresholds("fusion").floor)
+    assert np.all(eps[:, [0, 2]] >= floor[[0, 2]] - 1e-12)  # raised, never lowered
+    assert eps[:, 2].max() > floor[2] + 0.1  # M_z's floor rose by more than 0.1 Nm
+    assert not [w for w in res.metrics["warnings"] if "noise" in w]
+
+
+def test_at_10x_noise_the_controller_warns_once_with_the_delay_it_costs():
+    """At 10x noise the online noise stays above 4x the calibrated level: one warning line in
+    metrics.json and the log, with the raise and the delay it costs a contact ramping at
+    CONTACT_RAMP_PER_S (raise / ramp)."""
+    sc = load_scenario("free_motion_0.42").replace(
+        {"twin.sensors.noise_scale": 10.0, "controller.reaction.strategy": "none", "duration": 0.8}
+    )
+    res = run(sc, warn=False)
+    noisy = [w for w in res.metrics["warnings"] if "calibrated level" in w]
+    assert len(noisy) == 1, res.metrics["warnings"]
+    raised = [float(v) for v in noisy[0].split("raised by [")[1].split("]")[0].split(",")]
+    delay = float(noisy[0].split("detected up to ")[1].split(" ms")[0])
+    assert min(raised) > 0.0
+    assert delay == pytest.approx(max(1e3 * np.array(raised) / CONTACT_RAMP_PER_S), abs=0.06)
+
+
+def test_the_monitor_measures_white_noise_and_ignores_a_contact_onset():
+    """On white noise of sigma s the monitor's sigma converges to s (within 10 % after 5 windows) and
+    raises the floor by noise_gain (s - noise); a contact's ramp (1 N/ms) on top, flagged detected
+    once above the threshold, leaves the variance where it was (gated, then frozen)."""
+    rng = np.random.default_rng(0)
+    th = ThresholdSettings(noise=(0.5, 0.5, 0.05))
+    dt, s = 1e-3, np.array([1.5, 0.5, 0.15])
+    mon = NoiseMonitor(th, dt)
+    n = int(5 * th.noise_window_s / dt) * 2
+    for k in range(n):
+        mon.update(k * dt, rng.normal(0.0, s), False)
+    np.testing.assert_allclose(mon.sigma, s, rtol=0.1)
+    np.testing.assert_allclose(mon.raise_, th.noise_gain * np.maximum(mon.sigma - np.asarray(th.noise), 0))
+    before = mon.sigma.copy()
+    for i in range(200):  # a 1 N/ms ramp on x: detected once above 10 N
+        F = rng.normal(0.0, s) + np.array([1.0 * i, 0.0, 0.0])
+        mon.update((n + i) * dt, F, bool(abs(F[0]) >= 10.0))
+    assert mon.sigma[0] <= 1.1 * before[0]
+    # the offline fit (parasafe calibrate) is the same monitor: the level of that noise
+    F = rng.normal(0.0, s, size=(3000, 3))
+    np.testing.assert_allclose(noise_level(F, dt), s, rtol=0.25)
+    assert np.all(noise_level(F, dt) >= s * 0.95)  # the largest the monitor reached, not its mean
