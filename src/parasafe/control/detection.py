@@ -132,7 +132,9 @@ def noise_level(F_hat: np.ndarray, dt: float, thresholds: ThresholdSettings = Th
     starts from the variance of one sample's change, halved (white noise's per sample)."""
     F = np.asarray(F_hat, float)
     start = np.sqrt(np.maximum(0.5 * np.var(np.diff(F, axis=0), axis=0), 1e-12))
-    monitor = NoiseMonitor(dataclasses.replace(thresholds, noise=tuple(float(v) for v in start)), dt)
+    monitor = NoiseMonitor(
+        dataclasses.replace(thresholds, noise=(float(start[0]), float(start[1]), float(start[2]))), dt
+    )
     skip = int(math.ceil(thresholds.noise_window_s / dt))
     worst = np.zeros(3)
     for k, f in enumerate(F):

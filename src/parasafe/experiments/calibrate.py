@@ -321,8 +321,8 @@ def calibrate(
         for j, (b, a) in enumerate(est.model_error_response()):
             F_corr[rows, j] += lfilter(b, a, delta[rows, j])
     thresholds = _fit_thresholds(F_corr, s.xd_d, s.xdd_d, margin)
-    noise = np.max([noise_level(lg.F_hat[lg.task], dt) for lg in loaded], axis=0)
-    thresholds = dataclasses.replace(thresholds, noise=tuple(float(v) for v in noise.round(4)))
+    noise = np.max([noise_level(lg.F_hat[lg.task], dt) for lg in loaded], axis=0).round(4)
+    thresholds = dataclasses.replace(thresholds, noise=(float(noise[0]), float(noise[1]), float(noise[2])))
     base = estimator.kind
     return Calibration(
         estimator=base,
