@@ -30,12 +30,16 @@ def _run_with_trip(name, fault, y_trip, changes, duration=1.2):
     for _ in range(int(round(duration / twin.control_dt))):
         if ctl.supervisor.reason is None and twin.true_x()[1] >= y_trip:
             ctl.supervisor.trip(fault, twin.time, "injected at speed")
+        measured = twin.true_x().copy()  # the pose of the sample this cycle's command is computed from
         cmd = loop.step()
         if ctl.supervisor.reason is not None:
             assert cmd.mode == SAFE_STATE[Fault(fault)]
             q, x = twin.true_q(), twin.true_x()
             st = robot.update(q[0::3], twin.true_qd_a(), q_guess=q)
             rows.append((x.copy(), twin.true_xd().copy(), q[0::3].copy(), st.M.copy(), st.J_xqa.copy()))
+            # the safe state's model follows the robot: the command's pose is this cycle's FK of the
+            # measured joints (the encoders' quantisation apart), not the pose at the trip
+            assert np.abs(np.asarray(cmd.x) - measured).max() < 1e-4
     assert rows, "the motion never reached the trip point"
     return ctl, rows
 
