@@ -75,8 +75,8 @@ def test_calibrate_command_writes_a_file_that_reads_back(tmp_path, calibrated):
     cal = read_calibration(out)
     assert cal.estimator == "kalman"
     assert np.all(np.asarray(cal.thresholds.floor) > 0)
-    # the calibrated noise: the largest the online monitor reaches on the logs' F_hat (task rows)
-    expected = np.max([noise_level(np.load(f"{p}/log.npz")["F_hat"], 1e-3) for p in logs], axis=0)
+    # the calibrated noise: the margin (1.5) x the largest the online monitor reaches on the logs' F_hat
+    expected = 1.5 * np.max([noise_level(np.load(f"{p}/log.npz")["F_hat"], 1e-3) for p in logs], axis=0)
     np.testing.assert_allclose(cal.thresholds.noise, expected, atol=1e-4)
     assert np.all(np.asarray(cal.thresholds.noise) > 0)
     assert cal.apply(robot.params).m_platform == pytest.approx(robot.params.m_platform * cal.inertia_scale)

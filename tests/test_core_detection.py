@@ -202,9 +202,9 @@ class Mirror:
         self.detector = _core.Detector(detection_config(detector.settings), self.ctl.settings.dt)
         update = detector.update
 
-        def update_hook(t, F_hat, st, xd_d, xdd_d):
-            det = update(t, F_hat, st, xd_d, xdd_d)
-            c = self.detector.update(F_hat, st.core, xd_d, xdd_d)
+        def update_hook(t, F_hat, st, xd_d, xdd_d, suspected=False):
+            det = update(t, F_hat, st, xd_d, xdd_d, suspected)
+            c = self.detector.update(F_hat, st.core, xd_d, xdd_d, suspected)
             self.detection = c
             assert (det.transient, det.gross, det.quasi_static, det.chain or 0) == (
                 c.transient,

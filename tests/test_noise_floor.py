@@ -18,7 +18,7 @@ from parasafe.experiments.scenario import load_scenario
 def test_free_motion_at_3x_noise_is_not_detected(name):
     """At 3x sensor noise (twin.sensors.noise_scale) the 1x thresholds alone false-detect these
     motions (mostly on M_z); the floor raised by the online noise does not, and the noise stays below
-    the warning level (4x)."""
+    the warning level (noise_warn_ratio: 3x the calibrated level)."""
     sc = load_scenario(name).replace({"twin.sensors.noise_scale": 3.0})
     res = run(sc, warn=False)
     det = res.metrics["detection_s"]
@@ -32,7 +32,7 @@ def test_free_motion_at_3x_noise_is_not_detected(name):
 
 
 def test_at_10x_noise_the_controller_warns_once_with_the_delay_it_costs():
-    """At 10x noise the online noise stays above 4x the calibrated level: one warning line in
+    """At 10x noise the online noise stays above 3x the calibrated level: one warning line in
     metrics.json and the log, with the raise and the delay it costs a contact ramping at
     CONTACT_RAMP_PER_S (raise / ramp)."""
     sc = load_scenario("free_motion_0.42").replace(

@@ -52,7 +52,8 @@ void Detector::reset() {
   out_ = Detection();
 }
 
-const Detection& Detector::update(const Vec3& F_hat, const ModelState& st, const Vec3& xd_d, const Vec3& xdd_d) {
+const Detection& Detector::update(const Vec3& F_hat, const ModelState& st, const Vec3& xd_d, const Vec3& xdd_d,
+                                  bool suspected) {
   out_.eps_r = eps_r(thresholds_, xd_d, xdd_d) + noise_.raise();  // the floor raised by the online noise
   out_.eps_g = eps_g(thresholds_, out_.eps_r);
   out_.squeeze = squeeze_.update(F_hat, st, xdd_d);
@@ -60,7 +61,7 @@ const Detection& Detector::update(const Vec3& F_hat, const ModelState& st, const
   out_.gross = exceeds(F_hat, out_.eps_g);
   out_.quasi_static = out_.squeeze.loaded;
   out_.chain = out_.squeeze.chain;
-  noise_.update(F_hat, out_.transient || out_.quasi_static);
+  noise_.update(F_hat, out_.transient || out_.quasi_static || suspected);
   return out_;
 }
 

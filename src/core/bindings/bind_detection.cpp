@@ -98,10 +98,9 @@ void bind_detector(nb::module_& m) {
       .def("reset", &Detector::reset)
       .def(
           "update",
-          [](Detector& d, const Vec3& F_hat, const ModelState& st, const Vec3& xd_d, const Vec3& xdd_d) {
-            return d.update(F_hat, st, xd_d, xdd_d);
-          },
-          "F_hat"_a, "st"_a, "xd_d"_a, "xdd_d"_a)
+          [](Detector& d, const Vec3& F_hat, const ModelState& st, const Vec3& xd_d, const Vec3& xdd_d,
+             bool suspected) { return d.update(F_hat, st, xd_d, xdd_d, suspected); },
+          "F_hat"_a, "st"_a, "xd_d"_a, "xdd_d"_a, "suspected"_a = false)
       .def_prop_ro("squeeze_threshold", [](const Detector& d) { return d.squeeze().threshold(); })
       .def_prop_ro("noise_raise", [](const Detector& d) { return d.noise().raise(); },
                    "N, N, Nm: how far the online noise raises the floor")

@@ -159,12 +159,22 @@ class Detector:
         self.squeeze.reset()
         self.noise.reset()
 
-    def update(self, t: float, F_hat: np.ndarray, st: ModelState, xd_d: np.ndarray, xdd_d: np.ndarray) -> Detection:
+    def update(
+        self,
+        t: float,
+        F_hat: np.ndarray,
+        st: ModelState,
+        xd_d: np.ndarray,
+        xdd_d: np.ndarray,
+        suspected: bool = False,
+    ) -> Detection:
+        """One cycle. ``suspected``: the caller already suspects a contact (the robot reacts to one,
+        or is in a safe state): the noise monitor then learns nothing, as while a contact is detected."""
         th = self.thresholds
         eps_r = th.eps_r(xd_d, xdd_d) + self.noise.raise_  # the floor raised by the online noise
         eps_g = th.eps_g(eps_r)
         sq = self.squeeze.update(F_hat, st, xdd_d)
         det = Detection(exceeds(F_hat, eps_r), exceeds(F_hat, eps_g), sq.loaded, eps_r, eps_g, sq.chain, sq)
-        self.noise.update(t, np.asarray(F_hat, float), det.detected)
+        self.noise.update(t, np.asarray(F_hat, float), det.detected or suspected)
         self.last = det
         return det

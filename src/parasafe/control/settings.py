@@ -338,8 +338,9 @@ class ThresholdSettings:
     # fit above holds at the noise it was fitted at (``noise``); noisier sensors raise the floor.
     noise: Vec3 = param(
         (0.0, 0.0, 0.0),
-        "the calibrated noise: 1 sigma of F^ about its noise_mean_s mean in free motion where the floor was "
-        "fitted (the largest the online estimate reached there); 0: that axis's floor is not raised",
+        "the calibrated noise the floor tolerates: the fit's margin x the largest 1 sigma of F^ about its "
+        "noise_mean_s mean the online estimate reached in the free motions it was fitted on; 0: that axis's "
+        "floor is not raised",
         unit="N, N, Nm",
         low=0.0,
     )
@@ -363,7 +364,7 @@ class ThresholdSettings:
         high=100.0,
     )
     noise_warn_ratio: float = param(
-        4.0,
+        3.0,
         "one warning once the online noise stays above this x the calibrated level for noise_window_s",
         positive=True,
         high=1000.0,
@@ -401,13 +402,14 @@ class ThresholdSettings:
 # seed 0) calibrates them on 60 random free motions at 0.05-1.5 m/s (log-uniform) with the default
 # model error, 1.5x above the worst estimate (its thresholds.json, rounded up). The momentum observer
 # keeps the paper's fixed thresholds (Sec. IV-C) for reproduction.
-# Their calibrated noise (``noise``): the largest online noise estimate (control.detection.NoiseMonitor)
-# on the 6 shipped and 6 random free motions of studies.failures.free_motions (seed 0) at 1x sensor
-# noise, rounded up (docs/estimators.md); the paper's observer keeps its fixed thresholds (0: not raised).
+# Their calibrated noise (``noise``): the floors' margin 1.5 times the largest online noise estimate
+# (control.detection.NoiseMonitor) on the 6 shipped and 6 random free motions of
+# studies.failures.free_motions (seed 0) at 1x sensor noise, rounded up (docs/estimators.md): the
+# noise the floor already tolerates; the paper's observer keeps its fixed thresholds (0: not raised).
 DEFAULT_THRESHOLDS = {
     "momentum": ThresholdSettings(),
-    "kalman": ThresholdSettings(floor=(5.63, 5.86, 0.62), accel_gain=(1.896, 1.989, 0.0), noise=(0.94, 0.94, 0.057)),
-    "fusion": ThresholdSettings(floor=(4.02, 4.56, 0.46), accel_gain=(2.261, 1.672, 0.291), noise=(0.37, 0.37, 0.065)),
+    "kalman": ThresholdSettings(floor=(5.63, 5.86, 0.62), accel_gain=(1.896, 1.989, 0.0), noise=(1.41, 1.40, 0.086)),
+    "fusion": ThresholdSettings(floor=(4.02, 4.56, 0.46), accel_gain=(2.261, 1.672, 0.291), noise=(0.55, 0.55, 0.097)),
 }
 
 

@@ -23,8 +23,9 @@ Two steps:
    model would give is F^ + H[P_corrected - P_file], H the estimator's own response to an error of
    the model's wrench (``model_error_response``), P the model's motor wrench: the
    estimate of the corrected controller is predicted without running it again. Their calibrated
-   noise (``ThresholdSettings.noise``, what the controller raises the floor above online) is the
-   largest 1 sigma the online monitor reaches on the logs' F^ (``control.detection.noise_level``).
+   noise (``ThresholdSettings.noise``, what the controller raises the floor above online) is
+   ``margin`` times the largest 1 sigma the online monitor reaches on the logs' F^
+   (``control.detection.noise_level``): the noise the fitted floor tolerates.
 """
 
 from __future__ import annotations
@@ -321,7 +322,8 @@ def calibrate(
         for j, (b, a) in enumerate(est.model_error_response()):
             F_corr[rows, j] += lfilter(b, a, delta[rows, j])
     thresholds = _fit_thresholds(F_corr, s.xd_d, s.xdd_d, margin)
-    noise = np.max([noise_level(lg.F_hat[lg.task], dt) for lg in loaded], axis=0).round(4)
+    # the noise the fitted floor tolerates: its margin over the largest the online monitor sees
+    noise = (margin * np.max([noise_level(lg.F_hat[lg.task], dt) for lg in loaded], axis=0)).round(4)
     thresholds = dataclasses.replace(thresholds, noise=(float(noise[0]), float(noise[1]), float(noise[2])))
     base = estimator.kind
     return Calibration(

@@ -54,8 +54,10 @@ class Detector {
  public:
   Detector(const DetectionConfig& config, double dt);
   void reset();
-  // xd_d, xdd_d: the commanded velocity and acceleration of the trajectory being followed
-  const Detection& update(const Vec3& F_hat, const ModelState& st, const Vec3& xd_d, const Vec3& xdd_d);
+  // xd_d, xdd_d: the commanded velocity and acceleration of the trajectory being followed;
+  // suspected: the caller already suspects a contact (a reaction, a safe state): no noise is learned
+  const Detection& update(const Vec3& F_hat, const ModelState& st, const Vec3& xd_d, const Vec3& xdd_d,
+                          bool suspected = false);
   const Detection& last() const { return out_; }
   const QuasiStaticPath& squeeze() const { return squeeze_; }
   const NoiseMonitor& noise() const { return noise_; }

@@ -21,7 +21,7 @@ struct ThresholdConfig {
   double noise_mean_s = 0.01;     // s: the noise is F^ about its low-pass of this time constant
   double noise_window_s = 0.2;    // s: the variance's time constant
   double noise_gate = 4.0;        // a sample farther than this x sigma from the mean is left out
-  double noise_warn_ratio = 4.0;  // warn once sigma stays above this x noise for noise_window_s
+  double noise_warn_ratio = 3.0;  // warn once sigma stays above this x noise for noise_window_s
 };
 
 // eps_r = floor + accel_gain |xdd_d| + velocity_gain |xd_d| (per axis)
