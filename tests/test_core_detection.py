@@ -202,9 +202,9 @@ class Mirror:
         self.detector = _core.Detector(detection_config(detector.settings), self.ctl.settings.dt)
         update = detector.update
 
-        def update_hook(t, F_hat, st, xd_d, xdd_d):
-            det = update(t, F_hat, st, xd_d, xdd_d)
-            c = self.detector.update(F_hat, st.core, xd_d, xdd_d)
+        def update_hook(t, F_hat, st, xd_d, xdd_d, suspected=False):
+            det = update(t, F_hat, st, xd_d, xdd_d, suspected)
+            c = self.detector.update(F_hat, st.core, xd_d, xdd_d, suspected)
             self.detection = c
             assert (det.transient, det.gross, det.quasi_static, det.chain or 0) == (
                 c.transient,
@@ -212,7 +212,9 @@ class Mirror:
                 c.quasi_static,
                 c.chain,
             ), t
-            self._worse("eps_r (N, Nm)", close(det.eps_r, c.eps_r))
+            self._worse("eps_r (N, Nm)", close(det.eps_r, c.eps_r))  # with the online noise's raise
+            self._worse("noise raise (N, Nm)", close(detector.noise.raise_, self.detector.noise_raise))
+            assert self.detector.noise_warned == (detector.noise.warning is not None), t
             self._worse("eps_g (N, Nm)", close(det.eps_g, c.eps_g))
             for name, err in same_squeeze(det.squeeze, c.squeeze).items():
                 self._worse(name, err)
@@ -323,6 +325,17 @@ def test_lost_frames_are_bridged_and_timed_as_in_python():
 
 
 @pytest.mark.slow
+def test_the_compiled_online_noise_floor_rises_and_warns_as_the_python_one():
+    """A free motion at 10x sensor noise, no reaction: the online noise raises the floor (the same
+    raise every cycle, Mirror) and warns once, in the same cycle on both."""
+    changes = {"twin.sensors.noise_scale": 10.0, "controller.reaction.strategy": "none"}
+    mirror = _lock_step("free_motion_0.42", 1.0, changes=changes)
+    det = mirror.ctl.detector
+    assert det.noise.warning is not None and mirror.detector.noise_warned
+    assert np.all(mirror.detector.noise_raise > 0.0)
+
+
+@pytest.mark.slow
 def test_the_compiled_release_filter_yields_to_a_squeeze_as_the_python_one():
     """The held hand squeezed at rest in chain 1's elbow, no reaction, then a trip to safe_brake
     (tests/test_squeeze.py, braking never holds a squeeze): the brake yields while the elbow is
@@ -420,6 +433,20 @@ def _imu_case(imu_of_t):
     return act
 
 
+def _imu_missing(robot, py, core):
+    """Measurements without an IMU sample: bridged while the newest sample is at most imu_max_age_s
+    old, then imu_missing (the same cycle on both)."""
+    k = _warm(robot, py, core, imu_required=True)
+    newest, max_age = k * 1e-3, SupervisorSettings().imu_max_age_s
+    for seq in range(k + 1, k + 30):
+        t = seq * 1e-3
+        r = _measure(py, core, _meas(robot, np.zeros(3), seq, imu=None), imu_required=True)
+        assert (r is MeasurementCheck.FAULT) == (t - newest > max_age), t
+        if r is MeasurementCheck.FAULT:
+            return
+    raise AssertionError("a missing IMU never tripped")
+
+
 def _model_failure(qa_x0):
     """A model update that fails: the Python controller trips with the model's error as its message
     (Controller.step), the compiled supervisor from the failed state (check_model)."""
@@ -496,7 +523,7 @@ CASES = [
     ("measurement_range", {}, None, _range("tau", [0.0, 90.0, 0.0])),
     ("encoder_jump", {}, None, _encoder_jump),
     ("stale_measurement", {}, None, _stale),
-    ("imu_missing", {}, None, _imu_case(lambda t: None)),
+    ("imu_missing", {}, None, _imu_missing),
     ("imu_nonfinite", {}, None, _imu_case(lambda t: _imu(t, (0.0, np.nan, 9.81)))),
     ("imu_stale", {}, None, _imu_case(lambda t: _imu(t - 0.02))),
     ("fk_failed", {}, None, _model_failure(lambda r: (np.array([2.6, -2.6, 2.6]), np.zeros(3)))),

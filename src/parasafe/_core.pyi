@@ -1244,6 +1244,42 @@ class ThresholdConfig:
     @eps_g_min.setter
     def eps_g_min(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], /) -> None: ...
 
+    @property
+    def noise(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @noise.setter
+    def noise(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], /) -> None: ...
+
+    @property
+    def noise_gain(self) -> float: ...
+
+    @noise_gain.setter
+    def noise_gain(self, arg: float, /) -> None: ...
+
+    @property
+    def noise_mean_s(self) -> float: ...
+
+    @noise_mean_s.setter
+    def noise_mean_s(self, arg: float, /) -> None: ...
+
+    @property
+    def noise_window_s(self) -> float: ...
+
+    @noise_window_s.setter
+    def noise_window_s(self, arg: float, /) -> None: ...
+
+    @property
+    def noise_gate(self) -> float: ...
+
+    @noise_gate.setter
+    def noise_gate(self, arg: float, /) -> None: ...
+
+    @property
+    def noise_warn_ratio(self) -> float: ...
+
+    @noise_warn_ratio.setter
+    def noise_warn_ratio(self, arg: float, /) -> None: ...
+
 def eps_r(config: ThresholdConfig, xd_d: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], xdd_d: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
 
 def eps_g(config: ThresholdConfig, eps_r: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
@@ -1415,10 +1451,24 @@ class Detector:
 
     def reset(self) -> None: ...
 
-    def update(self, F_hat: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], st: ModelState, xd_d: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], xdd_d: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> Detection: ...
+    def update(self, F_hat: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], st: ModelState, xd_d: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], xdd_d: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], suspected: bool = False) -> Detection: ...
 
     @property
     def squeeze_threshold(self) -> float: ...
+
+    @property
+    def noise_raise(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """N, N, Nm: how far the online noise raises the floor"""
+
+    @property
+    def noise_sigma(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """N, N, Nm: the online noise estimate (1 sigma)"""
+
+    @property
+    def noise_warned(self) -> bool:
+        """
+        the noise has stayed above noise_warn_ratio x the calibrated level for noise_window_s
+        """
 
 class MeasurementCheck(enum.IntEnum):
     NEW = 0
@@ -1499,6 +1549,42 @@ class SupervisorConfig:
 
     @release_damping.setter
     def release_damping(self, arg: float, /) -> None: ...
+
+    @property
+    def zero_g_damping_s(self) -> float: ...
+
+    @zero_g_damping_s.setter
+    def zero_g_damping_s(self, arg: float, /) -> None: ...
+
+    @property
+    def wall_band_xy(self) -> float: ...
+
+    @wall_band_xy.setter
+    def wall_band_xy(self, arg: float, /) -> None: ...
+
+    @property
+    def wall_band_phi(self) -> float: ...
+
+    @wall_band_phi.setter
+    def wall_band_phi(self, arg: float, /) -> None: ...
+
+    @property
+    def wall_band_joint(self) -> float: ...
+
+    @wall_band_joint.setter
+    def wall_band_joint(self, arg: float, /) -> None: ...
+
+    @property
+    def wall_stiffness(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @wall_stiffness.setter
+    def wall_stiffness(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], /) -> None: ...
+
+    @property
+    def wall_joint_stiffness(self) -> float: ...
+
+    @wall_joint_stiffness.setter
+    def wall_joint_stiffness(self, arg: float, /) -> None: ...
 
     @property
     def cycle_budget_s(self) -> float: ...

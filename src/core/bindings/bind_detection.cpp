@@ -30,7 +30,13 @@ void bind_thresholds(nb::module_& m) {
       .def_rw("accel_gain", &ThresholdConfig::accel_gain)
       .def_rw("velocity_gain", &ThresholdConfig::velocity_gain)
       .def_rw("eps_g_factor", &ThresholdConfig::eps_g_factor)
-      .def_rw("eps_g_min", &ThresholdConfig::eps_g_min);
+      .def_rw("eps_g_min", &ThresholdConfig::eps_g_min)
+      .def_rw("noise", &ThresholdConfig::noise)
+      .def_rw("noise_gain", &ThresholdConfig::noise_gain)
+      .def_rw("noise_mean_s", &ThresholdConfig::noise_mean_s)
+      .def_rw("noise_window_s", &ThresholdConfig::noise_window_s)
+      .def_rw("noise_gate", &ThresholdConfig::noise_gate)
+      .def_rw("noise_warn_ratio", &ThresholdConfig::noise_warn_ratio);
   m.def("eps_r", &eps_r, "config"_a, "xd_d"_a, "xdd_d"_a);
   m.def("eps_g", &eps_g, "config"_a, "eps_r"_a);
   m.def("exceeds", &exceeds, "F"_a, "eps"_a);
@@ -92,11 +98,16 @@ void bind_detector(nb::module_& m) {
       .def("reset", &Detector::reset)
       .def(
           "update",
-          [](Detector& d, const Vec3& F_hat, const ModelState& st, const Vec3& xd_d, const Vec3& xdd_d) {
-            return d.update(F_hat, st, xd_d, xdd_d);
-          },
-          "F_hat"_a, "st"_a, "xd_d"_a, "xdd_d"_a)
-      .def_prop_ro("squeeze_threshold", [](const Detector& d) { return d.squeeze().threshold(); });
+          [](Detector& d, const Vec3& F_hat, const ModelState& st, const Vec3& xd_d, const Vec3& xdd_d,
+             bool suspected) { return d.update(F_hat, st, xd_d, xdd_d, suspected); },
+          "F_hat"_a, "st"_a, "xd_d"_a, "xdd_d"_a, "suspected"_a = false)
+      .def_prop_ro("squeeze_threshold", [](const Detector& d) { return d.squeeze().threshold(); })
+      .def_prop_ro("noise_raise", [](const Detector& d) { return d.noise().raise(); },
+                   "N, N, Nm: how far the online noise raises the floor")
+      .def_prop_ro("noise_sigma", [](const Detector& d) { return d.noise().sigma(); },
+                   "N, N, Nm: the online noise estimate (1 sigma)")
+      .def_prop_ro("noise_warned", [](const Detector& d) { return d.noise().warned(); },
+                   "the noise has stayed above noise_warn_ratio x the calibrated level for noise_window_s");
 }
 
 void bind_supervisor(nb::module_& m) {
@@ -118,6 +129,12 @@ void bind_supervisor(nb::module_& m) {
       .def_rw("torque_readback_factor", &SupervisorConfig::torque_readback_factor)
       .def_rw("brake_damping", &SupervisorConfig::brake_damping)
       .def_rw("release_damping", &SupervisorConfig::release_damping)
+      .def_rw("zero_g_damping_s", &SupervisorConfig::zero_g_damping_s)
+      .def_rw("wall_band_xy", &SupervisorConfig::wall_band_xy)
+      .def_rw("wall_band_phi", &SupervisorConfig::wall_band_phi)
+      .def_rw("wall_band_joint", &SupervisorConfig::wall_band_joint)
+      .def_rw("wall_stiffness", &SupervisorConfig::wall_stiffness)
+      .def_rw("wall_joint_stiffness", &SupervisorConfig::wall_joint_stiffness)
       .def_rw("cycle_budget_s", &SupervisorConfig::cycle_budget_s)
       .def_prop_rw(
           "overrun", [](const SupervisorConfig& c) { return std::string(c.overrun == OverrunPolicy::kTrip ? "trip" : "count"); },

@@ -244,8 +244,8 @@ class FusionSettings:
 
 
 ESTIMATORS = ("momentum", "kalman", "fusion")
-# "auto": the best estimator the robot's sensors allow (resolve_kind): the IMU fusion when the
-# measurements carry a platform IMU sample, else the Kalman filter on the momentum.
+# "auto": the best estimator the robot's declared sensors allow (resolve_kind): the IMU fusion when
+# it has a platform IMU (EstimatorSettings.platform_imu), else the Kalman filter on the momentum.
 KINDS = (*ESTIMATORS, "auto")
 # The default estimator of the controller and of a scenario: the best the robot's sensors allow
 # (the comparison of studies.estimators, docs/estimators.md): "fusion" with a platform IMU
@@ -270,9 +270,14 @@ class EstimatorSettings:
     kind: str = param(
         "momentum",
         "momentum (the paper's observer, eq. 9-10), kalman (Kalman filter on the momentum), fusion (platform "
-        "IMU + encoders; the twin has the IMU) or auto (fusion with an IMU, kalman without, decided by the "
-        "first measurement), docs/estimators.md",
+        "IMU + encoders; the twin has the IMU) or auto (fusion with an IMU, kalman without, decided at "
+        "construction by platform_imu), docs/estimators.md",
         choices=KINDS,
+    )
+    platform_imu: bool = param(
+        False,
+        "the robot has a platform IMU whose samples come with the measurements (the declared sensors auto "
+        "resolves by, never the first frame; a scenario's twin has one)",
     )
     gain: Vec3 = param(
         (OBSERVER_GAIN_DEFAULT,) * 3,
@@ -329,6 +334,41 @@ class ThresholdSettings:
     eps_g_min: Vec3 = param(
         EPS_G_MIN_DEFAULT, "eps_g never drops below this (the paper's 4 x eps_r)", unit="N, N, Nm", low=0.0
     )
+    # The floor follows the noise the estimate shows online (control.detection.NoiseMonitor): the
+    # fit above holds at the noise it was fitted at (``noise``); noisier sensors raise the floor.
+    noise: Vec3 = param(
+        (0.0, 0.0, 0.0),
+        "the calibrated noise the floor tolerates: the fit's margin x the largest 1 sigma of F^ about its "
+        "noise_mean_s mean the online estimate reached in the free motions it was fitted on; 0: that axis's "
+        "floor is not raised",
+        unit="N, N, Nm",
+        low=0.0,
+    )
+    noise_gain: float = param(
+        6.0,
+        "the floor grows by this x the online noise above the calibrated level (the fit's 1.5 margin on a "
+        "4 sigma peak)",
+        low=0.0,
+        high=100.0,
+    )
+    noise_mean_s: float = param(
+        0.01, "the online noise is F^ about its low-pass of this time constant", unit="s", positive=True, high=1.0
+    )
+    noise_window_s: float = param(
+        0.2, "the online noise's variance averages over this time constant", unit="s", positive=True, high=100.0
+    )
+    noise_gate: float = param(
+        4.0,
+        "a sample farther than this x sigma from the mean is left out of the variance (a contact's onset)",
+        positive=True,
+        high=100.0,
+    )
+    noise_warn_ratio: float = param(
+        3.0,
+        "one warning once the online noise stays above this x the calibrated level for noise_window_s",
+        positive=True,
+        high=1000.0,
+    )
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "floor", _vec3("detection", "floor (eps_r)", self.floor, positive=True))
@@ -337,6 +377,11 @@ class ThresholdSettings:
             self, "velocity_gain", _vec3("detection", "velocity_gain", self.velocity_gain, positive=False)
         )
         object.__setattr__(self, "eps_g_min", _vec3("detection", "eps_g_min", self.eps_g_min, positive=False))
+        object.__setattr__(self, "noise", _vec3("detection", "noise", self.noise, positive=False))
+        for name in ("noise_gain", "noise_mean_s", "noise_window_s", "noise_gate", "noise_warn_ratio"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v >= 0 and (v > 0 or name == "noise_gain")):
+                raise InputError(f"detection {name} must be finite and > 0, got {v!r}")
         if not (np.isfinite(self.eps_g_factor) and self.eps_g_factor > 1.0):
             raise InputError(f"eps_g_factor must be > 1 (eps_r < eps_g), got {self.eps_g_factor!r}")
 
@@ -357,10 +402,14 @@ class ThresholdSettings:
 # seed 0) calibrates them on 60 random free motions at 0.05-1.5 m/s (log-uniform) with the default
 # model error, 1.5x above the worst estimate (its thresholds.json, rounded up). The momentum observer
 # keeps the paper's fixed thresholds (Sec. IV-C) for reproduction.
+# Their calibrated noise (``noise``): the floors' margin 1.5 times the largest online noise estimate
+# (control.detection.NoiseMonitor) on the 6 shipped and 6 random free motions of
+# studies.failures.free_motions (seed 0) at 1x sensor noise, rounded up (docs/estimators.md): the
+# noise the floor already tolerates; the paper's observer keeps its fixed thresholds (0: not raised).
 DEFAULT_THRESHOLDS = {
     "momentum": ThresholdSettings(),
-    "kalman": ThresholdSettings(floor=(5.63, 5.86, 0.62), accel_gain=(1.896, 1.989, 0.0)),
-    "fusion": ThresholdSettings(floor=(4.02, 4.56, 0.46), accel_gain=(2.261, 1.672, 0.291)),
+    "kalman": ThresholdSettings(floor=(5.63, 5.86, 0.62), accel_gain=(1.896, 1.989, 0.0), noise=(1.41, 1.40, 0.086)),
+    "fusion": ThresholdSettings(floor=(4.02, 4.56, 0.46), accel_gain=(2.261, 1.672, 0.291), noise=(0.55, 0.55, 0.097)),
 }
 
 
@@ -635,6 +684,42 @@ class SupervisorSettings:
     release_damping: float = param(
         1.0, "the damping while braking yields to a squeeze", unit="Nm s/rad", low=0.0, high=100.0
     )
+    # Every safe state with a model keeps the robot inside the limits above (control.supervisor,
+    # docs/controller_api.md "Safe states"): zero-g is damped, and a virtual wall pushes back near a limit.
+    zero_g_damping_s: float = param(
+        0.1,
+        "safe_zero_g's damping M_x / this: a free platform's velocity decays with this time constant, so "
+        "it stops within its speed x this",
+        unit="s",
+        positive=True,
+        high=10.0,
+    )
+    wall_band_xy: float = param(
+        0.02, "the virtual wall acts this far inside the workspace's |x|, |y| limit", unit="m", positive=True, high=0.5
+    )
+    wall_band_phi: float = param(
+        float(np.deg2rad(3.0)),
+        "the virtual wall acts this far inside the workspace's |phi| limit",
+        unit="deg",
+        positive=True,
+        high=45.0,
+    )
+    wall_band_joint: float = param(
+        float(np.deg2rad(3.0)),
+        "the virtual wall acts this far inside the active joints' trip values",
+        unit="deg",
+        positive=True,
+        high=45.0,
+    )
+    wall_stiffness: Vec3 = param(
+        (2.0e4, 2.0e4, 300.0),
+        "the virtual wall's spring on x, y, phi (critically damped on M_x's diagonal while moving outward)",
+        unit="N/m, N/m, Nm/rad",
+        positive=True,
+    )
+    wall_joint_stiffness: float = param(
+        300.0, "the virtual wall's spring at an active joint", unit="Nm/rad", positive=True, high=1e5
+    )
     cycle_budget_s: float = param(1e-3, "a cycle longer than this is an overrun", unit="s", positive=True, high=1.0)
     overrun: str = param(
         "count",
@@ -663,6 +748,9 @@ class SupervisorSettings:
         n("max_stale_cycles", low=0, integer=True)
         n("torque_readback_factor", low=0, low_open=True)
         n("brake_damping", low=0)
+        for name in ("zero_g_damping_s", "wall_band_xy", "wall_band_phi", "wall_band_joint", "wall_joint_stiffness"):
+            n(name, low=0, low_open=True)
+        object.__setattr__(self, "wall_stiffness", _vec3("supervisor", "wall_stiffness", self.wall_stiffness))
         n("cycle_budget_s", low=0, low_open=True)
         if self.overrun not in ("trip", "count"):
             raise InputError(f"SupervisorSettings.overrun must be 'trip' or 'count', got {self.overrun!r}")
@@ -686,9 +774,9 @@ STIFFNESS_DEFAULT = (2000.0, 2000.0, 85.0)  # N/m, N/m, Nm/rad: the bench (paper
 @dataclass(frozen=True)
 class ControllerSettings:
     """Everything the controller is configured with. The estimator defaults to DEFAULT_ESTIMATOR
-    ("auto": the IMU fusion when the measurements carry a platform IMU sample, else the momentum
-    Kalman filter); detection thresholds left at None become those the estimator was tuned for
-    (``default_thresholds``), for "auto" once the first measurement has told which estimator runs."""
+    ("auto": the IMU fusion when the robot declares a platform IMU, ``EstimatorSettings.platform_imu``,
+    else the momentum Kalman filter); detection thresholds left at None become those the estimator
+    was tuned for (``default_thresholds``), for "auto" when the controller resolves it."""
 
     stiffness: Vec3 = param(
         STIFFNESS_DEFAULT, "K_d of eq. (6), the task's impedance", unit="N/mm, N/mm, Nm/rad", positive=True

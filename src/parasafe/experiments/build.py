@@ -323,7 +323,7 @@ class Setup:
         metrics["requested_speed_m_s"] = sc.motion.speed
         metrics["speed_m_s"] = sc.motion.speed  # the requested speed: the name metrics.json had before
         metrics["supervisor_overruns"] = outcome.overruns
-        metrics["warnings"] = list(self.warnings)
+        metrics["warnings"] = list(self.warnings) + list(outcome.warnings)  # the build's, then the run's
         metrics["speed_cap"] = None if self.speed_cap is None else self.speed_cap.as_dict()
         if self.obstacle is not None:
             ob = self.obstacle
@@ -359,13 +359,14 @@ class Outcome:
     trip_s: float | None
     overruns: int
     thresholds: ThresholdSettings
+    warnings: tuple[str, ...] = ()  # the controller's one-line warnings of the run
 
     @classmethod
     def of(cls, controller: Controller) -> Outcome:
         sup = controller.supervisor
-        assert controller.detector is not None, "the first cycle makes the detector"
         reason = None if sup.reason is None else str(sup.reason)
-        return cls(controller.events, reason, sup.trip_s, sup.overruns, controller.detector.thresholds)
+        th = controller.detector.thresholds
+        return cls(controller.events, reason, sup.trip_s, sup.overruns, th, tuple(controller.warnings))
 
 
 def build(
