@@ -122,10 +122,11 @@ def same_trip(py: Supervisor, core: _core.Supervisor) -> None:
 
 
 def same_squeeze(sq, cs: _core.SqueezeReading) -> dict[str, float]:
-    """The same verdicts (loaded, chain, consistent, free) in a Python and a core SqueezeReading; the
-    largest differences of its values."""
+    """The same verdicts (loaded, chain, consistent, free, above the floor at rest) in a Python and a
+    core SqueezeReading; the largest differences of its values."""
     assert (sq.loaded, sq.chain or 0) == (cs.loaded, cs.chain)
     assert np.array_equal(sq.consistent, cs.consistent) and np.array_equal(sq.free, cs.free)
+    assert np.array_equal(sq.above_floor, cs.above_floor)
     return {
         "opening torque (Nm)": close(sq.opening_torque, cs.opening_torque),
         "residual (Nm)": close(sq.residual, cs.residual),
@@ -270,11 +271,14 @@ class Mirror:
 
 
 SCENARIOS = {
-    # name: (s run, None: the scenario's duration; the fault the run ends with; its safe state)
-    "clamping_chain1_0.05": (2.5, None, None),  # detected at 1.61 s, then the elbow opening
-    "clamping_chain2_0.4": (None, "workspace_limit", "safe_brake"),  # tripped at 0.69 s, braking after
-    "link2_collision_chain1_0.4": (None, None, None),
-    "free_motion_0.42": (None, None, None),
+    # name: (s run, None: the scenario's duration; the fault the run ends with; its safe state; s of an
+    # injected workspace_limit trip, None: none)
+    "clamping_chain1_0.05": (2.5, None, None, None),  # detected at 1.61 s, then the elbow opening
+    # the wrong chain's zero-g drifted into the workspace limit at 0.69 s; since the release yields to
+    # the squeeze where no elbow opening fits, it does not: the same trip is injected, braking after
+    "clamping_chain2_0.4": (None, "workspace_limit", "safe_brake", 0.69),
+    "link2_collision_chain1_0.4": (None, None, None, None),
+    "free_motion_0.42": (None, None, None, None),
 }
 
 
@@ -304,12 +308,13 @@ def _lock_step(
 @pytest.mark.slow
 @pytest.mark.parametrize("name", list(SCENARIOS))
 def test_the_compiled_detection_and_supervision_decide_as_the_python_ones_every_cycle(name):
-    duration, fault, state = SCENARIOS[name]
-    mirror = _lock_step(name, duration)
+    duration, fault, state, trip_at = SCENARIOS[name]
+    mirror = _lock_step(name, duration, trip_at)
     ctl, core = mirror.ctl, mirror.sup
     assert ctl.supervisor.reason == fault and ctl.mode == (state or ctl.planner.mode)
     if fault is not None:
-        assert core_trip_message(core.trip_record) == ctl.supervisor.message
+        if trip_at is None:  # an injected trip's message is the test's, not the supervisor's
+            assert core_trip_message(core.trip_record) == ctl.supervisor.message
         assert mirror.count["braking cycles"] > 0
 
 
@@ -680,10 +685,11 @@ def test_the_squeeze_path_is_the_python_one_through_a_squeeze_and_its_release(ro
             assert core.threshold() == py.threshold()
             seen["loaded"] += r.loaded
             seen["not free"] += int(np.sum(~r.free))
+            seen["above floor"] += int(np.sum(r.above_floor))
         core.reset()  # as new
         assert core.threshold() == settings.elbow_torque_Nm
         assert max(same_squeeze(QuasiStaticPath(settings).update(W, st), core.update(W, st.core)).values()) == 0.0
-    assert (seen["loaded"] > 300 and seen["not free"] > 300) == settings.enabled, seen
+    assert (seen["loaded"] > 300 and seen["not free"] > 300 and seen["above floor"] > 300) == settings.enabled, seen
 
 
 def test_the_sample_clock_is_the_controllers():

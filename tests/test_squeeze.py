@@ -11,10 +11,12 @@ from parasafe.contact.iso_ts_15066 import body_region
 from parasafe.control.controller import Controller
 from parasafe.control.squeeze import QuasiStaticPath, QuasiStaticSettings
 from parasafe.experiments.build import build
+from parasafe.experiments.metrics import RELEASE_FORCE_N
 from parasafe.experiments.run import run
 from parasafe.experiments.scenario import library, load_scenario
 from parasafe.model.robot import Robot
 from parasafe.sim.obstacles import ARM_STIFFNESS_N_PER_M
+from parasafe.studies.failures import SLOW_RELEASE_S, slow_squeezes
 
 HAND = body_region("hand_fingers")
 
@@ -171,6 +173,66 @@ def test_braking_never_holds_a_squeeze():
     assert left_braking > 2.0
     _, left, speed, _ = squeeze_after_trip(release=True)
     assert left == 0.0 and speed < 0.01
+
+
+def _settled_slow_squeeze():
+    """A slow squeeze of the failure study (``studies.failures.slow_squeezes``: chain 3, the hand on
+    the 1 N/mm arm met late in a 0.05 m/s motion) with the paper's observer, whose 10 N thresholds
+    leave it to the squeeze path, run 3 s past the task's end; and when the task ends (s)."""
+    case = slow_squeezes(9, 0)[8]
+    assert case.scenario.obstacle.chain == 3
+    sc = case.scenario.replace({"controller.estimator.kind": "momentum"})
+    return sc.replace(duration=round(case.rest_s + 3.0, 3)), case.rest_s
+
+
+@pytest.mark.slow
+def test_a_squeeze_settled_below_the_threshold_at_the_tasks_end_is_released_at_rest():
+    """The hand squeezed at 5-7 N when the task ends, below the squeeze path's 15 N threshold and
+    eps_r: blind (no reaction), nothing ever detects it and it is still on the hand 3 s later. With
+    the reaction, the elbow loaded above the floor at rest (``rest_squeeze_N``) opens: released
+    within 0.5 s of the robot coming to rest (the study's SLOW_RELEASE_S), nothing left on the hand."""
+    sc, rest_s = _settled_slow_squeeze()
+    blind = run(sc.replace({"controller.reaction.strategy": "none"}), warn=False)
+    sq = blind.log["squeeze"][:, 0]
+    end = blind.log["t"] >= blind.log["t"][-1] - 0.1
+    assert 5.0 < sq[end].mean() < 7.0 and not blind.metrics["detected"]
+    assert sq[-1] > 5.0  # held to the end of the run
+    res = run(sc, warn=False)
+    m = res.metrics
+    assert m["released"] is True and m["release_s"] <= rest_s + SLOW_RELEASE_S, m["release_s"]
+    assert m["force_on_person_at_end_N"] <= RELEASE_FORCE_N and res.log["squeeze"][-1, 0] == 0.0
+    assert m["fault"] is None
+
+
+@pytest.mark.slow
+def test_free_motions_at_rest_stay_below_the_floor():
+    """The shipped free motions at 1x and 2x sensor noise, with the default estimator and the paper's
+    observer, 1.5 s at rest after the task: from release_settle_s after the task's end, at rest (where the
+    planner reads it), no chain's elbow reads above the at-rest floor, and
+    nothing is detected or released (the floor sits above the estimate's noise at rest)."""
+    for noise in (1.0, 2.0):
+        for kind in ("auto", "momentum"):
+            for name in [n for n in library() if n.startswith("free_motion")]:
+                sc = load_scenario(name)
+                sc = sc.replace(
+                    {"duration": round(sc.motion.plan().end_time + 1.5, 3), "controller.estimator.kind": kind},
+                    twin={"sensors": {"noise_scale": noise}},
+                )
+                setup = build(sc, warn=False)
+                ctl = setup.controller
+                above = []
+
+                rest_from = setup.task.end_time + ctl.settings.reaction.release_settle_s
+
+                def watch(k, tw, cmd):  # where the planner reads the floor: the task ended, at rest
+                    d, st = ctl.cycle.detection, ctl.cycle.model
+                    at_rest = st is not None and np.all(np.abs(st.xd) < ctl.settings.reaction.rest_speed)
+                    if d is not None and d.squeeze is not None and tw.time >= rest_from and at_rest:
+                        above.append(bool(np.any(d.squeeze.above_floor)))
+
+                res = setup.run(on_step=watch)
+                assert not any(above), (name, noise, kind)
+                assert not res.metrics["detected"] and ctl.events.releases == 0, (name, noise, kind)
 
 
 def test_the_quasi_static_path_sees_a_squeeze_on_its_chain_and_not_a_platform_push(robot):

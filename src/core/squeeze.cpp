@@ -54,6 +54,8 @@ const SqueezeReading& QuasiStaticPath::step(const Vec3& F, const ModelState& st)
   force_[1] = force_[1] + a * (F[1] - force_[1]);
   const double by_distance = c_.max_distance_m * std::hypot(force_[0], force_[1]);
   const double allowed = by_distance > c_.residual_floor_Nm ? by_distance : c_.residual_floor_Nm;
+  const double rest_allowed = c_.rest_distance_m * std::hypot(force_[0], force_[1]);
+  const double rest_floor = c_.rest_torque_Nm();
   const double on = threshold();
   const double onset = c_.onset_fraction * c_.elbow_torque_Nm();
   if (!onset_set_) {
@@ -78,6 +80,7 @@ const SqueezeReading& QuasiStaticPath::step(const Vec3& F, const ModelState& st)
     torque_[i] += a * (opening - torque_[i]);
     residual_[i] += a * (ri - residual_[i]);
     r.consistent[i] = std::abs(residual_[i]) <= allowed;
+    r.above_floor[i] = std::abs(residual_[i]) <= rest_allowed && torque_[i] >= rest_floor;
     // the clamping angle when the squeeze began: how far the elbow has closed on the object since
     const double q_cl = kPi - qp;
     r.free[i] = !(torque_[i] > onset);

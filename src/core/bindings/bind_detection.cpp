@@ -42,6 +42,8 @@ void bind_squeeze(nb::module_& m) {
       .def_rw("enabled", &QuasiStaticConfig::enabled)
       .def_rw("squeeze_N", &QuasiStaticConfig::squeeze_N)
       .def_rw("lever_m", &QuasiStaticConfig::lever_m)
+      .def_rw("rest_squeeze_N", &QuasiStaticConfig::rest_squeeze_N)
+      .def_rw("rest_distance_m", &QuasiStaticConfig::rest_distance_m)
       .def_rw("time_constant_s", &QuasiStaticConfig::time_constant_s)
       .def_rw("residual_floor_Nm", &QuasiStaticConfig::residual_floor_Nm)
       .def_rw("max_distance_m", &QuasiStaticConfig::max_distance_m)
@@ -60,7 +62,8 @@ void bind_squeeze(nb::module_& m) {
       .def_ro("consistent", &SqueezeReading::consistent)
       .def_ro("squeeze_N", &SqueezeReading::squeeze_N)
       .def_ro("closed_since_onset", &SqueezeReading::closed_since_onset)
-      .def_ro("free", &SqueezeReading::free);
+      .def_ro("free", &SqueezeReading::free)
+      .def_ro("above_floor", &SqueezeReading::above_floor);
   nb::class_<QuasiStaticPath>(m, "QuasiStaticPath")
       .def(nb::init<const QuasiStaticConfig&, double>(), "config"_a, "dt"_a)
       .def("reset", &QuasiStaticPath::reset)

@@ -46,8 +46,9 @@ import numpy as np
 
 from ..contact.chain import chain_hypotheses
 from ..contact.classify import Classification, Classifier
-from ..contact.elbow_opening import Margins
+from ..contact.elbow_opening import LEVERS, MAX_HALVINGS, PATH_SAMPLES, Margins, within
 from ..contact.features import contact_features
+from ..contact.line_of_action import retraction_target
 from ..errors import InputError
 from ..model.robot import ModelState, Robot
 from .detection import Detection
@@ -157,12 +158,14 @@ class ReactivePlanner:
             elif self.mode == Mode.TASK and det.detected:  # lines 4-21
                 self._react(t, F_hat, st, det)
             elif (
-                self.mode == Mode.REACTION
+                self.mode in (Mode.TASK, Mode.REACTION)
                 and t >= self.trajectory.end_time + s.release_settle_s
-                and (loaded := self._loaded_chain(det)) is not None
                 and ev.releases < s.max_releases
                 and np.all(np.abs(st.xd) < s.rest_speed)
-            ):  # never a trapped hand: holding still with a loaded elbow
+                and (loaded := self._loaded_chain(det) or self._above_floor(det)) is not None
+            ):  # never a trapped hand: holding still (the task or a reaction has ended) with a loaded elbow
+                if ev.detection_s is None:
+                    ev.detection_s, ev.detection_path = t, "at_rest"
                 self._release(t, F_hat, st, det, loaded)
             elif self.mode == Mode.REACTION and det.detected and t >= self.trajectory.end_time + s.persist_s:
                 self._enter_zero_g(t, st, "contact persists after the reaction")
@@ -170,7 +173,7 @@ class ReactivePlanner:
                 # zero-g at rest after a squeeze: the drives' friction may hold it (the paper's Fig. 8b
                 # zero-g never released its clamping), and a squeeze held by friction is invisible to
                 # the motor torques: open the elbow last seen loaded once it is at rest
-                chain = self._loaded_chain(det) or self._squeeze_suspect
+                chain = self._loaded_chain(det) or self._squeeze_suspect or self._above_floor(det)
                 if chain is not None:
                     self._squeeze_seen = self._squeeze_suspect = None
                     self._release(t, F_hat, st, det, chain)
@@ -224,6 +227,14 @@ class ReactivePlanner:
         d, opening = hyp.distance(), hyp.opening_torque(st.q[1::3])
         near = [i for i in range(3) if d[i] <= self.squeeze_distance_m and opening[i] > 0.0]
         return 1 + max(near, key=lambda i: opening[i]) if near else None
+
+    def _above_floor(self, det: Detection) -> int | None:
+        """At rest: the chain whose elbow is loaded above the floor (``QuasiStaticSettings.rest_squeeze_N``)
+        with the largest opening torque, or None."""
+        sq = det.squeeze
+        if sq is None or not np.any(sq.above_floor):
+            return None
+        return 1 + int(np.argmax(np.where(sq.above_floor, sq.opening_torque, -np.inf)))
 
     def _loaded_chain(self, det: Detection) -> int | None:
         """The chain whose elbow is loaded now, or was last seen loaded and has not been seen free."""
@@ -321,23 +332,49 @@ class ReactivePlanner:
         self.events.target = target
 
     def _release(self, t: float, F_hat: np.ndarray, st: ModelState, det: Detection, chain: int) -> None:
-        """The robot holds still and chain ``chain``'s elbow is loaded: open it (never a trapped hand)."""
+        """The robot holds still and chain ``chain``'s elbow is loaded: open it (never a trapped hand).
+        No elbow-opening step inside the limits: the robot yields to the squeeze instead
+        (``_yield_target``); only when no such step fits either does it go to zero-g."""
         ev = self.events
         ev.releases += 1
         ev.release_s = t if ev.release_s is None else ev.release_s
         ctx = self._context(t, F_hat, st, det, ev.classification)
         plan = elbow_opening_plan(ctx, chain)
         ev.notes += plan.notes
-        lever = self._squeeze_lever
         torque = float(det.squeeze.opening_torque[chain - 1]) if det.squeeze is not None else float("nan")
+        near, far = min(LEVERS), max(LEVERS)
         ev.notes.append(
-            f"{t:.3f} s: chain {chain}'s elbow loaded while holding ({torque:.2f} Nm, {torque / lever:.1f} N at "
-            f"{lever * 100:.0f} cm): released"
+            f"{t:.3f} s: chain {chain}'s elbow loaded while holding ({torque:.2f} Nm: {torque / far:.1f}-"
+            f"{torque / near:.1f} N at {far * 100:.0f}-{near * 100:.0f} cm): released"
         )
-        if plan.target is None:  # zero-g
+        target, name = plan.target, Strategy.ELBOW_OPENING
+        if target is None:
+            target, name = self._yield_target(ctx), Strategy.RETRACTION
+            ev.notes.append(
+                f"{t:.3f} s: "
+                + ("no yielding step inside the limits" if target is None else "yields to the squeeze instead")
+            )
+        if target is None:  # zero-g
             if self.mode != Mode.ZERO_G:
                 self._enter_zero_g(t, st, "no elbow opening inside the limits")
             return
-        ev.reactions += (Strategy.ELBOW_OPENING,)
+        ev.reactions += (name,)
         desired = self.trajectory.at(t) if self.mode == Mode.REACTION else (st.x.copy(), np.zeros(3), np.zeros(3))
-        self._start(t, st, plan.target, desired)
+        self._start(t, st, target, desired)
+
+    def _yield_target(self, ctx: ReactionContext) -> np.ndarray | None:
+        """The fallback of a release without an elbow-opening step: the platform gives way to the
+        squeeze, along the estimated force (the way the object pushes it: eq. 15's retraction, which
+        unloads whatever pushes), by the retraction distance ``distance``, the orientation held; halved
+        until the straight path stays inside the limits with room (as the elbow opening's), at most
+        ``MAX_HALVINGS`` times; None if none fits."""
+        x = ctx.st.x
+        room = self.margins.with_room()
+        d = self.settings.distance
+        for _ in range(MAX_HALVINGS + 1):
+            target = np.array([*retraction_target(x, ctx.F_hat, d), x[2]])
+            path = (x + s * (target - x) for s in np.linspace(1.0, 1.0 / PATH_SAMPLES, PATH_SAMPLES))
+            if np.linalg.norm(target[:2] - x[:2]) > 0.0 and all(within(self.robot, p, room) is None for p in path):
+                return target
+            d *= 0.5
+        return None

@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..config import fixed, param, table
-from ..contact.elbow_opening import Margins
+from ..contact.elbow_opening import LEVERS, Margins
 from ..errors import InputError
 from ..model.validation import as_number
 
@@ -371,6 +371,10 @@ def default_thresholds(kind: str) -> ThresholdSettings:
     return DEFAULT_THRESHOLDS[kind]
 
 
+# m from the elbow: the far end of the stretch of link 2 where an object touches (the elbow opening's levers)
+REST_LEVER_M: float = float(max(LEVERS))
+
+
 @dataclass(frozen=True)
 class QuasiStaticSettings:
     """The quasi-static (squeeze) path (control.squeeze; its docstring says where the numbers come from)."""
@@ -419,13 +423,42 @@ class QuasiStaticSettings:
         0.107, "a platform rotation counted as the coupling joints' motion", unit="m", low=0.0, high=1.0
     )
     accel_hold_s: float = param(0.1, "the acceleration's peak decays with this", unit="s", low=0.0, high=10.0)
+    # At rest (control.planner: the task or a reaction has ended, or zero-g, below rest_speed) an elbow
+    # is released above a floor, not the threshold: the floor torque is rest_squeeze_N x REST_LEVER_M
+    # (the far end of the stretch where an object touches link 2, contact.elbow_opening.LEVERS), so a
+    # squeeze of rest_squeeze_N anywhere on that stretch reads at most this far below it, and 3x it
+    # at the near end (5 cm). Measured on the shipped free motions at rest (docs/clamping.md,
+    # scripts/measure_rest_floor.py): the opening torque of a chain whose line of action passes
+    # within rest_distance_m of C_i stays below 0.39 Nm (1x noise), 0.44 Nm (2x).
+    rest_squeeze_N: float = param(
+        3.0,
+        "at rest: the squeeze at 15 cm from the elbow (the far end of where an object touches) above which "
+        "an elbow is released (the floor torque rest_squeeze_N x 0.15 m: 9 N at 5 cm)",
+        unit="N",
+        positive=True,
+        high=100.0,
+    )
+    rest_distance_m: float = param(
+        0.01,
+        "at rest: the line of action must pass this close to C_i (no residual floor: a squeeze's passes through it)",
+        unit="m",
+        positive=True,
+        high=0.5,
+    )
 
     def __post_init__(self) -> None:
         for name in ("accel_gain_Nm", "rotation_lever_m", "accel_hold_s", "dwell_s"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise InputError(f"quasi-static {name} must be finite and >= 0, got {v!r}")
-        for name in ("squeeze_N", "lever_m", "residual_floor_Nm", "max_distance_m"):
+        for name in (
+            "squeeze_N",
+            "lever_m",
+            "residual_floor_Nm",
+            "max_distance_m",
+            "rest_squeeze_N",
+            "rest_distance_m",
+        ):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
                 raise InputError(f"quasi-static {name} must be finite and > 0, got {v!r}")
@@ -440,6 +473,11 @@ class QuasiStaticSettings:
     def elbow_torque_Nm(self) -> float:
         """Nm at the elbow joint: the threshold on the opening torque."""
         return self.squeeze_N * self.lever_m
+
+    @property
+    def rest_torque_Nm(self) -> float:
+        """Nm at the elbow joint: the floor on the opening torque at rest."""
+        return self.rest_squeeze_N * REST_LEVER_M
 
 
 @dataclass(frozen=True)

@@ -67,6 +67,8 @@ class SqueezeReading:
     squeeze_N: float = 0.0  # the loaded chain's opening torque / lever_m (0 when none is loaded)
     closed_since_onset: np.ndarray = field(default_factory=lambda: np.zeros(3))  # rad per chain, >= 0
     free: np.ndarray = field(default_factory=lambda: np.ones(3, bool))  # per chain: torque below the onset level
+    # per chain: above the floor for a robot at rest (rest_torque_Nm, the line of action within rest_distance_m)
+    above_floor: np.ndarray = field(default_factory=lambda: np.zeros(3, bool))
 
 
 class QuasiStaticPath:
@@ -108,14 +110,16 @@ class QuasiStaticPath:
         fx = self._force[0] + a * (F[0] - self._force[0])
         fy = self._force[1] + a * (F[1] - self._force[1])
         self._force[0], self._force[1] = fx, fy
-        allowed = max(s.residual_floor_Nm, s.max_distance_m * math.hypot(fx, fy))
+        f = math.hypot(fx, fy)
+        allowed = max(s.residual_floor_Nm, s.max_distance_m * f)
+        rest_allowed, rest_floor = s.rest_distance_m * f, s.rest_torque_Nm
         on = self.threshold()
         onset = s.onset_fraction * s.elbow_torque_Nm
         qp = st.q[1::3]
         if self._q_cl_onset is None:
             self._q_cl_onset = np.pi - qp
         torque, residual, loaded, held = self._torque, self._residual, self._loaded, self._held_s
-        consistent, free, closed = np.zeros(3, bool), np.ones(3, bool), np.zeros(3)
+        consistent, free, closed, above = np.zeros(3, bool), np.ones(3, bool), np.zeros(3), np.zeros(3, bool)
         best, best_torque = -1, -math.inf
         for i in range(3):
             tp, res = float(tau_p_all[i]), float(res_all[i])
@@ -126,6 +130,7 @@ class QuasiStaticPath:
             torque[i] += a * (opening - torque[i])
             residual[i] += a * (res - residual[i])
             consistent[i] = abs(residual[i]) <= allowed
+            above[i] = abs(residual[i]) <= rest_allowed and torque[i] >= rest_floor
             # the clamping angle when the squeeze began: how far the elbow has closed on the object since
             q_cl = math.pi - qp[i]
             free[i] = not torque[i] > onset
@@ -139,7 +144,7 @@ class QuasiStaticPath:
             if loaded[i] and torque[i] > best_torque:
                 best, best_torque = i, torque[i]
         if best < 0:
-            return SqueezeReading(False, None, torque.copy(), residual.copy(), consistent, 0.0, closed, free)
+            return SqueezeReading(False, None, torque.copy(), residual.copy(), consistent, 0.0, closed, free, above)
         return SqueezeReading(
-            True, best + 1, torque.copy(), residual.copy(), consistent, best_torque / s.lever_m, closed, free
+            True, best + 1, torque.copy(), residual.copy(), consistent, best_torque / s.lever_m, closed, free, above
         )

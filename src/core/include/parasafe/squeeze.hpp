@@ -7,9 +7,13 @@
 // for dwell_s; it stays loaded down to release_fraction of the threshold (hysteresis).
 #pragma once
 
+#include "parasafe/elbow_opening.hpp"
 #include "parasafe/model.hpp"
 
 namespace parasafe {
+
+// m from the elbow: the far end of the stretch of link 2 where an object touches (the elbow opening's)
+constexpr double kRestLever_m = kLevers[kLevers.size() - 1];
 
 // Fields named as control.squeeze.QuasiStaticSettings' (SI units).
 struct QuasiStaticConfig {
@@ -25,8 +29,11 @@ struct QuasiStaticConfig {
   double accel_gain_Nm = 0.0;      // Nm per m/s^2 of commanded acceleration added to the threshold
   double rotation_lever_m = 0.0;   // m: a platform rotation as the coupling joints' motion
   double accel_hold_s = 0.0;       // s: the acceleration is held at its peak, decaying with this
+  double rest_squeeze_N = 0.0;     // N of squeeze at kRestLever_m: the floor at rest
+  double rest_distance_m = 0.0;    // m: at rest, the line of action passes this close to C_i
 
   double elbow_torque_Nm() const { return squeeze_N * lever_m; }  // Nm at the elbow: the threshold at rest
+  double rest_torque_Nm() const { return rest_squeeze_N * kRestLever_m; }  // Nm: the floor for a robot at rest
 };
 
 // The quasi-static path's verdict in one cycle (chains numbered 1..3, 0: none).
@@ -39,6 +46,8 @@ struct SqueezeReading {
   double squeeze_N = 0.0;                    // the loaded chain's opening torque / lever_m (0: none loaded)
   Vec3 closed_since_onset = Vec3::Zero();    // rad per chain, >= 0: how far the elbow closed since the onset
   Eigen::Matrix<bool, 3, 1> free = Eigen::Matrix<bool, 3, 1>::Constant(true);  // torque at most the onset level
+  // above the floor for a robot at rest (rest_torque_Nm, the line of action within rest_distance_m)
+  Eigen::Matrix<bool, 3, 1> above_floor = Eigen::Matrix<bool, 3, 1>::Constant(false);
 };
 
 class QuasiStaticPath {
