@@ -196,6 +196,8 @@ def with_room(m: Margins) -> Margins:
         workspace_xy=0.9 * m.workspace_xy,
         workspace_phi=0.9 * m.workspace_phi,
         chain_distance_min=m.chain_distance_min + 0.01,
+        step_length_max=m.step_length_max,
+        step_rotation_max=m.step_rotation_max,
     )
 
 
@@ -290,6 +292,13 @@ def opening_step(robot, q, x, chain, angle, clearance, margins, increments: list
     for _ in range(MAX_HALVINGS + 1):
         try:
             dx = _followed_step(robot, x, chain, angle, clearance, w, increments)
+            length, turn, scale = np.hypot(dx[0], dx[1]), abs(dx[2]), 1.0
+            if length > margins.step_length_max:
+                scale = margins.step_length_max / length
+            if turn * scale > margins.step_rotation_max:
+                scale = margins.step_rotation_max / turn
+            if scale < 1.0:
+                dx = scale * dx
         except (ParasafeError, InputError) as exc:
             bad = str(exc) if "both links" in str(exc) else "no inverse kinematics"
         else:

@@ -3,6 +3,8 @@ with the whole platform pose, link 1 turning away from the object, inside the su
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -109,3 +111,43 @@ def test_a_step_that_would_leave_the_workspace_is_halved_or_refused(robot):
             assert abs(step.target[2]) <= MARGINS.workspace_phi == np.deg2rad(40.0)
             assert within(robot, step.target, MARGINS) is None
         assert step.notes or step.opening == pytest.approx(np.deg2rad(20.0), rel=0.01)
+
+
+# the planner's limits: the supervisor's and the step's bounds (control.planner.ReactivePlanner.margins)
+BOUNDS = ReactionSettings()
+BOUNDED = dataclasses.replace(
+    MARGINS, step_length_max=BOUNDS.elbow_opening_step_max, step_rotation_max=BOUNDS.elbow_opening_rotation_max
+)
+# a clamping of chain 3 near the workspace's corner, where the unbounded step asks for 197 mm
+EDGE = (np.array([-0.204, -0.216, -0.163]), 3)
+
+
+def test_the_step_stays_within_its_bounds_on_the_same_straight_path(robot, poses):
+    """Near the workspace's corner the unbounded step (the stated 3 deg, 8 mm clearance) asks for more
+    than 1.5 x the length bound; bounded, it is cut to the bounds on the same straight path (parallel
+    to the unbounded step), still opens the elbow with link 1 turning away, and stays inside the
+    limits. At every random pose and chain the bounded step's translation and rotation stay within
+    the bounds (ReactionSettings.elbow_opening_step_max, elbow_opening_rotation_max)."""
+    L, R = BOUNDS.elbow_opening_step_max, BOUNDS.elbow_opening_rotation_max
+    angle, clearance = BOUNDS.elbow_opening_angle, BOUNDS.clearance
+    x, chain = EDGE
+    q = robot.inverse_kinematics(x)
+    free = opening_step(robot, q, x, chain, angle, clearance, MARGINS)
+    cut = opening_step(robot, q, x, chain, angle, clearance, BOUNDED)
+    assert free.target is not None and cut.target is not None
+    d_free, d_cut = free.target - x, cut.target - x
+    assert np.hypot(*d_free[:2]) > 1.5 * L
+    assert np.hypot(*d_cut[:2]) <= L * (1 + 1e-12) and abs(d_cut[2]) <= R * (1 + 1e-12)
+    np.testing.assert_allclose(d_cut / np.linalg.norm(d_cut), d_free / np.linalg.norm(d_free), atol=1e-12)
+    assert 0.0 < cut.opening < free.opening and cut.link1_away > 0.0
+    assert within(robot, cut.target, MARGINS) is None
+    cut_somewhere = 0
+    for x, q in poses[:40]:
+        for chain in (1, 2, 3):
+            step = opening_step(robot, q, x, chain, angle, clearance, BOUNDED)
+            if step.target is None:
+                continue
+            d = step.target - x
+            assert np.hypot(*d[:2]) <= L * (1 + 1e-12) and abs(d[2]) <= R * (1 + 1e-12), (x, chain)
+            cut_somewhere += bool(np.isclose(np.hypot(*d[:2]), L) or np.isclose(abs(d[2]), R))
+    assert cut_somewhere > 0

@@ -117,22 +117,24 @@ def test_a_slow_squeeze_at_the_tasks_end_is_missed_by_the_transient_path_caught_
     assert not m["zero_g_triggered"]
 
 
-# the shipped networks name the wrong chain here (tests/test_classifier.py KNOWN_WRONG, README):
-# the hand is released and nothing is squeezed at the end, but zero-g then drifts into the workspace limit
-WRONG_CHAIN = {"clamping_chain2_0.4"}
+@pytest.mark.slow
+def test_a_release_without_an_elbow_opening_inside_the_limits_still_releases():
+    """The hand at chain 2 met at 0.4 m/s: the shipped networks name chain 1 (tests/test_classifier.py
+    KNOWN_WRONG), and when the robot holds still with chain 2's elbow loaded no elbow opening of it
+    fits the workspace (phi near its 40 deg). The release yields to the squeeze instead (along F^,
+    inside the limits): released, at most 0.5 N on the hand at the end (RELEASE_FORCE_N), no fault
+    (before, its zero-g fallback drifted into the workspace limit and the brake had to release it)."""
+    res = run(load_scenario("clamping_chain2_0.4"), warn=False)
+    m = res.metrics
+    notes = m["notes"]
+    at = next(i for i, n in enumerate(notes) if "no elbow opening inside the limits" in n)
+    assert any("yields to the squeeze instead" in n for n in notes[at:])
+    assert m["released"] is True and m["force_on_person_at_end_N"] <= RELEASE_FORCE_N
+    assert res.log["squeeze"][-1, 0] == 0.0 and m["fault"] is None and not m["zero_g_triggered"]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "name",
-    [
-        pytest.param(n, marks=pytest.mark.xfail(strict=True, reason="the shipped networks answer chain 1"))
-        if n in WRONG_CHAIN
-        else n
-        for n in library()
-        if n.startswith("clamping")
-    ],
-)
+@pytest.mark.parametrize("name", [n for n in library() if n.startswith("clamping")])
 def test_no_shipped_clamping_ends_with_a_squeeze_held(name):
     """Every shipped clamping as shipped (Algorithm 1 with the shipped networks): released, nothing
     squeezed at the end, no fault, within the hand's ISO/TS 15066 quasi-static limit."""

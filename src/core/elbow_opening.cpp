@@ -186,6 +186,8 @@ Margins with_room(const Margins& m) {
   r.workspace_xy = 0.9 * m.workspace_xy;
   r.workspace_phi = 0.9 * m.workspace_phi;
   r.chain_distance_min = m.chain_distance_min + 0.01;
+  r.step_length_max = m.step_length_max;
+  r.step_rotation_max = m.step_rotation_max;
   return r;
 }
 
@@ -297,6 +299,14 @@ bool OpeningStepper::step() {
   ++out_.work.attempts;
   Vec3 dx = Vec3::Zero();
   Violation why = followed_step(r, x_, chain_, angle_, clearance_, w_, dx, out_.work);
+  if (why == Violation::kNone) {
+    // a step beyond its bounds is cut to them on its straight path (the first part of the same motion)
+    const double length = std::hypot(dx[0], dx[1]), turn = std::abs(dx[2]);
+    double scale = 1.0;
+    if (length > m_.step_length_max) scale = m_.step_length_max / length;
+    if (turn * scale > m_.step_rotation_max) scale = m_.step_rotation_max / turn;
+    if (scale < 1.0) dx = scale * dx;
+  }
   for (int k = 0; why == Violation::kNone && k < kPathSamples; ++k) {
     // np.linspace(1, 1 / kPathSamples, kPathSamples)
     const double s =

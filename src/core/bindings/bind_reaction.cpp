@@ -182,7 +182,9 @@ void bind_reaction(nb::module_& m) {
       .def_rw("joint_limit_margin", &Margins::joint_limit_margin)
       .def_rw("workspace_xy", &Margins::workspace_xy)
       .def_rw("workspace_phi", &Margins::workspace_phi)
-      .def_rw("chain_distance_min", &Margins::chain_distance_min);
+      .def_rw("chain_distance_min", &Margins::chain_distance_min)
+      .def_rw("step_length_max", &Margins::step_length_max)
+      .def_rw("step_rotation_max", &Margins::step_rotation_max);
   m.def("with_room", &with_room, "margins"_a);
 
   nb::enum_<Violation>(m, "Violation", nb::is_arithmetic())
@@ -309,6 +311,8 @@ void bind_reaction(nb::module_& m) {
       .def_rw("elbow_opening_max", &ReactionConfig::elbow_opening_max)
       .def_rw("rest_speed", &ReactionConfig::rest_speed)
       .def_rw("clearance", &ReactionConfig::clearance)
+      .def_rw("elbow_opening_step_max", &ReactionConfig::elbow_opening_step_max)
+      .def_rw("elbow_opening_rotation_max", &ReactionConfig::elbow_opening_rotation_max)
       .def_rw("release_settle_s", &ReactionConfig::release_settle_s)
       .def_rw("max_releases", &ReactionConfig::max_releases);
   nb::class_<ReactionContext>(m, "ReactionContext", "Everything a strategy may use at the detection")

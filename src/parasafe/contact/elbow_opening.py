@@ -32,6 +32,7 @@ the functions here take and return arrays and write its notes as text.
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -73,6 +74,10 @@ class Margins:
     workspace_xy: float  # m, |x|, |y|
     workspace_phi: float  # rad, |phi|
     chain_distance_min: float  # m between links of different chains
+    # the elbow-opening step's own bounds (control.settings.ReactionSettings' elbow_opening_step_max and
+    # elbow_opening_rotation_max; unbounded here): a step beyond them is cut to them on its straight path
+    step_length_max: float = math.inf  # m, |(dx, dy)| of the step
+    step_rotation_max: float = math.inf  # rad, |dphi| of the step
 
     def core(self) -> _core.Margins:
         """These limits as the core's struct (field by field)."""
@@ -84,7 +89,8 @@ class Margins:
     def with_room(self) -> Margins:
         """These limits tightened by room for the tracking error of a fast reaction (a target right at
         a limit trips the supervisor when the robot overshoots it): 90 % of the workspace, 3 deg
-        more joint margin, 25 % more singularity distance, 1 cm more between chains."""
+        more joint margin, 25 % more singularity distance, 1 cm more between chains; the step's
+        bounds as they are."""
         room = _core.with_room(self.core())
         return Margins(**{name: getattr(room, name) for name in asdict(self)})
 
@@ -179,7 +185,8 @@ def opening_step(
     """The platform pose that opens chain ``chain``'s (1..3) clamping angle by at least ``angle``
     (rad > 0) from the configuration (q, x), each link's face between the levers moving off the
     object by at least ``clearance`` (m), on a straight path inside ``margins`` with
-    room (``Margins.with_room``)."""
+    room (``Margins.with_room``), cut to the margins' step bounds on that path (the first part of the
+    same motion: it opens the elbow less)."""
     q, x = as_vector(q, 9, "q"), as_vector(x, 3, "x")
     angle = as_number(angle, "elbow opening angle (rad)", low=0, low_open=True)
     clearance = as_number(clearance, "elbow opening clearance (m)", low=0)

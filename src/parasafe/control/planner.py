@@ -40,7 +40,7 @@ path fires, the classifiers decide collision or clamping, as in Algorithm 1). St
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -122,7 +122,12 @@ class ReactivePlanner:
     ):
         self.strategy: ReactionStrategy = make_strategy(settings.strategy)
         margins = SupervisorSettings().margins() if margins is None else margins
-        self.margins = margins  # the supervisor's limits, which a reaction stays inside
+        # the supervisor's limits, which a reaction stays inside, and the elbow-opening step's bounds
+        self.margins = replace(
+            margins,
+            step_length_max=settings.elbow_opening_step_max,
+            step_rotation_max=settings.elbow_opening_rotation_max,
+        )
         self._squeeze_lever = squeeze_lever  # m, where the quasi-static path reads a squeeze (for notes)
         # m, a wrench whose line of action passes this close to C_i is chain i's (control.squeeze)
         self.squeeze_distance_m = squeeze_distance
@@ -141,6 +146,7 @@ class ReactivePlanner:
         self.events = PlannerEvents()
         self._squeeze_seen: int | None = None  # the chain last seen loaded (control.squeeze)
         self._squeeze_suspect: int | None = None  # a chain the transient path saw pushed open
+        self._clamped: int | None = None  # the chain a reaction or a release opened (the at-rest floor's)
 
     def desired(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(x_d, xd_d, xdd_d) of the trajectory being followed at t (before this cycle's decision)."""
@@ -162,7 +168,7 @@ class ReactivePlanner:
                 and t >= self.trajectory.end_time + s.release_settle_s
                 and ev.releases < s.max_releases
                 and np.all(np.abs(st.xd) < s.rest_speed)
-                and (loaded := self._loaded_chain(det) or self._above_floor(det)) is not None
+                and (loaded := self._loaded_chain(det) or self._above_floor(det, self._clamped)) is not None
             ):  # never a trapped hand: holding still (the task or a reaction has ended) with a loaded elbow
                 if ev.detection_s is None:
                     ev.detection_s, ev.detection_path = t, "at_rest"
@@ -173,7 +179,7 @@ class ReactivePlanner:
                 # zero-g at rest after a squeeze: the drives' friction may hold it (the paper's Fig. 8b
                 # zero-g never released its clamping), and a squeeze held by friction is invisible to
                 # the motor torques: open the elbow last seen loaded once it is at rest
-                chain = self._loaded_chain(det) or self._squeeze_suspect or self._above_floor(det)
+                chain = self._loaded_chain(det) or self._squeeze_suspect or self._above_floor(det, self._clamped)
                 if chain is not None:
                     self._squeeze_seen = self._squeeze_suspect = None
                     self._release(t, F_hat, st, det, chain)
@@ -228,12 +234,17 @@ class ReactivePlanner:
         near = [i for i in range(3) if d[i] <= self.squeeze_distance_m and opening[i] > 0.0]
         return 1 + max(near, key=lambda i: opening[i]) if near else None
 
-    def _above_floor(self, det: Detection) -> int | None:
+    def _above_floor(self, det: Detection, chain: int | None) -> int | None:
         """At rest: the chain whose elbow is loaded above the floor (``QuasiStaticSettings.rest_squeeze_N``)
-        with the largest opening torque, or None."""
+        with the largest opening torque, or None. Once the robot has reacted only ``chain`` counts (the
+        one it found clamped and opened; None: none): after a reaction's fast motion the estimate's
+        dynamic error decays slower than at a task's end (measured: 0.57 Nm on an unloaded chain
+        0.2 s after an elbow opening, and its opening pressed the released hand again with 25 N)."""
         sq = det.squeeze
         if sq is None or not np.any(sq.above_floor):
             return None
+        if self.mode != Mode.TASK:
+            return chain if chain is not None and sq.above_floor[chain - 1] else None
         return 1 + int(np.argmax(np.where(sq.above_floor, sq.opening_torque, -np.inf)))
 
     def _loaded_chain(self, det: Detection) -> int | None:
@@ -299,6 +310,8 @@ class ReactivePlanner:
         ctx = self._context(t, F_hat, st, det, classification)
         if ctx.squeeze:
             ev.squeeze_chain = ctx.chain
+        if ctx.squeeze or (classification is not None and classification.clamping):
+            self._clamped = ctx.chain
         if self.strategy.needs_chain:
             clamping = ctx.squeeze or (classification is not None and classification.clamping)
             ev.decided_as = "clamping" if clamping else "collision"
@@ -338,6 +351,7 @@ class ReactivePlanner:
         ev = self.events
         ev.releases += 1
         ev.release_s = t if ev.release_s is None else ev.release_s
+        self._clamped = chain
         ctx = self._context(t, F_hat, st, det, ev.classification)
         plan = elbow_opening_plan(ctx, chain)
         ev.notes += plan.notes

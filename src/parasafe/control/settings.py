@@ -576,6 +576,23 @@ class ReactionSettings:
     elbow_opening_max: float = param(
         float(np.deg2rad(15.0)), "the most an elbow opening opens in one reaction", unit="deg", positive=True, high=89.0
     )
+    # The elbow opening's step is bounded (contact.elbow_opening, docs/clamping.md): a step that would
+    # move the platform further or turn it more is cut to the bounds on its straight path (it opens
+    # the elbow less); where no step fits the limits the release yields to the squeeze instead
+    # (control.planner). Measured on the shipped clampings (docs/clamping.md): the unbounded step is
+    # 115-131 mm and 31-32 deg (up to 197 mm and 41 deg elsewhere in the workspace); cut to 120 mm /
+    # 35 deg every one is released; cut shorter, a held hand met at 0.4 m/s swings back onto link 2
+    # after a retraction and stays there (100 mm / 30 deg: 1.2 N; 80 mm / 25 deg: 3.4 N).
+    elbow_opening_step_max: float = param(
+        0.12, "elbow opening: the platform's translation in one step at most", unit="m", positive=True, high=0.5
+    )
+    elbow_opening_rotation_max: float = param(
+        float(np.deg2rad(35.0)),
+        "elbow opening: the platform's rotation in one step at most",
+        unit="deg",
+        positive=True,
+        high=90.0,
+    )
     rest_speed: float = param(
         0.05, "at rest, where a loaded elbow is released", unit="m/s (rad/s for phi)", low=0.0, high=1.0
     )
@@ -611,6 +628,10 @@ class ReactionSettings:
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise InputError(f"reaction {name} must be finite and >= 0, got {v!r}")
+        for name in ("elbow_opening_step_max", "elbow_opening_rotation_max"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise InputError(f"reaction {name} must be finite and > 0, got {v!r}")
         if not (np.isfinite(self.torque_margin) and 0 < self.torque_margin <= 1):
             raise InputError(f"reaction torque_margin must be in (0, 1], got {self.torque_margin!r}")
         for name in ("elbow_opening_angle", "elbow_opening_max"):

@@ -22,6 +22,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 
 #include "parasafe/events.hpp"
 #include "parasafe/model.hpp"
@@ -51,11 +52,15 @@ struct Margins {
   double workspace_xy = 0.0;        // m, |x|, |y|
   double workspace_phi = 0.0;       // rad, |phi|
   double chain_distance_min = 0.0;  // m between links of different chains
+  // the elbow-opening step's own bounds (ReactionSettings' elbow_opening_step_max and _rotation_max):
+  // a step beyond them is cut to them on its straight path
+  double step_length_max = std::numeric_limits<double>::infinity();  // m, |(dx, dy)| of the step
+  double step_rotation_max = std::numeric_limits<double>::infinity();  // rad, |dphi| of the step
 };
 
 // The limits tightened by room for the tracking error of a fast reaction (a target right at a limit
 // trips the supervisor when the robot overshoots it): 90 % of the workspace, 3 deg more joint
-// margin, 25 % more singularity distance, 1 cm more between chains.
+// margin, 25 % more singularity distance, 1 cm more between chains; the step's bounds as they are.
 Margins with_room(const Margins& m);
 
 // What a pose or a step violates (kNone: nothing)
@@ -129,7 +134,8 @@ struct OpeningStep {
 
 // The platform pose that opens chain ``chain``'s (1..3) clamping angle by at least ``angle`` (rad >
 // 0) from the configuration (q, x), each link's face between the levers moving off the object by
-// at least ``clearance`` (m), on a straight path inside ``margins`` with room (with_room).
+// at least ``clearance`` (m), on a straight path inside ``margins`` with room (with_room), the step
+// cut to the margins' step bounds on its straight path (before the path is checked).
 OpeningStep opening_step(const Robot& r, const Vec9& q, const Vec3& x, int chain, double angle, double clearance,
                          const Margins& margins);
 

@@ -64,6 +64,8 @@ struct ReactionConfig {
   double elbow_opening_max = 0.0;    // rad
   double rest_speed = 0.0;
   double clearance = 0.0;  // m
+  double elbow_opening_step_max = 0.0;      // m, the elbow-opening step's translation at most (Margins)
+  double elbow_opening_rotation_max = 0.0;  // rad, its rotation at most (Margins)
   double release_settle_s = 0.0;
   int max_releases = 0;
 };
