@@ -28,6 +28,7 @@ void QuasiStaticPath::reset() {
   q_cl_onset_.setZero();
   accel_ = 0.0;
   held_s_.setZero();
+  rest_held_s_.setZero();
   out_ = SqueezeReading();
 }
 
@@ -73,6 +74,7 @@ const SqueezeReading& QuasiStaticPath::step(const Vec3& F, const ModelState& st)
       residual_[i] = std::numeric_limits<double>::infinity();
       loaded_[i] = false;
       held_s_[i] = 0.0;
+      rest_held_s_[i] = 0.0;
       continue;
     }
     const double qp = st.q[3 * i + 1];
@@ -80,7 +82,9 @@ const SqueezeReading& QuasiStaticPath::step(const Vec3& F, const ModelState& st)
     torque_[i] += a * (opening - torque_[i]);
     residual_[i] += a * (ri - residual_[i]);
     r.consistent[i] = std::abs(residual_[i]) <= allowed;
-    r.above_floor[i] = std::abs(residual_[i]) <= rest_allowed && torque_[i] >= rest_floor;
+    const bool over = std::abs(residual_[i]) <= rest_allowed && torque_[i] >= rest_floor;
+    rest_held_s_[i] = over ? rest_held_s_[i] + dt_ : 0.0;
+    r.above_floor[i] = over && rest_held_s_[i] >= c_.rest_dwell_s - kDwellTol;
     // the clamping angle when the squeeze began: how far the elbow has closed on the object since
     const double q_cl = kPi - qp;
     r.free[i] = !(torque_[i] > onset);

@@ -44,6 +44,7 @@ void bind_squeeze(nb::module_& m) {
       .def_rw("lever_m", &QuasiStaticConfig::lever_m)
       .def_rw("rest_squeeze_N", &QuasiStaticConfig::rest_squeeze_N)
       .def_rw("rest_distance_m", &QuasiStaticConfig::rest_distance_m)
+      .def_rw("rest_dwell_s", &QuasiStaticConfig::rest_dwell_s)
       .def_rw("time_constant_s", &QuasiStaticConfig::time_constant_s)
       .def_rw("residual_floor_Nm", &QuasiStaticConfig::residual_floor_Nm)
       .def_rw("max_distance_m", &QuasiStaticConfig::max_distance_m)

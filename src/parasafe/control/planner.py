@@ -21,14 +21,18 @@ trajectory has ended was not resolved by it, and the robot goes to zero-g.
 The default 0.15 s is three observer time constants, so the estimate of a
 contact released at the end of the reaction has decayed below eps_r by then.
 
-Never a trapped hand (our addition): whenever the robot holds still - the task has ended, a
+Never a trapped hand (our addition): whenever the robot holds still - the task has ended or a
 reaction has ended (``release_settle_s`` after its trajectory, two observer time constants, so
 the estimate of a contact it released has decayed, and the robot is at rest: below
 ``rest_speed``, where the estimate is free of the dynamic model error) - and the quasi-static path
-(``control.squeeze``) finds a chain's elbow loaded, the planner releases it with an elbow
-opening of that chain (``control.reactions.elbow_opening_plan``), whatever the strategy, up to
-``max_releases`` times; a squeeze still loaded after them is a contact that persists (zero-g, as
-above). Zero-g at rest (below ``rest_speed``) with a loaded elbow is holding too (the drives'
+(``control.squeeze``) finds a chain's elbow loaded, or loaded above the floor at rest
+(``QuasiStaticSettings.rest_squeeze_N``, far below the threshold: a squeeze that settled low at
+the task's end is never detected; after a reaction only the chain it opened counts), the planner
+releases it with an elbow opening of that chain (``control.reactions.elbow_opening_plan``),
+whatever the strategy, up to ``max_releases`` times; a squeeze still loaded after them is a
+contact that persists (zero-g, as above). Where no elbow opening fits the limits, the robot
+yields to the squeeze instead (``_yield_target``) and goes to zero-g only when that does not fit
+either. Zero-g at rest (below ``rest_speed``) with a loaded elbow is holding too (the drives'
 friction holds the squeeze: the paper's Fig. 8b zero-g never released its clamping), and is
 released the same way. An elbow opening opens the clamping angle back to where the squeeze began
 (``SqueezeReading.closed_since_onset``) and ``elbow_opening_angle`` beyond, at most
@@ -378,10 +382,11 @@ class ReactivePlanner:
 
     def _yield_target(self, ctx: ReactionContext) -> np.ndarray | None:
         """The fallback of a release without an elbow-opening step: the platform gives way to the
-        squeeze, along the estimated force (the way the object pushes it: eq. 15's retraction, which
-        unloads whatever pushes), by the retraction distance ``distance``, the orientation held; halved
-        until the straight path stays inside the limits with room (as the elbow opening's), at most
-        ``MAX_HALVINGS`` times; None if none fits."""
+        squeeze along the estimated force F^ (eq. 15's retraction), by the retraction distance
+        ``distance``, the orientation held: a motion dx with F^ . dx > 0 takes energy out of the
+        springs that push (the object's pads and the arm holding it), so it unloads the squeeze to
+        first order wherever the object sits. Halved until the straight path stays inside the limits
+        with room (as the elbow opening's), at most ``MAX_HALVINGS`` times; None if none fits."""
         x = ctx.st.x
         room = self.margins.with_room()
         d = self.settings.distance

@@ -445,9 +445,18 @@ class QuasiStaticSettings:
         positive=True,
         high=0.5,
     )
+    # a squeeze at rest stays; the friction-held estimate at rest flickers through the floor test
+    # (measured over four 25 s soaks: at most 13 ms at a time after a task's end)
+    rest_dwell_s: float = param(
+        0.1,
+        "at rest: how long the floor condition must hold before the elbow counts as loaded",
+        unit="s",
+        low=0.0,
+        high=1.0,
+    )
 
     def __post_init__(self) -> None:
-        for name in ("accel_gain_Nm", "rotation_lever_m", "accel_hold_s", "dwell_s"):
+        for name in ("accel_gain_Nm", "rotation_lever_m", "accel_hold_s", "dwell_s", "rest_dwell_s"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise InputError(f"quasi-static {name} must be finite and >= 0, got {v!r}")

@@ -31,14 +31,26 @@ The loaded chain with the largest opening torque is reported, with how far each 
 since its squeeze began (the last cycle its torque was below ``onset_fraction`` of the
 threshold): an elbow opening that undoes that much releases the object (control.planner).
 
+5. per chain, ``above_floor``: the filtered opening torque has been at least the floor for a robot
+   at rest, ``rest_squeeze_N`` x 0.15 m, with the filtered residual at most ``rest_distance_m`` x
+   |f^| (no residual floor: a squeeze's line of action passes through C_i), for ``rest_dwell_s``.
+   The planner reads it only at rest, where it releases an elbow that settled below the threshold.
+
+One torque, several squeezes: the torque a squeeze gives depends on where along link 2 the object
+touches, which the motor torques do not tell (a force on link 2 reaches the platform through C_i
+wherever it acts). The elbow opening's stretch (``contact.elbow_opening.LEVERS``, 5-15 cm) bounds
+it: the threshold 1.05 Nm is a squeeze of 7.0 N at 15 cm, 10.5 N at 10 cm and 21 N at 5 cm, the
+floor 0.45 Nm one of 3.0, 4.5 and 9.0 N (docs/clamping.md). ``squeeze_N`` reads the loaded torque
+at ``lever_m``.
+
 Defaults (measured on the twin, see docs/clamping.md): the filtered opening torque of a free
 motion reaches 0.5-0.6 Nm at rest and about 2 Nm while the task accelerates at 12 m/s^2, never
 more than 0.71 of the raised threshold (every shipped free motion, seeds 0-2, and ten random
 ones); a held hand squeezed at 13-24 N gives 1.3-2.8 Nm. The threshold 1.05 Nm (15 N at 0.07 m,
-where a 40 mm hand touches link 2 in a 60 deg elbow) sits between. A platform contact whose
-line of action passes within 3 cm of a coupling joint is consistent with that chain: it is
-the physics' own ambiguity (d_i = 0), and the dwell leaves such contacts, which are fast, to
-the transient path.
+where a 40 mm hand touches link 2 in a 60 deg elbow; the twin's held hand touched it at
+7.9-9.8 cm) sits between. A platform contact whose line of action passes within 3 cm of a
+coupling joint is consistent with that chain: it is the physics' own ambiguity (d_i = 0), and
+the dwell leaves such contacts, which are fast, to the transient path.
 """
 
 from __future__ import annotations
@@ -90,6 +102,7 @@ class QuasiStaticPath:
         self._q_cl_onset: np.ndarray | None = None
         self._accel = 0.0
         self._held_s = np.zeros(3)  # s each chain's condition has held
+        self._rest_held_s = np.zeros(3)  # s each chain's floor condition has held
 
     def threshold(self) -> float:
         """Nm, this cycle's threshold on the opening torque (see QuasiStaticSettings)."""
@@ -125,12 +138,15 @@ class QuasiStaticPath:
             tp, res = float(tau_p_all[i]), float(res_all[i])
             if not (math.isfinite(tp) and math.isfinite(res)):  # type-I singularity: says nothing
                 torque[i], residual[i], loaded[i], held[i] = 0.0, math.inf, False, 0.0
+                self._rest_held_s[i] = 0.0
                 continue
             opening = -math.copysign(1.0, math.sin(qp[i])) * tp
             torque[i] += a * (opening - torque[i])
             residual[i] += a * (res - residual[i])
             consistent[i] = abs(residual[i]) <= allowed
-            above[i] = abs(residual[i]) <= rest_allowed and torque[i] >= rest_floor
+            over = abs(residual[i]) <= rest_allowed and torque[i] >= rest_floor
+            self._rest_held_s[i] = self._rest_held_s[i] + self.dt if over else 0.0
+            above[i] = over and self._rest_held_s[i] >= s.rest_dwell_s - 1e-12
             # the clamping angle when the squeeze began: how far the elbow has closed on the object since
             q_cl = math.pi - qp[i]
             free[i] = not torque[i] > onset

@@ -31,6 +31,7 @@ struct QuasiStaticConfig {
   double accel_hold_s = 0.0;       // s: the acceleration is held at its peak, decaying with this
   double rest_squeeze_N = 0.0;     // N of squeeze at kRestLever_m: the floor at rest
   double rest_distance_m = 0.0;    // m: at rest, the line of action passes this close to C_i
+  double rest_dwell_s = 0.0;       // s the floor condition must hold before the chain counts as above it
 
   double elbow_torque_Nm() const { return squeeze_N * lever_m; }  // Nm at the elbow: the threshold at rest
   double rest_torque_Nm() const { return rest_squeeze_N * kRestLever_m; }  // Nm: the floor for a robot at rest
@@ -74,6 +75,7 @@ class QuasiStaticPath {
   Vec3 q_cl_onset_;  // rad: each chain's clamping angle pi - qp_i when its squeeze began
   double accel_;     // m/s^2, the held commanded acceleration
   Vec3 held_s_;      // s each chain's condition has held
+  Vec3 rest_held_s_;  // s each chain's floor condition has held
   SqueezeReading out_;
 };
 
