@@ -429,7 +429,8 @@ class QuasiStaticSettings:
     # squeeze of rest_squeeze_N anywhere on that stretch reads at most this far below it, and 3x it
     # at the near end (5 cm). Measured on the shipped free motions at rest (docs/clamping.md,
     # scripts/measure_rest_floor.py): the opening torque of a chain whose line of action passes
-    # within rest_distance_m of C_i stays below 0.39 Nm (1x noise), 0.44 Nm (2x).
+    # within rest_distance_m of C_i stays below 0.39 Nm (1x noise), 0.44 Nm (2x); the soak's random
+    # tasks cross it for moments (rest_dwell_s).
     rest_squeeze_N: float = param(
         3.0,
         "at rest: the squeeze at 15 cm from the elbow (the far end of where an object touches) above which "
