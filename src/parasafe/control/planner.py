@@ -132,7 +132,9 @@ class ReactivePlanner:
             step_length_max=settings.elbow_opening_step_max,
             step_rotation_max=settings.elbow_opening_rotation_max,
         )
-        self._squeeze_lever = squeeze_lever  # m, where the quasi-static path reads a squeeze (for notes)
+        # m, where the quasi-static path reads its threshold; the release notes state the torque over
+        # the whole stretch an object may touch instead (contact.elbow_opening.LEVERS)
+        self.squeeze_lever_m = squeeze_lever
         # m, a wrench whose line of action passes this close to C_i is chain i's (control.squeeze)
         self.squeeze_distance_m = squeeze_distance
         if self.strategy.needs_chain and classifier is None:
