@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..config import fixed, param, table
-from ..contact.elbow_opening import Margins
+from ..contact.elbow_opening import LEVERS, Margins
 from ..errors import InputError
 from ..model.validation import as_number
 
@@ -420,6 +420,10 @@ def default_thresholds(kind: str) -> ThresholdSettings:
     return DEFAULT_THRESHOLDS[kind]
 
 
+# m from the elbow: the far end of the stretch of link 2 where an object touches (the elbow opening's levers)
+REST_LEVER_M: float = float(max(LEVERS))
+
+
 @dataclass(frozen=True)
 class QuasiStaticSettings:
     """The quasi-static (squeeze) path (control.squeeze; its docstring says where the numbers come from)."""
@@ -468,13 +472,52 @@ class QuasiStaticSettings:
         0.107, "a platform rotation counted as the coupling joints' motion", unit="m", low=0.0, high=1.0
     )
     accel_hold_s: float = param(0.1, "the acceleration's peak decays with this", unit="s", low=0.0, high=10.0)
+    # At rest (control.planner: the task or a reaction has ended, or zero-g, below rest_speed) an elbow
+    # is released above a floor, not the threshold: the floor torque is rest_squeeze_N x REST_LEVER_M
+    # (the far end of the stretch where an object touches link 2, contact.elbow_opening.LEVERS), so a
+    # squeeze of rest_squeeze_N anywhere on that stretch reads at most this far below it, and 3x it
+    # at the near end (5 cm). Measured on the shipped free motions at rest (docs/clamping.md,
+    # scripts/measure_rest_floor.py): the opening torque of a chain whose line of action passes
+    # within rest_distance_m of C_i stays below 0.39 Nm (1x noise), 0.44 Nm (2x); the soak's random
+    # tasks cross it for moments (rest_dwell_s).
+    rest_squeeze_N: float = param(
+        3.0,
+        "at rest: the squeeze at 15 cm from the elbow (the far end of where an object touches) above which "
+        "an elbow is released (the floor torque rest_squeeze_N x 0.15 m: 9 N at 5 cm)",
+        unit="N",
+        positive=True,
+        high=100.0,
+    )
+    rest_distance_m: float = param(
+        0.01,
+        "at rest: the line of action must pass this close to C_i (no residual floor: a squeeze's passes through it)",
+        unit="m",
+        positive=True,
+        high=0.5,
+    )
+    # a squeeze at rest stays; the friction-held estimate at rest flickers through the floor test
+    # (measured over four 25 s soaks: at most 13 ms at a time after a task's end)
+    rest_dwell_s: float = param(
+        0.1,
+        "at rest: how long the floor condition must hold before the elbow counts as loaded",
+        unit="s",
+        low=0.0,
+        high=1.0,
+    )
 
     def __post_init__(self) -> None:
-        for name in ("accel_gain_Nm", "rotation_lever_m", "accel_hold_s", "dwell_s"):
+        for name in ("accel_gain_Nm", "rotation_lever_m", "accel_hold_s", "dwell_s", "rest_dwell_s"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise InputError(f"quasi-static {name} must be finite and >= 0, got {v!r}")
-        for name in ("squeeze_N", "lever_m", "residual_floor_Nm", "max_distance_m"):
+        for name in (
+            "squeeze_N",
+            "lever_m",
+            "residual_floor_Nm",
+            "max_distance_m",
+            "rest_squeeze_N",
+            "rest_distance_m",
+        ):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
                 raise InputError(f"quasi-static {name} must be finite and > 0, got {v!r}")
@@ -489,6 +532,11 @@ class QuasiStaticSettings:
     def elbow_torque_Nm(self) -> float:
         """Nm at the elbow joint: the threshold on the opening torque."""
         return self.squeeze_N * self.lever_m
+
+    @property
+    def rest_torque_Nm(self) -> float:
+        """Nm at the elbow joint: the floor on the opening torque at rest."""
+        return self.rest_squeeze_N * REST_LEVER_M
 
 
 @dataclass(frozen=True)
@@ -587,6 +635,23 @@ class ReactionSettings:
     elbow_opening_max: float = param(
         float(np.deg2rad(15.0)), "the most an elbow opening opens in one reaction", unit="deg", positive=True, high=89.0
     )
+    # The elbow opening's step is bounded (contact.elbow_opening, docs/clamping.md): a step that would
+    # move the platform further or turn it more is cut to the bounds on its straight path (it opens
+    # the elbow less); where no step fits the limits the release yields to the squeeze instead
+    # (control.planner). Measured on the shipped clampings (docs/clamping.md): the unbounded step is
+    # 115-131 mm and 31-32 deg (up to 197 mm and 41 deg elsewhere in the workspace); cut to 120 mm /
+    # 35 deg every one is released; cut shorter, a held hand met at 0.4 m/s swings back onto link 2
+    # after a retraction and stays there (100 mm / 30 deg: 1.2 N; 80 mm / 25 deg: 3.4 N).
+    elbow_opening_step_max: float = param(
+        0.12, "elbow opening: the platform's translation in one step at most", unit="m", positive=True, high=0.5
+    )
+    elbow_opening_rotation_max: float = param(
+        float(np.deg2rad(35.0)),
+        "elbow opening: the platform's rotation in one step at most",
+        unit="deg",
+        positive=True,
+        high=90.0,
+    )
     rest_speed: float = param(
         0.05, "at rest, where a loaded elbow is released", unit="m/s (rad/s for phi)", low=0.0, high=1.0
     )
@@ -622,6 +687,10 @@ class ReactionSettings:
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise InputError(f"reaction {name} must be finite and >= 0, got {v!r}")
+        for name in ("elbow_opening_step_max", "elbow_opening_rotation_max"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise InputError(f"reaction {name} must be finite and > 0, got {v!r}")
         if not (np.isfinite(self.torque_margin) and 0 < self.torque_margin <= 1):
             raise InputError(f"reaction torque_margin must be in (0, 1], got {self.torque_margin!r}")
         for name in ("elbow_opening_angle", "elbow_opening_max"):
