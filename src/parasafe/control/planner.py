@@ -99,6 +99,13 @@ class PlannerEvents:
     decided_chain: int | None = None
     releases: int = 0  # elbow openings after the reaction (never a trapped hand)
     release_s: float | None = None  # the first of them
+    # a reaction never presses harder: when the planner stopped a reaction that did (the first time),
+    # how often, and what it saw then against what it allowed (N)
+    pressed_harder_s: float | None = None
+    press_stops: int = 0
+    pressed_seen_N: float | None = None
+    pressed_allowed_N: float | None = None
+    corrected_s: float | None = None  # the closed loop turned a "collision" into the clamping of decided_chain
     notes: list[str] = field(default_factory=list)
 
     @property
@@ -140,6 +147,10 @@ class ReactivePlanner:
         self.events = PlannerEvents()
         self._squeeze_seen: int | None = None  # the chain last seen loaded (control.squeeze)
         self._squeeze_suspect: int | None = None  # a chain the transient path saw pushed open
+        self._seen_N = 0.0  # N, what this cycle's estimate shows of the force on the person (_seen)
+        # the reaction being watched: (from when on, s; the seen force at its start, N)
+        self._watch: tuple[float, float] | None = None
+        self._stopped = False  # braking after a reaction pressed harder (then zero-g)
 
     def desired(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(x_d, xd_d, xdd_d) of the trajectory being followed at t (before this cycle's decision)."""
@@ -151,11 +162,19 @@ class ReactivePlanner:
         if det.detected and ev.detection_s is None:
             ev.detection_s = t
             ev.detection_path = "transient" if det.transient else "quasi_static"
+        self._seen_N = self._seen(F_hat, det)
         if self.strategy.reacts:
             if self.mode != Mode.ZERO_G and det.gross and self._reaction_has_acted(t, F_hat, st):  # lines 1-3
                 self._enter_zero_g(t, st, "eps_g exceeded")
             elif self.mode == Mode.TASK and det.detected:  # lines 4-21
                 self._react(t, F_hat, st, det)
+            elif self.mode == Mode.REACTION and (chain := self._corrected_chain(det)) is not None:
+                self._correct(t, F_hat, st, det, chain)  # the closed loop corrects the classifiers
+            elif self.mode == Mode.REACTION and self._pressing_harder(t, F_hat, st):
+                self._stop(t, st)  # a reaction never presses harder
+            elif self.mode == Mode.REACTION and self._stopped and np.all(np.abs(st.xd) < s.rest_speed):
+                self._stopped = False  # braked: yield to what is left (never hold a person pressed)
+                self._enter_zero_g(t, st, "stopped after pressing harder: yield")
             elif (
                 self.mode == Mode.REACTION
                 and t >= self.trajectory.end_time + s.release_settle_s
@@ -215,6 +234,89 @@ class ReactivePlanner:
         f = np.asarray(F_hat[:2], float)
         n = float(np.hypot(f[0], f[1]))
         return n < 1e-9 or float(st.xd[:2] @ f) / n >= -self.settings.rest_speed
+
+    def _seen(self, F_hat: np.ndarray, det: Detection) -> float:
+        """N, what the controller sees of the force on the person: the larger of |f^| and the squeeze
+        a chain-consistent elbow reading means at the quasi-static path's lever (a squeeze shows only
+        25-45 % of itself in F^, control.squeeze)."""
+        seen = float(np.hypot(F_hat[0], F_hat[1]))
+        sq = det.squeeze
+        if sq is not None:
+            for i in range(3):
+                if sq.consistent[i]:
+                    seen = max(seen, float(sq.opening_torque[i]) / self._squeeze_lever)
+        return seen
+
+    def _pressing_harder(self, t: float, F_hat: np.ndarray, st: ModelState) -> bool:
+        """A reaction never presses harder: once it has acted (``eps_g_grace_s``, as for zero-g: the
+        approach before it is what braking explains), what the controller sees of the force on the
+        person (``_seen``) has risen beyond ``press_factor`` x its value at the reaction's start +
+        ``press_allowance_N``, and the robot is moving into the contact (the contact's power on the
+        robot, xd . F^, is negative: the robot does work on the person). A force that rises while the
+        robot moves away is the person's push, or the estimate's lag, not the reaction's."""
+        if self._watch is None:
+            return False
+        since, ref = self._watch
+        s = self.settings
+        allowed = s.press_factor * ref + s.press_allowance_N
+        if t < since or self._seen_N <= allowed:
+            return False
+        # the contact's power on the robot, below what the allowance's force does at rest speed
+        if float(np.dot(st.xd, F_hat)) >= -s.rest_speed * s.press_allowance_N:
+            return False
+        ev = self.events
+        ev.pressed_harder_s = t if ev.pressed_harder_s is None else ev.pressed_harder_s
+        ev.pressed_seen_N, ev.pressed_allowed_N = self._seen_N, allowed
+        return True
+
+    def _stop(self, t: float, st: ModelState) -> None:
+        """The reaction pressed harder: stop it, braking from the measured state to the pose measured now
+        (hold where it is). Braking is the one answer that takes the robot's momentum out of the contact
+        at once: zero-g lets it coast on into the person (control.planner, eps_g_grace_s), and reversing
+        retraces the path back into the squeeze the reaction was meant to end. Held still, the rules for
+        a robot at rest take over: a loaded elbow is released by an elbow opening of its chain (itself
+        watched the same way), a contact still detected ``persist_s`` after the stop goes to zero-g."""
+        ev = self.events
+        ev.press_stops += 1
+        ev.reactions += (Strategy.HOLD,)
+        ev.notes.append(
+            f"{t:.3f} s: the reaction pressed harder ({ev.pressed_seen_N:.1f} N seen, {ev.pressed_allowed_N:.1f} N "
+            "allowed): stopped"
+        )
+        target = st.x.copy()
+        limits = motor_limited(self.settings.limits, st, self.robot.params.torque_limit, self.settings.torque_margin)
+        self.trajectory = plan_reaction(st.x.copy(), st.xd.copy(), np.zeros(3), target, limits, t0=t)
+        self.events.target = target
+        self._watch = None  # the stop brakes: what it adds is the approach braking explains
+        self._stopped = True
+
+    def _corrected_chain(self, det: Detection) -> int | None:
+        """The chain the quasi-static path finds loaded during a reaction Algorithm 1 decided otherwise
+        (a "collision", or a clamping of another chain): a squeeze acts on both links of a chain and
+        loads its elbow for the path's dwell, which a collision does not (control.squeeze). None if it
+        agrees, or once corrected: the clamping reaction it starts is then watched and released as any
+        other."""
+        ev = self.events
+        if ev.decided_as is None or ev.corrected_s is not None or not det.quasi_static or det.chain is None:
+            return None
+        return None if ev.decided_as == "clamping" and ev.decided_chain == det.chain else det.chain
+
+    def _correct(self, t: float, F_hat: np.ndarray, st: ModelState, det: Detection, chain: int) -> None:
+        """The closed loop corrects the classifiers: the squeeze path names chain ``chain`` during a
+        collision reaction, so it is a clamping of that chain; switch to its clamping reaction (the
+        elbow opening, ``control.reactions.elbow_opening_plan``) from the measured state."""
+        ev = self.events
+        was = "a collision" if ev.decided_as == "collision" else f"chain {ev.decided_chain}'s clamping"
+        ev.corrected_s, ev.decided_as, ev.decided_chain, ev.squeeze_chain = t, "clamping", chain, chain
+        ctx = self._context(t, F_hat, st, det, ev.classification)
+        plan = elbow_opening_plan(ctx, chain)
+        ev.notes += plan.notes
+        ev.notes.append(f"{t:.3f} s: chain {chain}'s elbow loaded while reacting to {was}: chain {chain}'s clamping")
+        if plan.target is None:
+            self._enter_zero_g(t, st, "no elbow opening inside the limits")
+            return
+        ev.reactions += (Strategy.ELBOW_OPENING,)
+        self._start(t, st, plan.target, (st.x.copy(), st.xd.copy(), np.zeros(3)))
 
     def _suspected_chain(self, F_hat: np.ndarray, st: ModelState) -> int | None:
         """The chain whose elbow this cycle's wrench pushes open hardest among those its line of action
@@ -319,6 +421,10 @@ class ReactivePlanner:
         self.trajectory = plan_reaction(p0, v0, a0, target, limits, t0=t)  # line 21
         self.mode = Mode.REACTION
         self.events.target = target
+        # a reaction never presses harder: watched from its start, or once it has braked an approach
+        moving = not np.all(np.abs(st.xd) < s.rest_speed)
+        self._watch = (t + (s.eps_g_grace_s if moving else 0.0), self._seen_N)
+        self._stopped = False
 
     def _release(self, t: float, F_hat: np.ndarray, st: ModelState, det: Detection, chain: int) -> None:
         """The robot holds still and chain ``chain``'s elbow is loaded: open it (never a trapped hand)."""

@@ -467,7 +467,7 @@ class Strategy(StrEnum):
     RETRACTION_STRUCTURE_OPENING = "retraction+structure_opening"
     ELBOW_OPENING = "elbow_opening"
     AUTO = "auto"  # Algorithm 1 with the classifiers
-    HOLD = "hold"  # executed only: a structure opening without a chain holds the pose
+    HOLD = "hold"  # executed only: a structure opening without a chain, or a reaction that pressed harder, holds the pose
 
 
 STRATEGY_CHOICES = tuple(s.value for s in Strategy if s is not Strategy.HOLD)  # what a setting may name
@@ -552,6 +552,18 @@ class ReactionSettings:
         0.1, "after a reaction's end, how long before a loaded elbow is released again", unit="s", low=0.0, high=10.0
     )
     max_releases: int = param(3, "elbow openings after a reaction while a squeeze stays loaded", low=0, high=20)
+    # A reaction never presses harder (control.planner, ReactivePlanner._pressing_harder): what the
+    # controller sees of the force on the person may rise to press_factor x its value at the
+    # reaction's start + press_allowance_N (the impedance's own spring, the estimate's noise and the
+    # approach braking leaves: a contact point met at a few cm/s on a 75 N/mm hand); beyond it, while
+    # the robot moves into the contact, the reaction stops. The pressed-harder metric judges the true
+    # forces with its own 1.5 x + 5 N (experiments.metrics); these are the controller's, on estimates.
+    press_factor: float = param(
+        1.5, "a reaction stops once the seen force exceeds this times its value at the reaction's start ...", low=1.0, high=10.0
+    )
+    press_allowance_N: float = param(
+        5.0, "... plus this (control.planner: a reaction never presses harder)", unit="N", low=0.0, high=100.0
+    )
 
     def __post_init__(self) -> None:
         if self.strategy not in STRATEGY_CHOICES:
@@ -569,10 +581,13 @@ class ReactionSettings:
             "clearance",
             "release_settle_s",
             "rest_speed",
+            "press_allowance_N",
         ):
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise InputError(f"reaction {name} must be finite and >= 0, got {v!r}")
+        if not (np.isfinite(self.press_factor) and self.press_factor >= 1):
+            raise InputError(f"reaction press_factor must be finite and >= 1, got {self.press_factor!r}")
         if not (np.isfinite(self.torque_margin) and 0 < self.torque_margin <= 1):
             raise InputError(f"reaction torque_margin must be in (0, 1], got {self.torque_margin!r}")
         for name in ("elbow_opening_angle", "elbow_opening_max"):
