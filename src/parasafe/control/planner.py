@@ -148,8 +148,9 @@ class ReactivePlanner:
         self._squeeze_seen: int | None = None  # the chain last seen loaded (control.squeeze)
         self._squeeze_suspect: int | None = None  # a chain the transient path saw pushed open
         self._seen_N = 0.0  # N, what this cycle's estimate shows of the force on the person (_seen)
-        # the reaction being watched: (from when on, s; the seen force at its start, N)
-        self._watch: tuple[float, float] | None = None
+        self._eps_N = 0.0  # N, this cycle's largest translational eps_r (the model error it allows for)
+        # the reaction being watched: (from when on, s; the seen force at its start, N; eps_r then, N)
+        self._watch: tuple[float, float, float] | None = None
         self._stopped = False  # braking after a reaction pressed harder (then zero-g)
 
     def desired(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -163,6 +164,7 @@ class ReactivePlanner:
             ev.detection_s = t
             ev.detection_path = "transient" if det.transient else "quasi_static"
         self._seen_N = self._seen(F_hat, det)
+        self._eps_N = float(np.max(det.eps_r[:2]))
         if self.strategy.reacts:
             if self.mode != Mode.ZERO_G and det.gross and self._reaction_has_acted(t, F_hat, st):  # lines 1-3
                 self._enter_zero_g(t, st, "eps_g exceeded")
@@ -236,16 +238,12 @@ class ReactivePlanner:
         return n < 1e-9 or float(st.xd[:2] @ f) / n >= -self.settings.rest_speed
 
     def _seen(self, F_hat: np.ndarray, det: Detection) -> float:
-        """N, what the controller sees of the force on the person: the larger of |f^| and the squeeze
-        a chain-consistent elbow reading means at the quasi-static path's lever (a squeeze shows only
-        25-45 % of itself in F^, control.squeeze)."""
+        """N, what the controller sees of the force on the person: the larger of |f^| and the squeeze a
+        loaded elbow means at the quasi-static path's lever (a squeeze shows only 25-45 % of itself in
+        F^; the path's own threshold, raised while the motion accelerates, and dwell say which elbow
+        readings are a squeeze: control.squeeze)."""
         seen = float(np.hypot(F_hat[0], F_hat[1]))
-        sq = det.squeeze
-        if sq is not None:
-            for i in range(3):
-                if sq.consistent[i]:
-                    seen = max(seen, float(sq.opening_torque[i]) / self._squeeze_lever)
-        return seen
+        return max(seen, det.squeeze.squeeze_N) if det.squeeze is not None else seen
 
     def _pressing_harder(self, t: float, F_hat: np.ndarray, st: ModelState) -> bool:
         """A reaction never presses harder: once it has acted (``eps_g_grace_s``, as for zero-g: the
@@ -256,9 +254,11 @@ class ReactivePlanner:
         robot moves away is the person's push, or the estimate's lag, not the reaction's."""
         if self._watch is None:
             return False
-        since, ref = self._watch
+        since, ref, eps0 = self._watch
         s = self.settings
-        allowed = s.press_factor * ref + s.press_allowance_N
+        # what the model error adds to the estimate while the reaction accelerates: the growth of the
+        # detector's own eps_r since the start (control.settings.ThresholdSettings)
+        allowed = s.press_factor * ref + s.press_allowance_N + max(self._eps_N - eps0, 0.0)
         if t < since or self._seen_N <= allowed:
             return False
         # the contact's power on the robot, below what the allowance's force does at rest speed
@@ -423,7 +423,7 @@ class ReactivePlanner:
         self.events.target = target
         # a reaction never presses harder: watched from its start, or once it has braked an approach
         moving = not np.all(np.abs(st.xd) < s.rest_speed)
-        self._watch = (t + (s.eps_g_grace_s if moving else 0.0), self._seen_N)
+        self._watch = (t + (s.eps_g_grace_s if moving else 0.0), self._seen_N, self._eps_N)
         self._stopped = False
 
     def _release(self, t: float, F_hat: np.ndarray, st: ModelState, det: Detection, chain: int) -> None:
