@@ -191,20 +191,14 @@ def test_structure_opening_rotates_towards_opening_the_clamped_elbow(chain):
 # Every strategy on the chain-1 clamping, at both shipped speeds: none leaves the hand squeezed or
 # touched (released: every force on it at most 0.5 N to the end; the planner releases what a
 # strategy holds: control.planner, "never a trapped hand"), and none pushes it beyond its
-# ISO/TS 15066 quasi-static limit (140 N).
-# Measured short of it (the safety targets the in-cycle fixes are for): the structure opening at
-# 0.05 m/s falls back to zero-g and an elbow opening that leaves link 1 resting on the hand with
-# 1.3 N to the end of the run (released by the earlier squeeze-only rule).
-LINK_LEFT_ON_THE_HAND = {("structure_opening", "0.05")}
-
-
+# ISO/TS 15066 quasi-static limit (140 N). The structure opening's rotation drives link 1 into the
+# hand at both speeds: the planner stops it and yields (control.planner: a reaction never presses
+# harder) before the elbow opening releases the hand.
 @pytest.mark.parametrize("speed", ["0.05", "0.4"])
 @pytest.mark.parametrize(
     "strategy", ["zero_g", "retraction", "structure_opening", "retraction+structure_opening", "elbow_opening"]
 )
-def test_no_clamping_strategy_leaves_the_hand_squeezed(strategy, speed, request):
-    if (strategy, speed) in LINK_LEFT_ON_THE_HAND:
-        request.applymarker(pytest.mark.xfail(strict=True, reason="link 1 stays on the hand with 1.3 N to the end"))
+def test_no_clamping_strategy_leaves_the_hand_squeezed(strategy, speed):
     res = run(
         load_scenario(f"clamping_chain1_{speed}").replace(
             {"controller.reaction.strategy": strategy, "classifier": "oracle"}

@@ -467,7 +467,9 @@ class Strategy(StrEnum):
     RETRACTION_STRUCTURE_OPENING = "retraction+structure_opening"
     ELBOW_OPENING = "elbow_opening"
     AUTO = "auto"  # Algorithm 1 with the classifiers
-    HOLD = "hold"  # executed only: a structure opening without a chain, or a reaction that pressed harder, holds the pose
+    HOLD = (
+        "hold"  # executed only: a structure opening without a chain, or a reaction that pressed harder, holds the pose
+    )
 
 
 STRATEGY_CHOICES = tuple(s.value for s in Strategy if s is not Strategy.HOLD)  # what a setting may name
@@ -559,7 +561,10 @@ class ReactionSettings:
     # the robot moves into the contact, the reaction stops. The pressed-harder metric judges the true
     # forces with its own 1.5 x + 5 N (experiments.metrics); these are the controller's, on estimates.
     press_factor: float = param(
-        1.5, "a reaction stops once the seen force exceeds this times its value at the reaction's start ...", low=1.0, high=10.0
+        1.5,
+        "a reaction stops once the seen force exceeds this times its value at the reaction's start ...",
+        low=1.0,
+        high=10.0,
     )
     press_allowance_N: float = param(
         5.0, "... plus this (control.planner: a reaction never presses harder)", unit="N", low=0.0, high=100.0

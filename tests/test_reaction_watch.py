@@ -1,0 +1,115 @@
+"""The planner watches every reaction it starts (control.planner): a reaction never presses harder
+on the person than its start and braking explain, and the closed loop corrects the classifiers when
+the squeeze path finds an elbow loaded during a reaction decided otherwise.
+
+The bounds are the pressed-harder check's (experiments.metrics.press_check: 1.5 x the force on the
+person at the reaction's start + 5 N, or the braked bound at the detection where that is larger) and
+the hand's ISO/TS 15066 quasi-static limit (140 N); "released" is the one definition of
+experiments.metrics.release (every force on the person <= 0.5 N for >= 200 ms, nothing pressing again).
+"""
+
+import numpy as np
+import pytest
+
+from parasafe.contact.classify import OracleClassifier
+from parasafe.control.settings import ReactionSettings, Strategy
+from parasafe.errors import InputError
+from parasafe.experiments.build import build
+from parasafe.experiments.metrics import PRESS_ALLOWANCE_N, PRESS_FACTOR, RELEASE_FORCE_N, person_force
+from parasafe.experiments.run import run
+from parasafe.experiments.scenario import load_scenario
+
+pytestmark = pytest.mark.slow
+
+
+def test_a_structure_opening_that_drives_a_link_into_the_hand_is_stopped():
+    """The structure opening of a chain-3 clamping at 0.05 m/s turns link 1 into the held hand (on
+    the unwatched planner: 32.5 N after 8.8 N at the reaction's start). The planner stops it, yields
+    and releases the hand: the force after the reaction's start stays within the pressed-harder bound."""
+    sc = load_scenario("clamping_chain3_0.05").replace(
+        {"controller.reaction.strategy": "structure_opening", "classifier": "oracle"}
+    )
+    res = run(sc)
+    m, log = res.metrics, res.log
+    assert m["press_stops"] >= 1 and m["press_stop_s"] > m["reaction_start_s"], m["notes"]
+    assert m["reaction"].startswith("structure_opening->hold->zero_g"), m["reaction"]
+    p, t = person_force(log), log["t"]
+    k0 = int(np.searchsorted(t, m["reaction_start_s"] - 1e-9))
+    bound = max(PRESS_FACTOR * p[k0] + PRESS_ALLOWANCE_N, m["braked_bound_N"] or 0.0)
+    assert p[k0:].max() <= bound, (p[k0:].max(), bound)
+    assert m["pressed_harder"] is False
+    assert m["released"] and m["force_on_person_at_end_N"] <= RELEASE_FORCE_N and m["fault"] is None
+
+
+def test_a_reaction_that_moves_away_is_never_stopped():
+    """What braking explains is not pressing harder: the slow clampings, released by the elbow opening
+    without a rise, are never stopped (no stop on any chain, held or fixed)."""
+    for chain in (1, 2, 3):
+        for mount in ("", "_fixed"):
+            m = run(f"clamping_chain{chain}_0.05{mount}").metrics
+            assert m["press_stops"] == 0, (chain, mount, m["notes"])
+            assert m["pressed_harder"] is False and m["released"], (chain, mount, m)
+
+
+def _with_collision_stub(name: str, **overrides):
+    """``name`` with Algorithm 1's classifiers replaced by a stub that always answers "collision",
+    recording per cycle (t, the quasi-static path's loaded chain or None, the reactions so far)."""
+    setup = build(name, overrides or None, warn=False)
+    planner = setup.controller.planner
+    planner.classifier = OracleClassifier("collision")
+    cycles: list[tuple[float, int | None, tuple[str, ...]]] = []
+    step = planner.step
+
+    def recording(t, F_hat, det, st):
+        out = step(t, F_hat, det, st)
+        cycles.append((t, det.chain if det.quasi_static else None, tuple(planner.events.reactions)))
+        return out
+
+    planner.step = recording
+    return setup.run(), cycles
+
+
+SWITCH_CYCLES = 3  # the elbow opening starts within this many cycles of the loaded elbow
+
+
+@pytest.mark.parametrize(
+    ("name", "loads"),
+    [
+        ("clamping_chain1_0.4", False),
+        ("clamping_chain2_0.4", False),
+        ("clamping_chain3_0.4", False),
+        ("clamping_chain1_0.4_arm20", True),
+    ],
+)
+def test_a_clamping_answered_as_a_collision_is_corrected_in_the_loop(name, loads):
+    """A 0.4 m/s clamping the classifiers call a collision: the retraction starts, and once the
+    quasi-static path names the chain's elbow loaded the planner switches to that chain's elbow opening
+    within SWITCH_CYCLES cycles (the unwatched planner waited for the retraction's end and rest:
+    138-258 ms). Whatever path it takes, the hand sees at most its ISO/TS 15066 limit, the supervisor
+    never trips, and nothing is left on the hand. ``loads``: the squeeze path loads an elbow during
+    the retraction in this run (on the held 1 N/mm hand the planner's stop and yield come first)."""
+    res, cycles = _with_collision_stub(name)
+    m = res.metrics
+    chain = int(name[len("clamping_chain")])
+    rs = m["reaction_start_s"]
+    assert m["classified_as"] == "collision" and m["reaction"].startswith("retraction"), m
+    loaded = [(k, c) for k, (t, c, _) in enumerate(cycles) if t > rs and c is not None]
+    assert bool(loaded) == loads, loaded[:3]
+    if loaded:
+        k, c = loaded[0]
+        assert c == chain
+        switched = [j for j in range(k, len(cycles)) if Strategy.ELBOW_OPENING in cycles[j][2]]
+        assert switched and switched[0] - k <= SWITCH_CYCLES, (k, switched[:1])
+        assert (m["decided_as"], m["decided_chain"]) == ("clamping", chain) and m["corrected_s"] is not None
+    assert Strategy.ELBOW_OPENING in m["reaction"]
+    assert m["max_contact_force_N"] <= m["iso_ts_15066"]["limit_N"] == 140.0, m["max_contact_force_N"]
+    assert m["fault"] is None, m["fault"]
+    assert m["released"] and m["force_on_person_at_end_N"] <= RELEASE_FORCE_N, m
+
+
+@pytest.mark.parametrize(
+    ("key", "value"), [("press_factor", 0.9), ("press_factor", float("nan")), ("press_allowance_N", -1.0)]
+)
+def test_the_press_watch_settings_refuse_bad_values(key, value):
+    with pytest.raises(InputError, match=key):
+        ReactionSettings(**{key: value})
