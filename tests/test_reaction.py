@@ -165,9 +165,15 @@ def test_platform_collision_without_reaction_is_not_released():
 @pytest.mark.parametrize("chain", [1, 2, 3])
 def test_structure_opening_rotates_towards_opening_the_clamped_elbow(chain):
     """The platform turns in the direction that opens pi - qp_i of the clamped chain: the measured
-    rotation after detection has the sign of -d qp_i / d phi, so its effect on pi - qp_i is an opening."""
+    rotation after detection has the sign of -d qp_i / d phi, so its effect on pi - qp_i is an opening.
+    Eq. (20)'s motion as such: the planner's watch is off (press_factor 0), which stops this rotation
+    where it drives link 1 into the hand (tests/test_reaction_watch.py)."""
     sc = load_scenario(f"clamping_chain{chain}_0.05").replace(
-        {"controller.reaction.strategy": "structure_opening", "classifier": "oracle"}
+        {
+            "controller.reaction.strategy": "structure_opening",
+            "classifier": "oracle",
+            "controller.reaction.press_factor": 0.0,
+        }
     )
     res = run(sc)
     m, log = res.metrics, res.log

@@ -108,7 +108,8 @@ def test_a_clamping_answered_as_a_collision_is_corrected_in_the_loop(name, loads
 
 
 @pytest.mark.parametrize(
-    ("key", "value"), [("press_factor", 0.9), ("press_factor", float("nan")), ("press_allowance_N", -1.0)]
+    ("key", "value"),
+    [("press_factor", 0.9), ("press_factor", -1.0), ("press_factor", float("nan")), ("press_allowance_N", -1.0)],
 )
 def test_the_press_watch_settings_refuse_bad_values(key, value):
     with pytest.raises(InputError, match=key):

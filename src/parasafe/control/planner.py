@@ -170,7 +170,7 @@ class ReactivePlanner:
                 self._enter_zero_g(t, st, "eps_g exceeded")
             elif self.mode == Mode.TASK and det.detected:  # lines 4-21
                 self._react(t, F_hat, st, det)
-            elif self.mode == Mode.REACTION and (chain := self._corrected_chain(det)) is not None:
+            elif self.mode == Mode.REACTION and (chain := self._corrected_chain(F_hat, det, st)) is not None:
                 self._correct(t, F_hat, st, det, chain)  # the closed loop corrects the classifiers
             elif self.mode == Mode.REACTION and self._pressing_harder(t, F_hat, st):
                 self._stop(t, st)  # a reaction never presses harder
@@ -252,7 +252,7 @@ class ReactivePlanner:
         ``press_allowance_N``, and the robot is moving into the contact (the contact's power on the
         robot, xd . F^, is negative: the robot does work on the person). A force that rises while the
         robot moves away is the person's push, or the estimate's lag, not the reaction's."""
-        if self._watch is None:
+        if self._watch is None or self.settings.press_factor == 0:
             return False
         since, ref, eps0 = self._watch
         s = self.settings
@@ -261,13 +261,18 @@ class ReactivePlanner:
         allowed = s.press_factor * ref + s.press_allowance_N + max(self._eps_N - eps0, 0.0)
         if t < since or self._seen_N <= allowed:
             return False
-        # the contact's power on the robot, below what the allowance's force does at rest speed
-        if float(np.dot(st.xd, F_hat)) >= -s.rest_speed * s.press_allowance_N:
+        if not self._into_contact(F_hat, st):
             return False
         ev = self.events
         ev.pressed_harder_s = t if ev.pressed_harder_s is None else ev.pressed_harder_s
         ev.pressed_seen_N, ev.pressed_allowed_N = self._seen_N, allowed
         return True
+
+    def _into_contact(self, F_hat: np.ndarray, st: ModelState) -> bool:
+        """The robot moves into the contact: the contact's power on the robot, xd . F^ (W), is below what
+        the press allowance's force does at rest speed (the robot does work on the person)."""
+        s = self.settings
+        return float(np.dot(st.xd, F_hat)) < -s.rest_speed * s.press_allowance_N
 
     def _stop(self, t: float, st: ModelState) -> None:
         """The reaction pressed harder: stop it, braking from the measured state to the pose measured now
@@ -290,16 +295,20 @@ class ReactivePlanner:
         self._watch = None  # the stop brakes: what it adds is the approach braking explains
         self._stopped = True
 
-    def _corrected_chain(self, det: Detection) -> int | None:
+    def _corrected_chain(self, F_hat: np.ndarray, det: Detection, st: ModelState) -> int | None:
         """The chain the quasi-static path finds loaded during a reaction Algorithm 1 decided otherwise
-        (a "collision", or a clamping of another chain): a squeeze acts on both links of a chain and
-        loads its elbow for the path's dwell, which a collision does not (control.squeeze). None if it
-        agrees, or once corrected: the clamping reaction it starts is then watched and released as any
-        other."""
+        (a "collision", or a clamping of another chain), while that reaction moves the robot into the
+        contact (``_into_contact``): a squeeze the reaction does not relieve. A link-2 collision that
+        pushes the elbow open can load it too (control.squeeze), but its retraction moves away (the
+        shipped link-2 collisions: the elbow loaded 25 ms into the retraction, moving off the contact).
+        None if it agrees, or once corrected: the clamping reaction it starts is then watched and
+        released as any other."""
         ev = self.events
         if ev.decided_as is None or ev.corrected_s is not None or not det.quasi_static or det.chain is None:
             return None
-        return None if ev.decided_as == "clamping" and ev.decided_chain == det.chain else det.chain
+        if ev.decided_as == "clamping" and ev.decided_chain == det.chain:
+            return None
+        return det.chain if self._into_contact(F_hat, st) else None
 
     def _correct(self, t: float, F_hat: np.ndarray, st: ModelState, det: Detection, chain: int) -> None:
         """The closed loop corrects the classifiers: the squeeze path names chain ``chain`` during a

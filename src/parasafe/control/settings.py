@@ -562,8 +562,9 @@ class ReactionSettings:
     # forces with its own 1.5 x + 5 N (experiments.metrics); these are the controller's, on estimates.
     press_factor: float = param(
         1.5,
-        "a reaction stops once the seen force exceeds this times its value at the reaction's start ...",
-        low=1.0,
+        "a reaction stops once the seen force exceeds this times its value at the reaction's start ... "
+        "(0: never watched, the paper's Algorithm 1)",
+        low=0.0,
         high=10.0,
     )
     press_allowance_N: float = param(
@@ -591,8 +592,8 @@ class ReactionSettings:
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise InputError(f"reaction {name} must be finite and >= 0, got {v!r}")
-        if not (np.isfinite(self.press_factor) and self.press_factor >= 1):
-            raise InputError(f"reaction press_factor must be finite and >= 1, got {self.press_factor!r}")
+        if not (np.isfinite(self.press_factor) and (self.press_factor == 0 or self.press_factor >= 1)):
+            raise InputError(f"reaction press_factor must be 0 (off) or finite and >= 1, got {self.press_factor!r}")
         if not (np.isfinite(self.torque_margin) and 0 < self.torque_margin <= 1):
             raise InputError(f"reaction torque_margin must be in (0, 1], got {self.torque_margin!r}")
         for name in ("elbow_opening_angle", "elbow_opening_max"):
