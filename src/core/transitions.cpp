@@ -13,6 +13,10 @@ const Transition kTransitions[] = {
     {T, Trigger::kDetected, Action::kReact, Outcome::kTrajectory, R},
     {T, Trigger::kDetected, Action::kReact, Outcome::kZeroG, Z},
     {R, Trigger::kGross, Action::kZeroG, Outcome::kAny, Z},
+    {R, Trigger::kClampingFound, Action::kRelease, Outcome::kTrajectory, R},
+    {R, Trigger::kClampingFound, Action::kRelease, Outcome::kZeroG, Z},
+    {R, Trigger::kPressedHarder, Action::kStop, Outcome::kAny, R},
+    {R, Trigger::kStoppedAtRest, Action::kZeroG, Outcome::kAny, Z},
     {R, Trigger::kLoadedAtRest, Action::kRelease, Outcome::kTrajectory, R},
     {R, Trigger::kLoadedAtRest, Action::kRelease, Outcome::kZeroG, Z},
     {R, Trigger::kContactPersists, Action::kZeroG, Outcome::kAny, Z},
@@ -47,6 +51,9 @@ const char* trigger_name(Trigger t) {
   switch (t) {
     case Trigger::kGross: return "gross";
     case Trigger::kDetected: return "detected";
+    case Trigger::kClampingFound: return "clamping_found";
+    case Trigger::kPressedHarder: return "pressed_harder";
+    case Trigger::kStoppedAtRest: return "stopped_at_rest";
     case Trigger::kLoadedAtRest: return "loaded_at_rest";
     case Trigger::kContactPersists: return "contact_persists";
     case Trigger::kZeroGLoadedAtRest: return "zero_g_loaded_at_rest";
@@ -65,6 +72,14 @@ const char* trigger_doc(Trigger t) {
       return "any |F^_j| >= eps_g,j, once the reaction has run eps_g_grace_s and stopped moving into the contact "
              "(Algorithm 1, lines 1-3)";
     case Trigger::kDetected: return "a detection: any |F^_j| >= eps_r,j, or an elbow loaded on the squeeze path (lines 4-21)";
+    case Trigger::kClampingFound:
+      return "a reaction decided as a collision (or another chain's clamping) while the squeeze path finds an elbow "
+             "loaded and the robot moves into the contact (the closed loop corrects the classifiers; once)";
+    case Trigger::kPressedHarder:
+      return "what the estimate shows of the force on the person (|f^|, a loaded elbow's squeeze) beyond press_factor "
+             "x its value at the reaction's start + press_allowance_N + eps_r's growth since, while the robot moves "
+             "into the contact, once the reaction has braked an approach (eps_g_grace_s)";
+    case Trigger::kStoppedAtRest: return "the stop of a reaction that pressed harder has brought the robot below rest_speed";
     case Trigger::kLoadedAtRest:
       return "release_settle_s after the reaction's end, at rest, an elbow loaded (or last seen loaded), "
              "fewer than max_releases releases";
@@ -87,6 +102,7 @@ const char* action_name(Action a) {
     case Action::kZeroG: return "zero_g";
     case Action::kReact: return "react";
     case Action::kRelease: return "release";
+    case Action::kStop: return "stop";
     case Action::kTrip: return "trip";
     case Action::kReset: return "reset";
     case Action::kCount: break;
@@ -101,6 +117,7 @@ const char* action_doc(Action a) {
       return "ask the classifiers, let the strategy plan the reaction's target, soften K_t, follow a jerk-limited "
              "trajectory to it";
     case Action::kRelease: return "open the loaded chain's elbow with the whole platform pose";
+    case Action::kStop: return "brake from the measured state to rest where it is (hold), then yield in zero-g";
     case Action::kTrip: return "latch the fault; the safe state's torque from now on";
     case Action::kReset: return "re-initialise the estimator, the planner and the pose guess; follow the new task";
     case Action::kCount: break;

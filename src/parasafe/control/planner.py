@@ -36,6 +36,30 @@ released the same way. An elbow opening opens the clamping angle back to where t
 chain uses it (the classifiers are still asked and their answer is logged; when the transient
 path fires, the classifiers decide collision or clamping, as in Algorithm 1). Strategy ``none``
 (detection only, for measurements) never moves.
+
+A reaction never presses harder (our addition; ``_pressing_harder``): every reaction the planner
+starts (the first, a release, a correction) is watched every cycle. What the controller sees of the
+force on the person (|f^|, or the squeeze a loaded elbow means at the squeeze path's lever) may rise
+to ``press_factor`` x its value at the reaction's start + ``press_allowance_N``, plus the growth of
+eps_r since then (the model error the detector itself allows for while the reaction accelerates).
+A reaction that starts while the robot moves is watched once it has braked that approach (as soon
+as the robot no longer moves into the contact, ``eps_g_grace_s`` at the latest): the force braking
+reaches is what braking explains. Beyond the allowance, while the robot moves into the contact
+(xd . F^ below -``rest_speed`` x ``press_allowance_N``: the robot does work on the person), the
+planner stops the reaction: it brakes from the measured state to the pose measured then ("hold")
+and, once below ``rest_speed``, yields in zero-g. Stopping is the one answer that takes the robot's
+momentum out of the contact at once (zero-g at speed lets it coast on into the person, see
+``eps_g_grace_s``; reversing retraces the path back into the squeeze the reaction was meant to
+end); yielding afterwards leaves the person nothing pressed by the robot's stiffness, and the rules
+for zero-g at rest (above) release what friction still holds. ``press_factor = 0`` turns the watch
+off (the paper).
+
+The closed loop corrects the classifiers (our addition; ``_corrected_chain``): during a reaction
+Algorithm 1 decided as a collision (or a clamping of another chain), a chain the squeeze path finds
+loaded while the reaction moves the robot into the contact is a clamping of that chain: the
+planner switches, in that cycle, to its elbow opening from the measured state (once;
+``PlannerEvents.corrected_s``). A link-2 collision can load an elbow too, but its retraction moves
+away from the contact.
 """
 
 from __future__ import annotations

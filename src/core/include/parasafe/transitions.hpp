@@ -15,6 +15,9 @@ namespace parasafe {
 enum class Trigger : std::uint8_t {
   kGross,             // |F^_j| >= eps_g,j once the reaction has acted (Algorithm 1, lines 1-3)
   kDetected,          // a detection, transient or quasi-static (lines 4-21)
+  kClampingFound,     // a reaction decided otherwise finds an elbow loaded while moving into the contact
+  kPressedHarder,     // the reaction presses harder than its start and braking explain
+  kStoppedAtRest,     // the stop of a reaction that pressed harder has brought the robot to rest
   kLoadedAtRest,      // an elbow loaded while holding still after the reaction
   kContactPersists,   // still detected persist_s after the reaction trajectory's end
   kZeroGLoadedAtRest, // zero-g at rest with an elbow loaded, or suspected of a squeeze
@@ -29,6 +32,7 @@ enum class Action : std::uint8_t {
   kZeroG,    // F_m = g_x, x_d = x (line 2)
   kReact,    // classify, plan the reaction of the strategy, soften K_t (lines 5-21)
   kRelease,  // open the loaded elbow (never a trapped hand)
+  kStop,     // brake from the measured state to rest (a reaction never presses harder)
   kTrip,     // latch the fault, apply the safe state's torque
   kReset,    // re-initialise estimator, planner and pose guess; follow the new task
   kCount,
