@@ -276,10 +276,11 @@ def test_shipped_model_provenance():
 # scenarios the shipped networks answer wrongly at detection, measured with `parasafe run NAME
 # --strategy auto` (README, "Classifiers"): strict, so a model that gets them right shows here
 KNOWN_WRONG: dict[str, str] = {
-    "clamping_chain1_0.4": "answered a collision (p_clamping 0.48): the retraction, then the never-trapped "
-    "elbow opening releases it",
-    "clamping_chain2_0.4": "answered a chain-1 clamping: chain 1's elbow opening does not release chain 2, "
-    "zero-g does and the workspace limit trips",
+    "clamping_chain1_0.4": "answered a collision (p_clamping 0.48): the retraction drives link 2 into the hand "
+    "and is stopped (it presses harder) before the squeeze path loads the elbow; zero-g yields and the "
+    "never-trapped elbow opening releases it",
+    "clamping_chain2_0.4": "answered a chain-1 clamping: chain 1's elbow opening presses harder and is stopped; "
+    "zero-g yields and the elbow opening at rest releases it",
 }
 CLOSED_LOOP = [
     pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=KNOWN_WRONG[n])) if n in KNOWN_WRONG else n
