@@ -42,9 +42,9 @@ starts (the first, a release, a correction) is watched every cycle. What the con
 force on the person (|f^|, or the squeeze a loaded elbow means at the squeeze path's lever) may rise
 to ``press_factor`` x its value at the reaction's start + ``press_allowance_N``, plus the growth of
 eps_r since then (the model error the detector itself allows for while the reaction accelerates).
-A reaction that starts while the robot moves is watched once it has braked that approach (as soon
-as the robot no longer moves into the contact, ``eps_g_grace_s`` at the latest): the force braking
-reaches is what braking explains. Beyond the allowance, while the robot moves into the contact
+A reaction that starts while the robot moves is watched once it has braked that approach
+(``eps_g_grace_s`` after its start, as for zero-g): the force braking reaches is what braking
+explains. Beyond the allowance, while the robot moves into the contact
 (xd . F^ below -``rest_speed`` x ``press_allowance_N``: the robot does work on the person), the
 planner stops the reaction: it brakes from the measured state to the pose measured then ("hold")
 and, once below ``rest_speed``, yields in zero-g. Stopping is the one answer that takes the robot's
@@ -129,7 +129,8 @@ class PlannerEvents:
     press_stops: int = 0
     pressed_seen_N: float | None = None
     pressed_allowed_N: float | None = None
-    corrected_s: float | None = None  # the closed loop turned a "collision" into the clamping of decided_chain
+    # the closed loop turned a "collision" (or another chain's clamping) into the clamping of decided_chain
+    corrected_s: float | None = None
     notes: list[str] = field(default_factory=list)
 
     @property
@@ -273,9 +274,9 @@ class ReactivePlanner:
         """A reaction never presses harder: once it has acted (``eps_g_grace_s``, as for zero-g: the
         approach before it is what braking explains), what the controller sees of the force on the
         person (``_seen``) has risen beyond ``press_factor`` x its value at the reaction's start +
-        ``press_allowance_N``, and the robot is moving into the contact (the contact's power on the
-        robot, xd . F^, is negative: the robot does work on the person). A force that rises while the
-        robot moves away is the person's push, or the estimate's lag, not the reaction's."""
+        ``press_allowance_N`` + eps_r's growth since, and the robot is moving into the contact
+        (``_into_contact``: the robot does work on the person). A force that rises while the robot
+        moves away is the person's push, or the estimate's lag, not the reaction's."""
         if self._watch is None or self.settings.press_factor == 0:
             return False
         since, ref, eps0 = self._watch
@@ -302,9 +303,9 @@ class ReactivePlanner:
         """The reaction pressed harder: stop it, braking from the measured state to the pose measured now
         (hold where it is). Braking is the one answer that takes the robot's momentum out of the contact
         at once: zero-g lets it coast on into the person (control.planner, eps_g_grace_s), and reversing
-        retraces the path back into the squeeze the reaction was meant to end. Held still, the rules for
-        a robot at rest take over: a loaded elbow is released by an elbow opening of its chain (itself
-        watched the same way), a contact still detected ``persist_s`` after the stop goes to zero-g."""
+        retraces the path back into the squeeze the reaction was meant to end. Once below ``rest_speed``
+        it yields in zero-g (step), where the rules for zero-g at rest release what friction holds with an
+        elbow opening (itself watched the same way)."""
         ev = self.events
         ev.press_stops += 1
         ev.reactions += (Strategy.HOLD,)
@@ -323,8 +324,8 @@ class ReactivePlanner:
         """The chain the quasi-static path finds loaded during a reaction Algorithm 1 decided otherwise
         (a "collision", or a clamping of another chain), while that reaction moves the robot into the
         contact (``_into_contact``): a squeeze the reaction does not relieve. A link-2 collision that
-        pushes the elbow open can load it too (control.squeeze), but its retraction moves away (the
-        shipped link-2 collisions: the elbow loaded 25 ms into the retraction, moving off the contact).
+        pushes the elbow open can load it too (control.squeeze), but its retraction moves away
+        (link2_collision_chain3_0.4 with auto: loaded 25 ms into the retraction, moving off the contact).
         None if it agrees, or once corrected: the clamping reaction it starts is then watched and
         released as any other."""
         ev = self.events
@@ -336,8 +337,9 @@ class ReactivePlanner:
 
     def _correct(self, t: float, F_hat: np.ndarray, st: ModelState, det: Detection, chain: int) -> None:
         """The closed loop corrects the classifiers: the squeeze path names chain ``chain`` during a
-        collision reaction, so it is a clamping of that chain; switch to its clamping reaction (the
-        elbow opening, ``control.reactions.elbow_opening_plan``) from the measured state."""
+        reaction decided otherwise (``_corrected_chain``), so it is a clamping of that chain; switch to
+        its clamping reaction (the elbow opening, ``control.reactions.elbow_opening_plan``) from the
+        measured state."""
         ev = self.events
         was = "a collision" if ev.decided_as == "collision" else f"chain {ev.decided_chain}'s clamping"
         ev.corrected_s, ev.decided_as, ev.decided_chain, ev.squeeze_chain = t, "clamping", chain, chain

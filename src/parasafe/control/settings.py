@@ -557,8 +557,9 @@ class ReactionSettings:
     # A reaction never presses harder (control.planner, ReactivePlanner._pressing_harder): what the
     # controller sees of the force on the person may rise to press_factor x its value at the
     # reaction's start + press_allowance_N (the impedance's own spring, the estimate's noise and the
-    # approach braking leaves: a contact point met at a few cm/s on a 75 N/mm hand); beyond it, while
-    # the robot moves into the contact, the reaction stops. The pressed-harder metric judges the true
+    # approach braking leaves: a contact point met at a few cm/s on a 75 N/mm hand) + eps_r's growth
+    # since the start (the model error while the reaction accelerates); beyond it, while the robot
+    # moves into the contact, the reaction stops and then yields. The pressed-harder metric judges the true
     # forces with its own 1.5 x + 5 N (experiments.metrics); these are the controller's, on estimates.
     press_factor: float = param(
         1.5,

@@ -4,8 +4,9 @@
 generalized-momentum observer (eq. 9-10, k_o = 20 1/s) with the fixed thresholds [10 N, 10 N,
 1 Nm] and eps_g = 4 eps_r (Sec. IV-A, IV-C); Algorithm 1 as published: the reaction trajectory from
 the desired state (line 21), zero-g at once above eps_g and as F_m = g_x, no squeeze path, no
-release of a squeeze after the reaction and no watch on a reaction pressing harder. The paper gives no reaction limits: 10 m/s^2 and
-1000 m/s^3 (translation) are what parasafe used before its reactions were motor-limited.
+release of a squeeze after the reaction and no watch on a reaction pressing harder. The paper
+gives no reaction limits: 10 m/s^2 and 1000 m/s^3 (translation) are what parasafe used before its
+reactions were motor-limited.
 
 The defaults of a scenario are parasafe's own (docs/scenario.md): the estimator the robot's
 sensors allow, thresholds that follow the model error, motor-limited reactions from the measured
