@@ -272,10 +272,13 @@ class Mirror:
 SCENARIOS = {
     # name: (s run, None: the scenario's duration; the fault the run ends with; its safe state)
     "clamping_chain1_0.05": (2.5, None, None),  # detected at 1.61 s, then the elbow opening
-    "clamping_chain2_0.4": (None, "workspace_limit", "safe_brake"),  # tripped at 0.69 s, braking after
+    # the run itself no longer trips (control.planner: the wrong chain's elbow opening is corrected and
+    # watched); both supervisors trip at 0.69 s, where it used to reach the workspace limit, braking after
+    "clamping_chain2_0.4": (None, "workspace_limit", "safe_brake"),
     "link2_collision_chain1_0.4": (None, None, None),
     "free_motion_0.42": (None, None, None),
 }
+TRIP_AT = {"clamping_chain2_0.4": 0.69}  # s
 
 
 def _lock_step(
@@ -305,11 +308,12 @@ def _lock_step(
 @pytest.mark.parametrize("name", list(SCENARIOS))
 def test_the_compiled_detection_and_supervision_decide_as_the_python_ones_every_cycle(name):
     duration, fault, state = SCENARIOS[name]
-    mirror = _lock_step(name, duration)
+    mirror = _lock_step(name, duration, trip_at=TRIP_AT.get(name))
     ctl, core = mirror.ctl, mirror.sup
     assert ctl.supervisor.reason == fault and ctl.mode == (state or ctl.planner.mode)
     if fault is not None:
-        assert core_trip_message(core.trip_record) == ctl.supervisor.message
+        if name not in TRIP_AT:  # an injected trip has no measured values to word
+            assert core_trip_message(core.trip_record) == ctl.supervisor.message
         assert mirror.count["braking cycles"] > 0
 
 

@@ -115,22 +115,11 @@ def test_a_slow_squeeze_at_the_tasks_end_is_missed_by_the_transient_path_caught_
     assert not m["zero_g_triggered"]
 
 
-# the shipped networks name the wrong chain here (tests/test_classifier.py KNOWN_WRONG, README):
-# the hand is released and nothing is squeezed at the end, but zero-g then drifts into the workspace limit
-WRONG_CHAIN = {"clamping_chain2_0.4"}
-
-
+# clamping_chain2_0.4: the shipped networks name the wrong chain (tests/test_classifier.py KNOWN_WRONG);
+# chain 1's elbow opening presses harder and is stopped, zero-g yields and an elbow opening at rest
+# releases the hand (control.planner), where zero-g used to drift into the workspace limit
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "name",
-    [
-        pytest.param(n, marks=pytest.mark.xfail(strict=True, reason="the shipped networks answer chain 1"))
-        if n in WRONG_CHAIN
-        else n
-        for n in library()
-        if n.startswith("clamping")
-    ],
-)
+@pytest.mark.parametrize("name", [n for n in library() if n.startswith("clamping")])
 def test_no_shipped_clamping_ends_with_a_squeeze_held(name):
     """Every shipped clamping as shipped (Algorithm 1 with the shipped networks): released, nothing
     squeezed at the end, no fault, within the hand's ISO/TS 15066 quasi-static limit."""

@@ -1692,6 +1692,18 @@ class ReactionConfig:
     @max_releases.setter
     def max_releases(self, arg: int, /) -> None: ...
 
+    @property
+    def press_factor(self) -> float: ...
+
+    @press_factor.setter
+    def press_factor(self, arg: float, /) -> None: ...
+
+    @property
+    def press_allowance_N(self) -> float: ...
+
+    @press_allowance_N.setter
+    def press_allowance_N(self, arg: float, /) -> None: ...
+
 class ReactionContext:
     """Everything a strategy may use at the detection"""
 

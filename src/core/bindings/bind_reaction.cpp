@@ -310,7 +310,9 @@ void bind_reaction(nb::module_& m) {
       .def_rw("rest_speed", &ReactionConfig::rest_speed)
       .def_rw("clearance", &ReactionConfig::clearance)
       .def_rw("release_settle_s", &ReactionConfig::release_settle_s)
-      .def_rw("max_releases", &ReactionConfig::max_releases);
+      .def_rw("max_releases", &ReactionConfig::max_releases)
+      .def_rw("press_factor", &ReactionConfig::press_factor)
+      .def_rw("press_allowance_N", &ReactionConfig::press_allowance_N);
   nb::class_<ReactionContext>(m, "ReactionContext", "Everything a strategy may use at the detection")
       .def(nb::init<>())
       .def_rw("t", &ReactionContext::t)

@@ -66,6 +66,8 @@ struct ReactionConfig {
   double clearance = 0.0;  // m
   double release_settle_s = 0.0;
   int max_releases = 0;
+  double press_factor = 0.0;       // a reaction never presses harder (control.planner); 0: not watched
+  double press_allowance_N = 0.0;  // N
 };
 
 // Everything a strategy may use, at the cycle of detection (Python's ReactionContext; the model
