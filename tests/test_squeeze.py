@@ -133,6 +133,9 @@ def test_a_release_without_an_elbow_opening_inside_the_limits_still_releases():
     assert res.log["squeeze"][-1, 0] == 0.0 and m["fault"] is None and not m["zero_g_triggered"]
 
 
+# clamping_chain2_0.4: the shipped networks name the wrong chain (tests/test_classifier.py KNOWN_WRONG);
+# chain 1's elbow opening presses harder and is stopped, zero-g yields and an elbow opening at rest
+# releases the hand (control.planner), where zero-g used to drift into the workspace limit
 @pytest.mark.slow
 @pytest.mark.parametrize("name", [n for n in library() if n.startswith("clamping")])
 def test_no_shipped_clamping_ends_with_a_squeeze_held(name):

@@ -40,6 +40,30 @@ released the same way. An elbow opening opens the clamping angle back to where t
 chain uses it (the classifiers are still asked and their answer is logged; when the transient
 path fires, the classifiers decide collision or clamping, as in Algorithm 1). Strategy ``none``
 (detection only, for measurements) never moves.
+
+A reaction never presses harder (our addition; ``_pressing_harder``): every reaction the planner
+starts (the first, a release, a correction) is watched every cycle. What the controller sees of the
+force on the person (|f^|, or the squeeze a loaded elbow means at the squeeze path's lever) may rise
+to ``press_factor`` x its value at the reaction's start + ``press_allowance_N``, plus the growth of
+eps_r since then (the model error the detector itself allows for while the reaction accelerates).
+A reaction that starts while the robot moves is watched once it has braked that approach
+(``eps_g_grace_s`` after its start, as for zero-g): the force braking reaches is what braking
+explains. Beyond the allowance, while the robot moves into the contact
+(xd . F^ below -``rest_speed`` x ``press_allowance_N``: the robot does work on the person), the
+planner stops the reaction: it brakes from the measured state to the pose measured then ("hold")
+and, once below ``rest_speed``, yields in zero-g. Stopping is the one answer that takes the robot's
+momentum out of the contact at once (zero-g at speed lets it coast on into the person, see
+``eps_g_grace_s``; reversing retraces the path back into the squeeze the reaction was meant to
+end); yielding afterwards leaves the person nothing pressed by the robot's stiffness, and the rules
+for zero-g at rest (above) release what friction still holds. ``press_factor = 0`` turns the watch
+off (the paper).
+
+The closed loop corrects the classifiers (our addition; ``_corrected_chain``): during a reaction
+Algorithm 1 decided as a collision (or a clamping of another chain), a chain the squeeze path finds
+loaded while the reaction moves the robot into the contact is a clamping of that chain: the
+planner switches, in that cycle, to its elbow opening from the measured state (once;
+``PlannerEvents.corrected_s``). A link-2 collision can load an elbow too, but its retraction moves
+away from the contact.
 """
 
 from __future__ import annotations
@@ -104,6 +128,14 @@ class PlannerEvents:
     decided_chain: int | None = None
     releases: int = 0  # elbow openings after the reaction (never a trapped hand)
     release_s: float | None = None  # the first of them
+    # a reaction never presses harder: when the planner stopped a reaction that did (the first time),
+    # how often, and what it saw then against what it allowed (N)
+    pressed_harder_s: float | None = None
+    press_stops: int = 0
+    pressed_seen_N: float | None = None
+    pressed_allowed_N: float | None = None
+    # the closed loop turned a "collision" (or another chain's clamping) into the clamping of decided_chain
+    corrected_s: float | None = None
     notes: list[str] = field(default_factory=list)
 
     @property
@@ -153,6 +185,11 @@ class ReactivePlanner:
         self._squeeze_seen: int | None = None  # the chain last seen loaded (control.squeeze)
         self._squeeze_suspect: int | None = None  # a chain the transient path saw pushed open
         self._clamped: int | None = None  # the chain a reaction or a release opened (the at-rest floor's)
+        self._seen_N = 0.0  # N, what this cycle's estimate shows of the force on the person (_seen)
+        self._eps_N = 0.0  # N, this cycle's largest translational eps_r (the model error it allows for)
+        # the reaction being watched: (from when on, s; the seen force at its start, N; eps_r then, N)
+        self._watch: tuple[float, float, float] | None = None
+        self._stopped = False  # braking after a reaction pressed harder (then zero-g)
 
     def desired(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(x_d, xd_d, xdd_d) of the trajectory being followed at t (before this cycle's decision)."""
@@ -164,11 +201,20 @@ class ReactivePlanner:
         if det.detected and ev.detection_s is None:
             ev.detection_s = t
             ev.detection_path = "transient" if det.transient else "quasi_static"
+        self._seen_N = self._seen(F_hat, det)
+        self._eps_N = float(np.max(det.eps_r[:2]))
         if self.strategy.reacts:
             if self.mode != Mode.ZERO_G and det.gross and self._reaction_has_acted(t, F_hat, st):  # lines 1-3
                 self._enter_zero_g(t, st, "eps_g exceeded")
             elif self.mode == Mode.TASK and det.detected:  # lines 4-21
                 self._react(t, F_hat, st, det)
+            elif self.mode == Mode.REACTION and (chain := self._corrected_chain(F_hat, det, st)) is not None:
+                self._correct(t, F_hat, st, det, chain)  # the closed loop corrects the classifiers
+            elif self.mode == Mode.REACTION and self._pressing_harder(t, F_hat, st):
+                self._stop(t, st)  # a reaction never presses harder
+            elif self.mode == Mode.REACTION and self._stopped and np.all(np.abs(st.xd) < s.rest_speed):
+                self._stopped = False  # braked: yield to what is left (never hold a person pressed)
+                self._enter_zero_g(t, st, "stopped after pressing harder: yield")
             elif (
                 self.mode in (Mode.TASK, Mode.REACTION)
                 and t >= self.trajectory.end_time + s.release_settle_s
@@ -230,6 +276,97 @@ class ReactivePlanner:
         f = np.asarray(F_hat[:2], float)
         n = float(np.hypot(f[0], f[1]))
         return n < 1e-9 or float(st.xd[:2] @ f) / n >= -self.settings.rest_speed
+
+    def _seen(self, F_hat: np.ndarray, det: Detection) -> float:
+        """N, what the controller sees of the force on the person: the larger of |f^| and the squeeze a
+        loaded elbow means at the quasi-static path's lever (a squeeze shows only 25-45 % of itself in
+        F^; the path's own threshold, raised while the motion accelerates, and dwell say which elbow
+        readings are a squeeze: control.squeeze)."""
+        seen = float(np.hypot(F_hat[0], F_hat[1]))
+        return max(seen, det.squeeze.squeeze_N) if det.squeeze is not None else seen
+
+    def _pressing_harder(self, t: float, F_hat: np.ndarray, st: ModelState) -> bool:
+        """A reaction never presses harder: once it has acted (``eps_g_grace_s``, as for zero-g: the
+        approach before it is what braking explains), what the controller sees of the force on the
+        person (``_seen``) has risen beyond ``press_factor`` x its value at the reaction's start +
+        ``press_allowance_N`` + eps_r's growth since, and the robot is moving into the contact
+        (``_into_contact``: the robot does work on the person). A force that rises while the robot
+        moves away is the person's push, or the estimate's lag, not the reaction's."""
+        if self._watch is None or self.settings.press_factor == 0:
+            return False
+        since, ref, eps0 = self._watch
+        s = self.settings
+        # what the model error adds to the estimate while the reaction accelerates: the growth of the
+        # detector's own eps_r since the start (control.settings.ThresholdSettings)
+        allowed = s.press_factor * ref + s.press_allowance_N + max(self._eps_N - eps0, 0.0)
+        if t < since or self._seen_N <= allowed:
+            return False
+        if not self._into_contact(F_hat, st):
+            return False
+        ev = self.events
+        ev.pressed_harder_s = t if ev.pressed_harder_s is None else ev.pressed_harder_s
+        ev.pressed_seen_N, ev.pressed_allowed_N = self._seen_N, allowed
+        return True
+
+    def _into_contact(self, F_hat: np.ndarray, st: ModelState) -> bool:
+        """The robot moves into the contact: the contact's power on the robot, xd . F^ (W), is below what
+        the press allowance's force does at rest speed (the robot does work on the person)."""
+        s = self.settings
+        return float(np.dot(st.xd, F_hat)) < -s.rest_speed * s.press_allowance_N
+
+    def _stop(self, t: float, st: ModelState) -> None:
+        """The reaction pressed harder: stop it, braking from the measured state to the pose measured now
+        (hold where it is). Braking is the one answer that takes the robot's momentum out of the contact
+        at once: zero-g lets it coast on into the person (control.planner, eps_g_grace_s), and reversing
+        retraces the path back into the squeeze the reaction was meant to end. Once below ``rest_speed``
+        it yields in zero-g (step), where the rules for zero-g at rest release what friction holds with an
+        elbow opening (itself watched the same way)."""
+        ev = self.events
+        ev.press_stops += 1
+        ev.reactions += (Strategy.HOLD,)
+        ev.notes.append(
+            f"{t:.3f} s: the reaction pressed harder ({ev.pressed_seen_N:.1f} N seen, {ev.pressed_allowed_N:.1f} N "
+            "allowed): stopped"
+        )
+        target = st.x.copy()
+        limits = motor_limited(self.settings.limits, st, self.robot.params.torque_limit, self.settings.torque_margin)
+        self.trajectory = plan_reaction(st.x.copy(), st.xd.copy(), np.zeros(3), target, limits, t0=t)
+        self.events.target = target
+        self._watch = None  # the stop brakes: what it adds is the approach braking explains
+        self._stopped = True
+
+    def _corrected_chain(self, F_hat: np.ndarray, det: Detection, st: ModelState) -> int | None:
+        """The chain the quasi-static path finds loaded during a reaction Algorithm 1 decided otherwise
+        (a "collision", or a clamping of another chain), while that reaction moves the robot into the
+        contact (``_into_contact``): a squeeze the reaction does not relieve. A link-2 collision that
+        pushes the elbow open can load it too (control.squeeze), but its retraction moves away
+        (link2_collision_chain3_0.4 with auto: loaded 25 ms into the retraction, moving off the contact).
+        None if it agrees, or once corrected: the clamping reaction it starts is then watched and
+        released as any other."""
+        ev = self.events
+        if ev.decided_as is None or ev.corrected_s is not None or not det.quasi_static or det.chain is None:
+            return None
+        if ev.decided_as == "clamping" and ev.decided_chain == det.chain:
+            return None
+        return det.chain if self._into_contact(F_hat, st) else None
+
+    def _correct(self, t: float, F_hat: np.ndarray, st: ModelState, det: Detection, chain: int) -> None:
+        """The closed loop corrects the classifiers: the squeeze path names chain ``chain`` during a
+        reaction decided otherwise (``_corrected_chain``), so it is a clamping of that chain; switch to
+        its clamping reaction (the elbow opening, ``control.reactions.elbow_opening_plan``) from the
+        measured state."""
+        ev = self.events
+        was = "a collision" if ev.decided_as == "collision" else f"chain {ev.decided_chain}'s clamping"
+        ev.corrected_s, ev.decided_as, ev.decided_chain, ev.squeeze_chain = t, "clamping", chain, chain
+        ctx = self._context(t, F_hat, st, det, ev.classification)
+        plan = elbow_opening_plan(ctx, chain)
+        ev.notes += plan.notes
+        ev.notes.append(f"{t:.3f} s: chain {chain}'s elbow loaded while reacting to {was}: chain {chain}'s clamping")
+        if plan.target is None:
+            self._enter_zero_g(t, st, "no elbow opening inside the limits")
+            return
+        ev.reactions += (Strategy.ELBOW_OPENING,)
+        self._start(t, st, plan.target, (st.x.copy(), st.xd.copy(), np.zeros(3)))
 
     def _suspected_chain(self, F_hat: np.ndarray, st: ModelState) -> int | None:
         """The chain whose elbow this cycle's wrench pushes open hardest among those its line of action
@@ -349,6 +486,10 @@ class ReactivePlanner:
         self.trajectory = plan_reaction(p0, v0, a0, target, limits, t0=t)  # line 21
         self.mode = Mode.REACTION
         self.events.target = target
+        # a reaction never presses harder: watched from its start, or once it has braked an approach
+        moving = not np.all(np.abs(st.xd) < s.rest_speed)
+        self._watch = (t + (s.eps_g_grace_s if moving else 0.0), self._seen_N, self._eps_N)
+        self._stopped = False
 
     def _release(self, t: float, F_hat: np.ndarray, st: ModelState, det: Detection, chain: int) -> None:
         """The robot holds still and chain ``chain``'s elbow is loaded: open it (never a trapped hand).

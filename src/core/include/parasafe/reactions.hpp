@@ -68,6 +68,8 @@ struct ReactionConfig {
   double elbow_opening_rotation_max = 0.0;  // rad, its rotation at most (Margins)
   double release_settle_s = 0.0;
   int max_releases = 0;
+  double press_factor = 0.0;       // a reaction never presses harder (control.planner); 0: not watched
+  double press_allowance_N = 0.0;  // N
 };
 
 // Everything a strategy may use, at the cycle of detection (Python's ReactionContext; the model
