@@ -27,7 +27,7 @@ from .modes import Mode
 from .planner import PlannerEvents, ReactivePlanner
 from .settings import ControllerSettings, default_thresholds, positive3, resolve_kind
 from .supervisor import MeasurementCheck, Supervisor
-from .trajectory import PlannedTrajectory
+from .trajectory import PlannedTrajectory, hold
 
 log = logging.getLogger("parasafe.control")
 
@@ -71,23 +71,34 @@ class Controller:
         self.settings = settings
         self.K = positive3("stiffness", settings.stiffness)
         self.D_xi = positive3("damping_ratio", settings.damping_ratio)
-        self.velocity = VelocityEstimator(3, settings.dt)
+        self.classifier = classifier
+        self.supervisor = Supervisor(robot, settings.supervisor, settings.dt)
+        self.warnings: list[str] = []  # one-line warnings of the run (metrics.json "warnings")
+        self.previous_events: list[PlannerEvents] = []  # the planner's events before each reset()
+        self._start(task)
+
+    def _start(self, task: PlannedTrajectory) -> None:
+        """Everything a run starts from: the velocity filter, the estimator and detector, the
+        planner on ``task``, the pose guess (the next sample's passive encoders seed the forward
+        kinematics), the supervisor's trip and the cycle's state."""
+        s = self.settings
+        self.velocity = VelocityEstimator(3, s.dt)
         # "auto" is resolved here, by the declared sensors (EstimatorSettings.platform_imu): a first
         # frame that happens to lack an IMU sample must not pick the estimator for the whole run
         self.estimator: Estimator
         self.detector: Detector
-        self._start_estimation(has_imu=settings.estimator.platform_imu)
+        self._start_estimation(has_imu=s.estimator.platform_imu)
         self.planner = ReactivePlanner(
-            robot,
+            self.robot,
             task,
             self.K,
-            settings.reaction,
-            classifier,
-            settings.supervisor.margins(),
-            settings.detection.quasi_static.lever_m,
-            settings.detection.quasi_static.max_distance_m,
+            s.reaction,
+            self.classifier,
+            s.supervisor.margins(),
+            s.detection.quasi_static.lever_m,
+            s.detection.quasi_static.max_distance_m,
         )
-        self.supervisor = Supervisor(robot, settings.supervisor, settings.dt)
+        self.supervisor.reset()
         self.cycle = CycleState(x_d=task.at(task.start_time)[0])
         self._x_guess: np.ndarray | None = None
         self._t_last: float | None = None  # time stamp of the last new sample
@@ -95,7 +106,33 @@ class Controller:
         self._release_F = np.zeros(3)  # while braking: the filtered wrench the brake adds to release it
         self._no_model_logged = False  # a safe state without a model is logged once
         self._noise_warned = False
-        self.warnings: list[str] = []  # one-line warnings of the run (metrics.json "warnings")
+        self._model_fresh = False  # the last cycle's model came from that cycle's sample
+
+    def reset(self, task: PlannedTrajectory | None = None) -> str | None:
+        """Back to ``task`` mode after a trip (or at any time), only from rest: the robot's model of
+        the last cycle, updated from that cycle's sample, moving slower than ``rest_speed`` on every
+        axis. Re-initialises the velocity filter, the estimator and detector, the planner (on
+        ``task``, by default holding the pose the robot rests at from the last sample's time), the
+        pose guess and the supervisor; the planner's events so far go to ``previous_events``.
+        Returns None once reset, else the one-line reason it refuses (nothing changed); both are
+        logged."""
+        st, s = self.cycle.model, self.settings
+        if st is None or not self._model_fresh:
+            why = "reset refused: no model of the robot from the last sample (forward kinematics or the sensors failed)"
+        elif np.any(np.abs(st.xd) >= s.reaction.rest_speed):
+            speed = ", ".join(f"{v:.3g}" for v in st.xd)
+            why = f"reset refused: the robot is moving (xd = [{speed}] m/s, m/s, rad/s; rest below {s.reaction.rest_speed:g})"
+        else:
+            why = None
+        if why is not None:
+            log.warning("%s", why)
+            return why
+        t = self._t_last if self._t_last is not None else 0.0
+        was = self.mode
+        self.previous_events.append(self.planner.events)
+        self._start(task if task is not None else hold(st.x, t))
+        log.warning("t=%.3f s: reset from %s at rest: back to task", t, was)
+        return None
 
     def _start_estimation(self, has_imu: bool) -> tuple[Estimator, Detector]:
         """The estimator (``control.estimators.resolve_kind``: "auto" by ``has_imu``) and the detector
@@ -249,6 +286,7 @@ class Controller:
         return float(min(max(t - last, dt), n_max * dt))
 
     def _finish(self, cmd: Command, st: ModelState | None, t_start: float) -> Command:
+        self._model_fresh = st is not None
         self.cycle.model = st if st is not None else self.cycle.model
         self.cycle.duration_s = time.perf_counter() - t_start
         self.supervisor.check_overrun(self.cycle.duration_s, cmd)
