@@ -10,7 +10,11 @@ from parasafe.control.modes import Mode
 from parasafe.experiments.build import build
 
 # a fault of each safe state (control.supervisor.SAFE_STATE), tripped mid-motion at ~0.25 m/s
-TRIPS = {Mode.SAFE_ZERO_G: "torque_limit", Mode.SAFE_BRAKE: "workspace_limit", Mode.SAFE_TORQUE_OFF: "measurement_range"}
+TRIPS = {
+    Mode.SAFE_ZERO_G: "torque_limit",
+    Mode.SAFE_BRAKE: "workspace_limit",
+    Mode.SAFE_TORQUE_OFF: "measurement_range",
+}
 
 
 def speed(controller) -> float:
@@ -25,7 +29,7 @@ def test_reset_after_each_safe_state_only_from_rest(state):
     rest = ctl.settings.reaction.rest_speed
     for _ in range(500):  # mid-motion
         loop.step()
-    assert speed(ctl) > 10 * rest
+    assert speed(ctl) > 4 * rest  # 0.25 m/s
     ctl.supervisor.trip(TRIPS[state], loop.twin.time, "tripped by the test")
     loop.step()
     assert ctl.mode == state

@@ -121,7 +121,8 @@ class Controller:
             why = "reset refused: no model of the robot from the last sample (forward kinematics or the sensors failed)"
         elif np.any(np.abs(st.xd) >= s.reaction.rest_speed):
             speed = ", ".join(f"{v:.3g}" for v in st.xd)
-            why = f"reset refused: the robot is moving (xd = [{speed}] m/s, m/s, rad/s; rest below {s.reaction.rest_speed:g})"
+            rest = s.reaction.rest_speed
+            why = f"reset refused: the robot is moving (xd = [{speed}] m/s, m/s, rad/s; rest below {rest:g})"
         else:
             why = None
         if why is not None:
@@ -130,6 +131,7 @@ class Controller:
         t = self._t_last if self._t_last is not None else 0.0
         was = self.mode
         self.previous_events.append(self.planner.events)
+        assert st is not None  # checked above
         self._start(task if task is not None else hold(st.x, t))
         log.warning("t=%.3f s: reset from %s at rest: back to task", t, was)
         return None
