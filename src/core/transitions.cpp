@@ -8,10 +8,12 @@ constexpr Mode SZ = Mode::kSafeZeroG, SB = Mode::kSafeBrake, SO = Mode::kSafeTor
 }  // namespace
 
 const Transition kTransitions[] = {
-    // Algorithm 1 (planner.cpp), in the order its triggers are tried
+    // Algorithm 1 (control/planner.py), in the order its triggers are tried
     {T, Trigger::kGross, Action::kZeroG, Outcome::kAny, Z},
     {T, Trigger::kDetected, Action::kReact, Outcome::kTrajectory, R},
     {T, Trigger::kDetected, Action::kReact, Outcome::kZeroG, Z},
+    {T, Trigger::kLoadedAtRest, Action::kRelease, Outcome::kTrajectory, R},
+    {T, Trigger::kLoadedAtRest, Action::kRelease, Outcome::kZeroG, Z},
     {R, Trigger::kGross, Action::kZeroG, Outcome::kAny, Z},
     {R, Trigger::kClampingFound, Action::kRelease, Outcome::kTrajectory, R},
     {R, Trigger::kClampingFound, Action::kRelease, Outcome::kZeroG, Z},
@@ -22,7 +24,7 @@ const Transition kTransitions[] = {
     {R, Trigger::kContactPersists, Action::kZeroG, Outcome::kAny, Z},
     {Z, Trigger::kZeroGLoadedAtRest, Action::kRelease, Outcome::kTrajectory, R},
     {Z, Trigger::kZeroGLoadedAtRest, Action::kRelease, Outcome::kZeroG, Z},
-    // the supervisor (controller.cpp): a trip latches a safe state
+    // the supervisor (control/controller.py): a trip latches a safe state; Controller.reset() leaves it
     {T, Trigger::kSensorFault, Action::kTrip, Outcome::kAny, SO},
     {T, Trigger::kLimitFault, Action::kTrip, Outcome::kAny, SB},
     {T, Trigger::kTorqueFault, Action::kTrip, Outcome::kAny, SZ},
@@ -81,8 +83,8 @@ const char* trigger_doc(Trigger t) {
              "into the contact, once the reaction has braked an approach (eps_g_grace_s)";
     case Trigger::kStoppedAtRest: return "the stop of a reaction that pressed harder has brought the robot below rest_speed";
     case Trigger::kLoadedAtRest:
-      return "release_settle_s after the reaction's end, at rest, an elbow loaded (or last seen loaded), "
-             "fewer than max_releases releases";
+      return "release_settle_s after the task's or the reaction's end, at rest, an elbow loaded (or last seen "
+             "loaded) or above the at-rest floor (rest_squeeze_N) for rest_dwell_s, fewer than max_releases releases";
     case Trigger::kContactPersists: return "a contact still detected persist_s after the reaction's end";
     case Trigger::kZeroGLoadedAtRest:
       return "at rest in zero-g with an elbow loaded or suspected of a squeeze, fewer than max_releases releases";

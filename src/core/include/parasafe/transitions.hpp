@@ -1,5 +1,6 @@
 // The controller's state machine as one table: state, trigger (an event and its guard), action,
-// outcome of the action, next state. The core runs it (planner.cpp, controller.cpp) and
+// outcome of the action, next state. The Python planner and controller implement it today
+// (control/planner.py, control/controller.py), the compiled cycle will run it, and
 // docs/controller_api.md prints it, as a table and as a diagram, from the same rows
 // (scripts/transition_doc.py). Rows of one state are tried in table order; the first whose trigger
 // holds fires; its action's outcome picks the row's next state.
@@ -18,7 +19,7 @@ enum class Trigger : std::uint8_t {
   kClampingFound,     // a reaction decided otherwise finds an elbow loaded while moving into the contact
   kPressedHarder,     // the reaction presses harder than its start and braking explain
   kStoppedAtRest,     // the stop of a reaction that pressed harder has brought the robot to rest
-  kLoadedAtRest,      // an elbow loaded while holding still after the reaction
+  kLoadedAtRest,      // an elbow loaded while holding still after the task or the reaction
   kContactPersists,   // still detected persist_s after the reaction trajectory's end
   kZeroGLoadedAtRest, // zero-g at rest with an elbow loaded, or suspected of a squeeze
   kSensorFault,       // the supervisor: the sensors cannot be trusted
