@@ -166,8 +166,7 @@ class Controller:
         F_m_measured = _core.solve3(st.J_xqa.T, np.asarray(meas.tau, float))  # J_xqa^-T tau
         F_hat = estimator.update(st, F_m_measured, h, getattr(meas, "imu", None), meas.t)
         _, xd_d, xdd_d = self.planner.desired(meas.t)
-        # the noise is learned in the task only: during a reaction a contact is suspected
-        det = detector.update(meas.t, F_hat, st, xd_d, xdd_d, self.planner.mode is not Mode.TASK)
+        det = detector.update(meas.t, F_hat, st, xd_d, xdd_d)
         if detector.noise.warning is not None and not self._noise_warned:
             self._noise_warned = True  # once: the noise is above the calibrated level, the thresholds rise
             log.warning("%s", detector.noise.warning)
