@@ -17,6 +17,7 @@ void NoiseMonitor::reset() {
   started_ = false;
   mean_.setZero();
   var_ = c_.noise.cwiseProduct(c_.noise);
+  learned_.setZero();
   raise_.setZero();
   above_ = 0;
   warned_ = false;
@@ -33,8 +34,12 @@ void NoiseMonitor::update(const Vec3& F_hat, bool detected) {
   bool above = false;
   for (int j = 0; j < 3; ++j) {
     const double dd = d[j] * d[j];
-    if (!detected && c_.noise[j] > 0.0 && dd <= c_.noise_gate * c_.noise_gate * var_[j])
-      var_[j] = var_[j] + a_var_ * (dd - var_[j]);
+    if (!detected && c_.noise[j] > 0.0 && dd <= c_.noise_gate * c_.noise_gate * var_[j]) {
+      // a running mean until a window's worth is learned (the calibrated level counting as one)
+      const double a = std::max(a_var_, 1.0 / (learned_[j] + 2.0));
+      var_[j] = var_[j] + a * (dd - var_[j]);
+      learned_[j] = learned_[j] + 1.0;
+    }
     const double sigma = std::sqrt(var_[j]);
     raise_[j] = c_.noise_gain * std::max(sigma - c_.noise[j], 0.0);
     if (c_.noise[j] > 0.0 && sigma > c_.noise_warn_ratio * c_.noise[j]) above = true;

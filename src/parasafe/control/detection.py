@@ -71,8 +71,8 @@ CONTACT_RAMP_PER_S = np.array([1000.0, 1000.0, 107.0])  # N/s, N/s, Nm/s
 class NoiseMonitor:
     """The estimate's noise, online: per axis, m <- m + a_m (F^ - m) (time constant noise_mean_s)
     and, while no contact is detected, var <- var + a_v ((F^ - m)^2 - var) (noise_window_s) for the
-    samples within noise_gate sigma of m (a contact's onset is left out). The variance starts at
-    the calibrated level; ``raise_`` = noise_gain x max(sigma - noise, 0), zero on an axis whose
+    samples within noise_gate sigma of m (a contact's onset is left out), a running mean until a
+    window's worth is learned. The variance starts at the calibrated level; ``raise_`` = noise_gain x max(sigma - noise, 0), zero on an axis whose
     calibrated noise is 0."""
 
     def __init__(self, thresholds: ThresholdSettings, dt: float):
@@ -86,6 +86,7 @@ class NoiseMonitor:
     def reset(self) -> None:
         self.mean: np.ndarray | None = None
         self.var = self.noise**2
+        self.learned = np.zeros(3)  # samples learned per axis
         self.raise_ = np.zeros(3)
         self.above = 0  # cycles in a row with sigma above noise_warn_ratio x noise
         self.warning: str | None = None  # the one warning, once given
@@ -103,7 +104,11 @@ class NoiseMonitor:
         self.mean = self.mean + self.a_mean * d
         if not detected:
             ok = (self.noise > 0.0) & (d * d <= th.noise_gate * th.noise_gate * self.var)
-            self.var = np.where(ok, self.var + self.a_var * (d * d - self.var), self.var)
+            # until a window's worth is learned, the running mean of the samples so far (the
+            # calibrated level counting as one): the floor follows within cycles, not a window
+            a = np.maximum(self.a_var, 1.0 / (self.learned + 2.0))
+            self.var = np.where(ok, self.var + a * (d * d - self.var), self.var)
+            self.learned = np.where(ok, self.learned + 1.0, self.learned)
         self.raise_ = th.noise_gain * np.maximum(np.sqrt(self.var) - self.noise, 0.0)
         self._watch(t)
 

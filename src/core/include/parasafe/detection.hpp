@@ -28,7 +28,8 @@ struct Detection {
 
 // The estimate's noise, online (control.detection.NoiseMonitor): per axis m <- m + a_m (F^ - m)
 // and, while no contact is detected, var <- var + a_v ((F^ - m)^2 - var) for the samples within
-// noise_gate sigma of m; the variance starts at the calibrated level. raise = noise_gain x
+// noise_gate sigma of m (a running mean until a window's worth is learned); the variance starts
+// at the calibrated level. raise = noise_gain x
 // max(sigma - noise, 0), zero on an axis whose calibrated noise is 0.
 class NoiseMonitor {
  public:
@@ -45,7 +46,7 @@ class NoiseMonitor {
   ThresholdConfig c_;
   double dt_, a_mean_, a_var_;
   bool started_ = false;
-  Vec3 mean_ = Vec3::Zero(), var_ = Vec3::Zero(), raise_ = Vec3::Zero();
+  Vec3 mean_ = Vec3::Zero(), var_ = Vec3::Zero(), raise_ = Vec3::Zero(), learned_ = Vec3::Zero();
   int above_ = 0;
   bool warned_ = false;
 };
