@@ -72,8 +72,8 @@ class NoiseMonitor:
     """The estimate's noise, online: per axis, m <- m + a_m (F^ - m) (time constant noise_mean_s)
     and, while no contact is detected, var <- var + a_v ((F^ - m)^2 - var) (noise_window_s) for the
     samples within noise_gate sigma of m (a contact's onset is left out), a running mean until a
-    window's worth is learned. The variance starts at the calibrated level; ``raise_`` = noise_gain x max(sigma - noise, 0), zero on an axis whose
-    calibrated noise is 0."""
+    window's worth is learned. The variance starts at the calibrated level; ``raise_`` =
+    noise_gain x max(sigma - noise, 0), zero on an axis whose calibrated noise is 0."""
 
     def __init__(self, thresholds: ThresholdSettings, dt: float):
         th = self.thresholds = thresholds
