@@ -1,0 +1,121 @@
+"""The controller's state machine (src/core/transitions.cpp): docs/controller_api.md prints the
+table the core holds, the table agrees with the supervisor's safe states, and each edge is either
+driven by a behaviour test (EDGE_TESTS names it; the trips out of reaction and zero-g are here) or
+named in NOT_YET: a new edge of the table fails here until it is one or the other."""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from parasafe import _core
+from parasafe.control.modes import MODE_LIST, Mode
+from parasafe.control.supervisor import SAFE_STATE, Fault
+from parasafe.experiments.build import build
+
+ROOT = Path(__file__).resolve().parents[1]
+ROWS = [(src, trigger, outcome or "any", dst) for src, trigger, _, _, _, outcome, dst in _core.transitions()]
+
+# (state, trigger, outcome) -> the test that drives the controller or the planner through that edge
+EDGE_TESTS = {
+    ("task", "gross", "any"): "test_control.py::test_zero_g_directly_above_eps_g",
+    ("task", "detected", "a trajectory"): "test_control.py::test_detection_starts_the_retraction_with_softer_stiffness",
+    ("task", "detected", "zero-g"): "test_control.py::test_strategy_zero_g_and_none",
+    ("task", "loaded_at_rest", "a trajectory"): (
+        "test_squeeze.py::test_a_squeeze_settled_below_the_threshold_at_the_tasks_end_is_released_at_rest"
+    ),
+    ("reaction", "gross", "any"): "test_control.py::test_eps_g_switches_to_zero_g_and_latches",
+    ("reaction", "clamping_found", "a trajectory"): (
+        "test_reaction_watch.py::test_a_clamping_answered_as_a_collision_is_corrected_in_the_loop"
+    ),
+    # structure_opening -> hold (the stop) -> zero_g (at rest)
+    ("reaction", "pressed_harder", "any"): (
+        "test_reaction_watch.py::test_a_structure_opening_that_drives_a_link_into_the_hand_is_stopped"
+    ),
+    ("reaction", "stopped_at_rest", "any"): (
+        "test_reaction_watch.py::test_a_structure_opening_that_drives_a_link_into_the_hand_is_stopped"
+    ),
+    (
+        "reaction",
+        "contact_persists",
+        "any",
+    ): "test_control.py::test_contact_persisting_after_the_reaction_falls_back_to_zero_g",
+    ("task", "sensor_fault", "any"): "test_supervisor.py::test_non_finite_measurement",
+    ("task", "limit_fault", "any"): "test_safe_states.py::test_a_trip_at_speed_stops_within_the_damping_distance",
+    ("task", "torque_fault", "any"): "test_safe_states.py::test_a_trip_at_speed_stops_within_the_damping_distance",
+    **{
+        (state, fault, "any"): "test_transitions.py::test_a_trip_in_reaction_or_zero_g_latches_its_safe_state"
+        for state in ("reaction", "zero_g")
+        for fault in ("sensor_fault", "limit_fault", "torque_fault")
+    },
+    **{
+        (state, "reset_at_rest", "any"): "test_reset.py::test_reset_after_each_safe_state_only_from_rest"
+        for state in ("safe_zero_g", "safe_brake", "safe_torque_off")
+    },
+}
+# edges no test drives the controller through yet (each must be classified: a new edge fails below)
+NOT_YET = {
+    ("task", "loaded_at_rest", "zero-g"),  # a release at the task's end where neither opening nor yield fits
+    ("reaction", "clamping_found", "zero-g"),  # a correction whose elbow opening does not fit
+    ("reaction", "loaded_at_rest", "a trajectory"),  # exercised by the shipped clampings, not asserted as an edge
+    ("reaction", "loaded_at_rest", "zero-g"),
+    ("zero_g", "zero_g_loaded_at_rest", "a trajectory"),  # exercised by the shipped clampings, not asserted
+    ("zero_g", "zero_g_loaded_at_rest", "zero-g"),
+}
+TRIP_OF = {"sensor_fault": "measurement_range", "limit_fault": "workspace_limit", "torque_fault": "torque_limit"}
+
+
+def test_the_doc_prints_the_cores_table():
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "transition_doc.py"), "--check"], capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
+
+
+def test_every_state_is_a_mode_and_every_trip_lands_in_its_faults_safe_state():
+    modes = {str(m) for m in MODE_LIST}
+    assert {r[0] for r in ROWS} | {r[3] for r in ROWS} == modes
+    trip_to = {r[1]: r[3] for r in ROWS if r[1].endswith("_fault")}
+    # the supervisor's table (control.supervisor.SAFE_STATE) and the transition table agree
+    classes = {
+        "sensor_fault": ("measurement_nonfinite", "measurement_range", "encoder_jump", "stale_measurement"),
+        "limit_fault": ("fk_failed", "singularity", "joint_limit", "workspace_limit", "self_collision", "imu_missing"),
+        "torque_fault": ("torque_limit", "torque_nonfinite"),
+    }
+    for trigger, faults in classes.items():
+        assert {str(SAFE_STATE[Fault(f)]) for f in faults} == {trip_to[trigger]}, trigger
+    # safe states latch: nothing leaves one but a reset
+    assert all(r[1] == "reset_at_rest" for r in ROWS if r[0].startswith("safe_"))
+
+
+def test_every_edge_has_a_behaviour_test_or_is_named_as_not_yet():
+    edges = {r[:3] for r in ROWS}
+    assert set(EDGE_TESTS) | NOT_YET == edges and not set(EDGE_TESTS) & NOT_YET
+    for edge, test in EDGE_TESTS.items():
+        file, name = test.split("::")
+        tree = ast.parse((ROOT / "tests" / file).read_text())
+        assert name in {n.name for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)}, (edge, test)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("strategy, state", [("retraction", Mode.REACTION), ("zero_g", Mode.ZERO_G)])
+@pytest.mark.parametrize("trigger", list(TRIP_OF))
+def test_a_trip_in_reaction_or_zero_g_latches_its_safe_state(strategy, state, trigger):
+    """A platform collision answered by a retraction (reaction) or zero-g: a fault of each class in
+    that mode latches the table's safe state, which stays after the contact is gone."""
+    setup = build("platform_collision_0.25", {"controller.reaction.strategy": strategy}, warn=False)
+    loop, ctl = setup.loop(), setup.controller
+    for _ in range(2000):
+        loop.step()
+        if ctl.mode == state:
+            break
+    assert ctl.mode == state
+    ctl.supervisor.trip(TRIP_OF[trigger], loop.twin.time, "tripped by the test")
+    to = next(r[3] for r in ROWS if r[0] == str(state) and r[1] == trigger)
+    for _ in range(300):
+        cmd = loop.step()
+        assert str(cmd.mode) == to and str(ctl.mode) == to
