@@ -100,26 +100,38 @@ def test_a_trip_at_speed_near_the_workspace_limit_stays_inside(fault):
 
 
 def test_the_brake_never_yields_past_the_limit_it_tripped_on():
-    """clamping_chain2_0.4 trips on the workspace limit (|phi| <= 40 deg) while rotating at ~2 rad/s
-    and then releases the squeezed elbow. The wall's spring at the trip already pushes back with
-    K_phi d_0 (d_0: the depth in the band); the kinetic energy E_0 at the trip is all that can carry
-    the platform further, and the release never adds an outward wrench there, so phi goes at most
-    E_0 / (K_phi d_0) beyond its value at the trip."""
-    sc = load_scenario("clamping_chain2_0.4")
+    """A rotation towards the workspace limit (|phi| <= 40 deg), tripped at 1.2 rad/s on it
+    inside the wall's band (the shipped clamping that used to trip so no longer does: the planner
+    now stops the wrong chain's opening long before). The wall's spring at the trip already pushes
+    back with K_phi d_0 (d_0: the depth in the band); the kinetic energy E_0 at the trip is all that
+    can carry the platform further, so phi goes at most E_0 / (K_phi d_0) beyond its value at the
+    trip, and the brake brings it back inside."""
+    sc = load_scenario("free_motion_0.25").replace(
+        motion={
+            "start": [0.0, 0.0, 0.0],
+            "goal": [0.0, 0.0, 39.8],
+            "max_rotation_speed": 3.0,
+            "max_rotation_acceleration": 60.0,
+            "max_rotation_jerk": 6000.0,
+        },
+        duration=1.5,
+    )
     setup = build(sc, warn=False)
     ctl, twin, loop = setup.controller, setup.twin, setup.loop()
     s = ctl.settings.supervisor
     phi, trip = [], None
     for _ in range(int(round(sc.duration / twin.control_dt))):
         loop.step()
-        if ctl.supervisor.reason is not None:
-            x, xd = twin.true_x(), twin.true_xd()
-            if trip is None:
-                q = twin.true_q()
-                M = ctl.robot.update(q[0::3], twin.true_qd_a(), q_guess=q).M
-                trip = (x[2], 0.5 * xd @ M @ xd)
+        x, xd = twin.true_x(), twin.true_xd()
+        if trip is None and abs(x[2]) > s.workspace_phi - 0.5 * s.wall_band_phi and abs(xd[2]) > 0.3:
+            ctl.supervisor.trip("workspace_limit", twin.time, "tripped by the test in the wall's band")
+            q = twin.true_q()
+            M = ctl.robot.update(q[0::3], twin.true_qd_a(), q_guess=q).M
+            trip = (x[2], 0.5 * xd @ M @ xd)
+        if trip is not None:
             phi.append(x[2])
-    assert ctl.supervisor.reason == "workspace_limit" and trip is not None
+    assert trip is not None, "the rotation never entered the wall's band moving"
+    assert ctl.mode == "safe_brake"
     phi0, E0 = trip
     depth0 = s.wall_band_phi - (s.workspace_phi - abs(phi0))
     bound = E0 / (s.wall_stiffness[2] * depth0)

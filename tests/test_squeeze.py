@@ -117,20 +117,48 @@ def test_a_slow_squeeze_at_the_tasks_end_is_missed_by_the_transient_path_caught_
     assert not m["zero_g_triggered"]
 
 
-@pytest.mark.slow
-def test_a_release_without_an_elbow_opening_inside_the_limits_still_releases():
-    """The hand at chain 2 met at 0.4 m/s: the shipped networks name chain 1 (tests/test_classifier.py
-    KNOWN_WRONG), and when the robot holds still with chain 2's elbow loaded no elbow opening of it
-    fits the workspace (phi near its 40 deg). The release yields to the squeeze instead (along F^,
-    inside the limits): released, at most 0.5 N on the hand at the end (RELEASE_FORCE_N), no fault
-    (before, its zero-g fallback drifted into the workspace limit and the brake had to release it)."""
-    res = run(load_scenario("clamping_chain2_0.4"), warn=False)
-    m = res.metrics
-    notes = m["notes"]
-    at = next(i for i, n in enumerate(notes) if "no elbow opening inside the limits" in n)
-    assert any("yields to the squeeze instead" in n for n in notes[at:])
-    assert m["released"] is True and m["force_on_person_at_end_N"] <= RELEASE_FORCE_N
-    assert res.log["squeeze"][-1, 0] == 0.0 and m["fault"] is None and not m["zero_g_triggered"]
+@pytest.mark.parametrize("chain", [1, 2, 3])
+def test_a_release_without_an_elbow_opening_inside_the_limits_yields_or_goes_to_zero_g(robot, chain):
+    """A loaded elbow at rest near the workspace's phi limit (40 deg; the reaction's room ends at 90 %
+    of it, 36 deg). At phi = 35.6 deg no elbow opening of any chain fits: the release yields to the
+    squeeze instead, along F^ by at most the retraction distance with the orientation held, on a path
+    inside the limits with room (motion along F^ takes energy out of the springs that push). At
+    36.5 deg, outside the room, no yielding step fits either: zero-g."""
+    from parasafe.contact.classify import OracleClassifier
+    from parasafe.contact.elbow_opening import within
+    from parasafe.control.detection import Detection
+    from parasafe.control.planner import ReactivePlanner
+    from parasafe.control.settings import ReactionSettings, Strategy
+    from parasafe.control.squeeze import SqueezeReading
+    from parasafe.control.trajectory import hold
+
+    F = np.array([5.0, -3.0, 0.2])  # N, N, Nm: the squeeze's estimate
+    for phi, yields in ((35.6, True), (36.5, False)):
+        x = np.array([0.0, 0.0, np.deg2rad(phi)])
+        q = robot.inverse_kinematics(x)
+        st = robot.update(q[0::3], np.zeros(3), x_guess=x)
+        settings = ReactionSettings()
+        p = ReactivePlanner(
+            robot, hold(x), np.array([2000.0, 2000.0, 85.0]), settings, OracleClassifier("clamping", chain)
+        )
+        torque = np.where(np.arange(3) == chain - 1, 1.5, 0.0)
+        det = Detection(False, False, True, np.array([10.0, 10.0, 1.0]), np.array([40.0, 40.0, 4.0]), chain,
+                        SqueezeReading(True, chain, opening_torque=torque, squeeze_N=20.0))  # fmt: skip
+        p._release(1.0, F, st, det, chain)
+        notes = " | ".join(p.events.notes)
+        assert "no elbow opening inside the limits" in notes, notes
+        if not yields:
+            assert "no yielding step inside the limits" in notes and p.mode == "zero_g", notes
+            continue
+        assert "yields to the squeeze instead" in notes and p.mode == "reaction", notes
+        assert p.events.reactions == (Strategy.RETRACTION,)
+        target = p.trajectory.at(p.trajectory.end_time)[0]
+        step = target[:2] - x[:2]
+        assert target[2] == pytest.approx(x[2], abs=1e-12)  # the orientation held
+        assert 0 < np.linalg.norm(step) <= settings.distance + 1e-12
+        np.testing.assert_allclose(step / np.linalg.norm(step), F[:2] / np.linalg.norm(F[:2]), atol=1e-9)
+        room = p.margins.with_room()
+        assert all(within(robot, x + s * (target - x), room) is None for s in np.linspace(0, 1, 51))
 
 
 # clamping_chain2_0.4: the shipped networks name the wrong chain (tests/test_classifier.py KNOWN_WRONG);

@@ -28,6 +28,10 @@ EDGE_TESTS = {
     ("task", "loaded_at_rest", "a trajectory"): (
         "test_squeeze.py::test_a_squeeze_settled_below_the_threshold_at_the_tasks_end_is_released_at_rest"
     ),
+    # the release's action to both outcomes near the phi limit (yield: a trajectory; nothing fits: zero-g)
+    ("task", "loaded_at_rest", "zero-g"): (
+        "test_squeeze.py::test_a_release_without_an_elbow_opening_inside_the_limits_yields_or_goes_to_zero_g"
+    ),
     ("reaction", "gross", "any"): "test_control.py::test_eps_g_switches_to_zero_g_and_latches",
     ("reaction", "clamping_found", "a trajectory"): (
         "test_reaction_watch.py::test_a_clamping_answered_as_a_collision_is_corrected_in_the_loop"
@@ -59,7 +63,6 @@ EDGE_TESTS = {
 }
 # edges no test drives the controller through yet (each must be classified: a new edge fails below)
 NOT_YET = {
-    ("task", "loaded_at_rest", "zero-g"),  # a release at the task's end where neither opening nor yield fits
     ("reaction", "clamping_found", "zero-g"),  # a correction whose elbow opening does not fit
     ("reaction", "loaded_at_rest", "a trajectory"),  # exercised by the shipped clampings, not asserted as an edge
     ("reaction", "loaded_at_rest", "zero-g"),
