@@ -22,21 +22,7 @@
 #include "parasafe/realtime_loop.hpp"
 #include "parasafe/trajectory.hpp"
 #include "parasafe/udp_robot.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}
-
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#include "count_new.hpp"
 
 using namespace parasafe;
 
@@ -125,14 +111,14 @@ long in_process(const Robot& r) {
   CommandSlot slot;
   long before = 0;
   for (int k = 1; k <= kWarmup + kCycles; ++k) {
-    if (k == kWarmup + 1) before = g_allocations.load();
+    if (k == kWarmup + 1) before = heap_allocations();
     robot.put(sample(r, k));
     if (!robot.take(slot, monotonic_ns() + 1000000000)) {
       std::printf("in-process: no command for sample %d\n", k);
       std::exit(1);
     }
   }
-  const long counted = g_allocations.load() - before;
+  const long counted = heap_allocations() - before;
   robot.close();
   loop.stop();
   return counted;
@@ -170,7 +156,7 @@ long over_udp(const Robot& r) {
     pacer.start(monotonic_ns() + 50000000);
     for (int k = 1; k <= kWarmup + kCycles; ++k) {
       pacer.wait();
-      if (k == kWarmup + 1) before.store(g_allocations.load());
+      if (k == kWarmup + 1) before.store(heap_allocations());
       p.m = sample(r, k);
       sendto(fd, buf, encode(p, buf), 0, reinterpret_cast<sockaddr*>(&peer), plen);
     }
@@ -189,7 +175,7 @@ long over_udp(const Robot& r) {
   RealtimeLoop loop(robot, cycle, config(false));
   loop.start();
   loop.join();  // the fake's goodbye ends it
-  const long counted = g_allocations.load() - before.load();
+  const long counted = heap_allocations() - before.load();
   fake.join();
   // about one cycle per sample (a busy machine merges a few, or adds stale ones)
   if (loop.counters().cycles < static_cast<std::uint64_t>(kCycles * 9 / 10)) {
@@ -205,9 +191,9 @@ long over_udp(const Robot& r) {
 
 int main() {
   {  // the count sees an allocation (else a 0 below would prove nothing)
-    const long c0 = g_allocations.load();
+    const long c0 = heap_allocations();
     std::vector<int> v(8, 1);
-    if (g_allocations.load() == c0 || v[7] != 1) {
+    if (heap_allocations() == c0 || v[7] != 1) {
       std::printf("the allocation count does not see operator new\n");
       return 1;
     }

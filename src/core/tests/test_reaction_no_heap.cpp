@@ -11,23 +11,7 @@
 #include "parasafe/classifier.hpp"
 #include "parasafe/features.hpp"
 #include "parasafe/reactions.hpp"
-
-namespace {
-long g_allocations = 0;
-bool g_counting = false;
-void* allocate(std::size_t n) {
-  if (g_counting) ++g_allocations;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-}  // namespace
-
-void* operator new(std::size_t n) { return allocate(n); }
-void* operator new[](std::size_t n) { return allocate(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#include "count_new.hpp"
 
 using namespace parasafe;
 
@@ -88,7 +72,7 @@ int main(int argc, char** argv) {
   unsigned seed = 1;
   int states = 0, found = 0;
   double sink = 0.0;
-  g_counting = true;
+  const long before = heap_allocations();
   for (int k = 0; k < 500; ++k) {
     const Vec3 x(uniform(seed, -0.1, 0.1), uniform(seed, -0.1, 0.1), uniform(seed, -0.3, 0.3));
     Vec9 q;
@@ -121,9 +105,10 @@ int main(int argc, char** argv) {
     }
     sink += motor_limited(limits, st, r.p.torque_limit, 0.6, F).acceleration[0];
   }
-  const long during = g_allocations;
-  delete new double(sink);  // the counter counts: this one must show
-  g_counting = false;
-  std::printf("%d states, %d elbow openings, %ld heap allocations (%g)\n", states, found, during, sink);
-  return during == 0 && g_allocations == 1 && states > 400 && found > 100 ? 0 : 1;
+  const long during = heap_allocations() - before;
+  ::operator delete(::operator new(sizeof(double)));  // the counter counts: this one must show (a call, never elided)
+  const long shown = heap_allocations() - before - during;
+  std::printf("%d states, %d elbow openings, %ld heap allocations, the check one %ld (%g)\n", states, found, during,
+              shown, sink);
+  return during == 0 && shown == 1 && states > 400 && found > 100 ? 0 : 1;
 }
