@@ -31,7 +31,7 @@ demo: $(VENV)/.installed
 lint: $(VENV)/.installed-test
 	$(VENV)/bin/ruff check src tests scripts
 	$(VENV)/bin/ruff format --check src tests scripts
-	cd src && ../$(VENV)/bin/lint-imports --no-cache --config ../pyproject.toml
+	cd src && ../$(VENV)/bin/lint-imports --no-cache ../pyproject.toml
 	$(VENV)/bin/mypy src/parasafe
 
 test: lint

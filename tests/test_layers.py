@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def _lint_imports(cwd: Path, config: Path | None = None) -> subprocess.CompletedProcess:
     exe = Path(sys.executable).with_name("lint-imports")
-    cmd = [str(exe), "--no-cache"] + (["--config", str(config)] if config else [])
+    cmd = [str(exe), "--no-cache"] + ([str(config)] if config else [])
     return subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, env={"PYTHONPATH": str(cwd), "PATH": ""})
 
 
