@@ -358,6 +358,7 @@ class ReactivePlanner:
         ev = self.events
         was = "a collision" if ev.decided_as == "collision" else f"chain {ev.decided_chain}'s clamping"
         ev.corrected_s, ev.decided_as, ev.decided_chain, ev.squeeze_chain = t, "clamping", chain, chain
+        self._clamped = chain  # the at-rest floor now watches the chain found clamped
         ctx = self._context(t, F_hat, st, det, ev.classification)
         plan = elbow_opening_plan(ctx, chain)
         ev.notes += plan.notes
