@@ -10,10 +10,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from parasafe import _core
 from parasafe.control.modes import MODE_LIST, Mode
+from parasafe.control.settings import Strategy
 from parasafe.control.supervisor import SAFE_STATE, Fault
 from parasafe.experiments.build import build
 
@@ -43,11 +45,15 @@ EDGE_TESTS = {
     ("reaction", "stopped_at_rest", "any"): (
         "test_reaction_watch.py::test_a_structure_opening_that_drives_a_link_into_the_hand_is_stopped"
     ),
-    (
-        "reaction",
-        "contact_persists",
-        "any",
-    ): "test_control.py::test_contact_persisting_after_the_reaction_falls_back_to_zero_g",
+    ("reaction", "contact_persists", "any"): (
+        "test_control.py::test_contact_persisting_after_the_reaction_falls_back_to_zero_g"
+    ),
+    ("reaction", "loaded_at_rest", "a trajectory"): (
+        "test_transitions.py::test_a_loaded_elbow_at_rest_is_released_from_the_mode_it_rests_in"
+    ),
+    ("zero_g", "zero_g_loaded_at_rest", "a trajectory"): (
+        "test_transitions.py::test_a_loaded_elbow_at_rest_is_released_from_the_mode_it_rests_in"
+    ),
     ("task", "sensor_fault", "any"): "test_supervisor.py::test_non_finite_measurement",
     ("task", "limit_fault", "any"): "test_safe_states.py::test_a_trip_at_speed_stops_within_the_damping_distance",
     ("task", "torque_fault", "any"): "test_safe_states.py::test_a_trip_at_speed_stops_within_the_damping_distance",
@@ -64,9 +70,7 @@ EDGE_TESTS = {
 # edges no test drives the controller through yet (each must be classified: a new edge fails below)
 NOT_YET = {
     ("reaction", "clamping_found", "zero-g"),  # a correction whose elbow opening does not fit
-    ("reaction", "loaded_at_rest", "a trajectory"),  # exercised by the shipped clampings, not asserted as an edge
     ("reaction", "loaded_at_rest", "zero-g"),
-    ("zero_g", "zero_g_loaded_at_rest", "a trajectory"),  # exercised by the shipped clampings, not asserted
     ("zero_g", "zero_g_loaded_at_rest", "zero-g"),
 }
 TRIP_OF = {"sensor_fault": "measurement_range", "limit_fault": "workspace_limit", "torque_fault": "torque_limit"}
@@ -122,3 +126,30 @@ def test_a_trip_in_reaction_or_zero_g_latches_its_safe_state(strategy, state, tr
     for _ in range(300):
         cmd = loop.step()
         assert str(cmd.mode) == to and str(ctl.mode) == to
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "strategy, resting",
+    [("retraction", Mode.REACTION), ("zero_g", Mode.ZERO_G)],  # a retraction that ends; zero-g at rest
+)
+def test_a_loaded_elbow_at_rest_is_released_from_the_mode_it_rests_in(strategy, resting):
+    """A held hand clamped in chain 1's elbow at 0.05 m/s, answered by a retraction (the watch off,
+    so that the retraction runs to its end) or by zero-g: at rest with the elbow still loaded, the
+    planner releases it with chain 1's elbow opening, from the mode it rests in, and the hand ends free."""
+    setup = build(
+        "clamping_chain1_0.05",
+        {"controller.reaction.strategy": strategy, "classifier": "oracle", "controller.reaction.press_factor": 0},
+        warn=False,
+    )
+    loop, ctl = setup.loop(), setup.controller
+    released_from = []
+    for _ in range(int(round(setup.scenario.duration / setup.twin.control_dt))):
+        mode, seen = ctl.planner.mode, len(ctl.planner.events.notes)
+        loop.step()
+        if any("elbow loaded while holding" in n for n in ctl.planner.events.notes[seen:]):
+            released_from.append((mode, ctl.planner.mode))
+    assert released_from and released_from[0] == (resting, Mode.REACTION), released_from
+    assert ctl.events.reactions[-1] == Strategy.ELBOW_OPENING
+    squeeze = loop.twin.contact().squeeze if loop.twin.data.ncon else np.zeros(1)  # no contact: nothing on it
+    assert squeeze.max() == 0.0
