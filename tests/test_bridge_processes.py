@@ -87,8 +87,16 @@ def test_a_bridged_run_writes_the_run_directory_and_rejects_corrupt_packets(scen
     np.testing.assert_array_equal(log["tau_cmd"][rows], sent)
     assert np.all(records["cycle"] == np.arange(len(records)))
     metrics = json.loads((out / "metrics.json").read_text())
-    assert metrics["bridge"] is True and metrics["fault"] is None
-    assert len(log["t"]) == 600 and np.all(log["mode"] == 0)
+    # a corrupt sample is a missing one: the cycle trips only by the stale rule, on the fourth cycle
+    # of a run of missing samples (5 % corrupt alone: ~0.4 % of such runs; a stall of this shared
+    # machine of a few ms is one too), and then latches torque off
+    events = b["controller_events"]
+    faults = [e for e in events if e["event"] == "fault"]
+    lost = {e["cycle"] for e in events if e["event"] == "measurements_lost"}
+    assert all(f["fault"] == "stale_measurement" and f["cycle"] - 3 in lost for f in faults), (faults, lost)
+    assert metrics["bridge"] is True and metrics["fault"] == (faults[0]["fault"] if faults else None)
+    trip = faults[0]["cycle"] if faults else len(records)
+    assert len(log["t"]) == 600 and np.all(records["mode"][:trip] == 0) and np.all(records["mode"][trip:] == 5)
 
 
 def test_the_twin_brakes_three_cycles_after_the_controller_dies(scenario_file, tmp_path):
