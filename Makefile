@@ -35,7 +35,7 @@ lint: $(VENV)/.installed-test
 	$(VENV)/bin/mypy src/parasafe
 
 test: lint
-	$(PY) -m pytest -q -n 2 tests
+	$(PY) -m pytest -q -n 2 --dist loadgroup tests
 
 # the C++ tests of the core (src/core/tests/*.cpp), built against the same sources
 cpp-test: $(VENV)/.installed

@@ -23,7 +23,9 @@ from parasafe.experiments.build import build, robot_models
 from parasafe.experiments.scenario import load_scenario
 from parasafe.model.robot import Robot
 
-pytestmark = pytest.mark.slow
+# the wall-clock runs share one xdist worker (make test: --dist loadgroup): two bridged runs at once
+# put four real-time threads on the two cores, and a stall of a few ms trips the stale rule
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("wall_clock")]
 
 SCENARIO = """description = "bridge test: a short free motion"
 duration = 0.6
