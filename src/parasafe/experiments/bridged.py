@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import _core
 from ..bridge.control import controller_cycle, read_events, read_records, run_control, stand_in_cycle
 from ..bridge.faults import BridgeFaults, parse_faults
 from ..bridge.launch import READY, launch
@@ -24,7 +23,7 @@ from ..config import json_default
 from ..control.planner import PlannerEvents
 from ..errors import InputError
 from ..model.robot import Robot
-from .build import Outcome, build, controller_settings, robot_models, thresholds
+from .build import Outcome, build, controller_settings, make_controller, plan_task, robot_models, thresholds
 from .run import RunResult, write
 from .scenario import Scenario, load_scenario
 
@@ -70,25 +69,20 @@ def control(
     stand_in: bool = False,
 ) -> dict:
     """The controller process of the scenario against the robot at ``url``: the scenario's
-    controller (built as the lock-step run builds it) through the real-time loop, or with
-    ``stand_in`` the joint-PD stand-in cycle on its task; writes the flight recorder, control.json
-    and (the controller) outcome.pkl into ``out``."""
-    dt = controller_settings(scenario).dt
-    controller = None
-    cycle: _core.Cycle
+    controller (made as the lock-step run makes it, without the twin) through the real-time loop,
+    or with ``stand_in`` the joint-PD stand-in cycle on its task; writes the flight recorder,
+    control.json and (the controller) outcome.pkl into ``out``."""
+    _, nominal = robot_models(scenario)
+    robot, settings = Robot(nominal), controller_settings(scenario)
+    task, _ = plan_task(scenario, robot)
     if stand_in:
-        _, nominal = robot_models(scenario)
-        cycle = stand_in_cycle(Robot(nominal), scenario.motion.plan(), pd, dt)
-    else:
-        controller = build(scenario, warn=False).controller
-        cycle = controller_cycle(controller)
-    result = run_control(url, cycle, dt, loop, out, die_at=die_at).__dict__
-    if controller is not None:
-        assert isinstance(cycle, _core.PythonCycle)
-        error = cycle.error
-        if error:
-            raise InputError(f"the controller's cycle raised: {error}")
-        (out / OUTCOME).write_bytes(pickle.dumps(Outcome.of(controller)))
+        return run_control(url, stand_in_cycle(robot, task, pd, settings.dt), settings.dt, loop, out, die_at).__dict__
+    controller = make_controller(scenario, robot, task, settings=settings)
+    cycle = controller_cycle(controller)
+    result = run_control(url, cycle, settings.dt, loop, out, die_at=die_at).__dict__
+    if cycle.error:
+        raise InputError(f"the controller's cycle raised: {cycle.error}")
+    (out / OUTCOME).write_bytes(pickle.dumps(Outcome.of(controller)))
     return result
 
 
