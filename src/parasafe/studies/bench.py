@@ -176,12 +176,7 @@ def bench_reference(n: int = 20000) -> dict:
     machines here change speed by up to 2x from minute to minute; ratios to this stay put."""
     rng = np.random.default_rng(0)
     A, b = rng.normal(size=(3, 3)) + 3 * np.eye(3), rng.normal(size=3)
-    times = []
-    for _ in range(n):
-        t0 = time.perf_counter()
-        np.linalg.solve(A, b)
-        times.append(time.perf_counter() - t0)
-    return _stats(times[100:])
+    return _stats(_timed(partial(np.linalg.solve, A, b), n)[100:])
 
 
 # Design targets on one core of the project's 2-core machines (README, "Benchmarks"); ``bench``
