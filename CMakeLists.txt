@@ -20,11 +20,26 @@ execute_process(
   OUTPUT_VARIABLE CMEEL_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE PATHS "${CMEEL_PREFIX}" NO_DEFAULT_PATH)
 
+# Ruckig's C++ library from the ruckig wheel (its headers and static library sit in the site-packages
+# it is installed to): the cycle plans reaction trajectories with it. Not its CMake target, which
+# asks for C++20 and the cloud client's definitions: the core uses the header templates with a fixed
+# number of degrees of freedom (arrays, no heap) and links only the profile solvers, which do not
+# depend on either.
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c "import ruckig, pathlib; print(pathlib.Path(ruckig.__file__).resolve().parent)"
+  OUTPUT_VARIABLE RUCKIG_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
+find_path(RUCKIG_INCLUDE_DIR ruckig/ruckig.hpp PATHS "${RUCKIG_PREFIX}/include" NO_DEFAULT_PATH REQUIRED)
+find_library(RUCKIG_LIBRARY NAMES ruckig PATHS "${RUCKIG_PREFIX}/lib64" "${RUCKIG_PREFIX}/lib" NO_DEFAULT_PATH REQUIRED)
+
 file(GLOB CORE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.cpp")
 add_library(parasafe_core STATIC ${CORE_SOURCES})
 target_include_directories(parasafe_core PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/src/core/include")
 find_package(Threads REQUIRED)  # the real-time loop's own thread
-target_link_libraries(parasafe_core PUBLIC Eigen3::Eigen Threads::Threads)
+target_include_directories(parasafe_core SYSTEM PRIVATE "${RUCKIG_INCLUDE_DIR}")
+# the C++ runtime before Ruckig's archive: its cloud client's object defines copies of std::string
+# members (a newer compiler's), and the linker would take that object for them and then miss the
+# newer runtime's symbols it needs; resolved from the runtime first, only the solvers are taken
+target_link_libraries(parasafe_core PUBLIC Eigen3::Eigen Threads::Threads stdc++ "${RUCKIG_LIBRARY}")
 # strict IEEE arithmetic (no -ffast-math): the core's results equal the reference's to rounding
 target_compile_options(parasafe_core PRIVATE -Wall -Wextra -Wpedantic -Werror=return-type)
 

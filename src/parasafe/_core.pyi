@@ -894,6 +894,43 @@ class Trajectory:
     def at(self, t: float) -> tuple:
         """(position, velocity, acceleration) at absolute time t"""
 
+    def phases(self) -> tuple:
+        """
+        the arrays of control.trajectory.Segments, as nested lists: (initial, origin, delta, brake_duration, brake_t, brake_pvaj, t, pvaj, final)
+        """
+
+class MotionLimits:
+    """Per-axis limits (x, y, phi) of a jerk-limited trajectory"""
+
+    @overload
+    def __init__(self) -> None: ...
+
+    @overload
+    def __init__(self, velocity: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], acceleration: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], jerk: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> None: ...
+
+    @property
+    def velocity(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @velocity.setter
+    def velocity(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], /) -> None: ...
+
+    @property
+    def acceleration(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @acceleration.setter
+    def acceleration(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], /) -> None: ...
+
+    @property
+    def jerk(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @jerk.setter
+    def jerk(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], /) -> None: ...
+
+def reaction_trajectory(p0: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], v0: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], a0: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], target: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], limits: MotionLimits, t0: float) -> Trajectory | None:
+    """
+    Algorithm 1 line 21 by Ruckig's C++ library (trajectory.hpp); None when Ruckig finds no trajectory
+    """
+
 def transitions() -> list:
     """
     The controller's transition table: (from, trigger, trigger's guard, action, what the action does, outcome, to) per row, in the order the core tries them
@@ -2211,33 +2248,6 @@ def executed_name(executed: Executed) -> str: ...
 def needs_chain(strategy: Strategy) -> bool: ...
 
 def reacts(strategy: Strategy) -> bool: ...
-
-class MotionLimits:
-    """Per-axis limits (x, y, phi) of a jerk-limited trajectory"""
-
-    @overload
-    def __init__(self) -> None: ...
-
-    @overload
-    def __init__(self, velocity: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], acceleration: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], jerk: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> None: ...
-
-    @property
-    def velocity(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
-
-    @velocity.setter
-    def velocity(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], /) -> None: ...
-
-    @property
-    def acceleration(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
-
-    @acceleration.setter
-    def acceleration(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], /) -> None: ...
-
-    @property
-    def jerk(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
-
-    @jerk.setter
-    def jerk(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], /) -> None: ...
 
 class ReactionConfig:
     """Python's ReactionSettings, field by field"""

@@ -1,6 +1,7 @@
 // Bindings of the cycle's pieces that Python still calls one by one (impedance law, chain hypotheses).
 #include <nanobind/eigen/dense.h>
 #include <nanobind/ndarray.h>
+#include <nanobind/stl/optional.h>
 #include <nanobind/stl/tuple.h>
 
 #include <cstddef>
@@ -53,6 +54,30 @@ Trajectory trajectory_from(double start_time, double duration, const Mat3& initi
   }
   return tr;
 }
+nb::list list_of(const double* v, int n) {
+  nb::list out;
+  for (int i = 0; i < n; ++i) out.append(v[i]);
+  return out;
+}
+
+nb::tuple phases_of(const Trajectory& tr) {
+  nb::list initial, brake_duration, brake_t, brake_pvaj, t, pvaj, final_pva;
+  for (const Vec3* row : {&tr.initial_p, &tr.initial_v, &tr.initial_a}) initial.append(list_of(row->data(), 3));
+  for (int d = 0; d < tr.n_dof; ++d) {
+    const DofProfile& p = tr.dof[d];
+    brake_duration.append(p.brake_duration);
+    brake_t.append(list_of(p.brake_t, kBrakePhases));
+    nb::list bp, pp;
+    for (int i = 0; i < kBrakePhases; ++i) bp.append(list_of(p.brake_pvaj[i], 4));
+    for (int i = 0; i < kProfilePhases; ++i) pp.append(list_of(p.pvaj[i], 4));
+    brake_pvaj.append(bp);
+    t.append(list_of(p.t, kProfilePhases));
+    pvaj.append(pp);
+    final_pva.append(list_of(p.final_pva, 3));
+  }
+  return nb::make_tuple(initial, list_of(tr.origin.data(), 3), list_of(tr.delta.data(), 3), brake_duration, brake_t,
+                        brake_pvaj, t, pvaj, final_pva);
+}
 }  // namespace
 
 void bind_control(nb::module_& m) {
@@ -71,7 +96,28 @@ void bind_control(nb::module_& m) {
             tr.at(t, p, v, a);
             return nb::make_tuple(p, v, a);
           },
-          "t"_a, "(position, velocity, acceleration) at absolute time t");
+          "t"_a, "(position, velocity, acceleration) at absolute time t")
+      .def("phases", &phases_of,
+           "the arrays of control.trajectory.Segments, as nested lists: (initial, origin, delta, brake_duration, "
+           "brake_t, brake_pvaj, t, pvaj, final)");
+  nb::class_<MotionLimits>(m, "MotionLimits", "Per-axis limits (x, y, phi) of a jerk-limited trajectory")
+      .def(nb::init<>())
+      .def("__init__",
+           [](MotionLimits* l, const Vec3& v, const Vec3& a, const Vec3& j) { new (l) MotionLimits{v, a, j}; },
+           "velocity"_a, "acceleration"_a, "jerk"_a)
+      .def_rw("velocity", &MotionLimits::velocity)
+      .def_rw("acceleration", &MotionLimits::acceleration)
+      .def_rw("jerk", &MotionLimits::jerk);
+  m.def(
+      "reaction_trajectory",
+      [](const Vec3& p0, const Vec3& v0, const Vec3& a0, const Vec3& target, const MotionLimits& limits,
+         double t0) -> std::optional<Trajectory> {
+        Trajectory tr;
+        if (!reaction_trajectory(p0, v0, a0, target, limits, t0, tr)) return std::nullopt;
+        return tr;
+      },
+      "p0"_a, "v0"_a, "a0"_a, "target"_a, "limits"_a, "t0"_a,
+      "Algorithm 1 line 21 by Ruckig's C++ library (trajectory.hpp); None when Ruckig finds no trajectory");
   m.def(
       "transitions",
       []() {

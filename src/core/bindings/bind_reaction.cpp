@@ -284,14 +284,6 @@ void bind_reaction(nb::module_& m) {
   m.def("needs_chain", &needs_chain, "strategy"_a);
   m.def("reacts", &reacts, "strategy"_a);
 
-  nb::class_<MotionLimits>(m, "MotionLimits", "Per-axis limits (x, y, phi) of a jerk-limited trajectory")
-      .def(nb::init<>())
-      .def("__init__",
-           [](MotionLimits* l, const Vec3& v, const Vec3& a, const Vec3& j) { new (l) MotionLimits{v, a, j}; },
-           "velocity"_a, "acceleration"_a, "jerk"_a)
-      .def_rw("velocity", &MotionLimits::velocity)
-      .def_rw("acceleration", &MotionLimits::acceleration)
-      .def_rw("jerk", &MotionLimits::jerk);
   nb::class_<ReactionConfig>(m, "ReactionConfig", "Python's ReactionSettings, field by field")
       .def(nb::init<>())
       .def_prop_rw(

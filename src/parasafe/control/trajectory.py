@@ -220,6 +220,27 @@ class PlannedTrajectory:
         self._target = np.array(segments.target, dtype=float)
 
     @classmethod
+    def from_core(cls, core: _core.Trajectory) -> PlannedTrajectory:
+        """The trajectory the core planned (``_core.reaction_trajectory``)."""
+        initial, origin, delta, brake_duration, brake_t, brake_pvaj, t, pvaj, final = core.phases()
+        n = core.n_dof
+        seg = Segments(
+            start_time=float(core.start_time),
+            duration=float(core.duration),
+            initial=np.array(initial, dtype=float),
+            target=np.array(core.target, dtype=float),
+            origin=np.array(origin, dtype=float),
+            delta=np.array(delta, dtype=float),
+            brake_duration=np.array(brake_duration, dtype=float).reshape(n),
+            brake_t=np.array(brake_t, dtype=float).reshape(n, BRAKE_PHASES),
+            brake_pvaj=np.array(brake_pvaj, dtype=float).reshape(n, BRAKE_PHASES, 4),
+            t=np.array(t, dtype=float).reshape(n, PROFILE_PHASES),
+            pvaj=np.array(pvaj, dtype=float).reshape(n, PROFILE_PHASES, 4),
+            final=np.array(final, dtype=float).reshape(n, 3),
+        )
+        return cls(seg)
+
+    @classmethod
     def from_segments(cls, segments: Segments) -> PlannedTrajectory:
         """The trajectory of ``segments`` (e.g. recorded from another one's ``segments``)."""
         return cls(segments)
@@ -391,7 +412,8 @@ def plan_reaction(
     slow rotation, and the path then leaves the line.) Otherwise all axes finish together
     (``Time`` synchronization) and the path is not a line.
 
-    Raises InputError if Ruckig finds no trajectory (the message holds the input).
+    Planned by the core (``_core.reaction_trajectory``, Ruckig's C++ library), as the cycle plans
+    it. Raises InputError if Ruckig finds no trajectory (the message holds the input).
     """
     p0 = _vec3("p0", p0)
     v0 = _vec3("v0", v0)
@@ -401,40 +423,15 @@ def plan_reaction(
         raise InputError(f"limits = {limits!r}: must be a MotionLimits")
     t0 = _finite("t0", t0)
 
-    what = (
-        f"plan_reaction(p0={p0.tolist()}, v0={v0.tolist()}, a0={a0.tolist()}, "
-        f"target={target.tolist()}, limits={limits})"
-    )
-    delta = target - p0
-    length = float(np.linalg.norm(delta))
-    if length > 0.0 and _along(v0, delta) and _along(a0, delta):
-        u = delta / length
-        with np.errstate(divide="ignore"):
-            scale = np.where(np.abs(u) > 0, 1.0 / np.abs(u), np.inf)
-        v, a, j = (
-            float(np.min(np.asarray(lim) * scale)) for lim in (limits.velocity, limits.acceleration, limits.jerk)
+    core = _core.reaction_trajectory(p0, v0, a0, target, core_limits(limits), t0)
+    if core is None:
+        raise InputError(
+            f"plan_reaction(p0={p0.tolist()}, v0={v0.tolist()}, a0={a0.tolist()}, target={target.tolist()}, "
+            f"limits={limits}): ruckig found no trajectory"
         )
-        traj = _line_profile((0.0, float(v0 @ u), float(a0 @ u)), length, (v, a, j), what)
-        return PlannedTrajectory(_segments(t0, traj.duration, (p0, v0, a0), target, traj, p0, u))
-    inp = ruckig.InputParameter(3)
-    inp.current_position = p0.tolist()
-    inp.current_velocity = v0.tolist()
-    inp.current_acceleration = a0.tolist()
-    inp.target_position = target.tolist()
-    inp.target_velocity = [0.0, 0.0, 0.0]
-    inp.target_acceleration = [0.0, 0.0, 0.0]
-    inp.max_velocity = list(limits.velocity)
-    inp.max_acceleration = list(limits.acceleration)
-    inp.max_jerk = list(limits.jerk)
-    inp.synchronization = ruckig.Synchronization.Time
-    traj = _solve(inp, what)
-    return PlannedTrajectory(_segments(t0, traj.duration, (p0, v0, a0), target, traj))
+    return PlannedTrajectory.from_core(core)
 
 
-def _along(v: np.ndarray, direction: np.ndarray) -> bool:
-    """v (3,) is zero or parallel (either way) to ``direction``, to rounding."""
-    n = float(np.linalg.norm(v))
-    if n == 0.0:
-        return True
-    cos = abs(float(v @ direction)) / (n * float(np.linalg.norm(direction)))
-    return cos >= 1.0 - 1e-12
+def core_limits(limits: MotionLimits) -> _core.MotionLimits:
+    """``limits`` as the core reads them."""
+    return _core.MotionLimits(*(np.asarray(v, float) for v in (limits.velocity, limits.acceleration, limits.jerk)))

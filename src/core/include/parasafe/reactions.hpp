@@ -19,6 +19,7 @@
 
 #include "parasafe/classifier.hpp"
 #include "parasafe/elbow_opening.hpp"
+#include "parasafe/trajectory.hpp"
 
 namespace parasafe {
 
@@ -38,13 +39,6 @@ const char* strategy_name(Strategy s);  // "none", "zero_g", "retraction", ..., 
 const char* executed_name(Executed e);  // "none", "zero_g", ..., "elbow_opening", "hold"
 bool needs_chain(Strategy strategy);    // asks the classifiers (lines 9-16)
 bool reacts(Strategy strategy);         // false: detection only
-
-// Per-axis limits (x, y, phi) of a jerk-limited trajectory (Python's MotionLimits)
-struct MotionLimits {
-  Vec3 velocity = Vec3::Zero();      // m/s, m/s, rad/s
-  Vec3 acceleration = Vec3::Zero();  // m/s^2, m/s^2, rad/s^2
-  Vec3 jerk = Vec3::Zero();          // m/s^3, m/s^3, rad/s^3
-};
 
 enum class StartFrom : std::int8_t { kDesired = 0, kActual = 1 };
 

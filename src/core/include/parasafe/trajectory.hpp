@@ -1,6 +1,6 @@
 // Jerk-limited platform trajectories as the core samples them: the phases of constant jerk of
-// Ruckig profiles (planned in Python, control/trajectory.py, and handed over as segments), sampled
-// with absolute time. Before the start a trajectory holds its initial state, from the end on it
+// Ruckig profiles, sampled with absolute time. The task is planned in Python (control/trajectory.py)
+// and handed over as segments; a reaction is planned here, in the cycle (reaction_trajectory). Before the start a trajectory holds its initial state, from the end on it
 // rests at its target. 0 degrees of freedom: a hold; 1: a path parameter s on the line
 // origin + delta * s; 3: x, y, phi directly.
 #pragma once
@@ -8,6 +8,13 @@
 #include "parasafe/types.hpp"
 
 namespace parasafe {
+
+// Per-axis limits (x, y, phi) of a jerk-limited trajectory (Python's MotionLimits)
+struct MotionLimits {
+  Vec3 velocity = Vec3::Zero();      // m/s, m/s, rad/s
+  Vec3 acceleration = Vec3::Zero();  // m/s^2, m/s^2, rad/s^2
+  Vec3 jerk = Vec3::Zero();          // m/s^3, m/s^3, rad/s^3
+};
 
 constexpr int kBrakePhases = 2;    // Ruckig's brake pre-phase
 constexpr int kProfilePhases = 7;  // Ruckig's profile
@@ -42,5 +49,14 @@ Trajectory hold(const Vec3& p, double t0);
 // From (p0, v0, a0) at t0, every axis decelerates at ``decel`` (m/s^2, m/s^2, rad/s^2, > 0) to rest:
 // what the controller follows while a reaction trajectory is being planned off the cycle.
 Trajectory braking(double t0, const Vec3& p0, const Vec3& v0, const Vec3& a0, const Vec3& decel);
+
+// Algorithm 1, line 21 (control.trajectory.plan_reaction documents the choices): the time-optimal
+// jerk-limited motion from (p0, v0, a0) at t0 to rest at ``target`` within ``limits``, by Ruckig's
+// C++ library with a fixed number of degrees of freedom (no heap, no exceptions: it may run in the
+// cycle). On the line to the target when the start state is at rest or moves along it (one profile
+// of the path length, each limit the tightest of limit_k / |u_k|), else every axis finishing
+// together. False (``out`` untouched) when Ruckig finds no trajectory.
+bool reaction_trajectory(const Vec3& p0, const Vec3& v0, const Vec3& a0, const Vec3& target,
+                         const MotionLimits& limits, double t0, Trajectory& out);
 
 }  // namespace parasafe
