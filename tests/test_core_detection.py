@@ -24,7 +24,7 @@ from parasafe import _core
 from parasafe.control import controller as controller_module
 from parasafe.control.controller import Controller, ControllerSettings
 from parasafe.control.detection import DetectionSettings, ThresholdSettings, exceeds
-from parasafe.control.io import Command, ImuSample, Measurement
+from parasafe.control.io import Command, ImuSample, Measurement, core_measurement
 from parasafe.control.modes import MODE_LIST, Mode
 from parasafe.control.squeeze import QuasiStaticPath, QuasiStaticSettings
 from parasafe.control.supervisor import (
@@ -86,18 +86,6 @@ def release_config(settings: ControllerSettings) -> _core.BrakeReleaseConfig:
 def clock_config(settings: ControllerSettings) -> _core.SampleClockConfig:
     c = _core.SampleClockConfig()
     c.dt, c.max_stale_cycles = settings.dt, settings.supervisor.max_stale_cycles
-    return c
-
-
-def core_measurement(m: Measurement) -> _core.Measurement:
-    c = _core.Measurement()
-    c.t, c.seq = float(m.t), int(m.seq)
-    c.qa, c.qp, c.tau = (np.asarray(a, float) for a in (m.qa, m.qp, m.tau))
-    if m.imu is not None:
-        imu = _core.ImuSample()
-        imu.t, imu.seq = float(m.imu.t), int(m.imu.seq)
-        imu.acc, imu.gyro = np.asarray(m.imu.acc, float), np.asarray(m.imu.gyro, float)
-        c.has_imu, c.imu = True, imu
     return c
 
 

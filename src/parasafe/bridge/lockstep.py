@@ -8,12 +8,12 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _core
+from ..control.io import core_measurement
 from ..errors import InputError
 from ..sim.runner import GroundTruthLog
 from ..sim.twin import Twin
 from .control import loop_config
 from .settings import LoopSettings
-from .twin_server import core_measurement
 
 COMMAND_TIMEOUT_S = 5.0  # a cycle that does not answer within this is a bug, not a slow machine
 

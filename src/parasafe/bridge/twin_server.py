@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _core
-from ..control.io import Measurement
+from ..control.io import core_measurement
 from ..errors import InputError
 from ..sim.runner import GroundTruthLog
 from ..sim.twin import Twin
@@ -38,17 +38,6 @@ class _Bye:
 
 _BYE = _Bye()
 COMMAND_WINDOW = 100  # cycles over which the robot reports the share of cycles with a new command
-
-
-def core_measurement(m: Measurement) -> _core.Measurement:
-    """The twin's measurement as the codec takes it."""
-    out = _core.Measurement()
-    out.t, out.seq, out.qa, out.qp, out.tau = m.t, m.seq, m.qa, m.qp, m.tau
-    if m.imu is not None:
-        imu = _core.ImuSample()
-        imu.t, imu.seq, imu.acc, imu.gyro = m.imu.t, m.imu.seq, m.imu.acc, m.imu.gyro
-        out.has_imu, out.imu = True, imu
-    return out
 
 
 @dataclass

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _core
 from .modes import Mode
 
 
@@ -51,3 +52,14 @@ class Command:
     x_d: np.ndarray  # (3,) desired pose
     F_hat: np.ndarray  # (3,) estimated external wrench (environment on robot)
     fault: str | None = None  # supervisor reason code, once tripped
+
+
+def core_measurement(m: Measurement) -> _core.Measurement:
+    """``m`` as the compiled cycle (and the bridge's codec) takes it."""
+    out = _core.Measurement()
+    out.t, out.seq, out.qa, out.qp, out.tau = m.t, m.seq, m.qa, m.qp, m.tau
+    if m.imu is not None:
+        imu = _core.ImuSample()
+        imu.t, imu.seq, imu.acc, imu.gyro = m.imu.t, m.imu.seq, m.imu.acc, m.imu.gyro
+        out.has_imu, out.imu = True, imu
+    return out

@@ -1,0 +1,162 @@
+"""The compiled cycle's configuration (``parasafe._core.ControllerConfig``) from the controller's
+settings: each core config struct is filled field by field, by name, from its settings dataclass,
+so both sides name a parameter the same and declare it once (docs/core.md)."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+
+from .. import _core
+from ..contact.classify import Classifier
+from ..model.robot import Robot
+from .estimators import Estimator, ImuFusion, MomentumKalman, MomentumObserver, make_estimator
+from .events import from_core as events_from_core
+from .filters import VELOCITY_CUTOFF_HZ
+from .impedance import STIFFNESS_BLEND_S
+from .planner import PlannerEvents
+from .settings import ControllerSettings, DetectionSettings, default_thresholds, positive3, resolve_kind
+from .supervisor import RELEASE_MAX
+from .trajectory import PlannedTrajectory, core_limits
+
+# the brake's release of a squeeze (brake_release.hpp): the low-pass of the added wrench (the paper
+# observer's own time constant, with which the release was first measured to work) and the level
+# below which it ends
+RELEASE_FILTER_S = 0.05  # s
+RELEASE_DONE_N = 0.05  # N (Nm)
+
+
+def writable(config: Any) -> set[str]:
+    """The fields of a core config struct."""
+    return {n for n, v in vars(type(config)).items() if isinstance(v, property) and v.fset is not None}
+
+
+def fill(config: Any, settings: Any = None, **extra: Any) -> Any:
+    """``config`` with every field of the dataclass ``settings`` by name, then ``extra`` (what the
+    config carries beside the settings); AssertionError unless that sets exactly the config's fields."""
+    values = {} if settings is None else {f.name: getattr(settings, f.name) for f in dataclasses.fields(settings)}
+    values |= extra
+    fields = writable(config)
+    assert set(values) == fields, f"{type(config).__name__}: {sorted(set(values) ^ fields)}"
+    for name, value in values.items():
+        setattr(config, name, np.asarray(value, float) if isinstance(value, tuple | list | np.ndarray) else value)
+    return config
+
+
+def detection_config(settings: DetectionSettings, kind: str) -> _core.DetectionConfig:
+    """The detector's config; thresholds None: those tuned for the estimator ``kind``."""
+    c = _core.DetectionConfig()
+    thresholds = settings.thresholds if settings.thresholds is not None else default_thresholds(kind)
+    fill(c.thresholds, thresholds)
+    fill(c.quasi_static, settings.quasi_static)
+    return c
+
+
+def supervisor_config(settings: ControllerSettings) -> _core.SupervisorConfig:
+    return fill(_core.SupervisorConfig(), settings.supervisor, release_max=RELEASE_MAX)
+
+
+def release_config(settings: ControllerSettings) -> _core.BrakeReleaseConfig:
+    return fill(
+        _core.BrakeReleaseConfig(),
+        release_filter_s=RELEASE_FILTER_S,
+        release_done_N=RELEASE_DONE_N,
+        rest_speed=settings.reaction.rest_speed,
+    )
+
+
+def clock_config(settings: ControllerSettings) -> _core.SampleClockConfig:
+    return fill(_core.SampleClockConfig(), dt=settings.dt, max_stale_cycles=settings.supervisor.max_stale_cycles)
+
+
+def reaction_config(settings: ControllerSettings) -> _core.ReactionConfig:
+    s = settings.reaction
+    values = {f.name: getattr(s, f.name) for f in dataclasses.fields(s)}
+    values["limits"] = core_limits(s.limits)
+    values["strategy"] = _core.strategy_from_name(s.strategy)
+    values["start_from"] = _core.StartFrom.DESIRED if s.start_from == "desired" else _core.StartFrom.ACTUAL
+    c = _core.ReactionConfig()
+    for name, value in values.items():
+        setattr(c, name, value)
+    return c
+
+
+def estimator_gains(config: Any, est: Estimator) -> None:
+    """The estimator's configs and the gains designed in Python (the steady-state Kalman gains) into
+    the controller config ``config``."""
+    if isinstance(est, MomentumObserver):
+        config.estimator = _core.EstimatorKind.MOMENTUM
+        fill(config.momentum, gain=est.K_o, dt=est.dt)
+    elif isinstance(est, MomentumKalman):
+        config.estimator = _core.EstimatorKind.KALMAN
+        fill_some(config.kalman, est.settings, dt=est.dt)
+        fill(config.kalman_gains, gain=est.gain)
+    else:
+        assert isinstance(est, ImuFusion)
+        config.estimator = _core.EstimatorKind.FUSION
+        fill_some(config.fusion, est.settings, dt=est.dt)
+        fill(
+            config.fusion_gains,
+            **{k: getattr(est, k) for k in ("C_xy", "C_phi", "K_x", "K_y", "K_phi")},
+            **{k: getattr(est, k)[:, 0] for k in ("K_x_pose", "K_y_pose", "K_phi_pose")},
+        )
+
+
+def fill_some(config: Any, settings: Any, **extra: Any) -> Any:
+    """``config`` with the fields of ``settings`` it has (nested dataclasses into nested structs) and
+    ``extra``: an estimator's settings hold design inputs the cycle does not read (the gains are
+    designed from them)."""
+    values = {f.name: getattr(settings, f.name) for f in dataclasses.fields(settings)} | extra
+    for name, value in values.items():
+        if name not in writable(config):
+            continue
+        if dataclasses.is_dataclass(value):
+            fill_some(getattr(config, name), value)
+        else:
+            setattr(config, name, np.asarray(value, float) if isinstance(value, tuple | list | np.ndarray) else value)
+    return config
+
+
+def controller_config(settings: ControllerSettings, robot: Robot, K: np.ndarray, D_xi: np.ndarray) -> Any:
+    """Everything the compiled cycle reads, from ``settings`` (the estimator resolved by the declared
+    sensors, as the controller resolves it)."""
+    s = settings
+    has_imu = s.estimator.platform_imu
+    kind = resolve_kind(s.estimator.kind, has_imu)
+    c = _core.ControllerConfig()
+    c.dt, c.K, c.D_xi = s.dt, np.asarray(K, float), np.asarray(D_xi, float)
+    fill(c.velocity, dt=s.dt, cutoff_hz=VELOCITY_CUTOFF_HZ)
+    c.clock = clock_config(s)
+    estimator_gains(c, make_estimator(s.estimator, s.dt, robot, has_imu))
+    c.detection = detection_config(s.detection, kind)
+    c.supervisor = supervisor_config(s)
+    c.release = release_config(s)
+    c.reaction = reaction_config(s)
+    margins = dataclasses.replace(
+        s.supervisor.margins(),
+        step_length_max=s.reaction.elbow_opening_step_max,
+        step_rotation_max=s.reaction.elbow_opening_rotation_max,
+    )
+    c.margins = margins.core()
+    c.squeeze_lever_m = s.detection.quasi_static.lever_m
+    c.squeeze_distance_m = s.detection.quasi_static.max_distance_m
+    c.stiffness_blend_s = STIFFNESS_BLEND_S
+    return c
+
+
+def compiled_controller(
+    robot: Robot, task: PlannedTrajectory, settings: ControllerSettings, classifier: Classifier | None
+) -> _core.Controller:
+    """The compiled cycle of a controller of ``robot`` on ``task`` with ``settings`` and ``classifier``
+    (its core: the FNN's weights or the oracle's answer), as ``control.Controller`` makes it."""
+    K = positive3("stiffness", settings.stiffness)
+    D_xi = positive3("damping_ratio", settings.damping_ratio)
+    core_classifier = None if classifier is None else classifier.core  # type: ignore[attr-defined]
+    return _core.Controller(robot.core, task.core, controller_config(settings, robot, K, D_xi), core_classifier)
+
+
+def compiled_events(core: _core.Controller, classifier: Classifier | None) -> PlannerEvents:
+    """What the compiled cycle's planner saw and did, as ``PlannerEvents``."""
+    return events_from_core(core.planner.events, None if classifier is None else classifier.name)
