@@ -205,7 +205,11 @@ void bind_reaction(nb::module_& m) {
       .value("NO_CHAIN_RETRACTION", NoteCode::kNoChainRetraction)
       .value("OPENING_HALVED", NoteCode::kOpeningHalved)
       .value("NO_OPENING_INSIDE_LIMITS", NoteCode::kNoOpeningInsideLimits)
-      .value("RELEASED", NoteCode::kReleased);
+      .value("RELEASED", NoteCode::kReleased)
+      .value("YIELDS_INSTEAD", NoteCode::kYieldsInstead)
+      .value("NO_YIELDING_STEP", NoteCode::kNoYieldingStep)
+      .value("PRESSED_HARDER", NoteCode::kPressedHarder)
+      .value("CORRECTED", NoteCode::kCorrected);
   nb::class_<Note>(m, "Note", "A note for the log: a code and its numbers (events.hpp)")
       .def_ro("t", &Note::t)
       .def_ro("code", &Note::code)

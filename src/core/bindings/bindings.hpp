@@ -12,5 +12,6 @@ void bind_estimation(nanobind::module_& m);
 void bind_detection(nanobind::module_& m);
 void bind_reaction(nanobind::module_& m);
 void bind_bridge(nanobind::module_& m);
+void bind_planner(nanobind::module_& m);
 
 }  // namespace parasafe::bindings

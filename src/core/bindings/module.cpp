@@ -12,4 +12,5 @@ NB_MODULE(_core, m) {
   parasafe::bindings::bind_estimation(m);
   parasafe::bindings::bind_detection(m);
   parasafe::bindings::bind_reaction(m);
+  parasafe::bindings::bind_planner(m);  // after the pieces it records (Classification, Note, Executed)
 }

@@ -10,8 +10,11 @@
 namespace parasafe {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr int kMaxHistory = 8;  // reactions executed, in order ("retraction->zero_g->elbow_opening")
-constexpr int kMaxNotes = 32;
+constexpr int kMaxReleases = 20;  // ReactionSettings.max_releases at most (its declared bound)
+// reactions executed, in order ("retraction->zero_g->elbow_opening"): the first, a correction, and per
+// release its opening, a stop and a zero-g, the last two also once more for the first and the correction
+constexpr int kMaxHistory = 3 * kMaxReleases + 6;
+constexpr int kMaxNotes = 64;
 constexpr int kFeatureCount = 29;  // contact.features.FEATURE_NAMES
 
 // what a reaction executed (the names metrics.json prints)
@@ -31,7 +34,11 @@ enum class NoteCode : std::uint8_t {
   kNoChainRetraction,         // elbow opening without a chain; retraction instead
   kOpeningHalved,             // elbow opening by a (rad) leaves the limits (i = why): halved
   kNoOpeningInsideLimits,     // no elbow opening inside the limits
-  kReleased,                  // chain i's elbow loaded while holding (a Nm at lever b m): released
+  kReleased,                  // chain i's elbow loaded while holding (a Nm, read over kLevers): released
+  kYieldsInstead,             // the release yields to the squeeze instead (no elbow opening fits)
+  kNoYieldingStep,            // no yielding step inside the limits either
+  kPressedHarder,             // the reaction pressed harder (a N seen, b N allowed): stopped
+  kCorrected,                 // chain i's elbow loaded while reacting to a collision (a = 0) or to chain a's clamping
 };
 
 enum class ZeroGReason : std::uint8_t {
@@ -39,6 +46,8 @@ enum class ZeroGReason : std::uint8_t {
   kStrategy,        // the strategy is zero-g (i = the strategy)
   kPersists,        // contact persists after the reaction
   kNoOpening,       // no elbow opening inside the limits
+  kStoppedYield,    // stopped after pressing harder: yield
+  kNoTrajectory,    // Ruckig found no reaction trajectory (Python raises there): zero-g from the measured pose
 };
 
 struct Note {
@@ -55,7 +64,7 @@ struct Classification {
   Vec3 p_chain = Vec3::Constant(kNaN);
 };
 
-enum class DetectionPath : std::uint8_t { kNone = 0, kTransient, kQuasiStatic };
+enum class DetectionPath : std::uint8_t { kNone = 0, kTransient, kQuasiStatic, kAtRest };
 enum class Decision : std::uint8_t { kNone = 0, kCollision, kClamping };
 
 struct Events {
@@ -76,6 +85,12 @@ struct Events {
   int decided_chain = 0;
   int releases = 0;
   double release_s = kNaN;
+  // a reaction never presses harder: the first stop, how many, what was seen against what was allowed (N)
+  double pressed_harder_s = kNaN;
+  int press_stops = 0;
+  double pressed_seen_N = kNaN, pressed_allowed_N = kNaN;
+  double corrected_s = kNaN;  // the closed loop turned the decision into the clamping of decided_chain
+  int history_dropped = 0;
   Note notes[kMaxNotes];
   int n_notes = 0;  // notes beyond kMaxNotes are counted, not kept
   int notes_dropped = 0;
@@ -87,7 +102,10 @@ struct Events {
       ++notes_dropped;
   }
   void add_history(Executed e) {
-    if (n_history < kMaxHistory) history[n_history++] = e;
+    if (n_history < kMaxHistory)
+      history[n_history++] = e;
+    else
+      ++history_dropped;
   }
 };
 

@@ -1,0 +1,110 @@
+// The reactive motion planner, Algorithm 1 of the paper with our additions (control/planner.py,
+// ReactivePlanner, whose docstring states every rule): zero-g at eps_g once the reaction has acted
+// (lines 1-3), the reaction of the strategy at the detection (lines 4-21), the preplanned task
+// otherwise (22-23); a contact that persists after the reaction goes to zero-g; never a trapped
+// hand (a loaded elbow while holding still is released); a reaction never presses harder (stopped,
+// then zero-g); the closed loop corrects the classifiers (a collision that loads an elbow while
+// the reaction moves into it is that chain's clamping). The mode changes go through the state
+// machine's table (transitions.hpp, next_mode).
+//
+// One step() per cycle: no heap, no exceptions; what happened goes to Events as fixed-size records
+// (notes with codes and numbers, formatted by Python's control/events.py).
+#pragma once
+
+#include "parasafe/classifier.hpp"
+#include "parasafe/detection.hpp"
+#include "parasafe/events.hpp"
+#include "parasafe/io.hpp"
+#include "parasafe/reactions.hpp"
+#include "parasafe/stiffness_schedule.hpp"
+#include "parasafe/trajectory.hpp"
+#include "parasafe/transitions.hpp"
+
+namespace parasafe {
+
+// The classifiers Algorithm 1 asks (lines 14-16), not owned: an FNN, the scenario's oracle, or none
+// (both null: the strategies that need a chain are refused before construction, by Python)
+struct ClassifierRef {
+  const FnnClassifier* fnn = nullptr;
+  const OracleClassifier* oracle = nullptr;
+  bool present() const { return fnn != nullptr || oracle != nullptr; }
+  Classification classify(const Features& z) const;  // a present classifier's answer (else none)
+};
+
+// What the planner commands this cycle (Python's PlannerOutput)
+struct PlannerOutput {
+  Vec3 x_d = Vec3::Zero(), xd_d = Vec3::Zero(), xdd_d = Vec3::Zero();
+  bool zero_g = false;
+  Vec3 K = Vec3::Zero();  // the stiffness to apply (blended after the reaction's softening)
+  double settle_s = 0.0;  // zero-g: the settling time constant to apply this cycle (0: none)
+};
+
+class Planner {
+ public:
+  // ``robot`` and the classifiers must outlive the planner. ``config``: the reaction settings;
+  // ``margins``: the supervisor's (the elbow-opening step's bounds are taken from ``config``);
+  // ``squeeze_lever_m``, ``squeeze_distance_m``: QuasiStaticSettings.lever_m and max_distance_m;
+  // ``stiffness_blend_s``: impedance.STIFFNESS_BLEND_S
+  Planner(const Robot& robot, const Trajectory& task, const Vec3& K_task, const ReactionConfig& config,
+          const ClassifierRef& classifier, const Margins& margins, double squeeze_lever_m, double squeeze_distance_m,
+          double stiffness_blend_s);
+
+  void reset(const Trajectory& task);  // as constructed anew with this task (events cleared)
+  // (x_d, xd_d, xdd_d) of the trajectory being followed at t (before this cycle's decision)
+  void desired(double t, Vec3& x_d, Vec3& xd_d, Vec3& xdd_d) const;
+  const PlannerOutput& step(double t, const Vec3& F_hat, const Detection& det, const ModelState& st);
+
+  Mode mode() const { return mode_; }
+  const Events& events() const { return events_; }
+  const Trajectory& trajectory() const { return traj_; }
+  const Trajectory& task() const { return task_; }
+  const Margins& margins() const { return margins_; }  // with the elbow-opening step's bounds
+  const ReactionConfig& config() const { return config_; }
+
+ private:
+  bool reaction_has_acted(double t, const Vec3& F_hat, const ModelState& st) const;
+  double seen(const Vec3& F_hat, const Detection& det) const;
+  bool pressing_harder(double t, const Vec3& F_hat, const ModelState& st);
+  bool into_contact(const Vec3& F_hat, const ModelState& st) const;
+  int corrected_chain(const Vec3& F_hat, const Detection& det, const ModelState& st) const;
+  int suspected_chain(const Vec3& F_hat, const ModelState& st) const;
+  int above_floor(const Detection& det, int chain) const;
+  int loaded_chain(const Detection& det) const { return det.quasi_static ? det.chain : squeeze_seen_; }
+  bool at_rest(const ModelState& st) const;
+
+  ReactionContext context(double t, const Vec3& F_hat, const ModelState& st, const Detection& det,
+                          bool has_classification, const Classification& classification) const;
+  // the actions (transitions.hpp): what they end in
+  Outcome enter_zero_g(double t, const ModelState& st, ZeroGReason why, int detail = 0);
+  Outcome react(double t, const Vec3& F_hat, const ModelState& st, const Detection& det);
+  Outcome correct(double t, const Vec3& F_hat, const ModelState& st, const Detection& det, int chain);
+  Outcome stop(double t, const ModelState& st);
+  Outcome release(double t, const Vec3& F_hat, const ModelState& st, const Detection& det, int chain);
+  Outcome start(double t, const ModelState& st, const Vec3& target, const Vec3& p0, const Vec3& v0, const Vec3& a0);
+  bool yield_target(const ReactionContext& ctx, const ModelState& st, Vec3& target) const;
+  void add_notes(const PlanNotes& notes);
+  void note(double t, NoteCode code, int i = 0, double a = 0.0, double b = 0.0) { events_.add_note(Note{t, code, i, a, b}); }
+
+  const Robot* robot_;
+  ReactionConfig config_;
+  ClassifierRef classifier_;
+  Margins margins_;
+  double squeeze_lever_m_, squeeze_distance_m_;
+  Vec3 K_task_;
+  StiffnessSchedule stiffness_;
+  Trajectory task_, traj_;
+  Mode mode_ = Mode::kTask;
+  Events events_;
+  PlannerOutput out_;
+  int squeeze_seen_ = 0;     // the chain last seen loaded (0: none)
+  int squeeze_suspect_ = 0;  // a chain the transient path saw pushed open
+  int clamped_ = 0;          // the chain a reaction or a release opened (the at-rest floor's)
+  double seen_N_ = 0.0;      // N, what this cycle's estimate shows of the force on the person
+  double eps_N_ = 0.0;       // N, this cycle's largest translational eps_r
+  // the reaction being watched: from when on (s), the seen force at its start (N), eps_r then (N)
+  bool watching_ = false;
+  double watch_since_ = 0.0, watch_ref_N_ = 0.0, watch_eps_N_ = 0.0;
+  bool stopped_ = false;  // braking after a reaction pressed harder (then zero-g)
+};
+
+}  // namespace parasafe

@@ -1,0 +1,161 @@
+// The planner's cycle allocates nothing: a replaced global operator new counts every heap
+// allocation while Planner::step runs 60000 cycles of piecewise-constant random situations (the
+// estimate, the detector's verdicts and squeeze reading, the robot at rest or moving into the
+// contact) for every strategy with a clamping and a collision oracle, reset every 2000 cycles (the
+// reset is the construction's: it may allocate, it is not counted). Fails on one allocation, or
+// unless the runs reached every action: reactions, zero-g, releases, stops and a correction.
+//
+//   test_planner_no_heap
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <new>
+
+#include "parasafe/planner.hpp"
+#include "count_new.hpp"
+
+using namespace parasafe;
+
+namespace {
+Robot bench() {  // src/parasafe/data/planar_3rrr_testbench.toml
+  const double deg = kPi / 180.0;
+  const double base_r[3] = {0.6877, 0.6922, 0.6666}, base_a[3] = {0.0, 120.7631, 240.4901};
+  const double psi[3] = {90.0, 210.7631, 330.4901}, plat_a[3] = {0.0, 120.0, 240.0};
+  RobotParams p;
+  for (int i = 0; i < 3; ++i) {
+    p.base_joints(i, 0) = base_r[i] * std::cos(base_a[i] * deg);
+    p.base_joints(i, 1) = base_r[i] * std::sin(base_a[i] * deg);
+    p.platform_joints(i, 0) = 0.107 * std::cos(plat_a[i] * deg);
+    p.platform_joints(i, 1) = 0.107 * std::sin(plat_a[i] * deg);
+    p.psi[i] = psi[i] * deg;
+  }
+  p.l1 = Vec3(0.58152, 0.58121, 0.58215);
+  p.l2 = Vec3(0.62002, 0.61964, 0.61975);
+  p.elbow = Vec3::Ones();
+  p.m1 = Vec3::Constant(2.272);
+  p.m2 = Vec3::Constant(0.75);
+  p.c1 = Vec3::Constant(0.29);
+  p.c2 = Vec3::Constant(0.311);
+  p.i1 = Vec3::Constant(0.06404);
+  p.i2 = Vec3::Constant(0.02401);
+  p.m_platform = 0.642;
+  p.i_platform = 0.003675;
+  p.active_viscous = Vec3(0.00165, 0.00076, 0.00107);
+  p.active_coulomb = Vec3(0.565, 0.645, 0.590);
+  p.passive_viscous = Vec3(0.0983, 0.2236, 0.0586);
+  p.passive_coulomb = Vec3(0.0, 0.0381, 0.0);
+  p.qa_min = -150.0 * deg;
+  p.qa_max = 150.0 * deg;
+  p.torque_limit = 50.0;
+  return make_robot(p);
+}
+
+double uniform(unsigned& s, double lo, double hi) {  // a small LCG: no <random> state to construct
+  s = s * 1664525u + 1013904223u;
+  return lo + (hi - lo) * (s >> 8) / double(1u << 24);
+}
+
+ReactionConfig config(Strategy strategy) {  // control.settings.ReactionSettings' defaults, max_releases at its bound
+  ReactionConfig c;
+  c.strategy = strategy;
+  c.stiffness = 2000.0;
+  c.distance = 0.05;
+  c.opening_angle = 5.0 * kPi / 180.0;
+  c.start_from = StartFrom::kActual;
+  c.limits = MotionLimits{Vec3(0.5, 0.5, 3.0), Vec3(100.0, 100.0, 60.0), Vec3(1e5, 1e5, 6000.0)};
+  c.persist_s = 0.15;
+  c.eps_g_grace_s = 0.02;
+  c.zero_g_settle_s = 0.1;
+  c.torque_margin = 0.6;
+  c.elbow_opening_angle = 3.0 * kPi / 180.0;
+  c.elbow_opening_max = 15.0 * kPi / 180.0;
+  c.rest_speed = 0.05;
+  c.clearance = 0.008;
+  c.elbow_opening_step_max = 0.12;
+  c.elbow_opening_rotation_max = 35.0 * kPi / 180.0;
+  c.release_settle_s = 0.1;
+  c.max_releases = kMaxReleases;
+  c.press_factor = 1.5;
+  c.press_allowance_N = 5.0;
+  return c;
+}
+}  // namespace
+
+int main() {
+  const Robot r = bench();
+  const Margins m{0.2, 0.05, 2.0 * kPi / 180.0, 0.25, 40.0 * kPi / 180.0, 0.05};
+  const OracleClassifier clamping{true, 1}, collision{false, 0};
+  const Vec3 x0(0.01, -0.02, 0.05);
+  Vec9 q;
+  int failed = -1;
+  if (inverse_kinematics(r, x0, q, failed) != Status::kOk) return 2;
+  ModelState rest, moving;
+  model_update(r, Vec3(q[0], q[3], q[6]), Vec3::Zero(), x0, rest);
+  if (rest.status != Status::kOk) return 2;
+  const Trajectory task = hold(x0, 0.0);
+  unsigned seed = 7;
+  long during = 0;
+  int reactions = 0, zero_gs = 0, releases = 0, stops = 0, corrections = 0, cycles = 0;
+  double sink = 0.0;
+  for (int s = 1; s < kStrategies; ++s)
+    for (const OracleClassifier* oracle : {&clamping, &collision}) {
+      ClassifierRef ref;
+      ref.oracle = oracle;
+      Planner planner(r, task, Vec3(2000.0, 2000.0, 85.0), config(Strategy(s)), ref, m, 0.07, 0.03, 0.01);
+      for (int run = 0; run < 5; ++run) {
+        planner.reset(task);
+        Detection det;
+        Vec3 F = Vec3::Zero();
+        bool is_moving = false;
+        const long before = heap_allocations();
+        for (int k = 0, left = 0; k < 2000; ++k, --left) {
+          if (left <= 0) {  // a new situation for the next 20-300 cycles
+            left = 20 + int(uniform(seed, 0.0, 280.0));
+            const double level = uniform(seed, 0.0, 1.0);
+            const double ang = uniform(seed, -kPi, kPi), mag = level < 0.3 ? 1.0 : (level < 0.85 ? 25.0 : 80.0);
+            F = Vec3(mag * std::cos(ang), mag * std::sin(ang), uniform(seed, -0.5, 0.5));
+            det.eps_r = Vec3(8.0 + uniform(seed, 0.0, 4.0), 8.0, 0.8);
+            det.eps_g = Vec3(40.0, 40.0, 4.0);
+            det.transient = mag > 8.0;
+            det.gross = mag > 40.0;
+            const int chain = int(uniform(seed, 0.0, 4.0));  // 0: none
+            det.quasi_static = chain != 0 && level > 0.5;
+            det.chain = det.quasi_static ? chain : 0;
+            det.squeeze = SqueezeReading();
+            det.squeeze.loaded = det.quasi_static;
+            det.squeeze.chain = det.chain;
+            det.squeeze.squeeze_N = det.quasi_static ? uniform(seed, 5.0, 40.0) : 0.0;
+            for (int i = 0; i < kChains; ++i) {
+              det.squeeze.opening_torque[i] = uniform(seed, -0.5, 2.0);
+              det.squeeze.free[i] = det.squeeze.opening_torque[i] < 0.3;
+              det.squeeze.above_floor[i] = det.squeeze.opening_torque[i] > 1.0;
+              det.squeeze.closed_since_onset[i] = uniform(seed, 0.0, 0.05);
+            }
+            // moving into the contact (xd . F^ < 0) or at rest
+            is_moving = uniform(seed, 0.0, 1.0) < 0.4;
+            moving = rest;
+            if (is_moving) moving.xd = -0.05 * F / (F.norm() + 1e-9);
+          }
+          const PlannerOutput& out = planner.step(0.001 * k, F, det, is_moving ? moving : rest);
+          sink += out.x_d[0] + out.xdd_d[1] + out.K[0];
+          ++cycles;
+        }
+        during += heap_allocations() - before;
+        const Events& ev = planner.events();
+        for (int h = 0; h < ev.n_history; ++h) {
+          reactions += ev.history[h] != Executed::kZeroG && ev.history[h] != Executed::kHold;
+          zero_gs += ev.history[h] == Executed::kZeroG;
+        }
+        releases += ev.releases;
+        stops += ev.press_stops;
+        corrections += !std::isnan(ev.corrected_s);
+      }
+    }
+  const long checked = heap_allocations();
+  ::operator delete(::operator new(sizeof(double)));  // the counter counts: this one must show (a call, never elided)
+  const long shown = heap_allocations() - checked;
+  std::printf("%d cycles: %d reactions, %d zero-g, %d releases, %d stops, %d corrections; %ld heap allocations (%g)\n",
+              cycles, reactions, zero_gs, releases, stops, corrections, during, sink);
+  return during == 0 && shown == 1 && reactions > 0 && zero_gs > 0 && releases > 0 && stops > 0 && corrections > 0 ? 0
+                                                                                                                    : 1;
+}

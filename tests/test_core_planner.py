@@ -1,0 +1,223 @@
+"""The compiled planner (parasafe._core.Planner, src/core/include/parasafe/planner.hpp) against the
+Python one it ports (control.planner.ReactivePlanner).
+
+Lock-step: scenarios run on the twin with the Python controller; in every cycle the compiled planner
+is handed the same inputs (t, F^, and the compiled twins of the detection and the model state: the
+compiled detector fed the same data, test_core_detection.Mirror, which asserts on its own that it
+decides as the Python one). Per cycle the two must be in the same mode and command the same zero-g,
+stiffness and settling time, the same desired trajectory before the decision (``desired``) and the
+same x_d, xd_d, xdd_d after it within TRAJ_TOL; at the end they must have recorded the same events,
+the notes the same text once formatted (control.events).
+
+Tolerances, and why: the inputs the planner acts on are equal to ~1e-12 (the compiled detection's
+eps_r, squeeze and closed-since-onset angle: test_core_detection's TOL), and so are the targets the
+reactions compute from them (test_core_reaction's STEP_TOL for the elbow opening). A jerk-limited
+trajectory planned to a target a few ulps off switches its jerk phases ~1e-13 s earlier or later;
+in the one cycle that straddles a switch the commanded acceleration then differs by j_max x 1e-13 s
+(up to 1e5 m/s^3 x 1e-13 s = 1e-8 m/s^2: test_controller_replay's TAU_TOL says the same), every
+other sample by the rounding of the profile's polynomials (~1e-15). TRAJ_TOL bounds the pose and
+velocity, TRAJ_SWITCH_TOL the acceleration in such a straddling cycle (at most SWITCH_CYCLES of
+them per run)."""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+
+import numpy as np
+import pytest
+
+from parasafe import _core
+from parasafe.contact.classify import OracleClassifier
+from parasafe.control.events import from_core, note_line
+from parasafe.control.impedance import STIFFNESS_BLEND_S
+from parasafe.control.modes import MODE_LIST
+from parasafe.control.settings import MotionLimits
+from parasafe.experiments.build import build
+from parasafe.experiments.presets import with_preset
+from parasafe.experiments.scenario import load_scenario
+from test_core_detection import Mirror
+
+TRAJ_TOL = 1e-9  # m, rad, m/s, rad/s (see the docstring)
+TRAJ_SWITCH_TOL = 1e-7  # m/s^2, rad/s^2: the commanded acceleration in a cycle that straddles a jerk switch
+SWITCH_CYCLES = 4  # cycles per run in which the acceleration may differ by more than TRAJ_TOL
+VALUE_TOL = 1e-9  # the events' numbers: targets, forces seen
+
+
+def reaction_config(settings) -> _core.ReactionConfig:
+    """ReactionSettings field by field (test_core_reaction checks the names are the same)."""
+    c = _core.ReactionConfig()
+    for name, value in vars(settings).items():
+        if isinstance(value, MotionLimits):
+            value = _core.MotionLimits(
+                *(np.asarray(v, float) for v in (value.velocity, value.acceleration, value.jerk))
+            )
+        setattr(c, name, value)
+    return c
+
+
+def core_classifier(classifier):
+    """The compiled classifier a Python one holds (FNNClassifier / OracleClassifier .core), or None."""
+    return None if classifier is None else classifier.core
+
+
+class PlannerMirror:
+    """The compiled planner beside a Python controller's: every desired() and step() of the Python
+    planner is repeated on it and compared there."""
+
+    def __init__(self, ctl, classifier=None):
+        self.ctl = ctl
+        self.detection = Mirror(ctl)  # the compiled detection of each cycle (and its own checks)
+        py = ctl.planner
+        if classifier is not None:  # Algorithm 1's classifiers replaced on both sides
+            py.classifier = classifier
+        s = ctl.settings
+        self.core = _core.Planner(
+            ctl.robot.core,
+            py.task.core,
+            np.asarray(py.K_task, float),
+            reaction_config(py.settings),
+            core_classifier(py.classifier),
+            s.supervisor.margins().core(),
+            py.squeeze_lever_m,
+            py.squeeze_distance_m,
+            STIFFNESS_BLEND_S,
+        )
+        self.worst: Counter[str] = Counter()
+        self.count: Counter[str] = Counter()
+        self.acc_cycles = 0
+        self._hook(py)
+
+    def _worse(self, name: str, err: float) -> None:
+        self.worst[name] = max(self.worst[name], err)
+
+    def _hook(self, py) -> None:
+        desired, step = py.desired, py.step
+        core = self.core
+
+        def desired_hook(t):
+            out = desired(t)
+            for name, a, b in zip(("x_d", "xd_d", "xdd_d"), out, core.desired(t)):
+                self._compare(f"desired {name}", a, b, t)
+            return out
+
+        def step_hook(t, F_hat, det, st):
+            out = step(t, F_hat, det, st)
+            c = core.step(t, np.asarray(F_hat, float), self.detection.detection, st.core)
+            where = f"t = {t:.4f} s"
+            assert core.mode == _core.Mode(MODE_LIST.index(py.mode)), (where, core.mode, py.mode)
+            assert c.zero_g == out.zero_g, where
+            assert c.settle_s == out.settle_s, where
+            self._worse("K (N/m, Nm/rad)", float(np.max(np.abs(c.K - out.K))))
+            assert np.max(np.abs(c.K - out.K)) <= 1e-9 * np.max(np.abs(out.K)), (where, c.K, out.K)
+            for name, a, b in (("x_d", out.x_d, c.x_d), ("xd_d", out.xd_d, c.xd_d), ("xdd_d", out.xdd_d, c.xdd_d)):
+                self._compare(name, a, b, t)
+            self.count["cycles"] += 1
+            self.count[str(py.mode)] += 1
+            return out
+
+        py.desired, py.step = desired_hook, step_hook
+
+    def _compare(self, name: str, a, b, t: float) -> None:
+        err = float(np.max(np.abs(np.asarray(a) - np.asarray(b))))
+        self._worse(name, err)
+        if name.endswith("xdd_d") and err > TRAJ_TOL:
+            self.acc_cycles += 1  # a cycle that straddles a jerk switch
+            assert err <= TRAJ_SWITCH_TOL and self.acc_cycles <= 2 * SWITCH_CYCLES, (name, t, err)
+            return
+        assert err <= TRAJ_TOL, (name, f"t = {t:.4f} s", a, b)
+
+
+def _same(a, b, tol: float = 0.0) -> bool:
+    if a is None or b is None:
+        return a is None and b is None
+    return math.isclose(float(a), float(b), rel_tol=0.0, abs_tol=tol)
+
+
+def same_events(py, core: _core.Events, classifier: str | None) -> dict[str, float]:
+    """The Python planner's events and the compiled planner's (control.events.from_core): the same in
+    every field, the numbers within VALUE_TOL; the largest differences."""
+    c = from_core(core, classifier)
+    for name in ("detection_s", "reaction_start_s", "zero_g_s", "release_s", "pressed_harder_s", "corrected_s"):
+        assert _same(getattr(py, name), getattr(c, name)), (name, getattr(py, name), getattr(c, name))
+    for name in ("detection_path", "reactions", "squeeze_chain", "decided_as", "decided_chain", "releases"):
+        assert getattr(py, name) == getattr(c, name), (name, getattr(py, name), getattr(c, name))
+    assert py.press_stops == c.press_stops and py.classifier == c.classifier
+    for name in ("pressed_seen_N", "pressed_allowed_N"):
+        assert _same(getattr(py, name), getattr(c, name), VALUE_TOL), name
+    pc, cc = py.classification, c.classification
+    assert (pc is None) == (cc is None)
+    if pc is not None:
+        assert (pc.clamping, pc.chain) == (cc.clamping, cc.chain)
+        assert _same(pc.p_clamping, cc.p_clamping, 1e-12) or (math.isnan(pc.p_clamping) and math.isnan(cc.p_clamping))
+        assert len(pc.p_chain) == len(cc.p_chain) and np.allclose(pc.p_chain, cc.p_chain, rtol=0, atol=1e-12)
+    worst = {}
+    for name in ("features", "target"):
+        a, b = getattr(py, name), getattr(c, name)
+        assert (a is None) == (b is None), name
+        if a is not None:
+            worst[name] = float(np.max(np.abs(np.asarray(a) - b)))
+            assert worst[name] <= VALUE_TOL, (name, a, b)
+    assert core.notes_dropped == 0 and core.history_dropped == 0
+    assert c.notes == py.notes, (c.notes, py.notes)
+    return worst
+
+
+# label: (scenario, preset, overrides, s to run (None: the scenario's), the collision oracle; what it reaches)
+CASES = {
+    # the transient path, Algorithm 1's FNN: a collision's retraction (the IMU fusion)
+    "link2_collision_chain2_0.4": ("link2_collision_chain2_0.4", None, {}, None, False),
+    # the momentum observer: the retraction presses harder, is stopped, yields; released from zero-g at rest
+    "link2_collision_chain2_0.4/momentum": (
+        "link2_collision_chain2_0.4",
+        None,
+        {"controller.estimator.kind": "momentum"},
+        None,
+        False,
+    ),
+    "link2_collision_chain2_0.4/kalman": (
+        "link2_collision_chain2_0.4",
+        None,
+        {"controller.estimator.kind": "kalman"},
+        None,
+        False,
+    ),
+    # a clamping found by the squeeze path: the elbow opening
+    "clamping_chain1_0.05_arm5": ("clamping_chain1_0.05_arm5", None, {}, 2.5, False),
+    # every strategy on the same clamping
+    **{
+        f"clamping_chain1_0.05/{s}": ("clamping_chain1_0.05", None, {"controller.reaction.strategy": s}, None, False)
+        for s in ("zero_g", "retraction", "structure_opening", "retraction+structure_opening", "elbow_opening")
+    },
+    # the paper's settings: zero-g after the retraction
+    "paper/platform_collision_0.4": (
+        "platform_collision_0.4",
+        "paper",
+        {"controller.reaction.strategy": "retraction"},
+        None,
+        False,
+    ),
+    # a clamping answered as a collision: the closed loop corrects it (collision -> clamping)
+    "clamping_chain1_0.4_arm20/collision": ("clamping_chain1_0.4_arm20", None, {}, None, True),
+}
+
+
+def _run(label: str) -> PlannerMirror:
+    name, preset, overrides, duration, collision = CASES[label]
+    sc = load_scenario(name)
+    sc = with_preset(sc, preset) if preset else sc
+    setup = build(sc, overrides or None, warn=False)
+    mirror = PlannerMirror(setup.controller, OracleClassifier("collision") if collision else None)
+    loop = setup.loop()
+    for _ in range(int(round((duration or sc.duration) / setup.twin.control_dt))):
+        loop.step()
+    py = setup.controller.planner
+    worst = same_events(py.events, mirror.core.events, py.events.classifier)
+    print(f"\n{label}: {py.events.reaction} {dict(mirror.count)}\n  worst: {dict(mirror.worst) | worst}")
+    return mirror
+
+
+@pytest.mark.parametrize("label", list(CASES))
+def test_the_compiled_planner_decides_as_the_python_one_every_cycle(label):
+    mirror = _run(label)
+    assert mirror.count["cycles"] > 0
