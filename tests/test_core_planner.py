@@ -29,7 +29,7 @@ import pytest
 
 from parasafe import _core
 from parasafe.contact.classify import OracleClassifier
-from parasafe.control.events import from_core, note_line
+from parasafe.control.events import from_core
 from parasafe.control.impedance import STIFFNESS_BLEND_S
 from parasafe.control.modes import MODE_LIST
 from parasafe.control.settings import MotionLimits
