@@ -133,7 +133,12 @@ void Controller::step(const Measurement& m, Command& c) {
   Vec3 x_d, xd_d, xdd_d;
   planner_.desired(m.t, x_d, xd_d, xdd_d);
   const Detection& det = detector_.update(F_hat, st_, xd_d, xdd_d);
-  if (detector_.noise().warned()) noise_warned_ = true;
+  if (detector_.noise().warned() && !noise_warned_) {  // once, with the numbers the log states
+    noise_warned_ = true;
+    noise_t_ = m.t;
+    noise_sigma_ = detector_.noise().sigma();
+    noise_raise_ = detector_.noise().raise();
+  }
   const PlannerOutput& out = planner_.step(m.t, F_hat, det, st_);
   const Vec3 F_m = out.zero_g ? zero_g_force(st_, out.settle_s)
                               : impedance_force(st_, out.K, c_.D_xi, out.x_d, out.xd_d, out.xdd_d);

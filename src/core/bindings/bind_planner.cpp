@@ -15,7 +15,6 @@ using namespace nb::literals;
 
 namespace parasafe::bindings {
 
-namespace {
 ClassifierRef classifier_from(const nb::handle& c) {
   ClassifierRef ref;
   if (c.is_none()) return ref;
@@ -27,7 +26,6 @@ ClassifierRef classifier_from(const nb::handle& c) {
     throw nb::type_error("classifier must be a _core.FnnClassifier, a _core.OracleClassifier or None");
   return ref;
 }
-}  // namespace
 
 void bind_planner(nb::module_& m) {
   m.attr("MAX_RELEASES") = kMaxReleases;

@@ -13,4 +13,5 @@ NB_MODULE(_core, m) {
   parasafe::bindings::bind_detection(m);
   parasafe::bindings::bind_reaction(m);
   parasafe::bindings::bind_planner(m);  // after the pieces it records (Classification, Note, Executed)
+  parasafe::bindings::bind_controller(m);  // last: it holds them all
 }

@@ -3,10 +3,10 @@ cycle through the UDP robot interface; this Python side opens the session, hands
 task, and drains the loop's per-cycle records and events into a flight recorder on disk while the
 loop runs. No MuJoCo here (an import contract in pyproject.toml keeps it so).
 
-The cycle is the Python ``Controller`` (``controller_cycle``) until the compiled controller plugs
-in: any ``_core.Cycle`` runs in the loop unchanged (docs/protocol.md, "Where the controller plugs
-in"). The Python cycle takes the GIL on the loop's thread and allocates there; ``stand_in_cycle``
-(a joint PD in C++) is the loop alone, as the allocation test runs it.
+The cycle is the compiled controller (``controller_cycle``: src/core/controller.cpp, no Python and no
+GIL on the loop's thread); any ``_core.Cycle`` runs in the loop unchanged (docs/protocol.md, "Where
+the controller plugs in"). ``stand_in_cycle`` (a joint PD in C++) is the loop alone, as the
+allocation test runs it.
 """
 
 from __future__ import annotations
@@ -24,8 +24,7 @@ import numpy as np
 
 from .. import _core
 from ..control.controller import Controller
-from ..control.io import ImuSample, Measurement
-from ..control.modes import MODE_LIST
+from ..control.core_config import compiled_controller
 from ..control.trajectory import PlannedTrajectory
 from ..errors import InputError
 from ..model.robot import Robot
@@ -85,22 +84,10 @@ def stand_in_cycle(robot: Robot, task: PlannedTrajectory, pd: PdSettings, dt: fl
     return cycle
 
 
-def controller_cycle(controller: Controller) -> _core.PythonCycle:
-    """``controller`` (today's Python Controller) as the loop's cycle: each measurement converted
-    to ``control.io.Measurement``, each command back to the core's."""
-    modes = [_core.Mode(k) for k in range(len(MODE_LIST))]
-    faults = _core.Fault.__members__
-
-    def step(m: _core.Measurement) -> _core.Command:
-        imu = ImuSample(m.imu.t, int(m.imu.seq), np.array(m.imu.acc), np.array(m.imu.gyro)) if m.has_imu else None
-        cmd = controller.step(Measurement(m.t, int(m.seq), np.array(m.qa), np.array(m.qp), np.array(m.tau), imu))
-        out = _core.Command()
-        out.tau, out.x, out.x_d, out.F_hat = cmd.tau, cmd.x, cmd.x_d, cmd.F_hat
-        out.mode = modes[MODE_LIST.index(cmd.mode)]
-        out.fault = faults[str(cmd.fault).upper()] if cmd.fault else _core.Fault.NONE
-        return out
-
-    return _core.PythonCycle(step)
+def controller_cycle(controller: Controller) -> _core.Controller:
+    """The compiled cycle of ``controller`` (its robot, task, settings and classifier): what the
+    loop's thread runs, without Python (src/core/controller.cpp)."""
+    return compiled_controller(controller.robot, controller.planner.task, controller.settings, controller.classifier)
 
 
 def loop_config(settings: LoopSettings, period: float, lockstep: bool = False) -> _core.LoopConfig:

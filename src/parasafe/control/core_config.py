@@ -12,6 +12,7 @@ import numpy as np
 from .. import _core
 from ..contact.classify import Classifier
 from ..model.robot import Robot
+from .detection import noise_warning
 from .estimators import Estimator, ImuFusion, MomentumKalman, MomentumObserver, make_estimator
 from .events import from_core as events_from_core
 from .filters import VELOCITY_CUTOFF_HZ
@@ -72,14 +73,11 @@ def clock_config(settings: ControllerSettings) -> _core.SampleClockConfig:
 
 
 def reaction_config(settings: ControllerSettings) -> _core.ReactionConfig:
-    s = settings.reaction
-    values = {f.name: getattr(s, f.name) for f in dataclasses.fields(s)}
-    values["limits"] = core_limits(s.limits)
-    values["strategy"] = _core.strategy_from_name(s.strategy)
-    values["start_from"] = _core.StartFrom.DESIRED if s.start_from == "desired" else _core.StartFrom.ACTUAL
+    """ReactionSettings field by field (the strategy and start_from by name)."""
     c = _core.ReactionConfig()
-    for name, value in values.items():
-        setattr(c, name, value)
+    for f in dataclasses.fields(settings.reaction):
+        value = getattr(settings.reaction, f.name)
+        setattr(c, f.name, core_limits(value) if f.name == "limits" else value)
     return c
 
 
@@ -160,3 +158,17 @@ def compiled_controller(
 def compiled_events(core: _core.Controller, classifier: Classifier | None) -> PlannerEvents:
     """What the compiled cycle's planner saw and did, as ``PlannerEvents``."""
     return events_from_core(core.planner.events, None if classifier is None else classifier.name)
+
+
+def compiled_warnings(core: _core.Controller, settings: ControllerSettings) -> list[str]:
+    """The compiled cycle's one-line warnings of the run (the noise monitor's, as the log states it)."""
+    if not core.noise_warned:
+        return []
+    kind = resolve_kind(settings.estimator.kind, settings.estimator.platform_imu)
+    th = settings.detection.thresholds if settings.detection.thresholds is not None else default_thresholds(kind)
+    noise = np.asarray(th.noise, float)
+    return [
+        noise_warning(
+            core.noise_warned_t, np.asarray(core.noise_warned_sigma), noise, np.asarray(core.noise_warned_raise)
+        )
+    ]

@@ -120,14 +120,20 @@ class NoiseMonitor:
         above = bool(np.any((self.noise > 0.0) & (sigma > th.noise_warn_ratio * self.noise)))
         self.above = self.above + 1 if above else 0
         if self.warning is None and self.above * self.dt >= th.noise_window_s:
-            ratio = np.max(sigma[self.noise > 0.0] / self.noise[self.noise > 0.0])
-            delay_ms = 1e3 * self.raise_ / CONTACT_RAMP_PER_S
-            self.warning = (
-                f"t={t:.3f} s: the estimate's noise is {ratio:.1f} x its calibrated level (1 sigma "
-                f"{np.round(sigma, 3).tolist()} against {np.round(self.noise, 3).tolist()} N, N, Nm): "
-                f"detection thresholds raised by {np.round(self.raise_, 2).tolist()} N, N, Nm, a contact ramping "
-                f"at 1 N/ms (0.107 Nm/ms on phi) is detected up to {delay_ms.max():.1f} ms later"
-            )
+            self.warning = noise_warning(t, sigma, self.noise, self.raise_)
+
+
+def noise_warning(t: float, sigma: np.ndarray, noise: np.ndarray, raise_: np.ndarray) -> str:
+    """The noise monitor's one warning at ``t`` (s): the estimate's noise ``sigma`` against the
+    calibrated ``noise`` (N, N, Nm, 1 sigma) and the thresholds' ``raise_``, with the delay it costs."""
+    ratio = np.max(sigma[noise > 0.0] / noise[noise > 0.0])
+    delay_ms = 1e3 * raise_ / CONTACT_RAMP_PER_S
+    return (
+        f"t={t:.3f} s: the estimate's noise is {ratio:.1f} x its calibrated level (1 sigma "
+        f"{np.round(sigma, 3).tolist()} against {np.round(noise, 3).tolist()} N, N, Nm): "
+        f"detection thresholds raised by {np.round(raise_, 2).tolist()} N, N, Nm, a contact ramping "
+        f"at 1 N/ms (0.107 Nm/ms on phi) is detected up to {delay_ms.max():.1f} ms later"
+    )
 
 
 def noise_level(F_hat: np.ndarray, dt: float, thresholds: ThresholdSettings = ThresholdSettings()) -> np.ndarray:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _core
-from .modes import Mode
+from .modes import MODE_LIST, Mode
 
 
 @dataclass
@@ -63,3 +63,10 @@ def core_measurement(m: Measurement) -> _core.Measurement:
         imu.t, imu.seq, imu.acc, imu.gyro = m.imu.t, m.imu.seq, m.imu.acc, m.imu.gyro
         out.has_imu, out.imu = True, imu
     return out
+
+
+def command_from_core(c: _core.Command) -> Command:
+    """The compiled cycle's command as a ``Command``."""
+    fault = None if c.fault == _core.Fault.NONE else c.fault.name.lower()
+    mode = MODE_LIST[int(c.mode)]
+    return Command(np.array(c.tau), mode, np.array(c.x), np.array(c.x_d), np.array(c.F_hat), fault)

@@ -80,9 +80,7 @@ def control(
     controller = make_controller(scenario, robot, task, settings=settings)
     cycle = controller_cycle(controller)
     result = run_control(url, cycle, settings.dt, loop, out, die_at=die_at).__dict__
-    if cycle.error:
-        raise InputError(f"the controller's cycle raised: {cycle.error}")
-    (out / OUTCOME).write_bytes(pickle.dumps(Outcome.of(controller)))
+    (out / OUTCOME).write_bytes(pickle.dumps(Outcome.of_compiled(cycle, controller)))
     return result
 
 
@@ -129,7 +127,9 @@ def run_bridged(
     result = build(scenario, warn=False).measure(log, outcome)
     metrics = result.metrics
     metrics["bridge"] = True
-    metrics["controller"] = "stand-in joint PD (src/core/pd_cycle.hpp)" if stand_in else "parasafe.Controller (Python)"
+    metrics["controller"] = (
+        "stand-in joint PD (src/core/pd_cycle.hpp)" if stand_in else "the compiled cycle (src/core/controller.cpp)"
+    )
     bridge = bridge_summary(control_run, twin, log, faults.as_dict())
     bridge["controller_events"] = events
     write(result, out)

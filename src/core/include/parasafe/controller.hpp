@@ -81,6 +81,10 @@ class Controller : public Cycle {
   // once per run: the noise monitor warned (the Python side logs its text), the safe state ran
   // without a model (joint-space damping only)
   bool noise_warned() const { return noise_warned_; }
+  // the numbers of that warning: when (s), the estimate's noise (1 sigma) and the thresholds' raise then
+  double noise_warned_t() const { return noise_t_; }
+  const Vec3& noise_warned_sigma() const { return noise_sigma_; }
+  const Vec3& noise_warned_raise() const { return noise_raise_; }
   bool no_model() const { return no_model_; }
 
  private:
@@ -105,6 +109,8 @@ class Controller : public Cycle {
   bool has_guess_ = false;
   Vec3 x_guess_ = Vec3::Zero();
   bool noise_warned_ = false;
+  double noise_t_ = 0.0;
+  Vec3 noise_sigma_ = Vec3::Zero(), noise_raise_ = Vec3::Zero();
   bool no_model_ = false;
 };
 
