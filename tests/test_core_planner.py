@@ -21,22 +21,29 @@ them per run)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import subprocess
+import sys
+import types
 from collections import Counter
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from parasafe import _core
 from parasafe.contact.classify import OracleClassifier
-from parasafe.control.events import from_core
+from parasafe.control.events import from_core, note_line, note_text
 from parasafe.control.impedance import STIFFNESS_BLEND_S
 from parasafe.control.modes import MODE_LIST
 from parasafe.control.settings import MotionLimits
 from parasafe.experiments.build import build
 from parasafe.experiments.presets import with_preset
 from parasafe.experiments.scenario import load_scenario
-from test_core_detection import Mirror
+from test_core_detection import Mirror, detection_config
+
+ROOT = Path(__file__).resolve().parents[1]
 
 TRAJ_TOL = 1e-9  # m, rad, m/s, rad/s (see the docstring)
 TRAJ_SWITCH_TOL = 1e-7  # m/s^2, rad/s^2: the commanded acceleration in a cycle that straddles a jerk switch
@@ -163,10 +170,19 @@ def same_events(py, core: _core.Events, classifier: str | None) -> dict[str, flo
     return worst
 
 
-# label: (scenario, preset, overrides, s to run (None: the scenario's), the collision oracle; what it reaches)
+def _noted(text: str):
+    return lambda ev: any(text in n for n in ev.notes)
+
+
+def _executed(reaction: str):
+    return lambda ev: ev.reaction == reaction
+
+
+# label: (scenario, preset, overrides, s to run (None: the scenario's), the collision oracle, what it
+# reaches: a check of the Python planner's events, so that each case covers what it is here for)
 CASES = {
     # the transient path, Algorithm 1's FNN: a collision's retraction (the IMU fusion)
-    "link2_collision_chain2_0.4": ("link2_collision_chain2_0.4", None, {}, None, False),
+    "link2_collision_chain2_0.4": ("link2_collision_chain2_0.4", None, {}, None, False, _executed("retraction")),
     # the momentum observer: the retraction presses harder, is stopped, yields; released from zero-g at rest
     "link2_collision_chain2_0.4/momentum": (
         "link2_collision_chain2_0.4",
@@ -174,6 +190,7 @@ CASES = {
         {"controller.estimator.kind": "momentum"},
         None,
         False,
+        lambda ev: ev.press_stops == 1 and ev.reaction == "retraction->hold->zero_g->elbow_opening",
     ),
     "link2_collision_chain2_0.4/kalman": (
         "link2_collision_chain2_0.4",
@@ -181,29 +198,83 @@ CASES = {
         {"controller.estimator.kind": "kalman"},
         None,
         False,
+        _executed("retraction"),
     ),
     # a clamping found by the squeeze path: the elbow opening
-    "clamping_chain1_0.05_arm5": ("clamping_chain1_0.05_arm5", None, {}, 2.5, False),
-    # every strategy on the same clamping
+    "clamping_chain1_0.05_arm5": (
+        "clamping_chain1_0.05_arm5",
+        None,
+        {},
+        2.5,
+        False,
+        lambda ev: ev.detection_path == "quasi_static" and ev.reaction == "elbow_opening",
+    ),
+    # every strategy on the same clamping (zero-g: released from zero-g at rest)
     **{
-        f"clamping_chain1_0.05/{s}": ("clamping_chain1_0.05", None, {"controller.reaction.strategy": s}, None, False)
+        f"clamping_chain1_0.05/{s}": (
+            "clamping_chain1_0.05",
+            None,
+            {"controller.reaction.strategy": s},
+            None,
+            False,
+            lambda ev, s=s: ev.reactions[0] == s,
+        )
         for s in ("zero_g", "retraction", "structure_opening", "retraction+structure_opening", "elbow_opening")
     },
-    # the paper's settings: zero-g after the retraction
+    # the watch off: the retraction ends with the elbow loaded, released at rest from the reaction
+    "clamping_chain1_0.05/retraction/unwatched": (
+        "clamping_chain1_0.05",
+        None,
+        {"controller.reaction.strategy": "retraction", "controller.reaction.press_factor": 0.0},
+        None,
+        False,
+        _executed("retraction->elbow_opening"),
+    ),
+    # the paper's settings: zero-g at eps_g after the retraction
     "paper/platform_collision_0.4": (
         "platform_collision_0.4",
         "paper",
         {"controller.reaction.strategy": "retraction"},
         None,
         False,
+        _noted("zero-g (eps_g exceeded)"),
+    ),
+    # a fixed hand: eps_g during the retraction, an elbow opening halved at the workspace limit
+    "clamping_chain1_0.05_fixed/retraction": (
+        "clamping_chain1_0.05_fixed",
+        None,
+        {"controller.reaction.strategy": "retraction", "controller.reaction.press_factor": 0.0},
+        None,
+        False,
+        lambda ev: _noted("eps_g exceeded")(ev) and _noted("halved")(ev) and ev.releases == 1,
+    ),
+    # a fixed hand held without releases: the contact persists after the reaction, zero-g
+    "clamping_chain1_0.05_fixed/hold": (
+        "clamping_chain1_0.05_fixed",
+        None,
+        {
+            "controller.reaction.strategy": "structure_opening",
+            "controller.reaction.press_factor": 0.0,
+            "controller.reaction.max_releases": 0,
+        },
+        None,
+        True,
+        _noted("zero-g (contact persists after the reaction)"),
     ),
     # a clamping answered as a collision: the closed loop corrects it (collision -> clamping)
-    "clamping_chain1_0.4_arm20/collision": ("clamping_chain1_0.4_arm20", None, {}, None, True),
+    "clamping_chain1_0.4_arm20/collision": (
+        "clamping_chain1_0.4_arm20",
+        None,
+        {},
+        None,
+        True,
+        lambda ev: ev.corrected_s is not None and ev.decided_as == "clamping" and ev.press_stops == 1,
+    ),
 }
 
 
 def _run(label: str) -> PlannerMirror:
-    name, preset, overrides, duration, collision = CASES[label]
+    name, preset, overrides, duration, collision, _ = CASES[label]
     sc = load_scenario(name)
     sc = with_preset(sc, preset) if preset else sc
     setup = build(sc, overrides or None, warn=False)
@@ -220,4 +291,66 @@ def _run(label: str) -> PlannerMirror:
 @pytest.mark.parametrize("label", list(CASES))
 def test_the_compiled_planner_decides_as_the_python_one_every_cycle(label):
     mirror = _run(label)
-    assert mirror.count["cycles"] > 0
+    ev = mirror.ctl.planner.events
+    assert CASES[label][-1](ev), (label, ev.reaction, ev.notes)
+    assert mirror.count["cycles"] > 0 and len(mirror.core.events.notes) == len(ev.notes)
+
+
+def test_a_core_planner_without_a_trajectory_goes_to_zero_g_from_the_measured_pose(robot):
+    """Where Ruckig finds no reaction trajectory (the Python planner raises InputError there) the
+    compiled planner does what is safe: zero-g from the measured pose, with a note. Limits Ruckig
+    refuses (zero velocity: a config the Python settings never let through) make every plan fail."""
+    from parasafe.control.controller import ControllerSettings
+    from parasafe.control.trajectory import hold
+
+    s = ControllerSettings()
+    cfg = reaction_config(dataclasses.replace(s.reaction, strategy="retraction"))
+    limits = cfg.limits
+    cfg.limits = _core.MotionLimits(np.zeros(3), limits.acceleration, limits.jerk)
+    x = np.array([0.01, -0.02, 0.05])
+    task = hold(x, 0.0)
+    qs = s.detection.quasi_static
+    core = _core.Planner(
+        robot.core, task.core, np.asarray(s.stiffness, float), cfg, None, s.supervisor.margins().core(),
+        qs.lever_m, qs.max_distance_m, STIFFNESS_BLEND_S,
+    )  # fmt: skip
+    st = robot.update_unchecked(robot.inverse_kinematics(x)[0::3], np.zeros(3), x)
+    det = _core.Detector(detection_config(s.detection), s.dt)
+    F = np.array([30.0, 0.0, 0.0])
+    out = core.step(0.5, F, det.update(F, st.core, np.zeros(3), np.zeros(3)), st.core)
+    assert core.mode == _core.Mode.ZERO_G and out.zero_g and np.array_equal(out.x_d, st.x)
+    assert [note_line(n) for n in core.events.notes] == ["0.500 s: zero-g (no reaction trajectory: Ruckig found none)"]
+    assert from_core(core.events).reactions == ("retraction", "zero_g")
+    core.reset(task.core)  # as new: the task, no events
+    assert core.mode == _core.Mode.TASK and len(core.events.notes) == 0 and math.isnan(core.events.detection_s)
+    assert all(np.array_equal(a, b) for a, b in zip(core.desired(0.7), task.at(0.7)))
+
+
+def test_every_note_the_core_writes_has_a_text():
+    """control.events.note_text formats every NoteCode (each ZeroGReason of a zero-g note)."""
+    texts = set()
+    for code in _core.NoteCode:
+        reasons = list(_core.ZeroGReason) if code == _core.NoteCode.ZERO_G else [None]
+        for reason in reasons:
+            a = 0.0 if reason is None else float(int(reason))
+            texts.add(note_text(types.SimpleNamespace(t=0.25, code=code, i=1, a=a, b=2.0)))
+    assert len(texts) == len(_core.NoteCode) - 1 + len(_core.ZeroGReason)  # a text of its own each
+
+
+@pytest.mark.slow
+def test_the_planner_cycle_allocates_nothing():
+    """src/core/tests/test_planner_no_heap.cpp, built with CMake against the core (its own build
+    directory: test_bridge_realtime builds another target in build/cpp-tests at the same time):
+    120,000 cycles of every strategy through reactions, zero-g, releases, stops and corrections,
+    every operator new of the process counted."""
+    build_dir = ROOT / "build" / "cpp-tests-planner"
+    subprocess.run(
+        ["cmake", "-G", "Ninja", "-S", str(ROOT), "-B", str(build_dir), "-DPARASAFE_CPP_TESTS=ON",
+         "-DPARASAFE_PYTHON_MODULE=OFF", f"-DPython_EXECUTABLE={sys.executable}", "-DCMAKE_BUILD_TYPE=Release"],
+        check=True, capture_output=True,
+    )  # fmt: skip
+    subprocess.run(
+        ["cmake", "--build", str(build_dir), "--target", "test_planner_no_heap"], check=True, capture_output=True
+    )
+    res = subprocess.run([str(build_dir / "test_planner_no_heap")], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0 and " 0 heap allocations" in res.stdout, res.stdout + res.stderr

@@ -11,10 +11,6 @@
 
 namespace parasafe {
 
-// trajectory.hpp (the reaction trajectory of Algorithm 1 line 21, Ruckig's C++ library)
-bool reaction_trajectory(const Vec3& p0, const Vec3& v0, const Vec3& a0, const Vec3& target, const MotionLimits& limits,
-                         double t0, Trajectory& out);
-
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 double sign(double v) { return v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : (v == 0.0 ? 0.0 : v)); }  // NumPy's np.sign

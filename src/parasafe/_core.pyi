@@ -2128,6 +2128,14 @@ class NoteCode(enum.IntEnum):
 
     RELEASED = 6
 
+    YIELDS_INSTEAD = 7
+
+    NO_YIELDING_STEP = 8
+
+    PRESSED_HARDER = 9
+
+    CORRECTED = 10
+
 class Note:
     """A note for the log: a code and its numbers (events.hpp)"""
 
@@ -2473,3 +2481,159 @@ def elbow_opening_plan(robot: Robot, state: ModelState, ctx: ReactionContext, ch
 def acceleration_capacity(state: ModelState, u: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], cap: float) -> float: ...
 
 def motor_limited(limits: MotionLimits, state: ModelState, torque_limit: float, margin: float, direction: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> MotionLimits: ...
+
+MAX_RELEASES: int = 20
+
+MAX_HISTORY: int = 66
+
+MAX_NOTES: int = 64
+
+class ZeroGReason(enum.IntEnum):
+    EPS_G = 1
+
+    STRATEGY = 2
+
+    PERSISTS = 3
+
+    NO_OPENING = 4
+
+    STOPPED_YIELD = 5
+
+    NO_TRAJECTORY = 6
+
+class DetectionPath(enum.IntEnum):
+    NONE = 0
+
+    TRANSIENT = 1
+
+    QUASI_STATIC = 2
+
+    AT_REST = 3
+
+class Decision(enum.IntEnum):
+    NONE = 0
+
+    COLLISION = 1
+
+    CLAMPING = 2
+
+class Events:
+    """What the planner saw and did (events.hpp; NaN: never, 0: no chain)"""
+
+    @property
+    def detection_s(self) -> float: ...
+
+    @property
+    def detection_path(self) -> DetectionPath: ...
+
+    @property
+    def reaction_start_s(self) -> float: ...
+
+    @property
+    def history(self) -> list[Executed]: ...
+
+    @property
+    def history_dropped(self) -> int: ...
+
+    @property
+    def classified(self) -> bool: ...
+
+    @property
+    def classification(self) -> Classification: ...
+
+    @property
+    def zero_g_s(self) -> float: ...
+
+    @property
+    def has_features(self) -> bool: ...
+
+    @property
+    def features(self) -> Annotated[NDArray[numpy.float64], dict(shape=(29), order='C')]: ...
+
+    @property
+    def has_target(self) -> bool: ...
+
+    @property
+    def target(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @property
+    def squeeze_chain(self) -> int: ...
+
+    @property
+    def decided_as(self) -> Decision: ...
+
+    @property
+    def decided_chain(self) -> int: ...
+
+    @property
+    def releases(self) -> int: ...
+
+    @property
+    def release_s(self) -> float: ...
+
+    @property
+    def pressed_harder_s(self) -> float: ...
+
+    @property
+    def press_stops(self) -> int: ...
+
+    @property
+    def pressed_seen_N(self) -> float: ...
+
+    @property
+    def pressed_allowed_N(self) -> float: ...
+
+    @property
+    def corrected_s(self) -> float: ...
+
+    @property
+    def notes(self) -> list[Note]: ...
+
+    @property
+    def notes_dropped(self) -> int: ...
+
+class PlannerOutput:
+    """What the planner commands this cycle"""
+
+    @property
+    def x_d(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @property
+    def xd_d(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @property
+    def xdd_d(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @property
+    def zero_g(self) -> bool: ...
+
+    @property
+    def K(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
+
+    @property
+    def settle_s(self) -> float: ...
+
+class Planner:
+    """
+    The reactive motion planner, Algorithm 1 with our additions (planner.hpp)
+    """
+
+    def __init__(self, robot: Robot, task: Trajectory, K_task: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], config: ReactionConfig, classifier: object | None, margins: Margins, squeeze_lever_m: float, squeeze_distance_m: float, stiffness_blend_s: float) -> None: ...
+
+    def reset(self, task: Trajectory) -> None: ...
+
+    def desired(self, t: float) -> tuple: ...
+
+    def step(self, t: float, F_hat: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], det: Detection, st: ModelState) -> PlannerOutput: ...
+
+    @property
+    def mode(self) -> Mode: ...
+
+    @property
+    def events(self) -> Events: ...
+
+    @property
+    def trajectory(self) -> Trajectory: ...
+
+    @property
+    def margins(self) -> Margins: ...
