@@ -354,3 +354,19 @@ def test_the_planner_cycle_allocates_nothing():
     )
     res = subprocess.run([str(build_dir / "test_planner_no_heap")], capture_output=True, text=True, timeout=300)
     assert res.returncode == 0 and " 0 heap allocations" in res.stdout, res.stdout + res.stderr
+
+
+def test_the_compiled_planner_refuses_more_releases_than_its_records_hold(robot):
+    """Events is sized for ReactionSettings.max_releases' declared bound (MAX_RELEASES): a config
+    beyond it is refused at construction, naming the field."""
+    from parasafe.control.controller import ControllerSettings
+    from parasafe.control.trajectory import hold
+
+    s = ControllerSettings()
+    cfg = reaction_config(dataclasses.replace(s.reaction, max_releases=_core.MAX_RELEASES + 1))
+    qs = s.detection.quasi_static
+    args = (np.asarray(s.stiffness, float), cfg, None, s.supervisor.margins().core(), qs.lever_m, qs.max_distance_m)
+    with pytest.raises(ValueError, match="max_releases"):
+        _core.Planner(robot.core, hold(np.zeros(3)).core, *args, STIFFNESS_BLEND_S)
+    cfg.max_releases = _core.MAX_RELEASES
+    _core.Planner(robot.core, hold(np.zeros(3)).core, *args, STIFFNESS_BLEND_S)

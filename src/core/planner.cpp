@@ -11,6 +11,9 @@
 
 namespace parasafe {
 
+static_assert(kMaxNotes >= (kMaxReleases + 2) * (kMaxPlanNotes + 3 + 2), "events.hpp's kMaxNotes: every note kept");
+static_assert(kMaxHistory >= 3 * (kMaxReleases + 2), "events.hpp's kMaxHistory: every reaction kept");
+
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 double sign(double v) { return v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : (v == 0.0 ? 0.0 : v)); }  // NumPy's np.sign
@@ -37,6 +40,8 @@ Planner::Planner(const Robot& robot, const Trajectory& task, const Vec3& K_task,
   // the supervisor's limits, which a reaction stays inside, and the elbow-opening step's bounds
   margins_.step_length_max = config.elbow_opening_step_max;
   margins_.step_rotation_max = config.elbow_opening_rotation_max;
+  // Events holds the records of at most kMaxReleases releases (the settings' bound; the binding refuses more)
+  config_.max_releases = std::min(std::max(config.max_releases, 0), kMaxReleases);
   reset(task);
 }
 

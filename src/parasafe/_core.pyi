@@ -2486,7 +2486,7 @@ MAX_RELEASES: int = 20
 
 MAX_HISTORY: int = 66
 
-MAX_NOTES: int = 64
+MAX_NOTES: int = 308
 
 class ZeroGReason(enum.IntEnum):
     EPS_G = 1

@@ -5,6 +5,7 @@
 #include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 
+#include <string>
 #include <vector>
 
 #include "bindings.hpp"
@@ -96,6 +97,11 @@ void bind_planner(nb::module_& m) {
           [](Planner* p, const Robot& robot, const Trajectory& task, const Vec3& K_task, const ReactionConfig& config,
              nb::handle classifier, const Margins& margins, double squeeze_lever_m, double squeeze_distance_m,
              double stiffness_blend_s) {
+            if (config.max_releases < 0 || config.max_releases > kMaxReleases)
+              throw nb::value_error(("reaction max_releases must be in 0.." + std::to_string(kMaxReleases) +
+                                     " (ReactionSettings' bound; events.hpp sizes the records by it), got " +
+                                     std::to_string(config.max_releases))
+                                        .c_str());
             new (p) Planner(robot, task, K_task, config, classifier_from(classifier), margins, squeeze_lever_m,
                             squeeze_distance_m, stiffness_blend_s);
           },

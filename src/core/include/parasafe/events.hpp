@@ -14,7 +14,10 @@ constexpr int kMaxReleases = 20;  // ReactionSettings.max_releases at most (its 
 // reactions executed, in order ("retraction->zero_g->elbow_opening"): the first, a correction, and per
 // release its opening, a stop and a zero-g, the last two also once more for the first and the correction
 constexpr int kMaxHistory = 3 * kMaxReleases + 6;
-constexpr int kMaxNotes = 64;
+// notes: per episode (the first reaction, a correction, each release) its plan's notes
+// (elbow_opening.hpp's kMaxPlanNotes), what started it, a yield and a zero-g, then at most a stop and
+// one zero-g while it runs (planner.cpp checks the bound)
+constexpr int kMaxNotes = 14 * (kMaxReleases + 2);
 constexpr int kFeatureCount = 29;  // contact.features.FEATURE_NAMES
 
 // what a reaction executed (the names metrics.json prints)
