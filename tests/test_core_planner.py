@@ -284,7 +284,8 @@ def _run(label: str) -> PlannerMirror:
         loop.step()
     py = setup.controller.planner
     worst = same_events(py.events, mirror.core.events, py.events.classifier)
-    print(f"\n{label}: {py.events.reaction} {dict(mirror.count)}\n  worst: {dict(mirror.worst) | worst}")
+    print(f"\n{label}: {py.events.reaction} {dict(mirror.count)}, {mirror.acc_cycles} straddling a jerk switch")
+    print(f"  worst: {dict(mirror.worst) | worst}")
     return mirror
 
 
