@@ -11,9 +11,8 @@
 
 namespace parasafe {
 
-// trajectory.hpp (the reaction trajectory of Algorithm 1 line 21, Ruckig's C++ library)
-bool reaction_trajectory(const Vec3& p0, const Vec3& v0, const Vec3& a0, const Vec3& target, const MotionLimits& limits,
-                         double t0, Trajectory& out);
+static_assert(kMaxNotes >= (kMaxReleases + 2) * (kMaxPlanNotes + 3 + 2), "events.hpp's kMaxNotes: every note kept");
+static_assert(kMaxHistory >= 3 * (kMaxReleases + 2), "events.hpp's kMaxHistory: every reaction kept");
 
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -41,6 +40,8 @@ Planner::Planner(const Robot& robot, const Trajectory& task, const Vec3& K_task,
   // the supervisor's limits, which a reaction stays inside, and the elbow-opening step's bounds
   margins_.step_length_max = config.elbow_opening_step_max;
   margins_.step_rotation_max = config.elbow_opening_rotation_max;
+  // Events holds the records of at most kMaxReleases releases (the settings' bound; the binding refuses more)
+  config_.max_releases = std::min(std::max(config.max_releases, 0), kMaxReleases);
   reset(task);
 }
 
