@@ -21,11 +21,11 @@ import pytest
 
 import parasafe
 from parasafe import _core
-from parasafe.control import controller as controller_module
-from parasafe.control.controller import Controller, ControllerSettings
+from parasafe.control.core_config import RELEASE_DONE_N, RELEASE_FILTER_S
 from parasafe.control.detection import DetectionSettings, ThresholdSettings, exceeds
 from parasafe.control.io import Command, ImuSample, Measurement, core_measurement
 from parasafe.control.modes import MODE_LIST, Mode
+from parasafe.control.settings import ControllerSettings
 from parasafe.control.squeeze import QuasiStaticPath, QuasiStaticSettings
 from parasafe.control.supervisor import (
     RELEASE_MAX,
@@ -38,6 +38,7 @@ from parasafe.control.supervisor import (
 )
 from parasafe.experiments.build import build
 from parasafe.experiments.scenario import load_scenario
+from reference_controller import Controller, reference_build
 
 # Nm, N, rad: the compiled pieces do the Python's operations in the same order, so they agree to a
 # few ulps. What can differ: exp() of the low-pass gains (NumPy's vectorised exp against the C
@@ -47,6 +48,15 @@ TOL = 1e-12
 
 
 # ----------------------------------------------------------------------------------- configs
+
+
+@pytest.fixture(autouse=True)
+def _python_cycle():
+    """This module's runs use the Python reference cycle whose pieces it compares (reference_controller.py)."""
+    with reference_build():
+        yield
+
+
 def _writable(cls) -> set[str]:
     return {n for n, v in vars(cls).items() if isinstance(v, property) and v.fset is not None}
 
@@ -77,8 +87,8 @@ def supervisor_config(settings: SupervisorSettings) -> _core.SupervisorConfig:
 
 def release_config(settings: ControllerSettings) -> _core.BrakeReleaseConfig:
     c = _core.BrakeReleaseConfig()
-    c.release_filter_s = controller_module.RELEASE_FILTER_S
-    c.release_done_N = controller_module.RELEASE_DONE_N
+    c.release_filter_s = RELEASE_FILTER_S
+    c.release_done_N = RELEASE_DONE_N
     c.rest_speed = settings.reaction.rest_speed
     return c
 

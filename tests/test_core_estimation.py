@@ -22,6 +22,7 @@ from parasafe.control.impedance import STIFFNESS_BLEND_S, StiffnessSchedule
 from parasafe.control.io import ImuSample
 from parasafe.experiments.build import build
 from parasafe.experiments.scenario import load_scenario
+from reference_controller import reference_build
 
 # Agreement of the estimates, N and Nm. Both sides do the same operations in the same order except
 # the small matrix products (NumPy hands them to BLAS, Eigen unrolls them), which sum in another
@@ -40,6 +41,13 @@ CASES = {
     "momentum": ("link2_collision_chain2_0.4", 0.4, {"controller.estimator.kind": "momentum"}),
     "fusion_lost_frames": ("clamping_chain1_0.4", 0.45, {"twin.bus.drop_rate": 0.1, "twin.bus.delay_cycles": 2}),
 }
+
+
+@pytest.fixture(autouse=True)
+def _python_cycle():
+    """This module's runs use the Python reference cycle whose pieces it compares (reference_controller.py)."""
+    with reference_build():
+        yield
 
 
 @dataclasses.dataclass

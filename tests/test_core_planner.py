@@ -41,6 +41,7 @@ from parasafe.control.settings import MotionLimits
 from parasafe.experiments.build import build
 from parasafe.experiments.presets import with_preset
 from parasafe.experiments.scenario import load_scenario
+from reference_controller import reference_build
 from test_core_detection import Mirror, detection_config
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -49,6 +50,13 @@ TRAJ_TOL = 1e-9  # m, rad, m/s, rad/s (see the docstring)
 TRAJ_SWITCH_TOL = 1e-7  # m/s^2, rad/s^2: the commanded acceleration in a cycle that straddles a jerk switch
 SWITCH_CYCLES = 4  # cycles per run in which the acceleration may differ by more than TRAJ_TOL
 VALUE_TOL = 1e-9  # the events' numbers: targets, forces seen
+
+
+@pytest.fixture(autouse=True)
+def _python_cycle():
+    """This module's runs use the Python reference cycle whose pieces it compares (reference_controller.py)."""
+    with reference_build():
+        yield
 
 
 def reaction_config(settings) -> _core.ReactionConfig:

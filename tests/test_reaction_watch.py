@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from parasafe.contact.classify import OracleClassifier
+from parasafe.control.controller import Controller
 from parasafe.control.settings import ReactionSettings, Strategy
 from parasafe.errors import InputError
 from parasafe.experiments.build import build
@@ -55,18 +56,16 @@ def _with_collision_stub(name: str, **overrides):
     """``name`` with Algorithm 1's classifiers replaced by a stub that always answers "collision",
     recording per cycle (t, the quasi-static path's loaded chain or None, the reactions so far)."""
     setup = build(name, overrides or None, warn=False)
-    planner = setup.controller.planner
-    planner.classifier = OracleClassifier("collision")
+    ctl = setup.controller
+    setup.controller = Controller(ctl.robot, ctl.planner.task, ctl.settings, OracleClassifier("collision"))
     cycles: list[tuple[float, int | None, tuple[str, ...]]] = []
-    step = planner.step
 
-    def recording(t, F_hat, det, st):
-        out = step(t, F_hat, det, st)
-        cycles.append((t, det.chain if det.quasi_static else None, tuple(planner.events.reactions)))
-        return out
+    def recording(k, twin, cmd):
+        det = setup.controller.cycle.detection
+        chain = det.chain if det is not None and det.quasi_static else None
+        cycles.append((k * twin.control_dt, chain, tuple(setup.controller.events.reactions)))
 
-    planner.step = recording
-    return setup.run(), cycles
+    return setup.run(on_step=recording), cycles
 
 
 SWITCH_CYCLES = 3  # the elbow opening starts within this many cycles of the loaded elbow

@@ -267,7 +267,7 @@ def test_a_forced_strategy_opens_the_scenarios_chain_unless_the_classifier_is_as
     from parasafe.control.trajectory import hold
 
     ctl = make_controller(sc, parasafe.Robot(nominal), hold(sc.motion.start))
-    clf = ctl.planner.classifier
+    clf = ctl.classifier
     if expected is None:
         assert clf is None
     elif expected == "oracle":

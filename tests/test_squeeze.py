@@ -8,6 +8,7 @@ import pytest
 
 import parasafe
 from parasafe.contact.iso_ts_15066 import body_region
+from parasafe.control import core_config
 from parasafe.control.controller import Controller
 from parasafe.control.squeeze import QuasiStaticPath, QuasiStaticSettings
 from parasafe.experiments.build import build
@@ -186,11 +187,11 @@ def test_braking_never_holds_a_squeeze():
     sc = load_scenario("clamping_chain1_0.05").replace({"controller.reaction.strategy": "none"})
 
     def squeeze_after_trip(release: bool):
-        setup = build(sc, warn=False)
+        with pytest.MonkeyPatch.context() as mp:
+            if not release:  # the brake adds none of the estimate: its damping alone
+                mp.setattr(core_config, "RELEASE_MAX", np.zeros(3))
+            setup = build(sc, warn=False)
         ctl = setup.controller
-        if not release:
-            braking = ctl._braking
-            ctl._braking = lambda meas, st: (braking(meas, st)[0], None)
         t_trip = setup.task.end_time + 0.3
 
         def trip(k, tw, cmd):

@@ -98,7 +98,7 @@ def test_stale_measurements_are_bridged_then_trip(robot, caplog):
     stale = _meas(robot, np.zeros(3), k + 1, t=(k + 2) * 1e-3)
     for _ in range(SupervisorSettings().max_stale_cycles):  # lost frames: the last command is repeated
         cmd = ctl.step(stale)
-        assert cmd is last and cmd.fault is None
+        assert np.array_equal(cmd.tau, last.tau) and cmd.mode == last.mode and cmd.fault is None
     _assert_safe(ctl.step(stale), "stale_measurement", caplog)
 
 
@@ -253,7 +253,7 @@ def test_safe_brake_opposes_motion(robot):
         if cmd.fault:
             break
     assert cmd.fault == "workspace_limit" and cmd.mode == "safe_brake"
-    qd = ctl.velocity.value
+    qd = np.asarray(ctl.core.velocity)  # the cycle's filtered motor velocities
     assert np.linalg.norm(qd) > 0.05
     assert np.dot(cmd.tau, qd) < 0
 

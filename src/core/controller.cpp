@@ -154,6 +154,16 @@ void Controller::step(const Measurement& m, Command& c) {
   finish(c, true, t_start);
 }
 
+void Controller::reject(double t, Fault fault, Command& c) {
+  const double t_start = now_s();
+  supervisor_.trip(fault, t);
+  c.tau = supervisor_.safe_torque(nullptr, velocity_.value(), nullptr);
+  c.x = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+  c.x_d = cycle_.x_d;
+  c.F_hat = cycle_.F_hat;
+  finish(c, false, t_start);
+}
+
 // In a safe state, on a new sample that passed the checks: the velocity, the model and the estimate
 // follow the robot. have_st: this cycle's model came with the trip in this cycle; else (the cycles
 // after it) the sample is differentiated and the model updated here. False when there is no model:

@@ -44,6 +44,14 @@ void bind_controller(nb::module_& m) {
              nb::handle classifier) { new (c) Controller(robot, task, config, classifier_from(classifier)); },
           "robot"_a, "task"_a, "config"_a, "classifier"_a.none(), nb::keep_alive<1, 5>())
       .def("restart", &Controller::restart, "task"_a)
+      .def(
+          "reject",
+          [](Controller& c, double t, Fault fault) {
+            Command cmd;
+            c.reject(t, fault, cmd);
+            return cmd;
+          },
+          "t"_a, "fault"_a)
       .def_prop_ro("mode", &Controller::mode)
       .def_prop_ro("model",
                    [](const Controller& c) -> std::optional<ModelState> {

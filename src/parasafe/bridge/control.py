@@ -24,7 +24,6 @@ import numpy as np
 
 from .. import _core
 from ..control.controller import Controller
-from ..control.core_config import compiled_controller
 from ..control.trajectory import PlannedTrajectory
 from ..errors import InputError
 from ..model.robot import Robot
@@ -85,9 +84,9 @@ def stand_in_cycle(robot: Robot, task: PlannedTrajectory, pd: PdSettings, dt: fl
 
 
 def controller_cycle(controller: Controller) -> _core.Controller:
-    """The compiled cycle of ``controller`` (its robot, task, settings and classifier): what the
-    loop's thread runs, without Python (src/core/controller.cpp)."""
-    return compiled_controller(controller.robot, controller.planner.task, controller.settings, controller.classifier)
+    """``controller``'s compiled cycle: what the loop's thread runs, without Python
+    (src/core/controller.cpp)."""
+    return controller.core
 
 
 def loop_config(settings: LoopSettings, period: float, lockstep: bool = False) -> _core.LoopConfig:

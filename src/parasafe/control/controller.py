@@ -1,7 +1,10 @@
 """One 1 kHz control cycle: sensors -> model -> estimator -> detection -> Algorithm 1 -> impedance law -> torques.
 
-No MuJoCo here: ``Controller.step`` is what runs on the robot's real-time
-computer; the twin is one backend that calls it.
+The cycle is compiled (``parasafe._core.Controller``, src/core/controller.cpp; docs/core.md): this
+class builds it from the settings (``control.core_config``), hands it each measurement and reads
+back what it computed. No MuJoCo here: the same compiled cycle runs on the robot's real-time
+computer (the bridge's control process drives it without Python); the twin is one backend that
+calls ``step``.
 """
 
 from __future__ import annotations
@@ -9,44 +12,165 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
-import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from .. import _core
 from ..contact.classify import Classifier
-from ..errors import ParasafeError, SingularityError
+from ..errors import InputError
 from ..model.robot import ModelState, Robot
-from .detection import Detection, Detector
+from .core_config import compiled_events, compiled_warnings, controller_config
 from .estimators import Estimator, make_estimator
-from .filters import VelocityEstimator
-from .impedance import impedance_force, zero_g_force
-from .io import Command, Measurement
-from .modes import Mode
-from .planner import PlannerEvents, ReactivePlanner
-from .settings import ControllerSettings, default_thresholds, positive3, resolve_kind
-from .supervisor import MeasurementCheck, Supervisor
+from .io import Command, Measurement, command_from_core, core_measurement
+from .modes import MODE_LIST, Mode
+from .planner import PlannerEvents
+from .reactions import make_strategy
+from .settings import (
+    ControllerSettings,
+    DetectionSettings,
+    QuasiStaticSettings,
+    ThresholdSettings,
+    default_thresholds,
+    positive3,
+    resolve_kind,
+)
+from .supervisor import SAFE_STATE, Fault, core_trip_message
 from .trajectory import PlannedTrajectory, hold
 
 log = logging.getLogger("parasafe.control")
 
-RELEASE_FILTER_S = 0.05  # s, low-pass of the wrench a braking robot adds to yield to a squeeze (the
-# paper observer's own time constant, with which the release was first measured to work)
-RELEASE_DONE_N = 0.05  # N (Nm): below this the decaying release wrench ends and the brake takes over
-
 __all__ = ["Controller", "ControllerSettings", "CycleState"]  # ControllerSettings: declared in control.settings
 
 
-@dataclass
 class CycleState:
-    """What the last cycle computed (for logging and the supervisor)."""
+    """What the last cycle computed (for logging and the supervisor): the latest model, the
+    estimate, the desired pose, the detection and the cycle's compute time."""
 
-    model: ModelState | None = None
-    F_hat: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    x_d: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    detection: Detection | None = None
-    duration_s: float = 0.0
+    def __init__(self, core: _core.Controller):
+        self._core = core
+        self._model: ModelState | None = None
+        self._model_cycle = -1
+
+    @property
+    def model(self) -> ModelState | None:
+        if self._model_cycle != self._core.cycles:  # built once per cycle, on demand
+            st = self._core.model
+            self._model = None if st is None else ModelState.of(st)
+            self._model_cycle = self._core.cycles
+        return self._model
+
+    @property
+    def F_hat(self) -> np.ndarray:
+        return np.array(self._core.F_hat)
+
+    @property
+    def x_d(self) -> np.ndarray:
+        return np.array(self._core.x_d)
+
+    @property
+    def detection(self) -> _core.Detection | None:
+        return self._core.detection
+
+    @property
+    def duration_s(self) -> float:
+        return float(self._core.duration_s)
+
+
+class SupervisorState:
+    """The compiled supervisor's trip as Python reads it: ``reason`` (a ``Fault``), ``safe_state``,
+    ``trip_s``, ``message``, ``overruns``; ``trip`` injects one."""
+
+    def __init__(self, controller: Controller):
+        self._ctl = controller
+        self.s = controller.settings.supervisor
+        self._message: str | None = None  # a trip the Python side made (what the core cannot type)
+
+    @property
+    def _core(self) -> _core.Supervisor:
+        return self._ctl.core.supervisor
+
+    @property
+    def tripped(self) -> bool:
+        return bool(self._core.tripped)
+
+    @property
+    def reason(self) -> Fault | None:
+        return Fault[self._core.fault.name] if self._core.tripped else None
+
+    @property
+    def safe_state(self) -> Mode | None:
+        return SAFE_STATE[self.reason] if self.reason is not None else None
+
+    @property
+    def trip_s(self) -> float | None:
+        t = self._core.trip_record.t
+        return None if not self.tripped or math.isnan(t) else float(t)
+
+    @property
+    def message(self) -> str:
+        if not self.tripped:
+            return ""
+        return self._message if self._message is not None else core_trip_message(self._core.trip_record)
+
+    @property
+    def overruns(self) -> int:
+        return int(self._core.overruns)
+
+    def trip(self, reason: Fault | str, t: float, message: str = "") -> Fault:
+        """Trip with ``reason`` at ``t`` (s) unless tripped already (the first trip latches)."""
+        if not self.tripped:
+            self._core.trip(_core.Fault[Fault(reason).name], float(t))
+            self._message = message
+            self._ctl._log_trip()
+        reason_now = self.reason
+        assert reason_now is not None
+        return reason_now
+
+
+class PlannerState:
+    """The compiled planner as Python reads it: the task, the trajectory being followed, Algorithm
+    1's mode and the events."""
+
+    def __init__(self, controller: Controller, task: PlannedTrajectory):
+        self._ctl = controller
+        self.task = task
+
+    @property
+    def mode(self) -> Mode:
+        return MODE_LIST[int(self._ctl.core.planner.mode)]
+
+    @property
+    def events(self) -> PlannerEvents:
+        return compiled_events(self._ctl.core, self._ctl.classifier)
+
+    @property
+    def trajectory(self) -> PlannedTrajectory:
+        return PlannedTrajectory.from_core(self._ctl.core.planner.trajectory)
+
+    def desired(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(x_d, xd_d, xdd_d) of the trajectory being followed at t (before this cycle's decision)."""
+        return self._ctl.core.planner.desired(t)
+
+
+class SqueezeState:
+    """The compiled quasi-static path: its settings and the threshold it reads now (Nm)."""
+
+    def __init__(self, settings: QuasiStaticSettings, core: _core.Controller):
+        self.settings = settings
+        self._core = core
+
+    def threshold(self) -> float:
+        return float(self._core.detector.squeeze_threshold)
+
+
+@dataclasses.dataclass(frozen=True)
+class DetectorState:
+    """The detection's settings as the compiled detector runs them (the thresholds resolved for the
+    estimator) and its quasi-static path."""
+
+    settings: DetectionSettings
+    thresholds: ThresholdSettings
+    squeeze: SqueezeState
 
 
 class Controller:
@@ -72,41 +196,37 @@ class Controller:
         self.K = positive3("stiffness", settings.stiffness)
         self.D_xi = positive3("damping_ratio", settings.damping_ratio)
         self.classifier = classifier
-        self.supervisor = Supervisor(robot, settings.supervisor, settings.dt)
+        if make_strategy(settings.reaction.strategy).needs_chain and classifier is None:
+            raise InputError(
+                f"strategy {settings.reaction.strategy!r} needs a classifier (an FNN model or the scenario oracle) "
+                "for the chain"
+            )
+        # "auto" is resolved here, by the declared sensors (EstimatorSettings.platform_imu): a first
+        # frame that happens to lack an IMU sample must not pick the estimator for the whole run
+        has_imu = settings.estimator.platform_imu
+        self.estimator_kind = resolve_kind(settings.estimator.kind, has_imu)
+        # the estimator's design (its gains, from the settings); the compiled cycle runs it
+        self.estimator: Estimator = make_estimator(settings.estimator, settings.dt, robot, has_imu)
+        thresholds = settings.detection.thresholds or default_thresholds(self.estimator_kind)
+        config = controller_config(settings, robot, self.K, self.D_xi)
+        core_classifier = None if classifier is None else classifier.core  # type: ignore[attr-defined]
+        self.core = _core.Controller(robot.core, task.core, config, core_classifier)
+        self.detector = DetectorState(
+            dataclasses.replace(settings.detection, thresholds=thresholds),
+            thresholds,
+            SqueezeState(settings.detection.quasi_static, self.core),
+        )
+        self.supervisor = SupervisorState(self)
+        self.cycle = CycleState(self.core)
         self.warnings: list[str] = []  # one-line warnings of the run (metrics.json "warnings")
         self.previous_events: list[PlannerEvents] = []  # the planner's events before each reset()
         self._start(task)
 
     def _start(self, task: PlannedTrajectory) -> None:
-        """Everything a run starts from: the velocity filter, the estimator and detector, the
-        planner on ``task``, the pose guess (the next sample's passive encoders seed the forward
-        kinematics), the supervisor's trip and the cycle's state."""
-        s = self.settings
-        self.velocity = VelocityEstimator(3, s.dt)
-        # "auto" is resolved here, by the declared sensors (EstimatorSettings.platform_imu): a first
-        # frame that happens to lack an IMU sample must not pick the estimator for the whole run
-        self.estimator: Estimator
-        self.detector: Detector
-        self._start_estimation(has_imu=s.estimator.platform_imu)
-        self.planner = ReactivePlanner(
-            self.robot,
-            task,
-            self.K,
-            s.reaction,
-            self.classifier,
-            s.supervisor.margins(),
-            s.detection.quasi_static.lever_m,
-            s.detection.quasi_static.max_distance_m,
-        )
-        self.supervisor.reset()
-        self.cycle = CycleState(x_d=task.at(task.start_time)[0])
-        self._x_guess: np.ndarray | None = None
-        self._t_last: float | None = None  # time stamp of the last new sample
-        self._brake_squeeze: int | None = None  # while braking: the chain whose elbow is being released
-        self._release_F = np.zeros(3)  # while braking: the filtered wrench the brake adds to release it
-        self._no_model_logged = False  # a safe state without a model is logged once
-        self._noise_warned = False
-        self._model_fresh = False  # the last cycle's model came from that cycle's sample
+        self.planner = PlannerState(self, task)
+        self.supervisor._message = None
+        self._trip_logged = self._no_model_logged = self._noise_logged = False
+        self._t_last: float | None = None
 
     def reset(self, task: PlannedTrajectory | None = None) -> str | None:
         """Back to ``task`` mode after a trip (or at any time), only from rest: the robot's model of
@@ -117,7 +237,7 @@ class Controller:
         Returns None once reset, else the one-line reason it refuses (nothing changed); both are
         logged."""
         st, s = self.cycle.model, self.settings
-        if st is None or not self._model_fresh:
+        if st is None or not self.core.model_fresh:
             why = "reset refused: no model of the robot from the last sample (forward kinematics or the sensors failed)"
         elif np.any(np.abs(st.xd) >= s.reaction.rest_speed):
             speed = ", ".join(f"{v:.3g}" for v in st.xd)
@@ -128,29 +248,15 @@ class Controller:
         if why is not None:
             log.warning("%s", why)
             return why
+        assert st is not None  # checked above
         t = self._t_last if self._t_last is not None else 0.0
         was = self.mode
-        self.previous_events.append(self.planner.events)
-        assert st is not None  # checked above
-        self._start(task if task is not None else hold(st.x, t))
+        self.previous_events.append(self.events)
+        task = task if task is not None else hold(st.x, t)
+        self.core.restart(task.core)
+        self._start(task)
         log.warning("t=%.3f s: reset from %s at rest: back to task", t, was)
         return None
-
-    def _start_estimation(self, has_imu: bool) -> tuple[Estimator, Detector]:
-        """The estimator (``control.estimators.resolve_kind``: "auto" by ``has_imu``) and the detector
-        with the thresholds it was tuned for, unless the settings name others."""
-        s = self.settings
-        self.estimator_kind = resolve_kind(s.estimator.kind, has_imu)
-        self.estimator = estimator = make_estimator(s.estimator, s.dt, self.robot, has_imu)
-        detection = s.detection
-        if detection.thresholds is None:
-            detection = dataclasses.replace(detection, thresholds=default_thresholds(self.estimator_kind))
-        self.detector = detector = Detector(detection, s.dt)
-        return estimator, detector
-
-    def _estimation(self, meas: Measurement) -> tuple[Estimator, Detector]:
-        """The estimator and the detector (made at construction)."""
-        return self.estimator, self.detector
 
     @property
     def events(self) -> PlannerEvents:
@@ -160,136 +266,85 @@ class Controller:
     @property
     def mode(self) -> Mode:
         """The supervisor's safe state once it has tripped, else Algorithm 1's mode."""
-        return self.supervisor.safe_state or self.planner.mode
+        return MODE_LIST[int(self.core.mode)]
 
     def step(self, meas: Measurement) -> Command:
         """One cycle. Never raises for bad data: a fault puts the robot into a safe state."""
-        t_start = time.perf_counter()
-        estimator, detector = self._estimation(meas)
-        sup = self.supervisor
-        check = sup.check_measurement(meas, imu_required=estimator.uses_imu)
-        if check is MeasurementCheck.STALE and sup.last_command is not None:
-            return sup.last_command  # bridge a lost frame with the last command
-        st: ModelState | None = None
-        h = self.settings.dt
-        if check is MeasurementCheck.NEW and not sup.tripped:
-            # time since the last new sample: 1 ms, or more after lost frames (bridged above);
-            # differentiating and integrating over 1 ms would double the velocity after a lost frame
-            h = self._elapsed(meas.t)
-            qd_a = self.velocity.update(meas.qa, h)
-            try:
-                if self._x_guess is None:  # first cycle: seed from the measured passive joints
-                    q_guess = np.stack([meas.qa, meas.qp, np.zeros(3)], 1).reshape(-1)
-                    st = self.robot.update(meas.qa, qd_a, q_guess=q_guess)
-                else:  # measurement checked by the supervisor above
-                    st = self.robot.update_unchecked(meas.qa, qd_a, self._x_guess)
-            except SingularityError as exc:
-                sup.trip("singularity", meas.t, str(exc))
-            except ParasafeError as exc:
-                sup.trip("fk_failed", meas.t, str(exc))
-            if st is not None:
-                self._x_guess = st.x
-                sup.check_state(st, meas.t)
-        if sup.tripped or st is None:  # st is None only once tripped: a stale sample returned above
-            # Every safe state acts on the robot as it moves now: each new sample that passed the
-            # checks updates the velocity, the model and the estimate (never the trip cycle's).
-            release = None
-            if check is MeasurementCheck.NEW:
-                if sup.safe_state == Mode.SAFE_BRAKE:
-                    st, release = self._braking(meas, st)
-                else:
-                    st = self._tracking(meas, st)[0]
-            tau = sup.safe_torque(st, self.velocity.value, release)
-            x = st.x if st is not None else np.full(3, np.nan)
-            return self._finish(Command(tau, self.mode, x, self.cycle.x_d, self.cycle.F_hat, sup.reason), st, t_start)
-        F_m_measured = _core.solve3(st.J_xqa.T, np.asarray(meas.tau, float))  # J_xqa^-T tau
-        F_hat = estimator.update(st, F_m_measured, h, getattr(meas, "imu", None), meas.t)
-        _, xd_d, xdd_d = self.planner.desired(meas.t)
-        det = detector.update(meas.t, F_hat, st, xd_d, xdd_d)
-        if detector.noise.warning is not None and not self._noise_warned:
-            self._noise_warned = True  # once: the noise is above the calibrated level, the thresholds rise
-            log.warning("%s", detector.noise.warning)
-            self.warnings.append(detector.noise.warning)
-        out = self.planner.step(meas.t, F_hat, det, st)
-        if out.zero_g:
-            F_m = zero_g_force(st, out.settle_s)
+        rejected = _malformed(meas, self.estimator.uses_imu)
+        if rejected is None:
+            # an IMU sample the estimator does not use is not looked at (malformed or not)
+            cmd = self.core.step(core_measurement(meas, with_imu=self.estimator.uses_imu or _imu_typed(meas)))
+            if math.isfinite(float(meas.t)):
+                self._t_last = float(meas.t)
         else:
-            F_m = impedance_force(st, out.K, self.D_xi, out.x_d, out.xd_d, out.xdd_d)
-        tau = st.J_xqa.T @ F_m
-        tau = sup.check_torque(tau, st, meas.t, self.velocity.value)
-        self.cycle.F_hat, self.cycle.x_d, self.cycle.detection = F_hat, out.x_d, det
-        return self._finish(Command(tau, self.mode, st.x, out.x_d, F_hat, sup.reason), st, t_start)
+            fault, t, message = rejected
+            was_tripped = self.supervisor.tripped
+            cmd = self.core.reject(t, _core.Fault[fault.name])
+            if not was_tripped:
+                self.supervisor._message = message
+        self._report()
+        return command_from_core(cmd)
 
-    def _braking(self, meas: Measurement, st: ModelState | None) -> tuple[ModelState | None, np.ndarray | None]:
-        """While braking (safe_brake) on valid measurements: the velocity and the model follow the
-        robot (the brake damps the measured velocity, not the one at the trip), and the squeeze path
-        keeps watching; a loaded elbow returns the estimated contact wrench, which the brake adds so
-        that the robot yields to the squeeze (never a trapped hand, control.supervisor)."""
-        st, det, h = self._tracking(meas, st)
-        if st is None or det is None:
-            return None, None
-        F_hat = self.cycle.F_hat
-        # the chain loaded, until its elbow torque is back below the squeeze's onset level; a release
-        # only once the brake has slowed the robot (where the estimate is free of dynamic model error)
-        slow = bool(np.all(np.abs(st.xd) < self.settings.reaction.rest_speed))
-        if det.quasi_static and slow:
-            self._brake_squeeze = det.chain
-        elif self._brake_squeeze is not None and det.squeeze is not None and det.squeeze.free[self._brake_squeeze - 1]:
-            self._brake_squeeze = None
-        # The wrench the brake adds goes through a first-order low-pass (RELEASE_FILTER_S): fed back
-        # raw, a fast estimator's noise and latency (the IMU fusion: 1-2 ms) drive the yielding robot
-        # and it never comes to rest (measured: 0.1 rad/s left 1 s after the release). Once the elbow
-        # reads free the added wrench decays with the same time constant instead of vanishing: the
-        # last newtons of a squeeze are below what the estimate resolves, and stopping the yield at
-        # once left 0.6 N squeezed, held by the drives' friction.
-        target = F_hat if self._brake_squeeze is not None else np.zeros(3)
-        self._release_F += (1.0 - math.exp(-h / RELEASE_FILTER_S)) * (target - self._release_F)
-        if self._brake_squeeze is None and np.max(np.abs(self._release_F)) < RELEASE_DONE_N:
-            self._release_F = np.zeros(3)
-            return st, None
-        return st, self._release_F.copy()
+    def _report(self) -> None:
+        """What the cycle did that the log states once: the trip, the noise warning, a safe state
+        without a model."""
+        core = self.core
+        if core.supervisor.tripped and not self._trip_logged:
+            self._log_trip()
+        if core.noise_warned and not self._noise_logged:
+            self._noise_logged = True  # once: the noise is above the calibrated level, the thresholds rise
+            for w in compiled_warnings(core, self.settings):
+                log.warning("%s", w)
+                self.warnings.append(w)
+        if core.no_model and not self._no_model_logged:
+            self._no_model_logged = True
+            log.warning("t=%.3f s, %s without a model: joint-space damping", self._t_last or 0.0, self.mode)
 
-    def _tracking(self, meas: Measurement, st: ModelState | None) -> tuple[ModelState | None, Detection | None, float]:
-        """In a safe state, on a new sample that passed the checks: the velocity, the model and the
-        estimate follow the robot (``st``: this cycle's model when the trip came in this cycle, None
-        in the cycles after). (None, None) when the model cannot be updated: the safe state then damps
-        the measured motor velocities alone (control.supervisor), logged once. Also returns the time
-        since the previous sample (s)."""
-        estimator, detector = self._estimation(meas)
-        h = self.settings.dt
-        if st is None:  # the cycles after the trip
-            h = self._elapsed(meas.t)
-            qd_a = self.velocity.update(meas.qa, h)
-            if self._x_guess is not None:
-                try:
-                    st = self.robot.update_unchecked(meas.qa, qd_a, self._x_guess)
-                except ParasafeError as exc:
-                    if not self._no_model_logged:
-                        log.warning("t=%.3f s, %s without a model (%s): joint-space damping", meas.t, self.mode, exc)
-                        self._no_model_logged = True
-            if st is None:
-                return None, None, h
-            self._x_guess = st.x
-        F_m_measured = _core.solve3(st.J_xqa.T, np.asarray(meas.tau, float))
-        F_hat = estimator.update(st, F_m_measured, h, getattr(meas, "imu", None), meas.t)
-        zero = np.zeros(3)
-        det = detector.update(meas.t, F_hat, st, zero, zero, True)  # a safe state learns no noise
-        self.cycle.F_hat, self.cycle.detection = F_hat, det
-        return st, det, h
+    def _log_trip(self) -> None:
+        sup = self.supervisor
+        if self._trip_logged or not sup.tripped:
+            return
+        self._trip_logged = True
+        t = sup.trip_s if sup.trip_s is not None else float("nan")
+        log.warning("supervisor trip at t=%.3f s: %s -> %s. %s", t, sup.reason, sup.safe_state, sup.message)
 
-    def _elapsed(self, t: float) -> float:
-        """s since the previous new sample, from the time stamps; the nominal cycle for the
-        first sample, and within [dt, (max_stale_cycles + 1) dt] (the supervisor trips beyond)."""
-        dt = self.settings.dt
-        last, self._t_last = self._t_last, float(t)
-        if last is None:
-            return dt
-        n_max = self.settings.supervisor.max_stale_cycles + 1
-        return float(min(max(t - last, dt), n_max * dt))
 
-    def _finish(self, cmd: Command, st: ModelState | None, t_start: float) -> Command:
-        self._model_fresh = st is not None
-        self.cycle.model = st if st is not None else self.cycle.model
-        self.cycle.duration_s = time.perf_counter() - t_start
-        self.supervisor.check_overrun(self.cycle.duration_s, cmd)
-        return cmd
+def _is_real(x: object) -> bool:
+    """A real scalar (Python or NumPy number, not bool)."""
+    return not isinstance(x, bool | np.bool_) and isinstance(x, int | float | np.integer | np.floating)
+
+
+def _is_integer(x: object) -> bool:
+    return not isinstance(x, bool | np.bool_) and isinstance(x, int | np.integer)
+
+
+def _shaped(*arrays: object) -> bool:
+    try:
+        return all((a := np.asarray(x)).shape == (3,) and a.dtype.kind in "iuf" for x in arrays)
+    except (TypeError, ValueError):
+        return False
+
+
+def _malformed(m: Measurement, imu_required: bool) -> tuple[Fault, float, str] | None:
+    """What the compiled cycle cannot even type, as the trip it is (fault, t, message): a counter or a
+    time stamp that is no number, arrays that are no numbers of shape (3,), and (where the estimator
+    uses it) an IMU sample without a time stamp or with acc, gyro of another shape. None: typed."""
+    t = float(m.t) if _is_real(m.t) else float("nan")
+    if not _is_integer(m.seq):
+        return Fault.MEASUREMENT_RANGE, t, f"sequence number must be an integer, got {m.seq!r}"
+    if not _is_real(m.t):
+        return Fault.MEASUREMENT_RANGE, t, f"time stamp must be a number, got {m.t!r}"
+    if not _shaped(m.qa, m.qp, m.tau):
+        return Fault.MEASUREMENT_RANGE, t, "measurement arrays must be numbers of shape (3,)"
+    if imu_required and not _imu_typed(m):
+        return Fault.IMU_INVALID, t, "IMU sample must have a time stamp and acc, gyro of shape (3,)"
+    return None
+
+
+def _imu_typed(m: Measurement) -> bool:
+    """No IMU sample, or one with a time stamp, a counter and acc, gyro of shape (3,)."""
+    imu = getattr(m, "imu", None)
+    if imu is None:
+        return True
+    ok = _is_real(getattr(imu, "t", None)) and _is_integer(getattr(imu, "seq", None))
+    return ok and _shaped(getattr(imu, "acc", None), getattr(imu, "gyro", None))

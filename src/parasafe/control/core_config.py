@@ -18,9 +18,9 @@ from .events import from_core as events_from_core
 from .filters import VELOCITY_CUTOFF_HZ
 from .impedance import STIFFNESS_BLEND_S
 from .planner import PlannerEvents
-from .settings import ControllerSettings, DetectionSettings, default_thresholds, positive3, resolve_kind
+from .settings import ControllerSettings, DetectionSettings, default_thresholds, resolve_kind
 from .supervisor import RELEASE_MAX
-from .trajectory import PlannedTrajectory, core_limits
+from .trajectory import core_limits
 
 # the brake's release of a squeeze (brake_release.hpp): the low-pass of the added wrench (the paper
 # observer's own time constant, with which the release was first measured to work) and the level
@@ -142,17 +142,6 @@ def controller_config(settings: ControllerSettings, robot: Robot, K: np.ndarray,
     c.squeeze_distance_m = s.detection.quasi_static.max_distance_m
     c.stiffness_blend_s = STIFFNESS_BLEND_S
     return c
-
-
-def compiled_controller(
-    robot: Robot, task: PlannedTrajectory, settings: ControllerSettings, classifier: Classifier | None
-) -> _core.Controller:
-    """The compiled cycle of a controller of ``robot`` on ``task`` with ``settings`` and ``classifier``
-    (its core: the FNN's weights or the oracle's answer), as ``control.Controller`` makes it."""
-    K = positive3("stiffness", settings.stiffness)
-    D_xi = positive3("damping_ratio", settings.damping_ratio)
-    core_classifier = None if classifier is None else classifier.core  # type: ignore[attr-defined]
-    return _core.Controller(robot.core, task.core, controller_config(settings, robot, K, D_xi), core_classifier)
 
 
 def compiled_events(core: _core.Controller, classifier: Classifier | None) -> PlannerEvents:

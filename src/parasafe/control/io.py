@@ -54,11 +54,11 @@ class Command:
     fault: str | None = None  # supervisor reason code, once tripped
 
 
-def core_measurement(m: Measurement) -> _core.Measurement:
-    """``m`` as the compiled cycle (and the bridge's codec) takes it."""
+def core_measurement(m: Measurement, with_imu: bool = True) -> _core.Measurement:
+    """``m`` as the compiled cycle (and the bridge's codec) takes it (``with_imu`` False: without its IMU sample)."""
     out = _core.Measurement()
     out.t, out.seq, out.qa, out.qp, out.tau = m.t, m.seq, m.qa, m.qp, m.tau
-    if m.imu is not None:
+    if with_imu and m.imu is not None:
         imu = _core.ImuSample()
         imu.t, imu.seq, imu.acc, imu.gyro = m.imu.t, m.imu.seq, m.imu.acc, m.imu.gyro
         out.has_imu, out.imu = True, imu

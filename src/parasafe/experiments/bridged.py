@@ -80,7 +80,7 @@ def control(
     controller = make_controller(scenario, robot, task, settings=settings)
     cycle = controller_cycle(controller)
     result = run_control(url, cycle, settings.dt, loop, out, die_at=die_at).__dict__
-    (out / OUTCOME).write_bytes(pickle.dumps(Outcome.of_compiled(cycle, controller)))
+    (out / OUTCOME).write_bytes(pickle.dumps(Outcome.of(controller)))
     return result
 
 

@@ -27,17 +27,14 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .. import _core
 from ..config import settings_from
 from ..contact.classify import Classifier, OracleClassifier
 from ..control.controller import Controller
-from ..control.core_config import compiled_events, compiled_warnings
 from ..control.io import Command
 from ..control.planner import PlannerEvents
 from ..control.reactions import STRATEGIES
 from ..control.settings import ControllerSettings, ThresholdSettings
 from ..control.speed_limit import SpeedCap
-from ..control.supervisor import Fault
 from ..control.trajectory import PlannedTrajectory
 from ..errors import ConfigError, InputError
 from ..model.params import RobotParams, read_params
@@ -370,17 +367,6 @@ class Outcome:
         reason = None if sup.reason is None else str(sup.reason)
         th = controller.detector.thresholds
         return cls(controller.events, reason, sup.trip_s, sup.overruns, th, tuple(controller.warnings))
-
-    @classmethod
-    def of_compiled(cls, core: _core.Controller, controller: Controller) -> Outcome:
-        """What the compiled cycle ``core`` (made from ``controller``'s parts, which give the
-        classifier's name and the thresholds) leaves of the run."""
-        sup = core.supervisor
-        reason = None if sup.fault == _core.Fault.NONE else str(Fault[sup.fault.name])
-        trip_s = float(sup.trip_record.t) if sup.tripped and not np.isnan(sup.trip_record.t) else None
-        events = compiled_events(core, controller.classifier)
-        warnings = compiled_warnings(core, controller.settings)
-        return cls(events, reason, trip_s, int(sup.overruns), controller.detector.thresholds, tuple(warnings))
 
 
 def build(

@@ -44,6 +44,27 @@ class ModelState:
     chains: _core.ChainPoints  # link directions u1, u2, n1, n2, elbows B, coupling joints C (each (3, 2))
     core: _core.ModelState  # the compiled state these arrays come from (what the core's functions take)
 
+    @classmethod
+    def of(cls, r: _core.ModelState) -> ModelState:
+        """The arrays of the compiled state ``r``."""
+        return cls(
+            qa=r.qa,
+            q=r.q,
+            x=r.x,
+            xd=r.xd,
+            J_qx=r.J_qx,
+            J_xqa=r.J_xqa,
+            M=r.M,
+            C=r.C,
+            g=r.g,
+            F_fr=r.F_fr,
+            type1=r.type1,
+            type2=r.type2,
+            fk_iterations=r.fk_iterations,
+            chains=r.chains,
+            core=r,
+        )
+
 
 class Robot:
     """A planar 3-RRR parallel robot. Immutable; create it with ``parasafe.load_robot``.
@@ -358,23 +379,7 @@ class Robot:
         r = self.core.model_update(qa, qd_a, x0)
         if r.status != kin.Status.OK:
             raise update_error(r.status, qa, r.x, r.q, r.fk_step, r.type1_min, r.type2)
-        return ModelState(
-            qa=r.qa,
-            q=r.q,
-            x=r.x,
-            xd=r.xd,
-            J_qx=r.J_qx,
-            J_xqa=r.J_xqa,
-            M=r.M,
-            C=r.C,
-            g=r.g,
-            F_fr=r.F_fr,
-            type1=r.type1,
-            type2=r.type2,
-            fk_iterations=r.fk_iterations,
-            chains=r.chains,
-            core=r,
-        )
+        return ModelState.of(r)
 
 
 def update_error(

@@ -63,6 +63,10 @@ class Controller : public Cycle {
   Controller& operator=(const Controller&) = delete;
 
   void step(const Measurement& m, Command& c) override;
+  // A sample the caller could not even type (a time stamp or counter that is no number, arrays of
+  // the wrong shape, a malformed IMU sample): trip with ``fault`` at t and command the safe state
+  // without a new sample, as step() does for a sample the supervisor rejects.
+  void reject(double t, Fault fault, Command& c);
 
   // Back to task mode on ``task``: everything a run starts from (Controller.reset in Python checks
   // that the robot rests first).
