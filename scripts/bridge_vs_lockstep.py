@@ -40,9 +40,9 @@ def main() -> None:
             m = res.metrics
             brakes = ", ".join(f"{e['t']:.3f} s" for e in b["watchdog_events"]) or "none"
             print(
-                f"| {name} | {k + 1} | {ms(m['detection_s'], ref['detection_s'])} | "
-                f"{ms(m['release_s'], ref['release_s'])} | {m['max_contact_force_N']:.1f} / "
-                f"{ref['max_contact_force_N']:.1f} | {b['missed_deadlines']} ({b['max_consecutive_missed']}) | "
+                f"| {name} | {k + 1} | {ms(m.detection_s, ref.detection_s)} | "
+                f"{ms(m.release_s, ref.release_s)} | {m.max_contact_force_N:.1f} / "
+                f"{ref.max_contact_force_N:.1f} | {b['missed_deadlines']} ({b['max_consecutive_missed']}) | "
                 f"{brakes} |",
                 flush=True,
             )

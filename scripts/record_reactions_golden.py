@@ -114,24 +114,24 @@ def measure(case: Case) -> dict:
     sc = case.build()
     res = run(sc)
     m, log = res.metrics, res.log
-    b = contact_bounds(Robot(robot_models(sc)[0]), res.obstacle, log, m["detection_s"])
-    share = m["max_threshold_share_before_contact"] or 0.0
+    b = contact_bounds(Robot(robot_models(sc)[0]), res.obstacle, log, m.detection_s)
+    share = m.max_threshold_share_before_contact or 0.0
     out = {
-        "detected": bool(m["detected"]),
-        "detection_delay_ms": m["detection_delay_ms"],
-        "reaction": m["reaction"],
-        "released": bool(m["released"]) if m["contact_start_s"] is not None else None,
-        "reaction_to_release_ms": m["reaction_to_release_ms"],
-        "max_contact_force_N": m["max_contact_force_N"],
-        "max_squeeze_N": m["max_squeeze_N"],
+        "detected": bool(m.detected),
+        "detection_delay_ms": m.detection_delay_ms,
+        "reaction": m.reaction,
+        "released": bool(m.released) if m.contact_start_s is not None else None,
+        "reaction_to_release_ms": m.reaction_to_release_ms,
+        "max_contact_force_N": m.max_contact_force_N,
+        "max_squeeze_N": m.max_squeeze_N,
         "squeeze_held_at_end": bool(log["squeeze"][-1].max() > 0.0) if log["squeeze"].size else False,
-        "fault": None if m["fault"] is None else str(m["fault"]),
+        "fault": None if m.fault is None else str(m.fault),
         # the largest |F^| before any contact as a share of the detector's own threshold (1: detected)
         "free_threshold_share": share,
-        "max_contact_force_2ms_N": m["max_contact_force_2ms_N"],
+        "max_contact_force_2ms_N": m.max_contact_force_2ms_N,
         # what `parasafe check` plans (kinematics) and the body the run touched first
-        "planned_bodies": (m.get("obstacle") or {}).get("planned_bodies"),
-        "first_touched": (m["touched_bodies"] or [None])[0],
+        "planned_bodies": None if m.obstacle is None else list(m.obstacle.planned_bodies),
+        "first_touched": (m.touched_bodies or [None])[0],
         # the bounds at the first contact (None: no contact): what physics allows the peak to be
         "bounds": {
             "passive_peak_N": b["passive_peak_N"],

@@ -31,5 +31,5 @@ def test_the_controller_through_the_loop_is_the_lock_step_run(name):
     log, _, _ = run_lockstep(setup.twin, controller_cycle(setup.controller), sc.duration)
     for key in ("x", "tau", "f_contact", "x_est", "F_hat"):
         np.testing.assert_array_equal(log[key], ref.log[key], err_msg=key)
-    assert setup.controller.events.detection_s == ref.metrics["detection_s"]
-    assert setup.controller.events.reaction == ref.metrics["reaction"]
+    assert setup.controller.events.detection_s == ref.metrics.detection_s
+    assert setup.controller.events.reaction == ref.metrics.reaction

@@ -298,16 +298,16 @@ def test_shipped_model_classifies_the_shipped_scenarios_in_closed_loop(name):
     quasi-static path detected first names its chain itself), and the contact ends released."""
     sc = load_scenario(name).replace({"controller.reaction.strategy": "auto", "classifier": "default"})
     m = run(sc).metrics
-    assert m["classifier"] == "fnn:classifier" and m["detected"]
+    assert m.classifier == "fnn:classifier" and m.detected
     if name.startswith("clamping"):
-        assert (m["decided_as"], m["decided_chain"]) == ("clamping", int(name[len("clamping_chain")])), m
-        assert m["reaction"].startswith(Auto.clamping.name)  # Algorithm 1's clamping reaction
+        assert (m.decided_as, m.decided_chain) == ("clamping", int(name[len("clamping_chain")])), m
+        assert m.reaction.startswith(Auto.clamping.name)  # Algorithm 1's clamping reaction
     else:
-        assert (m["decided_as"], m["decided_chain"]) == ("collision", None), m
-        assert m["reaction"].startswith(Auto.collision.name) and "structure_opening" not in m["reaction"]
-    if m["detection_path"] == "transient":  # the classifiers decided the class
-        assert m["classified_as"] == m["decided_as"], m
-    assert m["released"] and m["fault"] is None, m
+        assert (m.decided_as, m.decided_chain) == ("collision", None), m
+        assert m.reaction.startswith(Auto.collision.name) and "structure_opening" not in m.reaction
+    if m.detection_path == "transient":  # the classifiers decided the class
+        assert m.classified_as == m.decided_as, m
+    assert m.released and m.fault is None, m
 
 
 def test_classify_takes_the_vector_of_contact_features(robot):

@@ -21,14 +21,14 @@ def test_free_motion_at_3x_noise_is_not_detected(name):
     the warning level (noise_warn_ratio: 3x the calibrated level)."""
     sc = load_scenario(name).replace({"twin.sensors.noise_scale": 3.0})
     res = run(sc, warn=False)
-    det = res.metrics["detection_s"]
+    det = res.metrics.detection_s
     assert det is None or det != det, det  # no detection (None or NaN)
     eps = res.log["eps_r_t"][np.all(np.isfinite(res.log["eps_r_t"]), axis=1)]
     # the motion runs along y at constant x and phi: there eps_r without the raise is the floor
     floor = np.asarray(default_thresholds("fusion").floor)
     assert np.all(eps[:, [0, 2]] >= floor[[0, 2]] - 1e-12)  # raised, never lowered
     assert eps[:, 2].max() > floor[2] + 0.1  # M_z's floor rose by more than 0.1 Nm
-    assert not [w for w in res.metrics["warnings"] if "noise" in w]
+    assert not [w for w in res.metrics.warnings if "noise" in w]
 
 
 def test_at_10x_noise_the_controller_warns_once_with_the_delay_it_costs():
@@ -39,8 +39,8 @@ def test_at_10x_noise_the_controller_warns_once_with_the_delay_it_costs():
         {"twin.sensors.noise_scale": 10.0, "controller.reaction.strategy": "none", "duration": 0.8}
     )
     res = run(sc, warn=False)
-    noisy = [w for w in res.metrics["warnings"] if "calibrated level" in w]
-    assert len(noisy) == 1, res.metrics["warnings"]
+    noisy = [w for w in res.metrics.warnings if "calibrated level" in w]
+    assert len(noisy) == 1, res.metrics.warnings
     raised = [float(v) for v in noisy[0].split("raised by [")[1].split("]")[0].split(",")]
     delay = float(noisy[0].split("detected up to ")[1].split(" ms")[0])
     assert min(raised) > 0.0

@@ -100,13 +100,13 @@ def _impact(name, preset=None, **reaction):
     v = float(n @ log["contact_point_velocity"])
     m_r = float(log["contact_reflected_mass"])  # the twin's own (true) reflected mass
     mu = reduced_mass(m_r, ob.contact_mass)  # a held region's mass in series; a fixed one: m_r
-    k0 = int(np.searchsorted(log["t"], m["contact_start_s"]))
+    k0 = int(np.searchsorted(log["t"], m.contact_start_s))
     x = log["x"][k0]
     q = twin.robot.inverse_kinematics(x)
     J_c = point_jacobian(twin.robot, x, str(log["contact_body"]), log["contact_point"])
     # the most the motors can push the contact point back (every motor at its torque limit)
     F_b = braking_force_limit(twin.robot.jacobian_x_qa(q, x), J_c, -n, twin.params.torque_limit)
-    t_b = m["detection_delay_ms"] * 1e-3 + twin.control_dt  # the command after detection acts a cycle later
+    t_b = m.detection_delay_ms * 1e-3 + twin.control_dt  # the command after detection acts a cycle later
     return m, {
         "v": v,
         "mu": mu,
@@ -129,9 +129,9 @@ def test_no_reaction_beats_braking_at_the_motors_limit(name):
     second check: the force is taken as held for two cycles (the smaller of two neighbours)."""
     m, b = _impact(name)
     assert b["v"] > 0.1  # a real impact
-    assert m["max_contact_force_N"] >= 0.95 * b["frontier"], (m["max_contact_force_N"], b)
-    assert m["detection_delay_ms"] * 1e-3 < 0.5 * b["quarter"]
-    assert m["max_contact_force_2ms_N"] < b["passive"], (m["max_contact_force_2ms_N"], b)
+    assert m.max_contact_force_N >= 0.95 * b["frontier"], (m.max_contact_force_N, b)
+    assert m.detection_delay_ms * 1e-3 < 0.5 * b["quarter"]
+    assert m.max_contact_force_2ms_N < b["passive"], (m.max_contact_force_2ms_N, b)
 
 
 def test_the_papers_slow_observer_lets_the_first_peak_through():
@@ -139,8 +139,8 @@ def test_the_papers_slow_observer_lets_the_first_peak_through():
     quarter period, so the peak is the passive one (Fig. 8a: ~50 N), and within a few percent of the
     braked frontier at that delay."""
     m, b = _impact("platform_collision_0.25", preset="paper")
-    assert m["detection_delay_ms"] * 1e-3 > 0.5 * b["quarter"]
-    assert 0.95 * b["frontier"] <= m["max_contact_force_N"] <= 1.2 * b["passive"]
+    assert m.detection_delay_ms * 1e-3 > 0.5 * b["quarter"]
+    assert 0.95 * b["frontier"] <= m.max_contact_force_N <= 1.2 * b["passive"]
 
 
 @pytest.mark.parametrize("name", [n for n in library() if n.startswith("free_motion")])
@@ -149,17 +149,17 @@ def test_no_detection_in_free_motion(name):
     detector's own threshold of every cycle (it follows the commanded motion)."""
     res = run(load_scenario(name))
     m, log = res.metrics, res.log
-    assert not m["detected"], f"false detection, max |F^| = {m['max_abs_F_hat']}"
+    assert not m.detected, f"false detection, max |F^| = {m['max_abs_F_hat']}"
     ok = np.all(np.isfinite(log["eps_r_t"]), axis=1)
     assert ok.all() and np.all(np.abs(log["F_hat"]) < log["eps_r_t"])
-    assert m["fault"] is None and m["contact_start_s"] is None
+    assert m.fault is None and m.contact_start_s is None
 
 
 def test_platform_collision_without_reaction_is_not_released():
     m = run(load_scenario("platform_collision_0.25").replace({"controller.reaction.strategy": "none"})).metrics
-    assert m["detected"] and m["contact_start_s"] is not None
-    assert not m["released"] and not m["terminated"]
-    assert m["fault"] is None
+    assert m.detected and m.contact_start_s is not None
+    assert not m.released and not m.terminated
+    assert m.fault is None
 
 
 @pytest.mark.parametrize("chain", [1, 2, 3])
@@ -178,7 +178,7 @@ def test_structure_opening_rotates_towards_opening_the_clamped_elbow(chain):
     res = run(sc)
     m, log = res.metrics, res.log
     robot = parasafe.load_robot()
-    k0 = int(np.searchsorted(log["t"], m["reaction_start_s"]))
+    k0 = int(np.searchsorted(log["t"], m.reaction_start_s))
     k1 = min(k0 + 100, len(log["t"]) - 1)  # 100 ms into the reaction
     x0 = log["x_est"][k0]
     q0 = log["q_est"][k0]
@@ -213,7 +213,7 @@ def test_no_clamping_strategy_leaves_the_hand_squeezed(strategy, speed):
         )
     )
     m = res.metrics
-    assert m["detected"] and m["released"], m
+    assert m.detected and m.released, m
     assert res.log["squeeze"][-1].max() == 0.0
-    assert m["max_contact_force_N"] <= m["iso_ts_15066"]["limit_N"]
-    assert m["fault"] is None
+    assert m.max_contact_force_N <= m.iso_ts_15066.limit_N
+    assert m.fault is None

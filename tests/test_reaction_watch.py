@@ -31,14 +31,14 @@ def test_a_structure_opening_that_drives_a_link_into_the_hand_is_stopped():
     )
     res = run(sc)
     m, log = res.metrics, res.log
-    assert m["press_stops"] >= 1 and m["press_stop_s"] > m["reaction_start_s"], m["notes"]
-    assert m["reaction"].startswith("structure_opening->hold->zero_g"), m["reaction"]
+    assert m.press_stops >= 1 and m.press_stop_s > m.reaction_start_s, m.notes
+    assert m.reaction.startswith("structure_opening->hold->zero_g"), m.reaction
     p, t = person_force(log), log["t"]
-    k0 = int(np.searchsorted(t, m["reaction_start_s"] - 1e-9))
-    bound = max(PRESS_FACTOR * p[k0] + PRESS_ALLOWANCE_N, m["braked_bound_N"] or 0.0)
+    k0 = int(np.searchsorted(t, m.reaction_start_s - 1e-9))
+    bound = max(PRESS_FACTOR * p[k0] + PRESS_ALLOWANCE_N, m.braked_bound_N or 0.0)
     assert p[k0:].max() <= bound, (p[k0:].max(), bound)
-    assert m["pressed_harder"] is False
-    assert m["released"] and m["force_on_person_at_end_N"] <= RELEASE_FORCE_N and m["fault"] is None
+    assert m.pressed_harder is False
+    assert m.released and m.force_on_person_at_end_N <= RELEASE_FORCE_N and m.fault is None
 
 
 def test_a_reaction_that_moves_away_is_never_stopped():
@@ -47,8 +47,8 @@ def test_a_reaction_that_moves_away_is_never_stopped():
     for chain in (1, 2, 3):
         for mount in ("", "_fixed"):
             m = run(f"clamping_chain{chain}_0.05{mount}").metrics
-            assert m["press_stops"] == 0, (chain, mount, m["notes"])
-            assert m["pressed_harder"] is False and m["released"], (chain, mount, m)
+            assert m.press_stops == 0, (chain, mount, m.notes)
+            assert m.pressed_harder is False and m.released, (chain, mount, m)
 
 
 def _with_collision_stub(name: str, **overrides):
@@ -92,8 +92,8 @@ def test_a_clamping_answered_as_a_collision_is_corrected_in_the_loop(name, loads
     res, cycles = _with_collision_stub(name)
     m = res.metrics
     chain = int(name[len("clamping_chain")])
-    rs = m["reaction_start_s"]
-    assert m["classified_as"] == "collision" and m["reaction"].startswith("retraction"), m
+    rs = m.reaction_start_s
+    assert m.classified_as == "collision" and m.reaction.startswith("retraction"), m
     loaded = [(k, c) for k, (t, c, _) in enumerate(cycles) if t > rs and c is not None]
     assert loaded or not loads, "the squeeze path never loaded an elbow during the retraction"
     if loaded:
@@ -101,11 +101,11 @@ def test_a_clamping_answered_as_a_collision_is_corrected_in_the_loop(name, loads
         assert c == chain
         switched = [j for j in range(k, len(cycles)) if Strategy.ELBOW_OPENING in cycles[j][2]]
         assert switched and switched[0] - k <= SWITCH_CYCLES, (k, switched[:1])
-        assert (m["decided_as"], m["decided_chain"]) == ("clamping", chain) and m["corrected_s"] is not None
-    assert Strategy.ELBOW_OPENING in m["reaction"]
-    assert m["max_contact_force_N"] <= m["iso_ts_15066"]["limit_N"] == 140.0, m["max_contact_force_N"]
-    assert m["fault"] is None, m["fault"]
-    assert m["released"] and m["force_on_person_at_end_N"] <= RELEASE_FORCE_N, m
+        assert (m.decided_as, m.decided_chain) == ("clamping", chain) and m.corrected_s is not None
+    assert Strategy.ELBOW_OPENING in m.reaction
+    assert m.max_contact_force_N <= m.iso_ts_15066.limit_N == 140.0, m.max_contact_force_N
+    assert m.fault is None, m.fault
+    assert m.released and m.force_on_person_at_end_N <= RELEASE_FORCE_N, m
 
 
 @pytest.mark.parametrize(

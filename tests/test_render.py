@@ -26,7 +26,7 @@ def window():
     res = run(SCENARIO)
     f = res.log["f_contact"].max(axis=1)
     peak = round(float(res.log["t"][int(np.argmax(f))]), 3)
-    assert res.metrics["contact_start_s"] > peak - 3 * FRAME_S and f.max() > 15.0
+    assert res.metrics.contact_start_s > peak - 3 * FRAME_S and f.max() > 15.0
     return peak - 3 * FRAME_S, peak + 2 * FRAME_S + 0.005, float(f.max())
 
 

@@ -8,6 +8,7 @@ import logging
 import math
 import re
 import tomllib
+from dataclasses import fields, replace
 from pathlib import Path
 
 import matplotlib.colors as mcolors
@@ -15,11 +16,13 @@ import numpy as np
 import pytest
 
 from parasafe.control.planner import PlannerEvents
+from parasafe.errors import InputError
 from parasafe.experiments.metrics import (
     CONTACT_EPS_N,
     PRESS_ALLOWANCE_N,
     PRESS_FACTOR,
     Release,
+    RunMetrics,
     iso_check,
     press_check,
     release,
@@ -89,8 +92,8 @@ def test_a_link_that_presses_again_after_a_release_is_not_released():
     ev = PlannerEvents()
     ev.reaction_start_s = 0.001
     m = run_metrics(_with_contact(_log(f)), ev, None)
-    assert m["max_force_after_release_N"] == 9.0 and m["force_on_person_at_end_N"] == 0.0
-    assert m["released"] is False and "pressed again with 9.0 N" in title_of({**m, "scenario": "x"})
+    assert m.max_force_after_release_N == 9.0 and m.force_on_person_at_end_N == 0.0
+    assert m.released is False and "pressed again with 9.0 N" in title_of(replace(m, scenario="x"))
 
 
 def test_a_gap_shorter_than_200_ms_is_not_a_release():
@@ -107,8 +110,8 @@ def test_a_run_without_contact_has_nothing_to_release():
         assert release(_log(f)) == Release(None, None, None, 0.0)
     ev = PlannerEvents()
     m = run_metrics(_with_contact(_log([0, 0, 0])), ev, None)
-    assert m["released"] is None and m["max_force_after_release_N"] is None and m["pressed_harder"] is None
-    assert title_of({**m, "scenario": "x"}).endswith("no contact")
+    assert m.released is None and m.max_force_after_release_N is None and m.pressed_harder is None
+    assert title_of(replace(m, scenario="x")).endswith("no contact")
 
 
 def test_metrics_and_title_use_the_same_release():
@@ -118,8 +121,8 @@ def test_metrics_and_title_use_the_same_release():
         log = _with_contact(_log(f, squeeze))
         ob = scenario_from_dict({"obstacle": {"kind": "clamping"}}).obstacle
         m = run_metrics(log, ev, ob)
-        assert m["released"] is released is release(log).released
-        assert ("NOT released" in title_of({**m, "scenario": "x"})) is (not released)
+        assert m.released is released is release(log).released
+        assert ("NOT released" in title_of(replace(m, scenario="x"))) is (not released)
 
 
 # ------------------------------------------------------------------ a reaction never presses harder
@@ -143,8 +146,8 @@ def test_the_pressed_harder_check_allows_1_5_times_the_start_plus_5_n_or_the_bra
     ev = PlannerEvents()
     ev.reaction_start_s = float(t_react)
     m = run_metrics(_with_contact(log), ev, None, braked_bound_N=None)
-    assert m["pressed_harder"] is True and m["allowed_force_after_reaction_N"] == 17.0
-    assert m["force_at_reaction_start_N"] == 8.0 and m["max_force_after_reaction_N"] == 18.0
+    assert m.pressed_harder is True and m.allowed_force_after_reaction_N == 17.0
+    assert m.force_at_reaction_start_N == 8.0 and m.max_force_after_reaction_N == 18.0
 
 
 # ------------------------------------------------------------------ ISO/TS 15066
@@ -165,24 +168,24 @@ def test_iso_speed_check_is_annex_a32_for_the_reflected_mass():
     mu = m_H * m_R / (m_H + m_R)
     v_max = F / math.sqrt(mu * k)
     c = iso_check("hand_fingers", "collision", 50.0, contact_speed=0.9 * v_max, reflected_mass=m_R)
-    assert c["permitted_speed_m_s"] == pytest.approx(v_max, rel=1e-3) and c["speed_ok"] is True
-    assert (
-        iso_check("hand_fingers", "collision", 50.0, contact_speed=1.1 * v_max, reflected_mass=m_R)["speed_ok"] is False
-    )
+    assert c.permitted_speed_m_s == pytest.approx(v_max, rel=1e-3) and c.speed_ok is True
+    assert iso_check("hand_fingers", "collision", 50.0, contact_speed=1.1 * v_max, reflected_mass=m_R).speed_ok is False
     # where the standard permits no transient contact there is no permitted speed
-    assert iso_check("face", "collision", 10.0, contact_speed=0.1, reflected_mass=m_R)["permitted_speed_m_s"] is None
+    assert iso_check("face", "collision", 10.0, contact_speed=0.1, reflected_mass=m_R).permitted_speed_m_s is None
     untouched = iso_check("hand_fingers", "collision", 0.0, touched=False)
-    assert untouched["status"] == "not touched" and untouched["ok"] is None and untouched["margin_N"] is None
+    assert untouched.status == "not touched" and untouched.ok is None and untouched.margin_N is None
 
 
 # ------------------------------------------------------------------ plots
 def test_windows_cover_detection_and_release():
     """A clamping detected 1.2 s after its first touch and released 0.2 s later: both are shown."""
-    m = {"contact_start_s": 1.0, "detection_s": 2.2, "release_s": 2.4}
+    none = run_metrics(_with_contact(_log([0, 0, 0])), PlannerEvents(), None)  # no contact
+    ended = replace(none, terminated=True, released=True)
+    m = replace(ended, contact_start_s=1.0, detection_s=2.2, release_s=2.4)
     a, b = window(m, t_end=5.0)
     assert a <= 1.0 - 0.1 and b >= 2.4 and b >= 2.2
-    assert window({"contact_start_s": 1.0, "detection_s": 1.02, "release_s": 1.06}, 5.0)[1] == pytest.approx(1.4)
-    assert window({"contact_start_s": None}, 5.0) == (0.0, 5.0)
+    assert window(replace(ended, contact_start_s=1.0, detection_s=1.02, release_s=1.06), 5.0)[1] == pytest.approx(1.4)
+    assert window(none, 5.0) == (0.0, 5.0)
 
 
 @pytest.fixture(scope="module")
@@ -198,16 +201,16 @@ def clamping_runs():
 def test_contact_plot_shows_detection_and_release_and_keeps_n_and_nm_apart(clamping_runs):
     res = clamping_runs[1]
     m = res.metrics
-    assert m["detection_delay_ms"] > 400  # a slow clamping: detected long after the first touch
+    assert m.detection_delay_ms > 400  # a slow clamping: detected long after the first touch
     fig = contact_figure(res)
     top, forces, moment = fig.axes[:3]
     lo, hi = top.get_xlim()
     for key in ("detection_s", "release_s"):
-        assert lo <= (m[key] - m["contact_start_s"]) * 1e3 <= hi, key
+        assert lo <= (getattr(m, key) - m.contact_start_s) * 1e3 <= hi, key
     assert all("M_z" not in line.get_label() for line in forces.get_lines())
     assert all("F_x" not in ln.get_label() and "F_y" not in ln.get_label() for ln in moment.get_lines())
     assert "(N)" in forces.get_ylabel() and "(Nm)" in moment.get_ylabel()
-    assert ("NOT released" in top.get_title()) is (not m["released"])
+    assert ("NOT released" in top.get_title()) is (not m.released)
 
 
 @pytest.mark.slow
@@ -227,8 +230,8 @@ def test_compare_plot_markers_take_their_curves_colour_and_absolute_force_stands
         lo, hi = ax.get_xlim()
         for r in clamping_runs:
             for key in ("detection_s", "release_s"):
-                if r.metrics[key] is not None:
-                    assert lo <= (r.metrics[key] - r.metrics["contact_start_s"]) * 1e3 <= hi
+                if getattr(r.metrics, key) is not None:
+                    assert lo <= (getattr(r.metrics, key) - r.metrics.contact_start_s) * 1e3 <= hi
 
 
 # ------------------------------------------------------------------ log lines name their scenario
@@ -239,7 +242,7 @@ def test_supervisor_trips_name_their_scenario(caplog):
     )
     with caplog.at_level(logging.WARNING, logger="parasafe"):
         m = run(sc).metrics
-    assert m["fault"] == "stale_measurement"
+    assert m.fault == "stale_measurement"
     trips = [r.getMessage() for r in caplog.records if "supervisor trip" in r.getMessage()]
     assert trips and all(t.startswith("lossy_bus: ") for t in trips)
     outside = logging.getLogger("parasafe.supervisor").makeRecord("parasafe.supervisor", 30, "f", 1, "x", (), None)
@@ -270,5 +273,14 @@ def test_results_docs_name_every_metric_and_log_array(tmp_path):
     keys = set(m) | {f"{k}" for k in m["iso_ts_15066"]} | set(m["obstacle"])
     missing = [k for k in sorted(keys) if f"`{k}`" not in text]
     assert not missing, f"docs/results.md does not document {missing}"
+    # every field of the typed metrics is documented too (a bridged run's keys, absent here, as well)
+    missing = [f.name for f in fields(RunMetrics) if f"`{f.name}`" not in text]
+    assert not missing, f"docs/results.md does not document {missing}"
+    # metrics.json reads back to the run's metrics, and a file that does not fit names its key
+    assert RunMetrics.from_json(m) == res.metrics
+    with pytest.raises(InputError, match="^r/metrics.json: no key 'detected'$"):
+        RunMetrics.from_json({k: v for k, v in m.items() if k != "detected"}, "r/metrics.json")
+    with pytest.raises(InputError, match="unknown key 'detcted'"):
+        RunMetrics.from_json({**m, "detcted": True})
     log = np.load(out / "log.npz")
     assert not [k for k in log.files if f"`{k}`" not in text]

@@ -273,7 +273,7 @@ def test_contact_interval_and_iso_check():
     start, end, done = contact_interval(t, f)
     assert start == 0.002 and end is None and not done
     c = iso_check("hand_fingers", "collision", 100.0)
-    assert c["limit_N"] == 280 and c["ok"] and c["margin_N"] == 180
+    assert c.limit_N == 280 and c.ok and c.margin_N == 180
     c = iso_check("hand_fingers", "clamping", 150.0)
-    assert c["limit_kind"] == "quasi_static" and c["limit_N"] == 140 and not c["ok"]
-    assert iso_check("face", "collision", 10.0)["limit_kind"] == "quasi_static"  # no transient contact allowed
+    assert c.limit_kind == "quasi_static" and c.limit_N == 140 and not c.ok
+    assert iso_check("face", "collision", 10.0).limit_kind == "quasi_static"  # no transient contact allowed

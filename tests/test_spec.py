@@ -164,9 +164,9 @@ def test_a_never_touched_obstacle_warns_and_its_iso_check_says_not_touched(caplo
     warned = [r.getMessage() for r in caplog.records if "never touched" in r.getMessage()]
     assert len(warned) == 1 and warned[0].startswith("far_obstacle: ") and "\n" not in warned[0]
     m = res.metrics
-    assert m["contact_start_s"] is None and m["obstacle"]["planned_first_contact_s"] is None
-    assert m["iso_ts_15066"]["status"] == "not touched" and m["iso_ts_15066"]["ok"] is None
-    assert any("never touched" in w for w in m["warnings"])
+    assert m.contact_start_s is None and m.obstacle["planned_first_contact_s"] is None
+    assert m.iso_ts_15066.status == "not touched" and m.iso_ts_15066.ok is None
+    assert any("never touched" in w for w in m.warnings)
 
 
 def test_an_unreachable_speed_warns_once_with_the_reached_peak(caplog):
@@ -198,8 +198,8 @@ def test_a_1_2_m_s_task_reaches_90_percent_of_it():
         }
     )
     m = run(sc).metrics
-    assert m["warnings"] == []
-    assert m["peak_speed_m_s"] >= 0.9 * 1.2 and m["requested_speed_m_s"] == 1.2
+    assert m.warnings == []
+    assert m.peak_speed_m_s >= 0.9 * 1.2 and m.requested_speed_m_s == 1.2
 
 
 # ------------------------------------------------------------------ one closed loop
@@ -229,9 +229,9 @@ def test_contact_point_speed_is_the_touched_points_velocity():
     t_plan = build(sc, warn=False).planned.time_s
     res = run(sc.replace({"duration": round(t_plan + 0.02, 3), "controller.reaction.strategy": "none"}))
     log, m = res.log, res.metrics
-    assert m["contact_body"] == "chain1_link2"
+    assert m.contact_body == "chain1_link2"
     robot = Robot(robot_models(sc)[0])
-    k = int(np.searchsorted(log["t"], m["contact_start_s"]))
+    k = int(np.searchsorted(log["t"], m.contact_start_s))
     q = robot.inverse_kinematics(log["x"][k])
     B, C = robot.elbows(q)[0], robot.coupling_joints(q)[0]
     s = float((log["contact_point"] - B) @ (C - B) / ((C - B) @ (C - B)))
@@ -242,9 +242,9 @@ def test_contact_point_speed_is_the_touched_points_velocity():
 
     v_fd = (point(k + 1) - point(k - 1)) / (log["t"][k + 1] - log["t"][k - 1])
     np.testing.assert_allclose(log["contact_point_velocity"], v_fd, rtol=0.03, atol=2e-3)
-    assert m["contact_point_speed_m_s"] == pytest.approx(np.linalg.norm(v_fd), rel=0.03)
+    assert m.contact_point_speed_m_s == pytest.approx(np.linalg.norm(v_fd), rel=0.03)
     # the platform moves at the task's speed there; the point on link 2 at a different one
-    assert m["peak_speed_m_s"] == pytest.approx(0.4, rel=0.1)
+    assert m.peak_speed_m_s == pytest.approx(0.4, rel=0.1)
 
 
 @pytest.mark.parametrize(

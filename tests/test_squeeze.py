@@ -88,7 +88,7 @@ def test_a_slow_squeeze_at_the_tasks_end_is_missed_by_the_transient_path_caught_
     blind = base.replace({"controller.detection.quasi_static.enabled": False, "controller.reaction.strategy": "none"})
     res = run(blind)
     eps_r = np.asarray(build(blind, warn=False).controller.settings.detection.thresholds.floor)
-    assert not res.metrics["detected"]
+    assert not res.metrics.detected
     assert np.all(np.abs(res.log["F_hat"]).max(axis=0) < eps_r)
     end = res.log["squeeze"][-1, 0]
     assert 15.0 < end < 30.0 and end > 0.9 * res.log["squeeze"].max()  # settled at ~20 N, held
@@ -113,8 +113,8 @@ def test_a_slow_squeeze_at_the_tasks_end_is_missed_by_the_transient_path_caught_
     assert at["squeeze"] < end  # before the squeeze had settled
 
     m = run(base.replace({"classifier": "oracle"})).metrics
-    assert m["detected"] and m["released"] and m["reaction"].startswith("elbow_opening")
-    assert not m["zero_g_triggered"]
+    assert m.detected and m.released and m.reaction.startswith("elbow_opening")
+    assert not m.zero_g_triggered
 
 
 @pytest.mark.parametrize("chain", [1, 2, 3])
@@ -171,10 +171,10 @@ def test_no_shipped_clamping_ends_with_a_squeeze_held(name):
     squeezed at the end, no fault, within the hand's ISO/TS 15066 quasi-static limit."""
     res = run(load_scenario(name))
     m = res.metrics
-    assert m["detected"] and m["released"], m
+    assert m.detected and m.released, m
     assert res.log["squeeze"][-1].max() == 0.0
-    assert m["fault"] is None
-    assert m["max_contact_force_N"] <= HAND.quasi_static_N
+    assert m.fault is None
+    assert m.max_contact_force_N <= HAND.quasi_static_N
 
 
 @pytest.mark.slow
@@ -228,13 +228,13 @@ def test_a_squeeze_settled_below_the_threshold_at_the_tasks_end_is_released_at_r
     blind = run(sc.replace({"controller.reaction.strategy": "none"}), warn=False)
     sq = blind.log["squeeze"][:, 0]
     end = blind.log["t"] >= blind.log["t"][-1] - 0.1
-    assert 5.0 < sq[end].mean() < 7.0 and not blind.metrics["detected"]
+    assert 5.0 < sq[end].mean() < 7.0 and not blind.metrics.detected
     assert sq[-1] > 5.0  # held to the end of the run
     res = run(sc, warn=False)
     m = res.metrics
-    assert m["released"] is True and m["release_s"] <= rest_s + SLOW_RELEASE_S, m["release_s"]
-    assert m["force_on_person_at_end_N"] <= RELEASE_FORCE_N and res.log["squeeze"][-1, 0] == 0.0
-    assert m["fault"] is None
+    assert m.released is True and m.release_s <= rest_s + SLOW_RELEASE_S, m.release_s
+    assert m.force_on_person_at_end_N <= RELEASE_FORCE_N and res.log["squeeze"][-1, 0] == 0.0
+    assert m.fault is None
 
 
 @pytest.mark.slow
@@ -265,7 +265,7 @@ def test_free_motions_at_rest_stay_below_the_floor():
 
                 res = setup.run(on_step=watch)
                 assert not any(above), (name, noise, kind)
-                assert not res.metrics["detected"] and ctl.events.releases == 0, (name, noise, kind)
+                assert not res.metrics.detected and ctl.events.releases == 0, (name, noise, kind)
 
 
 def test_the_quasi_static_path_sees_a_squeeze_on_its_chain_and_not_a_platform_push(robot):

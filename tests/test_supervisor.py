@@ -269,7 +269,7 @@ def test_fault_reaches_metrics(tmp_path):
     # a fault at run time reaches the metrics: half the frames lost, so more than max_stale_cycles (3)
     # in a row soon (probability 1/16 per cycle)
     res = run(sc.replace({"duration": 0.5, "twin.bus.drop_rate": 0.5}))
-    assert res.metrics["fault"] == "stale_measurement" and res.metrics["fault_s"] > 0
+    assert res.metrics.fault == "stale_measurement" and res.metrics.fault_s > 0
     assert np.all(np.isfinite(res.log["tau"])) and np.all(np.abs(res.log["tau"]) <= LIMIT)
 
 

@@ -96,18 +96,18 @@ def results_table(rows: list, title: str) -> Table:
         t.add_column(col, justify="right" if "ms" in col or " N" in col else "left", overflow="fold")
     for m in rows:
         t.add_row(
-            m["scenario"],
-            m["reaction"],
-            _fmt(m["detected"]),
-            _fmt(m["detection_delay_ms"], 0),
-            _fmt(m["max_contact_force_N"]),
-            _fmt(m["reaction_to_release_ms"], 0),
-            _fmt(m["released"]) if m["contact_start_s"] is not None else "-",
-            _fmt(m["pressed_harder"]),
-            _fmt(m["force_on_person_at_end_N"]),
-            _fmt(m["zero_g_triggered"]),
-            (m.get("iso_ts_15066") or {}).get("status", "-"),
-            m["fault"] or "",
+            m.scenario,
+            m.reaction,
+            _fmt(m.detected),
+            _fmt(m.detection_delay_ms, 0),
+            _fmt(m.max_contact_force_N),
+            _fmt(m.reaction_to_release_ms, 0),
+            _fmt(m.released) if m.contact_start_s is not None else "-",
+            _fmt(m.pressed_harder),
+            _fmt(m.force_on_person_at_end_N),
+            _fmt(m.zero_g_triggered),
+            "-" if m.iso_ts_15066 is None else m.iso_ts_15066.status,
+            m.fault or "",
         )
     return t
 
@@ -129,9 +129,9 @@ def demo(
     results = run_demo(out, model, workers)
     free = results[0][1].metrics
     console.print(
-        f"free motion at 0.4 m/s: max tracking error {free['max_tracking_error_mm']:.2f} mm, "
-        f"max loop-closure error {free['max_loop_closure_error_mm'] * 1e3:.3f} um, "
-        f"false detections: {'yes' if free['detected'] else 'none'}"
+        f"free motion at 0.4 m/s: max tracking error {free.max_tracking_error_mm:.2f} mm, "
+        f"max loop-closure error {free.max_loop_closure_error_mm * 1e3:.3f} um, "
+        f"false detections: {'yes' if free.detected else 'none'}"
     )
     console.print(results_table([r.metrics for _, r in results[1:]], "reactions on the twin"))
     console.print(f"plots and logs in {out}/ (platform_collision.png, clamping.png, */contact.png)")
@@ -216,7 +216,10 @@ def run_cmd(
         build(sc, model_dir=model, warn=False)
     out = out or Path("out")
     rows = run_batch(scs, out, model, workers)
-    metrics = [json.loads((Path(r["out"]) / "metrics.json").read_text()) for r in rows]
+    from .experiments.metrics import RunMetrics
+
+    files = [Path(r["out"]) / "metrics.json" for r in rows]
+    metrics = [RunMetrics.from_json(json.loads(f.read_text()), str(f)) for f in files]
     console.print(results_table(metrics, f"{len(rows)} runs"))
     console.print(f"wrote {len(rows)} run directories and {out}/summary.csv")
 

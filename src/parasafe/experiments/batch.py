@@ -10,6 +10,7 @@ from joblib import Parallel, delayed, parallel_config
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from ..errors import InputError
+from .metrics import RunMetrics
 
 BACKENDS = ("joblib", "ray")
 
@@ -130,25 +131,37 @@ SUMMARY_COLUMNS = (
 )
 
 
-def summary_row(metrics: dict, file: str, out: str) -> dict:
+def summary_row(metrics: RunMetrics, file: str, out: str) -> dict:
     """One row of a batch's summary.csv from a run's metrics."""
-    iso = metrics.get("iso_ts_15066") or {}
-    row = {k: metrics.get(k) for k in SUMMARY_COLUMNS}
-    row.update(
+    m, iso = metrics, metrics.iso_ts_15066
+    return dict(
+        scenario=m.scenario,
         file=file,
+        obstacle="none" if m.obstacle is None else m.obstacle.kind,
+        strategy=m.strategy,
+        requested_speed_m_s=m.requested_speed_m_s,
+        peak_speed_m_s=m.peak_speed_m_s,
+        contact_body=m.contact_body,
+        contact_point_speed_m_s=m.contact_point_speed_m_s,
+        detected=m.detected,
+        detection_delay_ms=m.detection_delay_ms,
+        max_contact_force_N=m.max_contact_force_N,
+        max_squeeze_N=m.max_squeeze_N,
+        released=m.released,
+        reaction_to_release_ms=m.reaction_to_release_ms,
+        zero_g_triggered=m.zero_g_triggered,
+        fault=m.fault,
+        iso_region=None if iso is None else iso.region,
+        iso_limit_N=None if iso is None else iso.limit_N,
+        iso_status=None if iso is None else iso.status,
+        iso_permitted_speed_m_s=None if iso is None else iso.permitted_speed_m_s,
+        iso_speed_ok=None if iso is None else iso.speed_ok,
+        warnings="; ".join(m.warnings),
         out=out,
-        obstacle=(metrics.get("obstacle") or {}).get("kind", "none"),
-        iso_region=iso.get("region"),
-        iso_limit_N=iso.get("limit_N"),
-        iso_status=iso.get("status"),
-        iso_permitted_speed_m_s=iso.get("permitted_speed_m_s"),
-        iso_speed_ok=iso.get("speed_ok"),
-        warnings="; ".join(metrics.get("warnings", [])),
     )
-    return row
 
 
-def _run_one(job: tuple) -> dict:
+def _run_one(job: tuple) -> RunMetrics:
     from .run import run, write
 
     scenario, out, model_dir = job

@@ -4,6 +4,7 @@ the usual run directory (metrics.json, log.npz, contact.png) plus bridge.json.""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import pickle
 import shutil
@@ -127,9 +128,8 @@ def run_bridged(
     if outcome is None:  # the stand-in (it detects nothing), or a controller killed before it wrote
         outcome = Outcome(PlannerEvents(), fault, fault_s, 0, thresholds(scenario))
     result = build(scenario, warn=False).measure(log, outcome)
-    metrics = result.metrics
-    metrics["bridge"] = True
-    metrics["controller"] = "stand-in joint PD (src/core/pd_cycle.hpp)" if stand_in else "parasafe.Controller (Python)"
+    controller = "stand-in joint PD (src/core/pd_cycle.hpp)" if stand_in else "parasafe.Controller (Python)"
+    result.metrics = dataclasses.replace(result.metrics, bridge=True, controller=controller)
     bridge = bridge_summary(control_run, twin, log, faults.as_dict())
     bridge["controller_events"] = events
     write(result, out)

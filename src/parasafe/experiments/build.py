@@ -48,7 +48,7 @@ from . import checks
 from .bounds import contact_bounds
 from .calibrate import Calibration, read_calibration
 from .logs import scenario_logging
-from .metrics import run_metrics
+from .metrics import ObstacleRecord, RunMetrics, run_metrics
 from .scenario import ObstacleSpec, Scenario, load_scenario
 
 log = logging.getLogger("parasafe.scenario")
@@ -258,7 +258,7 @@ class RunResult:
 
     scenario: Scenario
     log: dict
-    metrics: dict
+    metrics: RunMetrics
     obstacle: Obstacle | None
 
 
@@ -317,28 +317,32 @@ class Setup:
         ev = outcome.events
         # the pressed-harder check allows what braking from the measured detection cannot stop
         braked = contact_bounds(self.twin.robot, self.obstacle, data, ev.detection_s)["braked_peak_N"]
-        metrics = run_metrics(data, ev, sc.obstacle, outcome.reason, outcome.trip_s, braked)
-        metrics["scenario"] = sc.name
-        metrics["strategy"] = str(sc.controller.reaction.strategy)
-        metrics["requested_speed_m_s"] = sc.motion.speed
-        metrics["speed_m_s"] = sc.motion.speed  # the requested speed: the name metrics.json had before
-        metrics["supervisor_overruns"] = outcome.overruns
-        metrics["warnings"] = list(self.warnings) + list(outcome.warnings)  # the build's, then the run's
-        metrics["speed_cap"] = None if self.speed_cap is None else self.speed_cap.as_dict()
-        if self.obstacle is not None:
-            ob = self.obstacle
-            metrics["obstacle"] = {
-                "kind": ob.kind,
-                "position_m": list(ob.position),
-                "radius_m": ob.radius,
-                "region": ob.region,
-                "mount": ob.mount,
-                "stiffness_N_per_m": ob.stiffness,
-                "mass_kg": ob.mass,
-                "hold_stiffness_N_per_m": ob.hold_stiffness,
-                "chain": ob.chain,
-                **(self.check or {}),
-            }
+        ob = self.obstacle
+        metrics = dataclasses.replace(
+            run_metrics(data, ev, sc.obstacle, outcome.reason, outcome.trip_s, braked),
+            scenario=sc.name,
+            strategy=str(sc.controller.reaction.strategy),
+            requested_speed_m_s=sc.motion.speed,
+            speed_m_s=sc.motion.speed,
+            supervisor_overruns=outcome.overruns,
+            warnings=(*self.warnings, *outcome.warnings),  # the build's, then the run's
+            speed_cap=None if self.speed_cap is None else self.speed_cap.as_dict(),
+            obstacle=None
+            if ob is None
+            else ObstacleRecord(
+                ob.kind,
+                tuple(ob.position),
+                ob.radius,
+                ob.region,
+                ob.mount,
+                ob.stiffness,
+                ob.mass,
+                ob.hold_stiffness,
+                ob.chain,
+                None if self.planned is None else self.planned.time_s,
+                () if self.planned is None else self.planned.bodies,
+            ),
+        )
         data["detection_s"] = np.array(np.nan if ev.detection_s is None else ev.detection_s)
         data["reaction_start_s"] = np.array(np.nan if ev.reaction_start_s is None else ev.reaction_start_s)
         th = outcome.thresholds

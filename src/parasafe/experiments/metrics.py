@@ -17,13 +17,15 @@ docs/results.md documents every key. The definitions live here and nowhere else:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import dataclasses
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from ..contact.iso_ts_15066 import body_region, permitted_transient_speed
 from ..control.planner import PlannerEvents
+from ..errors import InputError
 from ..sim.runner import CONTACT_EPS_N
 from .scenario import ObstacleSpec
 
@@ -33,8 +35,11 @@ __all__ = [
     "PRESS_FACTOR",
     "RELEASE_FORCE_N",
     "RELEASE_HOLD_S",
+    "IsoCheck",
+    "ObstacleRecord",
     "PressCheck",
     "Release",
+    "RunMetrics",
     "contact_interval",
     "iso_check",
     "person_force",
@@ -117,16 +122,6 @@ class PressCheck:
     allowed_N: float  # N, the largest force the check allows after the reaction's start
     pressed_harder: bool
 
-    def as_dict(self) -> dict[str, Any]:
-        return {
-            "force_at_reaction_start_N": round(self.force_at_reaction_start_N, 3),
-            "max_force_after_reaction_N": round(self.max_force_after_reaction_N, 3),
-            "max_force_after_reaction_s": self.max_force_after_reaction_s,
-            "braked_bound_N": self.braked_bound_N,
-            "allowed_force_after_reaction_N": round(self.allowed_N, 3),
-            "pressed_harder": self.pressed_harder,
-        }
-
 
 def press_check(log: dict, reaction_start_s: float, braked_bound_N: float | None = None) -> PressCheck:
     """The pressed-harder check of a run whose reaction started at ``reaction_start_s`` (s);
@@ -144,6 +139,23 @@ def contact_force(log: dict) -> np.ndarray:
     return log["f_contact"].max(axis=1) if log["f_contact"].shape[1] else np.zeros_like(log["t"])
 
 
+@dataclass(frozen=True)
+class IsoCheck:
+    """metrics.json ``iso_ts_15066``: the ISO/TS 15066 checks of one contact (``iso_check``)."""
+
+    region: str
+    limit_kind: str  # "transient" | "quasi_static"
+    limit_N: float  # N
+    max_force_N: float  # N
+    margin_N: float | None  # N; None: never touched
+    ok: bool | None
+    status: str  # "ok" | "above limit" | "not touched"
+    reflected_mass_kg: float | None = None  # kg
+    contact_point_speed_m_s: float | None = None  # m/s
+    permitted_speed_m_s: float | None = None  # m/s
+    speed_ok: bool | None = None
+
+
 def iso_check(
     region: str,
     kind: str,
@@ -151,7 +163,7 @@ def iso_check(
     touched: bool = True,
     contact_speed: float | None = None,
     reflected_mass: float | None = None,
-) -> dict:
+) -> IsoCheck:
     """ISO/TS 15066 checks of one contact. The force: collisions against the transient limit (or
     the quasi-static one where the standard allows no transient contact), clampings against the
     quasi-static limit. The speed (Annex A.3.2): the touched point's speed at the first contact
@@ -159,28 +171,25 @@ def iso_check(
     obstacle that was never touched has no verdict (``ok`` None, ``status`` "not touched")."""
     r = body_region(region)
     which, limit = r.limit(kind)
-    out = {
-        "region": region,
-        "limit_kind": which,
-        "limit_N": limit,
-        "max_force_N": round(f_max, 3),
-        "margin_N": round(limit - f_max, 3) if touched else None,
-        "ok": bool(f_max <= limit) if touched else None,
-        "status": ("ok" if f_max <= limit else "above limit") if touched else "not touched",
-        "reflected_mass_kg": None,
-        "contact_point_speed_m_s": None,
-        "permitted_speed_m_s": None,
-        "speed_ok": None,
-    }
+    c = IsoCheck(
+        region,
+        which,
+        limit,
+        round(f_max, 3),
+        round(limit - f_max, 3) if touched else None,
+        bool(f_max <= limit) if touched else None,
+        ("ok" if f_max <= limit else "above limit") if touched else "not touched",
+    )
     if touched and contact_speed is not None and reflected_mass is not None and np.isfinite(reflected_mass):
         v_max = permitted_transient_speed(r, reflected_mass)
-        out.update(
+        c = dataclasses.replace(
+            c,
             reflected_mass_kg=round(reflected_mass, 4),
             contact_point_speed_m_s=round(contact_speed, 4),
             permitted_speed_m_s=None if v_max is None else round(v_max, 4),
             speed_ok=None if v_max is None else bool(contact_speed <= v_max),
         )
-    return out
+    return c
 
 
 def ms(a: float | None, b: float | None) -> float | None:
@@ -212,6 +221,133 @@ def _speed(log: dict, before_s: float | None) -> float:
     return float(np.linalg.norm(xd[sel], axis=1).max()) if sel.any() else 0.0
 
 
+@dataclass(frozen=True)
+class ObstacleRecord:
+    """metrics.json ``obstacle``: the obstacle as built and where the planned motion meets it."""
+
+    kind: str
+    position_m: tuple[float, ...]  # m, centre
+    radius_m: float  # m
+    region: str
+    mount: str  # "held" | "fixed"
+    stiffness_N_per_m: float | None  # N/m
+    mass_kg: float | None  # kg
+    hold_stiffness_N_per_m: float | None  # N/m
+    chain: int | None
+    planned_first_contact_s: float | None  # s, kinematics only; None: never
+    planned_bodies: tuple[str, ...]
+
+
+_OMIT = {"omit_none": True}  # metrics.json has no such key when the value is None
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunMetrics:
+    """Every metric of one run: metrics.json, key for key and in its order (docs/results.md gives
+    each key's unit and meaning). ``to_json``/``from_json`` convert; the studies, the CLI and the
+    plots read the attributes."""
+
+    contact_start_s: float | None  # s
+    detected: bool
+    detection_s: float | None  # s
+    detection_delay_ms: float | None  # ms
+    detection_path: str | None
+    false_detection: bool
+    reaction: str  # "none" if none
+    classifier: str | None
+    classified_as: str | None
+    classified_chain: int | None
+    p_clamping: float | None
+    features_at_detection: tuple[float, ...] | None  # contact.features.FEATURE_NAMES, to re-ask a model
+    decided_as: str | None
+    decided_chain: int | None
+    reaction_start_s: float | None  # s
+    contact_end_s: float | None  # s
+    release_s: float | None  # s
+    released: bool | None
+    reaction_to_release_ms: float | None  # ms
+    max_force_after_release_N: float | None  # N
+    force_on_person_at_end_N: float  # N
+    reaction_to_contact_end_ms: float | None  # ms
+    contact_total_ms: float | None  # ms
+    max_squeeze_N: float | None  # N
+    max_contact_force_N: float  # N
+    # held for two cycles: a one-cycle spike (a held region's contact pad hitting at speed with
+    # its own mass) is not in it; the ISO/TS 15066 check uses the largest force, this is beside it
+    max_contact_force_2ms_N: float  # N
+    max_force_on_person_N: float  # N
+    max_force_after_reaction_N: float | None = None  # N
+    max_force_after_reaction_s: float | None = None  # s
+    force_at_reaction_start_N: float | None = None  # N
+    allowed_force_after_reaction_N: float | None = None  # N
+    braked_bound_N: float | None  # N
+    pressed_harder: bool | None = None
+    terminated: bool
+    peak_speed_m_s: float  # m/s
+    contact_body: str | None
+    contact_point_speed_m_s: float | None  # m/s
+    never_trapped_releases: int
+    never_trapped_release_s: float | None  # s
+    press_stops: int
+    press_stop_s: float | None  # s
+    corrected_s: float | None  # s
+    zero_g_triggered: bool
+    zero_g_s: float | None  # s
+    fault: str | None
+    fault_s: float | None  # s
+    touched_bodies: tuple[str, ...]
+    max_abs_F_hat: tuple[float, ...]  # N, N, Nm
+    max_tracking_error_mm: float  # mm
+    max_loop_closure_error_mm: float  # mm
+    max_threshold_share_before_contact: float | None
+    max_reaction_excursion_mm: float | None = None  # mm
+    max_reaction_excursion_deg: float | None = None  # deg
+    notes: tuple[str, ...]
+    iso_ts_15066: IsoCheck | None
+    # the run's scenario (``experiments.build.Setup.measure``)
+    scenario: str | None = None
+    strategy: str | None = None
+    requested_speed_m_s: float | None = None  # m/s
+    speed_m_s: float | None = None  # m/s, the requested speed: the name metrics.json had before
+    supervisor_overruns: int = 0
+    warnings: tuple[str, ...] = ()  # the build's, then the run's
+    speed_cap: dict[str, Any] | None = None  # control.speed_limit.SpeedCap.as_dict
+    obstacle: ObstacleRecord | None = field(default=None, metadata=_OMIT)
+    # a bridged run (``experiments.bridged``)
+    bridge: bool | None = field(default=None, metadata=_OMIT)
+    controller: str | None = field(default=None, metadata=_OMIT)
+
+    def to_json(self) -> dict[str, Any]:
+        """metrics.json's table (lists for tuples once ``json.dumps`` writes it)."""
+        out: dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if v is None and f.metadata.get("omit_none"):
+                continue
+            out[f.name] = dataclasses.asdict(v) if isinstance(v, (IsoCheck, ObstacleRecord)) else v
+        return out
+
+    @classmethod
+    def from_json(cls, d: dict[str, Any], source: str = "metrics.json") -> RunMetrics:
+        """The metrics of a metrics.json table; InputError naming ``source`` and the key that does not fit."""
+        names = {f.name: f for f in dataclasses.fields(cls)}
+        unknown = sorted(set(d) - set(names))
+        if unknown:
+            raise InputError(f"{source}: unknown key {unknown[0]!r}")
+        missing = [n for n, f in names.items() if n not in d and f.default is dataclasses.MISSING]
+        if missing:
+            raise InputError(f"{source}: no key {missing[0]!r}")
+        v: dict[str, Any] = {k: tuple(x) if isinstance(x, list) else x for k, x in d.items()}
+        if v.get("iso_ts_15066") is not None:
+            v["iso_ts_15066"] = IsoCheck(**v["iso_ts_15066"])
+        if v.get("obstacle") is not None:
+            ob = dict(v["obstacle"])
+            v["obstacle"] = ObstacleRecord(
+                **{**ob, "position_m": tuple(ob["position_m"]), "planned_bodies": tuple(ob["planned_bodies"])}
+            )
+        return cls(**v)
+
+
 def run_metrics(
     log: dict,
     events: PlannerEvents,
@@ -219,7 +355,7 @@ def run_metrics(
     fault: str | None = None,
     fault_s: float | None = None,
     braked_bound_N: float | None = None,
-) -> dict[str, Any]:
+) -> RunMetrics:
     """Every metric of one run from its log (``sim.runner.ClosedLoop.run``) and the planner's events;
     ``braked_bound_N``: the braked bound at the detection for the pressed-harder check (``press_check``)."""
     t = log["t"]
@@ -234,73 +370,22 @@ def run_metrics(
     m_R = float(log["contact_reflected_mass"]) if "contact_reflected_mass" in log else None
     max_force = round(float(f.max()), 3) if f.size else 0.0
     contact_point_speed = None if start is None or point_speed is None else round(point_speed, 4)
-    m: dict[str, Any] = {  # metrics.json: one value (number, string, list, table or None) per key
-        "contact_start_s": start,
-        "detected": det is not None,
-        "detection_s": det,
-        "detection_delay_ms": ms(start, det),
-        "detection_path": events.detection_path,
-        "false_detection": det is not None and (start is None or det < start),
-        "reaction": events.reaction or "none",
-        "classifier": events.classifier,
-        "classified_as": None if cls is None else ("clamping" if cls.clamping else "collision"),
-        "classified_chain": None if cls is None else cls.chain,
-        "p_clamping": None if cls is None or not np.isfinite(cls.p_clamping) else round(float(cls.p_clamping), 4),
-        # the classifiers' input at detection (contact.features.FEATURE_NAMES), to re-ask a model
-        "features_at_detection": None if events.features is None else [float(v) for v in events.features],
-        "decided_as": events.decided_as,
-        "decided_chain": events.decided_chain,
-        "reaction_start_s": events.reaction_start_s,
-        "contact_end_s": end,
-        "release_s": rel.release_s,
-        "released": rel.released,
-        "reaction_to_release_ms": ms(events.reaction_start_s, rel.release_s),
-        "max_force_after_release_N": None if rel.max_force_after_N is None else round(rel.max_force_after_N, 3),
-        "force_on_person_at_end_N": round(rel.force_at_end_N, 3),
-        "reaction_to_contact_end_ms": ms(events.reaction_start_s, end) if terminated else None,
-        "contact_total_ms": ms(start, end),
-        "max_squeeze_N": round(float(log["squeeze"].max()), 3) if kind == "clamping" else None,
-        "max_contact_force_N": max_force,
-        # held for two cycles: a one-cycle spike (a held region's contact pad hitting at speed with
-        # its own mass) is not in it; the ISO/TS 15066 check uses the largest force, this is beside it
-        "max_contact_force_2ms_N": round(float(np.minimum(f[:-1], f[1:]).max()), 3) if f.size > 1 else 0.0,
-        "max_force_on_person_N": round(float(person_force(log).max()), 3) if f.size else 0.0,
-        "max_force_after_reaction_N": None,
-        "max_force_after_reaction_s": None,
-        "force_at_reaction_start_N": None,
-        "allowed_force_after_reaction_N": None,
-        "braked_bound_N": braked_bound_N,
-        "pressed_harder": None,
-        "terminated": terminated,
-        "peak_speed_m_s": round(_speed(log, start), 4),
-        "contact_body": str(log["contact_body"]) if start is not None and "contact_body" in log else None,
-        "contact_point_speed_m_s": contact_point_speed,
-        "never_trapped_releases": events.releases,
-        "never_trapped_release_s": events.release_s,
-        "press_stops": events.press_stops,
-        "press_stop_s": events.pressed_harder_s,
-        "corrected_s": events.corrected_s,
-        "zero_g_triggered": events.zero_g_s is not None,
-        "zero_g_s": events.zero_g_s,
-        "fault": fault,
-        "fault_s": fault_s,
-        "touched_bodies": [str(b) for b in log.get("touched_bodies", [])],
-        "max_abs_F_hat": [round(float(v), 3) for v in np.abs(log["F_hat"]).max(axis=0)],
-        "max_tracking_error_mm": round(
-            float(np.linalg.norm(log["x_d"][:, :2] - log["x"][:, :2], axis=1).max()) * 1e3, 3
-        ),
-        "max_loop_closure_error_mm": round(float(log["closure"].max()) * 1e3, 6),
-        "max_threshold_share_before_contact": threshold_share(log, start),
-        "max_reaction_excursion_mm": None,
-        "max_reaction_excursion_deg": None,
-        "notes": list(events.notes),
-    }
+    reacted: dict[str, Any] = {}
     if events.reaction_start_s is not None:
-        m.update(press_check(log, events.reaction_start_s, braked_bound_N).as_dict())
+        pc = press_check(log, events.reaction_start_s, braked_bound_N)
         mm, deg = reaction_excursion(log, events.reaction_start_s)
-        m.update(max_reaction_excursion_mm=round(mm, 2), max_reaction_excursion_deg=round(deg, 2))
+        reacted = dict(
+            force_at_reaction_start_N=round(pc.force_at_reaction_start_N, 3),
+            max_force_after_reaction_N=round(pc.max_force_after_reaction_N, 3),
+            max_force_after_reaction_s=pc.max_force_after_reaction_s,
+            allowed_force_after_reaction_N=round(pc.allowed_N, 3),
+            pressed_harder=pc.pressed_harder,
+            max_reaction_excursion_mm=round(mm, 2),
+            max_reaction_excursion_deg=round(deg, 2),
+        )
+    iso = None
     if obstacle is not None:
-        m["iso_ts_15066"] = iso_check(
+        iso = iso_check(
             obstacle.region,
             obstacle.kind,
             max_force,
@@ -308,6 +393,54 @@ def run_metrics(
             contact_speed=contact_point_speed,
             reflected_mass=m_R,
         )
-    else:
-        m["iso_ts_15066"] = None
-    return m
+    return RunMetrics(
+        contact_start_s=start,
+        detected=det is not None,
+        detection_s=det,
+        detection_delay_ms=ms(start, det),
+        detection_path=events.detection_path,
+        false_detection=det is not None and (start is None or det < start),
+        reaction=events.reaction or "none",
+        classifier=events.classifier,
+        classified_as=None if cls is None else ("clamping" if cls.clamping else "collision"),
+        classified_chain=None if cls is None else cls.chain,
+        p_clamping=None if cls is None or not np.isfinite(cls.p_clamping) else round(float(cls.p_clamping), 4),
+        features_at_detection=None if events.features is None else tuple(float(v) for v in events.features),
+        decided_as=events.decided_as,
+        decided_chain=events.decided_chain,
+        reaction_start_s=events.reaction_start_s,
+        contact_end_s=end,
+        release_s=rel.release_s,
+        released=rel.released,
+        reaction_to_release_ms=ms(events.reaction_start_s, rel.release_s),
+        max_force_after_release_N=None if rel.max_force_after_N is None else round(rel.max_force_after_N, 3),
+        force_on_person_at_end_N=round(rel.force_at_end_N, 3),
+        reaction_to_contact_end_ms=ms(events.reaction_start_s, end) if terminated else None,
+        contact_total_ms=ms(start, end),
+        max_squeeze_N=round(float(log["squeeze"].max()), 3) if kind == "clamping" else None,
+        max_contact_force_N=max_force,
+        max_contact_force_2ms_N=round(float(np.minimum(f[:-1], f[1:]).max()), 3) if f.size > 1 else 0.0,
+        max_force_on_person_N=round(float(person_force(log).max()), 3) if f.size else 0.0,
+        braked_bound_N=braked_bound_N,
+        terminated=terminated,
+        peak_speed_m_s=round(_speed(log, start), 4),
+        contact_body=str(log["contact_body"]) if start is not None and "contact_body" in log else None,
+        contact_point_speed_m_s=contact_point_speed,
+        never_trapped_releases=events.releases,
+        never_trapped_release_s=events.release_s,
+        press_stops=events.press_stops,
+        press_stop_s=events.pressed_harder_s,
+        corrected_s=events.corrected_s,
+        zero_g_triggered=events.zero_g_s is not None,
+        zero_g_s=events.zero_g_s,
+        fault=fault,
+        fault_s=fault_s,
+        touched_bodies=tuple(str(b) for b in log.get("touched_bodies", [])),
+        max_abs_F_hat=tuple(round(float(v), 3) for v in np.abs(log["F_hat"]).max(axis=0)),
+        max_tracking_error_mm=round(float(np.linalg.norm(log["x_d"][:, :2] - log["x"][:, :2], axis=1).max()) * 1e3, 3),
+        max_loop_closure_error_mm=round(float(log["closure"].max()) * 1e3, 6),
+        max_threshold_share_before_contact=threshold_share(log, start),
+        notes=tuple(events.notes),
+        iso_ts_15066=iso,
+        **reacted,
+    )

@@ -17,7 +17,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from .metrics import RELEASE_FORCE_N, person_force
+from .metrics import RELEASE_FORCE_N, RunMetrics, person_force
 
 BEFORE_S = 0.1  # s shown before the first touch (contact.png)
 AFTER_S = 0.4  # s shown at least after it
@@ -29,19 +29,19 @@ TITLE_CHARS = 80  # a title line of a 7-inch figure at 10 pt
 
 
 def window(
-    m: dict, t_end: float, before: float = BEFORE_S, after: float = AFTER_S, to_end: bool = True
+    m: RunMetrics, t_end: float, before: float = BEFORE_S, after: float = AFTER_S, to_end: bool = True
 ) -> tuple[float, float]:
     """(t0, t1) s around one run: from ``before`` s before the first touch to at least ``after``
     s after it, past its detection, release and the contact's end by MARGIN_S, and (``to_end``)
     to the end of the run while the contact is still on or pressed again; the whole run without
     contact. A comparison of several runs leaves ``to_end`` off: a contact that never ends has no
     end to show, and the other runs' windows decide."""
-    t0 = m.get("contact_start_s")
+    t0 = m.contact_start_s
     if t0 is None:
         return 0.0, t_end
-    if to_end and (m.get("terminated") is False or m.get("released") is False):
+    if to_end and (m.terminated is False or m.released is False):
         return t0 - before, t_end  # still pressing at the end, or pressed again: all of it
-    ends = [m[k] + MARGIN_S for k in ("detection_s", "release_s", "contact_end_s") if m.get(k) is not None]
+    ends = [s + MARGIN_S for s in (m.detection_s, m.release_s, m.contact_end_s) if s is not None]
     return t0 - before, min(max([t0 + after] + ends), t_end)
 
 
@@ -57,40 +57,40 @@ def _marker_legend(ax, extra=()):
     return handles + list(extra), labels
 
 
-def _mark(ax, t: np.ndarray, y: np.ndarray, m: dict, t0: float, color) -> None:
+def _mark(ax, t: np.ndarray, y: np.ndarray, t0: float, color, detection_s=None, release_s=None) -> None:
     """Detection and release markers on the curve (t, y) in its colour."""
-    for key, marker in (("detection_s", DETECT_MARKER), ("release_s", RELEASE_MARKER)):
-        if m.get(key) is None:
+    for at, marker in ((detection_s, DETECT_MARKER), (release_s, RELEASE_MARKER)):
+        if at is None:
             continue
-        i = min(int(np.searchsorted(t, m[key] - 1e-9)), len(t) - 1)
+        i = min(int(np.searchsorted(t, at - 1e-9)), len(t) - 1)
         ax.plot((t[i] - t0) * 1e3, y[i], marker, color=color, ms=7, mec="k", mew=0.6, zorder=5)
 
 
-def outcome(m: dict) -> str:
+def outcome(m: RunMetrics) -> str:
     """How the contact ended, in a few words (``metrics.release`` and ``press_check``)."""
-    if m["contact_start_s"] is None:
+    if m.contact_start_s is None:
         return "no contact"
-    if m["released"]:
+    if m.released:
         text = (
-            f"released {m['reaction_to_release_ms']:.0f} ms after reaction start"
-            if m["reaction_to_release_ms"] is not None
+            f"released {m.reaction_to_release_ms:.0f} ms after reaction start"
+            if m.reaction_to_release_ms is not None
             else "released"
         )
-    elif m.get("release_s") is not None:
-        text = f"NOT released: pressed again with {m['max_force_after_release_N']:.1f} N after its release"
+    elif m.release_s is not None:
+        text = f"NOT released: pressed again with {m.max_force_after_release_N:.1f} N after its release"
     else:
-        text = f"NOT released: {m['force_on_person_at_end_N']:.1f} N on the person at the end"
-    if m.get("pressed_harder"):
+        text = f"NOT released: {m.force_on_person_at_end_N:.1f} N on the person at the end"
+    if m.pressed_harder:
         text += (
-            f"; the reaction pressed harder ({m['max_force_after_reaction_N']:.1f} N after "
-            f"{m['force_at_reaction_start_N']:.1f} N at its start, allowed {m['allowed_force_after_reaction_N']:.1f} N)"
+            f"; the reaction pressed harder ({m.max_force_after_reaction_N:.1f} N after "
+            f"{m.force_at_reaction_start_N:.1f} N at its start, allowed {m.allowed_force_after_reaction_N:.1f} N)"
         )
     return text
 
 
-def title_of(m: dict) -> str:
+def title_of(m: RunMetrics) -> str:
     """The run's title: reaction, and whether (and how fast) the contact was released."""
-    return f"{m.get('scenario', '')}: reaction {m['reaction']}, {outcome(m)}"
+    return f"{m.scenario or ''}: reaction {m.reaction}, {outcome(m)}"
 
 
 def body_style(name: str) -> dict:
@@ -124,7 +124,7 @@ def contact_figure(result):
     log, m = result.log, result.metrics
     t = log["t"]
     p = person_force(log)
-    t0 = m["contact_start_s"] if m["contact_start_s"] is not None else 0.0
+    t0 = m.contact_start_s if m.contact_start_s is not None else 0.0
     a, b = window(m, float(t[-1]))
     w = (t >= a) & (t <= b)
     tt = (t[w] - t0) * 1e3
@@ -154,10 +154,10 @@ def contact_figure(result):
         label=r"estimate $\|\hat F_{ext,t}\|$",
     )
     # detection on the estimate, release on the force on the person
-    _mark(ax, t, np.linalg.norm(log["F_hat"][:, :2], axis=1), {**m, "release_s": None}, t0, "tab:blue")
-    _mark(ax, t, p, {**m, "detection_s": None}, t0, "k")
-    if m.get("reaction_start_s") is not None:
-        ax.axvline((m["reaction_start_s"] - t0) * 1e3, color="0.4", lw=0.8, ls=":")
+    _mark(ax, t, np.linalg.norm(log["F_hat"][:, :2], axis=1), t0, "tab:blue", detection_s=m.detection_s)
+    _mark(ax, t, p, t0, "k", release_s=m.release_s)
+    if m.reaction_start_s is not None:
+        ax.axvline((m.reaction_start_s - t0) * 1e3, color="0.4", lw=0.8, ls=":")
     ax.set_ylabel("force (N)")
     reaction_line = Line2D([], [], color="0.4", lw=0.8, ls=":")
     handles, labels = _marker_legend(ax, [reaction_line])
@@ -176,7 +176,7 @@ def contact_figure(result):
         ax.set_ylabel(f"wrench on platform ({unit})")
         ax.legend(loc="upper right", fontsize=7, ncol=3)
         ax.grid(alpha=0.3)
-    axes[2].set_xlabel("time from contact start (ms)" if m["contact_start_s"] is not None else "time (ms)")
+    axes[2].set_xlabel("time from contact start (ms)" if m.contact_start_s is not None else "time (ms)")
     return fig
 
 
@@ -201,12 +201,12 @@ def _compare_span(runs: list, window_s: float) -> float:
     for r, _ in runs:
         m, t = r.metrics, r.log["t"]
         a, b = window(m, float(t[-1]), COMPARE_BEFORE_S, window_s, to_end=False)
-        after = max(after, b - m["contact_start_s"])
-        if m.get("terminated") is False or m.get("released") is False:
+        after = max(after, b - m.contact_start_s)
+        if m.terminated is False or m.released is False:
             above = person_force(r.log) > RELEASE_FORCE_N
             cross = np.nonzero(above[1:] != above[:-1])[0]
             if cross.size:
-                after = max(after, min(float(t[cross[-1] + 1]) + 2 * MARGIN_S, float(t[-1])) - m["contact_start_s"])
+                after = max(after, min(float(t[cross[-1] + 1]) + 2 * MARGIN_S, float(t[-1])) - m.contact_start_s)
     return after
 
 
@@ -216,7 +216,7 @@ def compare_figure(
     """The force on the person of several runs over time from their contact start, detection and
     release marked in each curve's colour. ``normalize``: absolute force (left) next to the force
     over each run's peak (right). The window covers every run's detection, release and contact."""
-    runs = [(r, lab) for r, lab in zip(results, labels) if r.metrics["contact_start_s"] is not None]
+    runs = [(r, lab) for r, lab in zip(results, labels) if r.metrics.contact_start_s is not None]
     after = _compare_span(runs, window_s)
     ncols = 2 if normalize else 1
     fig = Figure(figsize=(7.0 * ncols, 4.2), constrained_layout=True)
@@ -226,11 +226,11 @@ def compare_figure(
         for res, label in runs:
             log, m = res.log, res.metrics
             t, f = log["t"], person_force(log)
-            t0 = m["contact_start_s"]
+            t0 = m.contact_start_s
             w = (t >= t0 - COMPARE_BEFORE_S) & (t <= t0 + after)
             scale = f.max() if col == 1 and f.max() > 0 else 1.0
             (line,) = ax.plot((t[w] - t0) * 1e3, f[w] / scale, lw=1.4, label=label)
-            _mark(ax, t, f / scale, m, t0, line.get_color())
+            _mark(ax, t, f / scale, t0, line.get_color(), m.detection_s, m.release_s)
         ax.set_xlabel("time from contact start (ms)")
         ax.set_ylabel("force on the person / its peak" if col == 1 else "force on the person (N)")
         handles, labs = _marker_legend(ax)
@@ -249,23 +249,23 @@ def forces_figure(results: list, labels: list[str], title: str, window_s: float 
     """One panel per run, on one time axis from each run's contact start: every body's force on the
     person and the squeeze, the reaction start, detection and release; the panel's title says how
     the contact ended (``outcome``)."""
-    runs = [(r, lab) for r, lab in zip(results, labels) if r.metrics["contact_start_s"] is not None]
+    runs = [(r, lab) for r, lab in zip(results, labels) if r.metrics.contact_start_s is not None]
     after = _compare_span(runs, window_s)
     fig = Figure(figsize=(8.0, 1.9 * len(runs) + 0.8), constrained_layout=True)
     axes = fig.subplots(len(runs), 1, sharex=True, squeeze=False)
     for ax, (res, label) in zip(axes[:, 0], runs):
         log, m = res.log, res.metrics
-        t, t0 = log["t"], m["contact_start_s"]
+        t, t0 = log["t"], m.contact_start_s
         w = (t >= t0 - COMPARE_BEFORE_S) & (t <= t0 + after)
         tt = (t[w] - t0) * 1e3
         for name, f in body_forces(log).items():
             ax.plot(tt, f[w], lw=1.2, label=name.replace("_", " "), **body_style(name))
         if log["squeeze"].size and log["squeeze"].max() > 0.0:
             ax.plot(tt, log["squeeze"].max(axis=1)[w], lw=1.0, ls="--", color="tab:brown", label="squeeze")
-        _mark(ax, t, person_force(log), m, t0, "k")
-        if m.get("reaction_start_s") is not None:
-            ax.axvline((m["reaction_start_s"] - t0) * 1e3, color="0.4", lw=0.8, ls=":")
-        ax.set_title(wrap(f"{label}: {m['reaction']}, {outcome(m)}", 100), fontsize=8, loc="left")
+        _mark(ax, t, person_force(log), t0, "k", m.detection_s, m.release_s)
+        if m.reaction_start_s is not None:
+            ax.axvline((m.reaction_start_s - t0) * 1e3, color="0.4", lw=0.8, ls=":")
+        ax.set_title(wrap(f"{label}: {m.reaction}, {outcome(m)}", 100), fontsize=8, loc="left")
         ax.set_ylabel("N")
         ax.grid(alpha=0.3)
     handles, labs = _marker_legend(axes[0, 0], [Line2D([], [], color="0.4", lw=0.8, ls=":")])

@@ -24,7 +24,7 @@ def run(
     """``build(scenario, model_dir=model_dir).run(progress=progress)``: build the scenario (checked
     before running), run it for its duration (s), and measure it. ``model_dir``: the classifier
     networks (default: the scenario's); ``progress(k, n)``: called every 100 cycles with the cycles
-    done and the total; ``warn``: log the checks' warnings (they are in ``metrics["warnings"]``
+    done and the total; ``warn``: log the checks' warnings (they are in ``metrics.warnings``
     either way)."""
     return build(scenario, model_dir=model_dir, warn=warn).run(progress=progress)
 
@@ -33,7 +33,7 @@ def write(result: RunResult, out: str | Path, plot: bool = True) -> Path:
     """metrics.json, log.npz and (``plot``) contact.png of one run in ``out``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "metrics.json").write_text(json.dumps(result.metrics, indent=2, default=json_default) + "\n")
+    (out / "metrics.json").write_text(json.dumps(result.metrics.to_json(), indent=2, default=json_default) + "\n")
     np.savez_compressed(out / "log.npz", **result.log)
     if plot:
         from .plots import contact_plot

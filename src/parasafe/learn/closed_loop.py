@@ -86,7 +86,7 @@ def run_case(spec: RunSpec, model: str = "default") -> dict:
     changes = {"controller.reaction.strategy": "auto", "classifier": model}
     sc = scenario_for(spec, goal, t_first, changes, after=AFTER_S)
     m = run(sc).metrics
-    wrong = wrong_first_touch(spec, m["touched_bodies"])
+    wrong = wrong_first_touch(spec, list(m.touched_bodies))
     if wrong is not None:
         return {**truth, "status": wrong}
     keys = (
@@ -106,7 +106,7 @@ def run_case(spec: RunSpec, model: str = "default") -> dict:
         "max_contact_force_N",
         "max_squeeze_N",
     )
-    return {**truth, "status": "ok", **{k: m[k] for k in keys}}
+    return {**truth, "status": "ok", **{k: getattr(m, k) for k in keys}}
 
 
 def _confusion(rows: list[dict], answer: str) -> dict:

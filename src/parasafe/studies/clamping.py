@@ -104,13 +104,15 @@ def run_case(case: ClampingCase) -> dict:
     name = f"{sc.name} ({case.model}, {case.speed:g} m/s, {case.strategy}, from {case.start_from})"
     res = run(sc.replace(name=name), warn=False)
     m, data, obstacle = res.metrics, res.log, res.obstacle
-    assert obstacle is not None, "a clamping case has its object"
+    iso = m.iso_ts_15066
+    assert obstacle is not None and iso is not None, "a clamping case has its object"
     t, sq = data["t"], data["squeeze"][:, 0]
-    k_det = None if m["detection_s"] is None else int(np.searchsorted(t, m["detection_s"]))
+    k_det = None if m.detection_s is None else int(np.searchsorted(t, m.detection_s))
     # released by the strategy's own reaction: the hand was free before any fallback (zero-g, or
     # a release of the never-trapped logic) acted
-    fallbacks = [s for s in (m["zero_g_s"], m["never_trapped_release_s"]) if s is not None]
-    by_reaction = bool(m["released"] and (not fallbacks or m["release_s"] <= min(fallbacks)))
+    fallbacks = [s for s in (m.zero_g_s, m.never_trapped_release_s) if s is not None]
+    rel = m.release_s
+    by_reaction = bool(m.released and rel is not None and (not fallbacks or rel <= min(fallbacks)))
     row = {
         "label": case.label,
         "model": case.model,
@@ -123,37 +125,37 @@ def run_case(case: ClampingCase) -> dict:
         "reaction_stiffness_N_per_mm": case.reaction_stiffness,
         "seed": case.seed,
         "classifier": case.classifier,
-        "detected": m["detected"],
-        "detection_path": m["detection_path"],
-        "decided_as": m["decided_as"],
-        "decided_chain": m["decided_chain"],
-        "detection_delay_ms": m["detection_delay_ms"],
+        "detected": m.detected,
+        "detection_path": m.detection_path,
+        "decided_as": m.decided_as,
+        "decided_chain": m.decided_chain,
+        "detection_delay_ms": m.detection_delay_ms,
         "squeeze_at_detection_N": None if k_det is None else round(float(sq[min(k_det, len(sq) - 1)]), 1),
         "max_squeeze_N": round(float(sq.max()), 1),
         "max_link_force_N": round(float(data["f_contact"].max()), 1),
-        "max_force_on_person_N": m["max_force_on_person_N"],
+        "max_force_on_person_N": m.max_force_on_person_N,
         **passive_bound(Robot(robot_models(sc)[0]), obstacle, data),
-        "reaction": m["reaction"],
-        "reaction_to_release_ms": m["reaction_to_release_ms"],
-        "released": m["released"],
+        "reaction": m.reaction,
+        "reaction_to_release_ms": m.reaction_to_release_ms,
+        "released": m.released,
         "released_by_reaction": by_reaction,
-        "pressed_harder": m["pressed_harder"],
-        "max_force_after_release_N": m["max_force_after_release_N"],
-        "force_on_person_at_end_N": m["force_on_person_at_end_N"],
-        "zero_g": m["zero_g_triggered"],
-        "releases": m["never_trapped_releases"],
-        "fault": None if m["fault"] is None else str(m["fault"]),
+        "pressed_harder": m.pressed_harder,
+        "max_force_after_release_N": m.max_force_after_release_N,
+        "force_on_person_at_end_N": m.force_on_person_at_end_N,
+        "zero_g": m.zero_g_triggered,
+        "releases": m.never_trapped_releases,
+        "fault": None if m.fault is None else str(m.fault),
         "squeeze_held_at_end": bool(sq[-1] > CONTACT_EPS_N),
         "contact_ms": _contact_ms(t, data["f_contact"][:, 0]),
         # the metrics' one ISO/TS 15066 check: a clamping against the region's quasi-static limit
-        "iso_limit_N": m["iso_ts_15066"]["limit_N"],
-        "iso_ok": m["iso_ts_15066"]["ok"],
+        "iso_limit_N": iso.limit_N,
+        "iso_ok": iso.ok,
         # the failure classes of studies.failures (the one definition of each)
         "failures": ";".join(failures(row_of(m, data, sc, "clamping", case.label, case.model))),
     }
     log = {k: data[k] for k in LOG_KEYS}
-    log["reaction_start_s"] = m["reaction_start_s"]
-    log["contact_start_s"] = m["contact_start_s"]
+    log["reaction_start_s"] = m.reaction_start_s
+    log["contact_start_s"] = m.contact_start_s
     return {"row": row, "log": log}
 
 

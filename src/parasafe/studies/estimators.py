@@ -179,12 +179,12 @@ def collision_run(name: str, estimator: EstimatorSettings, th: ThresholdSettings
     log, m, ctl = res.log, res.metrics, setup.controller
     out = {
         "scenario": name,
-        "detected": m["detected"],
-        "false_detection": m["false_detection"],
-        "detection_delay_ms": m["detection_delay_ms"],
-        "max_contact_force_N": m["max_contact_force_N"],
-        "reaction_to_release_ms": m["reaction_to_release_ms"],
-        "contact_point_speed_m_s": m.get("contact_point_speed_m_s"),
+        "detected": m.detected,
+        "false_detection": m.false_detection,
+        "detection_delay_ms": m.detection_delay_ms,
+        "max_contact_force_N": m.max_contact_force_N,
+        "reaction_to_release_ms": m.reaction_to_release_ms,
+        "contact_point_speed_m_s": m.contact_point_speed_m_s,
         "fault": ctl.supervisor.reason,
     }
     out.update(frontier(log, setup.twin.robot, setup.obstacle, ctl.events.detection_s))

@@ -31,7 +31,7 @@ import numpy as np
 from ..errors import InputError, ParasafeError
 from ..experiments.batch import parallel_map
 from ..experiments.build import build
-from ..experiments.metrics import RELEASE_FORCE_N
+from ..experiments.metrics import RELEASE_FORCE_N, RunMetrics
 from ..experiments.run import run
 from ..experiments.scenario import Scenario, library, load_scenario
 from ..model.params import read_params
@@ -288,12 +288,12 @@ ROW_KEYS = (
 
 
 def row_of(
-    m: dict, log: dict, sc: Scenario, family: str, label: str = "", mount: str = "", rest_s: float | None = None
+    m: RunMetrics, log: dict, sc: Scenario, family: str, label: str = "", mount: str = "", rest_s: float | None = None
 ) -> dict:
     """The study's row of one run (``ROW_KEYS``, failures still empty) from its metrics and log."""
     ob = sc.obstacle
-    notes = m["notes"]
-    row = {k: m.get(k) for k in ROW_KEYS}
+    notes = m.notes
+    row = {k: getattr(m, k, None) for k in ROW_KEYS}  # the metrics' own keys, the rest below
     row.update(
         family=family,
         label=label,
@@ -303,10 +303,10 @@ def row_of(
         mount=mount,
         speed_m_s=sc.motion.speed,
         noise_scale=sc.twin.sensors.noise_scale,
-        limit_N=None if m["iso_ts_15066"] is None else m["iso_ts_15066"]["limit_N"],
-        max_squeeze_N=m["max_squeeze_N"],
+        limit_N=None if m.iso_ts_15066 is None else m.iso_ts_15066.limit_N,
+        max_squeeze_N=m.max_squeeze_N,
         squeeze_at_end_N=round(float(log["squeeze"][-1].max()), 3) if log["squeeze"].size else 0.0,
-        fault=None if m["fault"] is None else str(m["fault"]),
+        fault=None if m.fault is None else str(m.fault),
         halvings=sum("halved" in n for n in notes),
         no_opening=any("no elbow opening inside the limits" in n for n in notes),
         rest_s=rest_s,

@@ -32,6 +32,7 @@ from matplotlib.figure import Figure
 from ..experiments.batch import default_workers, parallel_map
 from ..experiments.bounds import contact_bounds
 from ..experiments.build import robot_models
+from ..experiments.metrics import RunMetrics
 from ..experiments.plots import compare_plot
 from ..experiments.presets import with_preset
 from ..experiments.run import RunResult, run
@@ -269,7 +270,7 @@ LOG_KEYS = ("t", "f_contact", "squeeze", "F_hat", "F_true", "eps_r", "eps_g")
 def _run_case(case: Case):
     res = run(case.scenario)
     true_robot = Robot(robot_models(case.scenario)[0])
-    bounds = contact_bounds(true_robot, res.obstacle, res.log, res.metrics["detection_s"])
+    bounds = contact_bounds(true_robot, res.obstacle, res.log, res.metrics.detection_s)
     res.log = {k: v for k, v in res.log.items() if k in LOG_KEYS}
     return res, bounds
 
@@ -281,9 +282,9 @@ def _job(item):
     return clamping.run_case(item)["row"]
 
 
-def _row(case: Case, m: dict, extra: dict) -> RunRow:
+def _row(case: Case, m: RunMetrics, extra: dict) -> RunRow:
     sc = case.scenario
-    iso = m["iso_ts_15066"] or {}
+    iso = asdict(m.iso_ts_15066) if m.iso_ts_15066 is not None else {}
     row = {
         "figure": case.figure,
         "label": case.label,
@@ -307,7 +308,7 @@ def _row(case: Case, m: dict, extra: dict) -> RunRow:
         "iso_speed_ok": iso.get("speed_ok"),
         **extra,
     }
-    values: dict[str, Any] = {k: row[k] if k in row else m.get(k) for k in ROW_KEYS}
+    values: dict[str, Any] = {k: row[k] if k in row else getattr(m, k) for k in ROW_KEYS}
     return RunRow(**values)
 
 
@@ -325,7 +326,7 @@ def _fig5(results, path: Path) -> None:
     axes = fig.subplots(2, 1, sharex=True)
     for res, label in results:
         log, m = res.log, res.metrics
-        t0 = m["contact_start_s"]
+        t0 = m.contact_start_s
         w = (log["t"] >= t0 - 0.02) & (log["t"] <= t0 + 0.2)
         tt = (log["t"][w] - t0) * 1e3
         f = log["f_contact"][w, 0]
@@ -402,7 +403,7 @@ def _plots(pairs: list, out: Path) -> list[str]:
                     f"{fig}_{kind}{tag}.png",
                     f"{what.capitalize()}, {kind} contact, {who} (cf. paper Fig. {fig[3:]})",
                 )
-    sel = [(r, c) for r, c in pairs if c.figure == "high_speed" and r.metrics["contact_start_s"] is not None]
+    sel = [(r, c) for r, c in pairs if c.figure == "high_speed" and r.metrics.contact_start_s is not None]
     plot(sel, [f"{c.label}, {c.config}" for _, c in sel], "high_speed.png", "Held lower arm at 1.0 and 1.5 m/s")
     return names
 

@@ -260,9 +260,9 @@ def run_case(case: Case) -> RobustnessRun:
 
     res = run(case.scenario)
     m, log, sc = res.metrics, res.log, case.scenario
-    contact = m["contact_start_s"] is not None
+    contact = m.contact_start_s is not None
     t = log["t"]
-    free = t < m["contact_start_s"] if contact else np.ones_like(t, dtype=bool)
+    free = t < m.contact_start_s if contact else np.ones_like(t, dtype=bool)
     # the estimate's share of the detector's own threshold of each cycle (it follows the commanded
     # motion): 1 is a detection
     eps_t = log["eps_r_t"][free]
@@ -274,22 +274,22 @@ def run_case(case: Case) -> RobustnessRun:
         scenario=sc.name,
         kind=kind,
         strategy=str(sc.controller.reaction.strategy),
-        detected=m["detected"],
-        false_detection=bool(m["detected"]) if kind == "free" else bool(m["false_detection"]),
+        detected=m.detected,
+        false_detection=bool(m.detected) if kind == "free" else bool(m.false_detection),
         contact=contact,
-        missed=kind != "free" and contact and not m["detected"],
-        detection_delay_ms=m["detection_delay_ms"],
-        reaction=m["reaction"],
-        max_contact_force_N=m["max_contact_force_N"],
-        reaction_to_release_ms=m["reaction_to_release_ms"],
-        released=m["released"] if contact else None,
-        zero_g_triggered=m["zero_g_triggered"],
+        missed=kind != "free" and contact and not m.detected,
+        detection_delay_ms=m.detection_delay_ms,
+        reaction=m.reaction,
+        max_contact_force_N=m.max_contact_force_N,
+        reaction_to_release_ms=m.reaction_to_release_ms,
+        released=m.released if contact else None,
+        zero_g_triggered=m.zero_g_triggered,
         final_force_N=round(float(log["f_contact"][-1].max()), 2) if log["f_contact"].size else 0.0,
-        supervisor_fault=m["fault"],
-        trip_s=m["fault_s"],
-        tripped_before_contact=m["fault"] is not None
-        and m["fault_s"] is not None
-        and (not contact or m["fault_s"] <= m["contact_start_s"]),
+        supervisor_fault=m.fault,
+        trip_s=m.fault_s,
+        tripped_before_contact=m.fault is not None
+        and m.fault_s is not None
+        and (m.contact_start_s is None or m.fault_s <= m.contact_start_s),
         free_F_hat_ratio=round(ratio, 3),
     )
 

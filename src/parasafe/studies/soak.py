@@ -309,7 +309,7 @@ class Soak:
         log.update(no_contact_record() if touching is None else {k: touching[k] for k in no_contact_record()})
         self.last_log, self.last_events = log, ctl.events  # the latest episode, for inspection
         m = run_metrics(log, ctl.events, self.scenario.obstacle if placed is not None else None)
-        t0 = m["contact_start_s"]
+        t0 = m.contact_start_s
         # what a perfect model would let the observer see: the true wrench through its first-order lag
         ideal = ideal_estimate(log["F_true"], ctl.estimator)
         visible = float((np.abs(ideal).max(axis=0) / self.eps_r).max()) if len(ideal) else 0.0
@@ -337,14 +337,14 @@ class Soak:
             "touched": t0 is not None,
             "visible_ratio": round(visible, 3),
             "detectable": t0 is not None and visible >= s.detectable_margin,
-            "detected": m["detected"],
-            "false_detection": m["false_detection"],
-            "detection_delay_ms": m["detection_delay_ms"],
-            "reaction": m["reaction"],
-            "released": bool(m["released"] and not still_touching) if t0 is not None else None,
-            "reaction_to_release_ms": m["reaction_to_release_ms"],
-            "max_contact_force_N": m["max_contact_force_N"],
-            "zero_g": m["zero_g_triggered"],
+            "detected": m.detected,
+            "false_detection": m.false_detection,
+            "detection_delay_ms": m.detection_delay_ms,
+            "reaction": m.reaction,
+            "released": bool(m.released and not still_touching) if t0 is not None else None,
+            "reaction_to_release_ms": m.reaction_to_release_ms,
+            "max_contact_force_N": m.max_contact_force_N,
+            "zero_g": m.zero_g_triggered,
             "fault": ctl.supervisor.reason,
             "free_F_hat_ratio": round(max(free_ratio, settle_ratio), 4),
             "rest_F_hat_ratio": round(settle_ratio, 4),
