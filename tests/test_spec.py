@@ -164,7 +164,7 @@ def test_a_never_touched_obstacle_warns_and_its_iso_check_says_not_touched(caplo
     warned = [r.getMessage() for r in caplog.records if "never touched" in r.getMessage()]
     assert len(warned) == 1 and warned[0].startswith("far_obstacle: ") and "\n" not in warned[0]
     m = res.metrics
-    assert m.contact_start_s is None and m.obstacle["planned_first_contact_s"] is None
+    assert m.contact_start_s is None and m.obstacle.planned_first_contact_s is None
     assert m.iso_ts_15066.status == "not touched" and m.iso_ts_15066.ok is None
     assert any("never touched" in w for w in m.warnings)
 

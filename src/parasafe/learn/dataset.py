@@ -10,6 +10,7 @@ with its metadata. Runs go through ``experiments.batch.parallel_map``: joblib, o
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import time
@@ -437,17 +438,11 @@ def simulate_run(spec: RunSpec) -> dict:
     goal, t_first = motion
     scenario = scenario_for(spec, goal, t_first)
     record.update(goal=goal.tolist(), planned_first_contact_s=t_first)
-    # without a reaction the impedance keeps pushing and the supervisor may trip (torque limit):
-    # expected here, recorded in the run's record (fault, fault_s), not worth a warning per run
-    sup_log = logging.getLogger("parasafe.supervisor")
-    level = sup_log.level
-    sup_log.setLevel(logging.ERROR)
     try:
-        log, setup = run_until_detected(scenario, spec.window)
+        with _supervisor_quiet():
+            log, setup = run_until_detected(scenario, spec.window)
     except ConfigError as exc:  # refused before running (experiments.checks), e.g. the object overlaps at the start
         return _discarded(record, f"discarded: {exc.problem}")
-    finally:
-        sup_log.setLevel(level)
     touched, planned = _record_run(record, spec, log, setup)
     wrong = wrong_first_touch(spec, touched)
     if wrong is None and not set(planned) <= set(spec.intended):
@@ -463,6 +458,19 @@ def simulate_run(spec: RunSpec) -> dict:
         reason = "not detected" if det is None else "detected before the contact" if not on[k_det] else "no sample"
         return _discarded(record, f"ok: {reason}")
     return {"record": record, "samples": _samples(spec, log, rows, first, det, setup.controller.robot)}
+
+
+@contextlib.contextmanager
+def _supervisor_quiet():
+    """Without a reaction the impedance keeps pushing and the supervisor may trip (torque limit):
+    expected here, recorded in the run's record (fault, fault_s), not worth a warning per run."""
+    sup_log = logging.getLogger("parasafe.supervisor")
+    level = sup_log.level
+    sup_log.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        sup_log.setLevel(level)
 
 
 def _discarded(record: dict, status: str) -> dict:

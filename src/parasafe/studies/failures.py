@@ -23,8 +23,10 @@ from __future__ import annotations
 import csv
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 
@@ -37,6 +39,8 @@ from ..experiments.scenario import Scenario, library, load_scenario
 from ..model.params import read_params
 from ..model.robot import Robot
 from ..sim.placement import elbow_closing_goal
+
+T = TypeVar("T")
 
 # the mounts of the clamped hand, as [obstacle] keys (file units: N/mm)
 MOUNTS: dict[str, dict[str, object]] = {
@@ -130,28 +134,42 @@ def _valid(sc: Scenario) -> bool:
     return setup.planned is not None and setup.planned.time_s is not None
 
 
+def _draw(n: int, draw: Callable[[int], T | None]) -> list[T]:
+    """``n`` draws of ``draw(k)`` (``k``: how many are kept so far; None or a ParasafeError: rejected),
+    with at most 50 tries per draw kept."""
+    out: list[T] = []
+    for _ in range(50 * max(n, 1)):
+        if len(out) == n:
+            break
+        try:
+            got = draw(len(out))
+        except ParasafeError:
+            continue
+        if got is not None:
+            out.append(got)
+    return out
+
+
 def random_clampings(n: int, seed: int) -> list[StudyCase]:
     """``n`` random clampings (module docstring), each checked to build and touch."""
     rng = np.random.default_rng(seed)
     base = load_scenario("clamping_chain1_0.4")
     robot = Robot(read_params(base.robot_file))
-    out: list[StudyCase] = []
-    for _ in range(50 * max(n, 1)):
-        if len(out) == n:
-            break
+
+    def draw(k: int) -> StudyCase | None:
         chain = int(rng.integers(1, 4))
         start = np.array([*rng.uniform(-START_XY_M, START_XY_M, 2), math.radians(rng.uniform(-1, 1) * START_PHI_DEG)])
         speed = round(float(rng.uniform(*SPEEDS_M_S)), 3)
         mount = str(rng.choice(list(MOUNTS)))
         at = round(float(rng.uniform(*AT)), 3)
-        try:
-            goal = elbow_closing_goal(robot, start, chain, PATH_M)
-            sc = _clamping(base, start, goal, chain, speed, mount, at, seed=len(out) + 1000 * seed)
-        except ParasafeError:
-            continue
-        if _valid(sc):
-            label = f"random {len(out) + 1}: chain {chain}, {speed:g} m/s, {mount}, at {at:g}"
-            out.append(StudyCase("random", label, sc.replace(name=f"random_{len(out) + 1:03d}"), mount))
+        goal = elbow_closing_goal(robot, start, chain, PATH_M)
+        sc = _clamping(base, start, goal, chain, speed, mount, at, seed=k + 1000 * seed)
+        if not _valid(sc):
+            return None
+        label = f"random {k + 1}: chain {chain}, {speed:g} m/s, {mount}, at {at:g}"
+        return StudyCase("random", label, sc.replace(name=f"random_{k + 1:03d}"), mount)
+
+    out = _draw(n, draw)
     if len(out) < n:
         raise InputError(f"drew only {len(out)} of {n} valid random clampings")
     return out
@@ -162,28 +180,21 @@ def slow_squeezes(n: int, seed: int) -> list[StudyCase]:
     rng = np.random.default_rng(seed + 1)
     base = load_scenario("clamping_chain1_0.05")
     robot = Robot(read_params(base.robot_file))
-    out: list[StudyCase] = []
-    for _ in range(50 * max(n, 1)):
-        if len(out) == n:
-            break
+    mount, start = "held 1 N/mm", np.zeros(3)
+
+    def draw(k: int) -> StudyCase | None:
         chain = int(rng.integers(1, 4))
         at = round(float(rng.uniform(*SLOW_AT)), 3)
-        start = np.zeros(3)
-        sc = _clamping(
-            base,
-            start,
-            elbow_closing_goal(robot, start, chain, PATH_M),
-            chain,
-            SLOW_SPEED_M_S,
-            "held 1 N/mm",
-            at,
-            seed=len(out) + 1000 * seed,
+        goal = elbow_closing_goal(robot, start, chain, PATH_M)
+        sc = _clamping(base, start, goal, chain, SLOW_SPEED_M_S, mount, at, seed=k + 1000 * seed)
+        if not _valid(sc):
+            return None
+        named = sc.replace(name=f"slow_{k + 1:03d}")
+        return StudyCase(
+            "slow_squeeze", f"slow squeeze {k + 1}: chain {chain}, at {at:g}", named, mount, sc.motion.plan().end_time
         )
-        if _valid(sc):
-            label = f"slow squeeze {len(out) + 1}: chain {chain}, at {at:g}"
-            named = sc.replace(name=f"slow_{len(out) + 1:03d}")
-            out.append(StudyCase("slow_squeeze", label, named, "held 1 N/mm", sc.motion.plan().end_time))
-    return out
+
+    return _draw(n, draw)
 
 
 def free_motions(n: int, noises: tuple[float, ...], seed: int, with_library: bool) -> list[StudyCase]:
@@ -191,34 +202,29 @@ def free_motions(n: int, noises: tuple[float, ...], seed: int, with_library: boo
     rng = np.random.default_rng(seed + 2)
     motions = [load_scenario(name) for name in library() if name.startswith("free_motion")] if with_library else []
     base = load_scenario("free_motion_1.5")
-    drawn = 0
-    for _ in range(50 * max(n, 1)):
-        if drawn == n:
-            break
+
+    def draw(k: int) -> Scenario:
         c = rng.uniform(-0.03, 0.03, 2)
         u = np.array([math.cos(a := rng.uniform(0, 2 * math.pi)), math.sin(a)])
         dphi = rng.uniform(-10.0, 10.0)
         a_, b_ = c - 0.5 * FREE_PATH_M * u, c + 0.5 * FREE_PATH_M * u
-        try:
-            sc = base.replace(
-                seed=drawn + 1000 * seed,
-                motion={
-                    "start": [a_[0], a_[1], -dphi / 2],
-                    "goal": [b_[0], b_[1], dphi / 2],
-                    "speed": round(float(rng.uniform(*FREE_SPEEDS_M_S)), 3),
-                },
-            )
-            build(sc, warn=False)
-        except ParasafeError:
-            continue
-        drawn += 1
-        motions.append(sc.replace(name=f"free_random_{drawn:03d}"))
-    out = []
-    for sc in motions:
-        for noise in noises:
-            noisy = sc.replace(twin={"sensors": {"noise_scale": noise}})
-            out.append(StudyCase("free", f"{sc.name} at {noise:g}x noise", noisy))
-    return out
+        sc = base.replace(
+            seed=k + 1000 * seed,
+            motion={
+                "start": [a_[0], a_[1], -dphi / 2],
+                "goal": [b_[0], b_[1], dphi / 2],
+                "speed": round(float(rng.uniform(*FREE_SPEEDS_M_S)), 3),
+            },
+        )
+        build(sc, warn=False)  # a ParasafeError: rejected
+        return sc.replace(name=f"free_random_{k + 1:03d}")
+
+    motions += _draw(n, draw)
+    return [
+        StudyCase("free", f"{sc.name} at {noise:g}x noise", sc.replace(twin={"sensors": {"noise_scale": noise}}))
+        for sc in motions
+        for noise in noises
+    ]
 
 
 def library_cases() -> list[StudyCase]:
