@@ -198,7 +198,7 @@ def test_a_1_2_m_s_task_reaches_90_percent_of_it():
         }
     )
     m = run(sc).metrics
-    assert m.warnings == []
+    assert m.warnings == ()
     assert m.peak_speed_m_s >= 0.9 * 1.2 and m.requested_speed_m_s == 1.2
 
 

@@ -7,6 +7,7 @@ import json
 import logging
 import sys
 from pathlib import Path
+from typing import Annotated
 
 import typer
 from rich.console import Console
@@ -29,6 +30,18 @@ err_console = Console(stderr=True, width=None if sys.stderr.isatty() else 150)
 # what a user's bad input or a missing/unwritable file raises; anything else is a bug and keeps its traceback
 STRATEGY_KEY = "controller.reaction.strategy"  # what --strategy overrides
 EXPECTED_ERRORS = (ParasafeError, FileNotFoundError, PermissionError, IsADirectoryError, NotADirectoryError)
+
+
+# options and arguments several commands share
+Scenario = Annotated[str, typer.Argument(help="scenario file, or the name of a shipped scenario")]
+Scenarios = Annotated[
+    list[str],
+    typer.Argument(metavar="SCENARIO...", help="scenario files, folders of them, or names of shipped scenarios"),
+]
+Model = Annotated[Path | None, typer.Option(help="classifier model directory for strategy auto")]
+Strategy = Annotated[str | None, typer.Option(help="override the scenario's controller.reaction.strategy")]
+Workers = Annotated[int | None, typer.Option(min=1, help="parallel workers (default: all cores)")]
+Workers8 = Annotated[int | None, typer.Option(min=1, help="parallel workers (default: all cores, at most 8)")]
 
 
 def _version(value: bool) -> None:
@@ -117,7 +130,7 @@ def results_table(rows: list, title: str) -> Table:
 def demo(
     out: Path = typer.Option(Path("out/demo"), help="output directory"),
     model: Path | None = typer.Option(None, help="classifier model directory (default: shipped)"),
-    workers: int | None = typer.Option(None, min=1, help="parallel workers (default: all cores)"),
+    workers: Workers = None,
     verbose: bool = False,
 ):
     """Free motion at 0.4 m/s, a platform collision at 0.25 m/s (no reaction, zero-g, retraction) and a
@@ -150,14 +163,12 @@ def _load(names: list[str], strategy: str | None, preset: str | None = None):
 @app.command("run")
 @_friendly
 def run_cmd(
-    scenarios: list[str] = typer.Argument(
-        ..., metavar="SCENARIO...", help="scenario files, folders of them, or names of shipped scenarios"
-    ),
+    scenarios: Scenarios,
     out: Path | None = typer.Option(
         None, help="output directory (one scenario: default out/<name>; several: each in DIR/<name>/, default out/)"
     ),
-    model: Path | None = typer.Option(None, help="classifier model directory for strategy auto"),
-    strategy: str | None = typer.Option(None, help="override the scenario's controller.reaction.strategy"),
+    model: Model = None,
+    strategy: Strategy = None,
     preset: str | None = typer.Option(
         None, help="run with a named configuration: paper (the IROS 2023 controller; experiments.presets)"
     ),
@@ -308,7 +319,7 @@ def _parts(name: str, v: object) -> list[tuple[str, object]]:
 @app.command("serve-twin")
 @_friendly
 def serve_twin(
-    scenario: str = typer.Argument(..., help="scenario file or name of a shipped scenario"),
+    scenario: Scenario,
     port: int = typer.Option(5555, help="UDP port to listen on (0: any free one; the line printed names it)"),
     host: str = typer.Option("127.0.0.1", help="address to listen on"),
     out: Path = typer.Option(Path("out/twin"), help="writes twin.npz (ground truth) and twin.json here"),
@@ -335,7 +346,7 @@ def serve_twin(
 @app.command("control")
 @_friendly
 def control_cmd(
-    scenario: str = typer.Argument(..., help="scenario file or name of a shipped scenario"),
+    scenario: Scenario,
     robot: str = typer.Option(..., "--robot", help="the robot: udp://HOST:PORT (parasafe serve-twin)"),
     cpu: int = typer.Option(-1, help="pin the real-time loop to this CPU (-1: any)"),
     out: Path = typer.Option(Path("out/control"), help="writes the flight recorder and control.json here"),
@@ -368,9 +379,7 @@ def control_cmd(
 @app.command()
 @_friendly
 def check(
-    scenarios: list[str] = typer.Argument(
-        ..., metavar="SCENARIO...", help="scenario files, folders of them, or names of shipped scenarios"
-    ),
+    scenarios: Scenarios,
 ):
     """Validate scenarios without running them: the planned motion, its first contact and the bodies
     touched, and every warning. Every file is checked; each that cannot run gets one error line
@@ -509,7 +518,7 @@ def reproduce(
     quick: bool = typer.Option(
         False, "--quick", help='fewer seeds and grid points (2-10 min on 2 cores, README "Benchmarks")'
     ),
-    workers: int | None = typer.Option(None, min=1, help="parallel workers (default: all cores)"),
+    workers: Workers = None,
 ):
     """The paper's experiments on the twin: Figs. 5, 7, 8a, 8b, 10, 11, tables and report.md."""
     from .studies.reproduce import reproduce as run_reproduce
@@ -528,7 +537,7 @@ def reproduce(
 @app.command()
 @_friendly
 def render(
-    scenario: str = typer.Argument(..., help="scenario file, or the name of a shipped scenario"),
+    scenario: Scenario,
     out: Path = typer.Option(..., "--out", help="video file: .mp4 (H.264) or .gif"),
     fps: float = typer.Option(50.0, help="frames per second of the video"),
     slowmo: float = typer.Option(0.25, help="slow-motion factor: simulated seconds per second of video"),
@@ -538,8 +547,8 @@ def render(
     end: float | None = typer.Option(
         None, help="s, window end (default: max(0.7 s, 0.1 m / task speed) after the planned contact)"
     ),
-    model: Path | None = typer.Option(None, help="classifier model directory for strategy auto"),
-    strategy: str | None = typer.Option(None, help="override the scenario's reaction strategy"),
+    model: Model = None,
+    strategy: Strategy = None,
     verbose: bool = False,
 ):
     """Offscreen video of a run (top view, obstacle, contact force arrow, controller mode); headless."""
@@ -581,9 +590,9 @@ def render(
 @app.command()
 @_friendly
 def view(
-    scenario: str = typer.Argument(..., help="scenario file, or the name of a shipped scenario"),
-    model: Path | None = typer.Option(None, help="classifier model directory for strategy auto"),
-    strategy: str | None = typer.Option(None, help="override the scenario's reaction strategy"),
+    scenario: Scenario,
+    model: Model = None,
+    strategy: Strategy = None,
     realtime: float = typer.Option(1.0, help="speed of the live run relative to the wall clock"),
     verbose: bool = False,
 ):
@@ -639,7 +648,7 @@ def robustness_table(summary: list, title: str) -> Table:
 def robustness(
     out: Path = typer.Option(Path("out/robustness"), help="output directory"),
     quick: bool = typer.Option(False, "--quick", help="3 contact scenarios and 1 free motion per fault"),
-    workers: int | None = typer.Option(None, min=1, help="parallel workers (default: all cores)"),
+    workers: Workers = None,
     fault: list[str] | None = typer.Option(None, "--fault", help="run only this fault (repeatable; default: all)"),
 ):
     """Contact scenarios and free motions under seeded faults (sensor noise, torque constant, mass and
@@ -728,7 +737,7 @@ def dataset(
     out: Path = typer.Option(..., "--out", help="data set file (.npz)"),
     size: str = typer.Option("full", help="small (seconds, for tests) | full (>= 80k samples, minutes)"),
     seed: int = typer.Option(0, help="seeds every run's draws, sensor noise and model error"),
-    workers: int | None = typer.Option(None, min=1, help="parallel workers (default: all cores, at most 8)"),
+    workers: Workers8 = None,
     backend: str = typer.Option("joblib", help="joblib | ray (the ray extra; RAY_ADDRESS for a cluster)"),
 ):
     """Generate the classifiers' data set on the twin (observer in the loop): collisions on all seven
@@ -864,7 +873,7 @@ def closed_loop_cmd(
     model_dir: str = typer.Argument("default", metavar="[DIR]", help="model directory (default: the shipped networks)"),
     out: Path = typer.Option(Path("out/closed_loop"), "--out", help="writes closed_loop.csv and closed_loop.json"),
     size: str = typer.Option("full", help="small (30 runs) | full (78 runs, ~1-2 min on 2 cores)"),
-    workers: int | None = typer.Option(None, min=1, help="parallel workers (default: all cores, at most 8)"),
+    workers: Workers8 = None,
 ):
     """The classifiers in the closed loop (strategy auto) on scenarios no data set holds: unseen start
     poses, fresh draws, an unseen body region. Confusion of the answers and of Algorithm 1's decisions."""
@@ -999,7 +1008,7 @@ def study_clamping(
     out: Path = typer.Option(
         Path("out/study_clamping"), help="writes rows.csv, summary.md, summary.json, failures.png"
     ),
-    workers: int | None = typer.Option(None, min=1, help="parallel workers (default: all cores)"),
+    workers: Workers = None,
 ):
     """Random clampings, the shipped scenarios, slow squeezes and free motions at 1x-3x noise, each run
     classed by its failures (pressed harder, above 140 N, supervisor trip, not released, trapped at low

@@ -19,7 +19,6 @@ still held at the end.
 from __future__ import annotations
 
 import csv
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,6 +33,7 @@ from ..experiments.scenario import Scenario, load_scenario
 from ..model.robot import Robot
 from ..sim.obstacles import Obstacle
 from .failures import failures, row_of
+from .tables import dict_table
 
 # the object models, as scenario [obstacle] keys (file units: N/mm)
 MODELS: dict[str, dict[str, object]] = {
@@ -47,7 +47,6 @@ MODELS: dict[str, dict[str, object]] = {
 ARM_RANGE = ("held", "held_5", "held_20", "fixed")  # 1, 5, 20 N/mm and the fixed mount
 SPEEDS = (0.05, 0.25, 0.4)  # m/s, the paper's slowest and fastest speeds and one between
 STRATEGIES = ("zero_g", "retraction", "structure_opening", "retraction+structure_opening", "elbow_opening")
-PAPER_RELEASE_MS = 110.0  # Fig. 8b: every clamping released within 110 ms of the reaction's start
 TARGETS = {"detected_squeeze_N": 25.0, "max_squeeze_N": 60.0, "max_link_force_N": 140.0, "release_ms": 110.0}
 LOG_KEYS = ("t", "f_contact", "squeeze", "F_hat", "mode")
 
@@ -333,16 +332,7 @@ def write_csv(path: Path, rows: list[dict]) -> None:
 
 
 def markdown_table(rows: list[dict], columns: list[str]) -> str:
-    def cell(v):
-        if v is None:
-            return "-"
-        if isinstance(v, float):
-            return f"{v:g}" if math.isfinite(v) else "-"
-        return str(v)
-
-    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
-    lines += ["| " + " | ".join(cell(r.get(c)) for c in columns) + " |" for r in rows]
-    return "\n".join(lines)
+    return "\n".join(dict_table(rows, columns))
 
 
 def figure(results: list[dict], path: Path, title: str, normalize: bool) -> None:

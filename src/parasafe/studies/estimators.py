@@ -36,6 +36,7 @@ from ..sim.obstacles import Obstacle
 from ..sim.runner import MODES, ClosedLoop
 from ..sim.settings import ParameterPerturbation, SensorSettings
 from ..sim.twin import CONTROL_DT, Twin
+from .tables import table
 
 ESTIMATOR_VARIANTS = {
     "momentum": EstimatorSettings(kind="momentum"),  # the paper's k_o = 20 1/s
@@ -317,23 +318,30 @@ def write(out: str | Path, summary: list[dict], rows: list[Row], fitted: dict) -
 
 def markdown_table(summary: list[dict], cycle: bool = True) -> str:
     """The comparison table; ``cycle``: with the column of the controller cycle's median time."""
-    head = (
-        "| estimator | threshold | floor (N, N, Nm) | detected | delay median / max (ms) | max force median / max (N) "
-        "| braked bound max (N) | release median / max (ms) | F^ RMS free (N, N, Nm) | false alarms / min |"
-    ) + (" cycle median (us) |" if cycle else "")
-    lines = [head, "|" + "---|" * (11 if cycle else 10)]
-    for r in summary:
 
-        def f(v, d=1):
-            return "-" if v is None else f"{v:.{d}f}"
+    def f(v, d=1):
+        return "-" if v is None else f"{v:.{d}f}"
 
-        lines.append(
-            f"| {r['estimator']} | {r['threshold']} | {', '.join(f'{v:.2f}' for v in r['floor'])} "
-            f"| {r['detected']}/{r['collisions']} "
-            f"| {f(r['detection_delay_ms_median'], 0)} / {f(r['detection_delay_ms_max'], 0)} "
-            f"| {f(r['max_force_N_median'])} / {f(r['max_force_N_max'])} | {f(r['braked_peak_N_max'])} "
-            f"| {f(r['release_ms_median'], 0)} / {f(r['release_ms_max'], 0)} "
-            f"| {', '.join(f'{v:.2f}' for v in r['F_hat_rms'])} | {r['false_alarms_per_min']:.2f} |"
-            + (f" {f(r['cycle_us_median'], 0)} |" if cycle else "")
-        )
-    return "\n".join(lines)
+    def floats(v):
+        return ", ".join(f"{x:.2f}" for x in v)
+
+    head = ["estimator", "threshold", "floor (N, N, Nm)", "detected", "delay median / max (ms)"]
+    head += ["max force median / max (N)", "braked bound max (N)", "release median / max (ms)"]
+    head += ["F^ RMS free (N, N, Nm)", "false alarms / min"] + (["cycle median (us)"] if cycle else [])
+    body = [
+        [
+            r["estimator"],
+            r["threshold"],
+            floats(r["floor"]),
+            f"{r['detected']}/{r['collisions']}",
+            f"{f(r['detection_delay_ms_median'], 0)} / {f(r['detection_delay_ms_max'], 0)}",
+            f"{f(r['max_force_N_median'])} / {f(r['max_force_N_max'])}",
+            f(r["braked_peak_N_max"]),
+            f"{f(r['release_ms_median'], 0)} / {f(r['release_ms_max'], 0)}",
+            floats(r["F_hat_rms"]),
+            f"{r['false_alarms_per_min']:.2f}",
+        ]
+        + ([f(r["cycle_us_median"], 0)] if cycle else [])
+        for r in summary
+    ]
+    return "\n".join(table(head, body))

@@ -39,6 +39,7 @@ from ..experiments.scenario import Scenario, library, load_scenario
 from ..model.params import read_params
 from ..model.robot import Robot
 from ..sim.placement import elbow_closing_goal
+from .tables import dict_table
 
 T = TypeVar("T")
 
@@ -450,9 +451,7 @@ def _range(values: list, digits: int = 1) -> str:
 
 
 def markdown(rows: list[dict]) -> list[str]:
-    keys = list(rows[0]) if rows else []
-    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
-    return lines + ["| " + " | ".join("-" if r[k] is None else str(r[k]) for k in keys) + " |" for r in rows]
+    return dict_table(rows, list(rows[0]) if rows else [], lambda v: "-" if v is None else str(v))
 
 
 def summary_markdown(rows: list[dict], command: str) -> str:

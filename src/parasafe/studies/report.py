@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import csv
 import json
-from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -19,6 +18,7 @@ import numpy as np
 from ..control.estimators import DEFAULT_ESTIMATOR, resolve_kind
 from . import clamping
 from .estimators import markdown_table as estimator_table
+from .tables import Column, rows_table, table
 
 CONTACT_KINDS = ("platform", "link1", "link2", "clamping")
 
@@ -130,22 +130,6 @@ def bound_cell(r: RunRow | None) -> str:
         return "n/a"
     braked = "not detected" if r.braked_peak_N is None else f"{r.braked_peak_N:.0f} N"
     return f"passive {r.passive_peak_N:.0f} N, braked {braked} at {fmt(r.detection_delay_ms, ' ms')}"
-
-
-def table(header: list[str], body: list[list]) -> list[str]:
-    return [
-        "| " + " | ".join(header) + " |",
-        "|" + "---|" * len(header),
-        *["| " + " | ".join(str(c) for c in row) + " |" for row in body],
-    ]
-
-
-Column = tuple[str, Callable[[RunRow], object]]  # header, the cell of a row
-
-
-def rows_table(rows: list[RunRow], columns: Sequence[Column]) -> list[str]:
-    """A markdown table of typed rows: one column per (header, cell) pair."""
-    return table([h for h, _ in columns], [[cell(r) for _, cell in columns] for r in rows])
 
 
 # cells that several tables share

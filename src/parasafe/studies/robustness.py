@@ -27,6 +27,7 @@ import numpy as np
 from ..errors import InputError
 from ..experiments.batch import parallel_map
 from ..experiments.scenario import Scenario, load_scenario
+from .tables import rows_table
 
 CONTACT_SCENARIOS = (
     "platform_collision_0.25",
@@ -447,17 +448,24 @@ def _report(
         f"Contact scenarios: {', '.join(contact)} (their own strategies, clamping classified by the oracle). "
         f"Free motions: {', '.join(free)}. One seed per scenario (its own).",
         "",
-        "| fault | level | false det. (free) | missed | max force (N) | max release collision / clamping (ms) | "
-        "unreleased | max \\|F^\\| / threshold before contact | trips |",
-        "|---|---|---|---|---|---|---|---|---|",
+        *rows_table(
+            summary,
+            [
+                ("fault", lambda s: s.fault),
+                ("level", lambda s: s.level),
+                ("false det. (free)", lambda s: f"{s.false_detections_free}/{s.free_runs}"),
+                ("missed", lambda s: f"{s.missed_contacts}/{s.contact_runs}"),
+                ("max force (N)", lambda s: _fmt(s.max_contact_force_N, 1)),
+                (
+                    "max release collision / clamping (ms)",
+                    lambda s: f"{_fmt(s.max_collision_release_ms)} / {_fmt(s.max_clamping_release_ms)}",
+                ),
+                ("unreleased", lambda s: s.unreleased),
+                ("max \\|F^\\| / threshold before contact", lambda s: _fmt(s.max_free_F_hat_ratio, 2)),
+                ("trips", lambda s: s.trip_codes or 0),
+            ],
+        ),
     ]
-    for s in summary:
-        lines.append(
-            f"| {s.fault} | {s.level} | {s.false_detections_free}/{s.free_runs} | "
-            f"{s.missed_contacts}/{s.contact_runs} | {_fmt(s.max_contact_force_N, 1)} | "
-            f"{_fmt(s.max_collision_release_ms)} / {_fmt(s.max_clamping_release_ms)} | "
-            f"{s.unreleased} | {_fmt(s.max_free_F_hat_ratio, 2)} | {s.trip_codes or 0} |"
-        )
     broken = [f for f in found if found[f]["breaks"]]
     degraded = [f for f in found if not found[f]["breaks"] and found[f]["degrades"]]
     holds = [f for f in found if not found[f]["breaks"] and not found[f]["degrades"]]
