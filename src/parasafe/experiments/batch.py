@@ -131,34 +131,21 @@ SUMMARY_COLUMNS = (
 )
 
 
-def summary_row(metrics: RunMetrics, file: str, out: str) -> dict:
-    """One row of a batch's summary.csv from a run's metrics."""
-    m, iso = metrics, metrics.iso_ts_15066
-    return dict(
-        scenario=m.scenario,
+def summary_row(m: RunMetrics, file: str, out: str) -> dict:
+    """One row of a batch's summary.csv: the metrics of the same names, the obstacle's kind, the
+    ISO/TS 15066 check's figures (``iso_*``), the warnings in one cell."""
+    iso = m.iso_ts_15066
+    row = {k: getattr(m, k, None) for k in SUMMARY_COLUMNS}
+    row.update(
+        {f"iso_{k}": getattr(iso, k) for k in ("region", "limit_N", "status", "permitted_speed_m_s", "speed_ok")}
+        if iso is not None
+        else {},
         file=file,
-        obstacle="none" if m.obstacle is None else m.obstacle.kind,
-        strategy=m.strategy,
-        requested_speed_m_s=m.requested_speed_m_s,
-        peak_speed_m_s=m.peak_speed_m_s,
-        contact_body=m.contact_body,
-        contact_point_speed_m_s=m.contact_point_speed_m_s,
-        detected=m.detected,
-        detection_delay_ms=m.detection_delay_ms,
-        max_contact_force_N=m.max_contact_force_N,
-        max_squeeze_N=m.max_squeeze_N,
-        released=m.released,
-        reaction_to_release_ms=m.reaction_to_release_ms,
-        zero_g_triggered=m.zero_g_triggered,
-        fault=m.fault,
-        iso_region=None if iso is None else iso.region,
-        iso_limit_N=None if iso is None else iso.limit_N,
-        iso_status=None if iso is None else iso.status,
-        iso_permitted_speed_m_s=None if iso is None else iso.permitted_speed_m_s,
-        iso_speed_ok=None if iso is None else iso.speed_ok,
-        warnings="; ".join(m.warnings),
         out=out,
+        obstacle="none" if m.obstacle is None else m.obstacle.kind,
+        warnings="; ".join(m.warnings),
     )
+    return row
 
 
 def _run_one(job: tuple) -> RunMetrics:

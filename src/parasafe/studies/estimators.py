@@ -13,7 +13,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -271,35 +271,63 @@ def run_study(settings: StudySettings = StudySettings(), out: str | Path | None 
     return {"summary": summary, "thresholds": fitted, "rows": rows}
 
 
-def _summary(r: Row) -> dict:
+@dataclass(frozen=True)
+class EstimatorSummary:
+    """One estimator and threshold over the study's runs: a row of estimators.csv (its columns in this
+    order) and of ``parasafe reproduce``'s summary.json."""
+
+    estimator: str
+    threshold: str  # "paper" | "fixed" | "adaptive"
+    floor: list[float]  # N, N, Nm: the thresholds' floor, accel and velocity gains
+    accel_gain: list[float]
+    velocity_gain: list[float]
+    collisions: int
+    detected: int
+    false_detections_in_collision_runs: int
+    detection_delay_ms_median: float | None  # ms
+    detection_delay_ms_max: float | None  # ms
+    max_force_N_median: float  # N
+    max_force_N_max: float  # N
+    braked_peak_N_max: float | None  # N
+    release_ms_median: float | None  # ms
+    release_ms_max: float | None  # ms
+    free_minutes: float  # simulated minutes of held-out free motion
+    false_alarms: int
+    false_alarms_per_min: float
+    F_hat_rms: list[float]  # N, N, Nm
+    F_hat_max: list[float]  # N, N, Nm
+    cycle_us_median: float | None  # us, the controller cycle (None: not timed)
+
+
+def _summary(r: Row) -> EstimatorSummary:
     runs = r.runs
     det = [x["detection_delay_ms"] for x in runs if x["detected"] and not x["false_detection"]]
     rel = [x["reaction_to_release_ms"] for x in runs if x["reaction_to_release_ms"] is not None]
     th = r.thresholds
-    return {
-        "estimator": r.estimator,
-        "threshold": r.threshold,
-        "floor": list(th.floor),
-        "accel_gain": list(th.accel_gain),
-        "velocity_gain": list(th.velocity_gain),
-        "collisions": len(runs),
-        "detected": len(det),
-        "false_detections_in_collision_runs": sum(1 for x in runs if x["false_detection"]),
-        "detection_delay_ms_median": float(np.median(det)) if det else None,
-        "detection_delay_ms_max": float(max(det)) if det else None,
-        "max_force_N_median": float(np.median([x["max_contact_force_N"] for x in runs])),
-        "max_force_N_max": float(max(x["max_contact_force_N"] for x in runs)),
-        "braked_peak_N_max": max((x["braked_peak_N"] for x in runs if x["braked_peak_N"] is not None), default=None),
-        "release_ms_median": float(np.median(rel)) if rel else None,
-        "release_ms_max": float(max(rel)) if rel else None,
+    return EstimatorSummary(
+        estimator=r.estimator,
+        threshold=r.threshold,
+        floor=list(th.floor),
+        accel_gain=list(th.accel_gain),
+        velocity_gain=list(th.velocity_gain),
+        collisions=len(runs),
+        detected=len(det),
+        false_detections_in_collision_runs=sum(1 for x in runs if x["false_detection"]),
+        detection_delay_ms_median=float(np.median(det)) if det else None,
+        detection_delay_ms_max=float(max(det)) if det else None,
+        max_force_N_median=float(np.median([x["max_contact_force_N"] for x in runs])),
+        max_force_N_max=float(max(x["max_contact_force_N"] for x in runs)),
+        braked_peak_N_max=max((x["braked_peak_N"] for x in runs if x["braked_peak_N"] is not None), default=None),
+        release_ms_median=float(np.median(rel)) if rel else None,
+        release_ms_max=float(max(rel)) if rel else None,
         **r.free,
-    }
+    )
 
 
-def write(out: str | Path, summary: list[dict], rows: list[Row], fitted: dict) -> Path:
+def write(out: str | Path, summary: list[EstimatorSummary], rows: list[Row], fitted: dict) -> Path:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    flat = [{k: (json.dumps(v) if isinstance(v, list) else v) for k, v in row.items()} for row in summary]
+    flat = [{k: (json.dumps(v) if isinstance(v, list) else v) for k, v in asdict(row).items()} for row in summary]
     with (out / "estimators.csv").open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(flat[0]))
         w.writeheader()
@@ -316,7 +344,7 @@ def write(out: str | Path, summary: list[dict], rows: list[Row], fitted: dict) -
     return out
 
 
-def markdown_table(summary: list[dict], cycle: bool = True) -> str:
+def markdown_table(summary: list[EstimatorSummary], cycle: bool = True) -> str:
     """The comparison table; ``cycle``: with the column of the controller cycle's median time."""
 
     def f(v, d=1):
@@ -330,18 +358,18 @@ def markdown_table(summary: list[dict], cycle: bool = True) -> str:
     head += ["F^ RMS free (N, N, Nm)", "false alarms / min"] + (["cycle median (us)"] if cycle else [])
     body = [
         [
-            r["estimator"],
-            r["threshold"],
-            floats(r["floor"]),
-            f"{r['detected']}/{r['collisions']}",
-            f"{f(r['detection_delay_ms_median'], 0)} / {f(r['detection_delay_ms_max'], 0)}",
-            f"{f(r['max_force_N_median'])} / {f(r['max_force_N_max'])}",
-            f(r["braked_peak_N_max"]),
-            f"{f(r['release_ms_median'], 0)} / {f(r['release_ms_max'], 0)}",
-            floats(r["F_hat_rms"]),
-            f"{r['false_alarms_per_min']:.2f}",
+            r.estimator,
+            r.threshold,
+            floats(r.floor),
+            f"{r.detected}/{r.collisions}",
+            f"{f(r.detection_delay_ms_median, 0)} / {f(r.detection_delay_ms_max, 0)}",
+            f"{f(r.max_force_N_median)} / {f(r.max_force_N_max)}",
+            f(r.braked_peak_N_max),
+            f"{f(r.release_ms_median, 0)} / {f(r.release_ms_max, 0)}",
+            floats(r.F_hat_rms),
+            f"{r.false_alarms_per_min:.2f}",
         ]
-        + ([f(r["cycle_us_median"], 0)] if cycle else [])
+        + ([f(r.cycle_us_median, 0)] if cycle else [])
         for r in summary
     ]
     return "\n".join(table(head, body))

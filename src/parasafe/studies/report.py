@@ -17,6 +17,7 @@ import numpy as np
 
 from ..control.estimators import DEFAULT_ESTIMATOR, resolve_kind
 from . import clamping
+from .estimators import EstimatorSummary
 from .estimators import markdown_table as estimator_table
 from .tables import Column, rows_table, table
 
@@ -681,12 +682,12 @@ def closed_loop_table(rows: list[RunRow]) -> list[str]:
 
 # ------------------------------------------------------------------------------------------ studies
 def estimators_section(s: dict) -> list[str]:
-    summary, st = s["estimators"], s["estimator_settings"]
+    summary, st = [EstimatorSummary(**r) for r in s["estimators"]], s["estimator_settings"]
     lines = [
         f"`studies.estimators` on the same runs for every row: thresholds fitted on {st['calibration_motions']} random "
         f"free motions (peak speeds {st['speed_range'][0]:g}-{st['speed_range'][1]:g} m/s, default model error and "
         f"noise, margin {st['margin']:g}); F^ noise (RMS) and false alarms on held-out free motions "
-        f"({fmt(summary[0]['free_minutes'] if summary else None, '', 2)} simulated minutes per estimator, the robot "
+        f"({fmt(summary[0].free_minutes if summary else None, '', 2)} simulated minutes per estimator, the robot "
         f"not reacting); the shipped collisions {', '.join(st['collisions'])}, retraction from the measured state. "
         "'braked bound': the largest `experiments.bounds` braked peak at each run's detection delay. The controller "
         "cycle is timed by `parasafe bench`, not here.",
@@ -697,15 +698,15 @@ def estimators_section(s: dict) -> list[str]:
     clean = [
         r
         for r in summary
-        if r["threshold"] != "paper"
-        and r["false_alarms"] == 0
-        and r["detected"] == r["collisions"]
-        and r["detection_delay_ms_median"] is not None
+        if r.threshold != "paper"
+        and r.false_alarms == 0
+        and r.detected == r.collisions
+        and r.detection_delay_ms_median is not None
     ]
-    best = min(clean, key=lambda r: (r["detection_delay_ms_median"], r["max_force_N_median"]), default=None)
+    best = min(clean, key=lambda r: (r.detection_delay_ms_median, r.max_force_N_median), default=None)
     no_imu = min(
-        (r for r in clean if r["estimator"] != "fusion"),
-        key=lambda r: (r["detection_delay_ms_median"], r["max_force_N_median"]),
+        (r for r in clean if r.estimator != "fusion"),
+        key=lambda r: (r.detection_delay_ms_median, r.max_force_N_median),
         default=None,
     )
     with_imu, without = resolve_kind(DEFAULT_ESTIMATOR, True), resolve_kind(DEFAULT_ESTIMATOR, False)
@@ -717,16 +718,16 @@ def estimators_section(s: dict) -> list[str]:
         text += "In this run no row detected every collision without a false alarm."
     else:
         text += (
-            f"Measured here, the fastest detection without a false alarm is `{best['estimator']}` with the "
-            f"{best['threshold']} threshold (median {best['detection_delay_ms_median']:.0f} ms, largest force "
-            f"{best['max_force_N_max']:.1f} N)"
+            f"Measured here, the fastest detection without a false alarm is `{best.estimator}` with the "
+            f"{best.threshold} threshold (median {best.detection_delay_ms_median:.0f} ms, largest force "
+            f"{best.max_force_N_max:.1f} N)"
         )
         if no_imu is not None:
             text += (
-                f"; without the IMU `{no_imu['estimator']}` with the {no_imu['threshold']} threshold (median "
-                f"{no_imu['detection_delay_ms_median']:.0f} ms)"
+                f"; without the IMU `{no_imu.estimator}` with the {no_imu.threshold} threshold (median "
+                f"{no_imu.detection_delay_ms_median:.0f} ms)"
             )
-        agree = best["estimator"] == with_imu and (no_imu is None or no_imu["estimator"] == without)
+        agree = best.estimator == with_imu and (no_imu is None or no_imu.estimator == without)
         text += ". " + (
             "The default agrees with this measurement." if agree else "**The default disagrees with this measurement.**"
         )
