@@ -265,11 +265,17 @@ def _run_bridged(
     console.print(f"wrote {out}/metrics.json, log.npz, contact.png, bridge.json")
 
 
-def bridge_table(b: dict) -> Table:
-    t = Table(title="bridge: the controller's real-time loop and the packets")
+def quantities(title: str, rows: list[tuple[str, str]]) -> Table:
+    """A table of quantities and their values."""
+    t = Table(title=title)
     t.add_column("quantity")
     t.add_column("value", justify="right")
+    for k, v in rows:
+        t.add_row(k, v)
+    return t
 
+
+def bridge_table(b: dict) -> Table:
     def pct(d: dict | None) -> str:
         if not d or d.get("median") is None:
             return "-"
@@ -294,9 +300,7 @@ def bridge_table(b: dict) -> Table:
         ("twin loop jitter median / p99 / p99.9 / max (us)", pct(b["twin"]["jitter_us"])),
         ("real-time set-up: controller / twin", f"{_rt(b['controller'])} / {_rt(b['twin'])}"),
     ]
-    for k, v in rows:
-        t.add_row(k, v)
-    return t
+    return quantities("bridge: the controller's real-time loop and the packets", rows)
 
 
 def _rt(side: dict | None) -> str:
@@ -680,9 +684,6 @@ def soak(
     from .studies.soak import soak as run_soak
 
     s = run_soak(minutes, seed, out, estimator=estimator)
-    t = Table(title=f"parasafe soak: {s['minutes']:g} simulated minutes, seed {s['seed']}")
-    t.add_column("quantity")
-    t.add_column("value", justify="right")
     rows = [
         ("cycles", f"{s['cycles']}"),
         ("wall time", f"{s['wall_s']:.1f} s"),
@@ -719,9 +720,7 @@ def soak(
         ),
         ("cycles over 1 ms (counted)", f"{s['overruns']}"),
     ]
-    for k, v in rows:
-        t.add_row(k, v)
-    console.print(t)
+    console.print(quantities(f"parasafe soak: {s['minutes']:g} simulated minutes, seed {s['seed']}", rows))
     console.print(
         "soak "
         + ("[bold green]passed[/]" if s["ok"] else "[bold red]FAILED[/]")
@@ -877,21 +876,15 @@ def closed_loop_cmd(
 ):
     """The classifiers in the closed loop (strategy auto) on scenarios no data set holds: unseen start
     poses, fresh draws, an unseen body region. Confusion of the answers and of Algorithm 1's decisions."""
-    import csv
-    import json
-
     from .config import json_default
+    from .experiments.batch import write_csv
     from .learn.closed_loop import closed_loop_study
 
     if model_dir != "default" and not (Path(model_dir) / "model.json").is_file():
         raise InputError(f"{model_dir} is not a model directory (no model.json): train one with `parasafe train`")
     rows, summ = closed_loop_study(model_dir, size, workers)
     out.mkdir(parents=True, exist_ok=True)
-    with (out / "closed_loop.csv").open("w", newline="") as fh:
-        keys = list(dict.fromkeys(k for r in rows for k in r))
-        w = csv.DictWriter(fh, keys)
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(out / "closed_loop.csv", rows, list(dict.fromkeys(k for r in rows for k in r)))
     (out / "closed_loop.json").write_text(json.dumps(summ, indent=1, default=json_default) + "\n")
     for what in ("classified", "decided"):
         c = summ[what]
@@ -960,18 +953,17 @@ def calibrate_cmd(
     cal = calibrate(list(logs), model, EstimatorSettings(kind=estimator), margin=margin, corrections=corrections)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(cal.to_toml())
-    t = Table(title=f"parasafe calibrate: {len(logs)} logs, {cal.samples} samples, estimator {estimator}")
-    t.add_column("quantity")
-    t.add_column("value", justify="right")
-    t.add_row("inertia scale", f"{cal.inertia_scale:.3f}")
-    for key, factors in cal.friction_scale.items():
-        t.add_row(f"{key} scale", ", ".join(f"{f:.3f}" for f in factors))
     th = cal.thresholds
-    t.add_row("floor (N, N, Nm)", ", ".join(f"{v:.2f}" for v in th.floor))
-    t.add_row("accel_gain (N per m/s^2, Nm per rad/s^2)", ", ".join(f"{v:.3f}" for v in th.accel_gain))
-    t.add_row("velocity_gain (N per m/s, Nm per rad/s)", ", ".join(f"{v:.3f}" for v in th.velocity_gain))
-    t.add_row("largest |F^| in the logs (N, N, Nm)", ", ".join(f"{v:.2f}" for v in cal.free_F_hat_max))
-    console.print(t)
+    rows = [("inertia scale", f"{cal.inertia_scale:.3f}")]
+    rows += [(f"{key} scale", ", ".join(f"{f:.3f}" for f in factors)) for key, factors in cal.friction_scale.items()]
+    rows += [
+        ("floor (N, N, Nm)", ", ".join(f"{v:.2f}" for v in th.floor)),
+        ("accel_gain (N per m/s^2, Nm per rad/s^2)", ", ".join(f"{v:.3f}" for v in th.accel_gain)),
+        ("velocity_gain (N per m/s, Nm per rad/s)", ", ".join(f"{v:.3f}" for v in th.velocity_gain)),
+        ("largest |F^| in the logs (N, N, Nm)", ", ".join(f"{v:.2f}" for v in cal.free_F_hat_max)),
+    ]
+    title = f"parasafe calibrate: {len(logs)} logs, {cal.samples} samples, estimator {estimator}"
+    console.print(quantities(title, rows))
     console.print(f"wrote {out}")
 
 

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import contextlib
+import csv
 import os
 from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
 
 from joblib import Parallel, delayed, parallel_config
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
@@ -160,9 +162,6 @@ def _run_one(job: tuple) -> RunMetrics:
 def run_batch(scenarios: Sequence, out, model_dir=None, workers: int | None = None, show: bool = True) -> list[dict]:
     """Run every scenario (in parallel), write each to ``out``/<name>/ and ``out``/summary.csv;
     returns the summary rows. Scenarios of the same name get ``_2``, ``_3``... directories."""
-    import csv
-    from pathlib import Path
-
     out = Path(out)
     dirs: list[Path] = []
     seen: dict[str, int] = {}  # scenario name -> how many of that name so far
@@ -172,9 +171,15 @@ def run_batch(scenarios: Sequence, out, model_dir=None, workers: int | None = No
     jobs = [(sc, d, model_dir) for sc, d in zip(scenarios, dirs)]
     metrics = parallel_map(_run_one, jobs, "scenario runs", workers, show=show)
     rows = [summary_row(m, sc.source, str(d)) for m, sc, d in zip(metrics, scenarios, dirs)]
-    out.mkdir(parents=True, exist_ok=True)
-    with (out / "summary.csv").open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=SUMMARY_COLUMNS)
+    write_csv(out / "summary.csv", rows, SUMMARY_COLUMNS)
+    return rows
+
+
+def write_csv(path: str | Path, rows: Sequence[dict], columns: Sequence[str] | None = None) -> None:
+    """``rows`` as a CSV file with ``columns`` (default: the first row's keys), its directory made."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0] if columns is None else columns))
         w.writeheader()
         w.writerows(rows)
-    return rows

@@ -18,13 +18,12 @@ still held at the end.
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..experiments.batch import parallel_map
+from ..experiments.batch import parallel_map, write_csv
 from ..experiments.bounds import contact_bounds
 from ..experiments.build import robot_models
 from ..experiments.metrics import CONTACT_EPS_N
@@ -321,14 +320,6 @@ def paper_cases(quick: bool = False):
             ClampingCase(chain=1, speed=v, model="fixed", strategy=s, label=f"fig11d {s} {v} m/s") for v in speeds
         ]
     return cases
-
-
-def write_csv(path: Path, rows: list[dict]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
 
 
 def markdown_table(rows: list[dict], columns: list[str]) -> str:

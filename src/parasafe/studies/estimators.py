@@ -10,7 +10,6 @@ thresholds.json, estimators.md): docs/estimators.md, "Comparison".
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import json
 from dataclasses import asdict, dataclass, field
@@ -24,7 +23,7 @@ from ..control.detection import ThresholdSettings, exceeds
 from ..control.estimators import EstimatorSettings, default_thresholds
 from ..control.settings import ReactionSettings, Strategy
 from ..control.trajectory import plan_point_to_point
-from ..experiments.batch import parallel_map
+from ..experiments.batch import parallel_map, write_csv
 from ..experiments.bounds import contact_bounds
 from ..experiments.build import build
 from ..experiments.calibrate import MARGIN_DEFAULT, calibrate
@@ -328,17 +327,10 @@ def write(out: str | Path, summary: list[EstimatorSummary], rows: list[Row], fit
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     flat = [{k: (json.dumps(v) if isinstance(v, list) else v) for k, v in asdict(row).items()} for row in summary]
-    with (out / "estimators.csv").open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(flat[0]))
-        w.writeheader()
-        w.writerows(flat)
-    with (out / "runs.csv").open("w", newline="") as fh:
-        keys = ["estimator", "threshold"] + list(rows[0].runs[0])
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        for r in rows:
-            for x in r.runs:
-                w.writerow({"estimator": r.estimator, "threshold": r.threshold, **x})
+    write_csv(out / "estimators.csv", flat)
+    write_csv(
+        out / "runs.csv", [{"estimator": r.estimator, "threshold": r.threshold, **x} for r in rows for x in r.runs]
+    )
     (out / "thresholds.json").write_text(json.dumps(fitted, indent=2, default=json_default) + "\n")
     (out / "estimators.md").write_text(markdown_table(summary) + "\n")
     return out

@@ -20,7 +20,6 @@ definitions in ``FAILURES``); ``summary.md`` counts each class per family and mo
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 from collections.abc import Callable
@@ -31,7 +30,7 @@ from typing import TypeVar
 import numpy as np
 
 from ..errors import InputError, ParasafeError
-from ..experiments.batch import parallel_map
+from ..experiments.batch import parallel_map, write_csv
 from ..experiments.build import build
 from ..experiments.metrics import RELEASE_FORCE_N, RunMetrics
 from ..experiments.run import run
@@ -543,10 +542,7 @@ def clamping_failure_study(
     rows: list[dict] = [{}] * len(cases)
     for i, r in zip(order, done):
         rows[i] = r
-    with (out / "rows.csv").open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(ROW_KEYS))
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(out / "rows.csv", rows, ROW_KEYS)
     command = (
         f"parasafe study clamping --poses {sizes.poses} --squeezes {sizes.squeezes} --free {sizes.free} "
         f"--seed {sizes.seed}" + ("" if sizes.library else " --no-library")

@@ -19,20 +19,19 @@ is ``studies.report``: every figure in it comes from the rows written here.
 
 from __future__ import annotations
 
-import csv
 import json
 import time
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..experiments.batch import default_workers, parallel_map
+from ..experiments.batch import default_workers, parallel_map, write_csv
 from ..experiments.bounds import contact_bounds
 from ..experiments.build import robot_models
-from ..experiments.metrics import RunMetrics
+from ..experiments.metrics import IsoCheck, RunMetrics
 from ..experiments.plots import compare_plot
 from ..experiments.presets import with_preset
 from ..experiments.run import RunResult, run
@@ -284,7 +283,6 @@ def _job(item):
 
 def _row(case: Case, m: RunMetrics, extra: dict) -> RunRow:
     sc = case.scenario
-    iso = asdict(m.iso_ts_15066) if m.iso_ts_15066 is not None else {}
     row = {
         "figure": case.figure,
         "label": case.label,
@@ -297,26 +295,12 @@ def _row(case: Case, m: RunMetrics, extra: dict) -> RunRow:
         "seed": sc.seed,
         "obstacle_kind": sc.obstacle.kind if sc.obstacle else None,  # the truth the classifiers are judged on
         "obstacle_chain": sc.obstacle.chain if sc.obstacle and sc.obstacle.kind == "clamping" else None,
-        "iso_region": iso.get("region"),
-        "iso_limit_kind": iso.get("limit_kind"),
-        "iso_limit_N": iso.get("limit_N"),
-        "iso_margin_N": iso.get("margin_N"),
-        "iso_ok": iso.get("ok"),
-        "iso_status": iso.get("status"),
-        "iso_reflected_mass_kg": iso.get("reflected_mass_kg"),
-        "iso_permitted_speed_m_s": iso.get("permitted_speed_m_s"),
-        "iso_speed_ok": iso.get("speed_ok"),
+        # the ISO/TS 15066 check (None: no obstacle); RunRow keeps the ones it names
+        **{f"iso_{f.name}": getattr(m.iso_ts_15066, f.name, None) for f in fields(IsoCheck)},
         **extra,
     }
     values: dict[str, Any] = {k: row[k] if k in row else getattr(m, k) for k in ROW_KEYS}
     return RunRow(**values)
-
-
-def _write_csv(path: Path, rows: list[RunRow]) -> None:
-    with path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=ROW_KEYS)
-        w.writeheader()
-        w.writerows(asdict(r) for r in rows)
 
 
 # ------------------------------------------------------------------------------------------ plots
@@ -433,13 +417,13 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, scale:
     runs: list[tuple[RunResult, dict]] = results[n_comp + n_iso + n_arm :]  # (the run, its physics bounds)
     pairs = [(res, c) for (res, _), c in zip(runs, cs)]
     rows = [_row(c, res.metrics, bounds) for (res, bounds), c in zip(runs, cs)]
-    _write_csv(out / "all_runs.csv", rows)
+    write_csv(out / "all_runs.csv", [asdict(r) for r in rows], ROW_KEYS)
     for fig in FIGURE_TABLES:
-        _write_csv(out / f"{fig}.csv", [r for r in rows if r.figure.startswith(fig)])
-    clamping.write_csv(out / "clamping_comparison.csv", comparison_rows)
-    clamping.write_csv(out / "clamping_iso.csv", iso_rows)
+        write_csv(out / f"{fig}.csv", [asdict(r) for r in rows if r.figure.startswith(fig)], ROW_KEYS)
+    write_csv(out / "clamping_comparison.csv", comparison_rows)
+    write_csv(out / "clamping_iso.csv", iso_rows)
     if arm_rows:
-        clamping.write_csv(out / "clamping_arm_range.csv", arm_rows)
+        write_csv(out / "clamping_arm_range.csv", arm_rows)
     figures = _plots(pairs, out)
     fig7 = _fig7(out)
     figures.append("fig7_confusion.png")

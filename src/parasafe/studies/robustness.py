@@ -16,7 +16,6 @@ and then only chooses the reaction.
 
 from __future__ import annotations
 
-import csv
 import json
 import time
 from dataclasses import asdict, dataclass, field, fields
@@ -25,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..experiments.batch import parallel_map
+from ..experiments.batch import parallel_map, write_csv
 from ..experiments.scenario import Scenario, load_scenario
 from .tables import rows_table
 
@@ -585,14 +584,6 @@ def _plot(summary: list[FaultSummary], rows: list[RobustnessRun], path: Path) ->
     fig.savefig(path, dpi=120)
 
 
-def _write_csv(path: Path, rows: list[RobustnessRun] | list[FaultSummary], keys: list[str]) -> None:
-    with path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        for r in rows:
-            w.writerow(asdict(r))
-
-
 def robustness(
     out: str | Path, quick: bool = False, workers: int | None = None, faults=None, show: bool = True
 ) -> RobustnessResult:
@@ -608,8 +599,8 @@ def robustness(
     rows = parallel_map(run_case, cs, "robustness runs", workers, show=show)
     summary = summarize(rows)
     wall = time.perf_counter() - t0
-    _write_csv(out / "robustness.csv", summary, SUMMARY_KEYS)
-    _write_csv(out / "robustness_runs.csv", rows, RUN_KEYS)
+    write_csv(out / "robustness.csv", [asdict(r) for r in summary], SUMMARY_KEYS)
+    write_csv(out / "robustness_runs.csv", [asdict(r) for r in rows], RUN_KEYS)
     found = findings(summary, rows)
     result = RobustnessResult(
         summary=summary,
