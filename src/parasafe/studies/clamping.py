@@ -216,6 +216,40 @@ def summarise(rows: list[dict]) -> list[dict]:
     return out
 
 
+def targets_met(rows: list[dict]) -> list[tuple[str, float | None, str, int]]:
+    """(what, bound, unit, how many of ``rows`` meet it) for each clamping target (``TARGETS``), the
+    quasi-static limit and no squeeze held at the end."""
+    T = TARGETS
+
+    def count(ok) -> int:
+        return sum(1 for r in rows if ok(r))
+
+    detected = T["detected_squeeze_N"]
+    return [
+        (
+            "detected at a squeeze <=",
+            detected,
+            "N",
+            count(lambda r: r["detected"] and (r["squeeze_at_detection_N"] or 0) <= detected),
+        ),
+        ("max squeeze <=", T["max_squeeze_N"], "N", count(lambda r: r["max_squeeze_N"] <= T["max_squeeze_N"])),
+        (
+            "max link force <=",
+            T["max_link_force_N"],
+            "N",
+            count(lambda r: r["max_link_force_N"] <= T["max_link_force_N"]),
+        ),
+        (
+            "released by the reaction itself within",
+            T["release_ms"],
+            "ms",
+            count(lambda r: r["released_by_reaction"] and r["reaction_to_release_ms"] <= T["release_ms"]),
+        ),
+        ("within the quasi-static limit", None, "", count(lambda r: r["iso_ok"])),
+        ("no squeeze held at the end", None, "", count(lambda r: not r["squeeze_held_at_end"])),
+    ]
+
+
 def best_strategy(summary: list[dict], start_from: str = "desired") -> str:
     """The strategy that, over every mount, releases the most runs by itself within 110 ms, then has
     the fewest faults, squeezes held at the end and zero-g fallbacks, then the lowest link force."""

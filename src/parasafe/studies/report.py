@@ -736,7 +736,6 @@ def estimators_section(s: dict) -> list[str]:
 
 def clamping_section(s: dict) -> list[str]:
     summary, iso = s["clamping_summary"], s["clamping_iso"]
-    T = clamping.TARGETS
     speeds = sorted({r["speed_m_s"] for r in iso})
     lines = [
         "### The clamping reactions compared on the same runs",
@@ -765,33 +764,11 @@ def clamping_section(s: dict) -> list[str]:
         clamping.markdown_table(iso, clamping.ISO_COLUMNS),
         "",
     ]
-    n = len(iso)
-    checks = [
-        (
-            "detected at a squeeze <=",
-            T["detected_squeeze_N"],
-            "N",
-            sum(1 for r in iso if r["detected"] and (r["squeeze_at_detection_N"] or 0) <= T["detected_squeeze_N"]),
-        ),
-        ("max squeeze <=", T["max_squeeze_N"], "N", sum(1 for r in iso if r["max_squeeze_N"] <= T["max_squeeze_N"])),
-        (
-            "max link force <=",
-            T["max_link_force_N"],
-            "N",
-            sum(1 for r in iso if r["max_link_force_N"] <= T["max_link_force_N"]),
-        ),
-        (
-            "released by the reaction itself within",
-            T["release_ms"],
-            "ms",
-            sum(1 for r in iso if r["released_by_reaction"] and r["reaction_to_release_ms"] <= T["release_ms"]),
-        ),
-        ("within the quasi-static limit", None, "", sum(1 for r in iso if r["iso_ok"])),
-        ("no squeeze held at the end", None, "", sum(1 for r in iso if not r["squeeze_held_at_end"])),
-    ]
     lines.append(
         "Clamping targets: "
-        + "; ".join(f"{what}{'' if b is None else f' {b:g} {u}'}: {k}/{n}" for what, b, u, k in checks)
+        + "; ".join(
+            f"{what}{'' if b is None else f' {b:g} {u}'}: {k}/{len(iso)}" for what, b, u, k in clamping.targets_met(iso)
+        )
         + "."
     )
     return lines
