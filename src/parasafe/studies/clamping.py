@@ -18,7 +18,7 @@ still held at the end.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -183,7 +183,28 @@ def compare_strategies(cases=None, workers: int | None = None, show: bool = True
     return [r["row"] for r in parallel_map(run_case, cases, "clamping runs", workers, show=show)]
 
 
-def summarise(rows: list[dict]) -> list[dict]:
+@dataclass(frozen=True)
+class StrategySummary:
+    """One (model, start_from, strategy) of the comparison over its runs: how many meet each target,
+    and the worst figures (``summarise``; summary.json's clamping_summary)."""
+
+    model: str
+    start_from: str
+    strategy: str
+    runs: int
+    released_by_reaction: int
+    release_within_110ms: int
+    median_release_ms: float | None  # ms, of the runs released by the reaction
+    max_release_ms: float | None  # ms
+    max_squeeze_N: float  # N
+    max_link_force_N: float  # N
+    zero_g: int
+    faults: int
+    squeeze_held_at_end: int
+    median_contact_ms: float  # ms
+
+
+def summarise(rows: list[dict]) -> list[StrategySummary]:
     """Per (model, start_from, strategy): how many runs meet each target, and the worst figures."""
     out = []
     order = {s: i for i, s in enumerate(STRATEGIES)}
@@ -194,24 +215,22 @@ def summarise(rows: list[dict]) -> list[dict]:
         sel = [r for r in rows if (r["model"], r["start_from"], r["strategy"]) == (model, start, strategy)]
         rel = [r["reaction_to_release_ms"] for r in sel if r["released_by_reaction"]]
         out.append(
-            {
-                "model": model,
-                "start_from": start,
-                "strategy": strategy,
-                "runs": len(sel),
-                "released_by_reaction": sum(r["released_by_reaction"] for r in sel),
-                "release_within_110ms": sum(
-                    r["released_by_reaction"] and r["reaction_to_release_ms"] <= 110 for r in sel
-                ),
-                "median_release_ms": float(np.median(rel)) if rel else None,
-                "max_release_ms": max(rel) if rel else None,
-                "max_squeeze_N": max(r["max_squeeze_N"] for r in sel),
-                "max_link_force_N": max(r["max_link_force_N"] for r in sel),
-                "zero_g": sum(r["zero_g"] for r in sel),
-                "faults": sum(r["fault"] is not None for r in sel),
-                "squeeze_held_at_end": sum(r["squeeze_held_at_end"] for r in sel),
-                "median_contact_ms": float(np.median([r["contact_ms"] for r in sel])),
-            }
+            StrategySummary(
+                model=model,
+                start_from=start,
+                strategy=strategy,
+                runs=len(sel),
+                released_by_reaction=sum(r["released_by_reaction"] for r in sel),
+                release_within_110ms=sum(r["released_by_reaction"] and r["reaction_to_release_ms"] <= 110 for r in sel),
+                median_release_ms=float(np.median(rel)) if rel else None,
+                max_release_ms=max(rel) if rel else None,
+                max_squeeze_N=max(r["max_squeeze_N"] for r in sel),
+                max_link_force_N=max(r["max_link_force_N"] for r in sel),
+                zero_g=sum(r["zero_g"] for r in sel),
+                faults=sum(r["fault"] is not None for r in sel),
+                squeeze_held_at_end=sum(r["squeeze_held_at_end"] for r in sel),
+                median_contact_ms=float(np.median([r["contact_ms"] for r in sel])),
+            )
         )
     return out
 
@@ -250,22 +269,22 @@ def targets_met(rows: list[dict]) -> list[tuple[str, float | None, str, int]]:
     ]
 
 
-def best_strategy(summary: list[dict], start_from: str = "desired") -> str:
+def best_strategy(summary: list[StrategySummary], start_from: str = "desired") -> str:
     """The strategy that, over every mount, releases the most runs by itself within 110 ms, then has
     the fewest faults, squeezes held at the end and zero-g fallbacks, then the lowest link force."""
-    sel = [s for s in summary if s["start_from"] == start_from]
+    sel = [s for s in summary if s.start_from == start_from]
 
     def score(strategy):
-        rows = [s for s in sel if s["strategy"] == strategy]
+        rows = [s for s in sel if s.strategy == strategy]
         return (
-            -sum(s["release_within_110ms"] for s in rows),
-            sum(s["faults"] for s in rows),
-            sum(s["squeeze_held_at_end"] for s in rows),
-            sum(s["zero_g"] for s in rows),
-            max(s["max_link_force_N"] for s in rows),
+            -sum(s.release_within_110ms for s in rows),
+            sum(s.faults for s in rows),
+            sum(s.squeeze_held_at_end for s in rows),
+            sum(s.zero_g for s in rows),
+            max(s.max_link_force_N for s in rows),
         )
 
-    return min(sorted({s["strategy"] for s in sel}), key=score)
+    return min(sorted({s.strategy for s in sel}), key=score)
 
 
 def iso_cases(speeds=SPEEDS, chains=(1, 2, 3), strategy="auto", seed=0):
@@ -457,7 +476,7 @@ def clamping_study(out: str | Path, quick: bool = False, workers: int | None = N
         + ", ".join(f"{v}" for v in speeds)
         + " m/s, the ISO/TS 15066 hand fixed and held, oracle chain)",
         "",
-        markdown_table(summary, COMPARISON_COLUMNS),
+        markdown_table([asdict(r) for r in summary], COMPARISON_COLUMNS),
         "",
         f"Best measured (every mount, the paper's start from the desired pose; `best_strategy`): `{best}`; "
         f"from the measured pose: `{best_strategy(summary, 'actual')}`.",

@@ -735,7 +735,8 @@ def estimators_section(s: dict) -> list[str]:
 
 
 def clamping_section(s: dict) -> list[str]:
-    summary, iso = s["clamping_summary"], s["clamping_iso"]
+    summary = [clamping.StrategySummary(**r) for r in s["clamping_summary"]]
+    iso = s["clamping_iso"]  # the study's rows (studies.clamping.run_case)
     speeds = sorted({r["speed_m_s"] for r in iso})
     lines = [
         "### The clamping reactions compared on the same runs",
@@ -747,10 +748,10 @@ def clamping_section(s: dict) -> list[str]:
         + " m/s, the ISO/TS 15066 hand on the fixed and the held mount), parasafe's defaults otherwise, the chain "
         "given (oracle). released_by_reaction: the squeeze ended before any zero-g or release fallback acted.",
         "",
-        clamping.markdown_table(summary, clamping.COMPARISON_COLUMNS),
+        clamping.markdown_table(s["clamping_summary"], clamping.COMPARISON_COLUMNS),
         "",
     ]
-    for start in sorted({r["start_from"] for r in summary}):
+    for start in sorted({r.start_from for r in summary}):
         lines.append(
             f"Best measured from the {start} pose (`studies.clamping.best_strategy`): "
             f"`{clamping.best_strategy(summary, start)}`."

@@ -446,7 +446,7 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, scale:
         "estimator_settings": {k: v for k, v in vars(est_settings).items() if k != "workers"},
         "estimators": [asdict(r) for r in est["summary"]],
         "clamping_grid": {"chains": list(scale.clamping_chains), "speeds": list(scale.clamping_speeds)},
-        "clamping_summary": clamping.summarise(comparison_rows),
+        "clamping_summary": [asdict(r) for r in clamping.summarise(comparison_rows)],
         "clamping_iso": iso_rows,
         "clamping_arm_range": arm_rows,
     }
