@@ -871,7 +871,7 @@ def evaluate(
 def closed_loop_cmd(
     model_dir: str = typer.Argument("default", metavar="[DIR]", help="model directory (default: the shipped networks)"),
     out: Path = typer.Option(Path("out/closed_loop"), "--out", help="writes closed_loop.csv and closed_loop.json"),
-    size: str = typer.Option("full", help="small (30 runs) | full (78 runs, ~1-2 min on 2 cores)"),
+    size: str = typer.Option("full", help="small (30 runs) | full (78 runs; the time it takes: README)"),
     workers: Workers8 = None,
 ):
     """The classifiers in the closed loop (strategy auto) on scenarios no data set holds: unseen start

@@ -1,7 +1,7 @@
 """Figures: the force over time of one run (paper Fig. 8 style) and comparisons of several runs.
 
 Every window covers the first touch, the detection, the release and the whole contact of each run
-shown (a clamping is detected 0.24-1.5 s after its first touch and may press on for seconds);
+shown (a slow clamping may be detected long after its first touch and press on for seconds);
 detection and release are marked on the curve they belong to, in its colour, with the release
 taken from ``metrics.release`` (the one definition of "released": every force on the person at or
 below 0.5 N), on the force on the person. Forces (N) and moments (Nm) never share an axis. Long

@@ -18,7 +18,7 @@ still held at the end.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -406,21 +406,8 @@ def figure(results: list[dict], path: Path, title: str, normalize: bool) -> None
     fig.savefig(path, dpi=120)
 
 
-COMPARISON_COLUMNS = [
-    "model",
-    "start_from",
-    "strategy",
-    "runs",
-    "released_by_reaction",
-    "release_within_110ms",
-    "median_release_ms",
-    "max_release_ms",
-    "max_squeeze_N",
-    "max_link_force_N",
-    "zero_g",
-    "faults",
-    "squeeze_held_at_end",
-]
+# the comparison table: every figure of a strategy summary but the median contact time
+COMPARISON_COLUMNS = [f.name for f in fields(StrategySummary) if f.name != "median_contact_ms"]
 ISO_COLUMNS = [
     "chain",
     "speed_m_s",
