@@ -152,14 +152,19 @@ def confusion_figure(reports: dict, path: str | Path, subtitle: str = "") -> Pat
     return path
 
 
+def model_meta(model_dir: Path) -> dict:
+    """A model directory's model.json (``parasafe train``); FileNotFoundError naming it if it has none."""
+    path = model_dir / "model.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"{model_dir} is not a model directory (no model.json; make one with `parasafe train`)")
+    return json.loads(path.read_text())
+
+
 def evaluate(model_dir: str | Path, dataset=None, out: str | Path | None = None) -> dict:
     """Write ``confusion.png`` and ``evaluation.json`` (into ``out``, default the model directory):
     the held-out figures stored at training, or recomputed on ``dataset`` (a ContactDataset)."""
     model_dir = Path(model_dir)
-    meta_path = model_dir / "model.json"
-    if not meta_path.is_file():
-        raise FileNotFoundError(f"{model_dir} is not a model directory (no model.json; make one with `parasafe train`)")
-    meta = json.loads(meta_path.read_text())
+    meta = model_meta(model_dir)
     if dataset is not None:
         reports, source = heldout_reports(model_dir, dataset), "recomputed with contact.fnn on the data set given"
     else:
@@ -205,10 +210,7 @@ def plot_confusion_from_model(model_dir: str | Path | None, path: str | Path) ->
     from ..contact.fnn import default_model_dir
 
     model_dir = Path(default_model_dir() if model_dir is None else model_dir)
-    meta_path = model_dir / "model.json"
-    if not meta_path.is_file():
-        raise FileNotFoundError(f"{model_dir} is not a model directory (no model.json; make one with `parasafe train`)")
-    meta = json.loads(meta_path.read_text())
+    meta = model_meta(model_dir)
     reports = {name: meta["networks"][name]["held_out"] for name in ("clamping", "chain")}
     h = meta["holdout_configuration"]
     png = confusion_figure(
