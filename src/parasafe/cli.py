@@ -7,6 +7,7 @@ import json
 import logging
 import sys
 from pathlib import Path
+from typing import Annotated
 
 import typer
 from rich.console import Console
@@ -29,6 +30,18 @@ err_console = Console(stderr=True, width=None if sys.stderr.isatty() else 150)
 # what a user's bad input or a missing/unwritable file raises; anything else is a bug and keeps its traceback
 STRATEGY_KEY = "controller.reaction.strategy"  # what --strategy overrides
 EXPECTED_ERRORS = (ParasafeError, FileNotFoundError, PermissionError, IsADirectoryError, NotADirectoryError)
+
+
+# options and arguments several commands share
+Scenario = Annotated[str, typer.Argument(help="scenario file, or the name of a shipped scenario")]
+Scenarios = Annotated[
+    list[str],
+    typer.Argument(metavar="SCENARIO...", help="scenario files, folders of them, or names of shipped scenarios"),
+]
+Model = Annotated[Path | None, typer.Option(help="classifier model directory for strategy auto")]
+Strategy = Annotated[str | None, typer.Option(help="override the scenario's controller.reaction.strategy")]
+Workers = Annotated[int | None, typer.Option(min=1, help="parallel workers (default: all cores)")]
+Workers8 = Annotated[int | None, typer.Option(min=1, help="parallel workers (default: all cores, at most 8)")]
 
 
 def _version(value: bool) -> None:
@@ -96,18 +109,18 @@ def results_table(rows: list, title: str) -> Table:
         t.add_column(col, justify="right" if "ms" in col or " N" in col else "left", overflow="fold")
     for m in rows:
         t.add_row(
-            m["scenario"],
-            m["reaction"],
-            _fmt(m["detected"]),
-            _fmt(m["detection_delay_ms"], 0),
-            _fmt(m["max_contact_force_N"]),
-            _fmt(m["reaction_to_release_ms"], 0),
-            _fmt(m["released"]) if m["contact_start_s"] is not None else "-",
-            _fmt(m["pressed_harder"]),
-            _fmt(m["force_on_person_at_end_N"]),
-            _fmt(m["zero_g_triggered"]),
-            (m.get("iso_ts_15066") or {}).get("status", "-"),
-            m["fault"] or "",
+            m.scenario,
+            m.reaction,
+            _fmt(m.detected),
+            _fmt(m.detection_delay_ms, 0),
+            _fmt(m.max_contact_force_N),
+            _fmt(m.reaction_to_release_ms, 0),
+            _fmt(m.released) if m.contact_start_s is not None else "-",
+            _fmt(m.pressed_harder),
+            _fmt(m.force_on_person_at_end_N),
+            _fmt(m.zero_g_triggered),
+            "-" if m.iso_ts_15066 is None else m.iso_ts_15066.status,
+            m.fault or "",
         )
     return t
 
@@ -117,7 +130,7 @@ def results_table(rows: list, title: str) -> Table:
 def demo(
     out: Path = typer.Option(Path("out/demo"), help="output directory"),
     model: Path | None = typer.Option(None, help="classifier model directory (default: shipped)"),
-    workers: int | None = typer.Option(None, min=1, help="parallel workers (default: all cores)"),
+    workers: Workers = None,
     verbose: bool = False,
 ):
     """Free motion at 0.4 m/s, a platform collision at 0.25 m/s (no reaction, zero-g, retraction) and a
@@ -129,9 +142,9 @@ def demo(
     results = run_demo(out, model, workers)
     free = results[0][1].metrics
     console.print(
-        f"free motion at 0.4 m/s: max tracking error {free['max_tracking_error_mm']:.2f} mm, "
-        f"max loop-closure error {free['max_loop_closure_error_mm'] * 1e3:.3f} um, "
-        f"false detections: {'yes' if free['detected'] else 'none'}"
+        f"free motion at 0.4 m/s: max tracking error {free.max_tracking_error_mm:.2f} mm, "
+        f"max loop-closure error {free.max_loop_closure_error_mm * 1e3:.3f} um, "
+        f"false detections: {'yes' if free.detected else 'none'}"
     )
     console.print(results_table([r.metrics for _, r in results[1:]], "reactions on the twin"))
     console.print(f"plots and logs in {out}/ (platform_collision.png, clamping.png, */contact.png)")
@@ -150,14 +163,12 @@ def _load(names: list[str], strategy: str | None, preset: str | None = None):
 @app.command("run")
 @_friendly
 def run_cmd(
-    scenarios: list[str] = typer.Argument(
-        ..., metavar="SCENARIO...", help="scenario files, folders of them, or names of shipped scenarios"
-    ),
+    scenarios: Scenarios,
     out: Path | None = typer.Option(
         None, help="output directory (one scenario: default out/<name>; several: each in DIR/<name>/, default out/)"
     ),
-    model: Path | None = typer.Option(None, help="classifier model directory for strategy auto"),
-    strategy: str | None = typer.Option(None, help="override the scenario's controller.reaction.strategy"),
+    model: Model = None,
+    strategy: Strategy = None,
     preset: str | None = typer.Option(
         None, help="run with a named configuration: paper (the IROS 2023 controller; experiments.presets)"
     ),
@@ -216,7 +227,10 @@ def run_cmd(
         build(sc, model_dir=model, warn=False)
     out = out or Path("out")
     rows = run_batch(scs, out, model, workers)
-    metrics = [json.loads((Path(r["out"]) / "metrics.json").read_text()) for r in rows]
+    from .experiments.metrics import RunMetrics
+
+    files = [Path(r["out"]) / "metrics.json" for r in rows]
+    metrics = [RunMetrics.from_json(json.loads(f.read_text()), str(f)) for f in files]
     console.print(results_table(metrics, f"{len(rows)} runs"))
     console.print(f"wrote {len(rows)} run directories and {out}/summary.csv")
 
@@ -251,11 +265,17 @@ def _run_bridged(
     console.print(f"wrote {out}/metrics.json, log.npz, contact.png, bridge.json")
 
 
-def bridge_table(b: dict) -> Table:
-    t = Table(title="bridge: the controller's real-time loop and the packets")
+def quantities(title: str, rows: list[tuple[str, str]]) -> Table:
+    """A table of quantities and their values."""
+    t = Table(title=title)
     t.add_column("quantity")
     t.add_column("value", justify="right")
+    for k, v in rows:
+        t.add_row(k, v)
+    return t
 
+
+def bridge_table(b: dict) -> Table:
     def pct(d: dict | None) -> str:
         if not d or d.get("median") is None:
             return "-"
@@ -280,9 +300,7 @@ def bridge_table(b: dict) -> Table:
         ("twin loop jitter median / p99 / p99.9 / max (us)", pct(b["twin"]["jitter_us"])),
         ("real-time set-up: controller / twin", f"{_rt(b['controller'])} / {_rt(b['twin'])}"),
     ]
-    for k, v in rows:
-        t.add_row(k, v)
-    return t
+    return quantities("bridge: the controller's real-time loop and the packets", rows)
 
 
 def _rt(side: dict | None) -> str:
@@ -305,7 +323,7 @@ def _parts(name: str, v: object) -> list[tuple[str, object]]:
 @app.command("serve-twin")
 @_friendly
 def serve_twin(
-    scenario: str = typer.Argument(..., help="scenario file or name of a shipped scenario"),
+    scenario: Scenario,
     port: int = typer.Option(5555, help="UDP port to listen on (0: any free one; the line printed names it)"),
     host: str = typer.Option("127.0.0.1", help="address to listen on"),
     out: Path = typer.Option(Path("out/twin"), help="writes twin.npz (ground truth) and twin.json here"),
@@ -332,7 +350,7 @@ def serve_twin(
 @app.command("control")
 @_friendly
 def control_cmd(
-    scenario: str = typer.Argument(..., help="scenario file or name of a shipped scenario"),
+    scenario: Scenario,
     robot: str = typer.Option(..., "--robot", help="the robot: udp://HOST:PORT (parasafe serve-twin)"),
     cpu: int = typer.Option(-1, help="pin the real-time loop to this CPU (-1: any)"),
     out: Path = typer.Option(Path("out/control"), help="writes the flight recorder and control.json here"),
@@ -365,9 +383,7 @@ def control_cmd(
 @app.command()
 @_friendly
 def check(
-    scenarios: list[str] = typer.Argument(
-        ..., metavar="SCENARIO...", help="scenario files, folders of them, or names of shipped scenarios"
-    ),
+    scenarios: Scenarios,
 ):
     """Validate scenarios without running them: the planned motion, its first contact and the bodies
     touched, and every warning. Every file is checked; each that cannot run gets one error line
@@ -506,7 +522,7 @@ def reproduce(
     quick: bool = typer.Option(
         False, "--quick", help='fewer seeds and grid points (2-10 min on 2 cores, README "Benchmarks")'
     ),
-    workers: int | None = typer.Option(None, min=1, help="parallel workers (default: all cores)"),
+    workers: Workers = None,
 ):
     """The paper's experiments on the twin: Figs. 5, 7, 8a, 8b, 10, 11, tables and report.md."""
     from .studies.reproduce import reproduce as run_reproduce
@@ -525,7 +541,7 @@ def reproduce(
 @app.command()
 @_friendly
 def render(
-    scenario: str = typer.Argument(..., help="scenario file, or the name of a shipped scenario"),
+    scenario: Scenario,
     out: Path = typer.Option(..., "--out", help="video file: .mp4 (H.264) or .gif"),
     fps: float = typer.Option(50.0, help="frames per second of the video"),
     slowmo: float = typer.Option(0.25, help="slow-motion factor: simulated seconds per second of video"),
@@ -535,8 +551,8 @@ def render(
     end: float | None = typer.Option(
         None, help="s, window end (default: max(0.7 s, 0.1 m / task speed) after the planned contact)"
     ),
-    model: Path | None = typer.Option(None, help="classifier model directory for strategy auto"),
-    strategy: str | None = typer.Option(None, help="override the scenario's reaction strategy"),
+    model: Model = None,
+    strategy: Strategy = None,
     verbose: bool = False,
 ):
     """Offscreen video of a run (top view, obstacle, contact force arrow, controller mode); headless."""
@@ -578,9 +594,9 @@ def render(
 @app.command()
 @_friendly
 def view(
-    scenario: str = typer.Argument(..., help="scenario file, or the name of a shipped scenario"),
-    model: Path | None = typer.Option(None, help="classifier model directory for strategy auto"),
-    strategy: str | None = typer.Option(None, help="override the scenario's reaction strategy"),
+    scenario: Scenario,
+    model: Model = None,
+    strategy: Strategy = None,
     realtime: float = typer.Option(1.0, help="speed of the live run relative to the wall clock"),
     verbose: bool = False,
 ):
@@ -636,7 +652,7 @@ def robustness_table(summary: list, title: str) -> Table:
 def robustness(
     out: Path = typer.Option(Path("out/robustness"), help="output directory"),
     quick: bool = typer.Option(False, "--quick", help="3 contact scenarios and 1 free motion per fault"),
-    workers: int | None = typer.Option(None, min=1, help="parallel workers (default: all cores)"),
+    workers: Workers = None,
     fault: list[str] | None = typer.Option(None, "--fault", help="run only this fault (repeatable; default: all)"),
 ):
     """Contact scenarios and free motions under seeded faults (sensor noise, torque constant, mass and
@@ -668,9 +684,6 @@ def soak(
     from .studies.soak import soak as run_soak
 
     s = run_soak(minutes, seed, out, estimator=estimator)
-    t = Table(title=f"parasafe soak: {s['minutes']:g} simulated minutes, seed {s['seed']}")
-    t.add_column("quantity")
-    t.add_column("value", justify="right")
     rows = [
         ("cycles", f"{s['cycles']}"),
         ("wall time", f"{s['wall_s']:.1f} s"),
@@ -707,9 +720,7 @@ def soak(
         ),
         ("cycles over 1 ms (counted)", f"{s['overruns']}"),
     ]
-    for k, v in rows:
-        t.add_row(k, v)
-    console.print(t)
+    console.print(quantities(f"parasafe soak: {s['minutes']:g} simulated minutes, seed {s['seed']}", rows))
     console.print(
         "soak "
         + ("[bold green]passed[/]" if s["ok"] else "[bold red]FAILED[/]")
@@ -725,7 +736,7 @@ def dataset(
     out: Path = typer.Option(..., "--out", help="data set file (.npz)"),
     size: str = typer.Option("full", help="small (seconds, for tests) | full (>= 80k samples, minutes)"),
     seed: int = typer.Option(0, help="seeds every run's draws, sensor noise and model error"),
-    workers: int | None = typer.Option(None, min=1, help="parallel workers (default: all cores, at most 8)"),
+    workers: Workers8 = None,
     backend: str = typer.Option("joblib", help="joblib | ray (the ray extra; RAY_ADDRESS for a cluster)"),
 ):
     """Generate the classifiers' data set on the twin (observer in the loop): collisions on all seven
@@ -860,26 +871,20 @@ def evaluate(
 def closed_loop_cmd(
     model_dir: str = typer.Argument("default", metavar="[DIR]", help="model directory (default: the shipped networks)"),
     out: Path = typer.Option(Path("out/closed_loop"), "--out", help="writes closed_loop.csv and closed_loop.json"),
-    size: str = typer.Option("full", help="small (30 runs) | full (78 runs, ~1-2 min on 2 cores)"),
-    workers: int | None = typer.Option(None, min=1, help="parallel workers (default: all cores, at most 8)"),
+    size: str = typer.Option("full", help="small (30 runs) | full (78 runs; the time it takes: README)"),
+    workers: Workers8 = None,
 ):
     """The classifiers in the closed loop (strategy auto) on scenarios no data set holds: unseen start
     poses, fresh draws, an unseen body region. Confusion of the answers and of Algorithm 1's decisions."""
-    import csv
-    import json
-
     from .config import json_default
+    from .experiments.batch import write_csv
     from .learn.closed_loop import closed_loop_study
 
     if model_dir != "default" and not (Path(model_dir) / "model.json").is_file():
         raise InputError(f"{model_dir} is not a model directory (no model.json): train one with `parasafe train`")
     rows, summ = closed_loop_study(model_dir, size, workers)
     out.mkdir(parents=True, exist_ok=True)
-    with (out / "closed_loop.csv").open("w", newline="") as fh:
-        keys = list(dict.fromkeys(k for r in rows for k in r))
-        w = csv.DictWriter(fh, keys)
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(out / "closed_loop.csv", rows, list(dict.fromkeys(k for r in rows for k in r)))
     (out / "closed_loop.json").write_text(json.dumps(summ, indent=1, default=json_default) + "\n")
     for what in ("classified", "decided"):
         c = summ[what]
@@ -948,18 +953,17 @@ def calibrate_cmd(
     cal = calibrate(list(logs), model, EstimatorSettings(kind=estimator), margin=margin, corrections=corrections)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(cal.to_toml())
-    t = Table(title=f"parasafe calibrate: {len(logs)} logs, {cal.samples} samples, estimator {estimator}")
-    t.add_column("quantity")
-    t.add_column("value", justify="right")
-    t.add_row("inertia scale", f"{cal.inertia_scale:.3f}")
-    for key, factors in cal.friction_scale.items():
-        t.add_row(f"{key} scale", ", ".join(f"{f:.3f}" for f in factors))
     th = cal.thresholds
-    t.add_row("floor (N, N, Nm)", ", ".join(f"{v:.2f}" for v in th.floor))
-    t.add_row("accel_gain (N per m/s^2, Nm per rad/s^2)", ", ".join(f"{v:.3f}" for v in th.accel_gain))
-    t.add_row("velocity_gain (N per m/s, Nm per rad/s)", ", ".join(f"{v:.3f}" for v in th.velocity_gain))
-    t.add_row("largest |F^| in the logs (N, N, Nm)", ", ".join(f"{v:.2f}" for v in cal.free_F_hat_max))
-    console.print(t)
+    rows = [("inertia scale", f"{cal.inertia_scale:.3f}")]
+    rows += [(f"{key} scale", ", ".join(f"{f:.3f}" for f in factors)) for key, factors in cal.friction_scale.items()]
+    rows += [
+        ("floor (N, N, Nm)", ", ".join(f"{v:.2f}" for v in th.floor)),
+        ("accel_gain (N per m/s^2, Nm per rad/s^2)", ", ".join(f"{v:.3f}" for v in th.accel_gain)),
+        ("velocity_gain (N per m/s, Nm per rad/s)", ", ".join(f"{v:.3f}" for v in th.velocity_gain)),
+        ("largest |F^| in the logs (N, N, Nm)", ", ".join(f"{v:.2f}" for v in cal.free_F_hat_max)),
+    ]
+    title = f"parasafe calibrate: {len(logs)} logs, {cal.samples} samples, estimator {estimator}"
+    console.print(quantities(title, rows))
     console.print(f"wrote {out}")
 
 
@@ -996,7 +1000,7 @@ def study_clamping(
     out: Path = typer.Option(
         Path("out/study_clamping"), help="writes rows.csv, summary.md, summary.json, failures.png"
     ),
-    workers: int | None = typer.Option(None, min=1, help="parallel workers (default: all cores)"),
+    workers: Workers = None,
 ):
     """Random clampings, the shipped scenarios, slow squeezes and free motions at 1x-3x noise, each run
     classed by its failures (pressed harder, above 140 N, supervisor trip, not released, trapped at low

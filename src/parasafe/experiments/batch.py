@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import contextlib
+import csv
 import os
 from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
 
 from joblib import Parallel, delayed, parallel_config
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from ..errors import InputError
+from .metrics import RunMetrics
 
 BACKENDS = ("joblib", "ray")
 
@@ -130,25 +133,24 @@ SUMMARY_COLUMNS = (
 )
 
 
-def summary_row(metrics: dict, file: str, out: str) -> dict:
-    """One row of a batch's summary.csv from a run's metrics."""
-    iso = metrics.get("iso_ts_15066") or {}
-    row = {k: metrics.get(k) for k in SUMMARY_COLUMNS}
+def summary_row(m: RunMetrics, file: str, out: str) -> dict:
+    """One row of a batch's summary.csv: the metrics of the same names, the obstacle's kind, the
+    ISO/TS 15066 check's figures (``iso_*``), the warnings in one cell."""
+    iso = m.iso_ts_15066
+    row = {k: getattr(m, k, None) for k in SUMMARY_COLUMNS}
     row.update(
+        {f"iso_{k}": getattr(iso, k) for k in ("region", "limit_N", "status", "permitted_speed_m_s", "speed_ok")}
+        if iso is not None
+        else {},
         file=file,
         out=out,
-        obstacle=(metrics.get("obstacle") or {}).get("kind", "none"),
-        iso_region=iso.get("region"),
-        iso_limit_N=iso.get("limit_N"),
-        iso_status=iso.get("status"),
-        iso_permitted_speed_m_s=iso.get("permitted_speed_m_s"),
-        iso_speed_ok=iso.get("speed_ok"),
-        warnings="; ".join(metrics.get("warnings", [])),
+        obstacle="none" if m.obstacle is None else m.obstacle.kind,
+        warnings="; ".join(m.warnings),
     )
     return row
 
 
-def _run_one(job: tuple) -> dict:
+def _run_one(job: tuple) -> RunMetrics:
     from .run import run, write
 
     scenario, out, model_dir = job
@@ -160,9 +162,6 @@ def _run_one(job: tuple) -> dict:
 def run_batch(scenarios: Sequence, out, model_dir=None, workers: int | None = None, show: bool = True) -> list[dict]:
     """Run every scenario (in parallel), write each to ``out``/<name>/ and ``out``/summary.csv;
     returns the summary rows. Scenarios of the same name get ``_2``, ``_3``... directories."""
-    import csv
-    from pathlib import Path
-
     out = Path(out)
     dirs: list[Path] = []
     seen: dict[str, int] = {}  # scenario name -> how many of that name so far
@@ -172,9 +171,15 @@ def run_batch(scenarios: Sequence, out, model_dir=None, workers: int | None = No
     jobs = [(sc, d, model_dir) for sc, d in zip(scenarios, dirs)]
     metrics = parallel_map(_run_one, jobs, "scenario runs", workers, show=show)
     rows = [summary_row(m, sc.source, str(d)) for m, sc, d in zip(metrics, scenarios, dirs)]
-    out.mkdir(parents=True, exist_ok=True)
-    with (out / "summary.csv").open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=SUMMARY_COLUMNS)
+    write_csv(out / "summary.csv", rows, SUMMARY_COLUMNS)
+    return rows
+
+
+def write_csv(path: str | Path, rows: Sequence[dict], columns: Sequence[str] | None = None) -> None:
+    """``rows`` as a CSV file with ``columns`` (default: the first row's keys), its directory made."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0] if columns is None else columns))
         w.writeheader()
         w.writerows(rows)
-    return rows

@@ -18,14 +18,12 @@ still held at the end.
 
 from __future__ import annotations
 
-import csv
-import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
 
-from ..experiments.batch import parallel_map
+from ..experiments.batch import parallel_map, write_csv
 from ..experiments.bounds import contact_bounds
 from ..experiments.build import robot_models
 from ..experiments.metrics import CONTACT_EPS_N
@@ -34,6 +32,7 @@ from ..experiments.scenario import Scenario, load_scenario
 from ..model.robot import Robot
 from ..sim.obstacles import Obstacle
 from .failures import failures, row_of
+from .tables import dict_table
 
 # the object models, as scenario [obstacle] keys (file units: N/mm)
 MODELS: dict[str, dict[str, object]] = {
@@ -47,7 +46,6 @@ MODELS: dict[str, dict[str, object]] = {
 ARM_RANGE = ("held", "held_5", "held_20", "fixed")  # 1, 5, 20 N/mm and the fixed mount
 SPEEDS = (0.05, 0.25, 0.4)  # m/s, the paper's slowest and fastest speeds and one between
 STRATEGIES = ("zero_g", "retraction", "structure_opening", "retraction+structure_opening", "elbow_opening")
-PAPER_RELEASE_MS = 110.0  # Fig. 8b: every clamping released within 110 ms of the reaction's start
 TARGETS = {"detected_squeeze_N": 25.0, "max_squeeze_N": 60.0, "max_link_force_N": 140.0, "release_ms": 110.0}
 LOG_KEYS = ("t", "f_contact", "squeeze", "F_hat", "mode")
 
@@ -104,13 +102,15 @@ def run_case(case: ClampingCase) -> dict:
     name = f"{sc.name} ({case.model}, {case.speed:g} m/s, {case.strategy}, from {case.start_from})"
     res = run(sc.replace(name=name), warn=False)
     m, data, obstacle = res.metrics, res.log, res.obstacle
-    assert obstacle is not None, "a clamping case has its object"
+    iso = m.iso_ts_15066
+    assert obstacle is not None and iso is not None, "a clamping case has its object"
     t, sq = data["t"], data["squeeze"][:, 0]
-    k_det = None if m["detection_s"] is None else int(np.searchsorted(t, m["detection_s"]))
+    k_det = None if m.detection_s is None else int(np.searchsorted(t, m.detection_s))
     # released by the strategy's own reaction: the hand was free before any fallback (zero-g, or
     # a release of the never-trapped logic) acted
-    fallbacks = [s for s in (m["zero_g_s"], m["never_trapped_release_s"]) if s is not None]
-    by_reaction = bool(m["released"] and (not fallbacks or m["release_s"] <= min(fallbacks)))
+    fallbacks = [s for s in (m.zero_g_s, m.never_trapped_release_s) if s is not None]
+    rel = m.release_s
+    by_reaction = bool(m.released and rel is not None and (not fallbacks or rel <= min(fallbacks)))
     row = {
         "label": case.label,
         "model": case.model,
@@ -123,37 +123,37 @@ def run_case(case: ClampingCase) -> dict:
         "reaction_stiffness_N_per_mm": case.reaction_stiffness,
         "seed": case.seed,
         "classifier": case.classifier,
-        "detected": m["detected"],
-        "detection_path": m["detection_path"],
-        "decided_as": m["decided_as"],
-        "decided_chain": m["decided_chain"],
-        "detection_delay_ms": m["detection_delay_ms"],
+        "detected": m.detected,
+        "detection_path": m.detection_path,
+        "decided_as": m.decided_as,
+        "decided_chain": m.decided_chain,
+        "detection_delay_ms": m.detection_delay_ms,
         "squeeze_at_detection_N": None if k_det is None else round(float(sq[min(k_det, len(sq) - 1)]), 1),
         "max_squeeze_N": round(float(sq.max()), 1),
         "max_link_force_N": round(float(data["f_contact"].max()), 1),
-        "max_force_on_person_N": m["max_force_on_person_N"],
+        "max_force_on_person_N": m.max_force_on_person_N,
         **passive_bound(Robot(robot_models(sc)[0]), obstacle, data),
-        "reaction": m["reaction"],
-        "reaction_to_release_ms": m["reaction_to_release_ms"],
-        "released": m["released"],
+        "reaction": m.reaction,
+        "reaction_to_release_ms": m.reaction_to_release_ms,
+        "released": m.released,
         "released_by_reaction": by_reaction,
-        "pressed_harder": m["pressed_harder"],
-        "max_force_after_release_N": m["max_force_after_release_N"],
-        "force_on_person_at_end_N": m["force_on_person_at_end_N"],
-        "zero_g": m["zero_g_triggered"],
-        "releases": m["never_trapped_releases"],
-        "fault": None if m["fault"] is None else str(m["fault"]),
+        "pressed_harder": m.pressed_harder,
+        "max_force_after_release_N": m.max_force_after_release_N,
+        "force_on_person_at_end_N": m.force_on_person_at_end_N,
+        "zero_g": m.zero_g_triggered,
+        "releases": m.never_trapped_releases,
+        "fault": None if m.fault is None else str(m.fault),
         "squeeze_held_at_end": bool(sq[-1] > CONTACT_EPS_N),
         "contact_ms": _contact_ms(t, data["f_contact"][:, 0]),
         # the metrics' one ISO/TS 15066 check: a clamping against the region's quasi-static limit
-        "iso_limit_N": m["iso_ts_15066"]["limit_N"],
-        "iso_ok": m["iso_ts_15066"]["ok"],
+        "iso_limit_N": iso.limit_N,
+        "iso_ok": iso.ok,
         # the failure classes of studies.failures (the one definition of each)
         "failures": ";".join(failures(row_of(m, data, sc, "clamping", case.label, case.model))),
     }
     log = {k: data[k] for k in LOG_KEYS}
-    log["reaction_start_s"] = m["reaction_start_s"]
-    log["contact_start_s"] = m["contact_start_s"]
+    log["reaction_start_s"] = m.reaction_start_s
+    log["contact_start_s"] = m.contact_start_s
     return {"row": row, "log": log}
 
 
@@ -183,7 +183,28 @@ def compare_strategies(cases=None, workers: int | None = None, show: bool = True
     return [r["row"] for r in parallel_map(run_case, cases, "clamping runs", workers, show=show)]
 
 
-def summarise(rows: list[dict]) -> list[dict]:
+@dataclass(frozen=True)
+class StrategySummary:
+    """One (model, start_from, strategy) of the comparison over its runs: how many meet each target,
+    and the worst figures (``summarise``; summary.json's clamping_summary)."""
+
+    model: str
+    start_from: str
+    strategy: str
+    runs: int
+    released_by_reaction: int
+    release_within_110ms: int
+    median_release_ms: float | None  # ms, of the runs released by the reaction
+    max_release_ms: float | None  # ms
+    max_squeeze_N: float  # N
+    max_link_force_N: float  # N
+    zero_g: int
+    faults: int
+    squeeze_held_at_end: int
+    median_contact_ms: float  # ms
+
+
+def summarise(rows: list[dict]) -> list[StrategySummary]:
     """Per (model, start_from, strategy): how many runs meet each target, and the worst figures."""
     out = []
     order = {s: i for i, s in enumerate(STRATEGIES)}
@@ -194,44 +215,76 @@ def summarise(rows: list[dict]) -> list[dict]:
         sel = [r for r in rows if (r["model"], r["start_from"], r["strategy"]) == (model, start, strategy)]
         rel = [r["reaction_to_release_ms"] for r in sel if r["released_by_reaction"]]
         out.append(
-            {
-                "model": model,
-                "start_from": start,
-                "strategy": strategy,
-                "runs": len(sel),
-                "released_by_reaction": sum(r["released_by_reaction"] for r in sel),
-                "release_within_110ms": sum(
-                    r["released_by_reaction"] and r["reaction_to_release_ms"] <= 110 for r in sel
-                ),
-                "median_release_ms": float(np.median(rel)) if rel else None,
-                "max_release_ms": max(rel) if rel else None,
-                "max_squeeze_N": max(r["max_squeeze_N"] for r in sel),
-                "max_link_force_N": max(r["max_link_force_N"] for r in sel),
-                "zero_g": sum(r["zero_g"] for r in sel),
-                "faults": sum(r["fault"] is not None for r in sel),
-                "squeeze_held_at_end": sum(r["squeeze_held_at_end"] for r in sel),
-                "median_contact_ms": float(np.median([r["contact_ms"] for r in sel])),
-            }
+            StrategySummary(
+                model=model,
+                start_from=start,
+                strategy=strategy,
+                runs=len(sel),
+                released_by_reaction=sum(r["released_by_reaction"] for r in sel),
+                release_within_110ms=sum(r["released_by_reaction"] and r["reaction_to_release_ms"] <= 110 for r in sel),
+                median_release_ms=float(np.median(rel)) if rel else None,
+                max_release_ms=max(rel) if rel else None,
+                max_squeeze_N=max(r["max_squeeze_N"] for r in sel),
+                max_link_force_N=max(r["max_link_force_N"] for r in sel),
+                zero_g=sum(r["zero_g"] for r in sel),
+                faults=sum(r["fault"] is not None for r in sel),
+                squeeze_held_at_end=sum(r["squeeze_held_at_end"] for r in sel),
+                median_contact_ms=float(np.median([r["contact_ms"] for r in sel])),
+            )
         )
     return out
 
 
-def best_strategy(summary: list[dict], start_from: str = "desired") -> str:
+def targets_met(rows: list[dict]) -> list[tuple[str, float | None, str, int]]:
+    """(what, bound, unit, how many of ``rows`` meet it) for each clamping target (``TARGETS``), the
+    quasi-static limit and no squeeze held at the end."""
+    T = TARGETS
+
+    def count(ok) -> int:
+        return sum(1 for r in rows if ok(r))
+
+    detected = T["detected_squeeze_N"]
+    return [
+        (
+            "detected at a squeeze <=",
+            detected,
+            "N",
+            count(lambda r: r["detected"] and (r["squeeze_at_detection_N"] or 0) <= detected),
+        ),
+        ("max squeeze <=", T["max_squeeze_N"], "N", count(lambda r: r["max_squeeze_N"] <= T["max_squeeze_N"])),
+        (
+            "max link force <=",
+            T["max_link_force_N"],
+            "N",
+            count(lambda r: r["max_link_force_N"] <= T["max_link_force_N"]),
+        ),
+        (
+            "released by the reaction itself within",
+            T["release_ms"],
+            "ms",
+            count(lambda r: r["released_by_reaction"] and r["reaction_to_release_ms"] <= T["release_ms"]),
+        ),
+        ("within the quasi-static limit", None, "", count(lambda r: r["iso_ok"])),
+        ("no squeeze held at the end", None, "", count(lambda r: not r["squeeze_held_at_end"])),
+    ]
+
+
+def best_strategy(summary: list[StrategySummary], start_from: str = "desired") -> str:
     """The strategy that, over every mount, releases the most runs by itself within 110 ms, then has
     the fewest faults, squeezes held at the end and zero-g fallbacks, then the lowest link force."""
-    sel = [s for s in summary if s["start_from"] == start_from]
+    sel = [s for s in summary if s.start_from == start_from]
 
     def score(strategy):
-        rows = [s for s in sel if s["strategy"] == strategy]
+        rows = [s for s in sel if s.strategy == strategy]
         return (
-            -sum(s["release_within_110ms"] for s in rows),
-            sum(s["faults"] for s in rows),
-            sum(s["squeeze_held_at_end"] for s in rows),
-            sum(s["zero_g"] for s in rows),
-            max(s["max_link_force_N"] for s in rows),
+            -sum(s.release_within_110ms for s in rows),
+            sum(s.faults for s in rows),
+            sum(s.squeeze_held_at_end for s in rows),
+            sum(s.zero_g for s in rows),
+            max(s.max_link_force_N for s in rows),
         )
 
-    return min(sorted({s["strategy"] for s in sel}), key=score)
+    return min(sorted({s.strategy for s in sel}), key=score)
 
 
 def iso_cases(speeds=SPEEDS, chains=(1, 2, 3), strategy="auto", seed=0):
@@ -322,25 +375,8 @@ def paper_cases(quick: bool = False):
     return cases
 
 
-def write_csv(path: Path, rows: list[dict]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-
-
 def markdown_table(rows: list[dict], columns: list[str]) -> str:
-    def cell(v):
-        if v is None:
-            return "-"
-        if isinstance(v, float):
-            return f"{v:g}" if math.isfinite(v) else "-"
-        return str(v)
-
-    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
-    lines += ["| " + " | ".join(cell(r.get(c)) for c in columns) + " |" for r in rows]
-    return "\n".join(lines)
+    return "\n".join(dict_table(rows, columns))
 
 
 def figure(results: list[dict], path: Path, title: str, normalize: bool) -> None:
@@ -370,21 +406,8 @@ def figure(results: list[dict], path: Path, title: str, normalize: bool) -> None
     fig.savefig(path, dpi=120)
 
 
-COMPARISON_COLUMNS = [
-    "model",
-    "start_from",
-    "strategy",
-    "runs",
-    "released_by_reaction",
-    "release_within_110ms",
-    "median_release_ms",
-    "max_release_ms",
-    "max_squeeze_N",
-    "max_link_force_N",
-    "zero_g",
-    "faults",
-    "squeeze_held_at_end",
-]
+# the comparison table: every figure of a strategy summary but the median contact time
+COMPARISON_COLUMNS = [f.name for f in fields(StrategySummary) if f.name != "median_contact_ms"]
 ISO_COLUMNS = [
     "chain",
     "speed_m_s",
@@ -440,7 +463,7 @@ def clamping_study(out: str | Path, quick: bool = False, workers: int | None = N
         + ", ".join(f"{v}" for v in speeds)
         + " m/s, the ISO/TS 15066 hand fixed and held, oracle chain)",
         "",
-        markdown_table(summary, COMPARISON_COLUMNS),
+        markdown_table([asdict(r) for r in summary], COMPARISON_COLUMNS),
         "",
         f"Best measured (every mount, the paper's start from the desired pose; `best_strategy`): `{best}`; "
         f"from the measured pose: `{best_strategy(summary, 'actual')}`.",

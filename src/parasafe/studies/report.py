@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import csv
 import json
-from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -18,7 +17,9 @@ import numpy as np
 
 from ..control.estimators import DEFAULT_ESTIMATOR, resolve_kind
 from . import clamping
+from .estimators import EstimatorSummary
 from .estimators import markdown_table as estimator_table
+from .tables import Column, rows_table, table
 
 CONTACT_KINDS = ("platform", "link1", "link2", "clamping")
 
@@ -130,22 +131,6 @@ def bound_cell(r: RunRow | None) -> str:
         return "n/a"
     braked = "not detected" if r.braked_peak_N is None else f"{r.braked_peak_N:.0f} N"
     return f"passive {r.passive_peak_N:.0f} N, braked {braked} at {fmt(r.detection_delay_ms, ' ms')}"
-
-
-def table(header: list[str], body: list[list]) -> list[str]:
-    return [
-        "| " + " | ".join(header) + " |",
-        "|" + "---|" * len(header),
-        *["| " + " | ".join(str(c) for c in row) + " |" for row in body],
-    ]
-
-
-Column = tuple[str, Callable[[RunRow], object]]  # header, the cell of a row
-
-
-def rows_table(rows: list[RunRow], columns: Sequence[Column]) -> list[str]:
-    """A markdown table of typed rows: one column per (header, cell) pair."""
-    return table([h for h, _ in columns], [[cell(r) for _, cell in columns] for r in rows])
 
 
 # cells that several tables share
@@ -697,12 +682,12 @@ def closed_loop_table(rows: list[RunRow]) -> list[str]:
 
 # ------------------------------------------------------------------------------------------ studies
 def estimators_section(s: dict) -> list[str]:
-    summary, st = s["estimators"], s["estimator_settings"]
+    summary, st = [EstimatorSummary(**r) for r in s["estimators"]], s["estimator_settings"]
     lines = [
         f"`studies.estimators` on the same runs for every row: thresholds fitted on {st['calibration_motions']} random "
         f"free motions (peak speeds {st['speed_range'][0]:g}-{st['speed_range'][1]:g} m/s, default model error and "
         f"noise, margin {st['margin']:g}); F^ noise (RMS) and false alarms on held-out free motions "
-        f"({fmt(summary[0]['free_minutes'] if summary else None, '', 2)} simulated minutes per estimator, the robot "
+        f"({fmt(summary[0].free_minutes if summary else None, '', 2)} simulated minutes per estimator, the robot "
         f"not reacting); the shipped collisions {', '.join(st['collisions'])}, retraction from the measured state. "
         "'braked bound': the largest `experiments.bounds` braked peak at each run's detection delay. The controller "
         "cycle is timed by `parasafe bench`, not here.",
@@ -713,15 +698,15 @@ def estimators_section(s: dict) -> list[str]:
     clean = [
         r
         for r in summary
-        if r["threshold"] != "paper"
-        and r["false_alarms"] == 0
-        and r["detected"] == r["collisions"]
-        and r["detection_delay_ms_median"] is not None
+        if r.threshold != "paper"
+        and r.false_alarms == 0
+        and r.detected == r.collisions
+        and r.detection_delay_ms_median is not None
     ]
-    best = min(clean, key=lambda r: (r["detection_delay_ms_median"], r["max_force_N_median"]), default=None)
+    best = min(clean, key=lambda r: (r.detection_delay_ms_median, r.max_force_N_median), default=None)
     no_imu = min(
-        (r for r in clean if r["estimator"] != "fusion"),
-        key=lambda r: (r["detection_delay_ms_median"], r["max_force_N_median"]),
+        (r for r in clean if r.estimator != "fusion"),
+        key=lambda r: (r.detection_delay_ms_median, r.max_force_N_median),
         default=None,
     )
     with_imu, without = resolve_kind(DEFAULT_ESTIMATOR, True), resolve_kind(DEFAULT_ESTIMATOR, False)
@@ -733,16 +718,16 @@ def estimators_section(s: dict) -> list[str]:
         text += "In this run no row detected every collision without a false alarm."
     else:
         text += (
-            f"Measured here, the fastest detection without a false alarm is `{best['estimator']}` with the "
-            f"{best['threshold']} threshold (median {best['detection_delay_ms_median']:.0f} ms, largest force "
-            f"{best['max_force_N_max']:.1f} N)"
+            f"Measured here, the fastest detection without a false alarm is `{best.estimator}` with the "
+            f"{best.threshold} threshold (median {best.detection_delay_ms_median:.0f} ms, largest force "
+            f"{best.max_force_N_max:.1f} N)"
         )
         if no_imu is not None:
             text += (
-                f"; without the IMU `{no_imu['estimator']}` with the {no_imu['threshold']} threshold (median "
-                f"{no_imu['detection_delay_ms_median']:.0f} ms)"
+                f"; without the IMU `{no_imu.estimator}` with the {no_imu.threshold} threshold (median "
+                f"{no_imu.detection_delay_ms_median:.0f} ms)"
             )
-        agree = best["estimator"] == with_imu and (no_imu is None or no_imu["estimator"] == without)
+        agree = best.estimator == with_imu and (no_imu is None or no_imu.estimator == without)
         text += ". " + (
             "The default agrees with this measurement." if agree else "**The default disagrees with this measurement.**"
         )
@@ -750,8 +735,8 @@ def estimators_section(s: dict) -> list[str]:
 
 
 def clamping_section(s: dict) -> list[str]:
-    summary, iso = s["clamping_summary"], s["clamping_iso"]
-    T = clamping.TARGETS
+    summary = [clamping.StrategySummary(**r) for r in s["clamping_summary"]]
+    iso = s["clamping_iso"]  # the study's rows (studies.clamping.run_case)
     speeds = sorted({r["speed_m_s"] for r in iso})
     lines = [
         "### The clamping reactions compared on the same runs",
@@ -763,10 +748,10 @@ def clamping_section(s: dict) -> list[str]:
         + " m/s, the ISO/TS 15066 hand on the fixed and the held mount), parasafe's defaults otherwise, the chain "
         "given (oracle). released_by_reaction: the squeeze ended before any zero-g or release fallback acted.",
         "",
-        clamping.markdown_table(summary, clamping.COMPARISON_COLUMNS),
+        clamping.markdown_table(s["clamping_summary"], clamping.COMPARISON_COLUMNS),
         "",
     ]
-    for start in sorted({r["start_from"] for r in summary}):
+    for start in sorted({r.start_from for r in summary}):
         lines.append(
             f"Best measured from the {start} pose (`studies.clamping.best_strategy`): "
             f"`{clamping.best_strategy(summary, start)}`."
@@ -780,33 +765,11 @@ def clamping_section(s: dict) -> list[str]:
         clamping.markdown_table(iso, clamping.ISO_COLUMNS),
         "",
     ]
-    n = len(iso)
-    checks = [
-        (
-            "detected at a squeeze <=",
-            T["detected_squeeze_N"],
-            "N",
-            sum(1 for r in iso if r["detected"] and (r["squeeze_at_detection_N"] or 0) <= T["detected_squeeze_N"]),
-        ),
-        ("max squeeze <=", T["max_squeeze_N"], "N", sum(1 for r in iso if r["max_squeeze_N"] <= T["max_squeeze_N"])),
-        (
-            "max link force <=",
-            T["max_link_force_N"],
-            "N",
-            sum(1 for r in iso if r["max_link_force_N"] <= T["max_link_force_N"]),
-        ),
-        (
-            "released by the reaction itself within",
-            T["release_ms"],
-            "ms",
-            sum(1 for r in iso if r["released_by_reaction"] and r["reaction_to_release_ms"] <= T["release_ms"]),
-        ),
-        ("within the quasi-static limit", None, "", sum(1 for r in iso if r["iso_ok"])),
-        ("no squeeze held at the end", None, "", sum(1 for r in iso if not r["squeeze_held_at_end"])),
-    ]
     lines.append(
         "Clamping targets: "
-        + "; ".join(f"{what}{'' if b is None else f' {b:g} {u}'}: {k}/{n}" for what, b, u, k in checks)
+        + "; ".join(
+            f"{what}{'' if b is None else f' {b:g} {u}'}: {k}/{len(iso)}" for what, b, u, k in clamping.targets_met(iso)
+        )
         + "."
     )
     return lines

@@ -16,7 +16,6 @@ and then only chooses the reaction.
 
 from __future__ import annotations
 
-import csv
 import json
 import time
 from dataclasses import asdict, dataclass, field, fields
@@ -25,8 +24,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..experiments.batch import parallel_map
+from ..experiments.batch import parallel_map, write_csv
 from ..experiments.scenario import Scenario, load_scenario
+from .tables import rows_table
 
 CONTACT_SCENARIOS = (
     "platform_collision_0.25",
@@ -260,9 +260,9 @@ def run_case(case: Case) -> RobustnessRun:
 
     res = run(case.scenario)
     m, log, sc = res.metrics, res.log, case.scenario
-    contact = m["contact_start_s"] is not None
+    contact = m.contact_start_s is not None
     t = log["t"]
-    free = t < m["contact_start_s"] if contact else np.ones_like(t, dtype=bool)
+    free = t < m.contact_start_s if contact else np.ones_like(t, dtype=bool)
     # the estimate's share of the detector's own threshold of each cycle (it follows the commanded
     # motion): 1 is a detection
     eps_t = log["eps_r_t"][free]
@@ -274,22 +274,22 @@ def run_case(case: Case) -> RobustnessRun:
         scenario=sc.name,
         kind=kind,
         strategy=str(sc.controller.reaction.strategy),
-        detected=m["detected"],
-        false_detection=bool(m["detected"]) if kind == "free" else bool(m["false_detection"]),
+        detected=m.detected,
+        false_detection=bool(m.detected) if kind == "free" else bool(m.false_detection),
         contact=contact,
-        missed=kind != "free" and contact and not m["detected"],
-        detection_delay_ms=m["detection_delay_ms"],
-        reaction=m["reaction"],
-        max_contact_force_N=m["max_contact_force_N"],
-        reaction_to_release_ms=m["reaction_to_release_ms"],
-        released=m["released"] if contact else None,
-        zero_g_triggered=m["zero_g_triggered"],
+        missed=kind != "free" and contact and not m.detected,
+        detection_delay_ms=m.detection_delay_ms,
+        reaction=m.reaction,
+        max_contact_force_N=m.max_contact_force_N,
+        reaction_to_release_ms=m.reaction_to_release_ms,
+        released=m.released if contact else None,
+        zero_g_triggered=m.zero_g_triggered,
         final_force_N=round(float(log["f_contact"][-1].max()), 2) if log["f_contact"].size else 0.0,
-        supervisor_fault=m["fault"],
-        trip_s=m["fault_s"],
-        tripped_before_contact=m["fault"] is not None
-        and m["fault_s"] is not None
-        and (not contact or m["fault_s"] <= m["contact_start_s"]),
+        supervisor_fault=m.fault,
+        trip_s=m.fault_s,
+        tripped_before_contact=m.fault is not None
+        and m.fault_s is not None
+        and (m.contact_start_s is None or m.fault_s <= m.contact_start_s),
         free_F_hat_ratio=round(ratio, 3),
     )
 
@@ -447,17 +447,24 @@ def _report(
         f"Contact scenarios: {', '.join(contact)} (their own strategies, clamping classified by the oracle). "
         f"Free motions: {', '.join(free)}. One seed per scenario (its own).",
         "",
-        "| fault | level | false det. (free) | missed | max force (N) | max release collision / clamping (ms) | "
-        "unreleased | max \\|F^\\| / threshold before contact | trips |",
-        "|---|---|---|---|---|---|---|---|---|",
+        *rows_table(
+            summary,
+            [
+                ("fault", lambda s: s.fault),
+                ("level", lambda s: s.level),
+                ("false det. (free)", lambda s: f"{s.false_detections_free}/{s.free_runs}"),
+                ("missed", lambda s: f"{s.missed_contacts}/{s.contact_runs}"),
+                ("max force (N)", lambda s: _fmt(s.max_contact_force_N, 1)),
+                (
+                    "max release collision / clamping (ms)",
+                    lambda s: f"{_fmt(s.max_collision_release_ms)} / {_fmt(s.max_clamping_release_ms)}",
+                ),
+                ("unreleased", lambda s: s.unreleased),
+                ("max \\|F^\\| / threshold before contact", lambda s: _fmt(s.max_free_F_hat_ratio, 2)),
+                ("trips", lambda s: s.trip_codes or 0),
+            ],
+        ),
     ]
-    for s in summary:
-        lines.append(
-            f"| {s.fault} | {s.level} | {s.false_detections_free}/{s.free_runs} | "
-            f"{s.missed_contacts}/{s.contact_runs} | {_fmt(s.max_contact_force_N, 1)} | "
-            f"{_fmt(s.max_collision_release_ms)} / {_fmt(s.max_clamping_release_ms)} | "
-            f"{s.unreleased} | {_fmt(s.max_free_F_hat_ratio, 2)} | {s.trip_codes or 0} |"
-        )
     broken = [f for f in found if found[f]["breaks"]]
     degraded = [f for f in found if not found[f]["breaks"] and found[f]["degrades"]]
     holds = [f for f in found if not found[f]["breaks"] and not found[f]["degrades"]]
@@ -577,14 +584,6 @@ def _plot(summary: list[FaultSummary], rows: list[RobustnessRun], path: Path) ->
     fig.savefig(path, dpi=120)
 
 
-def _write_csv(path: Path, rows: list[RobustnessRun] | list[FaultSummary], keys: list[str]) -> None:
-    with path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        for r in rows:
-            w.writerow(asdict(r))
-
-
 def robustness(
     out: str | Path, quick: bool = False, workers: int | None = None, faults=None, show: bool = True
 ) -> RobustnessResult:
@@ -600,8 +599,8 @@ def robustness(
     rows = parallel_map(run_case, cs, "robustness runs", workers, show=show)
     summary = summarize(rows)
     wall = time.perf_counter() - t0
-    _write_csv(out / "robustness.csv", summary, SUMMARY_KEYS)
-    _write_csv(out / "robustness_runs.csv", rows, RUN_KEYS)
+    write_csv(out / "robustness.csv", [asdict(r) for r in summary], SUMMARY_KEYS)
+    write_csv(out / "robustness_runs.csv", [asdict(r) for r in rows], RUN_KEYS)
     found = findings(summary, rows)
     result = RobustnessResult(
         summary=summary,
