@@ -489,7 +489,7 @@ def bench(
         t.add_column(c)
     missed = []
     for name, v in res.items():
-        met = target_met(name, v)
+        met = target_met(name, v, yardstick)
         if met is False:
             missed.append(name)
         mark = {None: "", True: "yes", False: "[bold red]MISSED[/]"}[met]

@@ -27,10 +27,17 @@ def recorded_measurements(sc: Scenario, warn: bool = True) -> list[Measurement]:
 def replay_step_times(sc: Scenario, meas: list[Measurement]) -> list[float]:
     """Wall times (s) of ``Controller.step`` of a fresh controller of ``sc`` replayed on the recorded
     ``meas`` (task, detection, reaction), without the first 10 cycles (warm-up)."""
+    return replay_times(sc, meas)[0]
+
+
+def replay_times(sc: Scenario, meas: list[Measurement]) -> tuple[list[float], list[float]]:
+    """(wall times of ``Controller.step``, compute times the compiled cycle measured itself) in s of
+    a fresh controller of ``sc`` replayed on the recorded ``meas``, without the first 10 cycles."""
     fresh = build(sc, warn=False).controller
-    times = []
+    times, core = [], []
     for m in meas[:-1]:
         t0 = time.perf_counter()
         fresh.step(m)
         times.append(time.perf_counter() - t0)
-    return times[10:]
+        core.append(fresh.cycle.duration_s)
+    return times[10:], core[10:]

@@ -8,14 +8,14 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from functools import partial
+from functools import cache, partial
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ParasafeError
 from ..experiments.build import build
-from ..experiments.replay import recorded_measurements, replay_step_times
+from ..experiments.replay import recorded_measurements, replay_times
 from ..experiments.run import run
 from ..experiments.scenario import load_scenario
 
@@ -103,14 +103,22 @@ def bench_elbow_opening(n_poses: int = 60) -> dict:
 
 
 def bench_controller(scenario: str = "platform_collision_0.25", cycles: int | None = None) -> dict:
-    """Controller.step replayed on the measurements of a recorded run (task, detection, reaction);
-    ``cycles``: at least this many timed cycles (the recording replayed again by fresh controllers)."""
+    """Controller.step replayed on the measurements of a recorded run (task, detection, reaction):
+    ``step``, its wall time seen from Python (the compiled cycle and the conversion of the
+    measurement and the command); ``core``, the compiled cycle's own compute time; ``overruns``, its
+    cycles longer than the 1 ms budget. ``cycles``: at least this many timed cycles (the recording
+    replayed again by fresh controllers)."""
     sc = load_scenario(scenario)
     meas = recorded_measurements(sc)
-    times = replay_step_times(sc, meas)
-    while cycles is not None and len(times) < cycles:
-        times += replay_step_times(sc, meas)
-    return _stats(times if cycles is None else times[:cycles])
+    times: list[float] = []
+    core: list[float] = []
+    while not times or (cycles is not None and len(times) < cycles):
+        t, c = replay_times(sc, meas)
+        times, core = times + t, core + c
+    if cycles is not None:
+        times, core = times[:cycles], core[:cycles]
+    budget = build(sc, warn=False).controller.settings.supervisor.cycle_budget_s
+    return {"step": _stats(times), "core": _stats(core), "overruns": int(np.sum(np.asarray(core) > budget))}
 
 
 def bench_twin(seconds: float = 1.0, repeats: int = 5) -> float:
@@ -184,22 +192,33 @@ def bench_reference(n: int = 20000) -> dict:
 TARGETS: dict[str, tuple[str, str, float]] = {  # name -> (statistic, "<=" or ">=", value)
     "model_update_us": ("median", "<=", 100.0),
     "controller_cycle_us": ("median", "<=", 200.0),
+    "core_overruns": ("value", "<=", 0.0),
     "classifier_us": ("median", "<=", 20.0),
     "twin_realtime_factor": ("value", ">=", 20.0),
     "reproduce_quick_s": ("value", "<=", 300.0),
 }
 
 
+# ... and in yardsticks of the same run (on a shared machine the ratio is what carries over)
+YARDSTICK_TARGETS: dict[str, tuple[str, str, float]] = {
+    "core_cycle_us": ("median", "<=", 3.0),
+}
+
+
 def target_text(name: str) -> str:
-    stat, op, value = TARGETS[name]
-    return f"{'' if stat == 'value' else stat + ' '}{op} {value:g}"
+    stat, op, value = TARGETS[name] if name in TARGETS else YARDSTICK_TARGETS[name]
+    unit = " yardsticks" if name in YARDSTICK_TARGETS else ""
+    return f"{'' if stat == 'value' else stat + ' '}{op} {value:g}{unit}"
 
 
-def target_met(name: str, measured: dict | float | None) -> bool | None:
-    """Whether a measured figure meets its target (None: no target, or nothing measured)."""
-    if name not in TARGETS or measured is None:
+def target_met(name: str, measured: dict | float | None, yardstick: float | None = None) -> bool | None:
+    """Whether a measured figure meets its target (None: no target, or nothing measured); a target in
+    yardsticks needs the ``yardstick`` (us) of the same run."""
+    if measured is None or (name not in TARGETS and (name not in YARDSTICK_TARGETS or yardstick is None)):
         return None
-    stat, op, value = TARGETS[name]
+    stat, op, value = TARGETS[name] if name in TARGETS else YARDSTICK_TARGETS[name]
+    if name in YARDSTICK_TARGETS:
+        value *= yardstick  # type: ignore[operator]
     v = measured[stat] if isinstance(measured, dict) else measured
     return bool(v <= value) if op == "<=" else bool(v >= value)
 
@@ -207,12 +226,15 @@ def target_met(name: str, measured: dict | float | None) -> bool | None:
 def run_bench(progress=None, with_reproduce: bool = True, cycles: int | None = None) -> dict:
     """Every figure of ``parasafe bench``; ``cycles``: the controller cycles to time (default: one
     replay of the recorded run, ~1500)."""
+    cycle = cache(partial(bench_controller, cycles=cycles))  # one replay gives the three cycle figures
     steps: list[tuple[str, Callable[[], dict | float]]] = [
         ("reference_numpy_solve3_us", bench_reference),
         ("core_call_overhead_us", bench_call_overhead),
         ("model_update_us", bench_model_update),
         ("core_model_update_us", bench_core_model_update),
-        ("controller_cycle_us", lambda: bench_controller(cycles=cycles)),
+        ("controller_cycle_us", lambda: cycle()["step"]),
+        ("core_cycle_us", lambda: cycle()["core"]),
+        ("core_overruns", lambda: cycle()["overruns"]),
         ("classifier_us", bench_classifier),
         ("elbow_opening_us", bench_elbow_opening),
         ("twin_realtime_factor", bench_twin),
