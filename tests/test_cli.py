@@ -202,6 +202,7 @@ def test_bench_reports_the_yardstick_and_marks_each_target_met_or_missed(tmp_pat
         "reference_numpy_solve3_us": stats(4.0, 9.0),
         "model_update_us": stats(40.0, 90.0),
         "controller_cycle_us": stats(260.0, 450.0),  # above its 200 us target
+        "core_cycle_us": stats(8.0, 12.0),  # 2 yardsticks: within its 3
         "elbow_opening_us": {"whole": stats(12.0, 27.0), "slice": stats(6.0, 8.0)},  # a figure of figures
         "twin_realtime_factor": 25.0,
     }
@@ -222,5 +223,8 @@ def test_bench_reports_the_yardstick_and_marks_each_target_met_or_missed(tmp_pat
     assert json.loads((tmp_path / "b.json").read_text())["targets_missed"] == ["controller_cycle_us"]
     assert runner.invoke(app, ["bench", "--no-reproduce", "--cycles", "10"]).exit_code == 2  # below 100
     assert runner.invoke(app, ["bench", "--no-reproduce", "--strict"]).exit_code == 1
+    assert "median <= 3 yardsticks" in res.output
     figures["controller_cycle_us"] = stats(150.0, 300.0)
     assert runner.invoke(app, ["bench", "--no-reproduce", "--strict"]).exit_code == 0
+    figures["core_cycle_us"] = stats(16.0, 20.0)  # 4 yardsticks of this run's 4 us
+    assert "targets missed: core_cycle_us" in runner.invoke(app, ["bench", "--no-reproduce"]).output
