@@ -102,6 +102,9 @@ def bench_elbow_opening(n_poses: int = 60) -> dict:
     return {"whole": _stats(whole), "slice": _stats(slices)}
 
 
+CLAMPING_REPLAY = "clamping_chain1_0.05"  # detected, classified, released by an elbow opening
+
+
 def bench_controller(scenario: str = "platform_collision_0.25", cycles: int | None = None) -> dict:
     """Controller.step replayed on the measurements of a recorded run (task, detection, reaction):
     ``step``, its wall time seen from Python (the compiled cycle and the conversion of the
@@ -193,6 +196,7 @@ TARGETS: dict[str, tuple[str, str, float]] = {  # name -> (statistic, "<=" or ">
     "model_update_us": ("median", "<=", 100.0),
     "controller_cycle_us": ("median", "<=", 200.0),
     "core_overruns": ("value", "<=", 0.0),
+    "core_cycle_clamping_us": ("max", "<=", 1000.0),  # every cycle within the 1 ms budget
     "classifier_us": ("median", "<=", 20.0),
     "twin_realtime_factor": ("value", ">=", 20.0),
     "reproduce_quick_s": ("value", "<=", 300.0),
@@ -235,6 +239,8 @@ def run_bench(progress=None, with_reproduce: bool = True, cycles: int | None = N
         ("controller_cycle_us", lambda: cycle()["step"]),
         ("core_cycle_us", lambda: cycle()["core"]),
         ("core_overruns", lambda: cycle()["overruns"]),
+        # a clamping: the cycle that classifies, plans the elbow opening and its Ruckig trajectory
+        ("core_cycle_clamping_us", lambda: bench_controller(CLAMPING_REPLAY)["core"]),
         ("classifier_us", bench_classifier),
         ("elbow_opening_us", bench_elbow_opening),
         ("twin_realtime_factor", bench_twin),
