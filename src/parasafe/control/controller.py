@@ -282,12 +282,13 @@ class Controller:
             cmd = self.core.reject(t, _core.Fault[fault.name])
             if not was_tripped:
                 self.supervisor._message = message
-        self._report()
+        self.report()
         return command_from_core(cmd)
 
-    def _report(self) -> None:
-        """What the cycle did that the log states once: the trip, the noise warning, a safe state
-        without a model."""
+    def report(self) -> None:
+        """Log, once each, what the compiled cycle did that the log states: the trip, the noise
+        warning (also kept in ``warnings``), a safe state without a model. ``step`` calls it; call it
+        after driving ``core`` directly (the bridge's real-time loop does)."""
         core = self.core
         if core.supervisor.tripped and not self._trip_logged:
             self._log_trip()

@@ -81,6 +81,7 @@ def control(
     controller = make_controller(scenario, robot, task, settings=settings)
     cycle = controller_cycle(controller)
     result = run_control(url, cycle, settings.dt, loop, out, die_at=die_at).__dict__
+    controller.report()  # the loop's thread drove the compiled cycle: its trip and warnings to the log
     (out / OUTCOME).write_bytes(pickle.dumps(Outcome.of(controller)))
     return result
 
