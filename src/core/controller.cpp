@@ -212,6 +212,7 @@ void Controller::finish(Command& c, bool have_st, double t_start) {
   }
   ++cycle_.cycles;
   cycle_.duration_s = now_s() - t_start;
+  if (cycle_.duration_s > cycle_.max_duration_s) cycle_.max_duration_s = cycle_.duration_s;
   supervisor_.check_overrun(cycle_.duration_s, c);
 }
 

@@ -2788,6 +2788,9 @@ class Controller(Cycle):
     def duration_s(self) -> float: ...
 
     @property
+    def max_duration_s(self) -> float: ...
+
+    @property
     def cycles(self) -> int: ...
 
     @property

@@ -75,6 +75,11 @@ class CycleState:
     def duration_s(self) -> float:
         return float(self._core.duration_s)
 
+    @property
+    def max_duration_s(self) -> float:
+        """s, the largest compute time of a cycle since the start (or the last reset)."""
+        return float(self._core.max_duration_s)
+
 
 class SupervisorState:
     """The compiled supervisor's trip as Python reads it: ``reason`` (a ``Fault``), ``safe_state``,

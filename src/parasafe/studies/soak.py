@@ -170,6 +170,7 @@ class Soak:
         self.episodes: list[dict] = []
         self.trips: list[dict] = []
         self.overruns = 0
+        self.largest_cycle_s = 0.0  # s, the compiled cycle's largest compute time over the soak
         self.free_F_hat = np.zeros(3)  # largest |F^| per axis in contact-free stretches
         self.rest_F_hat = np.zeros(3)  # largest |F^| per axis while holding at rest (drift)
         self.free_threshold_ratio = 0.0  # largest |F^_j| / eps_r,j(t) in contact-free stretches
@@ -194,6 +195,7 @@ class Soak:
         self.cycles += len(log["t"])
         sup = controller.supervisor
         self.overruns += sup.overruns
+        self.largest_cycle_s = max(self.largest_cycle_s, controller.cycle.max_duration_s)
         if sup.reason is not None:
             self.trips.append(
                 {"episode": episode, "phase": phase, "t": sup.trip_s, "reason": sup.reason, "message": sup.message}
@@ -417,6 +419,7 @@ class Soak:
             "supervisor_trips": len(self.trips),
             "trips": self.trips,
             "overruns": self.overruns,
+            "largest_cycle_us": round(self.largest_cycle_s * 1e6, 1),
             "eps_r": self.eps_r.tolist(),
             "max_free_F_hat": np.round(self.free_F_hat, 4).tolist(),
             "max_free_F_hat_ratio": round(ratio, 4),

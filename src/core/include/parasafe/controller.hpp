@@ -51,6 +51,7 @@ struct CycleState {
   bool has_detection = false;
   Detection detection;
   double duration_s = 0.0;     // s, the last step's compute time
+  double max_duration_s = 0.0; // s, the largest since the start
   std::int64_t cycles = 0;
 };
 
