@@ -1,0 +1,316 @@
+// The whole compiled cycle allocates nothing: a replaced global operator new counts every heap
+// allocation inside Controller::step while 12,000 cycles (12 s at 1 kHz) of a clamping run go
+// through it: a straight task motion, then a squeeze on link 2 of chain 1 (its wrench on the
+// platform passes through C_1) that the oracle classifies as the clamping of chain 1, the
+// detection, the reaction (Algorithm 1 with the elbow opening, planned by Ruckig in the cycle), a
+// collision beyond eps_g (zero-g), lost frames bridged by the last command, and one non-finite
+// sample late in the run that trips the supervisor into a safe state, which keeps tracking the
+// robot. The configuration is control.settings' defaults (core_config.py fills the same fields),
+// with the paper's momentum observer. The plant is kinematic: the platform follows the commanded
+// pose (it yields to the contact in zero-g, it rests in a safe state) and the motors' read-back is
+// the torque the model needs for that motion minus the contact's wrench. Construction may
+// allocate; only step() is counted. Fails on one allocation, or unless the run reached a
+// detection, a reaction, an elbow opening (or at least its planned target), zero-g and a safe state.
+//
+//   test_controller_no_heap
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <new>
+
+#include "parasafe/controller.hpp"
+#include "parasafe/trajectory.hpp"
+#include "count_new.hpp"
+
+using namespace parasafe;
+
+namespace {
+const double deg = kPi / 180.0;
+
+Robot bench() {  // src/parasafe/data/planar_3rrr_testbench.toml
+  const double base_r[3] = {0.6877, 0.6922, 0.6666}, base_a[3] = {0.0, 120.7631, 240.4901};
+  const double psi[3] = {90.0, 210.7631, 330.4901}, plat_a[3] = {0.0, 120.0, 240.0};
+  RobotParams p;
+  for (int i = 0; i < 3; ++i) {
+    p.base_joints(i, 0) = base_r[i] * std::cos(base_a[i] * deg);
+    p.base_joints(i, 1) = base_r[i] * std::sin(base_a[i] * deg);
+    p.platform_joints(i, 0) = 0.107 * std::cos(plat_a[i] * deg);
+    p.platform_joints(i, 1) = 0.107 * std::sin(plat_a[i] * deg);
+    p.psi[i] = psi[i] * deg;
+  }
+  p.l1 = Vec3(0.58152, 0.58121, 0.58215);
+  p.l2 = Vec3(0.62002, 0.61964, 0.61975);
+  p.elbow = Vec3::Ones();
+  p.m1 = Vec3::Constant(2.272);
+  p.m2 = Vec3::Constant(0.75);
+  p.c1 = Vec3::Constant(0.29);
+  p.c2 = Vec3::Constant(0.311);
+  p.i1 = Vec3::Constant(0.06404);
+  p.i2 = Vec3::Constant(0.02401);
+  p.m_platform = 0.642;
+  p.i_platform = 0.003675;
+  p.active_viscous = Vec3(0.00165, 0.00076, 0.00107);
+  p.active_coulomb = Vec3(0.565, 0.645, 0.590);
+  p.passive_viscous = Vec3(0.0983, 0.2236, 0.0586);
+  p.passive_coulomb = Vec3(0.0, 0.0381, 0.0);
+  p.qa_min = -150.0 * deg;
+  p.qa_max = 150.0 * deg;
+  p.torque_limit = 50.0;
+  return make_robot(p);
+}
+
+// control.settings.ControllerSettings' defaults, as control/core_config.py fills them (the
+// momentum observer with the paper's fixed thresholds, DEFAULT_THRESHOLDS["momentum"])
+ControllerConfig defaults() {
+  ControllerConfig c;
+  c.dt = 1e-3;
+  c.K = Vec3(2000.0, 2000.0, 85.0);  // STIFFNESS_DEFAULT
+  c.D_xi = Vec3::Ones();
+  c.velocity = VelocityEstimatorConfig{c.dt, 30.0};  // filters.VELOCITY_CUTOFF_HZ
+  c.clock = SampleClockConfig{c.dt, 3};
+  c.estimator = EstimatorKind::kMomentum;
+  c.momentum.gain = Vec3::Constant(20.0);  // OBSERVER_GAIN_DEFAULT
+  c.momentum.dt = c.dt;
+  ThresholdConfig& th = c.detection.thresholds;
+  th.floor = Vec3(10.0, 10.0, 1.0);
+  th.accel_gain = Vec3::Zero();
+  th.velocity_gain = Vec3::Zero();
+  th.eps_g_factor = 4.0;
+  th.eps_g_min = Vec3(40.0, 40.0, 4.0);
+  th.noise = Vec3::Zero();
+  th.noise_gain = 6.0;
+  th.noise_mean_s = 0.01;
+  th.noise_window_s = 0.2;
+  th.noise_gate = 4.0;
+  th.noise_warn_ratio = 3.0;
+  QuasiStaticConfig& qs = c.detection.quasi_static;
+  qs.enabled = true;
+  qs.squeeze_N = 15.0;
+  qs.lever_m = 0.07;
+  qs.time_constant_s = 0.02;
+  qs.residual_floor_Nm = 0.05;
+  qs.max_distance_m = 0.03;
+  qs.release_fraction = 0.7;
+  qs.dwell_s = 0.01;
+  qs.onset_fraction = 0.3;
+  qs.accel_gain_Nm = 0.1;
+  qs.rotation_lever_m = 0.107;
+  qs.accel_hold_s = 0.1;
+  qs.rest_squeeze_N = 3.0;
+  qs.rest_distance_m = 0.01;
+  qs.rest_dwell_s = 0.1;
+  SupervisorConfig& s = c.supervisor;
+  s.type1_min = 0.2;
+  s.type2_min = 0.05;
+  s.joint_limit_margin = 2.0 * deg;
+  s.workspace_xy = 0.25;
+  s.workspace_phi = 40.0 * deg;
+  s.chain_distance_min = 0.05;
+  s.encoder_jump = 0.05;
+  s.max_stale_cycles = 3;
+  s.torque_readback_factor = 1.5;
+  s.brake_damping = 5.0;
+  s.release_damping = 1.0;
+  s.zero_g_damping_s = 0.1;
+  s.wall_band_xy = 0.02;
+  s.wall_band_phi = 3.0 * deg;
+  s.wall_band_joint = 3.0 * deg;
+  s.wall_stiffness = Vec3(2.0e4, 2.0e4, 300.0);
+  s.wall_joint_stiffness = 300.0;
+  s.cycle_budget_s = 1e-3;
+  s.overrun = OverrunPolicy::kCount;
+  s.imu_max_age_s = 0.01;
+  s.release_max = Vec3(20.0, 20.0, 2.0);  // supervisor.RELEASE_MAX
+  c.release = BrakeReleaseConfig{0.05, 0.05, 0.05};  // core_config.RELEASE_FILTER_S, RELEASE_DONE_N; rest_speed
+  ReactionConfig& r = c.reaction;
+  r.strategy = Strategy::kAuto;
+  r.stiffness = 2000.0;
+  r.distance = 0.05;
+  r.opening_angle = 5.0 * deg;
+  r.start_from = StartFrom::kActual;
+  r.limits = MotionLimits{Vec3(0.5, 0.5, 3.0), Vec3(100.0, 100.0, 60.0), Vec3(1e5, 1e5, 6000.0)};
+  r.persist_s = 0.15;
+  r.eps_g_grace_s = 0.02;
+  r.zero_g_settle_s = 0.1;
+  r.torque_margin = 0.6;
+  r.elbow_opening_angle = 3.0 * deg;
+  r.elbow_opening_max = 15.0 * deg;
+  r.rest_speed = 0.05;
+  r.clearance = 0.008;
+  r.elbow_opening_step_max = 0.12;
+  r.elbow_opening_rotation_max = 35.0 * deg;
+  r.release_settle_s = 0.1;
+  r.max_releases = 3;
+  r.press_factor = 1.5;
+  r.press_allowance_N = 5.0;
+  c.margins = Margins{s.type1_min, s.type2_min, s.joint_limit_margin, s.workspace_xy, s.workspace_phi,
+                      s.chain_distance_min, r.elbow_opening_step_max, r.elbow_opening_rotation_max};
+  c.squeeze_lever_m = qs.lever_m;
+  c.squeeze_distance_m = qs.max_distance_m;
+  c.stiffness_blend_s = 0.010;  // impedance.STIFFNESS_BLEND_S
+  return c;
+}
+
+double ramp(double t, double t0, double rise) { return t < t0 ? 0.0 : (t < t0 + rise ? (t - t0) / rise : 1.0); }
+
+// The model of the plant at pose x moving with xd (the controller's own model functions).
+bool plant_model(const Robot& r, const Vec3& x, const Vec3& xd, Vec9& q, ModelState& st) {
+  int failed = -1;
+  if (inverse_kinematics(r, x, q, failed) != Status::kOk) return false;
+  const Vec3 qa(q[0], q[3], q[6]);
+  model_update(r, qa, Vec3::Zero(), x, st);  // J_xqa at x, then the joint velocities of xd
+  if (st.status != Status::kOk) return false;
+  model_update(r, qa, inv3(st.J_xqa) * xd, x, st);
+  return st.status == Status::kOk;
+}
+
+struct Reached {
+  int detections = 0;  // task -> reaction / zero-g switches (a new contact detected)
+  bool reaction = false, zero_g = false, safe = false, elbow_opening = false, target = false;
+  int bridged = 0;
+  Mode safe_mode = Mode::kTask;
+  Fault fault = Fault::kNone;
+  long allocations = 0;
+  int cycles = 0;
+  double max_step_s = 0.0, wall_s = 0.0;
+  double max_F_hat = 0.0;
+};
+}  // namespace
+
+int main() {
+  const Robot robot = bench();
+  const ControllerConfig config = defaults();
+  const double dt = config.dt;
+  // the task: a straight line at rest at both ends, planned with the task's default limits
+  // (settings.TASK_LIMITS_DEFAULT), from 0.2 s on
+  const Vec3 x0(0.01, -0.02, 0.05), x1(0.06, 0.01, 0.05);
+  Trajectory task;
+  if (!reaction_trajectory(x0, Vec3::Zero(), Vec3::Zero(), x1,
+                           MotionLimits{Vec3(1.5, 1.5, 3.0), Vec3(12.0, 12.0, 20.0), Vec3(200.0, 200.0, 400.0)}, 0.2,
+                           task)) {
+    std::fprintf(stderr, "no task trajectory from (%g, %g, %g) to (%g, %g, %g)\n", x0[0], x0[1], x0[2], x1[0], x1[1],
+                 x1[2]);
+    return 2;
+  }
+  const OracleClassifier clamping{true, 1};
+  ClassifierRef classifier;
+  classifier.oracle = &clamping;
+  Controller ctrl(robot, task, config, classifier);
+
+  // the contacts: a squeeze of 25 N on link 2 of chain 1 from 1.0 s (ramped over 0.1 s), which lets
+  // go once the platform has moved 1-2 cm from where it started; at 5.0 s a 60 N push on the
+  // platform towards the centre (beyond eps_g = 40 N, ramped over 20 ms) that lets go the same way;
+  // lost frames (2 repeated samples) at 0.5 s, 2.0 s and 7.0 s; a NaN encoder sample at 9.0 s
+  const double t_squeeze = 1.0, squeeze_N = 25.0, t_push = 5.0, push_N = 60.0, t_nan = 9.0;
+  const int n_cycles = 12000;
+  Vec3 x = x0, v = Vec3::Zero();  // the plant's pose and velocity
+  Vec3 squeeze_at = x0, push_at = x0, push_dir = Vec3::Zero();
+  Vec9 q;
+  ModelState plant;
+  Measurement m;
+  Command c;
+  c.x_d = x0;
+  Reached got;
+  Mode last_mode = Mode::kTask;
+  std::int64_t seq = 0;
+  double track_err = 0.0;  // m, the safe state's reported pose against the plant's
+  const auto let_go = [](const Vec3& from, const Vec3& at) {  // 1 until 3 cm from where it started, 0 from 4 cm
+    return std::fmin(1.0, std::fmax(0.0, 4.0 - (at - from).head<2>().norm() / 0.01));
+  };
+  const auto wall0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < n_cycles; ++k) {
+    const double t = k * dt;
+    if (!plant_model(robot, x, v, q, plant)) {
+      std::fprintf(stderr, "t = %g s: the plant's pose (%g, %g, %g) has no model\n", t, x[0], x[1], x[2]);
+      return 2;
+    }
+    Vec3 F_ext = Vec3::Zero();  // environment on the robot, at the platform's origin
+    if (k == int(t_squeeze / dt)) squeeze_at = x;
+    if (t >= t_squeeze) {  // on link 2 of chain 1, normal to it: its line of action passes through C_1
+      const double f = squeeze_N * ramp(t, t_squeeze, 0.1) * let_go(squeeze_at, x);
+      const Vec2 C1 = plant.chains.C.row(0).transpose(), n2 = plant.chains.n2.row(0).transpose();
+      const Vec2 F = f * n2, r = C1 - x.head<2>();
+      F_ext += Vec3(F[0], F[1], r[0] * F[1] - r[1] * F[0]);
+    }
+    if (k == int(t_push / dt)) push_at = x, push_dir = Vec3(-x[0], -x[1], 0.0) / x.head<2>().norm();
+    if (t >= t_push) F_ext += push_N * ramp(t, t_push, 0.02) * let_go(push_at, x) * push_dir;
+    const bool lost = (k >= 500 && k < 502) || (k >= 2000 && k < 2002) || (k >= 7000 && k < 7002);
+    if (!lost) {
+      m.t = t;
+      m.seq = ++seq;
+      m.qa = Vec3(q[0], q[3], q[6]);
+      m.qp = Vec3(q[1], q[4], q[7]);
+      m.tau = c.tau;  // the drives' read-back: the last command
+      if (k == int(t_nan / dt)) m.qa[1] = std::numeric_limits<double>::quiet_NaN();
+    }
+    got.bridged += lost;
+    const long before = heap_allocations();
+    ctrl.step(m, c);
+    got.allocations += heap_allocations() - before;
+    ++got.cycles;
+    got.max_step_s = std::fmax(got.max_step_s, ctrl.cycle().duration_s);
+    got.max_F_hat = std::fmax(got.max_F_hat, c.F_hat.head<2>().norm());
+    if (last_mode == Mode::kTask && (c.mode == Mode::kReaction || c.mode == Mode::kZeroG)) ++got.detections;
+    got.reaction |= c.mode == Mode::kReaction;
+    got.zero_g |= c.mode == Mode::kZeroG;
+    if (is_safe_state(c.mode) && !got.safe) got.safe = true, got.safe_mode = c.mode, got.fault = c.fault;
+    if (is_safe_state(c.mode) && !lost && k != int(t_nan / dt))
+      track_err = std::fmax(track_err, (c.x - x).norm());
+    last_mode = c.mode;
+    // the plant's next cycle: the model's dynamics under the commanded torque and the contact,
+    // M_x xdd + C_x xd + g_x + F_fr = F_m + F_ext (semi-implicit Euler); in a safe state moved by
+    // hand at 1 cm/s
+    if (is_safe_state(c.mode)) {
+      v = Vec3(0.0, 0.01, 0.0);
+    } else {
+      const Vec3 F_m = inv3(plant.J_xqa.transpose()) * c.tau;
+      v += dt * inv3(plant.M) * (F_m + F_ext - plant.C * v - plant.g - plant.F_fr);
+    }
+    x += dt * v;
+  }
+  got.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  const Events& ev = ctrl.planner().events();
+  for (int h = 0; h < ev.n_history; ++h) got.elbow_opening |= ev.history[h] == Executed::kElbowOpening;
+  got.target = ev.has_target;
+  const bool detected = !std::isnan(ev.detection_s);
+
+  const long checked = heap_allocations();
+  ::operator delete(::operator new(sizeof(double)));  // the counter counts: this one must show (a call, never elided)
+  const long shown = heap_allocations() - checked;
+
+  std::printf("momentum: %d cycles in %.3f s (longest step %.1f us), %d bridged frames\n", got.cycles, got.wall_s,
+              1e6 * got.max_step_s, got.bridged);
+  std::printf("  detection at %.3f s (path %d), max |F^_xy| %.1f N, classified %d (clamping %d, chain %d)\n",
+              ev.detection_s, int(ev.detection_path), got.max_F_hat, int(ev.classified),
+              int(ev.classification.clamping), ev.classification.chain);
+  std::printf("  history:");
+  for (int h = 0; h < ev.n_history; ++h) std::printf(" %d", int(ev.history[h]));
+  std::printf(" (elbow opening %d, target %d), releases %d, zero-g %d at %.3f s, press stops %d\n",
+              int(got.elbow_opening), int(got.target), ev.releases, int(got.zero_g), ev.zero_g_s, ev.press_stops);
+  std::printf("  reaction %d, safe state %d (mode %d, fault %d), final mode %d at (%g, %g, %g), tracked within %.2g m\n",
+              int(got.reaction), int(got.safe), int(got.safe_mode), int(got.fault), int(c.mode), x[0], x[1], x[2],
+              track_err);
+  const Trip& trip = ctrl.supervisor().trip_record();
+  std::printf("  trip at %.3f s: value %g, limit %g, qa (%g, %g, %g), tau (%g, %g, %g)\n", trip.t, trip.value,
+              trip.limit, trip.qa[0], trip.qa[1], trip.qa[2], trip.tau[0], trip.tau[1], trip.tau[2]);
+  std::printf("  %ld heap allocations in step(), the check one %ld\n", got.allocations, shown);
+
+  bool ok = shown == 1 && got.allocations == 0;
+  const struct {
+    bool reached;
+    const char* what;
+  } needed[] = {{detected, "a detection"},
+                {got.reaction, "a reaction (Mode::kReaction)"},
+                {got.elbow_opening || got.target, "an elbow opening (or its planned target)"},
+                {got.zero_g, "zero-g"},
+                {got.safe && got.fault == Fault::kMeasurementNonfinite, "the safe state of the NaN sample"}};
+  for (const auto& n : needed)
+    if (!n.reached) {
+      std::fprintf(stderr, "the run never reached %s\n", n.what);
+      ok = false;
+    }
+  if (got.allocations != 0) std::fprintf(stderr, "step() allocated %ld times\n", got.allocations);
+  return ok ? 0 : 1;
+}
