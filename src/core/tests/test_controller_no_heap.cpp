@@ -73,7 +73,7 @@ ControllerConfig defaults() {
   c.estimator = EstimatorKind::kMomentum;
   c.momentum.gain = Vec3::Constant(20.0);  // OBSERVER_GAIN_DEFAULT
   c.momentum.dt = c.dt;
-  ThresholdConfig& th = c.detection.thresholds;
+  ThresholdConfig& th = c.detection.thresholds;  // DEFAULT_THRESHOLDS["momentum"]: the paper's
   th.floor = Vec3(10.0, 10.0, 1.0);
   th.accel_gain = Vec3::Zero();
   th.velocity_gain = Vec3::Zero();
@@ -153,6 +153,45 @@ ControllerConfig defaults() {
   return c;
 }
 
+// The momentum Kalman filter instead, as make_estimator builds it (control/estimators/kalman.py):
+// per axis the steady-state gain of (p, F) with dp = F dt, F a random walk of density q
+// (KalmanSettings.wrench_rate_density) and the momentum measured with 1 sigma inertia x
+// velocity_noise, the inertia M_x's diagonal at home. Python solves the filter's DARE with SciPy
+// (steady_state.steady_state_gain); here the Riccati recursion runs to its fixed point, the same P.
+// Its thresholds: DEFAULT_THRESHOLDS["kalman"].
+bool use_kalman(const Robot& r, ControllerConfig& c) {
+  Vec9 q;
+  int failed = -1;
+  ModelState home;
+  if (inverse_kinematics(r, Vec3::Zero(), q, failed) != Status::kOk) return false;
+  model_update(r, Vec3(q[0], q[3], q[6]), Vec3::Zero(), Vec3::Zero(), home);
+  if (home.status != Status::kOk) return false;
+  const Vec3 velocity_noise(1.0e-3, 1.0e-3, 7.0e-3), density(2.8e1, 2.8e1, 1.6);  // KalmanSettings' defaults
+  const double h = c.dt;
+  for (int j = 0; j < 3; ++j) {
+    const double R = std::pow(home.M(j, j) * velocity_noise[j], 2), qj = density[j] * density[j];
+    Eigen::Matrix2d A, Q, P = Eigen::Matrix2d::Identity();
+    A << 1.0, h, 0.0, 1.0;
+    Q << qj * h * h * h / 3.0, qj * h * h / 2.0, qj * h * h / 2.0, qj * h;  // white_jerk_q(h, q, 2)
+    for (int it = 0; it < 200000; ++it) {  // P = A P A' - A P C' (C P C' + R)^-1 C P A' + Q, C = [1 0]
+      const Eigen::Vector2d APc = A * P.col(0);
+      const Eigen::Matrix2d next = A * P * A.transpose() - APc * APc.transpose() / (P(0, 0) + R) + Q;
+      const bool done = (next - P).norm() <= 1e-13 * P.norm();
+      P = next;
+      if (done) break;
+    }
+    c.kalman_gains.gain.row(j) = P.col(0).transpose() / (P(0, 0) + R);  // K = P C' (C P C' + R)^-1
+  }
+  c.estimator = EstimatorKind::kKalman;
+  c.kalman.dt = h;
+  ThresholdConfig& th = c.detection.thresholds;
+  th.floor = Vec3(5.63, 5.86, 0.62);
+  th.accel_gain = Vec3(1.896, 1.989, 0.0);
+  th.velocity_gain = Vec3::Zero();
+  th.noise = Vec3(1.41, 1.40, 0.086);
+  return c.kalman_gains.gain.allFinite();
+}
+
 double ramp(double t, double t0, double rise) { return t < t0 ? 0.0 : (t < t0 + rise ? (t - t0) / rise : 1.0); }
 
 // The model of the plant at pose x moving with xd (the controller's own model functions).
@@ -179,9 +218,9 @@ struct Reached {
 };
 }  // namespace
 
-int main() {
-  const Robot robot = bench();
-  const ControllerConfig config = defaults();
+// One clamping run through a controller of ``config``; true when it allocated nothing and reached
+// everything it must.
+bool run(const char* name, const Robot& robot, const ControllerConfig& config) {
   const double dt = config.dt;
   // the task: a straight line at rest at both ends, planned with the task's default limits
   // (settings.TASK_LIMITS_DEFAULT), from 0.2 s on
@@ -192,7 +231,7 @@ int main() {
                            task)) {
     std::fprintf(stderr, "no task trajectory from (%g, %g, %g) to (%g, %g, %g)\n", x0[0], x0[1], x0[2], x1[0], x1[1],
                  x1[2]);
-    return 2;
+    return false;
   }
   const OracleClassifier clamping{true, 1};
   ClassifierRef classifier;
@@ -223,8 +262,8 @@ int main() {
   for (int k = 0; k < n_cycles; ++k) {
     const double t = k * dt;
     if (!plant_model(robot, x, v, q, plant)) {
-      std::fprintf(stderr, "t = %g s: the plant's pose (%g, %g, %g) has no model\n", t, x[0], x[1], x[2]);
-      return 2;
+      std::fprintf(stderr, "%s: t = %g s: the plant's pose (%g, %g, %g) has no model\n", name, t, x[0], x[1], x[2]);
+      return false;
     }
     Vec3 F_ext = Vec3::Zero();  // environment on the robot, at the platform's origin
     if (k == int(t_squeeze / dt)) squeeze_at = x;
@@ -280,7 +319,7 @@ int main() {
   ::operator delete(::operator new(sizeof(double)));  // the counter counts: this one must show (a call, never elided)
   const long shown = heap_allocations() - checked;
 
-  std::printf("momentum: %d cycles in %.3f s (longest step %.1f us), %d bridged frames\n", got.cycles, got.wall_s,
+  std::printf("%s: %d cycles in %.3f s (longest step %.1f us), %d bridged frames\n", name, got.cycles, got.wall_s,
               1e6 * got.max_step_s, got.bridged);
   std::printf("  detection at %.3f s (path %d), max |F^_xy| %.1f N, classified %d (clamping %d, chain %d)\n",
               ev.detection_s, int(ev.detection_path), got.max_F_hat, int(ev.classified),
@@ -308,9 +347,25 @@ int main() {
                 {got.safe && got.fault == Fault::kMeasurementNonfinite, "the safe state of the NaN sample"}};
   for (const auto& n : needed)
     if (!n.reached) {
-      std::fprintf(stderr, "the run never reached %s\n", n.what);
+      std::fprintf(stderr, "%s: the run never reached %s\n", name, n.what);
       ok = false;
     }
-  if (got.allocations != 0) std::fprintf(stderr, "step() allocated %ld times\n", got.allocations);
-  return ok ? 0 : 1;
+  if (got.allocations != 0) std::fprintf(stderr, "%s: step() allocated %ld times\n", name, got.allocations);
+  return ok;
+}
+
+int main() {
+  const Robot robot = bench();
+  const ControllerConfig momentum = defaults();
+  ControllerConfig kalman = defaults();
+  if (!use_kalman(robot, kalman)) {
+    std::fprintf(stderr, "no steady-state Kalman gain\n");
+    return 2;
+  }
+  const Mat32& g = kalman.kalman_gains.gain;
+  std::printf("kalman gains (p, F): x (%.6g, %.6g), y (%.6g, %.6g), phi (%.6g, %.6g)\n", g(0, 0), g(0, 1), g(1, 0),
+              g(1, 1), g(2, 0), g(2, 1));
+  const bool ok_momentum = run("momentum", robot, momentum);
+  const bool ok_kalman = run("kalman", robot, kalman);
+  return ok_momentum && ok_kalman ? 0 : 1;
 }
