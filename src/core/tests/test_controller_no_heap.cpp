@@ -20,6 +20,8 @@
 #include <limits>
 #include <new>
 
+#include <Eigen/Dense>
+
 #include "parasafe/controller.hpp"
 #include "parasafe/trajectory.hpp"
 #include "count_new.hpp"
@@ -58,6 +60,7 @@ Robot bench() {  // src/parasafe/data/planar_3rrr_testbench.toml
   p.qa_min = -150.0 * deg;
   p.qa_max = 150.0 * deg;
   p.torque_limit = 50.0;
+  p.gravity = Vec3(0.0, 0.0, -9.81);
   return make_robot(p);
 }
 
@@ -153,11 +156,46 @@ ControllerConfig defaults() {
   return c;
 }
 
+// The steady-state gain K = P C' (C P C' + R)^-1 of x+ = A x + w (cov Q), y = C x + v (cov R), with
+// P the a-priori covariance the filter converges to: the fixed point of its own recursion (the
+// update in Joseph form, kept symmetric: the pose's variance is ~1e-12 beside the acceleration's),
+// the solution of the DARE that Python's steady_state.steady_state_gain gets from SciPy.
+template <int N, int M>
+Eigen::Matrix<double, N, M> steady_state_gain(const Eigen::Matrix<double, N, N>& A, const Eigen::Matrix<double, M, N>& C,
+                                              const Eigen::Matrix<double, N, N>& Q,
+                                              const Eigen::Matrix<double, M, M>& R) {
+  using MatN = Eigen::Matrix<double, N, N>;
+  MatN P = Q;
+  for (int it = 0; it < 1000000; ++it) {
+    const Eigen::Matrix<double, N, M> K = P * C.transpose() * (C * P * C.transpose() + R).inverse();
+    const MatN I = MatN::Identity() - K * C;
+    MatN next = A * (I * P * I.transpose() + K * R * K.transpose()) * A.transpose() + Q;
+    next = 0.5 * (next + next.transpose()).eval();
+    const bool done = ((next - P).array().abs() <= 1e-13 * next.array().abs()).all();  // every entry
+    P = next;
+    if (done) break;
+  }
+  return P * C.transpose() * (C * P * C.transpose() + R).inverse();
+}
+
+// white_jerk_q(h, q, n): the process noise of n integrators driven by white noise of density q
+template <int N>
+Eigen::Matrix<double, N, N> white_jerk_q(double h, double q) {
+  Eigen::Matrix<double, N, N> Q;
+  const double fact[] = {1.0, 1.0, 2.0, 6.0};
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j < N; ++j) {
+      const int a = N - 1 - i, b = N - 1 - j;
+      Q(i, j) = q * std::pow(h, a + b + 1) / (fact[a] * fact[b] * (a + b + 1));
+    }
+  return Q;
+}
+
 // The momentum Kalman filter instead, as make_estimator builds it (control/estimators/kalman.py):
 // per axis the steady-state gain of (p, F) with dp = F dt, F a random walk of density q
 // (KalmanSettings.wrench_rate_density) and the momentum measured with 1 sigma inertia x
 // velocity_noise, the inertia M_x's diagonal at home. Python solves the filter's DARE with SciPy
-// (steady_state.steady_state_gain); here the Riccati recursion runs to its fixed point, the same P.
+// (steady_state.steady_state_gain); here the Riccati recursion runs to its fixed point.
 // Its thresholds: DEFAULT_THRESHOLDS["kalman"].
 bool use_kalman(const Robot& r, ControllerConfig& c) {
   Vec9 q;
@@ -169,18 +207,11 @@ bool use_kalman(const Robot& r, ControllerConfig& c) {
   const Vec3 velocity_noise(1.0e-3, 1.0e-3, 7.0e-3), density(2.8e1, 2.8e1, 1.6);  // KalmanSettings' defaults
   const double h = c.dt;
   for (int j = 0; j < 3; ++j) {
-    const double R = std::pow(home.M(j, j) * velocity_noise[j], 2), qj = density[j] * density[j];
-    Eigen::Matrix2d A, Q, P = Eigen::Matrix2d::Identity();
+    Eigen::Matrix2d A;
     A << 1.0, h, 0.0, 1.0;
-    Q << qj * h * h * h / 3.0, qj * h * h / 2.0, qj * h * h / 2.0, qj * h;  // white_jerk_q(h, q, 2)
-    for (int it = 0; it < 200000; ++it) {  // P = A P A' - A P C' (C P C' + R)^-1 C P A' + Q, C = [1 0]
-      const Eigen::Vector2d APc = A * P.col(0);
-      const Eigen::Matrix2d next = A * P * A.transpose() - APc * APc.transpose() / (P(0, 0) + R) + Q;
-      const bool done = (next - P).norm() <= 1e-13 * P.norm();
-      P = next;
-      if (done) break;
-    }
-    c.kalman_gains.gain.row(j) = P.col(0).transpose() / (P(0, 0) + R);  // K = P C' (C P C' + R)^-1
+    const Eigen::Matrix<double, 1, 2> C(1.0, 0.0);
+    const Eigen::Matrix<double, 1, 1> R = Eigen::Matrix<double, 1, 1>::Constant(std::pow(home.M(j, j) * velocity_noise[j], 2));
+    c.kalman_gains.gain.row(j) = steady_state_gain<2, 1>(A, C, white_jerk_q<2>(h, density[j] * density[j]), R).transpose();
   }
   c.estimator = EstimatorKind::kKalman;
   c.kalman.dt = h;
@@ -190,6 +221,61 @@ bool use_kalman(const Robot& r, ControllerConfig& c) {
   th.velocity_gain = Vec3::Zero();
   th.noise = Vec3(1.41, 1.40, 0.086);
   return c.kalman_gains.gain.allFinite();
+}
+
+// The IMU fusion instead, as control/estimators/fusion.py designs it (_axis_filter): per axis the
+// state (p, v, a, offset), three integrators driven by white jerk (FusionSettings.jerk_density) and
+// the offset a random walk; measured: the FK pose and the accelerometer a + b (x, y) or the gyro
+// omega + b (phi); without an IMU sample the pose alone filters (p, v, a) and the offset is held.
+// FusionSettings' defaults: the BMI088 data sheet's noise at 1 kHz, the mount at the platform's
+// origin. Its thresholds: DEFAULT_THRESHOLDS["fusion"].
+bool use_fusion(ControllerConfig& c) {
+  const double h = c.dt, g0 = 9.80665, odr = 1000.0;
+  const double accel_noise = 160e-6 * g0 * std::sqrt(0.5 * odr), gyro_noise = 0.014 * deg * std::sqrt(0.5 * odr);
+  const Vec3 pose_noise(1.0e-6, 1.0e-6, 6.0e-6), jerk_density(5.0, 5.0, 30.0);
+  const double accel_offset_density = 0.01, gyro_offset_density = 1e-3;
+  using Mat4d = Eigen::Matrix4d;
+  Mat4d A = Mat4d::Identity();
+  A.topLeftCorner<3, 3>() << 1.0, h, h * h / 2.0, 0.0, 1.0, h, 0.0, 0.0, 1.0;
+  Mat24 C_xy, C_phi;
+  C_xy << 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0;
+  C_phi << 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0;
+  Mat42 K[3];
+  Vec4 K_pose[3];
+  for (int j = 0; j < 3; ++j) {
+    const Mat24& Cj = j < 2 ? C_xy : C_phi;
+    const double rate_sigma = j < 2 ? accel_noise : gyro_noise;
+    const double offset_q = std::pow(j < 2 ? accel_offset_density : gyro_offset_density, 2);
+    Mat4d Q = Mat4d::Zero();
+    Q.topLeftCorner<3, 3>() = white_jerk_q<3>(h, jerk_density[j] * jerk_density[j]);
+    Q(3, 3) = offset_q * h;
+    const Eigen::Matrix2d R = Eigen::Vector2d(pose_noise[j] * pose_noise[j], rate_sigma * rate_sigma).asDiagonal();
+    K[j] = steady_state_gain<4, 2>(A, Eigen::Matrix<double, 2, 4>(Cj), Q, R);
+    const Eigen::Matrix3d A3 = A.topLeftCorner<3, 3>(), Q3 = Q.topLeftCorner<3, 3>();
+    const Eigen::Matrix<double, 1, 3> C3(1.0, 0.0, 0.0);
+    const Eigen::Matrix<double, 1, 1> R3 = Eigen::Matrix<double, 1, 1>::Constant(pose_noise[j] * pose_noise[j]);
+    K_pose[j] << steady_state_gain<3, 1>(A3, C3, Q3, R3), 0.0;
+  }
+  FusionGains& g = c.fusion_gains;
+  g.C_xy = C_xy;
+  g.C_phi = C_phi;
+  g.K_x = K[0];
+  g.K_y = K[1];
+  g.K_phi = K[2];
+  g.K_x_pose = K_pose[0];
+  g.K_y_pose = K_pose[1];
+  g.K_phi_pose = K_pose[2];
+  c.estimator = EstimatorKind::kFusion;
+  c.fusion.dt = h;
+  c.fusion.mount = ImuMountConfig{};
+  c.fusion.max_wait_cycles = 5;
+  ThresholdConfig& th = c.detection.thresholds;
+  th.floor = Vec3(4.02, 4.56, 0.46);
+  th.accel_gain = Vec3(2.261, 1.672, 0.291);
+  th.velocity_gain = Vec3::Zero();
+  th.noise = Vec3(0.55, 0.55, 0.097);
+  return g.K_x.allFinite() && g.K_y.allFinite() && g.K_phi.allFinite() && g.K_x_pose.allFinite() &&
+         g.K_phi_pose.allFinite();
 }
 
 double ramp(double t, double t0, double rise) { return t < t0 ? 0.0 : (t < t0 + rise ? (t - t0) / rise : 1.0); }
@@ -244,7 +330,10 @@ bool run(const char* name, const Robot& robot, const ControllerConfig& config) {
   // lost frames (2 repeated samples) at 0.5 s, 2.0 s and 7.0 s; a NaN encoder sample at 9.0 s
   const double t_squeeze = 1.0, squeeze_N = 25.0, t_push = 5.0, push_N = 60.0, t_nan = 9.0;
   const int n_cycles = 12000;
-  Vec3 x = x0, v = Vec3::Zero();  // the plant's pose and velocity
+  Vec3 x = x0, v = Vec3::Zero(), a = Vec3::Zero();  // the plant's pose, velocity, last acceleration
+  // a platform IMU at the platform's origin (FusionSettings.mount), its sample one cycle late
+  const bool with_imu = config.estimator == EstimatorKind::kFusion;
+  ImuSample imu_sample;
   Vec3 squeeze_at = x0, push_at = x0, push_dir = Vec3::Zero();
   Vec9 q;
   ModelState plant;
@@ -282,6 +371,17 @@ bool run(const char* name, const Robot& robot, const ControllerConfig& config) {
       m.qa = Vec3(q[0], q[3], q[6]);
       m.qp = Vec3(q[1], q[4], q[7]);
       m.tau = c.tau;  // the drives' read-back: the last command
+      if (with_imu) {
+        if (k == 0) imu_sample = ImuSample{0.0, 0, Vec3(0.0, 0.0, 9.81), Vec3::Zero()};  // at rest
+        m.has_imu = true;
+        m.imu = imu_sample;
+        // this cycle's sample, read out next cycle: the specific force a - g in the sensor frame
+        // (the base frame turned by phi), the rate
+        const double cp = std::cos(x[2]), sp = std::sin(x[2]);
+        const Vec2 f = a.head<2>() - robot.p.gravity.head<2>();
+        imu_sample = ImuSample{t, k + 1, Vec3(cp * f[0] + sp * f[1], -sp * f[0] + cp * f[1], -robot.p.gravity[2]),
+                               Vec3(0.0, 0.0, v[2])};
+      }
       if (k == int(t_nan / dt)) m.qa[1] = std::numeric_limits<double>::quiet_NaN();
     }
     got.bridged += lost;
@@ -301,6 +401,7 @@ bool run(const char* name, const Robot& robot, const ControllerConfig& config) {
     // the plant's next cycle: the model's dynamics under the commanded torque and the contact,
     // M_x xdd + C_x xd + g_x + F_fr = F_m + F_ext (semi-implicit Euler); in a safe state moved by
     // hand at 1 cm/s
+    const Vec3 v_last = v;
     if (is_safe_state(c.mode)) {
       v = Vec3(0.0, 0.01, 0.0);
     } else {
@@ -308,6 +409,7 @@ bool run(const char* name, const Robot& robot, const ControllerConfig& config) {
       v += dt * inv3(plant.M) * (F_m + F_ext - plant.C * v - plant.g - plant.F_fr);
     }
     x += dt * v;
+    a = (v - v_last) / dt;
   }
   got.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   const Events& ev = ctrl.planner().events();
@@ -365,7 +467,19 @@ int main() {
   const Mat32& g = kalman.kalman_gains.gain;
   std::printf("kalman gains (p, F): x (%.6g, %.6g), y (%.6g, %.6g), phi (%.6g, %.6g)\n", g(0, 0), g(0, 1), g(1, 0),
               g(1, 1), g(2, 0), g(2, 1));
+  ControllerConfig fusion = defaults();
+  if (!use_fusion(fusion)) {
+    std::fprintf(stderr, "no steady-state fusion gains\n");
+    return 2;
+  }
+  const FusionGains& fg = fusion.fusion_gains;
+  std::printf("fusion gains: K_x (%.6g, %.6g; %.6g, %.6g; %.6g, %.6g; %.6g, %.6g), K_phi_pose (%.6g, %.6g, %.6g)\n",
+              fg.K_x(0, 0), fg.K_x(0, 1), fg.K_x(1, 0), fg.K_x(1, 1), fg.K_x(2, 0), fg.K_x(2, 1), fg.K_x(3, 0),
+              fg.K_x(3, 1), fg.K_phi_pose[0], fg.K_phi_pose[1], fg.K_phi_pose[2]);
+  std::printf("  K_phi (%.6g, %.6g; %.6g, %.6g; %.6g, %.6g; %.6g, %.6g)\n", fg.K_phi(0, 0), fg.K_phi(0, 1),
+              fg.K_phi(1, 0), fg.K_phi(1, 1), fg.K_phi(2, 0), fg.K_phi(2, 1), fg.K_phi(3, 0), fg.K_phi(3, 1));
   const bool ok_momentum = run("momentum", robot, momentum);
   const bool ok_kalman = run("kalman", robot, kalman);
-  return ok_momentum && ok_kalman ? 0 : 1;
+  const bool ok_fusion = run("fusion", robot, fusion);
+  return ok_momentum && ok_kalman && ok_fusion ? 0 : 1;
 }
