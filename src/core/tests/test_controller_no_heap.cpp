@@ -1,16 +1,18 @@
 // The whole compiled cycle allocates nothing: a replaced global operator new counts every heap
 // allocation inside Controller::step while 12,000 cycles (12 s at 1 kHz) of a clamping run go
-// through it: a straight task motion, then a squeeze on link 2 of chain 1 (its wrench on the
+// through it, once per estimator (the paper's momentum observer, the momentum Kalman filter, the
+// IMU fusion): a straight task motion, then a squeeze on link 2 of chain 1 (its wrench on the
 // platform passes through C_1) that the oracle classifies as the clamping of chain 1, the
 // detection, the reaction (Algorithm 1 with the elbow opening, planned by Ruckig in the cycle), a
-// collision beyond eps_g (zero-g), lost frames bridged by the last command, and one non-finite
+// push beyond eps_g (zero-g), lost frames bridged by the last command, and one non-finite encoder
 // sample late in the run that trips the supervisor into a safe state, which keeps tracking the
-// robot. The configuration is control.settings' defaults (core_config.py fills the same fields),
-// with the paper's momentum observer. The plant is kinematic: the platform follows the commanded
-// pose (it yields to the contact in zero-g, it rests in a safe state) and the motors' read-back is
-// the torque the model needs for that motion minus the contact's wrench. Construction may
-// allocate; only step() is counted. Fails on one allocation, or unless the run reached a
-// detection, a reaction, an elbow opening (or at least its planned target), zero-g and a safe state.
+// robot. The configuration is control.settings' defaults (core_config.py fills the same fields);
+// the Kalman and fusion gains are designed here as control/estimators designs them. The plant is
+// the model itself under the commanded torque and the contact's wrench (in a safe state it is
+// moved by hand), the drives read back the command. Construction may allocate; only step() is
+// counted. Fails on one allocation, or unless each run reached a detection, a reaction, an elbow
+// opening (or at least its planned target), zero-g, the NaN sample's safe state, and in it a
+// reported pose that follows the moved robot.
 //
 //   test_controller_no_heap
 #include <chrono>
@@ -161,7 +163,8 @@ ControllerConfig defaults() {
 // update in Joseph form, kept symmetric: the pose's variance is ~1e-12 beside the acceleration's),
 // the solution of the DARE that Python's steady_state.steady_state_gain gets from SciPy.
 template <int N, int M>
-Eigen::Matrix<double, N, M> steady_state_gain(const Eigen::Matrix<double, N, N>& A, const Eigen::Matrix<double, M, N>& C,
+Eigen::Matrix<double, N, M> steady_state_gain(const Eigen::Matrix<double, N, N>& A,
+                                              const Eigen::Matrix<double, M, N>& C,
                                               const Eigen::Matrix<double, N, N>& Q,
                                               const Eigen::Matrix<double, M, M>& R) {
   using MatN = Eigen::Matrix<double, N, N>;
@@ -210,8 +213,10 @@ bool use_kalman(const Robot& r, ControllerConfig& c) {
     Eigen::Matrix2d A;
     A << 1.0, h, 0.0, 1.0;
     const Eigen::Matrix<double, 1, 2> C(1.0, 0.0);
-    const Eigen::Matrix<double, 1, 1> R = Eigen::Matrix<double, 1, 1>::Constant(std::pow(home.M(j, j) * velocity_noise[j], 2));
-    c.kalman_gains.gain.row(j) = steady_state_gain<2, 1>(A, C, white_jerk_q<2>(h, density[j] * density[j]), R).transpose();
+    const Eigen::Matrix<double, 1, 1> R =
+        Eigen::Matrix<double, 1, 1>::Constant(std::pow(home.M(j, j) * velocity_noise[j], 2));
+    const Eigen::Matrix2d Q = white_jerk_q<2>(h, density[j] * density[j]);
+    c.kalman_gains.gain.row(j) = steady_state_gain<2, 1>(A, C, Q, R).transpose();
   }
   c.estimator = EstimatorKind::kKalman;
   c.kalman.dt = h;
@@ -343,7 +348,8 @@ bool run(const char* name, const Robot& robot, const ControllerConfig& config) {
   Reached got;
   Mode last_mode = Mode::kTask;
   std::int64_t seq = 0;
-  double track_err = 0.0;  // m, the safe state's reported pose against the plant's
+  double track_err = 0.0;  // m, the safe state's reported pose against the plant's (NaN: none reported)
+  int tracked = 0, untracked = 0;  // safe cycles on a new sample whose reported pose is within 1 nm / not
   const auto let_go = [](const Vec3& from, const Vec3& at) {  // 1 until 3 cm from where it started, 0 from 4 cm
     return std::fmin(1.0, std::fmax(0.0, 4.0 - (at - from).head<2>().norm() / 0.01));
   };
@@ -395,8 +401,14 @@ bool run(const char* name, const Robot& robot, const ControllerConfig& config) {
     got.reaction |= c.mode == Mode::kReaction;
     got.zero_g |= c.mode == Mode::kZeroG;
     if (is_safe_state(c.mode) && !got.safe) got.safe = true, got.safe_mode = c.mode, got.fault = c.fault;
-    if (is_safe_state(c.mode) && !lost && k != int(t_nan / dt))
-      track_err = std::fmax(track_err, (c.x - x).norm());
+    if (is_safe_state(c.mode) && !lost && k != int(t_nan / dt)) {
+      const double e = (c.x - x).norm();
+      if (e < 1e-9)
+        ++tracked;
+      else
+        ++untracked;
+      if (!(e <= track_err)) track_err = e;
+    }
     last_mode = c.mode;
     // the plant's next cycle: the model's dynamics under the commanded torque and the contact,
     // M_x xdd + C_x xd + g_x + F_fr = F_m + F_ext (semi-implicit Euler); in a safe state moved by
@@ -423,16 +435,20 @@ bool run(const char* name, const Robot& robot, const ControllerConfig& config) {
 
   std::printf("%s: %d cycles in %.3f s (longest step %.1f us), %d bridged frames\n", name, got.cycles, got.wall_s,
               1e6 * got.max_step_s, got.bridged);
-  std::printf("  detection at %.3f s (path %d), max |F^_xy| %.1f N, classified %d (clamping %d, chain %d)\n",
-              ev.detection_s, int(ev.detection_path), got.max_F_hat, int(ev.classified),
+  const char* paths[] = {"no", "transient", "quasi-static", "at-rest"};
+  std::printf("  detection at %.3f s (%s path), max |F^_xy| %.1f N, classified %d (clamping %d, chain %d)\n",
+              ev.detection_s, paths[int(ev.detection_path)], got.max_F_hat, int(ev.classified),
               int(ev.classification.clamping), ev.classification.chain);
   std::printf("  history:");
-  for (int h = 0; h < ev.n_history; ++h) std::printf(" %d", int(ev.history[h]));
+  const char* executed[] = {"none", "zero_g", "retraction", "structure_opening", "retraction+structure_opening",
+                            "elbow_opening", "hold"};
+  for (int h = 0; h < ev.n_history; ++h) std::printf(" %s", executed[int(ev.history[h])]);
   std::printf(" (elbow opening %d, target %d), releases %d, zero-g %d at %.3f s, press stops %d\n",
               int(got.elbow_opening), int(got.target), ev.releases, int(got.zero_g), ev.zero_g_s, ev.press_stops);
-  std::printf("  reaction %d, safe state %d (mode %d, fault %d), final mode %d at (%g, %g, %g), tracked within %.2g m\n",
-              int(got.reaction), int(got.safe), int(got.safe_mode), int(got.fault), int(c.mode), x[0], x[1], x[2],
-              track_err);
+  std::printf("  reaction %d (%d contacts from the task), safe state %d (mode %d, fault %d), final mode %d at "
+              "(%g, %g, %g), tracked within %.2g m in %d of %d cycles\n",
+              int(got.reaction), got.detections, int(got.safe), int(got.safe_mode), int(got.fault), int(c.mode), x[0],
+              x[1], x[2], track_err, tracked, tracked + untracked);
   const Trip& trip = ctrl.supervisor().trip_record();
   std::printf("  trip at %.3f s: value %g, limit %g, qa (%g, %g, %g), tau (%g, %g, %g)\n", trip.t, trip.value,
               trip.limit, trip.qa[0], trip.qa[1], trip.qa[2], trip.tau[0], trip.tau[1], trip.tau[2]);
@@ -446,7 +462,9 @@ bool run(const char* name, const Robot& robot, const ControllerConfig& config) {
                 {got.reaction, "a reaction (Mode::kReaction)"},
                 {got.elbow_opening || got.target, "an elbow opening (or its planned target)"},
                 {got.zero_g, "zero-g"},
-                {got.safe && got.fault == Fault::kMeasurementNonfinite, "the safe state of the NaN sample"}};
+                {got.safe && got.fault == Fault::kMeasurementNonfinite, "the safe state of the NaN sample"},
+                {got.safe && tracked > 2000 && untracked == 0,
+                 "a safe state that tracks the robot (the reported pose within 1 nm of the plant's)"}};
   for (const auto& n : needed)
     if (!n.reached) {
       std::fprintf(stderr, "%s: the run never reached %s\n", name, n.what);
