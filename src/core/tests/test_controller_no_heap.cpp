@@ -304,7 +304,7 @@ struct Reached {
   Fault fault = Fault::kNone;
   long allocations = 0;
   int cycles = 0;
-  double max_step_s = 0.0, wall_s = 0.0;
+  double max_step_s = 0.0, max_step_t = 0.0, wall_s = 0.0;
   double max_F_hat = 0.0;
 };
 }  // namespace
@@ -395,7 +395,7 @@ bool run(const char* name, const Robot& robot, const ControllerConfig& config) {
     ctrl.step(m, c);
     got.allocations += heap_allocations() - before;
     ++got.cycles;
-    got.max_step_s = std::fmax(got.max_step_s, ctrl.cycle().duration_s);
+    if (ctrl.cycle().duration_s > got.max_step_s) got.max_step_s = ctrl.cycle().duration_s, got.max_step_t = t;
     got.max_F_hat = std::fmax(got.max_F_hat, c.F_hat.head<2>().norm());
     if (last_mode == Mode::kTask && (c.mode == Mode::kReaction || c.mode == Mode::kZeroG)) ++got.detections;
     got.reaction |= c.mode == Mode::kReaction;
@@ -433,8 +433,8 @@ bool run(const char* name, const Robot& robot, const ControllerConfig& config) {
   ::operator delete(::operator new(sizeof(double)));  // the counter counts: this one must show (a call, never elided)
   const long shown = heap_allocations() - checked;
 
-  std::printf("%s: %d cycles in %.3f s (longest step %.1f us), %d bridged frames\n", name, got.cycles, got.wall_s,
-              1e6 * got.max_step_s, got.bridged);
+  std::printf("%s: %d cycles in %.3f s (longest step %.1f us, at %.3f s), %d bridged frames\n", name, got.cycles,
+              got.wall_s, 1e6 * got.max_step_s, got.max_step_t, got.bridged);
   const char* paths[] = {"no", "transient", "quasi-static", "at-rest"};
   std::printf("  detection at %.3f s (%s path), max |F^_xy| %.1f N, classified %d (clamping %d, chain %d)\n",
               ev.detection_s, paths[int(ev.detection_path)], got.max_F_hat, int(ev.classified),
