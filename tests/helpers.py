@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import fcntl
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 
 import parasafe
@@ -164,3 +169,22 @@ def sklearn_pipeline(arrays, spec: dict, name: str):
     mlp.classes_, mlp.n_features_in_ = np.array(spec["classes"]), scaler.mean_.size
     mlp._label_binarizer = LabelBinarizer().fit(mlp.classes_)
     return Pipeline([("scale", scaler), ("mlp", mlp)])
+
+
+CPP_BUILD = Path(__file__).resolve().parents[1] / "build" / "cpp-tests"
+
+
+def run_cpp_test(target: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
+    """Build src/core/tests/``target``.cpp against the core's sources (one CMake build directory for
+    every C++ test, so the core compiles once; a file lock serialises the builds of parallel test
+    workers) and run it: its exit status and output."""
+    CPP_BUILD.mkdir(parents=True, exist_ok=True)
+    with open(CPP_BUILD / ".build.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        subprocess.run(
+            ["cmake", "-G", "Ninja", "-S", str(CPP_BUILD.parents[1]), "-B", str(CPP_BUILD), "-DPARASAFE_CPP_TESTS=ON",
+             "-DPARASAFE_PYTHON_MODULE=OFF", f"-DPython_EXECUTABLE={sys.executable}", "-DCMAKE_BUILD_TYPE=Release"],
+            check=True, capture_output=True,
+        )  # fmt: skip
+        subprocess.run(["cmake", "--build", str(CPP_BUILD), "--target", target], check=True, capture_output=True)
+    return subprocess.run([str(CPP_BUILD / target)], capture_output=True, text=True, timeout=timeout)

@@ -23,15 +23,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import subprocess
-import sys
 import types
 from collections import Counter
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from helpers import run_cpp_test
 from parasafe import _core
 from parasafe.contact.classify import OracleClassifier
 from parasafe.control.events import from_core, note_line, note_text
@@ -43,8 +41,6 @@ from parasafe.experiments.presets import with_preset
 from parasafe.experiments.scenario import load_scenario
 from reference_controller import reference_build
 from test_core_detection import Mirror, detection_config
-
-ROOT = Path(__file__).resolve().parents[1]
 
 TRAJ_TOL = 1e-9  # m, rad, m/s, rad/s (see the docstring)
 TRAJ_SWITCH_TOL = 1e-7  # m/s^2, rad/s^2: the commanded acceleration in a cycle that straddles a jerk switch
@@ -348,21 +344,20 @@ def test_every_note_the_core_writes_has_a_text():
 
 @pytest.mark.slow
 def test_the_planner_cycle_allocates_nothing():
-    """src/core/tests/test_planner_no_heap.cpp, built with CMake against the core (its own build
-    directory: test_bridge_realtime builds another target in build/cpp-tests at the same time):
-    120,000 cycles of every strategy through reactions, zero-g, releases, stops and corrections,
-    every operator new of the process counted."""
-    build_dir = ROOT / "build" / "cpp-tests-planner"
-    subprocess.run(
-        ["cmake", "-G", "Ninja", "-S", str(ROOT), "-B", str(build_dir), "-DPARASAFE_CPP_TESTS=ON",
-         "-DPARASAFE_PYTHON_MODULE=OFF", f"-DPython_EXECUTABLE={sys.executable}", "-DCMAKE_BUILD_TYPE=Release"],
-        check=True, capture_output=True,
-    )  # fmt: skip
-    subprocess.run(
-        ["cmake", "--build", str(build_dir), "--target", "test_planner_no_heap"], check=True, capture_output=True
-    )
-    res = subprocess.run([str(build_dir / "test_planner_no_heap")], capture_output=True, text=True, timeout=300)
+    """src/core/tests/test_planner_no_heap.cpp: 120,000 cycles of every strategy through reactions,
+    zero-g, releases, stops and corrections, every operator new of the process counted."""
+    res = run_cpp_test("test_planner_no_heap")
     assert res.returncode == 0 and " 0 heap allocations" in res.stdout, res.stdout + res.stderr
+
+
+@pytest.mark.slow
+def test_the_controller_cycle_allocates_nothing():
+    """src/core/tests/test_controller_no_heap.cpp: the whole compiled cycle over 12,000 cycles of a
+    clamping run per estimator (detection, the elbow opening, zero-g, lost frames, a NaN sample's
+    safe state tracking the robot), every operator new in step() counted."""
+    res = run_cpp_test("test_controller_no_heap")
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert res.stdout.count("0 heap allocations in step()") == 3, res.stdout
 
 
 def test_the_compiled_planner_refuses_more_releases_than_its_records_hold(robot):
