@@ -54,7 +54,11 @@ void Controller::restart(const Trajectory& task) {
   supervisor_.reset();
   release_.reset();
   planner_.reset(task);
-  cycle_ = CycleState{};
+  // field by field: the model's arrays stay as they are (has_model says they are not valid), and
+  // the cycle count goes on (the Python side caches the model by it)
+  cycle_.has_model = cycle_.model_fresh = cycle_.has_detection = false;
+  cycle_.F_hat.setZero();
+  cycle_.duration_s = cycle_.max_duration_s = 0.0;
   Vec3 v, a;
   task.at(task.start_time, cycle_.x_d, v, a);
   release_F_.setZero();
