@@ -1,5 +1,7 @@
 #include "parasafe/controller.hpp"
 
+#include <time.h>
+
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -25,6 +27,12 @@ Estimator make_estimator(const ControllerConfig& c, const Robot& robot) {
 double now_s() {
   using clock = std::chrono::steady_clock;
   return std::chrono::duration<double>(clock::now().time_since_epoch()).count();
+}
+
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 bool finite(const Vec3& v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
@@ -58,7 +66,7 @@ void Controller::restart(const Trajectory& task) {
   // the cycle count goes on (the Python side caches the model by it)
   cycle_.has_model = cycle_.model_fresh = cycle_.has_detection = false;
   cycle_.F_hat.setZero();
-  cycle_.duration_s = cycle_.max_duration_s = 0.0;
+  cycle_.duration_s = cycle_.max_duration_s = cycle_.max_cpu_s = 0.0;
   Vec3 v, a;
   task.at(task.start_time, cycle_.x_d, v, a);
   release_F_.setZero();
@@ -93,6 +101,7 @@ bool Controller::update_model(const Measurement& m, double /*h*/, bool seed_from
 }
 
 void Controller::step(const Measurement& m, Command& c) {
+  cpu_start_ = thread_cpu_s();
   const double t_start = now_s();
   const MeasurementCheck check = supervisor_.check_measurement(m, estimator_.uses_imu());
   if (check == MeasurementCheck::kStale && supervisor_.has_last_command()) {
@@ -159,6 +168,7 @@ void Controller::step(const Measurement& m, Command& c) {
 }
 
 void Controller::reject(double t, Fault fault, Command& c) {
+  cpu_start_ = thread_cpu_s();
   const double t_start = now_s();
   supervisor_.trip(fault, t);
   c.tau = supervisor_.safe_torque(nullptr, velocity_.value(), nullptr);
@@ -217,6 +227,8 @@ void Controller::finish(Command& c, bool have_st, double t_start) {
   ++cycle_.cycles;
   cycle_.duration_s = now_s() - t_start;
   if (cycle_.duration_s > cycle_.max_duration_s) cycle_.max_duration_s = cycle_.duration_s;
+  const double cpu = thread_cpu_s() - cpu_start_;
+  if (cpu > cycle_.max_cpu_s) cycle_.max_cpu_s = cpu;
   supervisor_.check_overrun(cycle_.duration_s, c);
 }
 

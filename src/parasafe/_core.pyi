@@ -2791,6 +2791,9 @@ class Controller(Cycle):
     def max_duration_s(self) -> float: ...
 
     @property
+    def max_cpu_s(self) -> float: ...
+
+    @property
     def cycles(self) -> int: ...
 
     @property

@@ -719,7 +719,10 @@ def soak(
             f"{s['rss_start_MB']:.1f} / {s['rss_after_warmup_MB']:.1f} / {s['rss_end_MB']:.1f} MB",
         ),
         ("cycles over 1 ms (counted)", f"{s['overruns']}"),
-        ("the compiled cycle's largest compute time", f"{s['largest_cycle_us']:.1f} us"),
+        (
+            "the compiled cycle's largest step: wall clock / CPU time",
+            f"{s['largest_cycle_us']:.1f} / {s['largest_cycle_cpu_us']:.1f} us",
+        ),
     ]
     console.print(quantities(f"parasafe soak: {s['minutes']:g} simulated minutes, seed {s['seed']}", rows))
     console.print(

@@ -76,6 +76,11 @@ class CycleState:
         return float(self._core.duration_s)
 
     @property
+    def max_cpu_s(self) -> float:
+        """s, the largest CPU time of a cycle since the start: its computation without preemption."""
+        return float(self._core.max_cpu_s)
+
+    @property
     def max_duration_s(self) -> float:
         """s, the largest compute time of a cycle since the start (or the last reset)."""
         return float(self._core.max_duration_s)

@@ -171,6 +171,7 @@ class Soak:
         self.trips: list[dict] = []
         self.overruns = 0
         self.largest_cycle_s = 0.0  # s, the compiled cycle's largest compute time over the soak
+        self.largest_cycle_cpu_s = 0.0  # s, ... in CPU time (without preemption)
         self.free_F_hat = np.zeros(3)  # largest |F^| per axis in contact-free stretches
         self.rest_F_hat = np.zeros(3)  # largest |F^| per axis while holding at rest (drift)
         self.free_threshold_ratio = 0.0  # largest |F^_j| / eps_r,j(t) in contact-free stretches
@@ -196,6 +197,7 @@ class Soak:
         sup = controller.supervisor
         self.overruns += sup.overruns
         self.largest_cycle_s = max(self.largest_cycle_s, controller.cycle.max_duration_s)
+        self.largest_cycle_cpu_s = max(self.largest_cycle_cpu_s, controller.cycle.max_cpu_s)
         if sup.reason is not None:
             self.trips.append(
                 {"episode": episode, "phase": phase, "t": sup.trip_s, "reason": sup.reason, "message": sup.message}
@@ -420,6 +422,7 @@ class Soak:
             "trips": self.trips,
             "overruns": self.overruns,
             "largest_cycle_us": round(self.largest_cycle_s * 1e6, 1),
+            "largest_cycle_cpu_us": round(self.largest_cycle_cpu_s * 1e6, 1),
             "eps_r": self.eps_r.tolist(),
             "max_free_F_hat": np.round(self.free_F_hat, 4).tolist(),
             "max_free_F_hat_ratio": round(ratio, 4),

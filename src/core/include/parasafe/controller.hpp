@@ -52,6 +52,9 @@ struct CycleState {
   Detection detection;
   double duration_s = 0.0;     // s, the last step's compute time
   double max_duration_s = 0.0; // s, the largest since the start
+  // s, the largest CPU time of the cycle's thread in one step: what the cycle computed, without
+  // the time the thread was preempted (a wall-clock duration far above it is the scheduler's)
+  double max_cpu_s = 0.0;
   std::int64_t cycles = 0;
 };
 
@@ -110,6 +113,7 @@ class Controller : public Cycle {
   CycleState cycle_;
   ModelState st_;  // this cycle's model
   Vec3 release_F_ = Vec3::Zero();
+  double cpu_start_ = 0.0;  // s, the thread's CPU time at the start of this step
   double last_h_ = 0.0;  // s, the sample interval tracking() used this cycle
   bool has_guess_ = false;
   Vec3 x_guess_ = Vec3::Zero();
