@@ -16,14 +16,18 @@ are inputs, not results: re-record them when the controller's behaviour changes 
 from __future__ import annotations
 
 import json
+import sys
 from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
-from parasafe.control.planner import ReactivePlanner
 from parasafe.experiments.run import run
 from parasafe.experiments.scenario import library, load_scenario
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))  # the Python reference cycle
+from reference.controller import reference_build  # noqa: E402
+from reference.planner import ReactivePlanner  # noqa: E402
 
 OUT = Path(__file__).resolve().parents[1] / "tests" / "golden" / "detection_states.npz"
 ARRAYS = ("F_hat", "qa", "q", "x", "xd", "J_xqa", "task_pose", "p_chain")
@@ -85,7 +89,8 @@ def record() -> tuple[list[dict], dict[str, np.ndarray]]:
             if name.startswith("free_motion"):
                 continue  # no contact, nothing to plan
             scenario["name"] = name
-            run(load_scenario(name))
+            with reference_build():  # the Python reference cycle, whose planner is hooked above
+                run(load_scenario(name))
             print(f"{name}: {sum(r['scenario'] == name for r in records)} situations")
     finally:
         ReactivePlanner._context = original_context  # type: ignore[method-assign]

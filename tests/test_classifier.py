@@ -20,7 +20,6 @@ from parasafe.cli import app
 from parasafe.contact.classify import OracleClassifier
 from parasafe.contact.features import FEATURE_NAMES, FEATURE_SETS, contact_features
 from parasafe.contact.fnn import FNNClassifier, default_model_dir, load_classifier, write_core_weights
-from parasafe.control.reactions import Auto
 from parasafe.experiments.run import make_classifier, run
 from parasafe.experiments.scenario import load_scenario
 from parasafe.learn.dataset import load_dataset
@@ -34,6 +33,7 @@ from parasafe.learn.train import (
     select,
     train_networks,
 )
+from reference.reactions import Auto
 
 
 @pytest.fixture(scope="session")

@@ -6,18 +6,15 @@ import pytest
 import parasafe
 from parasafe.contact.classify import Classification, OracleClassifier
 from parasafe.contact.features import FEATURE_NAMES
-from parasafe.control.detection import Detector, ThresholdSettings
-from parasafe.control.impedance import (
-    StiffnessSchedule,
-    factorization_damping,
-    impedance_force,
-    sqrtm_spd,
-    zero_g_force,
-)
+from parasafe.control.detection import ThresholdSettings
+from parasafe.control.impedance import factorization_damping, impedance_force, sqrtm_spd, zero_g_force
 from parasafe.control.modes import Mode
-from parasafe.control.planner import ReactionSettings, ReactivePlanner
+from parasafe.control.planner import ReactionSettings
 from parasafe.control.settings import Strategy
 from parasafe.control.trajectory import hold, plan_point_to_point
+from reference.detection import Detector
+from reference.impedance import StiffnessSchedule
+from reference.planner import ReactivePlanner
 
 K = np.array([2000.0, 2000.0, 85.0])
 

@@ -26,19 +26,20 @@ from parasafe.control.detection import DetectionSettings, ThresholdSettings, exc
 from parasafe.control.io import Command, ImuSample, Measurement, core_measurement
 from parasafe.control.modes import MODE_LIST, Mode
 from parasafe.control.settings import ControllerSettings
-from parasafe.control.squeeze import QuasiStaticPath, QuasiStaticSettings
+from parasafe.control.squeeze import QuasiStaticSettings
 from parasafe.control.supervisor import (
     RELEASE_MAX,
     SAFE_STATE,
     Fault,
     MeasurementCheck,
-    Supervisor,
     SupervisorSettings,
     core_trip_message,
 )
 from parasafe.experiments.build import build
 from parasafe.experiments.scenario import load_scenario
-from reference_controller import Controller, reference_build
+from reference.controller import Controller, reference_build
+from reference.squeeze import QuasiStaticPath
+from reference.supervisor import Supervisor
 
 # Nm, N, rad: the compiled pieces do the Python's operations in the same order, so they agree to a
 # few ulps. What can differ: exp() of the low-pass gains (NumPy's vectorised exp against the C
@@ -52,7 +53,7 @@ TOL = 1e-12
 
 @pytest.fixture(autouse=True)
 def _python_cycle():
-    """This module's runs use the Python reference cycle whose pieces it compares (reference_controller.py)."""
+    """This module's runs use the Python reference cycle whose pieces it compares (tests/reference/controller.py)."""
     with reference_build():
         yield
 

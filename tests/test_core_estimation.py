@@ -17,12 +17,14 @@ import pytest
 from parasafe import _core
 from parasafe.control.estimators import FusionSettings, ImuFusion, MomentumKalman, MomentumObserver, make_estimator
 from parasafe.control.estimators.steady_state import integrator_chain
-from parasafe.control.filters import VELOCITY_CUTOFF_HZ, VelocityEstimator
-from parasafe.control.impedance import STIFFNESS_BLEND_S, StiffnessSchedule
+from parasafe.control.filters import VELOCITY_CUTOFF_HZ
+from parasafe.control.impedance import STIFFNESS_BLEND_S
 from parasafe.control.io import ImuSample
 from parasafe.experiments.build import build
 from parasafe.experiments.scenario import load_scenario
-from reference_controller import reference_build
+from reference.controller import reference_build
+from reference.filters import VelocityEstimator
+from reference.impedance import StiffnessSchedule
 
 # Agreement of the estimates, N and Nm. Both sides do the same operations in the same order except
 # the small matrix products (NumPy hands them to BLAS, Eigen unrolls them), which sum in another
@@ -45,7 +47,7 @@ CASES = {
 
 @pytest.fixture(autouse=True)
 def _python_cycle():
-    """This module's runs use the Python reference cycle whose pieces it compares (reference_controller.py)."""
+    """This module's runs use the Python reference cycle whose pieces it compares (tests/reference/controller.py)."""
     with reference_build():
         yield
 

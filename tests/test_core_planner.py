@@ -39,7 +39,7 @@ from parasafe.control.settings import MotionLimits
 from parasafe.experiments.build import build
 from parasafe.experiments.presets import with_preset
 from parasafe.experiments.scenario import load_scenario
-from reference_controller import reference_build
+from reference.controller import reference_build
 from test_core_detection import Mirror, detection_config
 
 TRAJ_TOL = 1e-9  # m, rad, m/s, rad/s (see the docstring)
@@ -50,7 +50,7 @@ VALUE_TOL = 1e-9  # the events' numbers: targets, forces seen
 
 @pytest.fixture(autouse=True)
 def _python_cycle():
-    """This module's runs use the Python reference cycle whose pieces it compares (reference_controller.py)."""
+    """This module's runs use the Python reference cycle whose pieces it compares (tests/reference/controller.py)."""
     with reference_build():
         yield
 

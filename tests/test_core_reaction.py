@@ -33,10 +33,10 @@ from parasafe.contact.elbow_opening import Margins, note_text, opening_step, wit
 from parasafe.contact.features import FEATURE_NAMES, contact_features
 from parasafe.contact.fnn import CORE_WEIGHTS, FNNClassifier, core_weights, default_model_dir, load_classifier
 from parasafe.control.planner import ReactionSettings
-from parasafe.control.reactions import STRATEGIES, ReactionContext, _acceleration_capacity, elbow_opening_plan
-from parasafe.control.reactions import motor_limited as py_motor_limited
 from parasafe.control.supervisor import SupervisorSettings
 from parasafe.control.trajectory import REACTION_LIMITS_DEFAULT, MotionLimits
+from reference.reactions import STRATEGIES, ReactionContext, _acceleration_capacity, elbow_opening_plan
+from reference.reactions import motor_limited as py_motor_limited
 
 TOL = 1e-12
 STEP_TOL = 1e-10

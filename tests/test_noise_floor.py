@@ -8,10 +8,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from parasafe.control.detection import CONTACT_RAMP_PER_S, NoiseMonitor, noise_level
+from parasafe.control.detection import CONTACT_RAMP_PER_S, noise_level
 from parasafe.control.settings import ThresholdSettings, default_thresholds
 from parasafe.experiments.run import run
 from parasafe.experiments.scenario import load_scenario
+from reference.detection import NoiseMonitor
 
 
 @pytest.mark.parametrize("name", ["free_motion_1.0", "free_motion_1.5"])

@@ -8,14 +8,15 @@ import numpy as np
 import pytest
 
 from parasafe.control.controller import Controller, ControllerSettings
-from parasafe.control.detection import Detector
 from parasafe.control.impedance import zero_g_force
 from parasafe.control.modes import Mode
-from parasafe.control.planner import ReactionSettings, ReactivePlanner
-from parasafe.control.reactions import motor_limited
+from parasafe.control.planner import ReactionSettings
 from parasafe.control.trajectory import MotionLimits, hold
 from parasafe.sim.sensors import SensorSettings
 from parasafe.sim.twin import Twin
+from reference.detection import Detector
+from reference.planner import ReactivePlanner
+from reference.reactions import motor_limited
 
 HIGH = MotionLimits((1.0, 1.0, 3.0), (1000.0, 1000.0, 60.0), (1e6, 1e6, 6000.0))
 

@@ -11,9 +11,10 @@ import pytest
 import parasafe
 from parasafe.control.modes import Mode
 from parasafe.control.settings import SupervisorSettings
-from parasafe.control.supervisor import SAFE_STATE, Fault, Supervisor
+from parasafe.control.supervisor import SAFE_STATE, Fault
 from parasafe.experiments.build import build
 from parasafe.experiments.scenario import load_scenario
+from reference.supervisor import Supervisor
 
 # the twin's parameters equal to the model's (friction stays perturbed: it only dissipates), so
 # that the damping the safe state applies with the model's M_x is the one the platform feels

@@ -6,10 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from parasafe.control.filters import VELOCITY_CUTOFF_HZ, VelocityEstimator
+from parasafe.control.filters import VELOCITY_CUTOFF_HZ
 from parasafe.errors import InputError
 from parasafe.sim.sensors import Sensors, SensorSettings
 from parasafe.sim.twin import Twin
+from reference.filters import VelocityEstimator
 
 
 def _is_multiple(values, step) -> bool:

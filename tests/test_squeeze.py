@@ -10,7 +10,7 @@ import parasafe
 from parasafe.contact.iso_ts_15066 import body_region
 from parasafe.control import core_config
 from parasafe.control.controller import Controller
-from parasafe.control.squeeze import QuasiStaticPath, QuasiStaticSettings
+from parasafe.control.squeeze import QuasiStaticSettings
 from parasafe.experiments.build import build
 from parasafe.experiments.metrics import RELEASE_FORCE_N
 from parasafe.experiments.run import run
@@ -18,6 +18,7 @@ from parasafe.experiments.scenario import library, load_scenario
 from parasafe.model.robot import Robot
 from parasafe.sim.obstacles import ARM_STIFFNESS_N_PER_M
 from parasafe.studies.failures import SLOW_RELEASE_S, slow_squeezes
+from reference.squeeze import QuasiStaticPath
 
 HAND = body_region("hand_fingers")
 
@@ -127,11 +128,11 @@ def test_a_release_without_an_elbow_opening_inside_the_limits_yields_or_goes_to_
     36.5 deg, outside the room, no yielding step fits either: zero-g."""
     from parasafe.contact.classify import OracleClassifier
     from parasafe.contact.elbow_opening import within
-    from parasafe.control.detection import Detection
-    from parasafe.control.planner import ReactivePlanner
     from parasafe.control.settings import ReactionSettings, Strategy
-    from parasafe.control.squeeze import SqueezeReading
     from parasafe.control.trajectory import hold
+    from reference.detection import Detection
+    from reference.planner import ReactivePlanner
+    from reference.squeeze import SqueezeReading
 
     F = np.array([5.0, -3.0, 0.2])  # N, N, Nm: the squeeze's estimate
     for phi, yields in ((35.6, True), (36.5, False)):

@@ -1504,6 +1504,20 @@ class Detection:
     @property
     def detected(self) -> bool: ...
 
+class NoiseMonitor:
+    """The estimate's noise, online (detection.hpp)"""
+
+    def __init__(self, config: ThresholdConfig, dt: float) -> None: ...
+
+    def update(self, F_hat: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], detected: bool) -> None: ...
+
+    @property
+    def sigma(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """N, N, Nm: 1 sigma"""
+
+    @property
+    def warned(self) -> bool: ...
+
 class Detector:
     def __init__(self, config: DetectionConfig, dt: float) -> None: ...
 

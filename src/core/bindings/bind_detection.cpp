@@ -97,6 +97,12 @@ void bind_detector(nb::module_& m) {
       .def_ro("chain", &Detection::chain)
       .def_ro("squeeze", &Detection::squeeze)
       .def_prop_ro("detected", &Detection::detected);
+  nb::class_<NoiseMonitor>(m, "NoiseMonitor", "The estimate's noise, online (detection.hpp)")
+      .def(nb::init<const ThresholdConfig&, double>(), "config"_a, "dt"_a)
+      .def("update", &NoiseMonitor::update, "F_hat"_a, "detected"_a)
+      .def_prop_ro("sigma", &NoiseMonitor::sigma, "N, N, Nm: 1 sigma")
+      .def_prop_ro("raise_", [](const NoiseMonitor& n) { return n.raise(); })
+      .def_prop_ro("warned", &NoiseMonitor::warned);
   nb::class_<Detector>(m, "Detector")
       .def(nb::init<const DetectionConfig&, double>(), "config"_a, "dt"_a)
       .def("reset", &Detector::reset)

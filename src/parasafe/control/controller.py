@@ -24,7 +24,7 @@ from .estimators import Estimator, make_estimator
 from .io import Command, Measurement, command_from_core, core_measurement
 from .modes import MODE_LIST, Mode
 from .planner import PlannerEvents
-from .reactions import make_strategy
+from .reactions import needs_chain
 from .settings import (
     ControllerSettings,
     DetectionSettings,
@@ -206,7 +206,7 @@ class Controller:
         self.K = positive3("stiffness", settings.stiffness)
         self.D_xi = positive3("damping_ratio", settings.damping_ratio)
         self.classifier = classifier
-        if make_strategy(settings.reaction.strategy).needs_chain and classifier is None:
+        if needs_chain(settings.reaction.strategy) and classifier is None:
             raise InputError(
                 f"strategy {settings.reaction.strategy!r} needs a classifier (an FNN model or the scenario oracle) "
                 "for the chain"

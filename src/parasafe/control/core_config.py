@@ -12,13 +12,14 @@ import numpy as np
 from .. import _core
 from ..contact.classify import Classifier
 from ..model.robot import Robot
+from .core_fill import fill, writable
 from .detection import noise_warning
 from .estimators import Estimator, ImuFusion, MomentumKalman, MomentumObserver, make_estimator
 from .events import from_core as events_from_core
 from .filters import VELOCITY_CUTOFF_HZ
 from .impedance import STIFFNESS_BLEND_S
 from .planner import PlannerEvents
-from .settings import ControllerSettings, DetectionSettings, default_thresholds, resolve_kind
+from .settings import ControllerSettings, DetectionSettings, SupervisorSettings, default_thresholds, resolve_kind
 from .supervisor import RELEASE_MAX
 from .trajectory import core_limits
 
@@ -27,23 +28,6 @@ from .trajectory import core_limits
 # below which it ends
 RELEASE_FILTER_S = 0.05  # s
 RELEASE_DONE_N = 0.05  # N (Nm)
-
-
-def writable(config: Any) -> set[str]:
-    """The fields of a core config struct."""
-    return {n for n, v in vars(type(config)).items() if isinstance(v, property) and v.fset is not None}
-
-
-def fill(config: Any, settings: Any = None, **extra: Any) -> Any:
-    """``config`` with every field of the dataclass ``settings`` by name, then ``extra`` (what the
-    config carries beside the settings); AssertionError unless that sets exactly the config's fields."""
-    values = {} if settings is None else {f.name: getattr(settings, f.name) for f in dataclasses.fields(settings)}
-    values |= extra
-    fields = writable(config)
-    assert set(values) == fields, f"{type(config).__name__}: {sorted(set(values) ^ fields)}"
-    for name, value in values.items():
-        setattr(config, name, np.asarray(value, float) if isinstance(value, tuple | list | np.ndarray) else value)
-    return config
 
 
 def detection_config(settings: DetectionSettings, kind: str) -> _core.DetectionConfig:
@@ -55,8 +39,8 @@ def detection_config(settings: DetectionSettings, kind: str) -> _core.DetectionC
     return c
 
 
-def supervisor_config(settings: ControllerSettings) -> _core.SupervisorConfig:
-    return fill(_core.SupervisorConfig(), settings.supervisor, release_max=RELEASE_MAX)
+def supervisor_config(settings: SupervisorSettings) -> _core.SupervisorConfig:
+    return fill(_core.SupervisorConfig(), settings, release_max=RELEASE_MAX)
 
 
 def release_config(settings: ControllerSettings) -> _core.BrakeReleaseConfig:
@@ -129,7 +113,7 @@ def controller_config(settings: ControllerSettings, robot: Robot, K: np.ndarray,
     c.clock = clock_config(s)
     estimator_gains(c, make_estimator(s.estimator, s.dt, robot, has_imu))
     c.detection = detection_config(s.detection, kind)
-    c.supervisor = supervisor_config(s)
+    c.supervisor = supervisor_config(s.supervisor)
     c.release = release_config(s)
     c.reaction = reaction_config(s)
     margins = dataclasses.replace(

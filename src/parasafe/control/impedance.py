@@ -17,31 +17,6 @@ factorization_damping = _core.factorization_damping
 sqrtm_spd = _core.sqrtm_spd
 
 
-class StiffnessSchedule:
-    """Diagonal stiffness K(t) that moves to a new value by a linear blend (see STIFFNESS_BLEND_S)."""
-
-    def __init__(self, K: np.ndarray, blend: float = STIFFNESS_BLEND_S):
-        self._from = np.array(K, float)
-        self._to = np.array(K, float)
-        self._t0 = -np.inf
-        self.blend = blend
-
-    def set(self, K_new: np.ndarray, t: float) -> None:
-        self._from = self.at(t)
-        self._to = np.array(K_new, float)
-        self._t0 = t
-
-    def at(self, t: float) -> np.ndarray:
-        if self.blend <= 0:
-            return self._to.copy()
-        s = min(max((t - self._t0) / self.blend, 0.0), 1.0)
-        return self._from + s * (self._to - self._from)
-
-    @property
-    def target(self) -> np.ndarray:
-        return self._to.copy()
-
-
 def impedance_force(
     st: ModelState, K: np.ndarray, D_xi: np.ndarray, x_d: np.ndarray, xd_d: np.ndarray, xdd_d: np.ndarray
 ) -> np.ndarray:

@@ -32,7 +32,7 @@ from ..contact.classify import Classifier, OracleClassifier
 from ..control.controller import Controller
 from ..control.io import Command
 from ..control.planner import PlannerEvents
-from ..control.reactions import STRATEGIES
+from ..control.reactions import needs_chain
 from ..control.settings import ControllerSettings, ThresholdSettings
 from ..control.speed_limit import SpeedCap
 from ..control.trajectory import PlannedTrajectory
@@ -150,8 +150,8 @@ def make_controller(
 ) -> Controller:
     """A controller on ``robot`` (the nominal model) following ``task``, configured by the scenario."""
     settings = controller_settings(scenario) if settings is None else settings
-    needs_chain = STRATEGIES[settings.reaction.strategy].needs_chain
-    classifier = make_classifier(scenario, model_dir) if needs_chain else None
+    chain_needed = needs_chain(settings.reaction.strategy)
+    classifier = make_classifier(scenario, model_dir) if chain_needed else None
     return Controller(robot, task, settings, classifier)
 
 

@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..control.supervisor import Supervisor, SupervisorSettings
+from .. import _core
+from ..control.core_config import supervisor_config
+from ..control.supervisor import Fault, SupervisorSettings, core_trip_message
 from ..control.trajectory import PlannedTrajectory
 from ..errors import ConfigError, ParasafeError
 from ..model.robot import Robot
@@ -52,7 +54,7 @@ def check_path(scenario: Scenario, robot: Robot, task: PlannedTrajectory, limits
     """Every pose of the planned task, every PATH_CHECK_DT s and at its end, has inverse
     kinematics and is inside the supervisor's limits (workspace, singularities, joint limits,
     chain distance), judged on ``robot`` (the controller's model, as the supervisor does)."""
-    sup = Supervisor(robot, limits)
+    sup = _core.Supervisor(robot.core, supervisor_config(limits))
     times = np.append(np.arange(task.start_time, task.end_time, PATH_CHECK_DT), task.end_time)
     for t in times:
         x = task.at(t)[0]
@@ -68,9 +70,9 @@ def check_path(scenario: Scenario, robot: Robot, task: PlannedTrajectory, limits
         except ParasafeError as exc:
             problem = f"the planned motion leaves the workspace {where}: no inverse kinematics ({exc})"
             raise ConfigError(scenario.source, key, _file_value(scenario, key), problem) from None
-        violation = sup.state_violation(st)
-        if violation is not None:
-            reason, message = violation
+        fault, trip = sup.state_violation(st.core)
+        if fault != _core.Fault.NONE:
+            reason, message = Fault[fault.name], core_trip_message(trip)
             problem = f"the planned motion {where} is beyond the supervisor's limits ({reason}: {message})"
             raise ConfigError(scenario.source, key, _file_value(scenario, key), problem)
 

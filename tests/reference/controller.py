@@ -16,18 +16,20 @@ import numpy as np
 
 from parasafe import _core
 from parasafe.contact.classify import Classifier
-from parasafe.control.detection import Detection, Detector
 from parasafe.control.estimators import Estimator, make_estimator
-from parasafe.control.filters import VelocityEstimator
 from parasafe.control.impedance import impedance_force, zero_g_force
 from parasafe.control.io import Command, Measurement
 from parasafe.control.modes import Mode
-from parasafe.control.planner import PlannerEvents, ReactivePlanner
+from parasafe.control.planner import PlannerEvents
 from parasafe.control.settings import ControllerSettings, default_thresholds, positive3, resolve_kind
-from parasafe.control.supervisor import MeasurementCheck, Supervisor
+from parasafe.control.supervisor import MeasurementCheck
 from parasafe.control.trajectory import PlannedTrajectory, hold
 from parasafe.errors import ParasafeError, SingularityError
 from parasafe.model.robot import ModelState, Robot
+from reference.detection import Detection, Detector
+from reference.filters import VelocityEstimator
+from reference.planner import ReactivePlanner
+from reference.supervisor import Supervisor
 
 log = logging.getLogger("parasafe.control")
 
