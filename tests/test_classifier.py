@@ -20,6 +20,7 @@ from parasafe.cli import app
 from parasafe.contact.classify import OracleClassifier
 from parasafe.contact.features import FEATURE_NAMES, FEATURE_SETS, contact_features
 from parasafe.contact.fnn import FNNClassifier, default_model_dir, load_classifier, write_core_weights
+from parasafe.control.settings import Strategy
 from parasafe.experiments.run import make_classifier, run
 from parasafe.experiments.scenario import load_scenario
 from parasafe.learn.dataset import load_dataset
@@ -33,7 +34,6 @@ from parasafe.learn.train import (
     select,
     train_networks,
 )
-from reference.reactions import Auto
 
 
 @pytest.fixture(scope="session")
@@ -301,10 +301,10 @@ def test_shipped_model_classifies_the_shipped_scenarios_in_closed_loop(name):
     assert m.classifier == "fnn:classifier" and m.detected
     if name.startswith("clamping"):
         assert (m.decided_as, m.decided_chain) == ("clamping", int(name[len("clamping_chain")])), m
-        assert m.reaction.startswith(Auto.clamping.name)  # Algorithm 1's clamping reaction
+        assert m.reaction.startswith(Strategy.ELBOW_OPENING)  # Algorithm 1's clamping reaction (auto)
     else:
         assert (m.decided_as, m.decided_chain) == ("collision", None), m
-        assert m.reaction.startswith(Auto.collision.name) and "structure_opening" not in m.reaction
+        assert m.reaction.startswith(Strategy.RETRACTION) and "structure_opening" not in m.reaction
     if m.detection_path == "transient":  # the classifiers decided the class
         assert m.classified_as == m.decided_as, m
     assert m.released and m.fault is None, m

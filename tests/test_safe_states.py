@@ -9,12 +9,13 @@ import numpy as np
 import pytest
 
 import parasafe
+from parasafe import _core
+from parasafe.control.core_config import supervisor_config
 from parasafe.control.modes import Mode
 from parasafe.control.settings import SupervisorSettings
 from parasafe.control.supervisor import SAFE_STATE, Fault
 from parasafe.experiments.build import build
 from parasafe.experiments.scenario import load_scenario
-from reference.supervisor import Supervisor
 
 # the twin's parameters equal to the model's (friction stays perturbed: it only dissipates), so
 # that the damping the safe state applies with the model's M_x is the one the platform feels
@@ -149,8 +150,9 @@ def test_without_a_model_the_safe_states_damp_the_measured_motor_velocities():
     measured motor velocities damped; torque-off stays zero."""
     qd = np.array([2.0, -1.0, 0.5])
     for fault in ("torque_limit", "workspace_limit", "encoder_jump"):
-        sup = Supervisor(parasafe.load_robot(), SupervisorSettings())
-        sup.trip(fault, 0.0)
+        robot = parasafe.load_robot()
+        sup = _core.Supervisor(robot.core, supervisor_config(SupervisorSettings()))
+        sup.trip(_core.Fault[Fault(fault).name], 0.0)
         tau = sup.safe_torque(None, qd)
         expected = np.zeros(3) if fault == "encoder_jump" else -SupervisorSettings().brake_damping * qd
         np.testing.assert_allclose(tau, expected, atol=0)
