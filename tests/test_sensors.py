@@ -6,6 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from parasafe import _core
+from parasafe.control.core_fill import fill
 from parasafe.control.filters import VELOCITY_CUTOFF_HZ
 from parasafe.errors import InputError
 from parasafe.sim.sensors import Sensors, SensorSettings
@@ -106,6 +108,10 @@ def test_sensor_noise_is_reproducible_with_the_seed_and_differs_with_another(rob
     np.testing.assert_array_equal(a[:, 3:], c[:, 3:])  # ...on the same physics (encoders)
 
 
+def core_velocity(dt: float) -> _core.VelocityEstimator:
+    return _core.VelocityEstimator(fill(_core.VelocityEstimatorConfig(), dt=dt, cutoff_hz=VELOCITY_CUTOFF_HZ))
+
+
 @pytest.mark.parametrize("f_hz", [2.0, 10.0, 30.0, 60.0])
 def test_velocity_estimate_is_a_first_order_30hz_low_pass_of_the_velocity(f_hz):
     """q = A sin(w t) sampled at 1 kHz: after the transient the estimate is a sine of amplitude
@@ -117,9 +123,9 @@ def test_velocity_estimate_is_a_first_order_30hz_low_pass_of_the_velocity(f_hz):
     the fit agrees to 1e-6."""
     T, A = 1e-3, 0.3
     w = 2 * np.pi * f_hz
-    est = VelocityEstimator(1, T)
+    est = core_velocity(T)  # the compiled filter the cycle runs, the sine on every axis
     t = np.arange(0, 1.0, T)
-    v = np.array([est.update(np.array([A * np.sin(w * tk)]))[0] for tk in t])
+    v = np.array([est.update(np.full(3, A * np.sin(w * tk)), T)[0] for tk in t])
     keep = t > 0.3  # 0.3 s >> 5.3 ms time constant
     basis = np.stack([np.cos(w * t[keep]), np.sin(w * t[keep])], axis=1)
     (c, s), *_ = np.linalg.lstsq(basis, v[keep], rcond=None)
@@ -140,12 +146,12 @@ def test_velocity_estimate_is_a_first_order_30hz_low_pass_of_the_velocity(f_hz):
 
 
 def test_velocity_estimate_of_a_ramp_converges_to_the_slope():
-    est = VelocityEstimator(3, 1e-3)
+    est = core_velocity(1e-3)
     slope = np.array([0.5, -1.0, 2.0])
     for k in range(200):
-        v = est.update(slope * k * 1e-3)
+        v = est.update(slope * k * 1e-3, 1e-3)
     np.testing.assert_allclose(v, slope, rtol=1e-9)
-    assert np.array_equal(VelocityEstimator(3).update(np.ones(3)), np.zeros(3))  # first sample: zero
+    assert np.array_equal(core_velocity(1e-3).update(np.ones(3), 1e-3), np.zeros(3))  # first sample: zero
 
 
 @pytest.mark.parametrize("kwargs", [dict(dt=0.0), dict(dt=float("nan")), dict(cutoff_hz=-30.0), dict(dt="1e-3")])
