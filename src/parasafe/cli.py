@@ -660,11 +660,26 @@ def soak(
     estimator: str | None = typer.Option(
         None, help="momentum | kalman | fusion (default: the scenario default); docs/estimators.md"
     ),
+    bridge: bool = typer.Option(
+        False,
+        "--bridge",
+        help="each episode across the bridge (twin server and controller, wall clock; --minutes: the sessions) "
+        "and in lock-step; also writes bridge.json",
+    ),
+    fault: list[str] = typer.Option([], "--fault", help="with --bridge: faults to inject (as for run --bridge)"),
 ):
     """Endurance: random task motions with random contacts on one continuously running twin. Exit
     status 1 if the supervisor tripped, F^ reached the detector's threshold (in motion) or its floor
     (at rest), grew from the first half of the run to the second (drift), or a contact was missed or
-    not released (README, "Two bounds on the estimate in free motion")."""
+    not released (README, "Two bounds on the estimate in free motion"). With --bridge: each episode
+    a scenario run across the bridge and in lock-step (studies.bridge_soak); exit status 1 if a
+    bridged episode tripped, detected falsely, missed or did not release a contact, or differs from
+    its lock-step run by more than 2 ms (detection, release) or 10 % (largest force)."""
+    if bridge:
+        _soak_bridged(minutes, seed, out, estimator, fault)
+        return
+    if fault:
+        raise InputError("--fault: only with --bridge")
     from .studies.soak import soak as run_soak
 
     s = run_soak(minutes, seed, out, estimator=estimator)
@@ -716,6 +731,73 @@ def soak(
         + (f"; wrote {out}/soak.json" if out else "")
     )
     if not s["ok"]:
+        raise typer.Exit(code=1)
+
+
+def _soak_bridged(minutes: float, seed: int, out: Path | None, estimator: str | None, fault: list[str]) -> None:
+    from .experiments.bridged import faults_from
+    from .studies.bridge_soak import bridge_soak
+
+    s, b = bridge_soak(minutes, seed, out, faults=faults_from(fault, seed), estimator=estimator)
+    t = Table(title=f"parasafe soak --bridge: {s['minutes']:g} minutes of wall-clock sessions, seed {s['seed']}")
+    t.add_column("quantity")
+    t.add_column("value", justify="right")
+    d, ls = s["differences"], s["lockstep"]
+    rows = [
+        ("episodes (contact-free)", f"{s['episodes']} ({s['contact_free_episodes']})"),
+        ("sessions / wall time", f"{s['session_s']:.1f} s / {s['wall_s']:.1f} s"),
+        (
+            "contacts placed / touched / detectable / detected / released",
+            f"{s['contacts_placed']} / {s['contacts_touched']} / {s['contacts_detectable']} / "
+            f"{s['contacts_detected']} / {s['contacts_released']}",
+        ),
+        (
+            "lock-step: detectable / detected / released",
+            f"{ls['contacts_detectable']} / {ls['contacts_detected']} / {ls['contacts_released']}",
+        ),
+        ("false detections (lock-step)", f"{s['false_detections']} ({ls['false_detections']})"),
+        ("max contact force", _fmt(s["max_contact_force_N"]) + " N"),
+        (
+            "vs lock-step: largest detection / release difference",
+            f"{_fmt(d['max_detection_ms'])} / {_fmt(d['max_release_ms'])} ms (target 2 ms)",
+        ),
+        ("vs lock-step: largest force difference", _fmt(d["max_force_relative"], 3) + " (target 0.1)"),
+        ("episodes beyond the targets", ", ".join(map(str, d["mismatched_episodes"])) or "none"),
+        (
+            "supervisor trips",
+            f"{s['supervisor_trips']}" + "".join(f"; {x['reason']} (episode {x['episode']})" for x in s["trips"]),
+        ),
+    ]
+    p = b["packets"]
+    rows += [
+        ("controller cycles (fresh measurements)", _fmt(b["cycles"])),
+        (
+            "missed deadlines (fraction, longest run)",
+            f"{_fmt(b['missed_deadlines'])} ({_fmt(b['missed_deadlines_fraction'], 5)}, "
+            f"{_fmt(b['max_consecutive_missed'])})",
+        ),
+        ("cycle start jitter median / p99 / p99.9 / max (us)", " / ".join(_fmt(v) for v in b["jitter_us"].values())),
+        ("compute median / p99 / p99.9 / max (us)", " / ".join(_fmt(v) for v in b["compute_us"].values())),
+        (
+            "packets lost / late / duplicated / reordered / corrupt",
+            " / ".join(_fmt(p[k]) for k in ("lost", "late", "duplicated", "reordered", "corrupt")),
+        ),
+        (
+            "watchdog events",
+            ", ".join(f"{e['event']} (episode {e['episode']}, {e['t']:.3f} s)" for e in b["watchdog_events"]) or "none",
+        ),
+    ]
+    for k, v in rows:
+        t.add_row(k, v)
+    console.print(t)
+    verdict = s["ok"] and s["matches_lockstep"]
+    console.print(
+        "soak --bridge "
+        + ("[bold green]passed[/]" if verdict else "[bold red]FAILED[/]")
+        + ("; deadline targets met" if s["deadlines_ok"] else "; deadline targets (0.1 %, < 3 in a row, p99 100 us) not met")
+        + (f"; wrote {out}/soak.json, bridge.json" if out else "")
+    )
+    if not verdict:
         raise typer.Exit(code=1)
 
 

@@ -1,0 +1,404 @@
+"""``parasafe soak --bridge``: the soak's contact episodes across the bridge (docs/protocol.md), each
+beside its lock-step twin.
+
+The episodes are drawn as the lock-step soak (``studies.soak``) draws its own, with its settings
+and seeded generator (``Soak.random_task``, ``Soak.place``): a random rest-to-rest task from where
+the previous one was planned to end and, with the soak's contact probability, a collision
+obstacle on its path. (The lock-step soak starts each task where the robot measured itself, so
+the two soaks of one seed draw different episodes.) Each episode becomes a scenario file (its start, goal,
+speed, the obstacle at its explicit position, the soak's seed, so one model error for the whole
+soak) and runs twice:
+
+- across the bridge (``experiments.bridged.run_bridged``): the twin server and the compiled
+  controller as two processes on this machine at wall-clock time, the controller's real-time loop
+  pacing itself on the twin's measurements;
+- in lock-step (``build(scenario).run()``): the same scenario in one process, the reference.
+
+Why one bridged run per episode rather than one long twin session that plays them: the
+protocol's session carries measurements and torques, nothing else (docs/protocol.md, "The
+session"), so a long session would need the twin to move its obstacles and the controller to take
+a new task mid-session through messages the protocol does not have and a real robot would not
+send. One run per episode keeps each side exactly what ``parasafe run --bridge`` runs and makes
+every episode a scenario with its own lock-step reference, so the report can say per episode how
+far the bridge is from lock-step (detection and release times, the largest force), which is what
+the soak over the bridge is for. The price: every episode starts from rest with a fresh
+observer (no settle phase, no drift across episodes: the lock-step soak measures those), and
+each pays the two processes' start-up (seconds) outside the wall-clock session.
+
+``minutes`` counts the wall-clock sessions (the sum of the episodes' durations: what the
+real-time loops ran), not the start-ups or the lock-step runs.
+
+Written: soak.json (the summary and every episode, the lock-step soak's keys where they mean the
+same) and bridge.json (the deadline statistics over all the episodes' controller cycles, each
+episode's ``bridge.merge.bridge_summary``).
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..bridge.control import read_records
+from ..bridge.faults import BridgeFaults
+from ..bridge.merge import percentiles
+from ..config import json_default
+from ..errors import InputError
+from ..experiments.bridged import run_bridged
+from ..experiments.build import build
+from .soak import Soak, SoakSettings, ideal_estimate
+
+DETECTION_TOLERANCE_S = 2e-3  # bridged vs lock-step detection and release times
+FORCE_TOLERANCE = 0.10  # bridged vs lock-step largest contact force, relative
+MISSED_FRACTION_TARGET = 1e-3  # missed deadlines over all controller cycles
+MISSED_RUN_TARGET = 2  # longest run of missed deadlines ("never 3 in a row")
+JITTER_P99_TARGET_US = 100.0  # cycle start jitter, p99
+
+
+@dataclass(frozen=True)
+class BridgeSoakSettings:
+    soak: SoakSettings = field(default_factory=SoakSettings)  # minutes: wall-clock sessions (module docstring)
+    hold_s: float = 0.6  # s after the task's tail: the robot holds (the lock-step soak's extension, fixed)
+    faults: BridgeFaults = field(default_factory=BridgeFaults)
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.hold_s) and self.hold_s >= 0):
+            raise InputError(f"hold_s must be >= 0 s, got {self.hold_s!r}")
+
+
+def _toml(v) -> str:
+    if isinstance(v, bool):
+        return str(v).lower()
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(_toml(x) for x in v) + "]"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    return repr(float(v))  # exact: the bridged and the lock-step run read the same numbers
+
+
+def scenario_toml(raw: dict) -> str:
+    """A scenario's file form (nested dicts as TOML tables)."""
+    lines: list[str] = []
+
+    def table(d: dict, prefix: str) -> None:
+        for k, v in d.items():
+            if not isinstance(v, dict):
+                lines.append(f"{k} = {_toml(v)}")
+        for k, v in d.items():
+            if isinstance(v, dict):
+                lines.append(f"\n[{prefix}{k}]")
+                table(v, f"{prefix}{k}.")
+
+    table(raw, "")
+    return "\n".join(lines) + "\n"
+
+
+class EpisodeDraws:
+    """The lock-step soak's draws without its twin's run: tasks and placements from one seeded
+    generator, each episode planned from rest at t = 0 (a scenario's clock)."""
+
+    def __init__(self, s: SoakSettings):
+        self.soak = Soak(s)  # builds the soak's twin (parked obstacles): its robot places contacts
+        self.start = np.zeros(3)
+
+    def next(self, k: int, hold_s: float) -> tuple[dict, dict]:
+        """(scenario file form, the draw) of episode ``k``."""
+        soak, s = self.soak, self.soak.s
+        goal, speed, task = soak.random_task(self.start)
+        placed = soak.place(task) if soak.rng.random() < s.contact_probability else None
+        raw = {key: value for key, value in soak.scenario.raw.items() if key not in ("name", "obstacle")}
+        raw["duration"] = float(task.duration + s.tail_s + hold_s)
+        raw["motion"] = {**raw.get("motion", {}), "start": list(self.start), "goal": list(goal), "speed": speed}
+        if placed is not None:
+            raw["obstacle"] = {**soak.scenario.raw["obstacle"], "position": list(placed["position"])}
+        draw = {"start": self.start.copy(), "goal": goal, "speed": speed, "placed": placed}
+        self.start = goal  # the next task starts where this one was planned to end
+        return raw, draw
+
+
+def _outcome(m: dict, log: dict, estimator, eps_r: np.ndarray, detectable_margin: float) -> dict:
+    """An episode's figures from a run's metrics and log (as the lock-step soak's episode)."""
+    touched = m["contact_start_s"] is not None
+    ideal = ideal_estimate(log["F_true"], estimator)
+    visible = float((np.abs(ideal).max(axis=0) / eps_r).max()) if len(ideal) else 0.0
+    return {
+        "touched": touched,
+        "visible_ratio": round(visible, 3),
+        "detectable": touched and visible >= detectable_margin,
+        "detected": m["detected"],
+        "false_detection": m["false_detection"],
+        "contact_start_s": m["contact_start_s"],
+        "detection_s": m["detection_s"],
+        "detection_delay_ms": m["detection_delay_ms"],
+        "reaction": m["reaction"],
+        "release_s": m["release_s"],
+        "released": bool(m["released"]) if touched else None,
+        "reaction_to_release_ms": m["reaction_to_release_ms"],
+        "max_contact_force_N": m["max_contact_force_N"],
+        "zero_g": m["zero_g_triggered"],
+        "fault": m["fault"],
+    }
+
+
+def differences(bridged: dict, lockstep: dict) -> dict:
+    """Bridged minus lock-step: detection and release times (ms), the largest force (relative), and
+    whether each is within its target; a time one run has and the other not is a mismatch."""
+
+    def dt_ms(key: str) -> float | None:
+        a, b = bridged[key], lockstep[key]
+        return None if a is None or b is None else round((a - b) * 1e3, 3)
+
+    def same_time(key: str) -> bool:
+        a, b = bridged[key], lockstep[key]
+        return (a is None and b is None) or (a is not None and b is not None and abs(a - b) <= DETECTION_TOLERANCE_S + 1e-9)
+
+    fb, fl = bridged["max_contact_force_N"], lockstep["max_contact_force_N"]
+    rel = None if not fl else round((fb - fl) / fl, 4)
+    force_ok = abs(fb - fl) <= FORCE_TOLERANCE * max(fl, 1e-9) if fl else fb == fl
+    return {
+        "detection_ms": dt_ms("detection_s"),
+        "release_ms": dt_ms("release_s"),
+        "max_force_relative": rel,
+        "detection_ok": same_time("detection_s"),
+        "release_ok": same_time("release_s"),
+        "force_ok": bool(force_ok),
+    }
+
+
+class BridgeSoak:
+    """State of one soak over the bridge; ``run()`` returns (summary, bridge statistics)."""
+
+    def __init__(self, settings: BridgeSoakSettings = BridgeSoakSettings(), work: Path | None = None):
+        self.s = settings
+        self.draws = EpisodeDraws(settings.soak)
+        self.episodes: list[dict] = []
+        self.bridges: list[dict] = []
+        self.work = Path(work) if work is not None else Path(tempfile.mkdtemp(prefix="parasafe-soak-bridge-"))
+        self.own_work = work is None
+        self.jitter_ns: list[np.ndarray] = []
+        self.compute_ns: list[np.ndarray] = []
+        self.session_s = 0.0
+
+    def episode(self, k: int) -> dict:
+        s = self.s.soak
+        raw, draw = self.draws.next(k, self.s.hold_s)
+        path = self.work / f"soak_bridge_{s.seed}_{k:04d}.toml"
+        path.write_text(scenario_toml(raw))
+        setup = build(path, warn=False)
+        th = setup.controller.settings.detection.thresholds
+        assert th is not None, "the scenario's controller carries its thresholds"
+        eps_r = np.asarray(th.floor, float)
+        estimator = setup.controller.estimator
+        ref = setup.run()  # the lock-step twin of the episode
+        run_dir = self.work / f"episode_{k:04d}"
+        try:
+            res, bridge = run_bridged(path, run_dir, self.s.faults, keep_parts=True)
+            records = read_records(run_dir / "control")
+        finally:
+            shutil.rmtree(run_dir, ignore_errors=True)
+        fresh = records[records["fresh"] == 1]
+        self.jitter_ns.append(fresh["jitter_ns"])
+        self.compute_ns.append(fresh["compute_ns"])
+        self.session_s += float(raw["duration"])
+        bridged = _outcome(res.metrics, res.log, estimator, eps_r, s.detectable_margin)
+        lockstep = _outcome(ref.metrics, ref.log, estimator, eps_r, s.detectable_margin)
+        stale = [e for e in bridge["controller_events"] if e["event"] == "fault"]
+        placed = draw["placed"]
+        self.bridges.append({"episode": k, **{key: v for key, v in bridge.items() if key != "controller_events"}})
+        return {
+            "episode": k,
+            "start": np.round(draw["start"], 5).tolist(),
+            "goal": np.round(draw["goal"], 5).tolist(),
+            "speed_m_s": round(draw["speed"], 4),
+            "duration_s": round(float(raw["duration"]), 3),
+            "obstacle": None
+            if placed is None
+            else {
+                "body": placed["body"],
+                "at": round(placed["at"], 3),
+                "position": np.round(placed["position"], 5).tolist(),
+                "planned_bodies": placed["planned_bodies"],
+            },
+            **bridged,
+            "lockstep": lockstep,
+            "differences": differences(bridged, lockstep),
+            "deadlines": {
+                "cycles": bridge["cycles"],
+                "missed": bridge["missed_deadlines"],
+                "max_consecutive_missed": bridge["max_consecutive_missed"],
+                "jitter_p99_us": (bridge["jitter_us"] or {}).get("p99"),
+                "watchdog_events": bridge["watchdog_events"],
+                "controller_faults": [{"t": e["t"], "fault": e["fault"]} for e in stale],
+            },
+        }
+
+    def run(self, progress: Callable[[float, float], object] | None = None) -> tuple[dict, dict]:
+        total = self.s.soak.minutes * 60.0
+        wall0 = time.perf_counter()
+        k = 0
+        try:
+            while self.session_s < total - 1e-9:
+                self.episodes.append(self.episode(k))
+                k += 1
+                if progress is not None:
+                    progress(min(self.session_s, total), total)
+        finally:
+            if self.own_work:
+                shutil.rmtree(self.work, ignore_errors=True)
+        wall = time.perf_counter() - wall0
+        bridge = self.bridge_statistics()
+        return self.summary(wall, bridge), bridge
+
+    def bridge_statistics(self) -> dict:
+        """bridge.json: the deadline statistics over every episode's fresh controller cycles
+        (percentiles of the recorded per-cycle values, exact rather than the loop's histogram
+        bins), the packets summed, the watchdog events and controller faults with their episode,
+        and each episode's own ``bridge_summary``."""
+        b = self.bridges
+        cycles = sum(int(x["cycles"] or 0) for x in b)
+        missed = sum(int(x["missed_deadlines"] or 0) for x in b)
+        jitter = np.concatenate(self.jitter_ns) * 1e-3 if self.jitter_ns else np.zeros(0)
+        compute = np.concatenate(self.compute_ns) * 1e-3 if self.compute_ns else np.zeros(0)
+        packets = {
+            key: sum(int(x["packets"][key] or 0) for x in b) for key in ("lost", "late", "duplicated", "corrupt", "reordered")
+        }
+        return {
+            "episodes": len(b),
+            "session_s": round(self.session_s, 3),
+            "cycles": cycles,
+            "missed_deadlines": missed,
+            "missed_deadlines_fraction": missed / cycles if cycles else None,
+            "max_consecutive_missed": max((int(x["max_consecutive_missed"] or 0) for x in b), default=None),
+            "deadline_us": b[0]["deadline_us"] if b else None,
+            "jitter_us": percentiles(jitter),
+            "compute_us": percentiles(compute),
+            "packets": packets,
+            "watchdog_events": [{"episode": x["episode"], **e} for x in b for e in x["watchdog_events"]],
+            "controller_faults": [
+                {"episode": e["episode"], **f} for e in self.episodes for f in e["deadlines"]["controller_faults"]
+            ],
+            "faults_injected": self.s.faults.as_dict(),
+            "per_episode": b,
+        }
+
+    def summary(self, wall: float, bridge: dict) -> dict:
+        eps = self.episodes
+        placed = [e for e in eps if e["obstacle"] is not None]
+        touched = [e for e in eps if e["touched"]]
+        detectable = [e for e in touched if e["detectable"]]
+        gentle = [e for e in touched if not e["detectable"]]
+        forces = [e["max_contact_force_N"] for e in touched]
+        release = [e["reaction_to_release_ms"] for e in touched if e["reaction_to_release_ms"] is not None]
+        diffs = [e["differences"] for e in eps]
+
+        def largest(key: str) -> float | None:
+            v = [abs(d[key]) for d in diffs if d[key] is not None]
+            return max(v) if v else None
+
+        trips = [{"episode": e["episode"], "reason": e["fault"]} for e in eps if e["fault"] is not None]
+        out = {
+            "bridge": True,
+            "minutes": self.s.soak.minutes,
+            "seed": self.s.soak.seed,
+            "session_s": round(self.session_s, 3),
+            "wall_s": round(wall, 2),
+            "episodes": len(eps),
+            "contact_free_episodes": len(eps) - len(placed),
+            "contacts_placed": len(placed),
+            "contacts_touched": len(touched),
+            "contacts_detectable": len(detectable),
+            "contacts_detected": sum(1 for e in detectable if e["detected"] and not e["false_detection"]),
+            "contacts_released": sum(1 for e in detectable if e["released"]),
+            "missed_contacts": sum(1 for e in detectable if not e["detected"]),
+            "gentle_contacts": len(gentle),
+            "gentle_contacts_max_force_N": max((e["max_contact_force_N"] for e in gentle), default=None),
+            "placed_not_touched": sum(1 for e in placed if not e["touched"]),
+            "false_detections": sum(1 for e in eps if e["false_detection"]),
+            "zero_g_episodes": sum(1 for e in eps if e["zero_g"]),
+            "max_contact_force_N": max(forces) if forces else None,
+            "max_reaction_to_release_ms": max(release) if release else None,
+            "supervisor_trips": len(trips),
+            "trips": trips,
+            "lockstep": {
+                "false_detections": sum(1 for e in eps if e["lockstep"]["false_detection"]),
+                "contacts_detectable": sum(1 for e in eps if e["lockstep"]["detectable"]),
+                "contacts_detected": sum(1 for e in eps if e["lockstep"]["detectable"] and e["lockstep"]["detected"]),
+                "contacts_released": sum(1 for e in eps if e["lockstep"]["detectable"] and e["lockstep"]["released"]),
+                "supervisor_trips": sum(1 for e in eps if e["lockstep"]["fault"] is not None),
+            },
+            "differences": {
+                "max_detection_ms": largest("detection_ms"),
+                "max_release_ms": largest("release_ms"),
+                "max_force_relative": largest("max_force_relative"),
+                "detection_mismatches": sum(1 for d in diffs if not d["detection_ok"]),
+                "release_mismatches": sum(1 for d in diffs if not d["release_ok"]),
+                "force_mismatches": sum(1 for d in diffs if not d["force_ok"]),
+                "mismatched_episodes": [e["episode"] for e in eps if not all(
+                    e["differences"][k] for k in ("detection_ok", "release_ok", "force_ok"))],  # fmt: skip
+            },
+            "deadlines": {key: bridge[key] for key in (
+                "cycles", "missed_deadlines", "missed_deadlines_fraction", "max_consecutive_missed", "jitter_us",
+                "compute_us")},  # fmt: skip
+            "watchdog_events": len(bridge["watchdog_events"]),
+            "settings": {
+                **{k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self.s.soak).items()},
+                "hold_s": self.s.hold_s,
+                "faults": self.s.faults.as_dict(),
+            },
+        }
+        out["ok"] = bool(
+            out["supervisor_trips"] == 0
+            and out["false_detections"] == 0
+            and out["contacts_detected"] == out["contacts_detectable"]
+            and out["contacts_released"] == out["contacts_detectable"]
+            and out["placed_not_touched"] == 0
+        )
+        out["matches_lockstep"] = not out["differences"]["mismatched_episodes"]
+        d = out["deadlines"]
+        out["deadlines_ok"] = bool(
+            d["cycles"]
+            and d["missed_deadlines_fraction"] <= MISSED_FRACTION_TARGET
+            and d["max_consecutive_missed"] <= MISSED_RUN_TARGET
+            and d["jitter_us"]["p99"] is not None
+            and d["jitter_us"]["p99"] <= JITTER_P99_TARGET_US
+        )
+        return out
+
+
+def bridge_soak(
+    minutes: float = 10.0,
+    seed: int = 0,
+    out: str | Path | None = None,
+    show: bool = True,
+    faults: BridgeFaults = BridgeFaults(),
+    **settings,
+) -> tuple[dict, dict]:
+    """Run a soak of ``minutes`` wall-clock minutes of bridged sessions; writes ``out``/soak.json
+    (summary and episodes) and ``out``/bridge.json. Returns (summary, bridge statistics)."""
+    s = BridgeSoakSettings(soak=SoakSettings(minutes=minutes, seed=seed, **settings), faults=faults)
+    runner = BridgeSoak(s)
+    if show:
+        from ..experiments.batch import progress_bar
+
+        with progress_bar() as bar:
+            task = bar.add_task("soak over the bridge (session s)", total=round(minutes * 60.0, 1))
+            summary, bridge = runner.run(lambda done, total: bar.update(task, completed=round(done, 1)))
+    else:
+        summary, bridge = runner.run()
+    if out is not None:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "soak.json").write_text(
+            json.dumps({"summary": summary, "episodes": runner.episodes}, indent=2, default=json_default) + "\n"
+        )
+        (out / "bridge.json").write_text(json.dumps(bridge, indent=2, default=json_default) + "\n")
+    summary["episode_log"] = runner.episodes
+    return summary, bridge
