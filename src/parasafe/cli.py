@@ -794,7 +794,11 @@ def _soak_bridged(minutes: float, seed: int, out: Path | None, estimator: str | 
     console.print(
         "soak --bridge "
         + ("[bold green]passed[/]" if verdict else "[bold red]FAILED[/]")
-        + ("; deadline targets met" if s["deadlines_ok"] else "; deadline targets (0.1 %, < 3 in a row, p99 100 us) not met")
+        + (
+            "; deadline targets met"
+            if s["deadlines_ok"]
+            else "; deadline targets (0.1 %, < 3 in a row, p99 <= 100 us) missed"
+        )
         + (f"; wrote {out}/soak.json, bridge.json" if out else "")
     )
     if not verdict:

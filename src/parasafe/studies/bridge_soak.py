@@ -42,6 +42,7 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -158,7 +159,9 @@ def differences(bridged: dict, lockstep: dict) -> dict:
 
     def same_time(key: str) -> bool:
         a, b = bridged[key], lockstep[key]
-        return (a is None and b is None) or (a is not None and b is not None and abs(a - b) <= DETECTION_TOLERANCE_S + 1e-9)
+        if a is None or b is None:
+            return a is None and b is None
+        return abs(a - b) <= DETECTION_TOLERANCE_S + 1e-9
 
     fb, fl = bridged["max_contact_force_N"], lockstep["max_contact_force_N"]
     rel = None if not fl else round((fb - fl) / fl, 4)
@@ -267,9 +270,8 @@ class BridgeSoak:
         missed = sum(int(x["missed_deadlines"] or 0) for x in b)
         jitter = np.concatenate(self.jitter_ns) * 1e-3 if self.jitter_ns else np.zeros(0)
         compute = np.concatenate(self.compute_ns) * 1e-3 if self.compute_ns else np.zeros(0)
-        packets = {
-            key: sum(int(x["packets"][key] or 0) for x in b) for key in ("lost", "late", "duplicated", "corrupt", "reordered")
-        }
+        kinds = ("lost", "late", "duplicated", "corrupt", "reordered")
+        packets = {key: sum(int(x["packets"][key] or 0) for x in b) for key in kinds}
         return {
             "episodes": len(b),
             "session_s": round(self.session_s, 3),
@@ -304,7 +306,7 @@ class BridgeSoak:
             return max(v) if v else None
 
         trips = [{"episode": e["episode"], "reason": e["fault"]} for e in eps if e["fault"] is not None]
-        out = {
+        out: dict[str, Any] = {
             "bridge": True,
             "minutes": self.s.soak.minutes,
             "seed": self.s.soak.seed,
@@ -341,12 +343,23 @@ class BridgeSoak:
                 "detection_mismatches": sum(1 for d in diffs if not d["detection_ok"]),
                 "release_mismatches": sum(1 for d in diffs if not d["release_ok"]),
                 "force_mismatches": sum(1 for d in diffs if not d["force_ok"]),
-                "mismatched_episodes": [e["episode"] for e in eps if not all(
-                    e["differences"][k] for k in ("detection_ok", "release_ok", "force_ok"))],  # fmt: skip
+                "mismatched_episodes": [
+                    e["episode"]
+                    for e in eps
+                    if not all(e["differences"][k] for k in ("detection_ok", "release_ok", "force_ok"))
+                ],  # fmt: skip
             },
-            "deadlines": {key: bridge[key] for key in (
-                "cycles", "missed_deadlines", "missed_deadlines_fraction", "max_consecutive_missed", "jitter_us",
-                "compute_us")},  # fmt: skip
+            "deadlines": {
+                key: bridge[key]
+                for key in (
+                    "cycles",
+                    "missed_deadlines",
+                    "missed_deadlines_fraction",
+                    "max_consecutive_missed",
+                    "jitter_us",
+                    "compute_us",
+                )
+            },  # fmt: skip
             "watchdog_events": len(bridge["watchdog_events"]),
             "settings": {
                 **{k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self.s.soak).items()},
@@ -362,7 +375,7 @@ class BridgeSoak:
             and out["placed_not_touched"] == 0
         )
         out["matches_lockstep"] = not out["differences"]["mismatched_episodes"]
-        d = out["deadlines"]
+        d: dict[str, Any] = out["deadlines"]
         out["deadlines_ok"] = bool(
             d["cycles"]
             and d["missed_deadlines_fraction"] <= MISSED_FRACTION_TARGET
