@@ -16,7 +16,9 @@ from parasafe.experiments.bridged import run_bridged
 from parasafe.experiments.build import build
 from parasafe.experiments.scenario import load_scenario
 
-CASES = ("platform_collision_0.25", "clamping_chain1_0.4")
+# clamping_chain1_0.4 sits at p_clamping 0.48 against the 0.5 decision, clamping_chain3_0.4 at 0.95
+# (docs/protocol.md, "Bridged against lock-step")
+CASES = ("platform_collision_0.25", "clamping_chain1_0.4", "clamping_chain3_0.4")
 
 
 def ms(a: float | None, b: float | None) -> str:

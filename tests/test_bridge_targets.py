@@ -127,3 +127,8 @@ def test_soak_over_the_bridge_writes_its_report(tmp_path):
     assert bridge["missed_deadlines"] == sum(e["deadlines"]["missed"] for e in episodes)
     j = bridge["jitter_us"]
     assert 0 <= j["median"] <= j["p99"] <= j["p99.9"] <= j["max"]
+
+
+def test_soak_takes_faults_only_over_the_bridge():
+    res = CliRunner().invoke(app, ["soak", "--minutes", "0.01", "--fault", "loss=10%"])
+    assert res.exit_code == 2 and res.output.strip() == "error: --fault: only with --bridge", res.output
