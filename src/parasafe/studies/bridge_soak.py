@@ -50,7 +50,7 @@ from ..bridge.control import read_records
 from ..bridge.faults import BridgeFaults
 from ..bridge.merge import percentiles
 from ..config import json_default
-from ..errors import InputError
+from ..errors import InputError, ParasafeError
 from ..experiments.bridged import run_bridged
 from ..experiments.build import build
 from .soak import Soak, SoakSettings, ideal_estimate
@@ -121,8 +121,10 @@ class EpisodeDraws:
         if placed is not None:
             raw["obstacle"] = {**soak.scenario.raw["obstacle"], "position": list(placed["position"])}
         draw = {"start": self.start.copy(), "goal": goal, "speed": speed, "placed": placed}
-        self.start = goal  # the next task starts where this one was planned to end
         return raw, draw
+
+    def accept(self, draw: dict) -> None:
+        self.start = draw["goal"]  # the next task starts where this one was planned to end
 
 
 def _outcome(m: dict, log: dict, estimator, eps_r: np.ndarray, detectable_margin: float) -> dict:
@@ -189,13 +191,22 @@ class BridgeSoak:
         self.jitter_ns: list[np.ndarray] = []
         self.compute_ns: list[np.ndarray] = []
         self.session_s = 0.0
+        self.rejected: list[str] = []  # draws the scenario checks refused (drawn again)
 
     def episode(self, k: int) -> dict:
         s = self.s.soak
-        raw, draw = self.draws.next(k, self.s.hold_s)
         path = self.work / f"soak_bridge_{s.seed}_{k:04d}.toml"
-        path.write_text(scenario_toml(raw))
-        setup = build(path, warn=False)
+        for _ in range(100):
+            raw, draw = self.draws.next(k, self.s.hold_s)
+            path.write_text(scenario_toml(raw))
+            try:
+                setup = build(path, warn=False)
+                break
+            except ParasafeError as exc:  # a placement the scenario checks refuse (e.g. touching at the start)
+                self.rejected.append(str(exc).replace(str(path), f"episode {k}"))
+        else:
+            raise InputError(f"episode {k}: 100 draws in a row refused by the scenario checks: {self.rejected[-1]}")
+        self.draws.accept(draw)
         th = setup.controller.settings.detection.thresholds
         assert th is not None, "the scenario's controller carries its thresholds"
         eps_r = np.asarray(th.floor, float)
@@ -239,6 +250,9 @@ class BridgeSoak:
                 "max_consecutive_missed": bridge["max_consecutive_missed"],
                 "jitter_p99_us": (bridge["jitter_us"] or {}).get("p99"),
                 "watchdog_events": bridge["watchdog_events"],
+                # cycles the twin integrated without that cycle's command (late or lost): where a
+                # bridged run can part from its lock-step run (docs/protocol.md, "Bridged against lock-step")
+                "late_commands_s": [round(float(t), 3) for t in res.log["t"][res.log["command_ack"] != res.log["seq"]]],
                 "controller_faults": [{"t": e["t"], "fault": e["fault"]} for e in stale],
             },
         }
@@ -323,6 +337,7 @@ class BridgeSoak:
             "gentle_contacts": len(gentle),
             "gentle_contacts_max_force_N": max((e["max_contact_force_N"] for e in gentle), default=None),
             "placed_not_touched": sum(1 for e in placed if not e["touched"]),
+            "draws_refused": self.rejected,
             "false_detections": sum(1 for e in eps if e["false_detection"]),
             "zero_g_episodes": sum(1 for e in eps if e["zero_g"]),
             "max_contact_force_N": max(forces) if forces else None,
