@@ -53,6 +53,7 @@ from ..config import json_default
 from ..errors import InputError, ParasafeError
 from ..experiments.bridged import run_bridged
 from ..experiments.build import build
+from ..experiments.metrics import RunMetrics
 from .soak import Soak, SoakSettings, ideal_estimate
 
 DETECTION_TOLERANCE_S = 2e-3  # bridged vs lock-step detection and release times
@@ -127,27 +128,27 @@ class EpisodeDraws:
         self.start = draw["goal"]  # the next task starts where this one was planned to end
 
 
-def _outcome(m: dict, log: dict, estimator, eps_r: np.ndarray, detectable_margin: float) -> dict:
+def _outcome(m: RunMetrics, log: dict, estimator, eps_r: np.ndarray, detectable_margin: float) -> dict:
     """An episode's figures from a run's metrics and log (as the lock-step soak's episode)."""
-    touched = m["contact_start_s"] is not None
+    touched = m.contact_start_s is not None
     ideal = ideal_estimate(log["F_true"], estimator)
     visible = float((np.abs(ideal).max(axis=0) / eps_r).max()) if len(ideal) else 0.0
     return {
         "touched": touched,
         "visible_ratio": round(visible, 3),
         "detectable": touched and visible >= detectable_margin,
-        "detected": m["detected"],
-        "false_detection": m["false_detection"],
-        "contact_start_s": m["contact_start_s"],
-        "detection_s": m["detection_s"],
-        "detection_delay_ms": m["detection_delay_ms"],
-        "reaction": m["reaction"],
-        "release_s": m["release_s"],
-        "released": bool(m["released"]) if touched else None,
-        "reaction_to_release_ms": m["reaction_to_release_ms"],
-        "max_contact_force_N": m["max_contact_force_N"],
-        "zero_g": m["zero_g_triggered"],
-        "fault": m["fault"],
+        "detected": m.detected,
+        "false_detection": m.false_detection,
+        "contact_start_s": m.contact_start_s,
+        "detection_s": m.detection_s,
+        "detection_delay_ms": m.detection_delay_ms,
+        "reaction": m.reaction,
+        "release_s": m.release_s,
+        "released": bool(m.released) if touched else None,
+        "reaction_to_release_ms": m.reaction_to_release_ms,
+        "max_contact_force_N": m.max_contact_force_N,
+        "zero_g": m.zero_g_triggered,
+        "fault": m.fault,
     }
 
 
