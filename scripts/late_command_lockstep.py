@@ -53,7 +53,8 @@ def run(name: str, late_row: int | None) -> dict:
     finally:
         robot.close()
         loop.stop()
-    return setup.measure(truth.finish(), Outcome.of_compiled(cycle, setup.controller)).metrics
+    setup.controller.report()  # the loop drove the compiled cycle
+    return setup.measure(truth.finish(), Outcome.of(setup.controller)).metrics.to_json()
 
 
 def main() -> None:

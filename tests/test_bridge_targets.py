@@ -67,7 +67,7 @@ def late_commands(out: Path) -> list[float]:
 # same late command in lock-step does the same: docs/protocol.md, "Bridged against lock-step").
 @pytest.mark.parametrize("name", ["platform_collision_0.25", "clamping_chain3_0.4"])
 def test_a_bridged_contact_matches_its_lockstep_run(name, tmp_path):
-    ref = build(load_scenario(name), warn=False).run().metrics
+    ref = build(load_scenario(name), warn=False).run().metrics.to_json()  # as metrics.json has it
     assert ref["detected"] and ref["released"] and not ref["false_detection"]  # the reference is a contact
     out = tmp_path / "run"
     m, b = run_cli_bridged(name, out)
