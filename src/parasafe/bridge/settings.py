@@ -14,14 +14,19 @@ class LoopSettings:
 
     - deadline: a cycle must have sent its command within half a cycle of its measurement's
       expected arrival; the other half is the robot's (sampling, its own computing, the wire);
-    - read_timeout: a measurement that has not come half a cycle after it was due is missing, and
-      the cycle runs with the last one (the controller bridges it, then trips);
+    - read_timeout: a measurement that has not come 0.3 ms after it was due is missing, and the
+      cycle runs with the last one (the controller bridges it, then trips). The stale cycle's
+      command must still reach the drives inside their command window (0.6 ms after they sent the
+      measurement): read_timeout + compute + the wire must stay below it. At 0.5 ms the margin was
+      ~40 us, and on a loaded machine every stale cycle's command came late, so that three lost
+      measurements in a row braked the drives; 0.3 ms is above the measurement's own latency on
+      this machine (p99.9 0.24 ms under load);
     - priority: SCHED_FIFO priority where permitted (the authors' bench runs its EtherLab
       application at 98 on PREEMPT_RT; 80 leaves the kernel's own real-time threads above it).
     """
 
     deadline: float = 0.5e-3  # s
-    read_timeout: float = 0.5e-3  # s
+    read_timeout: float = 0.3e-3  # s
     start_timeout: float = 2.0  # s to wait for the first measurement after the handshake
     silence_timeout: float = 1.0  # s without a measurement: the robot is gone, the loop ends
     connect_timeout: float = 5.0  # s for the handshake
