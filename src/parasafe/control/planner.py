@@ -1,4 +1,5 @@
-"""The reactive motion planner, Algorithm 1 of the paper.
+"""The reactive motion planner, Algorithm 1 of the paper: its rules (it runs in the core,
+src/core/planner.cpp), and what it records (``PlannerEvents``).
 
 Per cycle, with the detector's verdict on the estimated wrench F^ (``control.detection``):
 
@@ -28,20 +29,20 @@ the estimate of a contact it released has decayed, and the robot is at rest: bel
 (``control.squeeze``) finds a chain's elbow loaded, or loaded above the floor at rest
 (``QuasiStaticSettings.rest_squeeze_N``, far below the threshold: a squeeze that settled low at
 the task's end is never detected; after a reaction only the chain it opened counts), the planner
-releases it with an elbow opening of that chain (``control.reactions.elbow_opening_plan``),
+releases it with an elbow opening of that chain (``elbow_opening_plan``, src/core/reactions.cpp),
 whatever the strategy, up to ``max_releases`` times; a squeeze still loaded after them is a
 contact that persists (zero-g, as above). Where no elbow opening fits the limits, the robot
-yields to the squeeze instead (``_yield_target``) and goes to zero-g only when that does not fit
+yields to the squeeze instead (along F^, by the retraction distance) and goes to zero-g only when that does not fit
 either. Zero-g at rest (below ``rest_speed``) with a loaded elbow is holding too (the drives'
 friction holds the squeeze: the paper's Fig. 8b zero-g never released its clamping), and is
 released the same way. An elbow opening opens the clamping angle back to where the squeeze began
-(``SqueezeReading.closed_since_onset``) and ``elbow_opening_angle`` beyond, at most
+(the squeeze path's ``closed_since_onset``) and ``elbow_opening_angle`` beyond, at most
 ``elbow_opening_max``. A squeeze the quasi-static path detects names its chain: every strategy that needs a
 chain uses it (the classifiers are still asked and their answer is logged; when the transient
 path fires, the classifiers decide collision or clamping, as in Algorithm 1). Strategy ``none``
 (detection only, for measurements) never moves.
 
-A reaction never presses harder (our addition; ``_pressing_harder``): every reaction the planner
+A reaction never presses harder (our addition): every reaction the planner
 starts (the first, a release, a correction) is watched every cycle. What the controller sees of the
 force on the person (|f^|, or the squeeze a loaded elbow means at the squeeze path's lever) may rise
 to ``press_factor`` x its value at the reaction's start + ``press_allowance_N``, plus the growth of
@@ -58,7 +59,7 @@ end); yielding afterwards leaves the person nothing pressed by the robot's stiff
 for zero-g at rest (above) release what friction still holds. ``press_factor = 0`` turns the watch
 off (the paper).
 
-The closed loop corrects the classifiers (our addition; ``_corrected_chain``): during a reaction
+The closed loop corrects the classifiers (our addition): during a reaction
 Algorithm 1 decided as a collision (or a clamping of another chain), a chain the squeeze path finds
 loaded while the reaction moves the robot into the contact is a clamping of that chain: the
 planner switches, in that cycle, to its elbow opening from the measured state (once;

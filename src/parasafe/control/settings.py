@@ -601,7 +601,7 @@ class ReactionSettings:
     eps_g_grace_s: float = param(
         0.02,
         "eps_g switches to zero-g only once a reaction has run this long and stopped the robot moving into "
-        "the contact (0: the paper, at once; ReactivePlanner._reaction_has_acted)",
+        "the contact (0: the paper, at once; control.planner: eps_g once the reaction has acted)",
         unit="s",
         low=0.0,
         high=1.0,

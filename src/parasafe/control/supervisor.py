@@ -1,4 +1,5 @@
 """Safety supervisor: every fault leads to a defined safe state and a reason code, never a bad torque.
+It runs in the core (src/core/supervisor.cpp); here are its rules, reason codes and safe states.
 
 Safe states (docs/controller_api.md, "Safe states"); the controller updates the model from every
 new measurement in each of them, so they act on the robot as it moves now:
@@ -7,17 +8,17 @@ new measurement in each of them, so they act on the robot as it moves now:
 - ``safe_brake``: joint-space damping to standstill, tau = g + (-D_brake qd_a); used where
   zero-g is unsafe because the robot would coast on into a singularity, a limit or
   another chain. While braking, an elbow the quasi-static path finds loaded is released: the
-  brake yields instead and adds the estimated contact wrench (``safe_torque``), never towards a
+  brake yields instead and adds the estimated contact wrench, never towards a
   limit the robot is near;
 - ``safe_torque_off``: tau = 0, when the sensors themselves cannot be trusted (a brake
   would act on garbage). On the horizontal bench this equals zero-g without damping.
 
-In zero-g and the brake a virtual wall (``wall_torque``) pushes back, motor-limited, within a band
+In zero-g and the brake a virtual wall pushes back, motor-limited, within a band
 inside the workspace and the active joints' trip values; the type-II singularity (about phi = 48
 deg) lies beyond the |phi| limit it holds. Without a model (the forward kinematics failed) both
 damp the measured motor velocities alone, tau = -D_brake qd_a (the controller logs it).
 
-A trip latches until ``reset``. Reason codes are the members of ``Fault``.
+A trip latches until ``Controller.reset``. Reason codes are the members of ``Fault``.
 """
 
 from __future__ import annotations
@@ -58,7 +59,7 @@ class Fault(StrEnum):
 
 
 class MeasurementCheck(StrEnum):
-    """What ``Supervisor.check_measurement`` found in one sample (the core's ``_core.MeasurementCheck``)."""
+    """What the supervisor's measurement check found in one sample (the core's ``_core.MeasurementCheck``)."""
 
     NEW = "new"  # a new sample that passed every check
     STALE = "stale"  # no new sample (the same sequence number): the last command is repeated
