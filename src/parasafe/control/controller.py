@@ -218,7 +218,7 @@ class Controller:
         # the estimator's design (its gains, from the settings); the compiled cycle runs it
         self.estimator: Estimator = make_estimator(settings.estimator, settings.dt, robot, has_imu)
         thresholds = settings.detection.thresholds or default_thresholds(self.estimator_kind)
-        config = controller_config(settings, robot, self.K, self.D_xi)
+        config = controller_config(settings, robot, self.K, self.D_xi, self.estimator)
         core_classifier = None if classifier is None else classifier.core  # type: ignore[attr-defined]
         self.core = _core.Controller(robot.core, task.core, config, core_classifier)
         self.detector = DetectorState(

@@ -101,9 +101,11 @@ def fill_some(config: Any, settings: Any, **extra: Any) -> Any:
     return config
 
 
-def controller_config(settings: ControllerSettings, robot: Robot, K: np.ndarray, D_xi: np.ndarray) -> Any:
+def controller_config(
+    settings: ControllerSettings, robot: Robot, K: np.ndarray, D_xi: np.ndarray, estimator: Estimator | None = None
+) -> Any:
     """Everything the compiled cycle reads, from ``settings`` (the estimator resolved by the declared
-    sensors, as the controller resolves it)."""
+    sensors, as the controller resolves it); ``estimator``: its design, if made already."""
     s = settings
     has_imu = s.estimator.platform_imu
     kind = resolve_kind(s.estimator.kind, has_imu)
@@ -111,7 +113,7 @@ def controller_config(settings: ControllerSettings, robot: Robot, K: np.ndarray,
     c.dt, c.K, c.D_xi = s.dt, np.asarray(K, float), np.asarray(D_xi, float)
     fill(c.velocity, dt=s.dt, cutoff_hz=VELOCITY_CUTOFF_HZ)
     c.clock = clock_config(s)
-    estimator_gains(c, make_estimator(s.estimator, s.dt, robot, has_imu))
+    estimator_gains(c, estimator if estimator is not None else make_estimator(s.estimator, s.dt, robot, has_imu))
     c.detection = detection_config(s.detection, kind)
     c.supervisor = supervisor_config(s.supervisor)
     c.release = release_config(s)
