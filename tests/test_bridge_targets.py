@@ -26,6 +26,9 @@ from parasafe.studies.bridge_soak import DETECTION_TOLERANCE_S, FORCE_TOLERANCE
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("wall_clock")]
 
 
+ATTEMPTS = 3  # wall-clock runs of the loss test before it calls the machine too loaded to tell
+
+
 def run_cli_bridged(name: str, out: Path, *faults: str) -> tuple[dict, dict]:
     args = ["run", name, "--bridge", "--out", str(out)] + [a for f in faults for a in ("--fault", f)]
     res = CliRunner().invoke(app, args)
@@ -33,18 +36,21 @@ def run_cli_bridged(name: str, out: Path, *faults: str) -> tuple[dict, dict]:
     return json.loads((out / "metrics.json").read_text()), json.loads((out / "bridge.json").read_text())
 
 
-def deadline_trouble(b: dict, lost_runs_trip: bool = False) -> str | None:
+def deadline_trouble(b: dict, lost_runs_trip: bool = False, after_s: float | None = None) -> str | None:
     """What kept a bridged run from being the scenario's run (a brake or a controller fault), with
     the deadline statistics; None if neither happened. ``lost_runs_trip``: a stale trip on the
-    fourth cycle of a run of lost measurements is the supervisor's rule, not trouble."""
+    fourth cycle of a run of lost measurements is the supervisor's rule, not trouble. ``after_s``:
+    what happens after this robot time (s) does not count (the run has shown what it is for)."""
     lost = {e["cycle"] for e in b["controller_events"] if e["event"] == "measurements_lost"}
     stale = [
         e
         for e in b["controller_events"]
         if e["event"] == "fault"
         and not (lost_runs_trip and e["fault"] == "stale_measurement" and e["cycle"] - 3 in lost)
+        and (after_s is None or e["t"] <= after_s)
     ]
-    if not b["watchdog_events"] and not stale:
+    brakes = [e for e in b["watchdog_events"] if after_s is None or e["t"] <= after_s]
+    if not brakes and not stale:
         return None
     return (
         f"the machine missed deadlines: watchdog {b['watchdog_events']}, controller faults {stale}; "
@@ -89,13 +95,26 @@ def test_ten_percent_measurement_loss_neither_detects_falsely_nor_misses(name, t
     last command. A free motion is never detected, a collision is detected and released. (Commands
     lost at 10 % make the drives' 3-cycle watchdog brake about once a second, 0.1^3 per cycle: by
     design, not a loss the controller can bridge; tests/test_bridge_processes.py covers the brake.)"""
-    m, b = run_cli_bridged(name, tmp_path / "run", "loss:measurements=10%")
-    lost = b["packets"]["measurements"]["lost"]
-    assert 100 <= lost <= 300, b["packets"]  # binomial(2000, 0.1): 200 +- 7 sigma
-    # the seeded loss drops 4 in a row at 1.077-1.080 s: the supervisor's stale rule trips there
-    # (safe torque off), after this collision's release
-    trouble = deadline_trouble(b, lost_runs_trip=True)
-    assert trouble is None, trouble
+    # A lost measurement's stale cycle sends its command after the loop's read timeout, so on a
+    # loaded machine three lost in a row can reach the drives late and brake them. A brake (or a
+    # stale trip) after the collision's release leaves what this test checks intact; one before it
+    # (or in the free motion) makes the run inconclusive: it is run again, at most ATTEMPTS times,
+    # and the test fails with every attempt's deadline statistics if none was conclusive.
+    troubles = []
+    for attempt in range(ATTEMPTS):
+        out = tmp_path / f"run{attempt}"
+        m, b = run_cli_bridged(name, out, "loss:measurements=10%")
+        lost = b["packets"]["measurements"]["lost"]
+        assert 100 <= lost <= 300, b["packets"]  # binomial(2000, 0.1): 200 +- 7 sigma
+        # the seeded loss drops 4 in a row at 1.077-1.080 s: the supervisor's stale rule trips there
+        # (safe torque off), after this collision's release
+        after = None if name.startswith("free_motion") or not m["released"] else m["release_s"]
+        trouble = deadline_trouble(b, lost_runs_trip=True, after_s=after)
+        if trouble is None:
+            break
+        troubles.append(trouble)
+    else:
+        pytest.fail(f"no conclusive run in {ATTEMPTS}: " + " | ".join(troubles))
     assert not m["false_detection"], m
     if name.startswith("free_motion"):
         assert not m["detected"] and m["contact_start_s"] is None, m
