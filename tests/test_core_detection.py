@@ -21,7 +21,8 @@ import pytest
 
 import parasafe
 from parasafe import _core
-from parasafe.control.core_config import RELEASE_DONE_N, RELEASE_FILTER_S
+from parasafe.control.core_config import clock_config, release_config, supervisor_config
+from parasafe.control.core_fill import fill, writable
 from parasafe.control.detection import DetectionSettings, ThresholdSettings, exceeds
 from parasafe.control.io import Command, ImuSample, Measurement, core_measurement
 from parasafe.control.modes import MODE_LIST, Mode
@@ -58,45 +59,11 @@ def _python_cycle():
         yield
 
 
-def _writable(cls) -> set[str]:
-    return {n for n, v in vars(cls).items() if isinstance(v, property) and v.fset is not None}
-
-
-def fill(config, settings, **extra):
-    """``config`` (a parasafe._core *Config) with every field of the settings dataclass by name, and
-    ``extra`` (the module constants a config also carries); fails unless this sets every field the
-    config has, so the names on both sides are the same."""
-    values = {f.name: getattr(settings, f.name) for f in dataclasses.fields(settings)} | extra
-    writable = _writable(type(config))
-    assert set(values) == writable, f"{type(config).__name__}: {set(values) ^ writable}"
-    for name, value in values.items():
-        setattr(config, name, np.asarray(value, float) if isinstance(value, tuple | np.ndarray) else value)
-    return config
-
-
 def detection_config(settings: DetectionSettings) -> _core.DetectionConfig:
     c = _core.DetectionConfig()
     thresholds = settings.thresholds if settings.thresholds is not None else ThresholdSettings()
     fill(c.thresholds, thresholds)
     fill(c.quasi_static, settings.quasi_static)
-    return c
-
-
-def supervisor_config(settings: SupervisorSettings) -> _core.SupervisorConfig:
-    return fill(_core.SupervisorConfig(), settings, release_max=RELEASE_MAX)
-
-
-def release_config(settings: ControllerSettings) -> _core.BrakeReleaseConfig:
-    c = _core.BrakeReleaseConfig()
-    c.release_filter_s = RELEASE_FILTER_S
-    c.release_done_N = RELEASE_DONE_N
-    c.rest_speed = settings.reaction.rest_speed
-    return c
-
-
-def clock_config(settings: ControllerSettings) -> _core.SampleClockConfig:
-    c = _core.SampleClockConfig()
-    c.dt, c.max_stale_cycles = settings.dt, settings.supervisor.max_stale_cycles
     return c
 
 
@@ -648,7 +615,7 @@ def test_the_brake_adds_the_clipped_release_wrench_with_the_release_damping(robo
 # ---------------------------------------------------------------------------------- detection
 def test_the_config_fields_are_the_settings_fields():
     """fill() asserts that every writable field of each config is a settings field by the same name."""
-    assert _writable(_core.DetectionConfig) == {f.name for f in dataclasses.fields(DetectionSettings)}
+    assert writable(_core.DetectionConfig()) == {f.name for f in dataclasses.fields(DetectionSettings)}
     c = detection_config(DetectionSettings())
     assert c.quasi_static.elbow_torque_Nm == QuasiStaticSettings().elbow_torque_Nm
     assert np.array_equal(c.thresholds.floor, ThresholdSettings().floor)  # nested configs are filled in place

@@ -32,10 +32,10 @@ import pytest
 from helpers import run_cpp_test
 from parasafe import _core
 from parasafe.contact.classify import OracleClassifier
+from parasafe.control.core_config import reaction_config
 from parasafe.control.events import from_core, note_line, note_text
 from parasafe.control.impedance import STIFFNESS_BLEND_S
 from parasafe.control.modes import MODE_LIST
-from parasafe.control.settings import MotionLimits
 from parasafe.experiments.build import build
 from parasafe.experiments.presets import with_preset
 from parasafe.experiments.scenario import load_scenario
@@ -53,18 +53,6 @@ def _python_cycle():
     """This module's runs use the Python reference cycle whose pieces it compares (tests/reference/controller.py)."""
     with reference_build():
         yield
-
-
-def reaction_config(settings) -> _core.ReactionConfig:
-    """ReactionSettings field by field (test_core_reaction checks the names are the same)."""
-    c = _core.ReactionConfig()
-    for name, value in vars(settings).items():
-        if isinstance(value, MotionLimits):
-            value = _core.MotionLimits(
-                *(np.asarray(v, float) for v in (value.velocity, value.acceleration, value.jerk))
-            )
-        setattr(c, name, value)
-    return c
 
 
 def core_classifier(classifier):

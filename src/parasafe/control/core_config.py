@@ -19,7 +19,14 @@ from .events import from_core as events_from_core
 from .filters import VELOCITY_CUTOFF_HZ
 from .impedance import STIFFNESS_BLEND_S
 from .planner import PlannerEvents
-from .settings import ControllerSettings, DetectionSettings, SupervisorSettings, default_thresholds, resolve_kind
+from .settings import (
+    ControllerSettings,
+    DetectionSettings,
+    ReactionSettings,
+    SupervisorSettings,
+    default_thresholds,
+    resolve_kind,
+)
 from .supervisor import RELEASE_MAX
 from .trajectory import core_limits
 
@@ -56,11 +63,11 @@ def clock_config(settings: ControllerSettings) -> _core.SampleClockConfig:
     return fill(_core.SampleClockConfig(), dt=settings.dt, max_stale_cycles=settings.supervisor.max_stale_cycles)
 
 
-def reaction_config(settings: ControllerSettings) -> _core.ReactionConfig:
+def reaction_config(settings: ReactionSettings) -> _core.ReactionConfig:
     """ReactionSettings field by field (the strategy and start_from by name)."""
     c = _core.ReactionConfig()
-    for f in dataclasses.fields(settings.reaction):
-        value = getattr(settings.reaction, f.name)
+    for f in dataclasses.fields(settings):
+        value = getattr(settings, f.name)
         setattr(c, f.name, core_limits(value) if f.name == "limits" else value)
     return c
 
@@ -117,7 +124,7 @@ def controller_config(
     c.detection = detection_config(s.detection, kind)
     c.supervisor = supervisor_config(s.supervisor)
     c.release = release_config(s)
-    c.reaction = reaction_config(s)
+    c.reaction = reaction_config(s.reaction)
     margins = dataclasses.replace(
         s.supervisor.margins(),
         step_length_max=s.reaction.elbow_opening_step_max,
