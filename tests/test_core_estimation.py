@@ -15,6 +15,8 @@ import numpy as np
 import pytest
 
 from parasafe import _core
+from parasafe.control.core_config import estimator_gains
+from parasafe.control.core_fill import fill_some as fill
 from parasafe.control.estimators import FusionSettings, ImuFusion, MomentumKalman, MomentumObserver, make_estimator
 from parasafe.control.estimators.steady_state import integrator_chain
 from parasafe.control.filters import VELOCITY_CUTOFF_HZ
@@ -135,23 +137,6 @@ def recorded(case: str) -> Recording:
 
 
 # ----------------------------------------------------------------------------- building the core's
-def fill(config, settings=None, **values):
-    """``config`` (a core Config struct) with every field of the dataclass ``settings`` it has, by
-    name (nested dataclasses into nested structs), then ``values``."""
-    items = {} if settings is None else {f.name: getattr(settings, f.name) for f in dataclasses.fields(settings)}
-    items.update(values)
-    for name, value in items.items():
-        if not hasattr(config, name):
-            continue
-        if dataclasses.is_dataclass(value):
-            fill(getattr(config, name), value)
-        elif isinstance(value, (tuple, list, np.ndarray)):
-            setattr(config, name, np.asarray(value, float))
-        else:
-            setattr(config, name, value)
-    return config
-
-
 def python_estimator(rec: Recording):
     """A fresh Python estimator like the recorded controller's."""
     ctl = rec.controller
@@ -160,19 +145,15 @@ def python_estimator(rec: Recording):
 
 
 def core_estimator(est, robot) -> _core.Estimator:
-    """The core's Estimator with the settings and the Python-designed gains of ``est``."""
-    if isinstance(est, MomentumObserver):
-        return _core.Estimator(fill(_core.MomentumConfig(), gain=est.K_o, dt=est.dt))
-    if isinstance(est, MomentumKalman):
-        gains = fill(_core.KalmanGains(), gain=est.gain)
-        return _core.Estimator(fill(_core.KalmanConfig(), est.settings, dt=est.dt), gains, robot.core)
-    assert isinstance(est, ImuFusion)
-    gains = fill(
-        _core.FusionGains(),
-        **{k: getattr(est, k) for k in ("C_xy", "C_phi", "K_x", "K_y", "K_phi")},
-        **{k: getattr(est, k)[:, 0] for k in ("K_x_pose", "K_y_pose", "K_phi_pose")},
-    )
-    return _core.Estimator(fill(_core.FusionConfig(), est.settings, dt=est.dt), gains, robot.core)
+    """The core's Estimator with the settings and the Python-designed gains of ``est``, filled as the
+    controller fills its config (``control.core_config.estimator_gains``)."""
+    c = _core.ControllerConfig()
+    estimator_gains(c, est)
+    if c.estimator == _core.EstimatorKind.MOMENTUM:
+        return _core.Estimator(c.momentum)
+    if c.estimator == _core.EstimatorKind.KALMAN:
+        return _core.Estimator(c.kalman, c.kalman_gains, robot.core)
+    return _core.Estimator(c.fusion, c.fusion_gains, robot.core)
 
 
 def core_imu(sample: ImuSample | None) -> _core.ImuSample | None:

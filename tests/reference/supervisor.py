@@ -7,6 +7,7 @@ import logging
 
 import numpy as np
 
+from parasafe.control.controller import _is_integer, _is_real
 from parasafe.control.impedance import zero_g_force
 from parasafe.control.io import Command, ImuSample, Measurement
 from parasafe.control.modes import Mode
@@ -17,15 +18,6 @@ from parasafe.model.robot import ModelState, Robot
 from parasafe.model.validation import as_number
 
 log = logging.getLogger("parasafe.control")
-
-
-def _is_real(x: object) -> bool:
-    """A real scalar (Python or NumPy number, not bool)."""
-    return not isinstance(x, (bool, np.bool_)) and isinstance(x, (int, float, np.integer, np.floating))
-
-
-def _is_integer(x: object) -> bool:
-    return not isinstance(x, (bool, np.bool_)) and isinstance(x, (int, np.integer))
 
 
 class Supervisor:

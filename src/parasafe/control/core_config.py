@@ -12,7 +12,7 @@ import numpy as np
 from .. import _core
 from ..contact.classify import Classifier
 from ..model.robot import Robot
-from .core_fill import fill, writable
+from .core_fill import fill, fill_some
 from .detection import noise_warning
 from .estimators import Estimator, ImuFusion, MomentumKalman, MomentumObserver, make_estimator
 from .events import from_core as events_from_core
@@ -91,21 +91,6 @@ def estimator_gains(config: Any, est: Estimator) -> None:
             **{k: getattr(est, k) for k in ("C_xy", "C_phi", "K_x", "K_y", "K_phi")},
             **{k: getattr(est, k)[:, 0] for k in ("K_x_pose", "K_y_pose", "K_phi_pose")},
         )
-
-
-def fill_some(config: Any, settings: Any, **extra: Any) -> Any:
-    """``config`` with the fields of ``settings`` it has (nested dataclasses into nested structs) and
-    ``extra``: an estimator's settings hold design inputs the cycle does not read (the gains are
-    designed from them)."""
-    values = {f.name: getattr(settings, f.name) for f in dataclasses.fields(settings)} | extra
-    for name, value in values.items():
-        if name not in writable(config):
-            continue
-        if dataclasses.is_dataclass(value):
-            fill_some(getattr(config, name), value)
-        else:
-            setattr(config, name, np.asarray(value, float) if isinstance(value, tuple | list | np.ndarray) else value)
-    return config
 
 
 def controller_config(

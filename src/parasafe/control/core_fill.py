@@ -24,3 +24,18 @@ def fill(config: Any, settings: Any = None, **extra: Any) -> Any:
     for name, value in values.items():
         setattr(config, name, np.asarray(value, float) if isinstance(value, tuple | list | np.ndarray) else value)
     return config
+
+
+def fill_some(config: Any, settings: Any = None, **extra: Any) -> Any:
+    """``config`` with the fields of the dataclass ``settings`` it has (nested dataclasses into
+    nested structs), then ``extra``: an estimator's settings hold design inputs the cycle does not
+    read (the gains are designed from them)."""
+    values = {} if settings is None else {f.name: getattr(settings, f.name) for f in dataclasses.fields(settings)}
+    for name, value in (values | extra).items():
+        if name not in writable(config):
+            continue
+        if dataclasses.is_dataclass(value):
+            fill_some(getattr(config, name), value)
+        else:
+            setattr(config, name, np.asarray(value, float) if isinstance(value, tuple | list | np.ndarray) else value)
+    return config

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParasafeError
-from ..experiments.build import build
+from ..experiments.build import build, controller_settings
 from ..experiments.replay import recorded_measurements, replay_times
 from ..experiments.run import run
 from ..experiments.scenario import load_scenario
@@ -120,7 +120,7 @@ def bench_controller(scenario: str = "platform_collision_0.25", cycles: int | No
         times, core = times + t, core + c
     if cycles is not None:
         times, core = times[:cycles], core[:cycles]
-    budget = build(sc, warn=False).controller.settings.supervisor.cycle_budget_s
+    budget = controller_settings(sc).supervisor.cycle_budget_s
     return {"step": _stats(times), "core": _stats(core), "overruns": int(np.sum(np.asarray(core) > budget))}
 
 

@@ -54,7 +54,7 @@ from ..errors import InputError, ParasafeError
 from ..experiments.bridged import run_bridged
 from ..experiments.build import build
 from ..experiments.metrics import RunMetrics
-from .soak import Soak, SoakSettings, ideal_estimate
+from .soak import Soak, SoakSettings, episode_counts, ideal_estimate
 
 DETECTION_TOLERANCE_S = 2e-3  # bridged vs lock-step detection and release times
 FORCE_TOLERANCE = 0.10  # bridged vs lock-step largest contact force, relative
@@ -308,12 +308,6 @@ class BridgeSoak:
 
     def summary(self, wall: float, bridge: dict) -> dict:
         eps = self.episodes
-        placed = [e for e in eps if e["obstacle"] is not None]
-        touched = [e for e in eps if e["touched"]]
-        detectable = [e for e in touched if e["detectable"]]
-        gentle = [e for e in touched if not e["detectable"]]
-        forces = [e["max_contact_force_N"] for e in touched]
-        release = [e["reaction_to_release_ms"] for e in touched if e["reaction_to_release_ms"] is not None]
         diffs = [e["differences"] for e in eps]
 
         def largest(key: str) -> float | None:
@@ -327,22 +321,8 @@ class BridgeSoak:
             "seed": self.s.soak.seed,
             "session_s": round(self.session_s, 3),
             "wall_s": round(wall, 2),
-            "episodes": len(eps),
-            "contact_free_episodes": len(eps) - len(placed),
-            "contacts_placed": len(placed),
-            "contacts_touched": len(touched),
-            "contacts_detectable": len(detectable),
-            "contacts_detected": sum(1 for e in detectable if e["detected"] and not e["false_detection"]),
-            "contacts_released": sum(1 for e in detectable if e["released"]),
-            "missed_contacts": sum(1 for e in detectable if not e["detected"]),
-            "gentle_contacts": len(gentle),
-            "gentle_contacts_max_force_N": max((e["max_contact_force_N"] for e in gentle), default=None),
-            "placed_not_touched": sum(1 for e in placed if not e["touched"]),
+            **episode_counts(eps),
             "draws_refused": self.rejected,
-            "false_detections": sum(1 for e in eps if e["false_detection"]),
-            "zero_g_episodes": sum(1 for e in eps if e["zero_g"]),
-            "max_contact_force_N": max(forces) if forces else None,
-            "max_reaction_to_release_ms": max(release) if release else None,
             "supervisor_trips": len(trips),
             "trips": trips,
             "lockstep": {

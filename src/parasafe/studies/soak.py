@@ -142,6 +142,36 @@ def ideal_estimate(F: np.ndarray, estimator) -> np.ndarray:
     return out
 
 
+def episode_counts(eps: list[dict]) -> dict:
+    """The soak report's counts over its episodes (``Soak``'s, and the bridged soak's, which records
+    the same keys per episode): contacts placed, touched, detectable, detected and released, the
+    gentle ones (below eps_r by design: reported only), false detections, zero-g, the largest force
+    and the slowest release."""
+    placed = [e for e in eps if e["obstacle"] is not None]
+    touched = [e for e in eps if e["touched"]]
+    detectable = [e for e in touched if e["detectable"]]
+    gentle = [e for e in touched if not e["detectable"]]
+    forces = [e["max_contact_force_N"] for e in touched]
+    release = [e["reaction_to_release_ms"] for e in touched if e["reaction_to_release_ms"] is not None]
+    return {
+        "episodes": len(eps),
+        "contact_free_episodes": len(eps) - len(placed),
+        "contacts_placed": len(placed),
+        "contacts_touched": len(touched),
+        "contacts_detectable": len(detectable),
+        "contacts_detected": sum(1 for e in detectable if e["detected"] and not e["false_detection"]),
+        "contacts_released": sum(1 for e in detectable if e["released"]),
+        "missed_contacts": sum(1 for e in detectable if not e["detected"]),
+        "gentle_contacts": len(gentle),
+        "gentle_contacts_max_force_N": max((e["max_contact_force_N"] for e in gentle), default=None),
+        "placed_not_touched": sum(1 for e in placed if not e["touched"]),
+        "false_detections": sum(1 for e in eps if e["false_detection"]),
+        "zero_g_episodes": sum(1 for e in eps if e["zero_g"]),
+        "max_contact_force_N": max(forces) if forces else None,
+        "max_reaction_to_release_ms": max(release) if release else None,
+    }
+
+
 def rss_mb() -> float:
     import psutil
 
@@ -379,13 +409,7 @@ class Soak:
 
     def summary(self, total: int, wall: float, rss_start: float, rss_warm: float, rss_end: float) -> dict:
         eps = self.episodes
-        placed = [e for e in eps if e["obstacle"] is not None]
-        touched = [e for e in eps if e["touched"]]
-        detectable = [e for e in touched if e["detectable"]]
-        gentle = [e for e in touched if not e["detectable"]]  # below eps_r by design: reported only
-        free_eps = [e for e in eps if e["obstacle"] is None]
-        forces = [e["max_contact_force_N"] for e in touched]
-        release = [e["reaction_to_release_ms"] for e in touched if e["reaction_to_release_ms"] is not None]
+        gentle = [e for e in eps if e["touched"] and not e["detectable"]]
         ratio = float((self.free_F_hat / self.eps_r).max())
         rest_ratio = float((self.rest_F_hat / self.eps_r).max())
         # drift: an estimator that drifts grows at rest over the run; the estimate at rest itself is
@@ -402,22 +426,8 @@ class Soak:
             "wall_s": round(wall, 2),
             "cycles_per_s": round(self.cycles / wall, 1) if wall > 0 else None,
             "realtime_factor": round(self.cycles * CONTROL_DT / wall, 2) if wall > 0 else None,
-            "episodes": len(eps),
-            "contact_free_episodes": len(free_eps),
-            "contacts_placed": len(placed),
-            "contacts_touched": len(touched),
-            "contacts_detectable": len(detectable),
-            "contacts_detected": sum(1 for e in detectable if e["detected"] and not e["false_detection"]),
-            "contacts_released": sum(1 for e in detectable if e["released"]),
-            "missed_contacts": sum(1 for e in detectable if not e["detected"]),
-            "gentle_contacts": len(gentle),
-            "gentle_contacts_max_force_N": max((e["max_contact_force_N"] for e in gentle), default=None),
+            **episode_counts(eps),
             "gentle_contacts_detected": sum(1 for e in gentle if e["detected"]),
-            "placed_not_touched": sum(1 for e in placed if not e["touched"]),
-            "false_detections": sum(1 for e in eps if e["false_detection"]),
-            "zero_g_episodes": sum(1 for e in eps if e["zero_g"]),
-            "max_contact_force_N": max(forces) if forces else None,
-            "max_reaction_to_release_ms": max(release) if release else None,
             "supervisor_trips": len(self.trips),
             "trips": self.trips,
             "overruns": self.overruns,
