@@ -307,12 +307,16 @@ def test_loop_enters_the_safe_state_when_measurements_stop(fake):
 def test_loop_bridges_lost_measurements(fake):
     """Every tenth sample lost: each is counted lost and is a stale cycle that repeats the last
     command; single losses never trip the cycle, the robot's death does (or, on a machine too
-    busy to run the streaming thread, a run of four stale cycles: the rule, wherever it comes)."""
+    busy to run the streaming thread, a run of four stale cycles: the rule, wherever it comes).
+    A sample that waits in the socket behind a newer one (the loop was late to read) is
+    superseded, as the newest measurement wins: it is counted, never lost."""
     drop = set(range(20, 100, 10))
     rec, events, link = run_against(fake, 100, drop)
     assert link["lost"] == len(drop)
     fresh = rec["fresh"].astype(bool)
-    assert set(rec["seq"][fresh]) == set(range(1, 101)) - drop
+    used = set(rec["seq"][fresh].tolist())
+    assert used <= set(range(1, 101)) - drop
+    assert len(set(range(1, 101)) - drop - used) == link["superseded"]
     assert rec["seq"][fresh][-1] == 100
     for k in np.nonzero(~fresh)[0]:
         if rec["mode"][k] == int(_core.Mode.TASK):
