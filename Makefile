@@ -35,7 +35,8 @@ lint: $(VENV)/.installed-test
 	$(VENV)/bin/mypy src/parasafe
 
 test: lint
-	$(PY) -m pytest -q -n 2 --dist loadgroup tests
+	$(PY) -m pytest -q -n 2 --dist loadgroup -m "not wall_clock" tests
+	$(PY) -m pytest -q -m wall_clock tests  # alone: a busy second core makes wall-clock runs miss deadlines
 
 # the C++ tests of the core (src/core/tests/*.cpp), built against the same sources
 cpp-test: $(VENV)/.installed

@@ -21,6 +21,8 @@ from parasafe.control.trajectory import hold
 from parasafe.errors import InputError
 from parasafe.model.robot import Robot, load_robot
 
+pytestmark = [pytest.mark.wall_clock, pytest.mark.xdist_group("wall_clock")]  # threads and sockets on time
+
 PERIOD_S = 1e-3
 # The loop tests below run the robot at 100 Hz: the loop's rules are in cycles, whatever the
 # period, and a test thread in Python cannot keep a 1 kHz stream steady on a busy machine

@@ -25,7 +25,7 @@ from parasafe.model.robot import Robot
 
 # the wall-clock runs share one xdist worker (make test: --dist loadgroup): two bridged runs at once
 # put four real-time threads on the two cores, and a stall of a few ms trips the stale rule
-pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("wall_clock")]
+pytestmark = [pytest.mark.slow, pytest.mark.wall_clock, pytest.mark.xdist_group("wall_clock")]
 
 SCENARIO = """description = "bridge test: a short free motion"
 duration = 0.6
@@ -36,6 +36,7 @@ start = [0.0, -0.1, 0.0]
 goal = [0.0, 0.0, 0.0]
 speed = 0.25
 """
+ATTEMPTS = 3  # runs of a wall-clock test before it calls the machine too loaded to tell
 BRIDGE_KEYS = {"cycles", "missed_deadlines", "missed_deadlines_fraction", "max_consecutive_missed", "jitter_us",
                "compute_us", "packets", "watchdog_events"}  # fmt: skip
 
@@ -139,11 +140,20 @@ def test_the_twin_brakes_three_cycles_after_the_controller_dies(scenario_file, t
 
 def test_the_controller_turns_its_torque_off_when_the_twin_falls_silent(scenario_file, tmp_path):
     """The twin falls silent at 0.3 s: the controller bridges max_stale_cycles (3) stale cycles
-    and the next is its safe state (torque off, latched); after silence_timeout it ends."""
-    log, b, records = bridged(scenario_file, tmp_path / "run", "kill-twin=0.3")
+    and the next is its safe state (torque off, latched); after silence_timeout it ends. A stall
+    of the machine of 4 ms before 0.3 s trips the same rule earlier (and latches): such a run says
+    nothing of the twin's death and is run again, at most ATTEMPTS times."""
+    stalls = []
+    for attempt in range(ATTEMPTS):
+        log, b, records = bridged(scenario_file, tmp_path / f"run{attempt}", "kill-twin=0.3")
+        events = b["controller_events"]
+        fault = [e for e in events if e["event"] == "fault"]
+        if not fault or records["t"][fault[0]["cycle"]] >= 0.3:
+            break
+        stalls.append(fault[0])
+    else:
+        pytest.fail(f"the stale rule tripped before the twin died in all {ATTEMPTS} runs (stalls): {stalls}")
     assert b["twin"]["ended"] == "died" and b["controller"]["ended"] == "silent"
-    events = b["controller_events"]
-    fault = [e for e in events if e["event"] == "fault"]
     assert len(fault) == 1 and fault[0]["fault"] == "stale_measurement"
     lost = [e["cycle"] for e in events if e["event"] == "measurements_lost"]
     assert fault[0]["cycle"] - 3 in lost  # the fourth cycle of a run without measurements

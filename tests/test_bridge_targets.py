@@ -4,8 +4,10 @@ within 10 %, measurement loss bridged without a false detection, and ``parasafe 
 
 A wall-clock run on a shared machine can miss deadlines. Where that makes the twin's drives brake
 (3 cycles without a command) or the controller trip on stale measurements (4 cycles without one),
-the run no longer is the scenario the lock-step run ran: the test fails and its message carries
-the deadline statistics, so such a failure says it was the machine and how much."""
+the run no longer is the scenario the lock-step run ran. Such a run is inconclusive if it came
+before the release and is run again (conclusive_run); after ATTEMPTS inconclusive runs the test
+fails and its message carries each run's deadline statistics, so such a failure says it was the
+machine and how much. make test runs these tests alone, after the rest of the suite."""
 
 from __future__ import annotations
 
@@ -21,9 +23,9 @@ from parasafe.experiments.build import build
 from parasafe.experiments.scenario import load_scenario
 from parasafe.studies.bridge_soak import DETECTION_TOLERANCE_S, FORCE_TOLERANCE
 
-# one xdist worker for every wall-clock run (tests/test_bridge_processes.py: two at once put four
-# real-time threads on the two cores)
-pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("wall_clock")]
+# make test runs wall-clock tests alone, after the rest; under xdist, one worker runs them all
+# (tests/test_bridge_processes.py: two at once put four real-time threads on the two cores)
+pytestmark = [pytest.mark.slow, pytest.mark.wall_clock, pytest.mark.xdist_group("wall_clock")]
 
 
 ATTEMPTS = 3  # wall-clock runs of the loss test before it calls the machine too loaded to tell
@@ -67,6 +69,24 @@ def late_commands(out: Path) -> list[float]:
     return [round(float(t), 3) for t in log["t"][log["command_ack"] != log["seq"]]]
 
 
+def conclusive_run(name: str, tmp_path: Path, *faults: str) -> tuple[dict, dict, Path]:
+    """A bridged run of ``name`` that is the scenario's run up to its release: a brake or a
+    controller fault after the release leaves what the tests check intact (the run has shown
+    detection, reaction and release); one before it (or in a run without a release) makes the run
+    inconclusive. Run again, at most ATTEMPTS times; fail with every attempt's deadline
+    statistics if none was conclusive."""
+    troubles = []
+    for attempt in range(ATTEMPTS):
+        out = tmp_path / f"run{attempt}"
+        m, b = run_cli_bridged(name, out, *faults)
+        after = m["release_s"] if m["released"] else None
+        trouble = deadline_trouble(b, lost_runs_trip=bool(faults), after_s=after)
+        if trouble is None:
+            return m, b, out
+        troubles.append(trouble)
+    pytest.fail(f"no conclusive run in {ATTEMPTS}: " + " | ".join(troubles))
+
+
 # A collision (retraction) and a clamping (elbow opening, classified at p_clamping 0.95). Not
 # clamping_chain1_0.4: its classifier says 0.48 against the 0.5 decision, so one command applied a
 # cycle late, even before the contact, changes the reaction and moves the release by ~50 ms (the
@@ -75,13 +95,11 @@ def late_commands(out: Path) -> list[float]:
 def test_a_bridged_contact_matches_its_lockstep_run(name, tmp_path):
     ref = build(load_scenario(name), warn=False).run().metrics.to_json()  # as metrics.json has it
     assert ref["detected"] and ref["released"] and not ref["false_detection"]  # the reference is a contact
-    out = tmp_path / "run"
-    m, b = run_cli_bridged(name, out)
-    trouble = deadline_trouble(b)
-    assert trouble is None, trouble
+    m, b, out = conclusive_run(name, tmp_path)
     late = f"commands late or lost at {late_commands(out)} s; missed deadlines {b['missed_deadlines']}"
-    assert m["controller"] == "the compiled cycle (src/core/controller.cpp)" and m["fault"] is None
+    assert m["controller"] == "the compiled cycle (src/core/controller.cpp)", m
     assert m["detected"] and not m["false_detection"] and m["released"], (m, late)
+    assert m["fault_s"] is None or m["fault_s"] > m["release_s"], (m, late)
     assert abs(m["detection_s"] - ref["detection_s"]) <= DETECTION_TOLERANCE_S + 1e-9, (m["detection_s"], ref, late)
     assert abs(m["release_s"] - ref["release_s"]) <= DETECTION_TOLERANCE_S + 1e-9, (m["release_s"], ref, late)
     f, f_ref = m["max_contact_force_N"], ref["max_contact_force_N"]
@@ -96,25 +114,12 @@ def test_ten_percent_measurement_loss_neither_detects_falsely_nor_misses(name, t
     lost at 10 % make the drives' 3-cycle watchdog brake about once a second, 0.1^3 per cycle: by
     design, not a loss the controller can bridge; tests/test_bridge_processes.py covers the brake.)"""
     # A lost measurement's stale cycle sends its command after the loop's read timeout, so on a
-    # loaded machine three lost in a row can reach the drives late and brake them. A brake (or a
-    # stale trip) after the collision's release leaves what this test checks intact; one before it
-    # (or in the free motion) makes the run inconclusive: it is run again, at most ATTEMPTS times,
-    # and the test fails with every attempt's deadline statistics if none was conclusive.
-    troubles = []
-    for attempt in range(ATTEMPTS):
-        out = tmp_path / f"run{attempt}"
-        m, b = run_cli_bridged(name, out, "loss:measurements=10%")
-        lost = b["packets"]["measurements"]["lost"]
-        assert 100 <= lost <= 300, b["packets"]  # binomial(2000, 0.1): 200 +- 7 sigma
-        # the seeded loss drops 4 in a row at 1.077-1.080 s: the supervisor's stale rule trips there
-        # (safe torque off), after this collision's release
-        after = None if name.startswith("free_motion") or not m["released"] else m["release_s"]
-        trouble = deadline_trouble(b, lost_runs_trip=True, after_s=after)
-        if trouble is None:
-            break
-        troubles.append(trouble)
-    else:
-        pytest.fail(f"no conclusive run in {ATTEMPTS}: " + " | ".join(troubles))
+    # loaded machine three lost in a row can reach the drives late and brake them. The seeded loss
+    # drops 4 in a row at 1.077-1.080 s: the supervisor's stale rule trips there (safe torque off),
+    # after this collision's release.
+    m, b, _ = conclusive_run(name, tmp_path, "loss:measurements=10%")
+    lost = b["packets"]["measurements"]["lost"]
+    assert 100 <= lost <= 300, b["packets"]  # binomial(2000, 0.1): 200 +- 7 sigma
     assert not m["false_detection"], m
     if name.startswith("free_motion"):
         assert not m["detected"] and m["contact_start_s"] is None, m
