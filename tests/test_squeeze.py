@@ -7,9 +7,11 @@ import numpy as np
 import pytest
 
 import parasafe
+from parasafe import _core
 from parasafe.contact.iso_ts_15066 import body_region
 from parasafe.control import core_config
 from parasafe.control.controller import Controller
+from parasafe.control.settings import Strategy
 from parasafe.control.squeeze import QuasiStaticSettings
 from parasafe.experiments.build import build
 from parasafe.experiments.metrics import RELEASE_FORCE_N
@@ -120,47 +122,39 @@ def test_a_slow_squeeze_at_the_tasks_end_is_missed_by_the_transient_path_caught_
 
 
 @pytest.mark.parametrize("chain", [1, 2, 3])
-def test_a_release_without_an_elbow_opening_inside_the_limits_yields_or_goes_to_zero_g(robot, chain):
-    """A loaded elbow at rest near the workspace's phi limit (40 deg; the reaction's room ends at 90 %
-    of it, 36 deg). At phi = 35.6 deg no elbow opening of any chain fits: the release yields to the
-    squeeze instead, along F^ by at most the retraction distance with the orientation held, on a path
-    inside the limits with room (motion along F^ takes energy out of the springs that push). At
-    36.5 deg, outside the room, no yielding step fits either: zero-g."""
-    from parasafe.contact.classify import OracleClassifier
+def test_a_release_without_an_elbow_opening_inside_the_limits_yields(robot, chain):
+    """The compiled planner: a loaded elbow at rest near the workspace's phi limit (40 deg; the
+    reaction's room ends at 90 % of it, 36 deg). At phi = 35.6 deg no elbow opening of any chain
+    fits: the release yields to the squeeze instead, along F^ by at most the retraction distance
+    with the orientation held, on a path inside the limits with room (motion along F^ takes energy
+    out of the springs that push). Outside the room nothing fits: zero-g
+    (test_transitions.test_a_release_with_nothing_inside_the_limits_goes_to_zero_g)."""
     from parasafe.contact.elbow_opening import within
-    from parasafe.control.settings import ReactionSettings, Strategy
+    from parasafe.control.controller import ControllerSettings
+    from parasafe.control.events import from_core, note_line
     from parasafe.control.trajectory import hold
-    from reference.detection import Detection
-    from reference.planner import ReactivePlanner
-    from reference.squeeze import SqueezeReading
+    from test_transitions import F_SQUEEZE, core_planner, detection, measured
 
-    F = np.array([5.0, -3.0, 0.2])  # N, N, Nm: the squeeze's estimate
-    for phi, yields in ((35.6, True), (36.5, False)):
-        x = np.array([0.0, 0.0, np.deg2rad(phi)])
-        q = robot.inverse_kinematics(x)
-        st = robot.update(q[0::3], np.zeros(3), x_guess=x)
-        settings = ReactionSettings()
-        p = ReactivePlanner(
-            robot, hold(x), np.array([2000.0, 2000.0, 85.0]), settings, OracleClassifier("clamping", chain)
-        )
-        torque = np.where(np.arange(3) == chain - 1, 1.5, 0.0)
-        det = Detection(False, False, True, np.array([10.0, 10.0, 1.0]), np.array([40.0, 40.0, 4.0]), chain,
-                        SqueezeReading(True, chain, opening_torque=torque, squeeze_N=20.0))  # fmt: skip
-        p._release(1.0, F, st, det, chain)
-        notes = " | ".join(p.events.notes)
-        assert "no elbow opening inside the limits" in notes, notes
-        if not yields:
-            assert "no yielding step inside the limits" in notes and p.mode == "zero_g", notes
-            continue
-        assert "yields to the squeeze instead" in notes and p.mode == "reaction", notes
-        assert p.events.reactions == (Strategy.RETRACTION,)
-        target = p.trajectory.at(p.trajectory.end_time)[0]
-        step = target[:2] - x[:2]
-        assert target[2] == pytest.approx(x[2], abs=1e-12)  # the orientation held
-        assert 0 < np.linalg.norm(step) <= settings.distance + 1e-12
-        np.testing.assert_allclose(step / np.linalg.norm(step), F[:2] / np.linalg.norm(F[:2]), atol=1e-9)
-        room = p.margins.with_room()
-        assert all(within(robot, x + s * (target - x), room) is None for s in np.linspace(0, 1, 51))
+    st = measured(robot, 35.6)
+    p = core_planner(robot, "retraction", hold(st.x))
+    det = detection()
+    sq = detection(loaded_chain=chain).squeeze
+    sq.loaded, sq.chain = False, 0  # above the at-rest floor, undetected
+    det.squeeze = sq
+    p.step(1.0, F_SQUEEZE, det, st)
+    notes = " | ".join(note_line(n) for n in p.events.notes)
+    assert "no elbow opening inside the limits" in notes, notes
+    assert "yields to the squeeze instead" in notes and p.mode == _core.Mode.REACTION, notes
+    assert from_core(p.events).reactions == (Strategy.RETRACTION,)
+    target = p.trajectory.at(p.trajectory.end_time)[0]
+    x = np.asarray(st.x)
+    step = target[:2] - x[:2]
+    settings = ControllerSettings()
+    assert target[2] == pytest.approx(x[2], abs=1e-12)  # the orientation held
+    assert 0 < np.linalg.norm(step) <= settings.reaction.distance + 1e-12
+    np.testing.assert_allclose(step / np.linalg.norm(step), F_SQUEEZE[:2] / np.linalg.norm(F_SQUEEZE[:2]), atol=1e-9)
+    room = settings.supervisor.margins().with_room()
+    assert all(within(robot, x + s * (target - x), room) is None for s in np.linspace(0, 1, 51))
 
 
 # clamping_chain2_0.4: the shipped networks name the wrong chain (tests/test_classifier.py KNOWN_WRONG);

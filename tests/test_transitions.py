@@ -6,6 +6,8 @@ named in NOT_YET: a new edge of the table fails here until it is one or the othe
 from __future__ import annotations
 
 import ast
+import dataclasses
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -30,9 +32,20 @@ EDGE_TESTS = {
     ("task", "loaded_at_rest", "a trajectory"): (
         "test_squeeze.py::test_a_squeeze_settled_below_the_threshold_at_the_tasks_end_is_released_at_rest"
     ),
-    # the release's action to both outcomes near the phi limit (yield: a trajectory; nothing fits: zero-g)
-    ("task", "loaded_at_rest", "zero-g"): (
-        "test_squeeze.py::test_a_release_without_an_elbow_opening_inside_the_limits_yields_or_goes_to_zero_g"
+    # the release near the phi limit: it yields (a trajectory) in test_squeeze; nothing fits (zero-g) here
+    (
+        "task",
+        "loaded_at_rest",
+        "zero-g",
+    ): "test_transitions.py::test_a_release_with_nothing_inside_the_limits_goes_to_zero_g",
+    ("reaction", "loaded_at_rest", "zero-g"): (
+        "test_transitions.py::test_a_release_with_nothing_inside_the_limits_goes_to_zero_g"
+    ),
+    ("reaction", "clamping_found", "zero-g"): (
+        "test_transitions.py::test_a_release_with_nothing_inside_the_limits_goes_to_zero_g"
+    ),
+    ("zero_g", "zero_g_loaded_at_rest", "zero-g"): (
+        "test_transitions.py::test_a_release_with_nothing_inside_the_limits_goes_to_zero_g"
     ),
     ("reaction", "gross", "any"): "test_control.py::test_eps_g_switches_to_zero_g_and_latches",
     ("reaction", "clamping_found", "a trajectory"): (
@@ -68,11 +81,7 @@ EDGE_TESTS = {
     },
 }
 # edges no test drives the controller through yet (each must be classified: a new edge fails below)
-NOT_YET = {
-    ("reaction", "clamping_found", "zero-g"),  # a correction whose elbow opening does not fit
-    ("reaction", "loaded_at_rest", "zero-g"),
-    ("zero_g", "zero_g_loaded_at_rest", "zero-g"),
-}
+NOT_YET: set[tuple[str, str, str]] = set()
 TRIP_OF = {"sensor_fault": "measurement_range", "limit_fault": "workspace_limit", "torque_fault": "torque_limit"}
 
 
@@ -153,3 +162,106 @@ def test_a_loaded_elbow_at_rest_is_released_from_the_mode_it_rests_in(strategy, 
     assert ctl.events.reactions[-1] == Strategy.ELBOW_OPENING
     squeeze = loop.twin.contact().squeeze if loop.twin.data.ncon else np.zeros(1)  # no contact: nothing on it
     assert squeeze.max() == 0.0
+
+
+# ------------------------------------------------- releases with nothing inside the limits: zero-g
+NOTHING_FITS_PHI_DEG = 36.5  # outside the reaction's room (90 % of the 40 deg phi limit): no opening, no yield
+F_SQUEEZE = np.array([5.0, -3.0, 0.2])  # N, N, Nm: the estimate while the elbow is loaded
+
+
+def core_planner(robot, strategy: str, task, classifier=None):
+    """The compiled planner with the default settings but the strategy (control.core_config)."""
+    from parasafe.control.controller import ControllerSettings
+    from parasafe.control.core_config import reaction_config
+    from parasafe.control.impedance import STIFFNESS_BLEND_S
+
+    s = ControllerSettings()
+    qs = s.detection.quasi_static
+    cfg = reaction_config(dataclasses.replace(s.reaction, strategy=strategy))
+    return _core.Planner(
+        robot.core, task.core, np.asarray(s.stiffness, float), cfg, classifier, s.supervisor.margins().core(),
+        qs.lever_m, qs.max_distance_m, STIFFNESS_BLEND_S,
+    )  # fmt: skip
+
+
+def detection(transient=False, loaded_chain=0) -> _core.Detection:
+    """A detector's verdict: a transient one, and/or chain ``loaded_chain``'s elbow loaded (1.5 Nm)."""
+    det = _core.Detection()
+    det.eps_r, det.eps_g = np.array([10.0, 10.0, 1.0]), np.array([40.0, 40.0, 4.0])
+    det.transient = transient
+    if loaded_chain:
+        sq = _core.SqueezeReading()
+        on = np.arange(3) == loaded_chain - 1
+        sq.loaded, sq.chain, sq.squeeze_N = True, loaded_chain, 20.0
+        sq.opening_torque, sq.free, sq.above_floor = np.where(on, 1.5, 0.0), ~on, on
+        det.quasi_static, det.chain, det.squeeze = True, loaded_chain, sq
+    return det
+
+
+def measured(robot, phi_deg: float, xd=(0.0, 0.0, 0.0)):
+    """The model of the robot measured at (0, 0, phi), moving at ``xd``."""
+    x = np.array([0.0, 0.0, np.deg2rad(phi_deg)])
+    q = robot.inverse_kinematics(x)
+    qd_a = np.linalg.solve(robot.jacobian_x_qa(q, x), np.asarray(xd, float))
+    st = robot.update(q[0::3], qd_a, x_guess=x)
+    np.testing.assert_allclose(st.xd, xd, atol=1e-12)
+    return st.core
+
+
+# each case: the mode the release starts in, and the table's trigger
+RELEASE_EDGES = {
+    "task_loaded_at_rest": (Mode.TASK, "loaded_at_rest"),
+    "reaction_loaded_at_rest": (Mode.REACTION, "loaded_at_rest"),
+    "clamping_found": (Mode.REACTION, "clamping_found"),
+    "zero_g_loaded_at_rest": (Mode.ZERO_G, "zero_g_loaded_at_rest"),
+}
+
+
+@pytest.mark.parametrize("edge", list(RELEASE_EDGES))
+@pytest.mark.parametrize("chain", [1, 2, 3])
+def test_a_release_with_nothing_inside_the_limits_goes_to_zero_g(robot, edge, chain):
+    """The compiled planner, from each mode a release starts in, with the robot measured near the
+    phi limit (NOTHING_FITS_PHI_DEG): no elbow opening of the chain fits there, nor (for an
+    at-rest release) a yielding step, and the outcome is the table's: zero-g at the measured pose.
+    The reactions start from (0, 0, 0); the at-rest ones are measured at the limit once they end."""
+    from parasafe.contact.classify import OracleClassifier
+    from parasafe.control.controller import ControllerSettings
+    from parasafe.control.events import note_line
+    from parasafe.control.trajectory import hold
+
+    from_mode, trigger = RELEASE_EDGES[edge]
+    assert (str(from_mode), trigger, "zero-g", "zero_g") in ROWS
+    far = measured(robot, NOTHING_FITS_PHI_DEG)
+    classifier = None
+    if edge == "clamping_found":  # the default strategy, its networks answering "collision"
+        strategy, classifier = ControllerSettings().reaction.strategy, OracleClassifier("collision").core
+    else:
+        strategy = "zero_g" if from_mode == Mode.ZERO_G else "retraction"
+    start = measured(robot, 0.0) if from_mode == Mode.REACTION else far
+    p = core_planner(robot, strategy, hold(start.x), classifier)
+    t = 0.5
+    if from_mode == Mode.TASK:  # the task ended; chain's elbow above the at-rest floor, undetected
+        det = detection()
+        sq = detection(loaded_chain=chain).squeeze
+        sq.loaded, sq.chain = False, 0
+        det.squeeze = sq
+        p.step(t, F_SQUEEZE, det, far)
+    else:
+        p.step(t, np.array([30.0, 0.0, 0.0]), detection(transient=True), start)  # a contact
+        assert MODE_LIST[int(p.mode)] == from_mode, [note_line(n) for n in p.events.notes]
+        if edge == "clamping_found":  # moving into the contact, chain's elbow loaded
+            t += 0.005
+            into = -0.06 * F_SQUEEZE / np.linalg.norm(F_SQUEEZE)
+            p.step(t, F_SQUEEZE, detection(loaded_chain=chain), measured(robot, NOTHING_FITS_PHI_DEG, into))
+        else:  # at rest once the reaction has ended and settled, chain's elbow loaded
+            t = max(t, p.trajectory.end_time) + 0.2
+            p.step(t, F_SQUEEZE, detection(loaded_chain=chain), far)
+    notes = " | ".join(note_line(n) for n in p.events.notes)
+    assert MODE_LIST[int(p.mode)] == Mode.ZERO_G, notes
+    assert "no elbow opening inside the limits" in notes, notes
+    if edge == "clamping_found":  # a correction that does not fit goes to zero-g at once
+        assert not math.isnan(p.events.corrected_s) and p.events.decided_chain == chain, notes
+    else:
+        assert p.events.releases == 1 and "no yielding step inside the limits" in notes, notes
+    out = p.step(t + 0.001, F_SQUEEZE, detection(loaded_chain=chain), far)
+    assert out.zero_g and np.array_equal(out.x_d, far.x), notes
