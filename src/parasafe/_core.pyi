@@ -173,6 +173,8 @@ class Command:
     @fault.setter
     def fault(self, arg: Fault, /) -> None: ...
 
+    def rows(self) -> Annotated[NDArray[numpy.float64], dict(shape=(4, 3), order='C')]: ...
+
 PROTOCOL_MAGIC: int = 1178686288
 
 PROTOCOL_VERSION: int = 1

@@ -58,7 +58,17 @@ void bind_io(nb::module_& m) {
       .def_rw("x", &Command::x)
       .def_rw("x_d", &Command::x_d)
       .def_rw("F_hat", &Command::F_hat)
-      .def_rw("fault", &Command::fault);
+      .def_rw("fault", &Command::fault)
+      // one copy of the four vectors (rows tau, x, x_d, F_hat) for the Python Command: a cycle's
+      // four conversions cost more than the compiled cycle itself
+      .def("rows", [](const Command& c) {
+        Eigen::Matrix<double, 4, 3, Eigen::RowMajor> r;
+        r.row(0) = c.tau.transpose();
+        r.row(1) = c.x.transpose();
+        r.row(2) = c.x_d.transpose();
+        r.row(3) = c.F_hat.transpose();
+        return r;
+      });
 }
 
 }  // namespace parasafe::bindings

@@ -320,20 +320,32 @@ class Controller:
         log.warning("supervisor trip at t=%.3f s: %s -> %s. %s", t, sup.reason, sup.safe_state, sup.message)
 
 
+# The checks run every cycle: each tries the exact types the twin and the bridge hand over first.
+
+
 def _is_real(x: object) -> bool:
     """A real scalar (Python or NumPy number, not bool)."""
+    if type(x) is float or type(x) is int:
+        return True
     return not isinstance(x, bool | np.bool_) and isinstance(x, int | float | np.integer | np.floating)
 
 
 def _is_integer(x: object) -> bool:
+    if type(x) is int:
+        return True
     return not isinstance(x, bool | np.bool_) and isinstance(x, int | np.integer)
 
 
 def _shaped(*arrays: object) -> bool:
-    try:
-        return all((a := np.asarray(x)).shape == (3,) and a.dtype.kind in "iuf" for x in arrays)
-    except (TypeError, ValueError):
-        return False
+    for x in arrays:
+        if type(x) is not np.ndarray:
+            try:
+                x = np.asarray(x)
+            except (TypeError, ValueError):
+                return False
+        if x.shape != (3,) or x.dtype.kind not in "iuf":
+            return False
+    return True
 
 
 def _malformed(m: Measurement, imu_required: bool) -> tuple[Fault, float, str] | None:

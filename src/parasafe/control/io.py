@@ -68,5 +68,5 @@ def core_measurement(m: Measurement, with_imu: bool = True) -> _core.Measurement
 def command_from_core(c: _core.Command) -> Command:
     """The compiled cycle's command as a ``Command``."""
     fault = None if c.fault == _core.Fault.NONE else c.fault.name.lower()
-    mode = MODE_LIST[int(c.mode)]
-    return Command(np.array(c.tau), mode, np.array(c.x), np.array(c.x_d), np.array(c.F_hat), fault)
+    tau, x, x_d, F_hat = c.rows()  # a fresh array: the views outlive the core's next cycle
+    return Command(tau, MODE_LIST[int(c.mode)], x, x_d, F_hat, fault)

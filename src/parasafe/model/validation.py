@@ -13,6 +13,10 @@ from ..errors import InputError
 def as_vector(value: object, n: int, name: str) -> np.ndarray:
     """``value`` as a finite float array of shape (n,), else ``InputError``. Strings are not
     numbers: ``["0", "0", "0"]`` is rejected, not converted."""
+    # the common case, once per cycle in the twin: already a float array of that shape (a finite
+    # sum means every element is finite; anything else takes the full check below)
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (n,) and math.isfinite(value.sum()):
+        return value
     try:
         if isinstance(value, (str, bytes)) or np.asarray(value).dtype.kind in "USO":
             raise TypeError

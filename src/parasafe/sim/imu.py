@@ -61,10 +61,26 @@ class Imu:
         self.sigma_gyro = sample_sigma(s.gyro_noise_density, s.odr_hz) * scale
         self.acc_offset = rng.uniform(-1.0, 1.0, 3) * s.accel_offset * scale
         self.gyro_offset = rng.uniform(-1.0, 1.0, 3) * s.gyro_offset * scale
+        # the noise of NOISE_BLOCK samples drawn at once (one standard normal per noisy axis, the
+        # accelerometer's first): the same stream, and the same values, as drawn sample by sample
+        self._scale = np.array(
+            [self.sigma_acc] * 3 * (self.sigma_acc > 0) + [self.sigma_gyro] * 3 * (self.sigma_gyro > 0)
+        )
+        self._noise = np.zeros((0, len(self._scale)))
+        self._k = 0
         self._cycle = 0
         self._seq = 0
         self._held: ImuSample | None = None
         self._queue: deque[ImuSample] = deque()
+
+    NOISE_BLOCK = 1024  # samples of noise drawn at once
+
+    def _next_noise(self) -> np.ndarray:
+        if self._k >= len(self._noise):
+            self._noise = self.rng.standard_normal((self.NOISE_BLOCK, len(self._scale))) * self._scale
+            self._k = 0
+        self._k += 1
+        return self._noise[self._k - 1]
 
     def read(self, t_sample: float, acc: np.ndarray, gyro: np.ndarray) -> ImuSample:
         """One bus cycle: the ideal readings ``acc`` (m/s^2) and ``gyro`` (rad/s) in the sensor
@@ -73,10 +89,11 @@ class Imu:
             self._seq += 1
             noisy_acc = np.asarray(acc, float) + self.acc_offset
             noisy_gyro = np.asarray(gyro, float) + self.gyro_offset
+            noise = self._next_noise()
             if self.sigma_acc > 0:
-                noisy_acc = noisy_acc + self.rng.normal(0.0, self.sigma_acc, 3)
+                noisy_acc = noisy_acc + noise[:3]
             if self.sigma_gyro > 0:
-                noisy_gyro = noisy_gyro + self.rng.normal(0.0, self.sigma_gyro, 3)
+                noisy_gyro = noisy_gyro + noise[-3:]
             self._held = ImuSample(float(t_sample), self._seq, noisy_acc, noisy_gyro)
         self._cycle += 1
         self._queue.append(self._held)

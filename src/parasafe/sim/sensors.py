@@ -41,7 +41,7 @@ class Sensors:
         torques (3,) (Nm): each angle rounded to its encoder's resolution 2 pi / counts, the torques
         with their read-back noise."""
         self.seq += 1
-        q = np.round(np.concatenate((qa, qp)) / self._step) * self._step  # both encoders at once
+        q = np.rint(np.concatenate((qa, qp)) / self._step) * self._step  # both encoders at once (np.round's rounding)
         tau = np.array(tau_applied, float)
         if self._tau_sigma > 0:
             tau += self._torque_noise()

@@ -87,6 +87,7 @@ class Twin:
         )
         self.data = mujoco.MjData(self.model)
         self.n_sub = int(round(n_sub))
+        self._timestep = float(self.model.opt.timestep)  # read once: a binding's attribute costs a cycle's microsecond
         self.control_dt = control_dt
         self.sensor_settings = sensors
         # actual / commanded torque (torque-constant error)
@@ -240,7 +241,7 @@ class Twin:
         step the reading belongs to the start of its last substep (after ``reset``: now)."""
         d = self.data
         a, g = self._imu_adr
-        t = float(d.time) - (self.model.opt.timestep if d.time > 0 else 0.0)
+        t = float(d.time) - (self._timestep if d.time > 0 else 0.0)
         return t, d.sensordata[a].copy(), d.sensordata[g].copy()
 
     def _measure(self) -> Measurement:
