@@ -11,6 +11,7 @@ from collections.abc import Callable
 from functools import cache, partial
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
 from ..errors import ParasafeError
@@ -33,6 +34,18 @@ def _timed(fn: Callable[[], object], n: int) -> list[float]:
         fn()
         times.append(time.perf_counter() - t0)
     return times
+
+
+def _timing(fn: Callable, times: list[float]) -> Callable:
+    """``fn``, appending the duration (s) of each call to ``times``."""
+
+    def timed(*args):
+        t0 = time.perf_counter()
+        out = fn(*args)
+        times.append(time.perf_counter() - t0)
+        return out
+
+    return timed
 
 
 def bench_model_update(n: int = 5000) -> dict:
@@ -142,6 +155,45 @@ def bench_twin(seconds: float = 1.0, repeats: int = 5) -> float:
     return round(float(np.median(factors)), 2)
 
 
+def bench_lockstep(seconds: float = 1.0, repeats: int = 5, scenario: str = "platform_collision_0.25") -> dict:
+    """A lock-step run with the compiled controller (``ClosedLoop.step``: the controller's cycle
+    through ``Controller.step``, then the twin's, as ``parasafe run`` does), the contact included:
+    ``factor``, the real-time factor (median of ``repeats`` runs of ``seconds`` simulated time),
+    ``twin_step_us``, the twin's share of a cycle (MuJoCo's step and the sensor models), and
+    ``mujoco_step_us``, MuJoCo's step alone (``mj_step`` over the cycle's physics substeps)."""
+    factors, twin_times, mujoco_times = [], [], []
+    for _ in range(repeats):
+        loop = build(load_scenario(scenario), warn=False).loop()
+        twin = loop.twin
+        n = int(seconds / twin.control_dt)
+        t0 = time.perf_counter()
+        for _ in range(n):
+            loop.step()
+        factors.append(seconds / (time.perf_counter() - t0))
+    for _ in range(repeats):  # the twin's share of the same run: its step timed in place
+        loop = build(load_scenario(scenario), warn=False).loop()
+        loop.twin.step = _timing(loop.twin.step, twin_times)  # type: ignore[method-assign]
+        for _ in range(n):
+            loop.step()
+    # MuJoCo alone, from the states of such a run (each restored, stepped once, timed)
+    loop = build(load_scenario(scenario), warn=False).loop()
+    twin = loop.twin
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    state = np.empty(mujoco.mj_stateSize(twin.model, spec))
+    for _ in range(n):
+        loop.step()
+        mujoco.mj_getState(twin.model, twin.data, state, spec)
+        t0 = time.perf_counter()
+        mujoco.mj_step(twin.model, twin.data, nstep=twin.n_sub)
+        mujoco_times.append(time.perf_counter() - t0)
+        mujoco.mj_setState(twin.model, twin.data, state, spec)
+    return {
+        "factor": round(float(np.median(factors)), 2),
+        "twin_step_us": _stats(twin_times),
+        "mujoco_step_us": _stats(mujoco_times),
+    }
+
+
 def bench_classifier(n: int = 5000) -> dict:
     """Both FNNs of the shipped model on one input, as at detection (Algorithm 1, lines 14-16):
     ``classify`` (both networks in one pass, both outputs' probabilities) on contact_features
@@ -199,6 +251,7 @@ TARGETS: dict[str, tuple[str, str, float]] = {  # name -> (statistic, "<=" or ">
     "core_cycle_clamping_us": ("max", "<=", 1000.0),  # every cycle within the 1 ms budget
     "classifier_us": ("median", "<=", 20.0),
     "twin_realtime_factor": ("value", ">=", 20.0),
+    "lockstep_realtime_factor": ("value", ">=", 40.0),  # the twin in lock-step with the compiled cycle
     "reproduce_quick_s": ("value", "<=", 300.0),
 }
 
@@ -231,6 +284,7 @@ def run_bench(progress=None, with_reproduce: bool = True, cycles: int | None = N
     """Every figure of ``parasafe bench``; ``cycles``: the controller cycles to time (default: one
     replay of the recorded run, ~1500)."""
     cycle = cache(partial(bench_controller, cycles=cycles))  # one replay gives the three cycle figures
+    lockstep = cache(bench_lockstep)
     steps: list[tuple[str, Callable[[], dict | float]]] = [
         ("reference_numpy_solve3_us", bench_reference),
         ("core_call_overhead_us", bench_call_overhead),
@@ -244,6 +298,9 @@ def run_bench(progress=None, with_reproduce: bool = True, cycles: int | None = N
         ("classifier_us", bench_classifier),
         ("elbow_opening_us", bench_elbow_opening),
         ("twin_realtime_factor", bench_twin),
+        ("lockstep_realtime_factor", lambda: lockstep()["factor"]),
+        ("lockstep_twin_step_us", lambda: lockstep()["twin_step_us"]),
+        ("lockstep_mujoco_step_us", lambda: lockstep()["mujoco_step_us"]),
     ]
     if with_reproduce:
         steps.append(("reproduce_quick_s", bench_reproduce_quick))
