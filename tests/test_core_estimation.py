@@ -17,7 +17,7 @@ import pytest
 from parasafe import _core
 from parasafe.control.core_config import estimator_gains
 from parasafe.control.core_fill import fill_some as fill
-from parasafe.control.estimators import FusionSettings, ImuFusion, MomentumKalman, MomentumObserver, make_estimator
+from parasafe.control.estimators import FusionSettings, ImuFusion
 from parasafe.control.estimators.steady_state import integrator_chain
 from parasafe.control.filters import VELOCITY_CUTOFF_HZ
 from parasafe.control.impedance import STIFFNESS_BLEND_S
@@ -25,6 +25,12 @@ from parasafe.control.io import ImuSample
 from parasafe.experiments.build import build
 from parasafe.experiments.scenario import load_scenario
 from reference.controller import reference_build
+from reference.estimators import (
+    ReferenceImuFusion,
+    ReferenceMomentumKalman,
+    ReferenceMomentumObserver,
+    make_reference_estimator,
+)
 from reference.filters import VelocityEstimator
 from reference.impedance import StiffnessSchedule
 
@@ -123,9 +129,9 @@ def recorded(case: str) -> Recording:
         return at
 
     with (
-        patched(ImuFusion, "update", estimator_update),
-        patched(MomentumKalman, "update", estimator_update),
-        patched(MomentumObserver, "update", estimator_update),
+        patched(ReferenceImuFusion, "update", estimator_update),
+        patched(ReferenceMomentumKalman, "update", estimator_update),
+        patched(ReferenceMomentumObserver, "update", estimator_update),
         patched(VelocityEstimator, "update", velocity_update),
         patched(StiffnessSchedule, "__init__", stiffness_init),
         patched(StiffnessSchedule, "set", stiffness_set),
@@ -138,10 +144,10 @@ def recorded(case: str) -> Recording:
 
 # ----------------------------------------------------------------------------- building the core's
 def python_estimator(rec: Recording):
-    """A fresh Python estimator like the recorded controller's."""
+    """A fresh Python (reference) estimator like the recorded controller's."""
     ctl = rec.controller
     s = ctl.settings
-    return make_estimator(dataclasses.replace(s.estimator, kind=ctl.estimator_kind), s.dt, ctl.robot, True)
+    return make_reference_estimator(dataclasses.replace(s.estimator, kind=ctl.estimator_kind), s.dt, ctl.robot, True)
 
 
 def core_estimator(est, robot) -> _core.Estimator:
@@ -177,7 +183,7 @@ def replay(rec: Recording, imus=None, stamps=None):
     for (st, F_m, h, _, _, _), imu, t in zip(rec.estimator, imus, stamps, strict=True):
         F_py.append(py.update(st, F_m, h, imu, t).copy())
         F_cc.append(cc.update(st.core, F_m, h, core_imu(imu), t))
-        if isinstance(py, ImuFusion):
+        if isinstance(py, ReferenceImuFusion):
             q_py.append((len(py._records), len(py._imu), py.lag_s))
             f = cc.fusion
             q_cc.append((f.records_waiting, f.imu_pending, f.lag_s))

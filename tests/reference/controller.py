@@ -16,7 +16,6 @@ import numpy as np
 
 from parasafe import _core
 from parasafe.contact.classify import Classifier
-from parasafe.control.estimators import Estimator, make_estimator
 from parasafe.control.impedance import impedance_force, zero_g_force
 from parasafe.control.io import Command, Measurement
 from parasafe.control.modes import Mode
@@ -27,6 +26,7 @@ from parasafe.control.trajectory import PlannedTrajectory, hold
 from parasafe.errors import ParasafeError, SingularityError
 from parasafe.model.robot import ModelState, Robot
 from reference.detection import Detection, Detector
+from reference.estimators import ReferenceEstimator, make_reference_estimator
 from reference.filters import VelocityEstimator
 from reference.planner import ReactivePlanner
 from reference.supervisor import Supervisor
@@ -83,7 +83,7 @@ class Controller:
         self.velocity = VelocityEstimator(3, s.dt)
         # "auto" is resolved here, by the declared sensors (EstimatorSettings.platform_imu): a first
         # frame that happens to lack an IMU sample must not pick the estimator for the whole run
-        self.estimator: Estimator
+        self.estimator: ReferenceEstimator
         self.detector: Detector
         self._start_estimation(has_imu=s.estimator.platform_imu)
         self.planner = ReactivePlanner(
@@ -134,19 +134,19 @@ class Controller:
         log.warning("t=%.3f s: reset from %s at rest: back to task", t, was)
         return None
 
-    def _start_estimation(self, has_imu: bool) -> tuple[Estimator, Detector]:
+    def _start_estimation(self, has_imu: bool) -> tuple[ReferenceEstimator, Detector]:
         """The estimator (``control.estimators.resolve_kind``: "auto" by ``has_imu``) and the detector
         with the thresholds it was tuned for, unless the settings name others."""
         s = self.settings
         self.estimator_kind = resolve_kind(s.estimator.kind, has_imu)
-        self.estimator = estimator = make_estimator(s.estimator, s.dt, self.robot, has_imu)
+        self.estimator = estimator = make_reference_estimator(s.estimator, s.dt, self.robot, has_imu)
         detection = s.detection
         if detection.thresholds is None:
             detection = dataclasses.replace(detection, thresholds=default_thresholds(self.estimator_kind))
         self.detector = detector = Detector(detection, s.dt)
         return estimator, detector
 
-    def _estimation(self, meas: Measurement) -> tuple[Estimator, Detector]:
+    def _estimation(self, meas: Measurement) -> tuple[ReferenceEstimator, Detector]:
         """The estimator and the detector (made at construction)."""
         return self.estimator, self.detector
 
