@@ -1,16 +1,15 @@
-"""Estimators of the external wrench on the platform coordinates, behind one interface.
+"""Estimators of the external wrench on the platform coordinates: their design, behind one interface.
 
-Every estimator is an object with ``name``, ``uses_imu``, ``F_hat`` (the last estimate, (3,): the
-wrench the environment exerts on the robot, at the platform origin, [N, N, Nm]), ``reset()`` and
-
-    update(st, F_m, h, imu, t) -> F_hat
-
-called once per control cycle with the model state ``st`` of this cycle (M_x, C_x, g_x, F_fr,x,
-the measured pose and velocity), the motor wrench ``F_m = J_xqa^-T tau`` from the measured motor
-torques, the time ``h`` since the previous cycle (s; more than one cycle after lost frames), the
-platform IMU sample ``imu`` (``control.io.ImuSample``, or None when there is none) and the
-measurement's time stamp ``t`` (s). The controller and the planner do not know which estimator
-runs: ``make_estimator`` builds the one the settings name.
+Every estimator's design is an object with ``name``, ``uses_imu``, its gains and its responses
+(``wrench_response``, ``model_error_response``: per axis the discrete transfer function from a
+wrench to the estimate, which calibration and the soak use). The compiled core runs the estimator
+once per control cycle (src/core/momentum.cpp, kalman.cpp, fusion.cpp; ``control.Controller``
+steps it) on the model state of the cycle (M_x, C_x, g_x, F_fr,x, the measured pose and velocity),
+the motor wrench ``F_m = J_xqa^-T tau`` from the measured motor torques, the time since the
+previous cycle (more than one cycle after lost frames), the platform IMU sample and the
+measurement's time stamp; ``control.core_config.estimator_gains`` fills its config from the design.
+The controller and the planner do not know which estimator runs: ``make_estimator`` builds the
+design the settings name.
 
 - ``momentum``: the paper's generalized-momentum observer, eq. (9)-(10); first-order error
   dynamics, time constant 1/k_o per axis.
@@ -32,8 +31,7 @@ from typing import Protocol
 import numpy as np
 
 from ...errors import InputError
-from ...model.robot import ModelState, Robot
-from ..io import ImuSample
+from ...model.robot import Robot
 from ..settings import (
     DEFAULT_ESTIMATOR,
     DEFAULT_THRESHOLDS,
@@ -52,15 +50,10 @@ from .momentum import MomentumObserver
 
 
 class Estimator(Protocol):
+    """An estimator's design (its per-cycle update is the compiled core's)."""
+
     name: str
     uses_imu: bool
-    F_hat: np.ndarray
-
-    def reset(self) -> None: ...
-
-    def update(
-        self, st: ModelState, F_m: np.ndarray, h: float, imu: ImuSample | None = None, t: float | None = None
-    ) -> np.ndarray: ...
 
     def wrench_response(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """Per axis (x, y, phi), the discrete transfer function (b, a) in z^-1 from an external wrench
@@ -75,7 +68,7 @@ class Estimator(Protocol):
 def make_estimator(
     settings: EstimatorSettings, dt: float, robot: Robot | None = None, has_imu: bool = False
 ) -> Estimator:
-    """The estimator ``settings`` name, for a control cycle of ``dt`` s, on a robot with or without
+    """The design of the estimator ``settings`` name, for a control cycle of ``dt`` s, on a robot with or without
     a platform IMU (``has_imu``: what "auto" resolves by). ``robot`` (the controller's model) gives
     the kalman filter its design inertia (M_x at home) and the fusion its gravity."""
     settings = dataclasses.replace(settings, kind=resolve_kind(settings.kind, has_imu))

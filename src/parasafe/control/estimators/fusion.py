@@ -25,39 +25,25 @@ filter runs on the encoder samples of the cycle each IMU sample belongs to, and 
 F_m of that same cycle: F^ is consistent and late by the IMU's latency (1-2 ms). So on x and y the
 estimate is, in closed form, the external wrench delayed by that latency,
 F^(t) = F_ext(t - d) (plus the accelerometer's noise times M_x), and on phi the external moment
-through the angular-acceleration filter of the phi axis (``phi_response``).
+through the angular-acceleration filter of the phi axis (``wrench_response``).
 
 Assumption: the robot is at rest when the filter starts (the accelerometer's first sample sets its
 offset estimate), as the momentum observer assumes no external wrench at its start.
+
+This module is the filter's design (its gains and responses); the compiled core runs its cycle
+(src/core/fusion.cpp), and tests/reference/estimators.py keeps the Python cycle as the reference.
 """
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy import signal
 
-from ...model.robot import ModelState
-from ..io import ImuSample
 from ..settings import FusionSettings
 from .steady_state import integrator_chain, steady_state_gain, white_jerk_q
-
-
-@dataclass
-class _Record:
-    """One encoder cycle waiting for its IMU sample: what F^ needs at that instant."""
-
-    t: float
-    x: np.ndarray  # FK pose
-    J_qx: np.ndarray
-    M: np.ndarray
-    n: np.ndarray  # C_x xd + g_x + F_fr,x
-    F_m: np.ndarray
-    age: int = 0  # cycles since it was recorded
 
 
 def _axis_filter(
@@ -80,7 +66,8 @@ def _axis_filter(
 
 
 class ImuFusion:
-    """Kinematic Kalman filter on the FK pose and a platform IMU; ``update`` once per control cycle."""
+    """The design of the kinematic Kalman filter on the FK pose and a platform IMU: its gains and
+    responses (the cycle: src/core/fusion.cpp)."""
 
     name = "fusion"
     uses_imu = True
@@ -100,8 +87,6 @@ class ImuFusion:
         self.settings = s = settings
         self.dt = float(dt)
         self.g_plane = np.asarray(gravity, float)[:2].copy()
-        self.r = np.asarray(s.mount.position, float)
-        self.yaw = s.mount.yaw
         jq = np.asarray(s.jerk_density) ** 2
         self.A, self.C_xy, self.K_x, self.K_x_pose = _axis_filter(
             dt, s.pose_noise[0], s.accel_noise, jq[0], s.accel_offset_density**2, [0.0, 0.0, 1.0, 1.0]
@@ -112,7 +97,6 @@ class ImuFusion:
         _, self.C_phi, self.K_phi, self.K_phi_pose = _axis_filter(
             dt, s.pose_noise[2], s.gyro_noise, jq[2], s.gyro_offset_density**2, [0.0, 1.0, 0.0, 1.0]
         )
-        self.reset()
 
     def model_error_response(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """Per axis, the discrete transfer function (b, a) in z^-1 from an error of the model's
@@ -141,109 +125,3 @@ class ImuFusion:
             b = np.concatenate([np.zeros(1 + self.settings.imu_latency_cycles), b])  # the first cycle after, + latency
             out.append((b / den_z[0], den_z / den_z[0]))
         return out
-
-    def reset(self) -> None:
-        self.F_hat = np.zeros(3)
-        self.state: np.ndarray | None = None  # (3, 4): rows x, y, phi; columns (p, v, a, offset)
-        self._records: deque[_Record] = deque()
-        self._imu: deque[ImuSample] = deque()  # samples not yet paired with an encoder cycle
-        self._last_seq: int | None = None
-        # time stamp (s) and platform angle (rad) of the last filtered cycle, once ``state`` is set
-        self._t_last = 0.0
-        self._phi_last = 0.0
-        self.lag_s = 0.0  # s, how far behind the newest encoder sample the estimate is
-
-    # ---------------------------------------------------------------- pieces
-    def _imu_to_origin(self, sample: ImuSample, phi: float, omega: float, alpha: float) -> np.ndarray:
-        """Accelerometer sample -> acceleration of the platform origin in the base frame (2,)."""
-        c, s_ = np.cos(phi + self.yaw), np.sin(phi + self.yaw)
-        acc = np.asarray(sample.acc, float)
-        a_site = np.array([c * acc[0] - s_ * acc[1], s_ * acc[0] + c * acc[1]]) + self.g_plane
-        cp, sp = np.cos(phi), np.sin(phi)
-        rw = np.array([cp * self.r[0] - sp * self.r[1], sp * self.r[0] + cp * self.r[1]])
-        # a_site = a_o + alpha x r + omega x (omega x r) = a_o + alpha perp(r) - omega^2 r
-        return a_site - alpha * np.array([-rw[1], rw[0]]) + omega**2 * rw
-
-    def _start(self, rec: _Record, sample: ImuSample | None) -> np.ndarray:
-        """The first state (3, 4): at the FK pose, at rest."""
-        S = np.zeros((3, 4))
-        S[:, 0] = rec.x
-        if sample is not None:  # at rest: the first samples are the offsets
-            S[2, 3] = float(sample.gyro[2])
-            S[:2, 3] = self._imu_to_origin(sample, rec.x[2], 0.0, 0.0)
-        return S
-
-    def _transition(self, h: float) -> np.ndarray:
-        """The state transition (p, v, a, offset) over ``h`` s (the offset is held)."""
-        A = np.eye(4)
-        A[:3, :3] = integrator_chain(h, 3)
-        return A
-
-    def _filter(self, rec: _Record, sample: ImuSample | None) -> None:
-        """One encoder cycle (with its IMU sample, or None) through the three axis filters."""
-        if self.state is None:
-            S = self._start(rec, sample)
-        else:
-            # predict every axis over the time since the last filtered cycle: one cycle, or more
-            # after lost frames (predicting one cycle across a gap made the pose update jump: with
-            # 10 % lost frames a free motion was detected as a contact)
-            h = rec.t - self._t_last
-            A = self.A if abs(h - self.dt) < 1e-9 else self._transition(h)
-            S = self.state @ A.T
-            dphi = rec.x[2] - self._phi_last  # the offset estimate turns with the platform
-            c, s_ = np.cos(dphi), np.sin(dphi)
-            bx, by = S[0, 3], S[1, 3]
-            S[0, 3], S[1, 3] = c * bx - s_ * by, s_ * bx + c * by
-            if sample is None:
-                for j, K in ((0, self.K_x_pose), (1, self.K_y_pose), (2, self.K_phi_pose)):
-                    S[j] += K[:, 0] * (rec.x[j] - S[j, 0])
-            else:
-                y_phi = np.array([rec.x[2], float(sample.gyro[2])])
-                S[2] += self.K_phi @ (y_phi - self.C_phi @ S[2])
-                a_o = self._imu_to_origin(sample, rec.x[2], S[2, 1], S[2, 2])
-                for j, K in ((0, self.K_x), (1, self.K_y)):
-                    y = np.array([rec.x[j], a_o[j]])
-                    S[j] += K @ (y - self.C_xy @ S[j])
-        self.state = S
-        self._phi_last = rec.x[2]
-        self._t_last = rec.t
-        n = rec.n
-        if self.friction is not None:
-            n = n + self.friction(rec.J_qx, S[:, 1])
-        self.F_hat = rec.M @ S[:, 2] + n - rec.F_m
-
-    # ---------------------------------------------------------------- cycle
-    def update(
-        self,
-        st: ModelState,
-        F_m: np.ndarray,
-        dt: float | None = None,
-        imu: ImuSample | None = None,
-        t: float | None = None,
-    ) -> np.ndarray:
-        """One cycle: this cycle's model state, motor wrench, IMU sample (or None) and time stamp
-        ``t`` (s, the encoders' sample time; the IMU sample carries its own). Returns the estimate
-        of the newest encoder cycle whose IMU sample has arrived (N, N, Nm)."""
-        h = self.dt if dt is None else float(dt)
-        t_now = (self._records[-1].t + h if self._records else 0.0) if t is None else float(t)
-        for r in self._records:
-            r.age += 1
-        n = st.C @ st.xd + st.g + (st.F_fr if self.friction is None else 0.0)
-        self._records.append(_Record(t_now, st.x.copy(), st.J_qx, st.M, n, np.array(F_m, float)))
-        if imu is not None and imu.seq != self._last_seq:
-            self._last_seq = imu.seq
-            self._imu.append(imu)
-        newest = self._imu[-1].t if self._imu else -np.inf
-        tol = 1e-9
-        while self._records:
-            rec = self._records[0]
-            # a sample belongs to the first encoder cycle at or after its instant: (t - dt, t]
-            if newest <= rec.t - self.dt + tol and rec.age < self.settings.max_wait_cycles:
-                break  # its IMU sample may still come
-            while self._imu and self._imu[0].t <= rec.t - self.dt + tol:
-                self._imu.popleft()  # older than this cycle: its cycle was filtered without it
-            sample = self._imu.popleft() if self._imu and self._imu[0].t <= rec.t + tol else None
-            self._records.popleft()
-            self._filter(rec, sample)
-            self.lag_s = t_now - rec.t
-        return self.F_hat

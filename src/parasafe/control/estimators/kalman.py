@@ -19,6 +19,9 @@ estimate follows the wrench through
 a second-order low-pass with damping 1/sqrt(2): a step is reached with ~4 % overshoot, a ramp is
 followed with the lag K1 / K2 = sqrt(2) / omega. At the control rate the discrete filter's own
 poles s = ln(z) / h give K1 and K2 (``K1``, ``K2``); the tests hold the twin to them.
+
+This module is the filter's design (its gains and responses); the compiled core runs its cycle
+(src/core/kalman.cpp), and tests/reference/estimators.py keeps the Python cycle as the reference.
 """
 
 from __future__ import annotations
@@ -29,14 +32,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ...errors import InputError
-from ...model.robot import ModelState
-from ..io import ImuSample
 from ..settings import KalmanSettings
 from .steady_state import continuous_poles, integrator_chain, steady_state_gain, white_jerk_q
 
 
 class MomentumKalman:
-    """Steady-state Kalman filter on (p, F_ext) per axis; ``update`` once per control cycle."""
+    """The design of the steady-state Kalman filter on (p, F_ext) per axis: its gains, error
+    dynamics and responses (the cycle: src/core/kalman.cpp)."""
 
     name = "kalman"
     uses_imu = False
@@ -73,7 +75,6 @@ class MomentumKalman:
             self.K2[j] = float(np.prod(s).real)
         # the continuous-limit design values, for the record (see the module docstring)
         self.omega_design = (q / (self.sigma_p**2 * dt)) ** 0.25
-        self.reset()
 
     @property
     def omega(self) -> np.ndarray:
@@ -114,35 +115,3 @@ class MomentumKalman:
     def model_error_response(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """Per axis, (b, a) in z^-1 from an error of the model's wrench in cycle k to the estimate."""
         return self._response(1.0)
-
-    def reset(self) -> None:
-        self.F_hat = np.zeros(3)
-        self._p: np.ndarray | None = None  # N s, the momentum estimate
-        self._x_last: np.ndarray | None = None  # the last cycle's FK pose
-
-    def update(
-        self,
-        st: ModelState,
-        F_m: np.ndarray,
-        dt: float | None = None,
-        imu: ImuSample | None = None,
-        t: float | None = None,
-    ) -> np.ndarray:
-        """One cycle with this cycle's model state and motor wrench; returns the estimate (N, N, Nm).
-        ``dt``: time since the previous update (more than one cycle after lost frames)."""
-        h = self.dt if dt is None else float(dt)
-        x = st.x
-        if self._x_last is not None and self._p is not None:
-            v = (x - self._x_last) / h  # phi: the FK's angle is continuous within one cycle
-            F_fr = st.F_fr if self.friction is None else self.friction(st.J_qx, v)
-            # the torques read back now are those that acted over the cycle just ended: they, not
-            # last cycle's, moved the momentum from the last estimate to this measurement
-            u = F_m - (st.g + F_fr - st.C.T @ st.xd)
-            p_pred = self._p + h * (u + self.F_hat)
-            innov = st.M @ v - p_pred
-            self._p = p_pred + self.gain[:, 0] * innov
-            self.F_hat = self.F_hat + self.gain[:, 1] * innov
-        else:  # start: at rest, no external wrench assumed (as the paper's observer)
-            self._p = st.M @ st.xd
-        self._x_last = x.copy()
-        return self.F_hat
