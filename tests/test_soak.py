@@ -81,6 +81,8 @@ def test_short_soak_no_trip_no_drift_every_contact_detected_and_released(tmp_pat
     assert s["contacts_detected"] == s["contacts_detectable"], [e for e in episodes if e["detectable"]]
     assert s["contacts_released"] == s["contacts_detectable"], [e for e in episodes if e["detectable"]]
     assert s["false_detections"] == 0
+    # a step's CPU time never exceeds its wall time: the cycle's own overruns are a part of the wall-clock ones
+    assert 0 <= s["cpu_overruns"] <= s["overruns"] and 0 < s["largest_cycle_cpu_us"] <= s["largest_cycle_us"]
     # only a contact an ideal observer would not see clearly above eps_r may go undetected
     assert all(e["detected"] or not e["detectable"] for e in episodes if e["touched"])
     assert s["rss_growth_after_warmup_MB"] < RSS_GROWTH_MAX_MB, s

@@ -67,6 +67,7 @@ void Controller::restart(const Trajectory& task) {
   cycle_.has_model = cycle_.model_fresh = cycle_.has_detection = false;
   cycle_.F_hat.setZero();
   cycle_.duration_s = cycle_.max_duration_s = cycle_.max_cpu_s = 0.0;
+  cycle_.cpu_overruns = 0;
   Vec3 v, a;
   task.at(task.start_time, cycle_.x_d, v, a);
   release_F_.setZero();
@@ -101,8 +102,8 @@ bool Controller::update_model(const Measurement& m, double /*h*/, bool seed_from
 }
 
 void Controller::step(const Measurement& m, Command& c) {
-  cpu_start_ = thread_cpu_s();
   const double t_start = now_s();
+  cpu_start_ = thread_cpu_s();  // inside the wall-clock interval: CPU time <= wall time
   const MeasurementCheck check = supervisor_.check_measurement(m, estimator_.uses_imu());
   if (check == MeasurementCheck::kStale && supervisor_.has_last_command()) {
     c = supervisor_.last_command();  // bridge a lost frame with the last command
@@ -168,8 +169,8 @@ void Controller::step(const Measurement& m, Command& c) {
 }
 
 void Controller::reject(double t, Fault fault, Command& c) {
-  cpu_start_ = thread_cpu_s();
   const double t_start = now_s();
+  cpu_start_ = thread_cpu_s();
   supervisor_.trip(fault, t);
   c.tau = supervisor_.safe_torque(nullptr, velocity_.value(), nullptr);
   c.x = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
@@ -225,10 +226,11 @@ void Controller::finish(Command& c, bool have_st, double t_start) {
     cycle_.has_model = true;
   }
   ++cycle_.cycles;
+  const double cpu = thread_cpu_s() - cpu_start_;
   cycle_.duration_s = now_s() - t_start;
   if (cycle_.duration_s > cycle_.max_duration_s) cycle_.max_duration_s = cycle_.duration_s;
-  const double cpu = thread_cpu_s() - cpu_start_;
   if (cpu > cycle_.max_cpu_s) cycle_.max_cpu_s = cpu;
+  if (cpu > supervisor_.config().cycle_budget_s) ++cycle_.cpu_overruns;
   supervisor_.check_overrun(cycle_.duration_s, c);
 }
 

@@ -2862,6 +2862,9 @@ class Controller(Cycle):
     def max_cpu_s(self) -> float: ...
 
     @property
+    def cpu_overruns(self) -> int: ...
+
+    @property
     def cycles(self) -> int: ...
 
     @property

@@ -733,7 +733,10 @@ def soak(
             "RSS start / after warm-up / end",
             f"{s['rss_start_MB']:.1f} / {s['rss_after_warmup_MB']:.1f} / {s['rss_end_MB']:.1f} MB",
         ),
-        ("cycles over 1 ms (counted)", f"{s['overruns']}"),
+        (
+            "cycles over 1 ms: CPU time (the cycle's own) / wall clock (preemption included)",
+            f"{s['cpu_overruns']} / {s['overruns']}",
+        ),
         (
             "the compiled cycle's largest step: wall clock / CPU time",
             f"{s['largest_cycle_us']:.1f} / {s['largest_cycle_cpu_us']:.1f} us",

@@ -69,6 +69,7 @@ void bind_controller(nb::module_& m) {
       .def_prop_ro("duration_s", [](const Controller& c) { return c.cycle().duration_s; })
       .def_prop_ro("max_duration_s", [](const Controller& c) { return c.cycle().max_duration_s; })
       .def_prop_ro("max_cpu_s", [](const Controller& c) { return c.cycle().max_cpu_s; })
+      .def_prop_ro("cpu_overruns", [](const Controller& c) { return c.cycle().cpu_overruns; })
       .def_prop_ro("cycles", [](const Controller& c) { return c.cycle().cycles; })
       .def_prop_ro("noise_warned", &Controller::noise_warned)
       .def_prop_ro("noise_warned_t", &Controller::noise_warned_t)

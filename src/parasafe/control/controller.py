@@ -81,6 +81,12 @@ class CycleState:
         return float(self._core.max_cpu_s)
 
     @property
+    def cpu_overruns(self) -> int:
+        """Cycles whose CPU time exceeded the cycle budget (the supervisor's ``overruns`` count the
+        wall-clock ones, preemption included)."""
+        return int(self._core.cpu_overruns)
+
+    @property
     def max_duration_s(self) -> float:
         """s, the largest compute time of a cycle since the start (or the last reset)."""
         return float(self._core.max_duration_s)

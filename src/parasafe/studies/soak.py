@@ -199,7 +199,8 @@ class Soak:
         self.cycles = 0
         self.episodes: list[dict] = []
         self.trips: list[dict] = []
-        self.overruns = 0
+        self.overruns = 0  # wall-clock steps over the cycle budget (preemption included)
+        self.cpu_overruns = 0  # steps whose own computation (CPU time) exceeded it
         self.largest_cycle_s = 0.0  # s, the compiled cycle's largest compute time over the soak
         self.largest_cycle_cpu_s = 0.0  # s, ... in CPU time (without preemption)
         self.free_F_hat = np.zeros(3)  # largest |F^| per axis in contact-free stretches
@@ -226,6 +227,7 @@ class Soak:
         self.cycles += len(log["t"])
         sup = controller.supervisor
         self.overruns += sup.overruns
+        self.cpu_overruns += controller.cycle.cpu_overruns
         self.largest_cycle_s = max(self.largest_cycle_s, controller.cycle.max_duration_s)
         self.largest_cycle_cpu_s = max(self.largest_cycle_cpu_s, controller.cycle.max_cpu_s)
         if sup.reason is not None:
@@ -431,6 +433,7 @@ class Soak:
             "supervisor_trips": len(self.trips),
             "trips": self.trips,
             "overruns": self.overruns,
+            "cpu_overruns": self.cpu_overruns,
             "largest_cycle_us": round(self.largest_cycle_s * 1e6, 1),
             "largest_cycle_cpu_us": round(self.largest_cycle_cpu_s * 1e6, 1),
             "eps_r": self.eps_r.tolist(),

@@ -55,6 +55,9 @@ struct CycleState {
   // s, the largest CPU time of the cycle's thread in one step: what the cycle computed, without
   // the time the thread was preempted (a wall-clock duration far above it is the scheduler's)
   double max_cpu_s = 0.0;
+  // steps whose CPU time exceeded the supervisor's cycle budget: the cycle's own overruns (the
+  // supervisor counts the wall-clock ones, preemption included: what a deadline sees)
+  std::int64_t cpu_overruns = 0;
   std::int64_t cycles = 0;
 };
 
