@@ -1,20 +1,32 @@
-"""Impedance law, factorization damping, stiffness blending and Algorithm 1 on synthetic inputs."""
+"""Impedance law, factorization damping, stiffness blending and Algorithm 1 (the compiled planner,
+src/core/planner.cpp) on synthetic inputs."""
+
+import math
 
 import numpy as np
 import pytest
 
 import parasafe
-from parasafe.contact.classify import Classification, OracleClassifier
+from parasafe import _core
+from parasafe.contact.classify import OracleClassifier
 from parasafe.contact.features import FEATURE_NAMES
-from parasafe.control.detection import ThresholdSettings
-from parasafe.control.impedance import factorization_damping, impedance_force, sqrtm_spd, zero_g_force
-from parasafe.control.modes import Mode
+from parasafe.control.controller import Controller, ControllerSettings
+from parasafe.control.core_config import reaction_config
+from parasafe.control.core_fill import fill
+from parasafe.control.detection import DetectionSettings, ThresholdSettings
+from parasafe.control.events import from_core, note_line
+from parasafe.control.impedance import (
+    STIFFNESS_BLEND_S,
+    factorization_damping,
+    impedance_force,
+    sqrtm_spd,
+    zero_g_force,
+)
+from parasafe.control.modes import MODE_LIST, Mode
 from parasafe.control.planner import ReactionSettings
 from parasafe.control.settings import Strategy
 from parasafe.control.trajectory import hold, plan_point_to_point
-from reference.detection import Detector
-from reference.impedance import StiffnessSchedule
-from reference.planner import ReactivePlanner
+from test_core_detection import detection_config
 
 K = np.array([2000.0, 2000.0, 85.0])
 
@@ -58,8 +70,8 @@ def test_impedance_force_terms(state):
 
 
 def test_stiffness_change_is_continuous():
-    """The softer reaction stiffness is blended in: K(t) e has no jump at the switch."""
-    s = StiffnessSchedule(K)
+    """The softer reaction stiffness is blended in (the compiled schedule): K(t) e has no jump at the switch."""
+    s = _core.StiffnessSchedule(fill(_core.StiffnessScheduleConfig(), blend=STIFFNESS_BLEND_S), K)
     s.set(np.array([100.0, 100.0, 85.0]), t=1.0)
     ks = np.array([s.at(t)[0] for t in np.arange(0.99, 1.03, 1e-3)])
     assert ks[0] == K[0] and ks[-1] == 100.0
@@ -69,55 +81,56 @@ def test_stiffness_change_is_continuous():
     assert s.at(1.005)[0] == pytest.approx(K[0] + 0.5 * (100.0 - K[0]))
 
 
-class FixedClassifier:
-    name = "fixed"
-
-    def __init__(self, clamping, chain):
-        self.c = Classification(clamping, chain)
-        self.calls = 0
-
-    def classify(self, features):
-        self.calls += 1
-        assert features.shape == (len(FEATURE_NAMES),)  # the vector of contact_features
-        return self.c
-
-
 def _step(p, t, F, st):
-    """One planner cycle with the default detector (the paper's fixed thresholds) on F."""
+    """One cycle of the compiled planner with the default detector (the paper's fixed thresholds) on F."""
     F = np.asarray(F, float)
-    return p.step(t, F, Detector().update(t, F, st, np.zeros(3), np.zeros(3)), st)
+    det = _core.Detector(detection_config(DetectionSettings()), 1e-3).update(F, st.core, np.zeros(3), np.zeros(3))
+    return p.step(t, F, det, st.core)
+
+
+TASK = plan_point_to_point(np.array([0.0, -0.05, 0.0]), np.array([0.0, 0.05, 0.0]), 0.25)
 
 
 def _planner(robot, strategy="auto", classifier=None, start_from="desired", **settings):
-    task = plan_point_to_point(np.array([0.0, -0.05, 0.0]), np.array([0.0, 0.05, 0.0]), 0.25)
-    return ReactivePlanner(
-        robot,
-        task,
-        K,
-        ReactionSettings(strategy=strategy, start_from=start_from, **settings),
-        classifier or FixedClassifier(False, None),
-    )
+    """The compiled planner on TASK (control.core_config's reaction config) with the supervisor's
+    default margins; ``classifier``: an oracle's answer, or a collision."""
+    s = ControllerSettings()
+    qs = s.detection.quasi_static
+    cfg = reaction_config(ReactionSettings(strategy=strategy, start_from=start_from, **settings))
+    classifier = classifier or OracleClassifier("collision")
+    return _core.Planner(
+        robot.core, TASK.core, K, cfg, classifier.core, s.supervisor.margins().core(), qs.lever_m,
+        qs.max_distance_m, STIFFNESS_BLEND_S,
+    )  # fmt: skip
+
+
+def _mode(p) -> Mode:
+    return MODE_LIST[int(p.mode)]
+
+
+def _reactions(p) -> tuple:
+    return from_core(p.events).reactions
 
 
 def test_no_contact_follows_the_task(robot, state):
     p = _planner(robot)
     out = _step(p, 0.2, np.array([9.0, -9.0, 0.9]), state)  # just below eps_r on every axis
-    np.testing.assert_allclose(out.x_d, p.task.at(0.2)[0])
-    assert p.mode == "task" and not out.zero_g and p.events.detection_s is None
+    np.testing.assert_allclose(out.x_d, TASK.at(0.2)[0])
+    assert _mode(p) == "task" and not out.zero_g and math.isnan(p.events.detection_s)
 
 
 def test_detection_starts_the_retraction_with_softer_stiffness(robot, state):
-    clf = FixedClassifier(False, None)
-    p = _planner(robot, classifier=clf, stiffness=500.0)  # 0.5 N/mm after detection, 2 N/mm in the task
+    p = _planner(robot, stiffness=500.0)  # 0.5 N/mm after detection, 2 N/mm in the task
     F = np.array([0.0, -12.0, 0.0])
     _step(p, 0.2, F, state)
-    assert p.mode == "reaction" and p.events.detection_s == 0.2 and p.events.reactions == (Strategy.RETRACTION,)
-    assert clf.calls == 1
+    assert _mode(p) == "reaction" and p.events.detection_s == 0.2 and _reactions(p) == (Strategy.RETRACTION,)
+    assert p.events.classified and not p.events.classification.clamping  # asked at the detection
+    assert p.events.has_features and len(p.events.features) == len(FEATURE_NAMES)  # on contact_features' vector
     target = p.events.target
     np.testing.assert_allclose(target[:2], state.x[:2] + 0.05 * np.array([0.0, -1.0]), atol=1e-12)
-    assert target[2] == pytest.approx(p.task.at(0.2)[0][2])  # line 19: preplanned orientation
+    assert target[2] == pytest.approx(TASK.at(0.2)[0][2])  # line 19: preplanned orientation
     # the trajectory starts at the desired state of the task (paper) and ends at rest at the target
-    np.testing.assert_allclose(p.trajectory.at(0.2)[0], p.task.at(0.2)[0], atol=1e-12)
+    np.testing.assert_allclose(p.trajectory.at(0.2)[0], TASK.at(0.2)[0], atol=1e-12)
     end = p.trajectory.at(0.2 + p.trajectory.duration + 0.01)
     np.testing.assert_allclose(end[0], target, atol=1e-9)
     np.testing.assert_allclose(end[1], 0, atol=1e-9)
@@ -125,9 +138,10 @@ def test_detection_starts_the_retraction_with_softer_stiffness(robot, state):
     assert _step(p, 0.201, np.zeros(3), state).K[0] > 500.0  # a blend, not a step
     assert _step(p, 0.25, np.zeros(3), state).K == pytest.approx([500.0, 500.0, 85.0])
     # later cycles do not re-plan even above eps_r (lines 4-21 run once)
-    traj = p.trajectory
+    phases = p.trajectory.phases()
     _step(p, 0.26, F * 2, state)
-    assert p.trajectory is traj and clf.calls == 1
+    assert all(np.array_equal(a, b) for a, b in zip(p.trajectory.phases(), phases))
+    assert p.events.detection_s == 0.2 and _reactions(p) == (Strategy.RETRACTION,)
 
 
 def test_eps_g_switches_to_zero_g_and_latches(robot, state):
@@ -135,7 +149,7 @@ def test_eps_g_switches_to_zero_g_and_latches(robot, state):
     p = _planner(robot, eps_g_grace_s=0.0)
     _step(p, 0.2, np.array([0.0, -12.0, 0.0]), state)
     out = _step(p, 0.21, np.array([0.0, -41.0, 0.0]), state)  # > eps_g = 4 eps_r
-    assert out.zero_g and p.mode == "zero_g" and p.events.reactions == (Strategy.RETRACTION, Strategy.ZERO_G)
+    assert out.zero_g and _mode(p) == "zero_g" and _reactions(p) == (Strategy.RETRACTION, Strategy.ZERO_G)
     np.testing.assert_allclose(out.x_d, state.x)
     np.testing.assert_allclose(out.xd_d, 0)
     out = _step(p, 0.3, np.zeros(3), state)
@@ -150,14 +164,14 @@ def test_contact_persisting_after_the_reaction_falls_back_to_zero_g(robot, state
     assert not _step(p, end + 0.1, F, state).zero_g  # within persist_s: keep holding
     assert not _step(p, end + 0.2, np.zeros(3), state).zero_g  # released: no fallback
     out = _step(p, end + 0.21, F, state)  # still in contact after persist_s
-    assert out.zero_g and p.events.reactions == (Strategy.RETRACTION, Strategy.ZERO_G)
-    assert "persists" in p.events.notes[-1]
+    assert out.zero_g and _reactions(p) == (Strategy.RETRACTION, Strategy.ZERO_G)
+    assert "persists" in note_line(p.events.notes[-1])
 
 
 def test_zero_g_directly_above_eps_g(robot, state):
     p = _planner(robot, eps_g_grace_s=0.0)
     out = _step(p, 0.2, np.array([0.0, 0.0, 4.5]), state)  # moment beyond eps_g,3 = 4 Nm
-    assert out.zero_g and p.events.reactions == (Strategy.ZERO_G,)
+    assert out.zero_g and _reactions(p) == (Strategy.ZERO_G,)
 
 
 def _moving(robot, xd):
@@ -174,10 +188,10 @@ def test_eps_g_waits_until_the_reaction_has_acted(robot):
     into, away = _moving(robot, [0.0, 0.3, 0.0]), _moving(robot, [0.0, -0.2, 0.0])
     big = np.array([0.0, -60.0, 0.0])  # beyond eps_g from the first cycle: a hard impact
     p = _planner(robot, strategy="retraction", eps_g_grace_s=0.02)
-    assert not _step(p, 0.2, big, into).zero_g and p.mode == Mode.REACTION  # brakes, not zero-g
+    assert not _step(p, 0.2, big, into).zero_g and _mode(p) == Mode.REACTION  # brakes, not zero-g
     assert not _step(p, 0.21, big, away).zero_g  # within the grace
     assert not _step(p, 0.23, big, into).zero_g  # still moving into the contact: braking helps
-    assert _step(p, 0.24, big, away).zero_g and p.events.reactions == (
+    assert _step(p, 0.24, big, away).zero_g and _reactions(p) == (
         Strategy.RETRACTION,
         Strategy.ZERO_G,
     )  # disadvantageous
@@ -188,7 +202,7 @@ def test_strategy_zero_g_and_none(robot, state):
     assert _step(p, 0.2, np.array([11.0, 0.0, 0.0]), state).zero_g
     p = _planner(robot, strategy="none")
     out = _step(p, 0.2, np.array([100.0, 0.0, 0.0]), state)
-    assert not out.zero_g and p.mode == "task" and p.events.detection_s == 0.2
+    assert not out.zero_g and _mode(p) == "task" and p.events.detection_s == 0.2
 
 
 def test_clamping_classification_opens_the_classified_chain(robot):
@@ -196,9 +210,9 @@ def test_clamping_classification_opens_the_classified_chain(robot):
     q = robot.inverse_kinematics(x)
     st = robot.update(q[0::3], np.zeros(3), x_guess=x)
     for chain in (1, 2, 3):
-        p = _planner(robot, strategy="retraction+structure_opening", classifier=FixedClassifier(True, chain))
+        p = _planner(robot, strategy="retraction+structure_opening", classifier=OracleClassifier("clamping", chain))
         _step(p, 0.2, np.array([5.0, -11.0, 0.2]), st)
-        assert p.events.reactions == (Strategy.RETRACTION_STRUCTURE_OPENING,)
+        assert _reactions(p) == (Strategy.RETRACTION_STRUCTURE_OPENING,)
         target = p.events.target
         grad = robot.elbow_angle_gradient(q, x)[chain - 1]
         assert np.sign(target[2] - x[2]) == -np.sign(grad)
@@ -212,7 +226,7 @@ def test_structure_opening_alone_holds_the_measured_translation(robot, state):
     p = _planner(robot, strategy="structure_opening", classifier=OracleClassifier("clamping", 2))
     _step(p, 0.2, np.array([0.0, -12.0, 0.0]), state)
     np.testing.assert_allclose(p.events.target[:2], state.x[:2])
-    assert p.events.reactions == (Strategy.STRUCTURE_OPENING,)
+    assert _reactions(p) == (Strategy.STRUCTURE_OPENING,)
 
 
 def test_start_from_actual_uses_the_measured_state(robot, state):
@@ -262,8 +276,8 @@ def test_thresholds_grow_with_the_commanded_motion():
 
 
 def test_auto_needs_a_classifier(robot):
-    with pytest.raises(parasafe.ParasafeError):
-        ReactivePlanner(robot, hold(np.zeros(3)), K, ReactionSettings(strategy="auto"), None)
+    with pytest.raises(parasafe.ParasafeError, match="needs a classifier"):
+        Controller(robot, hold(np.zeros(3)), ControllerSettings(reaction=ReactionSettings(strategy="auto")), None)
 
 
 def test_auto_opens_the_classified_chains_elbow(robot):
@@ -273,11 +287,11 @@ def test_auto_opens_the_classified_chains_elbow(robot):
     q = robot.inverse_kinematics(x)
     st = robot.update(q[0::3], np.zeros(3), x_guess=x)
     for chain in (1, 2, 3):
-        p = _planner(robot, classifier=FixedClassifier(True, chain))
+        p = _planner(robot, classifier=OracleClassifier("clamping", chain))
         _step(p, 0.2, np.array([5.0, -11.0, 0.2]), st)
-        assert p.events.reactions == (Strategy.ELBOW_OPENING,)
+        assert _reactions(p) == (Strategy.ELBOW_OPENING,)
         q_open = robot.inverse_kinematics(p.events.target)
         assert (np.pi - q_open[3 * chain - 2]) > (np.pi - q[3 * chain - 2]) + np.deg2rad(2.9)
-    p = _planner(robot, classifier=FixedClassifier(False, None))
+    p = _planner(robot, classifier=OracleClassifier("collision"))
     _step(p, 0.2, np.array([5.0, -11.0, 0.2]), st)
-    assert p.events.reactions == (Strategy.RETRACTION,)
+    assert _reactions(p) == (Strategy.RETRACTION,)
