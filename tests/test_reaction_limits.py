@@ -7,18 +7,26 @@ the tests check them against their own definitions and against the twin's physic
 import numpy as np
 import pytest
 
+from parasafe import _core
 from parasafe.control.controller import Controller, ControllerSettings
-from parasafe.control.impedance import zero_g_force
+from parasafe.control.core_config import reaction_config
+from parasafe.control.detection import DetectionSettings
+from parasafe.control.impedance import STIFFNESS_BLEND_S, zero_g_force
 from parasafe.control.modes import Mode
 from parasafe.control.planner import ReactionSettings
-from parasafe.control.trajectory import MotionLimits, hold
+from parasafe.control.trajectory import MotionLimits, core_limits, hold
 from parasafe.sim.sensors import SensorSettings
 from parasafe.sim.twin import Twin
-from reference.detection import Detector
-from reference.planner import ReactivePlanner
-from reference.reactions import motor_limited
+from test_core_detection import detection_config
 
 HIGH = MotionLimits((1.0, 1.0, 3.0), (1000.0, 1000.0, 60.0), (1e6, 1e6, 6000.0))
+
+
+def motor_limited(limits: MotionLimits, st, torque_limit: float, margin: float, direction) -> MotionLimits:
+    """The compiled cycle's motor_limited (src/core/reactions.cpp); direction None: none (zeros)."""
+    u = np.zeros(3) if direction is None else np.asarray(direction, float)
+    c = _core.motor_limited(core_limits(limits), st.core, torque_limit, margin, u)
+    return MotionLimits(tuple(c.velocity), tuple(c.acceleration), tuple(c.jerk))
 
 
 @pytest.mark.parametrize("x", [[0.0, 0.0, 0.0], [0.08, -0.05, 0.2], [-0.1, 0.1, -0.25]])
@@ -67,21 +75,31 @@ def test_zero_g_force_damps_with_the_stated_time_constant(robot):
 
 
 def test_zero_g_settles_only_once_no_contact_is_detected(robot):
+    """The compiled planner's zero-g: no settling while a contact is detected, zero_g_settle_s once
+    it is over (0: the paper's zero-g, which never settles)."""
     x = np.zeros(3)
     q = robot.inverse_kinematics(x)
-    st = robot.update(q[0::3], np.zeros(3), x_guess=x)
-    p = ReactivePlanner(
-        robot, hold(x), np.array([2000.0, 2000.0, 85.0]), ReactionSettings(strategy="zero_g", zero_g_settle_s=0.1)
-    )
-    det = Detector()
-    F = np.array([0.0, 15.0, 0.0])
-    out = p.step(0.1, F, det.update(0.1, F, st, np.zeros(3), np.zeros(3)), st)
-    assert p.mode == Mode.ZERO_G and out.zero_g and out.settle_s == 0.0  # yielding to the contact
-    out = p.step(0.2, np.zeros(3), det.update(0.2, np.zeros(3), st, np.zeros(3), np.zeros(3)), st)
+    st = robot.update(q[0::3], np.zeros(3), x_guess=x).core
+    s = ControllerSettings()
+
+    def planner(settle_s: float) -> _core.Planner:
+        cfg = reaction_config(ReactionSettings(strategy="zero_g", zero_g_settle_s=settle_s))
+        qs = s.detection.quasi_static
+        return _core.Planner(
+            robot.core, hold(x).core, np.asarray(s.stiffness, float), cfg, None, s.supervisor.margins().core(),
+            qs.lever_m, qs.max_distance_m, STIFFNESS_BLEND_S,
+        )  # fmt: skip
+
+    det = _core.Detector(detection_config(DetectionSettings()), 1e-3)
+    F, zero = np.array([0.0, 15.0, 0.0]), np.zeros(3)
+    p = planner(0.1)
+    out = p.step(0.1, F, det.update(F, st, zero, zero), st)
+    assert p.mode == _core.Mode.ZERO_G and out.zero_g and out.settle_s == 0.0  # yielding to the contact
+    out = p.step(0.2, zero, det.update(zero, st, zero, zero), st)
     assert out.zero_g and out.settle_s == pytest.approx(0.1)  # contact over: settle
-    paper = ReactivePlanner(robot, hold(x), np.ones(3), ReactionSettings(strategy="zero_g", zero_g_settle_s=0.0))
-    paper.step(0.1, F, det.update(0.1, F, st, np.zeros(3), np.zeros(3)), st)
-    assert paper.step(0.2, np.zeros(3), det.update(0.2, np.zeros(3), st, np.zeros(3), np.zeros(3)), st).settle_s == 0
+    paper = planner(0.0)
+    paper.step(0.1, F, det.update(F, st, zero, zero), st)
+    assert paper.step(0.2, zero, det.update(zero, st, zero, zero), st).settle_s == 0
 
 
 @pytest.mark.slow
