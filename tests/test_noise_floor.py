@@ -8,11 +8,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from parasafe import _core
+from parasafe.control.core_fill import fill
 from parasafe.control.detection import CONTACT_RAMP_PER_S, noise_level
 from parasafe.control.settings import ThresholdSettings, default_thresholds
 from parasafe.experiments.run import run
 from parasafe.experiments.scenario import load_scenario
-from reference.detection import NoiseMonitor
 
 
 @pytest.mark.parametrize("name", ["free_motion_1.0", "free_motion_1.5"])
@@ -55,16 +56,16 @@ def test_the_monitor_measures_white_noise_and_ignores_a_contact_onset():
     rng = np.random.default_rng(0)
     th = ThresholdSettings(noise=(0.5, 0.5, 0.05))
     dt, s = 1e-3, np.array([1.5, 0.5, 0.15])
-    mon = NoiseMonitor(th, dt)
+    mon = _core.NoiseMonitor(fill(_core.ThresholdConfig(), th), dt)  # the compiled cycle's
     n = int(5 * th.noise_window_s / dt) * 2
-    for k in range(n):
-        mon.update(k * dt, rng.normal(0.0, s), False)
+    for _ in range(n):
+        mon.update(rng.normal(0.0, s), False)
     np.testing.assert_allclose(mon.sigma, s, rtol=0.1)
     np.testing.assert_allclose(mon.raise_, th.noise_gain * np.maximum(mon.sigma - np.asarray(th.noise), 0))
-    before = mon.sigma.copy()
+    before = np.array(mon.sigma)
     for i in range(200):  # a 1 N/ms ramp on x: detected once above 10 N
         F = rng.normal(0.0, s) + np.array([1.0 * i, 0.0, 0.0])
-        mon.update((n + i) * dt, F, bool(abs(F[0]) >= 10.0))
+        mon.update(F, bool(abs(F[0]) >= 10.0))
     assert mon.sigma[0] <= 1.1 * before[0]
     # the offline fit (parasafe calibrate) is the same monitor: the level of that noise
     F = rng.normal(0.0, s, size=(3000, 3))

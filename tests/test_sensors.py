@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 
 from parasafe import _core
+from parasafe.control.controller import ControllerSettings
 from parasafe.control.core_fill import fill
 from parasafe.control.filters import VELOCITY_CUTOFF_HZ
 from parasafe.errors import InputError
 from parasafe.sim.sensors import Sensors, SensorSettings
 from parasafe.sim.twin import Twin
-from reference.filters import VelocityEstimator
 
 
 def _is_multiple(values, step) -> bool:
@@ -154,9 +154,10 @@ def test_velocity_estimate_of_a_ramp_converges_to_the_slope():
     assert np.array_equal(core_velocity(1e-3).update(np.ones(3), 1e-3), np.zeros(3))  # first sample: zero
 
 
-@pytest.mark.parametrize("kwargs", [dict(dt=0.0), dict(dt=float("nan")), dict(cutoff_hz=-30.0), dict(dt="1e-3")])
-def test_velocity_estimator_rejects_bad_settings_naming_them(kwargs):
-    ((name, value),) = kwargs.items()
-    with pytest.raises(InputError, match=name) as info:
-        VelocityEstimator(3, **kwargs)
-    assert repr(value) in str(info.value)
+@pytest.mark.parametrize("dt", [0.0, float("nan"), -1e-3, "1e-3", True])
+def test_the_controllers_cycle_rejects_a_bad_period_naming_it(dt):
+    """The velocity filter runs on the controller's dt (its cutoff is the fixed VELOCITY_CUTOFF_HZ):
+    a bad dt is refused where it is set, one line naming it and its value."""
+    with pytest.raises(InputError, match="controller dt") as info:
+        ControllerSettings(dt=dt)
+    assert repr(dt) in str(info.value)

@@ -3,6 +3,8 @@ and never a trapped hand. On the twin, sensor noise and model error at their def
 
 from __future__ import annotations
 
+import types
+
 import numpy as np
 import pytest
 
@@ -11,6 +13,7 @@ from parasafe import _core
 from parasafe.contact.iso_ts_15066 import body_region
 from parasafe.control import core_config
 from parasafe.control.controller import Controller
+from parasafe.control.core_fill import fill
 from parasafe.control.settings import Strategy
 from parasafe.control.squeeze import QuasiStaticSettings
 from parasafe.experiments.build import build
@@ -20,7 +23,6 @@ from parasafe.experiments.scenario import library, load_scenario
 from parasafe.model.robot import Robot
 from parasafe.sim.obstacles import ARM_STIFFNESS_N_PER_M
 from parasafe.studies.failures import SLOW_RELEASE_S, slow_squeezes
-from reference.squeeze import QuasiStaticPath
 
 HAND = body_region("hand_fingers")
 
@@ -275,9 +277,12 @@ def test_the_quasi_static_path_sees_a_squeeze_on_its_chain_and_not_a_platform_pu
     st = robot.update(q[0::3], np.zeros(3), x_guess=x)
     s = QuasiStaticSettings()
 
-    def hold(F, n=500):
-        path = QuasiStaticPath(s)
-        return [path.update(F, st, np.zeros(3)) for _ in range(n)]
+    def hold(F, n=500):  # the compiled cycle's path; each reading's verdict as it was that cycle
+        path = _core.QuasiStaticPath(fill(_core.QuasiStaticConfig(), s), 1e-3)
+        return [
+            types.SimpleNamespace(loaded=r.loaded, chain=r.chain, squeeze_N=r.squeeze_N)
+            for r in (path.update(F, st.core, np.zeros(3)) for _ in range(n))
+        ]
 
     for chain in (1, 2, 3):
         readings = hold(elbow_squeeze(robot, q, x, chain, 20.0, 0.07))

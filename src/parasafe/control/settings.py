@@ -882,8 +882,7 @@ class ControllerSettings:
     def __post_init__(self) -> None:
         positive3("stiffness", self.stiffness)
         positive3("damping_ratio", self.damping_ratio)
-        if not (np.isfinite(self.dt) and self.dt > 0):
-            raise InputError(f"controller dt must be > 0, got {self.dt!r}")
+        as_number(self.dt, "controller dt", low=0, low_open=True)
         if self.detection.thresholds is None and self.estimator.kind != "auto":
             th = default_thresholds(self.estimator.kind)
             object.__setattr__(self, "detection", dataclasses.replace(self.detection, thresholds=th))
