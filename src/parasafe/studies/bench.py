@@ -247,7 +247,7 @@ def bench_reference(n: int = 20000) -> dict:
 TARGETS: dict[str, tuple[str, str, float]] = {  # name -> (statistic, "<=" or ">=", value)
     "model_update_us": ("median", "<=", 100.0),
     "controller_cycle_us": ("median", "<=", 200.0),
-    "core_overruns": ("value", "<=", 0.0),
+    "overruns": ("value", "<=", 0.0),
     "core_cycle_clamping_us": ("max", "<=", 1000.0),  # every cycle within the 1 ms budget
     "classifier_us": ("median", "<=", 20.0),
     "twin_realtime_factor": ("value", ">=", 20.0),
@@ -292,7 +292,7 @@ def run_bench(progress=None, with_reproduce: bool = True, cycles: int | None = N
         ("core_model_update_us", bench_core_model_update),
         ("controller_cycle_us", lambda: cycle()["step"]),
         ("core_cycle_us", lambda: cycle()["core"]),
-        ("core_overruns", lambda: cycle()["overruns"]),
+        ("overruns", lambda: cycle()["overruns"]),
         # a clamping: the cycle that classifies, plans the elbow opening and its Ruckig trajectory
         ("core_cycle_clamping_us", lambda: bench_controller(CLAMPING_REPLAY)["core"]),
         ("classifier_us", bench_classifier),
