@@ -228,3 +228,16 @@ def test_bench_reports_the_yardstick_and_marks_each_target_met_or_missed(tmp_pat
     assert runner.invoke(app, ["bench", "--no-reproduce", "--strict"]).exit_code == 0
     figures["core_cycle_us"] = stats(16.0, 20.0)  # 4 yardsticks of this run's 4 us
     assert "targets missed: core_cycle_us" in runner.invoke(app, ["bench", "--no-reproduce"]).output
+
+
+def test_bench_lockstep_times_every_cycle_of_its_runs():
+    """The lock-step figures: one twin step timed per cycle of each run (the wrapper sees every
+    step ClosedLoop makes), one MuJoCo step per cycle of the last run, and a factor of those runs."""
+    from parasafe.studies.bench import bench_lockstep
+
+    got = bench_lockstep(seconds=0.05, repeats=2)
+    assert got["factor"] > 0
+    assert got["twin_step_us"]["n"] == 2 * 50 and got["mujoco_step_us"]["n"] == 50
+    for key in ("twin_step_us", "mujoco_step_us"):
+        f = got[key]
+        assert 0 < f["median"] <= f["p99"] <= f["p99.9"] <= f["max"]
