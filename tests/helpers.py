@@ -188,3 +188,21 @@ def run_cpp_test(target: str, timeout: float = 300.0) -> subprocess.CompletedPro
         )  # fmt: skip
         subprocess.run(["cmake", "--build", str(CPP_BUILD), "--target", target], check=True, capture_output=True)
     return subprocess.run([str(CPP_BUILD / target)], capture_output=True, text=True, timeout=timeout)
+
+
+def core_planner(robot, task, reaction=None, classifier=None, K=None):
+    """The compiled planner (``_core.Planner``) on ``task`` with the default controller settings but
+    ``reaction`` (ReactionSettings; control.core_config fills its config), ``classifier`` (a
+    compiled one, ``.core`` of a Python classifier, or None) and the task stiffness ``K``."""
+    from parasafe import _core
+    from parasafe.control.controller import ControllerSettings
+    from parasafe.control.core_config import reaction_config
+    from parasafe.control.impedance import STIFFNESS_BLEND_S
+
+    s = ControllerSettings()
+    qs = s.detection.quasi_static
+    return _core.Planner(
+        robot.core, task.core, np.asarray(s.stiffness if K is None else K, float),
+        reaction_config(s.reaction if reaction is None else reaction), classifier, s.supervisor.margins().core(),
+        qs.lever_m, qs.max_distance_m, STIFFNESS_BLEND_S,
+    )  # fmt: skip

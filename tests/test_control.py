@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 import parasafe
+from helpers import core_planner
 from parasafe import _core
 from parasafe.contact.classify import OracleClassifier
 from parasafe.contact.features import FEATURE_NAMES
 from parasafe.control.controller import Controller, ControllerSettings
-from parasafe.control.core_config import reaction_config
 from parasafe.control.core_fill import fill
 from parasafe.control.detection import DetectionSettings, ThresholdSettings
 from parasafe.control.events import from_core, note_line
@@ -92,16 +92,9 @@ TASK = plan_point_to_point(np.array([0.0, -0.05, 0.0]), np.array([0.0, 0.05, 0.0
 
 
 def _planner(robot, strategy="auto", classifier=None, start_from="desired", **settings):
-    """The compiled planner on TASK (control.core_config's reaction config) with the supervisor's
-    default margins; ``classifier``: an oracle's answer, or a collision."""
-    s = ControllerSettings()
-    qs = s.detection.quasi_static
-    cfg = reaction_config(ReactionSettings(strategy=strategy, start_from=start_from, **settings))
-    classifier = classifier or OracleClassifier("collision")
-    return _core.Planner(
-        robot.core, TASK.core, K, cfg, classifier.core, s.supervisor.margins().core(), qs.lever_m,
-        qs.max_distance_m, STIFFNESS_BLEND_S,
-    )  # fmt: skip
+    """The compiled planner on TASK; ``classifier``: an oracle's answer, or a collision."""
+    reaction = ReactionSettings(strategy=strategy, start_from=start_from, **settings)
+    return core_planner(robot, TASK, reaction, (classifier or OracleClassifier("collision")).core, K)
 
 
 def _mode(p) -> Mode:

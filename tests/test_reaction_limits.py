@@ -7,11 +7,11 @@ the tests check them against their own definitions and against the twin's physic
 import numpy as np
 import pytest
 
+from helpers import core_planner
 from parasafe import _core
 from parasafe.control.controller import Controller, ControllerSettings
-from parasafe.control.core_config import reaction_config
 from parasafe.control.detection import DetectionSettings
-from parasafe.control.impedance import STIFFNESS_BLEND_S, zero_g_force
+from parasafe.control.impedance import zero_g_force
 from parasafe.control.modes import Mode
 from parasafe.control.planner import ReactionSettings
 from parasafe.control.trajectory import MotionLimits, core_limits, hold
@@ -80,15 +80,9 @@ def test_zero_g_settles_only_once_no_contact_is_detected(robot):
     x = np.zeros(3)
     q = robot.inverse_kinematics(x)
     st = robot.update(q[0::3], np.zeros(3), x_guess=x).core
-    s = ControllerSettings()
 
     def planner(settle_s: float) -> _core.Planner:
-        cfg = reaction_config(ReactionSettings(strategy="zero_g", zero_g_settle_s=settle_s))
-        qs = s.detection.quasi_static
-        return _core.Planner(
-            robot.core, hold(x).core, np.asarray(s.stiffness, float), cfg, None, s.supervisor.margins().core(),
-            qs.lever_m, qs.max_distance_m, STIFFNESS_BLEND_S,
-        )  # fmt: skip
+        return core_planner(robot, hold(x), ReactionSettings(strategy="zero_g", zero_g_settle_s=settle_s))
 
     det = _core.Detector(detection_config(DetectionSettings()), 1e-3)
     F, zero = np.array([0.0, 15.0, 0.0]), np.zeros(3)

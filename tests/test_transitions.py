@@ -6,7 +6,6 @@ named in NOT_YET: a new edge of the table fails here until it is one or the othe
 from __future__ import annotations
 
 import ast
-import dataclasses
 import math
 import subprocess
 import sys
@@ -15,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import helpers
 from parasafe import _core
 from parasafe.control.modes import MODE_LIST, Mode
 from parasafe.control.settings import Strategy
@@ -170,18 +170,10 @@ F_SQUEEZE = np.array([5.0, -3.0, 0.2])  # N, N, Nm: the estimate while the elbow
 
 
 def core_planner(robot, strategy: str, task, classifier=None):
-    """The compiled planner with the default settings but the strategy (control.core_config)."""
-    from parasafe.control.controller import ControllerSettings
-    from parasafe.control.core_config import reaction_config
-    from parasafe.control.impedance import STIFFNESS_BLEND_S
+    """The compiled planner with the default settings but the strategy."""
+    from parasafe.control.settings import ReactionSettings
 
-    s = ControllerSettings()
-    qs = s.detection.quasi_static
-    cfg = reaction_config(dataclasses.replace(s.reaction, strategy=strategy))
-    return _core.Planner(
-        robot.core, task.core, np.asarray(s.stiffness, float), cfg, classifier, s.supervisor.margins().core(),
-        qs.lever_m, qs.max_distance_m, STIFFNESS_BLEND_S,
-    )  # fmt: skip
+    return helpers.core_planner(robot, task, ReactionSettings(strategy=strategy), classifier)
 
 
 def detection(transient=False, loaded_chain=0) -> _core.Detection:
