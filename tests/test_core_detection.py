@@ -21,6 +21,7 @@ import pytest
 
 import parasafe
 from parasafe import _core
+from parasafe.control import core_config
 from parasafe.control.core_config import clock_config, release_config, supervisor_config
 from parasafe.control.core_fill import fill, writable
 from parasafe.control.detection import DetectionSettings, ThresholdSettings, exceeds
@@ -60,11 +61,11 @@ def _python_cycle():
 
 
 def detection_config(settings: DetectionSettings) -> _core.DetectionConfig:
-    c = _core.DetectionConfig()
-    thresholds = settings.thresholds if settings.thresholds is not None else ThresholdSettings()
-    fill(c.thresholds, thresholds)
-    fill(c.quasi_static, settings.quasi_static)
-    return c
+    """The controller's detector config of ``settings``; thresholds None: ThresholdSettings()'s, as
+    the reference detector takes them (the paper's fixed ones)."""
+    if settings.thresholds is None:
+        settings = dataclasses.replace(settings, thresholds=ThresholdSettings())
+    return core_config.detection_config(settings, kind="momentum")  # kind: only for thresholds None
 
 
 def core_command(cmd: Command) -> _core.Command:
