@@ -334,3 +334,24 @@ def test_loop_bridges_lost_measurements(fake):
     else:
         assert faults[0] - 3 in starts  # a stall of the machine tripped it, at a run's fourth cycle
     assert not np.any(rec["fresh"][death + 1 :])
+
+
+@pytest.mark.parametrize("spin_ns", [0, 200_000])
+def test_the_pacer_starts_each_cycle_on_its_grid_never_before_its_deadline(spin_ns):
+    """Absolute deadlines t0 + k period, whether the wait ends asleep or polling the clock
+    (DriveSettings.wake_spin); a spin longer than half a cycle is refused where it is set."""
+    period = 1_000_000
+    pacer = _core.Pacer(period, spin_ns)
+    t0 = _core.monotonic_ns() + period
+    pacer.start(t0)
+    for k in range(20):
+        deadline = pacer.wait()
+        assert deadline == t0 + k * period and _core.monotonic_ns() >= deadline
+    assert pacer.next_ns == t0 + 20 * period and pacer.spin_ns == spin_ns
+
+
+def test_drive_settings_refuse_a_spin_beyond_half_a_cycle():
+    from parasafe.bridge.settings import DriveSettings
+
+    with pytest.raises(InputError, match="DriveSettings.wake_spin"):
+        DriveSettings(wake_spin=1e-3)

@@ -428,9 +428,11 @@ def apply_realtime(priority: int, cpu: int = -1, lock_memory: bool = True) -> di
     """real-time set-up of the calling thread (realtime.hpp)"""
 
 class Pacer:
-    """absolute-deadline pacing (clock_nanosleep TIMER_ABSTIME)"""
+    """
+    absolute-deadline pacing (clock_nanosleep TIMER_ABSTIME, then spin_ns of polling)
+    """
 
-    def __init__(self, period_ns: int) -> None: ...
+    def __init__(self, period_ns: int, spin_ns: int = 0) -> None: ...
 
     def start(self, t0_ns: int) -> None: ...
 
@@ -439,6 +441,9 @@ class Pacer:
 
     @property
     def period_ns(self) -> int: ...
+
+    @property
+    def spin_ns(self) -> int: ...
 
     @property
     def next_ns(self) -> int: ...

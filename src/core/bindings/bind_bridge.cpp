@@ -326,11 +326,12 @@ void bind_bridge(nb::module_& m) {
         return realtime_dict(apply_realtime(req));
       },
       "priority"_a, "cpu"_a = -1, "lock_memory"_a = true, "real-time set-up of the calling thread (realtime.hpp)");
-  nb::class_<Pacer>(m, "Pacer", "absolute-deadline pacing (clock_nanosleep TIMER_ABSTIME)")
-      .def(nb::init<std::int64_t>(), "period_ns"_a)
+  nb::class_<Pacer>(m, "Pacer", "absolute-deadline pacing (clock_nanosleep TIMER_ABSTIME, then spin_ns of polling)")
+      .def(nb::init<std::int64_t, std::int64_t>(), "period_ns"_a, "spin_ns"_a = 0)
       .def("start", &Pacer::start, "t0_ns"_a)
       .def("wait", &Pacer::wait, nb::call_guard<nb::gil_scoped_release>(), "sleep to the next deadline; returns it")
       .def_prop_ro("period_ns", &Pacer::period_ns)
+      .def_prop_ro("spin_ns", &Pacer::spin_ns)
       .def_prop_ro("next_ns", &Pacer::next_ns);
   nb::class_<DeadlineStats>(m, "DeadlineStats", "per-cycle jitter, compute time and missed deadlines")
       .def(nb::init<std::int64_t>(), "deadline_ns"_a)

@@ -74,6 +74,9 @@ class DriveSettings:
     # without it: a bit more than the controller's deadline, leaving the twin 0.4 ms of its 1 ms cycle
     command_window: float = 0.6e-3
     priority: int = 70  # SCHED_FIFO priority of the twin's loop where permitted (below the controller's)
+    # s of each cycle's wait the twin spends polling the clock instead of asleep: a timer wake-up on a
+    # kernel without PREEMPT_RT comes tens of us late, a fieldbus cycle does not (0: sleep all the way)
+    wake_spin: float = 0.15e-3
     hello_timeout: float = 120.0  # s to wait for a controller (it builds its scenario first)
 
     def __post_init__(self) -> None:
@@ -82,3 +85,4 @@ class DriveSettings:
         as_number(self.priority, "DriveSettings.priority", low=0, high=99, integer=True)
         as_number(self.hello_timeout, "DriveSettings.hello_timeout", low=0, low_open=True)
         as_number(self.command_window, "DriveSettings.command_window", low=0)
+        as_number(self.wake_spin, "DriveSettings.wake_spin", low=0, high=0.5e-3)

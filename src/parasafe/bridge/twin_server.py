@@ -237,27 +237,37 @@ class TwinServer:
         window_ns = int(round(drive.command_window * 1e9))
         pkt = _core.MeasurementPacket()
         pkt.session = self.session
-        pacer = _core.Pacer(self.period_ns)
+        pacer = _core.Pacer(self.period_ns, int(round(drive.wake_spin * 1e9)))
         sent_seq = 0  # the newest measurement sent
 
-        def send(k: int) -> None:
-            """Measurement k to the controller (through the injected faults), then sample k's log row."""
+        def prepare(k: int, due_ns: int) -> list[bytes]:
+            """Measurement k's packet, stamped with the time it is due to leave, and what the
+            injected faults let out in cycle k; sample k's log row. Built before the cycle's
+            deadline: at the deadline only the send is left."""
             nonlocal sent_seq
             m = twin.last_measurement
             pkt.m = core_measurement(m)
             pkt.ack, pkt.braking = drives.applied_seq, drives.braking
             pkt.missed_commands, pkt.commands_ok = drives.missing, drives.commands_ok
-            pkt.send_ns = _core.monotonic_ns()
+            pkt.send_ns = due_ns
             meas_link.push(k, _core.encode(pkt))
-            for data in meas_link.due(k):
+            sent_seq = int(m.seq)
+            lg["seq"][k] = sent_seq
+            truth.record(k)
+            lg["qd_a"][k] = twin.true_qd_a()
+            return meas_link.due(k)
+
+        def transmit(k: int, packets: list[bytes]) -> None:
+            lg["send_ns"][k] = _core.monotonic_ns()  # when it left (the latency's start)
+            for data in packets:
                 try:
                     self.sock.sendto(data, peer)
                 except OSError:
                     pass  # the controller's port is gone: the watchdog handles its silence
-            sent_seq = int(m.seq)
-            lg["send_ns"][k], lg["seq"][k] = pkt.send_ns, sent_seq
-            truth.record(k)
-            lg["qd_a"][k] = twin.true_qd_a()
+
+        def send(k: int) -> None:
+            """Measurement k to the controller now (through the injected faults)."""
+            transmit(k, prepare(k, _core.monotonic_ns()))
 
         def step(k: int, command: _core.CommandPacket | None) -> None:
             """The drives' torque from sample k on (the command, held, or the brake), integrated."""
@@ -282,12 +292,13 @@ class TwinServer:
                 step(0, first)
                 pacer.start(t0 + self.period_ns)
             for k in range(1, n if ended == "duration" else 1):
+                packets = prepare(k, pacer.next_ns)
                 expected = pacer.wait()
                 start = _core.monotonic_ns()
                 if faults.kill_twin_s is not None and twin.time >= faults.kill_twin_s - 1e-9:
                     ended, rows = "died", k  # silent from here: no measurement, no goodbye
                     break
-                send(k)
+                transmit(k, packets)
                 command = self._await_command(k, sent_seq, expected + window_ns, cmd_link, tracker, counts)
                 if isinstance(command, _Bye):
                     ended, rows = "bye", k  # sample k was sent, its torque never applied

@@ -41,20 +41,27 @@ RealtimeResult apply_realtime(const RealtimeRequest& req);
 // next waits return at once until the loop has caught up, so that the loop keeps wall-clock pace.
 class Pacer {
  public:
-  explicit Pacer(std::int64_t period_ns) : period_ns_(period_ns) {}
+  // spin_ns: the last part of each wait is spent polling the clock instead of asleep, so that the
+  // cycle starts at its deadline and not a timer wake-up later (tens of us on a kernel without
+  // PREEMPT_RT, more in a VM); 0: sleep all the way
+  explicit Pacer(std::int64_t period_ns, std::int64_t spin_ns = 0) : period_ns_(period_ns), spin_ns_(spin_ns) {}
   void start(std::int64_t t0_ns) { next_ns_ = t0_ns; }
   // sleep until the next deadline; returns it (the expected start of the cycle that begins now)
   std::int64_t wait() {
     const std::int64_t deadline = next_ns_;
-    sleep_until_ns(deadline);
+    sleep_until_ns(deadline - spin_ns_);
+    while (monotonic_ns() < deadline) {
+    }
     next_ns_ += period_ns_;
     return deadline;
   }
   std::int64_t period_ns() const { return period_ns_; }
+  std::int64_t spin_ns() const { return spin_ns_; }
   std::int64_t next_ns() const { return next_ns_; }
 
  private:
   std::int64_t period_ns_;
+  std::int64_t spin_ns_;
   std::int64_t next_ns_ = 0;
 };
 
