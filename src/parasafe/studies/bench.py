@@ -161,7 +161,9 @@ def bench_lockstep(seconds: float = 1.0, repeats: int = 5, scenario: str = "plat
     ``factor``, the real-time factor (median of ``repeats`` runs of ``seconds`` simulated time),
     ``twin_step_us``, the twin's share of a cycle (MuJoCo's step and the sensor models), and
     ``mujoco_step_us``, MuJoCo's step alone (``mj_step`` over the cycle's physics substeps)."""
-    factors, twin_times, mujoco_times = [], [], []
+    factors: list[float] = []
+    twin_times: list[float] = []
+    mujoco_times: list[float] = []
     for _ in range(repeats):
         loop = build(load_scenario(scenario), warn=False).loop()
         twin = loop.twin
