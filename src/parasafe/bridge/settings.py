@@ -75,8 +75,10 @@ class DriveSettings:
     command_window: float = 0.6e-3
     priority: int = 70  # SCHED_FIFO priority of the twin's loop where permitted (below the controller's)
     # s of each cycle's wait the twin spends polling the clock instead of asleep: a timer wake-up on a
-    # kernel without PREEMPT_RT comes tens of us late, a fieldbus cycle does not (0: sleep all the way)
-    wake_spin: float = 0.15e-3
+    # kernel without PREEMPT_RT comes tens of us late, a fieldbus cycle does not. Off by default: a
+    # real-time thread that spins can hold off the kernel's deferred work on its CPU (README, "The
+    # soak over the bridge": 0.15 ms cut the jitter, and the run had more brakes)
+    wake_spin: float = 0.0
     hello_timeout: float = 120.0  # s to wait for a controller (it builds its scenario first)
 
     def __post_init__(self) -> None:
