@@ -23,8 +23,9 @@ from parasafe.experiments.build import build, robot_models
 from parasafe.experiments.scenario import load_scenario
 from parasafe.model.robot import Robot
 
-# the wall-clock runs share one xdist worker (make test: --dist loadgroup): two bridged runs at once
-# put four real-time threads on the two cores, and a stall of a few ms trips the stale rule
+# make test runs the wall-clock tests alone, after the rest; under xdist they share one worker: two
+# bridged runs at once put four real-time threads on the two cores, and a stall of a few ms trips
+# the stale rule
 pytestmark = [pytest.mark.slow, pytest.mark.wall_clock, pytest.mark.xdist_group("wall_clock")]
 
 SCENARIO = """description = "bridge test: a short free motion"
