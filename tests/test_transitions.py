@@ -33,20 +33,15 @@ EDGE_TESTS = {
         "test_squeeze.py::test_a_squeeze_settled_below_the_threshold_at_the_tasks_end_is_released_at_rest"
     ),
     # the release near the phi limit: it yields (a trajectory) in test_squeeze; nothing fits (zero-g) here
-    (
-        "task",
-        "loaded_at_rest",
-        "zero-g",
-    ): "test_transitions.py::test_a_release_with_nothing_inside_the_limits_goes_to_zero_g",
-    ("reaction", "loaded_at_rest", "zero-g"): (
-        "test_transitions.py::test_a_release_with_nothing_inside_the_limits_goes_to_zero_g"
-    ),
-    ("reaction", "clamping_found", "zero-g"): (
-        "test_transitions.py::test_a_release_with_nothing_inside_the_limits_goes_to_zero_g"
-    ),
-    ("zero_g", "zero_g_loaded_at_rest", "zero-g"): (
-        "test_transitions.py::test_a_release_with_nothing_inside_the_limits_goes_to_zero_g"
-    ),
+    **{
+        edge: "test_transitions.py::test_a_release_with_nothing_inside_the_limits_goes_to_zero_g"
+        for edge in (
+            ("task", "loaded_at_rest", "zero-g"),
+            ("reaction", "loaded_at_rest", "zero-g"),
+            ("reaction", "clamping_found", "zero-g"),
+            ("zero_g", "zero_g_loaded_at_rest", "zero-g"),
+        )
+    },
     ("reaction", "gross", "any"): "test_control.py::test_eps_g_switches_to_zero_g_and_latches",
     ("reaction", "clamping_found", "a trajectory"): (
         "test_reaction_watch.py::test_a_clamping_answered_as_a_collision_is_corrected_in_the_loop"
