@@ -8,8 +8,9 @@ Each class adds ``reset()`` and
 (called once per control cycle with the model state ``st`` of this cycle, the motor wrench
 ``F_m = J_xqa^-T tau`` from the measured motor torques, the time ``h`` since the previous cycle,
 the platform IMU sample ``imu`` or None and the measurement's time stamp ``t``) on top of the
-package's design class (``control.estimators``: the gains, the responses), whose constructor it
-keeps: the reference runs on the very gains the core is filled with (``core_config.estimator_gains``).
+package's design class (``control.estimators``: the gains, the responses). ``reference_of`` makes
+one from a design object, so that the reference runs on the very gains the core is filled with
+(``core_config.estimator_gains``).
 """
 
 from __future__ import annotations
@@ -42,10 +43,6 @@ class ReferenceEstimator(Estimator, Protocol):
 
 class ReferenceMomentumObserver(MomentumObserver):
     """The momentum observer, eq. (9)-(10); ``update`` once per cycle with the model state and F_m."""
-
-    def __init__(self, *args, **kwargs):
-        super().__init__(*args, **kwargs)
-        self._init_cycle()
 
     def _init_cycle(self) -> None:
         self._p0: np.ndarray | None = None  # N s, the momentum at the start
@@ -80,10 +77,6 @@ class ReferenceMomentumObserver(MomentumObserver):
 
 class ReferenceMomentumKalman(MomentumKalman):
     """The steady-state Kalman filter on (p, F_ext) per axis; ``update`` once per control cycle."""
-
-    def __init__(self, *args, **kwargs):
-        super().__init__(*args, **kwargs)
-        self._init_cycle()
 
     def _init_cycle(self) -> None:
         self.reset()
@@ -137,10 +130,6 @@ class _Record:
 class ReferenceImuFusion(ImuFusion):
     """The kinematic Kalman filter on the FK pose and a platform IMU; ``update`` once per control
     cycle (the filter and its pairing of IMU samples with encoder cycles: ``control.estimators.fusion``)."""
-
-    def __init__(self, *args, **kwargs):
-        super().__init__(*args, **kwargs)
-        self._init_cycle()
 
     def _init_cycle(self) -> None:
         self.r = np.asarray(self.settings.mount.position, float)
