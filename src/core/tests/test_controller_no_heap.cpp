@@ -28,6 +28,7 @@
 #include "parasafe/trajectory.hpp"
 #include "bench_robot.hpp"
 #include "count_new.hpp"
+#include "reaction_defaults.hpp"
 
 using namespace parasafe;
 
@@ -97,27 +98,8 @@ ControllerConfig defaults() {
   s.imu_max_age_s = 0.01;
   s.release_max = Vec3(20.0, 20.0, 2.0);  // supervisor.RELEASE_MAX
   c.release = BrakeReleaseConfig{0.05, 0.05, 0.05};  // core_config.RELEASE_FILTER_S, RELEASE_DONE_N; rest_speed
-  ReactionConfig& r = c.reaction;
-  r.strategy = Strategy::kAuto;
-  r.stiffness = 2000.0;
-  r.distance = 0.05;
-  r.opening_angle = 5.0 * deg;
-  r.start_from = StartFrom::kActual;
-  r.limits = MotionLimits{Vec3(0.5, 0.5, 3.0), Vec3(100.0, 100.0, 60.0), Vec3(1e5, 1e5, 6000.0)};
-  r.persist_s = 0.15;
-  r.eps_g_grace_s = 0.02;
-  r.zero_g_settle_s = 0.1;
-  r.torque_margin = 0.6;
-  r.elbow_opening_angle = 3.0 * deg;
-  r.elbow_opening_max = 15.0 * deg;
-  r.rest_speed = 0.05;
-  r.clearance = 0.008;
-  r.elbow_opening_step_max = 0.12;
-  r.elbow_opening_rotation_max = 35.0 * deg;
-  r.release_settle_s = 0.1;
-  r.max_releases = 3;
-  r.press_factor = 1.5;
-  r.press_allowance_N = 5.0;
+  c.reaction = reaction_defaults(Strategy::kAuto, 3);
+  const ReactionConfig& r = c.reaction;
   c.margins = Margins{s.type1_min, s.type2_min, s.joint_limit_margin, s.workspace_xy, s.workspace_phi,
                       s.chain_distance_min, r.elbow_opening_step_max, r.elbow_opening_rotation_max};
   c.squeeze_lever_m = qs.lever_m;

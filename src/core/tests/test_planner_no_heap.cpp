@@ -13,6 +13,7 @@
 
 #include "parasafe/planner.hpp"
 #include "bench_robot.hpp"
+#include "reaction_defaults.hpp"
 #include "count_new.hpp"
 
 using namespace parasafe;
@@ -21,31 +22,6 @@ namespace {
 double uniform(unsigned& s, double lo, double hi) {  // a small LCG: no <random> state to construct
   s = s * 1664525u + 1013904223u;
   return lo + (hi - lo) * (s >> 8) / double(1u << 24);
-}
-
-ReactionConfig config(Strategy strategy) {  // control.settings.ReactionSettings' defaults, max_releases at its bound
-  ReactionConfig c;
-  c.strategy = strategy;
-  c.stiffness = 2000.0;
-  c.distance = 0.05;
-  c.opening_angle = 5.0 * kPi / 180.0;
-  c.start_from = StartFrom::kActual;
-  c.limits = MotionLimits{Vec3(0.5, 0.5, 3.0), Vec3(100.0, 100.0, 60.0), Vec3(1e5, 1e5, 6000.0)};
-  c.persist_s = 0.15;
-  c.eps_g_grace_s = 0.02;
-  c.zero_g_settle_s = 0.1;
-  c.torque_margin = 0.6;
-  c.elbow_opening_angle = 3.0 * kPi / 180.0;
-  c.elbow_opening_max = 15.0 * kPi / 180.0;
-  c.rest_speed = 0.05;
-  c.clearance = 0.008;
-  c.elbow_opening_step_max = 0.12;
-  c.elbow_opening_rotation_max = 35.0 * kPi / 180.0;
-  c.release_settle_s = 0.1;
-  c.max_releases = kMaxReleases;
-  c.press_factor = 1.5;
-  c.press_allowance_N = 5.0;
-  return c;
 }
 }  // namespace
 
@@ -69,7 +45,8 @@ int main() {
     for (const OracleClassifier* oracle : {&clamping, &collision}) {
       ClassifierRef ref;
       ref.oracle = oracle;
-      Planner planner(r, task, Vec3(2000.0, 2000.0, 85.0), config(Strategy(s)), ref, m, 0.07, 0.03, 0.01);
+      const ReactionConfig config = reaction_defaults(Strategy(s), kMaxReleases);
+      Planner planner(r, task, Vec3(2000.0, 2000.0, 85.0), config, ref, m, 0.07, 0.03, 0.01);
       for (int run = 0; run < 5; ++run) {
         planner.reset(task);
         Detection det;
