@@ -276,11 +276,10 @@ def test_shipped_model_provenance():
 # scenarios the shipped networks answer wrongly at detection, measured with `parasafe run NAME
 # --strategy auto` (README, "Classifiers"): strict, so a model that gets them right shows here
 KNOWN_WRONG: dict[str, str] = {
-    "clamping_chain1_0.4": "answered a collision (p_clamping 0.48): the retraction drives link 2 into the hand "
-    "and is stopped (it presses harder) before the squeeze path loads the elbow; zero-g yields and the "
-    "never-trapped elbow opening releases it",
-    "clamping_chain2_0.4": "answered a chain-1 clamping: chain 1's elbow opening presses harder and is stopped; "
-    "zero-g yields and the elbow opening at rest releases it",
+    "clamping_chain1_0.4": "answered a collision (p_clamping 0.48); the brake back frees the hand, the retrace "
+    "follows (11.0 N, released 12 ms after the reaction's start)",
+    "clamping_chain2_0.4": "answered a chain-1 clamping (p_clamping 0.77); the brake back frees the hand, the "
+    "retrace follows (11.0 N, released 12 ms after the reaction's start)",
 }
 CLOSED_LOOP = [
     pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=KNOWN_WRONG[n])) if n in KNOWN_WRONG else n
@@ -290,21 +289,30 @@ CLOSED_LOOP = [
 ]
 
 
+def executed(reaction: str) -> str:
+    """The first reaction a run executed after its brake back (if any)."""
+    return reaction.removeprefix(f"{Strategy.BRAKE_BACK}->").split("->")[0]
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", CLOSED_LOOP)
 def test_shipped_model_classifies_the_shipped_scenarios_in_closed_loop(name):
     """Classified at detection, in the loop, with Algorithm 1 deciding the reaction (strategy
     auto): what it acted on is the class and chain of the scenario's obstacle (a squeeze the
-    quasi-static path detected first names its chain itself), and the contact ends released."""
+    quasi-static path detected first names its chain itself), and the contact ends released. A
+    reaction at speed starts with the brake back; the decided reaction follows at rest, or the
+    retrace where the brake back freed the contact."""
     sc = load_scenario(name).replace({"controller.reaction.strategy": "auto", "classifier": "default"})
     m = run(sc).metrics
     assert m.classifier == "fnn:classifier" and m.detected
     if name.startswith("clamping"):
         assert (m.decided_as, m.decided_chain) == ("clamping", int(name[len("clamping_chain")])), m
-        assert m.reaction.startswith(Strategy.ELBOW_OPENING)  # Algorithm 1's clamping reaction (auto)
+        # Algorithm 1's clamping reaction (auto)
+        assert executed(m.reaction) in (Strategy.ELBOW_OPENING, Strategy.RETRACE), m.reaction
     else:
         assert (m.decided_as, m.decided_chain) == ("collision", None), m
-        assert m.reaction.startswith(Strategy.RETRACTION) and "structure_opening" not in m.reaction
+        assert executed(m.reaction) in (Strategy.RETRACTION, Strategy.RETRACE), m.reaction
+        assert "structure_opening" not in m.reaction
     if m.detection_path == "transient":  # the classifiers decided the class
         assert m.classified_as == m.decided_as, m
     assert m.released and m.fault is None, m

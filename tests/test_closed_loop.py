@@ -70,15 +70,17 @@ def test_summary_counts_the_confusion_and_the_collision_to_clamping_error_on_its
 @pytest.mark.slow
 def test_a_closed_loop_run_acts_on_what_it_decided():
     """An unseen clamping and an unseen collision with the shipped networks: the decision is the
-    reaction that ran (a clamping is answered with the elbow opening of the decided chain, a
-    collision with the retraction), and the contact ends released."""
+    reaction that ran after the brake back (a clamping is answered with the elbow opening of the
+    decided chain, a collision with the retraction; where the brake back freed the contact, the
+    retrace of the task's path), and the contact ends released."""
     specs = unseen_specs(SIZES["small"])
     picked = [next(s for s in specs if s.body == "chain2_elbow"), next(s for s in specs if s.body == "platform")]
     for spec in picked:
         r = run_case(spec)
         assert r["status"] == "ok" and r["detected"], r
         assert (r["kind"], r["chain"]) == (spec.kind, spec.chain if spec.kind == "clamping" else None)
-        assert r["reaction"] == ("elbow_opening" if r["decided_as"] == "clamping" else "retraction"), r
+        decided = "elbow_opening" if r["decided_as"] == "clamping" else "retraction"
+        assert r["reaction"] in (f"brake_back->{decided}", "brake_back->retrace"), r
         assert (r["decided_chain"] is None) == (r["decided_as"] == "collision")
         assert r["released"] and r["fault"] is None, r
 

@@ -91,9 +91,11 @@ def _step(p, t, F, st):
 TASK = plan_point_to_point(np.array([0.0, -0.05, 0.0]), np.array([0.0, 0.05, 0.0]), 0.25)
 
 
-def _planner(robot, strategy="auto", classifier=None, start_from="desired", **settings):
-    """The compiled planner on TASK; ``classifier``: an oracle's answer, or a collision."""
-    reaction = ReactionSettings(strategy=strategy, start_from=start_from, **settings)
+def _planner(robot, strategy="auto", classifier=None, start_from="desired", brake_back=False, **settings):
+    """The compiled planner on TASK; ``classifier``: an oracle's answer, or a collision. Algorithm 1
+    as the paper plans it (from the desired state, no brake back) unless the test says otherwise
+    (the brake back: tests/test_brake_back.py)."""
+    reaction = ReactionSettings(strategy=strategy, start_from=start_from, brake_back=brake_back, **settings)
     return core_planner(robot, TASK, reaction, (classifier or OracleClassifier("collision")).core, K)
 
 

@@ -46,10 +46,10 @@ RTOL_ELEMENTWISE = 1e-14
 
 # name -> (scenario, simulated seconds: through the first contact, its detection and the reaction, overrides)
 CASES = {
-    "fusion": ("clamping_chain1_0.4", 0.45, {}),
+    "fusion": ("clamping_chain1_0.4_fixed", 0.45, {}),
     "kalman": ("link2_collision_chain2_0.4", 0.4, {"controller.estimator.kind": "kalman"}),
     "momentum": ("link2_collision_chain2_0.4", 0.4, {"controller.estimator.kind": "momentum"}),
-    "fusion_lost_frames": ("clamping_chain1_0.4", 0.45, {"twin.bus.drop_rate": 0.1, "twin.bus.delay_cycles": 2}),
+    "fusion_lost_frames": ("clamping_chain1_0.4_fixed", 0.45, {"twin.bus.drop_rate": 0.1, "twin.bus.delay_cycles": 2}),
 }
 
 

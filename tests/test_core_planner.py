@@ -173,13 +173,22 @@ def _executed(reaction: str):
 # label: (scenario, preset, overrides, s to run (None: the scenario's), the collision oracle, what it
 # reaches: a check of the Python planner's events, so that each case covers what it is here for)
 CASES = {
-    # the transient path, Algorithm 1's FNN: a collision's retraction (the IMU fusion)
-    "link2_collision_chain2_0.4": ("link2_collision_chain2_0.4", None, {}, None, False, _executed("retraction")),
-    # the momentum observer: the retraction presses harder, is stopped, yields; released from zero-g at rest
+    # the transient path, Algorithm 1's FNN (the IMU fusion): the brake back, then at rest, the contact
+    # still showing, the retraction's plan along F^ retraces the task's path instead
+    "link2_collision_chain2_0.4": (
+        "link2_collision_chain2_0.4",
+        None,
+        {},
+        None,
+        False,
+        lambda ev: ev.reaction == "brake_back->retrace" and _noted("the contact still shows")(ev),
+    ),
+    # the momentum observer, planned from the moving state: the retraction presses harder, is
+    # stopped, yields; released from zero-g at rest
     "link2_collision_chain2_0.4/momentum": (
         "link2_collision_chain2_0.4",
         None,
-        {"controller.estimator.kind": "momentum"},
+        {"controller.estimator.kind": "momentum", "controller.reaction.brake_back": False},
         None,
         False,
         lambda ev: ev.press_stops == 1 and ev.reaction == "retraction->hold->zero_g->elbow_opening",
@@ -190,7 +199,7 @@ CASES = {
         {"controller.estimator.kind": "kalman"},
         None,
         False,
-        _executed("retraction"),
+        _executed("brake_back->retrace"),
     ),
     # a clamping found by the squeeze path: the elbow opening
     "clamping_chain1_0.05_arm5": (
@@ -253,14 +262,25 @@ CASES = {
         True,
         _noted("zero-g (contact persists after the reaction)"),
     ),
-    # a clamping answered as a collision: the closed loop corrects it (collision -> clamping)
+    # a clamping answered as a collision, planned from the moving state: the closed loop corrects it
+    # (collision -> clamping)
     "clamping_chain1_0.4_arm20/collision": (
+        "clamping_chain1_0.4_arm20",
+        None,
+        {"controller.reaction.brake_back": False},
+        None,
+        True,
+        lambda ev: ev.corrected_s is not None and ev.decided_as == "clamping" and ev.press_stops == 1,
+    ),
+    # the same with the brake back: the contact no longer shows at the pose of the detection, and the
+    # robot retraces the task's path
+    "clamping_chain1_0.4_arm20/collision/brake_back": (
         "clamping_chain1_0.4_arm20",
         None,
         {},
         None,
         True,
-        lambda ev: ev.corrected_s is not None and ev.decided_as == "clamping" and ev.press_stops == 1,
+        lambda ev: ev.reaction == "brake_back->retrace" and _noted("the contact no longer shows")(ev),
     ),
 }
 

@@ -75,6 +75,13 @@ def test_a_large_step_counts_only_for_a_reaction_that_starts_with_the_elbow_open
     assert study.failures({**row, "max_reaction_excursion_mm": 100.0}) == ["wrong_decision"]
 
 
+def test_a_large_step_after_the_brake_back_is_the_openings():
+    """The brake back's few mm before the opening do not hide the opening's step; a retrace is no opening."""
+    big = {"max_reaction_excursion_mm": 100.0}
+    assert study.failures({**CLEAN, **big, "reaction": "brake_back->elbow_opening"}) == ["large_step"]
+    assert study.failures({**CLEAN, **big, "reaction": "brake_back->retrace"}) == []
+
+
 def test_a_collision_is_judged_on_its_own_classes():
     row = {**CLEAN, "kind": "collision", "family": "library", "decided_as": "collision", "decided_chain": None}
     assert study.failures(row) == []
@@ -132,3 +139,26 @@ def test_a_tiny_study_writes_its_rows_table_and_figure(tmp_path):
         written = list(csv.DictReader(fh))
     assert [r["failures"] for r in written] == [";".join(study.failures(r)) for r in rows]
     assert "| pressed_harder |" in (tmp_path / "summary.md").read_text()
+
+
+@pytest.mark.slow
+def test_the_study_sets_a_scenario_key_in_every_run(tmp_path):
+    """``--set controller.reaction.brake_back=false``: the random clamping (0.34 m/s) is answered
+    from the moving state, and the summary's command says so; a malformed --set is one line."""
+    from typer.testing import CliRunner
+
+    from parasafe.cli import app
+
+    args = ["study", "clamping", "--poses", "1", "--squeezes", "0", "--free", "0", "--no-library", "--noise", "1"]
+    runs = {}
+    for label, extra in (("default", []), ("off", ["--set", "controller.reaction.brake_back=false"])):
+        res = CliRunner().invoke(app, [*args, *extra, "--out", str(tmp_path / label), "--workers", "1"])
+        assert res.exit_code == 0, res.output
+        with (tmp_path / label / "rows.csv").open() as fh:
+            runs[label] = next(csv.DictReader(fh))
+    assert float(runs["off"]["speed_m_s"]) > 0.05  # moving at the detection: the brake back applies
+    assert runs["default"]["reaction"].startswith("brake_back->")
+    assert not runs["off"]["reaction"].startswith("brake_back")
+    assert "--set controller.reaction.brake_back=false" in (tmp_path / "off" / "summary.md").read_text()
+    bad = CliRunner().invoke(app, [*args, "--set", "brake_back", "--out", str(tmp_path / "bad")])
+    assert bad.exit_code != 0 and "KEY=VALUE" in bad.output and "Traceback" not in bad.output

@@ -71,6 +71,7 @@ def _with_collision_stub(name: str, **overrides):
 SWITCH_CYCLES = 3  # the elbow opening starts within this many cycles of the loaded elbow
 
 
+@pytest.mark.parametrize("brake_back", [True, False])
 @pytest.mark.parametrize(
     ("name", "loads"),
     [
@@ -80,28 +81,35 @@ SWITCH_CYCLES = 3  # the elbow opening starts within this many cycles of the loa
         ("clamping_chain1_0.4_arm20", True),
     ],
 )
-def test_a_clamping_answered_as_a_collision_is_corrected_in_the_loop(name, loads):
-    """A 0.4 m/s clamping the classifiers call a collision: the retraction starts, and once the
-    quasi-static path names the chain's elbow loaded the planner switches to that chain's elbow opening
-    within SWITCH_CYCLES cycles (the unwatched planner waited for the retraction's end and rest:
-    130-258 ms). Whatever path it takes, the hand sees at most its ISO/TS 15066 limit, the supervisor
-    never trips, and nothing is left on the hand. ``loads``: the squeeze path must load an elbow
-    during the retraction in this run (on the held 1 N/mm hand the planner's stop and yield may come
-    first; the unwatched planner let it load there after 78-94 ms)."""
-    res, cycles = _with_collision_stub(name)
+def test_a_clamping_answered_as_a_collision_is_corrected_in_the_loop(name, loads, brake_back):
+    """A 0.4 m/s clamping the classifiers call a collision. Planned from the moving state (no brake
+    back) the retraction starts, and once the quasi-static path names the chain's elbow loaded the
+    planner switches to that chain's elbow opening within SWITCH_CYCLES cycles (the unwatched planner
+    waited for the retraction's end and rest: 130-258 ms). With the brake back the robot first backs
+    out on the line of its motion; a squeeze path that loads an elbow while it does switches the
+    same way, else the retraction or the retrace follows at rest. Whatever path it takes, the hand
+    sees at most its ISO/TS 15066 limit, the supervisor never trips, and nothing is left on the hand.
+    ``loads``: without the brake back, the squeeze path must load an elbow during the retraction in
+    this run (on the held 1 N/mm hand the planner's stop and yield may come first; the unwatched
+    planner let it load there after 78-94 ms)."""
+    res, cycles = _with_collision_stub(name, **{"controller.reaction.brake_back": brake_back})
     m = res.metrics
     chain = int(name[len("clamping_chain")])
     rs = m.reaction_start_s
-    assert m.classified_as == "collision" and m.reaction.startswith("retraction"), m
+    first = Strategy.BRAKE_BACK if brake_back else Strategy.RETRACTION
+    assert m.classified_as == "collision" and m.reaction.startswith(first), m
     loaded = [(k, c) for k, (t, c, _) in enumerate(cycles) if t > rs and c is not None]
-    assert loaded or not loads, "the squeeze path never loaded an elbow during the retraction"
+    assert loaded or not loads or brake_back, "the squeeze path never loaded an elbow during the retraction"
     if loaded:
         k, c = loaded[0]
         assert c == chain
         switched = [j for j in range(k, len(cycles)) if Strategy.ELBOW_OPENING in cycles[j][2]]
         assert switched and switched[0] - k <= SWITCH_CYCLES, (k, switched[:1])
         assert (m.decided_as, m.decided_chain) == ("clamping", chain) and m.corrected_s is not None
-    assert Strategy.ELBOW_OPENING in m.reaction
+    if brake_back and not loaded:  # the contact released by the brake back, or retracted from at rest
+        assert m.reaction.split("->")[1] in (Strategy.RETRACTION, Strategy.RETRACE), m.reaction
+    else:
+        assert Strategy.ELBOW_OPENING in m.reaction, m.reaction
     assert m.max_contact_force_N <= m.iso_ts_15066.limit_N == 140.0, m.max_contact_force_N
     assert m.fault is None, m.fault
     assert m.released and m.force_on_person_at_end_N <= RELEASE_FORCE_N, m

@@ -54,10 +54,12 @@ def _robot_colours(frame: np.ndarray) -> dict:
 
 
 def _arrow_pixels(frame: np.ndarray) -> int:
-    """Red contact-arrow pixels around the obstacle (above the platform, centre of the picture)."""
+    """Red contact-arrow pixels around the obstacle (above the platform, centre of the picture). Red,
+    not orange: green and blue alike (the arrow's shades, e.g. RGB 195, 29, 26), where chain 3's
+    orange link in shadow has green far above blue (160, 55, 5) and sits in the same window."""
     R, G, B = (frame[..., i].astype(int) for i in range(3))
     h, w = R.shape
-    red = (R > 150) & (G < 60) & (B < 60)
+    red = (R > 150) & (G < 60) & (B < 60) & (np.abs(G - B) < 25)
     return int(red[int(0.1 * h) : int(0.55 * h), int(0.4 * w) : int(0.6 * w)].sum())
 
 
@@ -178,7 +180,9 @@ def test_view_without_display_is_one_line_exit_2():
 
 def test_a_viewer_push_reaches_the_physics_and_is_detected():
     """What the passive viewer's sync() does for a mouse push (mjv_applyPerturbForce into
-    data.xfrc_applied), on the live loop that `parasafe view` steps: detection, then retraction."""
+    data.xfrc_applied), on the live loop that `parasafe view` steps: detection, the brake back, then
+    at rest (the push still on) the retrace of the task's path (a retraction along F^ is not
+    trusted right after the brake)."""
     import mujoco
 
     from parasafe.viz.viewer import LiveRun
@@ -205,8 +209,10 @@ def test_a_viewer_push_reaches_the_physics_and_is_detected():
     assert pulls[0] > 5.0 and min(pulls) > 0.0
     ev = live.controller.events
     assert ev.detection_s is not None and 0.3 < ev.detection_s < 0.4
-    assert live.mode == "reaction" and ev.reaction == "retraction"
-    assert ev.target[0] > x0[0] + 0.03  # retracts along the push (+x), d_react = 5 cm
+    assert live.mode == "reaction" and ev.reaction == "brake_back->retrace"
+    task = live.controller.planner.task  # backs out along the task's path, d_react = 5 cm (or to its start)
+    on_path = min(np.linalg.norm(task.at(t)[0] - ev.target) for t in np.linspace(task.start_time, ev.detection_s, 2000))
+    assert on_path < 1e-3 and np.linalg.norm(ev.target[:2] - x0[:2]) > 0.0
     assert any("detected" in s for s in messages) and any("task -> reaction" in s for s in messages)
     assert live.status()[1].splitlines()[2] == "reaction"
     # the viewer's Reset (mj_resetData) restarts the scenario at its start pose

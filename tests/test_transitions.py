@@ -50,6 +50,12 @@ EDGE_TESTS = {
     ("reaction", "pressed_harder", "any"): (
         "test_reaction_watch.py::test_a_structure_opening_that_drives_a_link_into_the_hand_is_stopped"
     ),
+    ("reaction", "braked_back", "a trajectory"): (
+        "test_brake_back.py::test_the_contact_gone_at_rest_retraces_the_tasks_path_never_beyond_its_start"
+    ),
+    ("reaction", "braked_back", "zero-g"): (
+        "test_brake_back.py::test_a_plan_at_rest_with_no_step_inside_the_limits_goes_to_zero_g"
+    ),
     ("reaction", "stopped_at_rest", "any"): (
         "test_reaction_watch.py::test_a_structure_opening_that_drives_a_link_into_the_hand_is_stopped"
     ),

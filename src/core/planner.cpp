@@ -11,8 +11,8 @@
 
 namespace parasafe {
 
-static_assert(kMaxNotes >= (kMaxReleases + 2) * (kMaxPlanNotes + 3 + 2), "events.hpp's kMaxNotes: every note kept");
-static_assert(kMaxHistory >= 3 * (kMaxReleases + 2), "events.hpp's kMaxHistory: every reaction kept");
+static_assert(kMaxNotes >= (kMaxReleases + 3) * (kMaxPlanNotes + 3 + 2), "events.hpp's kMaxNotes: every note kept");
+static_assert(kMaxHistory >= 3 * (kMaxReleases + 2) + 1, "events.hpp's kMaxHistory: every reaction kept");
 
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -57,6 +57,9 @@ void Planner::reset(const Trajectory& task) {
   watching_ = false;
   watch_since_ = watch_ref_N_ = watch_eps_N_ = 0.0;
   stopped_ = false;
+  braking_back_ = false;
+  decided_chain_ = 0;
+  decided_squeeze_ = false;
 }
 
 void Planner::desired(double t, Vec3& x_d, Vec3& xd_d, Vec3& xdd_d) const { traj_.at(t, x_d, xd_d, xdd_d); }
@@ -88,6 +91,9 @@ const PlannerOutput& Planner::step(double t, const Vec3& F_hat, const Detection&
       const Outcome o = stop(t, st);
       // a stop whose braking Ruckig cannot plan is zero-g at once (the table's row keeps the reaction)
       mode_ = o == Outcome::kZeroG ? Mode::kZeroG : next_mode(from, Trigger::kPressedHarder, o);
+    } else if (mode_ == Mode::kReaction && braking_back_ && t >= traj_.end_time()) {
+      braking_back_ = false;
+      mode_ = next_mode(from, Trigger::kBrakedBack, plan_at_rest(t, F_hat, st, det));
     } else if (mode_ == Mode::kReaction && stopped_ && at_rest(st)) {
       stopped_ = false;  // braked: yield to what is left (never hold a person pressed)
       mode_ = next_mode(from, Trigger::kStoppedAtRest, enter_zero_g(t, st, ZeroGReason::kStoppedYield));
@@ -254,6 +260,7 @@ Outcome Planner::enter_zero_g(double t, const ModelState& st, ZeroGReason why, i
   ev.add_history(Executed::kZeroG);
   note(t, NoteCode::kZeroG, detail, double(why));
   traj_ = hold(st.x, t);
+  braking_back_ = false;
   return Outcome::kZeroG;
 }
 
@@ -274,6 +281,8 @@ Outcome Planner::react(double t, const Vec3& F_hat, const ModelState& st, const 
     }
   }
   const ReactionContext ctx = context(t, F_hat, st, det, classified, classification);
+  decided_chain_ = ctx.chain;
+  decided_squeeze_ = ctx.squeeze;
   const bool clamping = ctx.squeeze || (classified && classification.clamping);
   if (ctx.squeeze) ev.squeeze_chain = ctx.chain;
   if (clamping) clamped_ = ctx.chain;
@@ -283,17 +292,137 @@ Outcome Planner::react(double t, const Vec3& F_hat, const ModelState& st, const 
   }
   const ReactionPlan plan = plan_reaction(config_.strategy, *robot_, st, ctx);
   add_notes(plan.notes);
-  if (plan.zero_g) return enter_zero_g(t, st, ZeroGReason::kStrategy, int(config_.strategy));
+  // moving, every strategy but zero-g brakes back first (a plan with no step now plans again at rest)
+  const bool brake = config_.brake_back && !at_rest(st) && config_.strategy != Strategy::kZeroG;
+  if (plan.zero_g && !brake) return enter_zero_g(t, st, ZeroGReason::kStrategy, int(config_.strategy));
   // line 5: softer translational stiffness (blended, see StiffnessSchedule)
   Vec3 K = stiffness_.target();
   K[0] = K[1] = config_.stiffness;
   stiffness_.set(K, t);
   ev.reaction_start_s = t;
   ev.n_history = 0;
-  ev.add_history(plan.name);
   Vec3 p0, v0, a0;
   task_.at(t, p0, v0, a0);
+  if (brake) {
+    ev.add_history(Executed::kBrakeBack);
+    return brake_back(t, st, plan, p0, v0, a0);
+  }
+  ev.add_history(plan.name);
   return start(t, st, plan.target, p0, v0, a0);
+}
+
+Outcome Planner::brake_back(double t, const ModelState& st, const ReactionPlan& plan, const Vec3& p0_desired,
+                            const Vec3& v0_desired, const Vec3& a0_desired) {
+  // on the line of the motion every point's velocity is the path speed times a fixed vector: each
+  // contact point's approach only shrinks, then reverses (docs/clamping.md, "The brake back")
+  const ReactionConfig& s = config_;
+  const bool desired = s.start_from == StartFrom::kDesired;
+  const Vec3 p0 = desired ? p0_desired : st.x;
+  const Vec3 v0 = desired ? v0_desired : st.xd;
+  const Vec3 a0 = desired ? a0_desired : Vec3::Zero();
+  const MotionLimits limits = motor_limited(s.limits, st, robot_->p.torque_limit, s.torque_margin, v0);
+  Trajectory back;
+  if (!return_on_line(p0, v0, a0, limits, t, back)) {  // no line to brake on: the plan from the moving state
+    events_.n_history -= 1;
+    if (plan.zero_g) return enter_zero_g(t, st, ZeroGReason::kStrategy, int(s.strategy));
+    events_.add_history(plan.name);
+    return start(t, st, plan.target, p0, v0, a0);
+  }
+  traj_ = back;
+  braking_back_ = true;
+  events_.has_target = true;
+  events_.target = p0;
+  // not watched: the brake back is the stop and the reverse; what it adds is the approach braking
+  // cannot stop at once, and a watch would read the braking's model error in the estimate
+  watching_ = false;
+  stopped_ = false;
+  return Outcome::kTrajectory;
+}
+
+Outcome Planner::plan_at_rest(double t, const Vec3& F_hat, const ModelState& st, const Detection& det) {
+  Events& ev = events_;
+  // the contact still shows: an elbow loaded, or a force across a translational threshold
+  const bool shows = det.quasi_static || std::abs(F_hat[0]) >= det.eps_r[0] || std::abs(F_hat[1]) >= det.eps_r[1];
+  note(t, NoteCode::kBrakedBack, shows ? 1 : 0, seen_N_);
+  Vec3 p0, v0, a0;
+  traj_.at(t, p0, v0, a0);
+  ReactionPlan plan;
+  if (shows) {
+    // the decision of the detection, the estimate of now (a link-2 collision loads the elbow at
+    // rest too: the squeeze path corrects a decision only while the robot moves into the contact)
+    ReactionContext ctx = context(t, F_hat, st, det, ev.classified, ev.classification);
+    ctx.chain = decided_chain_;
+    ctx.squeeze = decided_squeeze_;
+    plan = plan_reaction(config_.strategy, *robot_, st, ctx);
+    add_notes(plan.notes);
+  }
+  // a plan along F^ (the retraction, RM + SO's translation) retraces instead: right after the brake
+  // F^ is the braking's model error as much as the contact, and at a few N its direction need not
+  // take a link off the person; the way back does (docs/clamping.md, "The brake back")
+  const bool along_F = plan.name == Executed::kRetraction || plan.name == Executed::kRetractionStructureOpening;
+  if (!shows || (!plan.zero_g && along_F)) {  // back out the way the robot came (it was free)
+    Vec3 target;
+    if (!retrace_target(st, target)) {  // no retrace fits: hold here
+      ev.add_history(Executed::kHold);
+      traj_ = hold(p0, t);
+      return Outcome::kTrajectory;
+    }
+    ev.add_history(Executed::kRetrace);
+    note(t, NoteCode::kRetraces, 0, std::hypot(target[0] - st.x[0], target[1] - st.x[1]));
+    return start(t, st, target, p0, Vec3::Zero(), Vec3::Zero());
+  }
+  if (plan.zero_g) return enter_zero_g(t, st, ZeroGReason::kStrategy, int(config_.strategy));
+  ev.add_history(plan.name);
+  return start(t, st, plan.target, p0, Vec3::Zero(), Vec3::Zero());
+}
+
+bool Planner::retrace_target(const ModelState& st, Vec3& target) const {
+  // the task's pose the retraction distance (of translation) back along its path from the detection,
+  // or its start: the way the robot came, which was free (beyond the start it never went); halved
+  // until the straight path from here stays inside the limits with room
+  const double t_det = events_.reaction_start_s;
+  Vec3 p_det, v, a;
+  task_.at(t_det, p_det, v, a);
+  double d = config_.distance;
+  for (int h = 0; h <= kMaxHalvings; ++h, d *= 0.5) {
+    const Vec3 cand = task_back(t_det, p_det, d);
+    if (std::hypot(cand[0] - st.x[0], cand[1] - st.x[1]) > 0.0 && path_inside(st.x, cand)) {
+      target = cand;
+      return true;
+    }
+  }
+  return false;
+}
+
+Vec3 Planner::task_back(double t_det, const Vec3& p_det, double d) const {
+  Vec3 p, v, a;
+  const auto back = [&](double tb) {
+    task_.at(tb, p, v, a);
+    return std::hypot(p[0] - p_det[0], p[1] - p_det[1]);
+  };
+  double lo = task_.start_time, hi = t_det;
+  if (!(hi > lo) || back(lo) <= d) {
+    task_.at(lo, p, v, a);
+    return p;
+  }
+  for (int k = 0; k < 48; ++k) {  // bisection on time: back(lo) > d >= back(hi)
+    const double mid = 0.5 * (lo + hi);
+    (back(mid) > d ? lo : hi) = mid;
+  }
+  task_.at(hi, p, v, a);
+  return p;
+}
+
+bool Planner::path_inside(const Vec3& x, const Vec3& target) const {
+  // np.linspace(1, 1 / kPathSamples, kPathSamples): k step + 1, the last exactly 1 / kPathSamples
+  const Margins room = with_room(margins_);
+  const double stop_s = 1.0 / kPathSamples;
+  const double step_s = (stop_s - 1.0) / (kPathSamples - 1);
+  for (int k = 0; k < kPathSamples; ++k) {
+    const double sk = k == kPathSamples - 1 ? stop_s : k * step_s + 1.0;
+    if (within(*robot_, x + sk * (target - x), room) != Violation::kNone) return false;
+  }
+  return true;
 }
 
 Outcome Planner::correct(double t, const Vec3& F_hat, const ModelState& st, const Detection& det, int chain) {
@@ -327,6 +456,7 @@ Outcome Planner::stop(double t, const ModelState& st) {
   traj_ = braking;
   ev.has_target = true;
   ev.target = target;
+  braking_back_ = false;
   watching_ = false;  // the stop brakes: what it adds is the approach braking explains
   stopped_ = true;
   return Outcome::kTrajectory;
@@ -376,36 +506,31 @@ Outcome Planner::start(double t, const ModelState& st, const Vec3& target, const
   traj_ = reaction;
   events_.has_target = true;
   events_.target = target;
+  braking_back_ = false;
+  watch(t, st);
+  return Outcome::kTrajectory;
+}
+
+void Planner::watch(double t, const ModelState& st) {
   // a reaction never presses harder: watched from its start, or once it has braked an approach
   watching_ = true;
-  watch_since_ = t + (at_rest(st) ? 0.0 : s.eps_g_grace_s);
+  watch_since_ = t + (at_rest(st) ? 0.0 : config_.eps_g_grace_s);
   watch_ref_N_ = seen_N_;
   watch_eps_N_ = eps_N_;
   stopped_ = false;
-  return Outcome::kTrajectory;
 }
 
 bool Planner::yield_target(const ReactionContext& ctx, const ModelState& st, Vec3& target) const {
   // the platform gives way along F^ (eq. 15's retraction) by the retraction distance, the orientation
   // held; halved until the straight path stays inside the limits with room (control/planner.py)
   const Vec3& x = st.x;
-  const Margins room = with_room(margins_);
   double d = config_.distance;
-  // np.linspace(1, 1 / kPathSamples, kPathSamples): k step + 1, the last exactly 1 / kPathSamples
-  const double stop_s = 1.0 / kPathSamples;
-  const double step_s = (stop_s - 1.0) / (kPathSamples - 1);
   for (int h = 0; h <= kMaxHalvings; ++h, d *= 0.5) {
     const Vec2 xy = retraction_target(x, ctx.F_hat, d);
     const Vec3 cand(xy[0], xy[1], x[2]);
     const double dx = cand[0] - x[0], dy = cand[1] - x[1];
     if (!(std::sqrt(dx * dx + dy * dy) > 0.0)) continue;
-    bool inside = true;
-    for (int k = 0; k < kPathSamples && inside; ++k) {
-      const double sk = k == kPathSamples - 1 ? stop_s : k * step_s + 1.0;
-      const Vec3 p = x + sk * (cand - x);
-      inside = within(*robot_, p, room) == Violation::kNone;
-    }
-    if (inside) {
+    if (path_inside(x, cand)) {
       target = cand;
       return true;
     }

@@ -56,6 +56,40 @@ void start(Trajectory& tr, double t0, double duration, const Vec3& p0, const Vec
   tr.target = target;
 }
 
+// One jerk-limited profile of ``length`` (m, may be 0) along the unit direction u from p0, the
+// limits the tightest of limit_k / |u_k|; v0 and a0 are taken along u
+bool line_profile(const Vec3& p0, const Vec3& u, const Vec3& v0, const Vec3& a0, double length,
+                  const MotionLimits& limits, double t0, Trajectory& out) {
+  const double inf = std::numeric_limits<double>::infinity();
+  double v = inf, a = inf, j = inf;
+  for (int k = 0; k < 3; ++k) {
+    if (std::abs(u[k]) == 0.0) continue;
+    const double scale = 1.0 / std::abs(u[k]);
+    v = std::min(v, limits.velocity[k] * scale);
+    a = std::min(a, limits.acceleration[k] * scale);
+    j = std::min(j, limits.jerk[k] * scale);
+  }
+  ruckig::Ruckig<1> otg;
+  ruckig::InputParameter<1> inp;
+  ruckig::Trajectory<1> traj;
+  inp.current_position = {0.0};
+  inp.current_velocity = {v0.dot(u)};
+  inp.current_acceleration = {a0.dot(u)};
+  inp.target_position = {length};
+  inp.target_velocity = {0.0};
+  inp.target_acceleration = {0.0};
+  inp.max_velocity = {v};
+  inp.max_acceleration = {a};
+  inp.max_jerk = {j};
+  if (!succeeded(otg.calculate(inp, traj))) return false;
+  start(out, t0, traj.get_duration(), p0, v0.dot(u) * u, a0.dot(u) * u, p0 + length * u);
+  out.n_dof = 1;
+  out.origin = p0;
+  out.delta = u;
+  copy_profile(traj.get_profiles()[0][0], out.dof[0]);
+  return true;
+}
+
 }  // namespace
 
 bool reaction_trajectory(const Vec3& p0, const Vec3& v0, const Vec3& a0, const Vec3& target,
@@ -63,34 +97,12 @@ bool reaction_trajectory(const Vec3& p0, const Vec3& v0, const Vec3& a0, const V
   const Vec3 delta = target - p0;
   const double length = delta.norm();
   if (length > 0.0 && along(v0, delta) && along(a0, delta)) {
-    const Vec3 u = delta / length;
-    const double inf = std::numeric_limits<double>::infinity();
-    double v = inf, a = inf, j = inf;
-    for (int k = 0; k < 3; ++k) {
-      if (std::abs(u[k]) == 0.0) continue;
-      const double scale = 1.0 / std::abs(u[k]);
-      v = std::min(v, limits.velocity[k] * scale);
-      a = std::min(a, limits.acceleration[k] * scale);
-      j = std::min(j, limits.jerk[k] * scale);
-    }
-    ruckig::Ruckig<1> otg;
-    ruckig::InputParameter<1> inp;
-    ruckig::Trajectory<1> traj;
-    inp.current_position = {0.0};
-    inp.current_velocity = {v0.dot(u)};
-    inp.current_acceleration = {a0.dot(u)};
-    inp.target_position = {length};
-    inp.target_velocity = {0.0};
-    inp.target_acceleration = {0.0};
-    inp.max_velocity = {v};
-    inp.max_acceleration = {a};
-    inp.max_jerk = {j};
-    if (!succeeded(otg.calculate(inp, traj))) return false;
-    start(out, t0, traj.get_duration(), p0, v0, a0, target);
-    out.n_dof = 1;
-    out.origin = p0;
-    out.delta = u;
-    copy_profile(traj.get_profiles()[0][0], out.dof[0]);
+    Trajectory line;
+    if (!line_profile(p0, delta / length, v0, a0, length, limits, t0, line)) return false;
+    line.initial_v = v0;  // as given (along the line)
+    line.initial_a = a0;
+    line.target = target;
+    out = line;
     return true;
   }
   ruckig::Ruckig<3> otg;
@@ -113,6 +125,16 @@ bool reaction_trajectory(const Vec3& p0, const Vec3& v0, const Vec3& a0, const V
   out.n_dof = 3;
   const auto profiles = traj.get_profiles();
   for (int k = 0; k < 3; ++k) copy_profile(profiles[0][k], out.dof[k]);
+  return true;
+}
+
+bool return_on_line(const Vec3& p0, const Vec3& v0, const Vec3& a0, const MotionLimits& limits, double t0,
+                    Trajectory& out) {
+  const double n = v0.norm();
+  if (!(n > 0.0) || !std::isfinite(n)) return false;
+  Trajectory line;
+  if (!line_profile(p0, v0 / n, v0, a0, 0.0, limits, t0, line)) return false;
+  out = line;
   return true;
 }
 

@@ -77,6 +77,8 @@ const char* executed_name(Executed e) {
     case Executed::kRetractionStructureOpening: return "retraction+structure_opening";
     case Executed::kElbowOpening: return "elbow_opening";
     case Executed::kHold: return "hold";
+    case Executed::kBrakeBack: return "brake_back";
+    case Executed::kRetrace: return "retrace";
   }
   return "?";
 }

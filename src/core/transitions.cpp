@@ -18,6 +18,8 @@ const Transition kTransitions[] = {
     {R, Trigger::kClampingFound, Action::kRelease, Outcome::kTrajectory, R},
     {R, Trigger::kClampingFound, Action::kRelease, Outcome::kZeroG, Z},
     {R, Trigger::kPressedHarder, Action::kStop, Outcome::kAny, R},
+    {R, Trigger::kBrakedBack, Action::kPlanAtRest, Outcome::kTrajectory, R},
+    {R, Trigger::kBrakedBack, Action::kPlanAtRest, Outcome::kZeroG, Z},
     {R, Trigger::kStoppedAtRest, Action::kZeroG, Outcome::kAny, Z},
     {R, Trigger::kLoadedAtRest, Action::kRelease, Outcome::kTrajectory, R},
     {R, Trigger::kLoadedAtRest, Action::kRelease, Outcome::kZeroG, Z},
@@ -55,6 +57,7 @@ const char* trigger_name(Trigger t) {
     case Trigger::kDetected: return "detected";
     case Trigger::kClampingFound: return "clamping_found";
     case Trigger::kPressedHarder: return "pressed_harder";
+    case Trigger::kBrakedBack: return "braked_back";
     case Trigger::kStoppedAtRest: return "stopped_at_rest";
     case Trigger::kLoadedAtRest: return "loaded_at_rest";
     case Trigger::kContactPersists: return "contact_persists";
@@ -81,6 +84,9 @@ const char* trigger_doc(Trigger t) {
       return "what the estimate shows of the force on the person (|f^|, a loaded elbow's squeeze) beyond press_factor "
              "x its value at the reaction's start + press_allowance_N + eps_r's growth since, while the robot moves "
              "into the contact, once the reaction has braked an approach (eps_g_grace_s)";
+    case Trigger::kBrakedBack:
+      return "the reaction's first part, on the line of the motion back to the pose of the detection (brake_back), "
+             "has ended";
     case Trigger::kStoppedAtRest: return "the stop of a reaction that pressed harder has brought the robot below rest_speed";
     case Trigger::kLoadedAtRest:
       return "release_settle_s after the task's or the reaction's end, at rest, an elbow loaded (or last seen "
@@ -105,6 +111,7 @@ const char* action_name(Action a) {
     case Action::kReact: return "react";
     case Action::kRelease: return "release";
     case Action::kStop: return "stop";
+    case Action::kPlanAtRest: return "plan_at_rest";
     case Action::kTrip: return "trip";
     case Action::kReset: return "reset";
     case Action::kCount: break;
@@ -117,9 +124,15 @@ const char* action_doc(Action a) {
     case Action::kZeroG: return "F_m = g_x, x_d = x (settling with M_x / zero_g_settle_s once no contact is detected)";
     case Action::kReact:
       return "ask the classifiers, let the strategy plan the reaction's target, soften K_t, follow a jerk-limited "
-             "trajectory to it";
+             "trajectory to it (brake_back, the robot moving: first back on the line of its motion to the pose of "
+             "the detection)";
     case Action::kRelease: return "open the loaded chain's elbow with the whole platform pose";
     case Action::kStop: return "brake from the measured state to rest where it is (hold), then yield in zero-g";
+    case Action::kPlanAtRest:
+      return "while the contact still shows (an elbow loaded, or |F^_x| or |F^_y| >= eps_r), the strategy plans "
+             "the reaction from rest with the estimate then and the detection's decision; else, or where that plan "
+             "moves along F^ (the retraction), retrace the task's path by the retraction distance (or hold where no "
+             "retrace fits)";
     case Action::kTrip: return "latch the fault; the safe state's torque from now on";
     case Action::kReset: return "re-initialise the estimator, the planner and the pose guess; follow the new task";
     case Action::kCount: break;

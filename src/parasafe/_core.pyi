@@ -938,6 +938,11 @@ def reaction_trajectory(p0: Annotated[NDArray[numpy.float64], dict(shape=(3), or
     Algorithm 1 line 21 by Ruckig's C++ library (trajectory.hpp); None when Ruckig finds no trajectory
     """
 
+def return_on_line(p0: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], v0: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], a0: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], limits: MotionLimits, t0: float) -> Trajectory | None:
+    """
+    The brake back (trajectory.hpp): on the line of v0 back to rest at p0; None for v0 = 0 or no trajectory
+    """
+
 def transitions() -> list:
     """
     The controller's transition table: (from, trigger, trigger's guard, action, what the action does, outcome, to) per row, in the order the core tries them
@@ -2209,6 +2214,10 @@ class NoteCode(enum.IntEnum):
 
     CORRECTED = 10
 
+    BRAKED_BACK = 11
+
+    RETRACES = 12
+
 class Note:
     """A note for the log: a code and its numbers (events.hpp)"""
 
@@ -2319,6 +2328,10 @@ class Executed(enum.IntEnum):
     ELBOW_OPENING = 5
 
     HOLD = 6
+
+    BRAKE_BACK = 7
+
+    RETRACE = 8
 
 def strategy_name(strategy: Strategy) -> str: ...
 
@@ -2455,6 +2468,12 @@ class ReactionConfig:
     @press_allowance_N.setter
     def press_allowance_N(self, arg: float, /) -> None: ...
 
+    @property
+    def brake_back(self) -> bool: ...
+
+    @brake_back.setter
+    def brake_back(self, arg: bool, /) -> None: ...
+
 class ReactionContext:
     """Everything a strategy may use at the detection"""
 
@@ -2557,9 +2576,9 @@ def motor_limited(limits: MotionLimits, state: ModelState, torque_limit: float, 
 
 MAX_RELEASES: int = 20
 
-MAX_HISTORY: int = 66
+MAX_HISTORY: int = 67
 
-MAX_NOTES: int = 308
+MAX_NOTES: int = 322
 
 class ZeroGReason(enum.IntEnum):
     EPS_G = 1

@@ -1081,6 +1081,23 @@ study_app = typer.Typer(no_args_is_help=True, help="Studies that look for failur
 app.add_typer(study_app, name="study")
 
 
+def _key_values(items: list[str]) -> tuple[tuple[str, object], ...]:
+    """KEY=VALUE items as (key, value): the value read as TOML (true, 0.4, [1, 2]) or else as text."""
+    import tomllib
+
+    out = []
+    for item in items:
+        key, eq, text = item.partition("=")
+        if not eq or not key.strip():
+            raise InputError(f"--set {item!r}: must be KEY=VALUE, e.g. controller.reaction.brake_back=false")
+        try:
+            value = tomllib.loads(f"v = {text}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text
+        out.append((key.strip(), value))
+    return tuple(out)
+
+
 @study_app.command("clamping")
 @_friendly
 def study_clamping(
@@ -1094,13 +1111,18 @@ def study_clamping(
         Path("out/study_clamping"), help="writes rows.csv, summary.md, summary.json, failures.png"
     ),
     workers: Workers = None,
+    sets: list[str] = typer.Option(
+        [],
+        "--set",
+        help="KEY=VALUE: a scenario key set in every run (repeat), e.g. controller.reaction.brake_back=false",
+    ),  # fmt: skip
 ):
     """Random clampings, the shipped scenarios, slow squeezes and free motions at 1x-3x noise, each run
     classed by its failures (pressed harder, above 140 N, supervisor trip, not released, trapped at low
     squeeze, wrong decision, elbow-opening step halved or too large, false detection), counted in a table."""
     from .studies.failures import Sizes, clamping_failure_study
 
-    sizes = Sizes(poses, squeezes, free, library_runs, tuple(noise), seed)
+    sizes = Sizes(poses, squeezes, free, library_runs, tuple(noise), seed, _key_values(sets))
     clamping_failure_study(out, sizes, workers)
     typer.echo((out / "summary.md").read_text())
     console.print(f"wrote {out}/rows.csv, summary.md, summary.json, failures.png", highlight=False)

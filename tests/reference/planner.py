@@ -15,7 +15,7 @@ from parasafe.contact.line_of_action import retraction_target
 from parasafe.control.modes import Mode
 from parasafe.control.planner import PlannerEvents
 from parasafe.control.settings import QuasiStaticSettings, ReactionSettings, Strategy, SupervisorSettings
-from parasafe.control.trajectory import PlannedTrajectory, hold, plan_reaction
+from parasafe.control.trajectory import PlannedTrajectory, hold, plan_reaction, return_on_line
 from parasafe.errors import InputError
 from parasafe.model.robot import ModelState, Robot
 from reference.detection import Detection
@@ -91,6 +91,8 @@ class ReactivePlanner:
         # the reaction being watched: (from when on, s; the seen force at its start, N; eps_r then, N)
         self._watch: tuple[float, float, float] | None = None
         self._stopped = False  # braking after a reaction pressed harder (then zero-g)
+        self._braking_back = False  # the reaction's first part: back on the line of the motion
+        self._decided: tuple[int | None, bool] = (None, False)  # the detection's chain, and if a squeeze
 
     def desired(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(x_d, xd_d, xdd_d) of the trajectory being followed at t (before this cycle's decision)."""
@@ -113,6 +115,9 @@ class ReactivePlanner:
                 self._correct(t, F_hat, st, det, chain)  # the closed loop corrects the classifiers
             elif self.mode == Mode.REACTION and self._pressing_harder(t, F_hat, st):
                 self._stop(t, st)  # a reaction never presses harder
+            elif self.mode == Mode.REACTION and self._braking_back and t >= self.trajectory.end_time:
+                self._braking_back = False
+                self._plan_at_rest(t, F_hat, st, det)
             elif self.mode == Mode.REACTION and self._stopped and np.all(np.abs(st.xd) < s.rest_speed):
                 self._stopped = False  # braked: yield to what is left (never hold a person pressed)
                 self._enter_zero_g(t, st, "stopped after pressing harder: yield")
@@ -233,6 +238,7 @@ class ReactivePlanner:
         limits = motor_limited(self.settings.limits, st, self.robot.params.torque_limit, self.settings.torque_margin)
         self.trajectory = plan_reaction(st.x.copy(), st.xd.copy(), np.zeros(3), target, limits, t0=t)
         self.events.target = target
+        self._braking_back = False
         self._watch = None  # the stop brakes: what it adds is the approach braking explains
         self._stopped = True
 
@@ -307,6 +313,7 @@ class ReactivePlanner:
             ev.reactions += (Strategy.ZERO_G,)
         ev.notes.append(f"{t:.3f} s: zero-g ({why})")
         self.trajectory = hold(st.x, t)
+        self._braking_back = False
 
     def _classify(self, t: float, F_hat: np.ndarray, st: ModelState) -> Classification | None:
         """Lines 9-16: the features at detection and the classifiers' answer."""
@@ -353,6 +360,7 @@ class ReactivePlanner:
         ev = self.events
         classification = self._classify(t, F_hat, st) if self.strategy.needs_chain else None
         ctx = self._context(t, F_hat, st, det, classification)
+        self._decided = (ctx.chain, ctx.squeeze)  # kept by the plan at rest after the brake back
         if ctx.squeeze:
             ev.squeeze_chain = ctx.chain
         if ctx.squeeze or (classification is not None and classification.clamping):
@@ -363,16 +371,109 @@ class ReactivePlanner:
             ev.decided_chain = ctx.chain if clamping else None
         plan: ReactionPlan = self.strategy.plan(ctx)
         ev.notes += plan.notes
-        if plan.target is None:  # zero-g
+        # moving, every strategy but zero-g brakes back first (a plan with no step plans again at rest)
+        moving = not np.all(np.abs(st.xd) < self.settings.rest_speed)
+        brake = self.settings.brake_back and moving and self.settings.strategy != Strategy.ZERO_G
+        if plan.target is None and not brake:  # zero-g
             self._enter_zero_g(t, st, f"strategy {self.strategy.name}")
             return
         # line 5: softer translational stiffness (blended, see impedance.StiffnessSchedule)
         K = self.stiffness.target
         K[:2] = self.settings.stiffness
         self.stiffness.set(K, t)
-        self._start(t, st, plan.target, self.task.at(t))
         ev.reaction_start_s = t
+        if brake and self._brake_back(t, st, self.task.at(t)):
+            ev.reactions = (Strategy.BRAKE_BACK,)
+            return
+        if plan.target is None:  # no line to brake on
+            self._enter_zero_g(t, st, f"strategy {self.strategy.name}")
+            return
+        self._start(t, st, plan.target, self.task.at(t))
         ev.reactions = (plan.name,)
+
+    def _brake_back(self, t: float, st: ModelState, desired: tuple[np.ndarray, np.ndarray, np.ndarray]) -> bool:
+        """The reaction's first part: on the line of the motion back to the pose of the detection.
+        False when there is no line to brake on (the reaction is then planned from the moving state)."""
+        s = self.settings
+        p0, v0, a0 = desired if s.start_from == "desired" else (st.x.copy(), st.xd.copy(), np.zeros(3))
+        limits = motor_limited(s.limits, st, self.robot.params.torque_limit, s.torque_margin, v0)
+        back = return_on_line(p0, v0, a0, limits, t0=t)
+        if back is None:
+            return False
+        self.trajectory, self.mode, self._braking_back = back, Mode.REACTION, True
+        self.events.target = p0
+        self._watch, self._stopped = None, False  # not watched: the brake back is the stop and the reverse
+        return True
+
+    def _plan_at_rest(self, t: float, F_hat: np.ndarray, st: ModelState, det: Detection) -> None:
+        """The brake back has ended: while the contact still shows, the strategy plans from rest with
+        the estimate now and the detection's decision; a plan along F^ (and no plan) retraces the
+        task's path instead (or holds, where no retrace fits)."""
+        ev = self.events
+        shows = det.quasi_static or abs(F_hat[0]) >= det.eps_r[0] or abs(F_hat[1]) >= det.eps_r[1]
+        seen = "the contact still shows" if shows else "the contact no longer shows"
+        ev.notes.append(
+            f"{t:.3f} s: braked back to the pose of the detection ({self._seen_N:.1f} N seen, {seen}): the reaction "
+            "planned from rest"
+        )
+        p0 = self.trajectory.at(t)[0]
+        rest = (p0, np.zeros(3), np.zeros(3))
+        plan: ReactionPlan | None = None
+        if shows:
+            ctx = self._context(t, F_hat, st, det, ev.classification)
+            ctx = replace(ctx, chain=self._decided[0], squeeze=self._decided[1])
+            plan = self.strategy.plan(ctx)
+            ev.notes += plan.notes
+        along_F = plan is not None and plan.name in (Strategy.RETRACTION, Strategy.RETRACTION_STRUCTURE_OPENING)
+        if plan is None or (plan.target is not None and along_F):
+            target = self._retrace_target(st)
+            if target is None:
+                ev.reactions += (Strategy.HOLD,)
+                self.trajectory = hold(p0, t)
+                return
+            ev.reactions += (Strategy.RETRACE,)
+            ev.notes.append(f"{t:.3f} s: retraces its path by {np.hypot(*(target[:2] - st.x[:2])) * 1e3:.0f} mm")
+            self._start(t, st, target, rest)
+            return
+        if plan.target is None:
+            self._enter_zero_g(t, st, f"strategy {self.strategy.name}")
+            return
+        ev.reactions += (plan.name,)
+        self._start(t, st, plan.target, rest)
+
+    def _retrace_target(self, st: ModelState) -> np.ndarray | None:
+        """The task's pose the retraction distance back along its path from the detection (or its
+        start), halved until the straight path from here stays inside the limits with room."""
+        t_det = self.events.reaction_start_s
+        p_det = self.task.at(t_det)[0]
+        d = self.settings.distance
+        for _ in range(MAX_HALVINGS + 1):
+            target = self._task_back(t_det, p_det, d)
+            if np.hypot(*(target[:2] - st.x[:2])) > 0.0 and self._path_inside(st.x, target):
+                return target
+            d *= 0.5
+        return None
+
+    def _task_back(self, t_det: float, p_det: np.ndarray, d: float) -> np.ndarray:
+        def back(tb: float) -> float:
+            p = self.task.at(tb)[0]
+            return float(np.hypot(p[0] - p_det[0], p[1] - p_det[1]))
+
+        lo, hi = self.task.start_time, t_det
+        if not hi > lo or back(lo) <= d:
+            return self.task.at(lo)[0]
+        for _ in range(48):  # bisection on time: back(lo) > d >= back(hi)
+            mid = 0.5 * (lo + hi)
+            if back(mid) > d:
+                lo = mid
+            else:
+                hi = mid
+        return self.task.at(hi)[0]
+
+    def _path_inside(self, x: np.ndarray, target: np.ndarray) -> bool:
+        room = self.margins.with_room()
+        path = (x + s * (target - x) for s in np.linspace(1.0, 1.0 / PATH_SAMPLES, PATH_SAMPLES))
+        return all(within(self.robot, p, room) is None for p in path)
 
     def _start(
         self, t: float, st: ModelState, target: np.ndarray, desired: tuple[np.ndarray, np.ndarray, np.ndarray]
@@ -388,7 +489,12 @@ class ReactivePlanner:
         self.trajectory = plan_reaction(p0, v0, a0, target, limits, t0=t)  # line 21
         self.mode = Mode.REACTION
         self.events.target = target
+        self._braking_back = False
+        self._watch_from(t, st)
+
+    def _watch_from(self, t: float, st: ModelState) -> None:
         # a reaction never presses harder: watched from its start, or once it has braked an approach
+        s = self.settings
         moving = not np.all(np.abs(st.xd) < s.rest_speed)
         self._watch = (t + (s.eps_g_grace_s if moving else 0.0), self._seen_N, self._eps_N)
         self._stopped = False
@@ -433,12 +539,10 @@ class ReactivePlanner:
         first order wherever the object sits. Halved until the straight path stays inside the limits
         with room (as the elbow opening's), at most ``MAX_HALVINGS`` times; None if none fits."""
         x = ctx.st.x
-        room = self.margins.with_room()
         d = self.settings.distance
         for _ in range(MAX_HALVINGS + 1):
             target = np.array([*retraction_target(x, ctx.F_hat, d), x[2]])
-            path = (x + s * (target - x) for s in np.linspace(1.0, 1.0 / PATH_SAMPLES, PATH_SAMPLES))
-            if np.linalg.norm(target[:2] - x[:2]) > 0.0 and all(within(self.robot, p, room) is None for p in path):
+            if np.linalg.norm(target[:2] - x[:2]) > 0.0 and self._path_inside(x, target):
                 return target
             d *= 0.5
         return None

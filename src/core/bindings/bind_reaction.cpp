@@ -209,7 +209,9 @@ void bind_reaction(nb::module_& m) {
       .value("YIELDS_INSTEAD", NoteCode::kYieldsInstead)
       .value("NO_YIELDING_STEP", NoteCode::kNoYieldingStep)
       .value("PRESSED_HARDER", NoteCode::kPressedHarder)
-      .value("CORRECTED", NoteCode::kCorrected);
+      .value("CORRECTED", NoteCode::kCorrected)
+      .value("BRAKED_BACK", NoteCode::kBrakedBack)
+      .value("RETRACES", NoteCode::kRetraces);
   nb::class_<Note>(m, "Note", "A note for the log: a code and its numbers (events.hpp)")
       .def_ro("t", &Note::t)
       .def_ro("code", &Note::code)
@@ -281,7 +283,9 @@ void bind_reaction(nb::module_& m) {
       .value("STRUCTURE_OPENING", Executed::kStructureOpening)
       .value("RETRACTION_STRUCTURE_OPENING", Executed::kRetractionStructureOpening)
       .value("ELBOW_OPENING", Executed::kElbowOpening)
-      .value("HOLD", Executed::kHold);
+      .value("HOLD", Executed::kHold)
+      .value("BRAKE_BACK", Executed::kBrakeBack)
+      .value("RETRACE", Executed::kRetrace);
   m.def("strategy_name", [](Strategy s) { return std::string(strategy_name(s)); }, "strategy"_a);
   m.def("strategy_from_name", &strategy_from, "name"_a);
   m.def("executed_name", [](Executed e) { return std::string(executed_name(e)); }, "executed"_a);
@@ -314,7 +318,8 @@ void bind_reaction(nb::module_& m) {
       .def_rw("release_settle_s", &ReactionConfig::release_settle_s)
       .def_rw("max_releases", &ReactionConfig::max_releases)
       .def_rw("press_factor", &ReactionConfig::press_factor)
-      .def_rw("press_allowance_N", &ReactionConfig::press_allowance_N);
+      .def_rw("press_allowance_N", &ReactionConfig::press_allowance_N)
+      .def_rw("brake_back", &ReactionConfig::brake_back);
   nb::class_<ReactionContext>(m, "ReactionContext", "Everything a strategy may use at the detection")
       .def(nb::init<>())
       .def_rw("t", &ReactionContext::t)

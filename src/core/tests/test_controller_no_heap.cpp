@@ -390,9 +390,7 @@ bool run(const char* name, const Robot& robot, const ControllerConfig& config) {
               ev.detection_s, paths[int(ev.detection_path)], got.max_F_hat, int(ev.classified),
               int(ev.classification.clamping), ev.classification.chain);
   std::printf("  history:");
-  const char* executed[] = {"none", "zero_g", "retraction", "structure_opening", "retraction+structure_opening",
-                            "elbow_opening", "hold"};
-  for (int h = 0; h < ev.n_history; ++h) std::printf(" %s", executed[int(ev.history[h])]);
+  for (int h = 0; h < ev.n_history; ++h) std::printf(" %s", executed_name(ev.history[h]));
   std::printf(" (elbow opening %d, target %d), releases %d, zero-g %d at %.3f s, press stops %d\n",
               int(got.elbow_opening), int(got.target), ev.releases, int(got.zero_g), ev.zero_g_s, ev.press_stops);
   std::printf("  reaction %d (%d contacts from the task), safe state %d (mode %d, fault %d), final mode %d at "

@@ -39,7 +39,7 @@ int main() {
   const Trajectory task = hold(x0, 0.0);
   unsigned seed = 7;
   long during = 0;
-  int reactions = 0, zero_gs = 0, releases = 0, stops = 0, corrections = 0, cycles = 0;
+  int reactions = 0, zero_gs = 0, releases = 0, stops = 0, corrections = 0, brake_backs = 0, cycles = 0;
   double sink = 0.0;
   for (int s = 1; s < kStrategies; ++s)
     for (const OracleClassifier* oracle : {&clamping, &collision}) {
@@ -79,7 +79,8 @@ int main() {
             // moving into the contact (xd . F^ < 0) or at rest
             is_moving = uniform(seed, 0.0, 1.0) < 0.4;
             moving = rest;
-            if (is_moving) moving.xd = -0.05 * F / (F.norm() + 1e-9);
+            // at 0.2 m/s, above rest_speed: a detection brakes back first
+            if (is_moving) moving.xd = -0.2 * F / (F.norm() + 1e-9);
           }
           const PlannerOutput& out = planner.step(0.001 * k, F, det, is_moving ? moving : rest);
           sink += out.x_d[0] + out.xdd_d[1] + out.K[0];
@@ -88,7 +89,9 @@ int main() {
         during += heap_allocations() - before;
         const Events& ev = planner.events();
         for (int h = 0; h < ev.n_history; ++h) {
-          reactions += ev.history[h] != Executed::kZeroG && ev.history[h] != Executed::kHold;
+          reactions += ev.history[h] != Executed::kZeroG && ev.history[h] != Executed::kHold &&
+                       ev.history[h] != Executed::kBrakeBack;
+          brake_backs += ev.history[h] == Executed::kBrakeBack;
           zero_gs += ev.history[h] == Executed::kZeroG;
         }
         releases += ev.releases;
@@ -99,8 +102,10 @@ int main() {
   const long checked = heap_allocations();
   ::operator delete(::operator new(sizeof(double)));  // the counter counts: this one must show (a call, never elided)
   const long shown = heap_allocations() - checked;
-  std::printf("%d cycles: %d reactions, %d zero-g, %d releases, %d stops, %d corrections; %ld heap allocations (%g)\n",
-              cycles, reactions, zero_gs, releases, stops, corrections, during, sink);
-  return during == 0 && shown == 1 && reactions > 0 && zero_gs > 0 && releases > 0 && stops > 0 && corrections > 0 ? 0
-                                                                                                                    : 1;
+  std::printf(
+      "%d cycles: %d reactions, %d brake backs, %d zero-g, %d releases, %d stops, %d corrections; %ld heap allocations "
+      "(%g)\n",
+      cycles, reactions, brake_backs, zero_gs, releases, stops, corrections, during, sink);
+  const bool all_paths = reactions > 0 && brake_backs > 0 && zero_gs > 0 && releases > 0 && stops > 0 && corrections > 0;
+  return during == 0 && shown == 1 && all_paths ? 0 : 1;
 }

@@ -55,6 +55,11 @@ def note_text(note: _core.Note) -> str:
     if code == _core.NoteCode.CORRECTED:
         was = "a collision" if note.a == 0 else f"chain {int(note.a)}'s clamping"
         return f"chain {note.i}'s elbow loaded while reacting to {was}: chain {note.i}'s clamping"
+    if code == _core.NoteCode.BRAKED_BACK:
+        seen = "the contact still shows" if note.i else "the contact no longer shows"
+        return f"braked back to the pose of the detection ({note.a:.1f} N seen, {seen}): the reaction planned from rest"
+    if code == _core.NoteCode.RETRACES:
+        return f"retraces its path by {note.a * 1e3:.0f} mm"
     return plan_note_text(note)
 
 

@@ -22,6 +22,21 @@ trajectory has ended was not resolved by it, and the robot goes to zero-g.
 The default 0.15 s is three observer time constants, so the estimate of a
 contact released at the end of the reaction has decayed below eps_r by then.
 
+The brake back (our addition, ``brake_back``; docs/clamping.md): a reaction detected while the
+robot moves (any |xd_k| >= ``rest_speed``; every strategy but zero-g) first returns on the line of
+its motion to the pose of the detection (``control.trajectory.return_on_line``): on that line
+every point's velocity is the path speed times a fixed vector, so no contact point's approach
+grows, where a trajectory planned from the moving state to a target off the line accelerates the
+platform across its motion and, on a parallel robot, can swing a link into a clamped hand. At
+rest there the strategy plans from the measured state, with the estimate then and the
+detection's decision (the classifiers are not asked again; the squeeze path corrects a decision
+only while the robot moves into the contact), while the contact still shows (an elbow loaded,
+or |F^_x| or |F^_y| >= eps_r); otherwise, and where the plan would move along F^ (the retraction,
+RM + SO's translation: right after the brake F^ is the braking's model error as much as the
+contact, and at a few N its direction need not take a link off), the robot retraces the task's
+path by the retraction distance (never beyond the task's start), or holds where no retrace fits
+the limits.
+
 Never a trapped hand (our addition): whenever the robot holds still - the task has ended or a
 reaction has ended (``release_settle_s`` after its trajectory, two observer time constants, so
 the estimate of a contact it released has decayed, and the robot is at rest: below
@@ -43,7 +58,8 @@ path fires, the classifiers decide collision or clamping, as in Algorithm 1). St
 (detection only, for measurements) never moves.
 
 A reaction never presses harder (our addition): every reaction the planner
-starts (the first, a release, a correction) is watched every cycle. What the controller sees of the
+starts (the first, a release, a correction; not the brake back, which is itself the stop and the
+reverse) is watched every cycle. What the controller sees of the
 force on the person (|f^|, or the squeeze a loaded elbow means at the squeeze path's lever) may rise
 to ``press_factor`` x its value at the reaction's start + ``press_allowance_N``, plus the growth of
 eps_r since then (the model error the detector itself allows for while the reaction accelerates).

@@ -567,9 +567,12 @@ class Strategy(StrEnum):
     HOLD = (
         "hold"  # executed only: a structure opening without a chain, or a reaction that pressed harder, holds the pose
     )
+    BRAKE_BACK = "brake_back"  # executed only: back on the line of the motion to the detection pose (brake_back)
+    RETRACE = "retrace"  # executed only: back along the line of the motion (nothing detected after the brake back)
 
 
-STRATEGY_CHOICES = tuple(s.value for s in Strategy if s is not Strategy.HOLD)  # what a setting may name
+EXECUTED_ONLY = (Strategy.HOLD, Strategy.BRAKE_BACK, Strategy.RETRACE)
+STRATEGY_CHOICES = tuple(s.value for s in Strategy if s not in EXECUTED_ONLY)  # what a setting may name
 START_FROM = ("desired", "actual")
 
 
@@ -684,6 +687,17 @@ class ReactionSettings:
     )
     press_allowance_N: float = param(
         5.0, "... plus this (control.planner: a reaction never presses harder)", unit="N", low=0.0, high=100.0
+    )
+    # The brake back (our addition, control.planner, docs/clamping.md): a reaction detected while the
+    # robot moves first returns on the line of its motion to the pose of the detection, and the
+    # strategy then plans from rest. A reaction planned from the moving state to a target off that
+    # line accelerates the platform across its motion, and on a parallel robot that swings a link
+    # into a clamped hand (clamping_chain1_0.4_fixed: 12.7 N at the detection, 67.8 N with the
+    # elbow opening, 107 N with the retraction).
+    brake_back: bool = param(
+        True,
+        "a reaction detected while the robot moves first brakes on the line of its motion back to the "
+        "pose of the detection, then plans from rest (false: the paper's, from the moving state)",
     )
 
     def __post_init__(self) -> None:

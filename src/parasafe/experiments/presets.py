@@ -4,7 +4,8 @@
 generalized-momentum observer (eq. 9-10, k_o = 20 1/s) with the fixed thresholds [10 N, 10 N,
 1 Nm] and eps_g = 4 eps_r (Sec. IV-A, IV-C); Algorithm 1 as published: the reaction trajectory from
 the desired state (line 21), zero-g at once above eps_g and as F_m = g_x, no squeeze path, no
-release of a squeeze after the reaction and no watch on a reaction pressing harder. The paper
+release of a squeeze after the reaction, no watch on a reaction pressing harder and no brake back
+before it. The paper
 gives no reaction limits: 10 m/s^2 and 1000 m/s^3 (translation) are what parasafe used before its
 reactions were motor-limited.
 
@@ -30,6 +31,7 @@ PRESETS: dict[str, dict[str, dict]] = {
                 "zero_g_settle_s": 0.0,
                 "max_releases": 0,
                 "press_factor": 0.0,
+                "brake_back": False,
             },
         },
     },

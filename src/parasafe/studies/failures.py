@@ -23,7 +23,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TypeVar
 
@@ -103,6 +103,8 @@ class Sizes:
     library: bool = True
     noises: tuple[float, ...] = NOISES
     seed: int = 0
+    # scenario keys (file units) set in every case, e.g. (("controller.reaction.brake_back", False),)
+    sets: tuple[tuple[str, object], ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("poses", "squeezes", "free"):
@@ -242,12 +244,15 @@ def library_cases() -> list[StudyCase]:
 
 
 def study_cases(sizes: Sizes) -> list[StudyCase]:
-    return (
+    cases = (
         random_clampings(sizes.poses, sizes.seed)
         + (library_cases() if sizes.library else [])
         + slow_squeezes(sizes.squeezes, sizes.seed)
         + free_motions(sizes.free, sizes.noises, sizes.seed, sizes.library)
     )
+    if not sizes.sets:
+        return cases
+    return [replace(c, scenario=c.scenario.replace(dict(sizes.sets))) for c in cases]
 
 
 # ------------------------------------------------------------------------------------------ running
@@ -369,11 +374,11 @@ def failures(row: dict) -> list[str]:
         out.append("opening_halved")
     if clamping and row["no_opening"]:
         out.append("no_opening")
-    # an elbow opening's own step: judged where the reaction starts with it (a retraction before
-    # it would add its distance)
+    # an elbow opening's own step: judged where the reaction starts with it, or with it after the
+    # brake back (a retraction before it would add its distance; the brake back's is a few mm)
     if (
         clamping
-        and str(row["reaction"]).startswith("elbow_opening")
+        and str(row["reaction"]).removeprefix("brake_back->").startswith("elbow_opening")
         and (
             (row["max_reaction_excursion_mm"] or 0.0) > STEP_MM or (row["max_reaction_excursion_deg"] or 0.0) > STEP_DEG
         )
@@ -545,7 +550,9 @@ def clamping_failure_study(
     write_csv(out / "rows.csv", rows, ROW_KEYS)
     command = (
         f"parasafe study clamping --poses {sizes.poses} --squeezes {sizes.squeezes} --free {sizes.free} "
-        f"--seed {sizes.seed}" + ("" if sizes.library else " --no-library")
+        f"--seed {sizes.seed}"
+        + ("" if sizes.library else " --no-library")
+        + "".join(f" --set {k}={str(v).lower() if isinstance(v, bool) else v}" for k, v in sizes.sets)
     )
     (out / "summary.md").write_text(summary_markdown(rows, command))
     (out / "summary.json").write_text(

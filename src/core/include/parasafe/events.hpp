@@ -11,13 +11,14 @@ namespace parasafe {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int kMaxReleases = 20;  // ReactionSettings.max_releases at most (its declared bound)
-// reactions executed, in order ("retraction->zero_g->elbow_opening"): the first, a correction, and per
-// release its opening, a stop and a zero-g, the last two also once more for the first and the correction
-constexpr int kMaxHistory = 3 * kMaxReleases + 6;
-// notes: per episode (the first reaction, a correction, each release) its plan's notes
-// (elbow_opening.hpp's kMaxPlanNotes), what started it, a yield and a zero-g, then at most a stop and
-// one zero-g while it runs (planner.cpp checks the bound)
-constexpr int kMaxNotes = 14 * (kMaxReleases + 2);
+// reactions executed, in order ("brake_back->retraction->zero_g->elbow_opening"): the first (with its
+// brake back), a correction, and per release its opening, a stop and a zero-g, the last two also once
+// more for the first and the correction
+constexpr int kMaxHistory = 3 * kMaxReleases + 7;
+// notes: per episode (the first reaction, its plan at rest after the brake back, a correction, each
+// release) its plan's notes (elbow_opening.hpp's kMaxPlanNotes), what started it, a yield and a
+// zero-g, then at most a stop and one zero-g while it runs (planner.cpp checks the bound)
+constexpr int kMaxNotes = 14 * (kMaxReleases + 3);
 constexpr int kFeatureCount = 29;  // contact.features.FEATURE_NAMES
 
 // what a reaction executed (the names metrics.json prints)
@@ -29,6 +30,8 @@ enum class Executed : std::uint8_t {
   kRetractionStructureOpening,
   kElbowOpening,
   kHold,
+  kBrakeBack,  // back on the line of the motion to the pose of the detection (brake_back)
+  kRetrace,  // back along the line the robot came by (the contact no longer shows after the brake back)
 };
 
 enum class NoteCode : std::uint8_t {
@@ -42,6 +45,8 @@ enum class NoteCode : std::uint8_t {
   kNoYieldingStep,            // no yielding step inside the limits either
   kPressedHarder,             // the reaction pressed harder (a N seen, b N allowed): stopped
   kCorrected,                 // chain i's elbow loaded while reacting to a collision (a = 0) or to chain a's clamping
+  kBrakedBack,                // braked back to the detection pose (a = the seen force, N): the reaction planned from rest
+  kRetraces,                  // the contact no longer shows: retraces the path by a (m)
 };
 
 enum class ZeroGReason : std::uint8_t {

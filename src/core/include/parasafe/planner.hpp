@@ -4,8 +4,10 @@
 // otherwise (22-23); a contact that persists after the reaction goes to zero-g; never a trapped
 // hand (a loaded elbow while holding still is released); a reaction never presses harder (stopped,
 // then zero-g); the closed loop corrects the classifiers (a collision that loads an elbow while
-// the reaction moves into it is that chain's clamping). The mode changes go through the state
-// machine's table (transitions.hpp, next_mode).
+// the reaction moves into it is that chain's clamping); a reaction detected while the robot moves
+// first brakes back on the line of its motion to the pose of the detection and plans from rest
+// there (brake_back; retracing the task's path where the contact no longer shows or the plan would
+// move along F^). The mode changes go through the state machine's table (transitions.hpp, next_mode).
 //
 // One step() per cycle: no heap, no exceptions; what happened goes to Events as fixed-size records
 // (notes with codes and numbers, formatted by Python's control/events.py).
@@ -81,6 +83,14 @@ class Planner {
   Outcome stop(double t, const ModelState& st);
   Outcome release(double t, const Vec3& F_hat, const ModelState& st, const Detection& det, int chain);
   Outcome start(double t, const ModelState& st, const Vec3& target, const Vec3& p0, const Vec3& v0, const Vec3& a0);
+  Outcome brake_back(double t, const ModelState& st, const ReactionPlan& plan, const Vec3& p0, const Vec3& v0,
+                     const Vec3& a0);
+  Outcome plan_at_rest(double t, const Vec3& F_hat, const ModelState& st, const Detection& det);
+  bool retrace_target(const ModelState& st, Vec3& target) const;
+  // the task's pose d (m of translation) back along its path from p_det, its pose at t_det (or its start)
+  Vec3 task_back(double t_det, const Vec3& p_det, double d) const;
+  bool path_inside(const Vec3& x, const Vec3& target) const;  // the straight path inside the limits with room
+  void watch(double t, const ModelState& st);
   bool yield_target(const ReactionContext& ctx, const ModelState& st, Vec3& target) const;
   void add_notes(const PlanNotes& notes);
   void note(double t, NoteCode code, int i = 0, double a = 0.0, double b = 0.0) { events_.add_note(Note{t, code, i, a, b}); }
@@ -105,6 +115,9 @@ class Planner {
   bool watching_ = false;
   double watch_since_ = 0.0, watch_ref_N_ = 0.0, watch_eps_N_ = 0.0;
   bool stopped_ = false;  // braking after a reaction pressed harder (then zero-g)
+  bool braking_back_ = false;  // the reaction's first part: back on the line of the motion (brake_back)
+  int decided_chain_ = 0;         // the detection's decision, which the plan at rest keeps: its chain,
+  bool decided_squeeze_ = false;  // and whether the squeeze path found it
 };
 
 }  // namespace parasafe

@@ -18,6 +18,7 @@ enum class Trigger : std::uint8_t {
   kDetected,          // a detection, transient or quasi-static (lines 4-21)
   kClampingFound,     // a reaction decided otherwise finds an elbow loaded while moving into the contact
   kPressedHarder,     // the reaction presses harder than its start and braking explain
+  kBrakedBack,        // the brake back to the detection pose has ended
   kStoppedAtRest,     // the stop of a reaction that pressed harder has brought the robot to rest
   kLoadedAtRest,      // an elbow loaded while holding still after the task or the reaction
   kContactPersists,   // still detected persist_s after the reaction trajectory's end
@@ -34,6 +35,7 @@ enum class Action : std::uint8_t {
   kReact,    // classify, plan the reaction of the strategy, soften K_t (lines 5-21)
   kRelease,  // open the loaded elbow (never a trapped hand)
   kStop,     // brake from the measured state to rest (a reaction never presses harder)
+  kPlanAtRest,  // the strategy plans the reaction from rest, with the estimate then
   kTrip,     // latch the fault, apply the safe state's torque
   kReset,    // re-initialise estimator, planner and pose guess; follow the new task
   kCount,
