@@ -11,7 +11,7 @@ namespace parasafe {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int kMaxReleases = 20;  // ReactionSettings.max_releases at most (its declared bound)
-// reactions executed, in order ("brake_back->retraction->zero_g->elbow_opening"): the first (with its
+// reactions executed, in order ("brake_back->elbow_opening->zero_g->elbow_opening"): the first (with its
 // brake back), a correction, and per release its opening, a stop and a zero-g, the last two also once
 // more for the first and the correction
 constexpr int kMaxHistory = 3 * kMaxReleases + 7;
