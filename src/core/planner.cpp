@@ -316,10 +316,8 @@ Outcome Planner::brake_back(double t, const ModelState& st, const ReactionPlan& 
   // on the line of the motion every point's velocity is the path speed times a fixed vector: each
   // contact point's approach only shrinks, then reverses (docs/clamping.md, "The brake back")
   const ReactionConfig& s = config_;
-  const bool desired = s.start_from == StartFrom::kDesired;
-  const Vec3 p0 = desired ? p0_desired : st.x;
-  const Vec3 v0 = desired ? v0_desired : st.xd;
-  const Vec3 a0 = desired ? a0_desired : Vec3::Zero();
+  Vec3 p0, v0, a0;
+  start_state(st, p0_desired, v0_desired, a0_desired, p0, v0, a0);
   const MotionLimits limits = motor_limited(s.limits, st, robot_->p.torque_limit, s.torque_margin, v0);
   Trajectory back;
   if (!return_on_line(p0, v0, a0, limits, t, back)) {  // no line to brake on: the plan from the moving state
@@ -495,10 +493,8 @@ Outcome Planner::release(double t, const Vec3& F_hat, const ModelState& st, cons
 Outcome Planner::start(double t, const ModelState& st, const Vec3& target, const Vec3& p0_desired,
                        const Vec3& v0_desired, const Vec3& a0_desired) {
   const ReactionConfig& s = config_;
-  const bool desired = s.start_from == StartFrom::kDesired;
-  const Vec3 p0 = desired ? p0_desired : st.x;
-  const Vec3 v0 = desired ? v0_desired : st.xd;
-  const Vec3 a0 = desired ? a0_desired : Vec3::Zero();
+  Vec3 p0, v0, a0;
+  start_state(st, p0_desired, v0_desired, a0_desired, p0, v0, a0);
   const MotionLimits limits = motor_limited(s.limits, st, robot_->p.torque_limit, s.torque_margin, target - p0);
   Trajectory reaction;
   if (!reaction_trajectory(p0, v0, a0, target, limits, t, reaction))  // line 21
@@ -509,6 +505,15 @@ Outcome Planner::start(double t, const ModelState& st, const Vec3& target, const
   braking_back_ = false;
   watch(t, st);
   return Outcome::kTrajectory;
+}
+
+void Planner::start_state(const ModelState& st, const Vec3& p0_desired, const Vec3& v0_desired,
+                          const Vec3& a0_desired, Vec3& p0, Vec3& v0, Vec3& a0) const {
+  // from the desired state (the paper, line 21) or the measured one (start_from)
+  const bool desired = config_.start_from == StartFrom::kDesired;
+  p0 = desired ? p0_desired : st.x;
+  v0 = desired ? v0_desired : st.xd;
+  a0 = desired ? a0_desired : Vec3::Zero();
 }
 
 void Planner::watch(double t, const ModelState& st) {

@@ -395,7 +395,7 @@ class ReactivePlanner:
         """The reaction's first part: on the line of the motion back to the pose of the detection.
         False when there is no line to brake on (the reaction is then planned from the moving state)."""
         s = self.settings
-        p0, v0, a0 = desired if s.start_from == "desired" else (st.x.copy(), st.xd.copy(), np.zeros(3))
+        p0, v0, a0 = self._start_state(st, desired)
         limits = motor_limited(s.limits, st, self.robot.params.torque_limit, s.torque_margin, v0)
         back = return_on_line(p0, v0, a0, limits, t0=t)
         if back is None:
@@ -475,16 +475,19 @@ class ReactivePlanner:
         path = (x + s * (target - x) for s in np.linspace(1.0, 1.0 / PATH_SAMPLES, PATH_SAMPLES))
         return all(within(self.robot, p, room) is None for p in path)
 
+    def _start_state(self, st: ModelState, desired: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple:
+        """The state a reaction starts from: ``desired`` (the paper) or the measured one (``start_from``)."""
+        if self.settings.start_from == "desired":
+            return desired
+        return st.x.copy(), st.xd.copy(), np.zeros(3)
+
     def _start(
         self, t: float, st: ModelState, target: np.ndarray, desired: tuple[np.ndarray, np.ndarray, np.ndarray]
     ) -> None:
         """The reaction trajectory to the plan's ``target`` (line 21), from the ``desired`` state (the
         paper) or the measured one (``start_from``)."""
         s = self.settings
-        if s.start_from == "desired":
-            p0, v0, a0 = desired
-        else:
-            p0, v0, a0 = st.x.copy(), st.xd.copy(), np.zeros(3)
+        p0, v0, a0 = self._start_state(st, desired)
         limits = motor_limited(s.limits, st, self.robot.params.torque_limit, s.torque_margin, target - p0)
         self.trajectory = plan_reaction(p0, v0, a0, target, limits, t0=t)  # line 21
         self.mode = Mode.REACTION

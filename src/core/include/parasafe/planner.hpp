@@ -91,6 +91,9 @@ class Planner {
   Vec3 task_back(double t_det, const Vec3& p_det, double d) const;
   bool path_inside(const Vec3& x, const Vec3& target) const;  // the straight path inside the limits with room
   void watch(double t, const ModelState& st);
+  // the state a reaction starts from: the desired one given, or the measured one (start_from)
+  void start_state(const ModelState& st, const Vec3& p0_desired, const Vec3& v0_desired, const Vec3& a0_desired,
+                   Vec3& p0, Vec3& v0, Vec3& a0) const;
   bool yield_target(const ReactionContext& ctx, const ModelState& st, Vec3& target) const;
   void add_notes(const PlanNotes& notes);
   void note(double t, NoteCode code, int i = 0, double a = 0.0, double b = 0.0) { events_.add_note(Note{t, code, i, a, b}); }
