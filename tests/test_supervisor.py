@@ -290,3 +290,39 @@ def test_supervisor_settings_reject_bad_values_naming_them(field, value):
     with pytest.raises(parasafe.InputError, match=f"SupervisorSettings.{field}") as info:
         SupervisorSettings(**{field: value})
     assert repr(value) in str(info.value)
+
+
+@pytest.mark.parametrize(
+    "field, convert",
+    [
+        ("seq", np.int64),
+        ("t", np.float64),  # a NumPy scalar, not a Python float
+        ("qa", lambda a: a.astype(np.float32).astype(np.float64).tolist()),
+        ("tau", lambda a: a.astype(np.float32)),
+    ],
+)
+def test_a_lookalike_measurement_takes_the_full_check_and_gets_the_same_torque(robot, field, convert):
+    """The cycle's shortcut passes only the exact types; a measurement of the same values in other
+    types is typed by the full check and commanded exactly as its plain twin."""
+    from parasafe.control.controller import _exactly_typed
+
+    plain, other = _controller(robot), _controller(robot)
+    k = _warm(plain, robot)
+    _warm(other, robot)
+    m = _meas(robot, np.zeros(3), k + 1, tau=[0.1, -0.2, 0.3])
+    for f in ("qa", "tau"):  # values a float32 holds exactly, so each conversion keeps them
+        setattr(m, f, getattr(m, f).astype(np.float32).astype(np.float64))
+    look = Measurement(m.t, m.seq, m.qa, m.qp, m.tau)
+    setattr(look, field, convert(getattr(m, field)))
+    assert _exactly_typed(m) and not _exactly_typed(look)
+    a, b = plain.step(m), other.step(look)
+    assert a.fault is None and b.fault is None
+    assert np.array_equal(a.tau, b.tau)
+
+
+def test_a_bool_counter_is_no_integer_on_either_path(robot, caplog):
+    ctl = _controller(robot)
+    k = _warm(ctl, robot)
+    m = _meas(robot, np.zeros(3), k + 1)
+    m.seq = True
+    _assert_safe(ctl.step(m), "measurement_range", caplog)

@@ -21,7 +21,7 @@ from ..errors import InputError
 from ..model.robot import ModelState, Robot
 from .core_config import compiled_events, compiled_warnings, controller_config
 from .estimators import Estimator, make_estimator
-from .io import Command, Measurement, command_from_core, core_measurement
+from .io import Command, ImuSample, Measurement, command_from_core, core_measurement
 from .modes import MODE_LIST, Mode
 from .planner import PlannerEvents
 from .reactions import needs_chain
@@ -286,10 +286,12 @@ class Controller:
 
     def step(self, meas: Measurement) -> Command:
         """One cycle. Never raises for bad data: a fault puts the robot into a safe state."""
-        rejected = _malformed(meas, self.estimator.uses_imu)
+        typed = _exactly_typed(meas)
+        rejected = None if typed else _malformed(meas, self.estimator.uses_imu)
         if rejected is None:
             # an IMU sample the estimator does not use is not looked at (malformed or not)
-            cmd = self.core.step(core_measurement(meas, with_imu=self.estimator.uses_imu or _imu_typed(meas)))
+            with_imu = typed or self.estimator.uses_imu or _imu_typed(meas)
+            cmd = self.core.step(core_measurement(meas if typed else _as_arrays(meas, with_imu), with_imu=with_imu))
             if math.isfinite(float(meas.t)):
                 self._t_last = float(meas.t)
         else:
@@ -326,7 +328,33 @@ class Controller:
         log.warning("supervisor trip at t=%.3f s: %s -> %s. %s", t, sup.reason, sup.safe_state, sup.message)
 
 
-# The checks run every cycle: each tries the exact types the twin and the bridge hand over first.
+# The checks run every cycle: the exact types the twin and the bridge hand over pass at once.
+
+_FLOAT64 = np.dtype(np.float64)
+
+
+def _f3(x: object) -> bool:
+    return type(x) is np.ndarray and x.dtype is _FLOAT64 and x.shape == (3,)
+
+
+def _exactly_typed(m: Measurement) -> bool:
+    """A Python int counter, a float time stamp and float64 (3,) arrays, and an IMU sample, if any,
+    likewise: what ``_malformed`` would pass, told in a fraction of its time."""
+    if not (type(m.seq) is int and type(m.t) is float and _f3(m.qa) and _f3(m.qp) and _f3(m.tau)):
+        return False
+    imu = getattr(m, "imu", None)
+    if imu is None:
+        return True
+    return type(imu) is ImuSample and (type(imu.seq) is int and type(imu.t) is float and _f3(imu.acc) and _f3(imu.gyro))
+
+
+def _as_arrays(m: Measurement, with_imu: bool) -> Measurement:
+    """A measurement the full check typed, with its numbers as the float64 arrays the core takes."""
+    f = lambda x: np.asarray(x, dtype=float)  # noqa: E731
+    imu = getattr(m, "imu", None) if with_imu else None
+    if imu is not None:
+        imu = ImuSample(float(imu.t), int(imu.seq), f(imu.acc), f(imu.gyro))
+    return Measurement(float(m.t), int(m.seq), f(m.qa), f(m.qp), f(m.tau), imu)
 
 
 def _is_real(x: object) -> bool:

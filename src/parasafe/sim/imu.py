@@ -67,6 +67,9 @@ class Imu:
             [self.sigma_acc] * 3 * (self.sigma_acc > 0) + [self.sigma_gyro] * 3 * (self.sigma_gyro > 0)
         )
         self._noise = np.zeros((0, len(self._scale)))
+        self._offset = np.concatenate((self.acc_offset, self.gyro_offset))
+        # where a draw lands in the joined (6,) reading: the noisy axes, the accelerometer's first
+        self._noisy = slice(0 if self.sigma_acc > 0 else 3, 6 if self.sigma_gyro > 0 else 3)
         self._k = 0
         self._cycle = 0
         self._seq = 0
@@ -85,16 +88,16 @@ class Imu:
     def read(self, t_sample: float, acc: np.ndarray, gyro: np.ndarray) -> ImuSample:
         """One bus cycle: the ideal readings ``acc`` (m/s^2) and ``gyro`` (rad/s) in the sensor
         frame at ``t_sample`` -> the sample the controller receives this cycle."""
+        return self.read_joined(t_sample, np.concatenate((acc, gyro)).astype(float))
+
+    def read_joined(self, t_sample: float, ideal: np.ndarray) -> ImuSample:
+        """``read`` with both ideal readings in one float array ``ideal`` (6,), acc then gyro."""
         if self._cycle % self.every == 0 or self._held is None:
             self._seq += 1
-            noisy_acc = np.asarray(acc, float) + self.acc_offset
-            noisy_gyro = np.asarray(gyro, float) + self.gyro_offset
-            noise = self._next_noise()
-            if self.sigma_acc > 0:
-                noisy_acc = noisy_acc + noise[:3]
-            if self.sigma_gyro > 0:
-                noisy_gyro = noisy_gyro + noise[-3:]
-            self._held = ImuSample(float(t_sample), self._seq, noisy_acc, noisy_gyro)
+            noisy = ideal + self._offset
+            if self._scale.size:
+                noisy[self._noisy] += self._next_noise()
+            self._held = ImuSample(float(t_sample), self._seq, noisy[:3], noisy[3:])
         self._cycle += 1
         self._queue.append(self._held)
         if len(self._queue) > self.settings.latency_cycles + 1:

@@ -40,9 +40,15 @@ class Sensors:
         """The sensors' sample at time t (s) of the true joint angles qa, qp (3,) (rad) and the applied
         torques (3,) (Nm): each angle rounded to its encoder's resolution 2 pi / counts, the torques
         with their read-back noise."""
+        return self.read_joints(t, np.concatenate((qa, qp)).astype(float), tau_applied)
+
+    def read_joints(self, t: float, q: np.ndarray, tau_applied: np.ndarray) -> Measurement:
+        """``read`` with both encoders' angles in one fresh float array ``q`` (6,), qa then qp, which
+        the sample takes over (rounded in place: the twin's cycle makes no copy of it)."""
         self.seq += 1
-        q = np.rint(np.concatenate((qa, qp)) / self._step) * self._step  # both encoders at once (np.round's rounding)
-        tau = np.array(tau_applied, float)
-        if self._tau_sigma > 0:
-            tau += self._torque_noise()
+        step = self._step
+        np.divide(q, step, out=q)  # np.round's rounding to a multiple of the step, in place
+        np.rint(q, out=q)
+        np.multiply(q, step, out=q)
+        tau = np.add(tau_applied, self._torque_noise()) if self._tau_sigma > 0 else np.array(tau_applied, float)
         return Measurement(t=t, seq=self.seq, qa=q[:3], qp=q[3:], tau=tau)

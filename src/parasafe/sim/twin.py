@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 
 from ..control.io import Measurement
-from ..errors import InputError
+from ..errors import InputError, ParasafeError
 from ..model.geometry import wrap
 from ..model.params import N_CHAINS, RobotParams
 from ..model.robot import Robot
@@ -96,6 +96,7 @@ class Twin:
         jid = lambda name: m.joint(name).id  # noqa: E731
         self._qa_adr = np.array([m.jnt_qposadr[jid(f"qa{i + 1}")] for i in range(N_CHAINS)])
         self._qp_adr = np.array([m.jnt_qposadr[jid(f"qp{i + 1}")] for i in range(N_CHAINS)])
+        self._q_adr = np.concatenate((self._qa_adr, self._qp_adr))  # the encoders' read, in one index
         self._x_adr = np.array([m.jnt_qposadr[jid(n)] for n in ("px", "py", "pphi")])
         self._qa_dof = np.array([m.jnt_dofadr[jid(f"qa{i + 1}")] for i in range(N_CHAINS)])
         self._qp_dof = np.array([m.jnt_dofadr[jid(f"qp{i + 1}")] for i in range(N_CHAINS)])
@@ -132,7 +133,11 @@ class Twin:
         ]
         if imu is not None:
             acc, gyro = m.sensor(IMU_ACCELEROMETER), m.sensor(IMU_GYRO)
-            self._imu_adr = (slice(acc.adr[0], acc.adr[0] + 3), slice(gyro.adr[0], gyro.adr[0] + 3))
+            if int(gyro.adr[0]) != int(acc.adr[0]) + 3:  # sim.builder declares the gyro right after the accelerometer
+                raise ParasafeError(
+                    f"the twin's IMU sensors are not adjacent (accelerometer at {acc.adr[0]}, gyro at {gyro.adr[0]})"
+                )
+            self._imu_span = slice(int(acc.adr[0]), int(acc.adr[0]) + 6)  # acc then gyro, read at once
         self._f6 = np.zeros(6)
         self._jacp = np.zeros((3, m.nv))
         self.reset(np.zeros(3) if x0 is None else x0)
@@ -229,7 +234,8 @@ class Twin:
         """
         tau_cmd = as_vector(tau_cmd, 3, "tau_cmd (Nm)")
         lim = self.params.torque_limit
-        self.tau_applied = (tau_cmd * self.torque_scale).clip(-lim, lim)
+        # np.clip's result by two ufuncs, which cost a third of its call on a 3-vector
+        self.tau_applied = np.minimum(np.maximum(tau_cmd * self.torque_scale, -lim), lim)
         self.data.ctrl[:] = self.tau_applied
         mujoco.mj_step(self.model, self.data, nstep=self.n_sub)
         self.last_measurement = self._measure()
@@ -239,16 +245,20 @@ class Twin:
         """The ideal IMU reading (t_sample s, specific force (3,) m/s^2, angular velocity (3,)
         rad/s, in the sensor frame). MuJoCo computes sensors before it integrates a step: after a
         step the reading belongs to the start of its last substep (after ``reset``: now)."""
+        t, raw = self._imu_raw()
+        return t, raw[:3], raw[3:]
+
+    def _imu_raw(self) -> tuple[float, np.ndarray]:
+        """``imu_reading``'s time stamp and both readings in one (6,) copy, acc then gyro."""
         d = self.data
-        a, g = self._imu_adr
         t = float(d.time) - (self._timestep if d.time > 0 else 0.0)
-        return t, d.sensordata[a].copy(), d.sensordata[g].copy()
+        return t, d.sensordata[self._imu_span].copy()
 
     def _measure(self) -> Measurement:
         d = self.data
-        m = self.sensors.read(float(d.time), d.qpos[self._qa_adr], d.qpos[self._qp_adr], self.tau_applied)
+        m = self.sensors.read_joints(float(d.time), d.qpos[self._q_adr], self.tau_applied)
         if self.imu is not None:
-            m.imu = self.imu.read(*self.imu_reading())
+            m.imu = self.imu.read_joined(*self._imu_raw())
         return m
 
     # -------------------------------------------------------------- contact
