@@ -36,9 +36,10 @@ from reference.impedance import StiffnessSchedule
 
 # Agreement of the estimates, N and Nm. Both sides do the same operations in the same order except
 # the small matrix products (NumPy hands them to BLAS, Eigen unrolls them), which sum in another
-# order: the states differ by a few ulps. The fusion's pose-only gain on the acceleration
-# (9.2e4 1/s^2) turns one ulp of the FK pose (2.8e-17 m at 0.2 m) into 2.6e-12 m/s^2, about 1e-11 N
-# through M_x; 1e-9 N is a hundred such ulps and 1e-10 of the 10-50 N contact wrenches replayed here.
+# order: the states differ by a few ulps. The fusion's largest gain from the pose to the
+# acceleration (phi's, 4.6e4 1/s^2) turns one ulp of the FK pose (2.8e-17 m at 0.2 m) into
+# 1.3e-12 m/s^2, about 1e-11 N through M_x; 1e-9 N is a hundred such ulps and 1e-10 of the
+# 10-50 N contact wrenches replayed here.
 TOL_WRENCH = 1e-9
 # Elementwise operations only (velocity filter, stiffness blend): equal up to the exp of the libm
 # NumPy and C++ each use (1 ulp of alpha).
@@ -292,6 +293,30 @@ def test_fusion_matches_python_with_imu_samples_missing_and_stale():
     # in the gap each record waits max_wait_cycles and is then filtered without its sample
     np.testing.assert_allclose(q_cc[gap.stop - 1, 2], wait * dt, rtol=1e-9)
     assert q_cc[:, 0].max() == wait == cc.fusion.capacity - 1
+
+
+def test_a_cycle_without_its_imu_sample_holds_the_estimate():
+    """The IMU samples of the 20 cycles after the largest steps of the motor wrench removed (the
+    reaction's torque steps): each such cycle has no measured acceleration, so F^ holds its last
+    value (eq. 4 then gives the acceleration from the model), on both sides; it lags the estimate
+    with every sample by at most 1.5 one-cycle changes of it (the hold, then the next sample's
+    correction). Predicting the acceleration kinematically instead read M_x times the torque step:
+    90 N of F^ in free space on a lost frame."""
+    rec = recorded("fusion")
+    F_m = np.array([c[1] for c in rec.estimator])
+    F_full = np.array([c[5] for c in rec.estimator])
+    steps = np.argsort(np.abs(np.diff(F_m, axis=0)).max(axis=1))[::-1][:20] + 1
+    assert np.abs(np.diff(F_m, axis=0)).max() > 50.0  # the recording has torque steps to miss
+    imus = [c[3] for c in rec.estimator]
+    for k in steps:
+        imus[k] = None
+    F_py, F_cc, *_ = replay(rec, imus=imus)
+    assert np.abs(F_cc - F_py).max() < TOL_WRENCH
+    # from the fifth cycle on (before it the first records wait for their samples)
+    held = np.all(F_cc[5:] == F_cc[4:-1], axis=1)
+    assert held.sum() == len(steps) and not np.all(F_full[5:] == F_full[4:-1], axis=1).any()
+    one_cycle = np.abs(np.diff(F_full, axis=0)).max()
+    assert np.abs(F_cc - F_full).max() <= 1.5 * one_cycle, (np.abs(F_cc - F_full).max(), one_cycle)
 
 
 def test_fusion_without_time_stamps_matches_python():

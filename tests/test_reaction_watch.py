@@ -122,3 +122,20 @@ def test_a_clamping_answered_as_a_collision_is_corrected_in_the_loop(name, loads
 def test_the_press_watch_settings_refuse_bad_values(key, value):
     with pytest.raises(InputError, match=key):
         ReactionSettings(**{key: value})
+
+
+def test_lost_frames_during_a_reaction_are_no_contact():
+    """10 % of the measurements lost on a platform collision: the reaction is the one without loss
+    (the brake back, then the retrace of the path), and no watch or eps_g fires on the way back. A
+    lost frame also takes its IMU sample; where the cycle without it came with a torque step (the
+    retrace's start and end), the filter's acceleration missed the step and F^ read M_x times it:
+    up to 90 N in free space, which stopped the retrace (pressed harder) or sent it to zero-g on 5
+    of these 8 seeds."""
+    base = load_scenario("platform_collision_0.25")
+    clean = run(base).metrics
+    assert clean.reaction == "brake_back->retrace", clean.reaction
+    for seed in range(8):
+        m = run(base.replace({"seed": seed, "twin.bus.drop_rate": 0.1})).metrics
+        assert m.detected and m.released, (seed, m.notes)
+        assert m.reaction == clean.reaction, (seed, m.reaction, m.notes)
+        assert m.press_stops == 0 and m.zero_g_s is None, (seed, m.notes)

@@ -70,6 +70,7 @@ Mat34 ImuFusion::start(const Record& rec, const ImuSample* sample) const {
 
 void ImuFusion::filter(const Record& rec, const ImuSample* sample) {
   Mat34 S;
+  const bool measured = sample != nullptr || !has_state_;  // the first cycle starts at rest
   if (!has_state_) {
     S = start(rec, sample);
   } else {
@@ -100,12 +101,19 @@ void ImuFusion::filter(const Record& rec, const ImuSample* sample) {
       }
     }
   }
+  const Vec3 n = rec.n + friction(*robot_, rec.J_qx, S.col(1));
+  if (measured) {
+    F_hat_ = rec.M * S.col(2) + n - rec.F_m;
+  } else {
+    // no acceleration measured this cycle: the last estimate holds, and the acceleration follows
+    // the motors through eq. (4), a = M_x^-1 (F_m + F^ - n), where a kinematic prediction would
+    // miss a torque step of this very cycle (docs/estimators.md, "Cycles without an IMU sample")
+    S.col(2) = inv3(rec.M) * (rec.F_m + F_hat_ - n);
+  }
   state_ = S;
   has_state_ = true;
   phi_last_ = rec.x[2];
   t_last_ = rec.t;
-  const Vec3 n = rec.n + friction(*robot_, rec.J_qx, S.col(1));
-  F_hat_ = rec.M * S.col(2) + n - rec.F_m;
 }
 
 const Vec3& ImuFusion::update(const ModelState& st, const Vec3& F_m, double h, const ImuSample* imu,

@@ -198,13 +198,16 @@ class ReferenceImuFusion(ImuFusion):
                 for j, K in ((0, self.K_x), (1, self.K_y)):
                     y = np.array([rec.x[j], a_o[j]])
                     S[j] += K @ (y - self.C_xy @ S[j])
-        self.state = S
-        self._phi_last = rec.x[2]
-        self._t_last = rec.t
         n = rec.n
         if self.friction is not None:
             n = n + self.friction(rec.J_qx, S[:, 1])
-        self.F_hat = rec.M @ S[:, 2] + n - rec.F_m
+        if sample is not None or self.state is None:
+            self.F_hat = rec.M @ S[:, 2] + n - rec.F_m
+        else:  # no acceleration measured: F^ holds, the acceleration follows the motors (eq. 4 for a)
+            S[:, 2] = np.linalg.solve(rec.M, rec.F_m + self.F_hat - n)
+        self.state = S
+        self._phi_last = rec.x[2]
+        self._t_last = rec.t
 
     # ---------------------------------------------------------------- cycle
     def update(

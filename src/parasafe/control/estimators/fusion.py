@@ -15,7 +15,8 @@ The acceleration is a random walk driven by white jerk (its density sets how clo
 filter follows the accelerometer), the offsets are slow random walks. A constant offset in the
 sensor frame turns in the base frame with the platform: the estimate (b_x, b_y) is turned by the
 measured change of phi every cycle. The gains are the steady-state Kalman gains (``steady_state``),
-one set for a cycle with an IMU sample and one for a cycle without. Then, eq. (4),
+one set for a cycle with an IMU sample and one for a cycle without (where F^ holds and the
+acceleration follows the motors: docs/estimators.md, "Cycles without an IMU sample"). Then, eq. (4),
 
     F^_ext = M_x a^ + C_x xd + g_x + F_fr,x - F_m.
 
@@ -57,11 +58,14 @@ def _axis_filter(
     Q[:3, :3] = white_jerk_q(dt, jerk_q, 3)
     Q[3, 3] = offset_q * dt
     C_full = np.array([[1.0, 0.0, 0.0, 0.0], imu_row])
-    K_full, _ = steady_state_gain(A, C_full, Q, np.diag([pose_sigma**2, rate_sigma**2]))
-    # without IMU samples the offset is unobservable: filter (p, v, a) and hold the offset
-    K3, _ = steady_state_gain(A[:3, :3], C_full[:1, :3], Q[:3, :3], np.array([[pose_sigma**2]]))
-    K_pose = np.zeros((4, 1))
-    K_pose[:3] = K3
+    K_full, P = steady_state_gain(A, C_full, Q, np.diag([pose_sigma**2, rate_sigma**2]))
+    # A cycle without an IMU sample (its frame lost, or between the samples of a slower part) comes
+    # among cycles with one: its gain is the pose-only update of the aided filter's a-priori
+    # covariance P, not a pose-only filter's own steady state, which differentiates the encoders
+    # twice. The offset, unobservable from the pose, is held; so is F^ (docs/estimators.md).
+    C_pose = C_full[:1]
+    K_pose = P @ C_pose.T / (C_pose @ P @ C_pose.T + pose_sigma**2)
+    K_pose[3] = 0.0
     return A, C_full, K_full, K_pose
 
 
