@@ -183,12 +183,22 @@ CASES = {
         False,
         lambda ev: ev.reaction == "brake_back->retrace" and _noted("the contact still shows")(ev),
     ),
-    # the momentum observer, planned from the moving state: the retraction presses harder, is
-    # stopped, yields; released from zero-g at rest
+    # the momentum observer, planned from the moving state: the retraction runs to its end (the
+    # squeeze path reads its inertia error as no squeeze: no stop, no elbow opening after it)
     "link2_collision_chain2_0.4/momentum": (
         "link2_collision_chain2_0.4",
         None,
         {"controller.estimator.kind": "momentum", "controller.reaction.brake_back": False},
+        None,
+        False,
+        lambda ev: ev.press_stops == 0 and ev.reaction == "retraction",
+    ),
+    # the retraction into a held hand (the paper's strategy on a clamping): the watch stops it, it
+    # yields, and the elbow is released from zero-g at rest
+    "clamping_chain1_0.05/retraction": (
+        "clamping_chain1_0.05",
+        None,
+        {"controller.reaction.strategy": "retraction"},
         None,
         False,
         lambda ev: ev.press_stops == 1 and ev.reaction == "retraction->hold->zero_g->elbow_opening",
@@ -263,9 +273,10 @@ CASES = {
         _noted("zero-g (contact persists after the reaction)"),
     ),
     # a clamping answered as a collision, planned from the moving state: the closed loop corrects it
-    # (collision -> clamping)
-    "clamping_chain1_0.4_arm20/collision": (
-        "clamping_chain1_0.4_arm20",
+    # (collision -> clamping) on the fixed hand, whose squeeze exceeds what the retraction's inertia
+    # error explains (on the 20 N/mm arm it does not: there the watch stops the retraction first)
+    "clamping_chain1_0.4_fixed/collision": (
+        "clamping_chain1_0.4_fixed",
         None,
         {"controller.reaction.brake_back": False},
         None,

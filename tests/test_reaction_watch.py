@@ -54,16 +54,22 @@ def test_a_reaction_that_moves_away_is_never_stopped():
 
 def _with_collision_stub(name: str, **overrides):
     """``name`` with Algorithm 1's classifiers replaced by a stub that always answers "collision",
-    recording per cycle (t, the quasi-static path's loaded chain or None, the reactions so far)."""
+    recording per cycle (t, the quasi-static path's loaded chain or None, the reactions so far, and
+    whether the robot moves into the contact: the power xd . F^ below -rest_speed x press_allowance_N,
+    the correction's rule)."""
     setup = build(name, overrides or None, warn=False)
     ctl = setup.controller
     setup.controller = Controller(ctl.robot, ctl.planner.task, ctl.settings, OracleClassifier("collision"))
     cycles: list[tuple[float, int | None, tuple[str, ...]]] = []
 
+    s = setup.controller.settings.reaction
+
     def recording(k, twin, cmd):
         det = setup.controller.cycle.detection
         chain = det.chain if det is not None and det.quasi_static else None
-        cycles.append((k * twin.control_dt, chain, tuple(setup.controller.events.reactions)))
+        st = setup.controller.cycle.model
+        into = st is not None and float(np.dot(st.xd, cmd.F_hat)) < -s.rest_speed * s.press_allowance_N
+        cycles.append((k * twin.control_dt, chain, tuple(setup.controller.events.reactions), into))
 
     return setup.run(on_step=recording), cycles
 
@@ -78,21 +84,25 @@ SWITCH_CYCLES = 3  # the elbow opening starts within this many cycles of the loa
         ("clamping_chain1_0.4", False),
         ("clamping_chain2_0.4", False),
         ("clamping_chain3_0.4", False),
-        ("clamping_chain1_0.4_arm20", True),
+        ("clamping_chain1_0.4_arm20", False),
+        ("clamping_chain1_0.4_fixed", True),
     ],
 )
 def test_a_clamping_answered_as_a_collision_is_corrected_in_the_loop(name, loads, brake_back):
     """A 0.4 m/s clamping the classifiers call a collision. Planned from the moving state (no brake
-    back) the retraction starts, and once the quasi-static path names the chain's elbow loaded the
-    planner switches to that chain's elbow opening within SWITCH_CYCLES cycles (the unwatched planner
+    back) the retraction starts, and once the quasi-static path names the chain's elbow loaded while
+    the robot moves into the contact the planner switches to that chain's elbow opening within
+    SWITCH_CYCLES cycles (the unwatched planner
     waited for the retraction's end and rest: 130-258 ms). With the brake back the robot first backs
     out on the line of its motion; a squeeze path that loads an elbow while it does switches the
     same way, else the retraction or the retrace follows at rest. Whatever path it takes, the hand
     sees at most its ISO/TS 15066 limit, the supervisor never trips, and nothing is left on the hand.
     ``loads``: without the brake back, the squeeze path must load an elbow during the retraction in
-    this run (on the held 1 N/mm hand the planner's stop and yield may come first; the unwatched
-    planner let it load there after 78-94 ms)."""
+    this run: on the fixed hand the squeeze exceeds what 20 % of inertia error explains during the
+    retraction's acceleration (QuasiStaticSettings.inertia_error); on the held hands it does not, and
+    the planner's stop and yield come first."""
     res, cycles = _with_collision_stub(name, **{"controller.reaction.brake_back": brake_back})
+    cycles = [(t, c if into else None, r) for t, c, r, into in cycles]  # loaded while moving into it
     m = res.metrics
     chain = int(name[len("clamping_chain")])
     rs = m.reaction_start_s
@@ -139,3 +149,24 @@ def test_lost_frames_during_a_reaction_are_no_contact():
         assert m.detected and m.released, (seed, m.notes)
         assert m.reaction == clean.reaction, (seed, m.reaction, m.notes)
         assert m.press_stops == 0 and m.zero_g_s is None, (seed, m.notes)
+
+
+@pytest.mark.parametrize("scale", [0.8, 1.2])
+def test_masses_and_inertias_20_percent_off_change_no_reaction(scale):
+    """The twin's masses and inertias 20 % off the model (``parasafe robustness``'s required level):
+    each run reacts as with the exact model. Before, the inertia error during the retrace and the
+    elbow opening read as a squeeze (an elbow opening in free space after a collision, at 59-61 N on
+    the person) or as pressing harder (a slow clamping stopped four times and left clamped). The
+    squeeze path now allows the opening torque of 20 % of M_x xdd_d (QuasiStaticSettings.inertia_error),
+    the watch holds eps_r's growth over the estimator's lag (ReactionSettings.press_hold_s)."""
+    off = {"twin.perturbation.mass_scale": scale, "twin.perturbation.inertia_scale": scale}
+    for name, reaction in (
+        ("clamping_chain1_0.05", "elbow_opening"),
+        ("link2_collision_chain1_0.4", "brake_back->retrace"),
+        ("link2_collision_chain2_0.4", "brake_back->retrace"),
+    ):
+        exact = run(load_scenario(name)).metrics
+        m = run(load_scenario(name).replace(off)).metrics
+        assert exact.reaction == m.reaction == reaction, (name, scale, m.reaction, m.notes)
+        assert m.press_stops == 0 and m.released and m.fault is None, (name, scale, m.notes)
+        assert m.force_on_person_at_end_N <= RELEASE_FORCE_N, (name, scale, m)

@@ -53,7 +53,7 @@ void Planner::reset(const Trajectory& task) {
   events_ = Events();
   out_ = PlannerOutput();
   squeeze_seen_ = squeeze_suspect_ = clamped_ = 0;
-  seen_N_ = eps_N_ = 0.0;
+  seen_N_ = eps_N_ = eps_held_N_ = t_eps_ = 0.0;
   watching_ = false;
   watch_since_ = watch_ref_N_ = watch_eps_N_ = 0.0;
   stopped_ = false;
@@ -78,6 +78,11 @@ const PlannerOutput& Planner::step(double t, const Vec3& F_hat, const Detection&
   }
   seen_N_ = seen(F_hat, det);
   eps_N_ = std::max(det.eps_r[0], det.eps_r[1]);
+  // held over the estimator's lag: where the commanded acceleration drops, F^ still carries the
+  // model error of the cycles before (ReactionSettings.press_hold_s)
+  const double decay = s.press_hold_s > 0.0 && t >= t_eps_ ? std::exp(-(t - t_eps_) / s.press_hold_s) : 0.0;
+  eps_held_N_ = std::max(eps_N_, eps_held_N_ * decay);
+  t_eps_ = t;
   if (reacts(s.strategy)) {
     const Mode from = mode_;
     int chain = 0;
@@ -165,7 +170,8 @@ bool Planner::pressing_harder(double t, const Vec3& F_hat, const ModelState& st)
   const ReactionConfig& s = config_;
   if (!watching_ || s.press_factor == 0.0) return false;
   // what the model error adds while the reaction accelerates: eps_r's growth since the start
-  const double allowed = s.press_factor * watch_ref_N_ + s.press_allowance_N + std::max(eps_N_ - watch_eps_N_, 0.0);
+  const double allowed =
+      s.press_factor * watch_ref_N_ + s.press_allowance_N + std::max(eps_held_N_ - watch_eps_N_, 0.0);
   if (t < watch_since_ || seen_N_ <= allowed) return false;
   if (!into_contact(F_hat, st)) return false;
   if (std::isnan(events_.pressed_harder_s)) events_.pressed_harder_s = t;

@@ -27,6 +27,7 @@ void QuasiStaticPath::reset() {
   onset_set_ = false;
   q_cl_onset_.setZero();
   accel_ = 0.0;
+  inertia_allow_.setZero();
   held_s_.setZero();
   rest_held_s_.setZero();
   out_ = SqueezeReading();
@@ -34,11 +35,23 @@ void QuasiStaticPath::reset() {
 
 double QuasiStaticPath::threshold() const { return c_.elbow_torque_Nm() + c_.accel_gain_Nm * accel_; }
 
+double QuasiStaticPath::threshold(int i) const {
+  const double accel = c_.accel_gain_Nm * accel_;
+  return c_.elbow_torque_Nm() + (inertia_allow_[i] > accel ? inertia_allow_[i] : accel);
+}
+
 const SqueezeReading& QuasiStaticPath::update(const Vec3& F_hat, const ModelState& st, const Vec3& xdd_d) {
   if (!c_.enabled) return out_ = SqueezeReading();
   const double acc = std::hypot(xdd_d[0], xdd_d[1]) + c_.rotation_lever_m * std::abs(xdd_d[2]);
   const double decayed = accel_ * hold_;
   accel_ = decayed > acc ? decayed : acc;  // Python's max(acc, decayed)
+  Vec3 tau_a, tau_p, res;
+  chain_hypotheses(st.J_qx, c_.inertia_error * (st.M * xdd_d), tau_a, tau_p, res);
+  for (int i = 0; i < kChains; ++i) {
+    const double allow = std::isfinite(tau_p[i]) ? std::abs(tau_p[i]) : 0.0;
+    const double held = inertia_allow_[i] * (1.0 - alpha_);  // forgotten as the low-pass forgets the error
+    inertia_allow_[i] = held > allow ? held : allow;  // Python's max(allow, held)
+  }
   return step(F_hat, st);
 }
 
@@ -57,7 +70,6 @@ const SqueezeReading& QuasiStaticPath::step(const Vec3& F, const ModelState& st)
   const double allowed = by_distance > c_.residual_floor_Nm ? by_distance : c_.residual_floor_Nm;
   const double rest_allowed = c_.rest_distance_m * std::hypot(force_[0], force_[1]);
   const double rest_floor = c_.rest_torque_Nm();
-  const double on = threshold();
   const double onset = c_.onset_fraction * c_.elbow_torque_Nm();
   if (!onset_set_) {
     for (int i = 0; i < kChains; ++i) q_cl_onset_[i] = kPi - st.q[3 * i + 1];
@@ -91,6 +103,7 @@ const SqueezeReading& QuasiStaticPath::step(const Vec3& F, const ModelState& st)
     if (r.free[i]) q_cl_onset_[i] = q_cl;
     const double closed = q_cl_onset_[i] - q_cl;
     r.closed_since_onset[i] = 0.0 > closed ? 0.0 : closed;  // Python's max(closed, 0.0)
+    const double on = threshold(i);
     const double level = loaded_[i] ? c_.release_fraction * on : on;
     const bool condition = r.consistent[i] && torque_[i] >= level;
     held_s_[i] = condition ? held_s_[i] + dt_ : 0.0;

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -88,6 +89,7 @@ class ReactivePlanner:
         self._clamped: int | None = None  # the chain a reaction or a release opened (the at-rest floor's)
         self._seen_N = 0.0  # N, what this cycle's estimate shows of the force on the person (_seen)
         self._eps_N = 0.0  # N, this cycle's largest translational eps_r (the model error it allows for)
+        self._eps_held = (0.0, 0.0)  # (N, s): _eps_N held at its peak over the estimator's lag, and when
         # the reaction being watched: (from when on, s; the seen force at its start, N; eps_r then, N)
         self._watch: tuple[float, float, float] | None = None
         self._stopped = False  # braking after a reaction pressed harder (then zero-g)
@@ -106,6 +108,10 @@ class ReactivePlanner:
             ev.detection_path = "transient" if det.transient else "quasi_static"
         self._seen_N = self._seen(F_hat, det)
         self._eps_N = float(np.max(det.eps_r[:2]))
+        held, t_held = self._eps_held
+        hold = s.press_hold_s
+        decay = math.exp(-(t - t_held) / hold) if hold > 0.0 and t >= t_held else 0.0
+        self._eps_held = (max(self._eps_N, held * decay), t)
         if self.strategy.reacts:
             if self.mode != Mode.ZERO_G and det.gross and self._reaction_has_acted(t, F_hat, st):  # lines 1-3
                 self._enter_zero_g(t, st, "eps_g exceeded")
@@ -204,7 +210,8 @@ class ReactivePlanner:
         s = self.settings
         # what the model error adds to the estimate while the reaction accelerates: the growth of the
         # detector's own eps_r since the start (control.settings.ThresholdSettings)
-        allowed = s.press_factor * ref + s.press_allowance_N + max(self._eps_N - eps0, 0.0)
+        # (held at its peak over the estimator's lag: ReactionSettings.press_hold_s)
+        allowed = s.press_factor * ref + s.press_allowance_N + max(self._eps_held[0] - eps0, 0.0)
         if t < since or self._seen_N <= allowed:
             return False
         if not self._into_contact(F_hat, st):

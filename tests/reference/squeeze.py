@@ -47,12 +47,16 @@ class QuasiStaticPath:
         self._loaded = np.zeros(3, bool)
         self._q_cl_onset: np.ndarray | None = None
         self._accel = 0.0
+        self._inertia_allow = np.zeros(3)  # Nm per chain: the opening torque of inertia_error M_x xdd_d, decaying
         self._held_s = np.zeros(3)  # s each chain's condition has held
         self._rest_held_s = np.zeros(3)  # s each chain's floor condition has held
 
-    def threshold(self) -> float:
-        """Nm, this cycle's threshold on the opening torque (see QuasiStaticSettings)."""
-        return self.settings.elbow_torque_Nm + self.settings.accel_gain_Nm * self._accel
+    def threshold(self, chain: int | None = None) -> float:
+        """Nm, this cycle's threshold on the opening torque (see QuasiStaticSettings); with ``chain``
+        (0-based) that chain's, with its inertia term."""
+        accel = self.settings.accel_gain_Nm * self._accel
+        extra = accel if chain is None else max(float(self._inertia_allow[chain]), accel)
+        return self.settings.elbow_torque_Nm + extra
 
     def update(self, F_hat: np.ndarray, st: ModelState, xdd_d: np.ndarray | None = None) -> SqueezeReading:
         """One cycle: F^ (3,) the estimate, st the model state, xdd_d (3,) the commanded acceleration.
@@ -63,6 +67,11 @@ class QuasiStaticPath:
         if xdd_d is not None:
             acc = math.hypot(xdd_d[0], xdd_d[1]) + s.rotation_lever_m * abs(xdd_d[2])
             self._accel = max(acc, self._accel * self._hold)
+            F_err = np.ascontiguousarray(s.inertia_error * (st.M @ np.asarray(xdd_d, float)))
+            tau_err = _core.chain_hypotheses(st.J_qx, F_err)[1]
+            for i in range(3):
+                allow = abs(float(tau_err[i])) if math.isfinite(tau_err[i]) else 0.0
+                self._inertia_allow[i] = max(allow, self._inertia_allow[i] * (1.0 - self._alpha))
         F = np.ascontiguousarray(F_hat, dtype=float)
         tau_p_all, res_all = _core.chain_hypotheses(st.J_qx, F)[1:]
         a = self._alpha
@@ -72,7 +81,6 @@ class QuasiStaticPath:
         f = math.hypot(fx, fy)
         allowed = max(s.residual_floor_Nm, s.max_distance_m * f)
         rest_allowed, rest_floor = s.rest_distance_m * f, s.rest_torque_Nm
-        on = self.threshold()
         onset = s.onset_fraction * s.elbow_torque_Nm
         qp = st.q[1::3]
         if self._q_cl_onset is None:
@@ -99,6 +107,7 @@ class QuasiStaticPath:
             if free[i]:
                 self._q_cl_onset[i] = q_cl
             closed[i] = max(self._q_cl_onset[i] - q_cl, 0.0)
+            on = self.threshold(i)
             level = s.release_fraction * on if loaded[i] else on
             condition = consistent[i] and torque[i] >= level
             held[i] = held[i] + self.dt if condition else 0.0

@@ -60,6 +60,7 @@ void bind_squeeze(nb::module_& m) {
       .def_rw("accel_gain_Nm", &QuasiStaticConfig::accel_gain_Nm)
       .def_rw("rotation_lever_m", &QuasiStaticConfig::rotation_lever_m)
       .def_rw("accel_hold_s", &QuasiStaticConfig::accel_hold_s)
+      .def_rw("inertia_error", &QuasiStaticConfig::inertia_error)
       .def_prop_ro("elbow_torque_Nm", &QuasiStaticConfig::elbow_torque_Nm);
   // writable, and constructible empty: a test or a replay can hand the planner a reading of its own
   nb::class_<SqueezeReading>(m, "SqueezeReading", "The quasi-static path's verdict in one cycle (chain 0: none)")
@@ -82,7 +83,13 @@ void bind_squeeze(nb::module_& m) {
             return xdd_d ? q.update(F_hat, st, *xdd_d) : q.update(F_hat, st);
           },
           "F_hat"_a, "st"_a, "xdd_d"_a = nb::none())
-      .def("threshold", &QuasiStaticPath::threshold);
+      .def(
+          "threshold",
+          [](const QuasiStaticPath& q, std::optional<int> chain) {
+            if (chain && (*chain < 0 || *chain >= kChains)) throw nb::index_error("chain must be 0, 1 or 2");
+            return chain ? q.threshold(*chain) : q.threshold();
+          },
+          "chain"_a = nb::none());
 }
 
 void bind_detector(nb::module_& m) {

@@ -319,6 +319,7 @@ void bind_reaction(nb::module_& m) {
       .def_rw("max_releases", &ReactionConfig::max_releases)
       .def_rw("press_factor", &ReactionConfig::press_factor)
       .def_rw("press_allowance_N", &ReactionConfig::press_allowance_N)
+      .def_rw("press_hold_s", &ReactionConfig::press_hold_s)
       .def_rw("brake_back", &ReactionConfig::brake_back);
   nb::class_<ReactionContext>(m, "ReactionContext", "Everything a strategy may use at the detection")
       .def(nb::init<>())

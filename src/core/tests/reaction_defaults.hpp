@@ -28,6 +28,7 @@ inline ReactionConfig reaction_defaults(Strategy strategy, int max_releases) {
   c.max_releases = max_releases;
   c.press_factor = 1.5;
   c.press_allowance_N = 5.0;
+  c.press_hold_s = 0.005;
   c.brake_back = true;
   return c;
 }

@@ -72,6 +72,7 @@ ControllerConfig defaults() {
   qs.accel_gain_Nm = 0.1;
   qs.rotation_lever_m = 0.107;
   qs.accel_hold_s = 0.1;
+  qs.inertia_error = 0.2;
   qs.rest_squeeze_N = 3.0;
   qs.rest_distance_m = 0.01;
   qs.rest_dwell_s = 0.1;

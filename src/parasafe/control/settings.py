@@ -472,6 +472,19 @@ class QuasiStaticSettings:
         0.107, "a platform rotation counted as the coupling joints' motion", unit="m", low=0.0, high=1.0
     )
     accel_hold_s: float = param(0.1, "the acceleration's peak decays with this", unit="s", low=0.0, high=10.0)
+    # The model's inertia is known only so well: masses and inertias off by a share e put
+    # e M_x xdd into F^ while the robot accelerates, which a chain's elbow reads as opening torque.
+    # The threshold allows, per chain, the opening torque of e M_x xdd_d where that is more than the
+    # term above, forgotten at the rate the low-pass forgets the error (time_constant_s). With the
+    # retrace's 25 m/s^2 and masses 20 % heavier than the model, chain 1 read 4.65 Nm where the
+    # term above allowed 2.5 (docs/clamping.md).
+    inertia_error: float = param(
+        0.2,
+        "the share by which the model's masses and inertias may be off: the threshold allows the opening "
+        "torque of this share of M_x xdd_d",
+        low=0.0,
+        high=1.0,
+    )
     # At rest (control.planner: the task or a reaction has ended, or zero-g, below rest_speed) an elbow
     # is released above a floor, not the threshold: the floor torque is rest_squeeze_N x REST_LEVER_M
     # (the far end of the stretch where an object touches link 2, contact.elbow_opening.LEVERS), so a
@@ -687,6 +700,13 @@ class ReactionSettings:
     )
     press_allowance_N: float = param(
         5.0, "... plus this (control.planner: a reaction never presses harder)", unit="N", low=0.0, high=100.0
+    )
+    # F^ follows a change of the model error with the estimator's lag (the fusion's IMU latency,
+    # 1-2 ms; the Kalman filter's rise, ~2 ms): where the commanded acceleration drops, eps_r drops in
+    # one cycle while the estimate still carries the error of the cycle before. The watch's share of
+    # eps_r's growth is held at its peak and decays with this (docs/clamping.md, "The watch").
+    press_hold_s: float = param(
+        0.005, "... and eps_r's growth held at its peak, decaying with this", unit="s", low=0.0, high=1.0
     )
     # The brake back (our addition, control.planner, docs/clamping.md): a reaction detected while the
     # robot moves first returns on the line of its motion to the pose of the detection, and the

@@ -114,6 +114,8 @@ class Planner {
   int clamped_ = 0;          // the chain a reaction or a release opened (the at-rest floor's)
   double seen_N_ = 0.0;      // N, what this cycle's estimate shows of the force on the person
   double eps_N_ = 0.0;       // N, this cycle's largest translational eps_r
+  double eps_held_N_ = 0.0;  // N, eps_N_ held at its peak, decaying with press_hold_s
+  double t_eps_ = 0.0;       // s, the cycle eps_held_N_ was last updated
   // the reaction being watched: from when on (s), the seen force at its start (N), eps_r then (N)
   bool watching_ = false;
   double watch_since_ = 0.0, watch_ref_N_ = 0.0, watch_eps_N_ = 0.0;

@@ -64,6 +64,7 @@ struct ReactionConfig {
   int max_releases = 0;
   double press_factor = 0.0;       // a reaction never presses harder (control.planner); 0: not watched
   double press_allowance_N = 0.0;  // N
+  double press_hold_s = 0.0;       // s: eps_r's growth held at its peak, decaying with this
   // a reaction detected while the robot moves first returns on its line of motion to the detection
   // pose, then plans from rest (control.planner); false: the paper's, planned from the moving state
   bool brake_back = false;

@@ -29,6 +29,7 @@ struct QuasiStaticConfig {
   double accel_gain_Nm = 0.0;      // Nm per m/s^2 of commanded acceleration added to the threshold
   double rotation_lever_m = 0.0;   // m: a platform rotation as the coupling joints' motion
   double accel_hold_s = 0.0;       // s: the acceleration is held at its peak, decaying with this
+  double inertia_error = 0.0;      // share the model's inertia may be off: allows its opening torque
   double rest_squeeze_N = 0.0;     // N of squeeze at kRestLever_m: the floor at rest
   double rest_distance_m = 0.0;    // m: at rest, the line of action passes this close to C_i
   double rest_dwell_s = 0.0;       // s the floor condition must hold before the chain counts as above it
@@ -59,7 +60,8 @@ class QuasiStaticPath {
   // threshold); the overload without xdd_d leaves the held acceleration as it is.
   const SqueezeReading& update(const Vec3& F_hat, const ModelState& st, const Vec3& xdd_d);
   const SqueezeReading& update(const Vec3& F_hat, const ModelState& st);
-  double threshold() const;  // Nm, this cycle's threshold on the opening torque
+  double threshold() const;  // Nm, this cycle's threshold on the opening torque, before the inertia term
+  double threshold(int i) const;  // Nm, chain i's (0-based), with the inertia term
   const QuasiStaticConfig& config() const { return c_; }
   const SqueezeReading& last() const { return out_; }
 
@@ -74,6 +76,7 @@ class QuasiStaticPath {
   bool onset_set_;
   Vec3 q_cl_onset_;  // rad: each chain's clamping angle pi - qp_i when its squeeze began
   double accel_;     // m/s^2, the held commanded acceleration
+  Vec3 inertia_allow_;  // Nm per chain: the opening torque of inertia_error M_x xdd_d, decaying with the low-pass
   Vec3 held_s_;      // s each chain's condition has held
   Vec3 rest_held_s_;  // s each chain's floor condition has held
   SqueezeReading out_;
