@@ -41,14 +41,18 @@ def run_cli_bridged(name: str, out: Path, *faults: str) -> tuple[dict, dict]:
 def deadline_trouble(b: dict, lost_runs_trip: bool = False, after_s: float | None = None) -> str | None:
     """What kept a bridged run from being the scenario's run (a brake or a controller fault), with
     the deadline statistics; None if neither happened. ``lost_runs_trip``: a stale trip on the
-    fourth cycle of a run of lost measurements is the supervisor's rule, not trouble. ``after_s``:
-    what happens after this robot time (s) does not count (the run has shown what it is for)."""
+    fourth cycle of a run of lost measurements is the supervisor's rule, not trouble, in a run with
+    nothing to show (no ``after_s``). ``after_s``: what happens after this robot time (s) does not
+    count (the run has shown what it is for); before it any trip is trouble. A loaded machine's late
+    packets count as lost too: a stale trip 1 ms into a collision, before its detection, is the
+    machine's, and the run is tried again."""
     lost = {e["cycle"] for e in b["controller_events"] if e["event"] == "measurements_lost"}
+    excused = lost_runs_trip and after_s is None
     stale = [
         e
         for e in b["controller_events"]
         if e["event"] == "fault"
-        and not (lost_runs_trip and e["fault"] == "stale_measurement" and e["cycle"] - 3 in lost)
+        and not (excused and e["fault"] == "stale_measurement" and e["cycle"] - 3 in lost)
         and (after_s is None or e["t"] <= after_s)
     ]
     brakes = [e for e in b["watchdog_events"] if after_s is None or e["t"] <= after_s]
