@@ -88,7 +88,7 @@ class Imu:
     def read(self, t_sample: float, acc: np.ndarray, gyro: np.ndarray) -> ImuSample:
         """One bus cycle: the ideal readings ``acc`` (m/s^2) and ``gyro`` (rad/s) in the sensor
         frame at ``t_sample`` -> the sample the controller receives this cycle."""
-        return self.read_joined(t_sample, np.concatenate((acc, gyro)).astype(float))
+        return self.read_joined(t_sample, np.concatenate((acc, gyro), dtype=float))
 
     def read_joined(self, t_sample: float, ideal: np.ndarray) -> ImuSample:
         """``read`` with both ideal readings in one float array ``ideal`` (6,), acc then gyro."""

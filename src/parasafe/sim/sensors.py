@@ -40,7 +40,7 @@ class Sensors:
         """The sensors' sample at time t (s) of the true joint angles qa, qp (3,) (rad) and the applied
         torques (3,) (Nm): each angle rounded to its encoder's resolution 2 pi / counts, the torques
         with their read-back noise."""
-        return self.read_joints(t, np.concatenate((qa, qp)).astype(float), tau_applied)
+        return self.read_joints(t, np.concatenate((qa, qp), dtype=float), tau_applied)
 
     def read_joints(self, t: float, q: np.ndarray, tau_applied: np.ndarray) -> Measurement:
         """``read`` with both encoders' angles in one fresh float array ``q`` (6,), qa then qp, which
