@@ -234,7 +234,7 @@ class Twin:
         """
         tau_cmd = as_vector(tau_cmd, 3, "tau_cmd (Nm)")
         lim = self.params.torque_limit
-        # np.clip's result by two ufuncs, which cost a third of its call on a 3-vector
+        # np.clip's result by two ufuncs, cheaper than np.clip's own call on a 3-vector
         self.tau_applied = np.minimum(np.maximum(tau_cmd * self.torque_scale, -lim), lim)
         self.data.ctrl[:] = self.tau_applied
         mujoco.mj_step(self.model, self.data, nstep=self.n_sub)
