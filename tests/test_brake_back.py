@@ -24,6 +24,7 @@ from parasafe.control.events import note_line
 from parasafe.control.modes import MODE_LIST, Mode
 from parasafe.control.settings import REACTION_LIMITS_DEFAULT, ReactionSettings, Strategy
 from parasafe.control.trajectory import plan_point_to_point, return_on_line
+from parasafe.errors import InputError
 from parasafe.experiments.metrics import RELEASE_FORCE_N
 from parasafe.experiments.run import run
 from parasafe.experiments.scenario import load_scenario
@@ -66,6 +67,32 @@ def test_the_brake_back_retraces_the_line_of_the_motion(v0):
     fd = (p[2:] - p[:-2]) / (2 * h)
     # a central difference is off by at most jerk h^2 / 6 on each axis (each axis' jerk within its limit)
     assert np.all(np.abs(fd - v[1:-1]) <= jerk * h**2 / 6 * (1 + 1e-6) + 1e-12)
+
+
+@pytest.mark.parametrize("share", [0.5, 0.25])
+def test_the_return_arrives_at_its_share_and_the_stop_brakes_in_full(share):
+    """The return (the acceleration along v0, the arrival at p0) stays within ``return_share`` of
+    the line's limit; the stop brakes as without it: the same turn point, reached at the same time."""
+    p0, v0 = np.array([0.02, -0.03, 0.05]), np.array([0.0, 0.4, 0.0])
+    u = v0 / np.linalg.norm(v0)
+    a_line = min(REACTION_LIMITS_DEFAULT.acceleration[k] / abs(u[k]) for k in range(3) if u[k] != 0.0)
+    full = return_on_line(p0, v0, np.zeros(3), REACTION_LIMITS_DEFAULT, t0=T0)
+    part = return_on_line(p0, v0, np.zeros(3), REACTION_LIMITS_DEFAULT, t0=T0, return_share=share)
+    (ts_f, p_f, _, a_f), (ts_p, p_p, v_p, a_p) = _samples(full), _samples(part)
+    assert (a_f @ u).max() == pytest.approx(a_line, rel=1e-6)  # full: arrives at the full limit
+    assert (a_p @ u).max() <= share * a_line * (1 + 1e-9)
+    assert (a_p @ u).min() == pytest.approx(-a_line, rel=1e-6)  # the stop and the reverse in full
+    turn_f, turn_p = int(np.argmax(p_f @ u)), int(np.argmax(p_p @ u))
+    assert ts_p[turn_p] == pytest.approx(ts_f[turn_f], abs=2e-4)
+    assert (p_p @ u)[turn_p] == pytest.approx((p_f @ u)[turn_f], rel=1e-6)
+    np.testing.assert_allclose(p_p[-1], p0, atol=1e-12)
+    np.testing.assert_allclose(v_p[-1], 0.0, atol=1e-12)
+    assert part.end_time > full.end_time  # the gentler arrival takes longer
+
+
+def test_a_return_share_outside_its_range_is_an_error():
+    with pytest.raises(InputError, match="return_share"):
+        return_on_line(np.zeros(3), np.array([0.0, 0.4, 0.0]), np.zeros(3), return_share=0.0)
 
 
 def test_no_line_to_brake_on_is_none():

@@ -82,9 +82,11 @@ def test_stiffness_change_is_continuous():
 
 
 def _step(p, t, F, st):
-    """One cycle of the compiled planner with the default detector (the paper's fixed thresholds) on F."""
+    """One cycle of the compiled planner with the default detector (the paper's fixed thresholds, armed) on F."""
     F = np.asarray(F, float)
-    det = _core.Detector(detection_config(DetectionSettings()), 1e-3).update(F, st.core, np.zeros(3), np.zeros(3))
+    det = _core.Detector(detection_config(DetectionSettings(), armed=True), 1e-3).update(
+        F, st.core, np.zeros(3), np.zeros(3)
+    )
     return p.step(t, F, det, st.core)
 
 

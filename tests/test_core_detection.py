@@ -60,12 +60,16 @@ def _python_cycle():
         yield
 
 
-def detection_config(settings: DetectionSettings) -> _core.DetectionConfig:
+def detection_config(settings: DetectionSettings, armed: bool = False) -> _core.DetectionConfig:
     """The controller's detector config of ``settings``; thresholds None: ThresholdSettings()'s, as
-    the reference detector takes them (the paper's fixed ones)."""
+    the reference detector takes them (the paper's fixed ones). ``armed``: from its first cycle, for
+    tests that give a fresh detector one cycle of a contact (the start's rule: test_noise_floor.py)."""
     if settings.thresholds is None:
         settings = dataclasses.replace(settings, thresholds=ThresholdSettings())
-    return core_config.detection_config(settings, kind="momentum")  # kind: only for thresholds None
+    c = core_config.detection_config(settings, kind="momentum")  # kind: only for thresholds None
+    if armed:
+        c.thresholds.arm_after_s = 0.0
+    return c
 
 
 def core_command(cmd: Command) -> _core.Command:

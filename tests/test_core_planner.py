@@ -339,7 +339,7 @@ def test_a_core_planner_without_a_trajectory_goes_to_zero_g_from_the_measured_po
         qs.lever_m, qs.max_distance_m, STIFFNESS_BLEND_S,
     )  # fmt: skip
     st = robot.update_unchecked(robot.inverse_kinematics(x)[0::3], np.zeros(3), x)
-    det = _core.Detector(detection_config(s.detection), s.dt)
+    det = _core.Detector(detection_config(s.detection, armed=True), s.dt)
     F = np.array([30.0, 0.0, 0.0])
     out = core.step(0.5, F, det.update(F, st.core, np.zeros(3), np.zeros(3)), st.core)
     assert core.mode == _core.Mode.ZERO_G and out.zero_g and np.array_equal(out.x_d, st.x)

@@ -49,6 +49,46 @@ def test_at_10x_noise_the_controller_warns_once_with_the_delay_it_costs():
     assert delay == pytest.approx(max(1e3 * np.array(raised) / CONTACT_RAMP_PER_S), abs=0.06)
 
 
+@pytest.mark.parametrize("name", ["free_motion_0.42", "free_motion_0.05", "free_motion_diagonal_0.42"])
+def test_at_10x_noise_the_start_is_no_contact(name):
+    """The estimator starts from one sample and the raised floor needs samples of the noise: armed
+    from the first cycle, the second cycle's F^ read M_z 1.15 x eps_r at 10x noise and two of these
+    free motions reacted in free space. Armed after arm_after_s, none does, and once armed the
+    estimate stays inside the 1.5 margin the thresholds were fitted with (1 / 1.5 of eps_r)."""
+    sc = load_scenario(name).replace({"twin.sensors.noise_scale": 10.0, "duration": 1.0})
+    res = run(sc, warn=False)
+    assert res.metrics.detection_s is None, res.metrics.detection_s
+    t, F, eps = res.log["t"], res.log["F_hat"], res.log["eps_r_t"]
+    armed = t >= default_thresholds("fusion").arm_after_s
+    assert np.abs(F[armed] / eps[armed]).max() < 1 / 1.5 * 1.3  # the fit's margin, with 30 % of it left
+    # it arms well before the robot has moved: micrometres from its start
+    assert np.abs(res.log["x"][~armed][:, :2] - res.log["x"][0, :2]).max() < 1e-4
+
+
+def test_the_monitor_learns_every_sample_until_the_detector_arms():
+    """Noise 5x the calibrated level, over the arming's 10 cycles (300 seeds): gated at the
+    calibrated level most samples are left out and 1 run in 20 ends below 0.3 sigma; learned from
+    every sample the running mean ends near sigma (its median within 25 %), 19 runs in 20 above
+    0.6 sigma (a chi-square of 9 degrees of freedom has its 5th percentile at 0.37: sqrt 0.61)."""
+    th = ThresholdSettings(noise=(0.5, 0.5, 0.05))
+    s = 5 * np.asarray(th.noise)
+    n = round(default_thresholds("fusion").arm_after_s / 1e-3)
+    assert n == 10
+    gated, ungated = [], []
+    for seed in range(300):
+        rng = np.random.default_rng(seed)
+        g, u = (_core.NoiseMonitor(fill(_core.ThresholdConfig(), th), 1e-3) for _ in range(2))
+        for _ in range(n):
+            F = rng.normal(0.0, s)
+            g.update(F, False)
+            u.update(F, False, gated=False)
+        gated.append(g.sigma / s)
+        ungated.append(u.sigma / s)
+    assert np.all(np.percentile(gated, 5, axis=0) < 0.3)
+    assert np.all(np.abs(np.median(ungated, axis=0) - 1.0) < 0.25)
+    assert np.all(np.percentile(ungated, 5, axis=0) > 0.6)
+
+
 def test_the_monitor_measures_white_noise_and_ignores_a_contact_onset():
     """On white noise of sigma s the monitor's sigma converges to s (within 10 % after 5 windows) and
     raises the floor by noise_gain (s - noise); a contact's ramp (1 N/ms) on top, flagged detected

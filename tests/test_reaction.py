@@ -26,6 +26,7 @@ import pytest
 import parasafe
 from parasafe.contact.impact import braked_peak_force, braking_force_limit, passive_peak_force, quarter_period
 from parasafe.contact.iso_ts_15066 import reduced_mass
+from parasafe.control.settings import default_thresholds
 from parasafe.experiments.build import build
 from parasafe.experiments.run import run
 from parasafe.experiments.scenario import library, load_scenario
@@ -151,7 +152,9 @@ def test_no_detection_in_free_motion(name):
     m, log = res.metrics, res.log
     assert not m.detected, f"false detection, max |F^| = {m['max_abs_F_hat']}"
     ok = np.all(np.isfinite(log["eps_r_t"]), axis=1)
-    assert ok.all() and np.all(np.abs(log["F_hat"]) < log["eps_r_t"])
+    armed = log["t"] >= default_thresholds("fusion").arm_after_s - 1e-9  # thresholds NaN before
+    assert ok[armed].all() and not ok[~armed].any()
+    assert np.all(np.abs(log["F_hat"][armed]) < log["eps_r_t"][armed])
     assert m.fault is None and m.contact_start_s is None
 
 

@@ -84,7 +84,7 @@ def test_zero_g_settles_only_once_no_contact_is_detected(robot):
     def planner(settle_s: float) -> _core.Planner:
         return core_planner(robot, hold(x), ReactionSettings(strategy="zero_g", zero_g_settle_s=settle_s))
 
-    det = _core.Detector(detection_config(DetectionSettings()), 1e-3)
+    det = _core.Detector(detection_config(DetectionSettings(), armed=True), 1e-3)
     F, zero = np.array([0.0, 15.0, 0.0]), np.zeros(3)
     p = planner(0.1)
     out = p.step(0.1, F, det.update(F, st, zero, zero), st)

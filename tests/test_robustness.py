@@ -44,6 +44,34 @@ def test_nominal_fault_no_false_detection_and_no_missed_contact(tmp_path):
     assert res.findings["nominal"]["breaks"] == []
 
 
+def test_a_three_cycle_measurement_delay_trips_nothing(tmp_path):
+    """A required level: measurements 3 ms late. The moves away after a stop (the brake back's
+    return, the retrace) leave the impedance terms the room the late measurements ask for
+    (ReactionSettings.return_share); at their full share three 0.4 m/s runs tripped on the torque
+    limit after the release."""
+    res = rob.robustness(tmp_path, faults=["delay_3"], workers=1, show=False)
+    assert all(r.supervisor_fault is None for r in res.runs), [(r.scenario, r.supervisor_fault) for r in res.runs]
+    # the feedforward's share of the limit is torque_margin (0.6); what the late impedance terms add
+    # on top stays below the rest of the limit, with room
+    assert max(r.max_torque_ratio for r in res.runs) < 0.9, [(r.scenario, r.max_torque_ratio) for r in res.runs]
+    for r in res.runs:
+        if r.kind == "free":
+            assert not r.detected, r
+        else:
+            assert r.detected and r.released and not r.missed, r
+    assert res.summary[0].supervisor_trips == 0
+    # the same sweep with the moves away at the reaction's whole share (`--set` of the CLI) trips
+    full = rob.robustness(
+        tmp_path / "full",
+        faults=["delay_3"],
+        workers=1,
+        show=False,
+        settings=(("controller.reaction.return_share", 1.0),),
+    )
+    assert full.summary[0].supervisor_trips > 0 and "torque_limit" in full.summary[0].trip_codes
+    assert "--set controller.reaction.return_share=1.0" in (tmp_path / "full" / "report.md").read_text()
+
+
 def test_quick_sweep_writes_table_plot_and_report(tmp_path):
     """`parasafe robustness --quick` restricted to two faults: the files and their columns.
     drop_10% is one of them: lost frames must not disturb the estimate (regression: the
@@ -68,6 +96,7 @@ def test_quick_sweep_writes_table_plot_and_report(tmp_path):
         "supervisor_trips",
         "trip_codes",
         "max_free_F_hat_ratio",
+        "max_torque_ratio",
     ):
         assert col in rows[0], col
     with (out / "robustness_runs.csv").open() as fh:
@@ -109,6 +138,7 @@ def test_findings_say_where_it_breaks():
         zero_g_triggered=False,
         supervisor_fault=None,
         free_F_hat_ratio=0.1,
+        max_torque_ratio=0.2,
         strategy="auto",
     )
     rows = [

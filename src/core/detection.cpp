@@ -23,7 +23,7 @@ void NoiseMonitor::reset() {
   warned_ = false;
 }
 
-void NoiseMonitor::update(const Vec3& F_hat, bool detected) {
+void NoiseMonitor::update(const Vec3& F_hat, bool detected, bool gated) {
   if (!started_) {
     started_ = true;
     mean_ = F_hat;
@@ -34,7 +34,7 @@ void NoiseMonitor::update(const Vec3& F_hat, bool detected) {
   bool above = false;
   for (int j = 0; j < 3; ++j) {
     const double dd = d[j] * d[j];
-    if (!detected && c_.noise[j] > 0.0 && dd <= c_.noise_gate * c_.noise_gate * var_[j]) {
+    if (!detected && c_.noise[j] > 0.0 && (!gated || dd <= c_.noise_gate * c_.noise_gate * var_[j])) {
       // a running mean until a window's worth is learned (the calibrated level counting as one)
       const double a = std::max(a_var_, 1.0 / (learned_[j] + 2.0));
       var_[j] = var_[j] + a * (dd - var_[j]);
@@ -49,12 +49,13 @@ void NoiseMonitor::update(const Vec3& F_hat, bool detected) {
 }
 
 Detector::Detector(const DetectionConfig& config, double dt)
-    : thresholds_(config.thresholds), squeeze_(config.quasi_static, dt), noise_(config.thresholds, dt) {}
+    : thresholds_(config.thresholds), squeeze_(config.quasi_static, dt), noise_(config.thresholds, dt), dt_(dt) {}
 
 void Detector::reset() {
   squeeze_.reset();
   noise_.reset();
   out_ = Detection();
+  since_start_s_ = 0.0;
 }
 
 const Detection& Detector::update(const Vec3& F_hat, const ModelState& st, const Vec3& xd_d, const Vec3& xdd_d,
@@ -62,11 +63,18 @@ const Detection& Detector::update(const Vec3& F_hat, const ModelState& st, const
   out_.eps_r = eps_r(thresholds_, xd_d, xdd_d) + noise_.raise();  // the floor raised by the online noise
   out_.eps_g = eps_g(thresholds_, out_.eps_r);
   out_.squeeze = squeeze_.update(F_hat, st, xdd_d);
-  out_.transient = exceeds(F_hat, out_.eps_r);
-  out_.gross = exceeds(F_hat, out_.eps_g);
+  // the estimator starts from one sample, and a floor raised by the noise needs samples of it: the
+  // transient path arms after arm_after_s (from rest, the robot has barely moved by then). Until
+  // then the noise is learned from every sample: a gate at the calibrated level would leave out the
+  // very noise that is above it.
+  const bool armed = since_start_s_ >= thresholds_.arm_after_s - 1e-12;
+  since_start_s_ += dt_;
+  out_.armed = armed;
+  out_.transient = armed && exceeds(F_hat, out_.eps_r);
+  out_.gross = armed && exceeds(F_hat, out_.eps_g);
   out_.quasi_static = out_.squeeze.loaded;
   out_.chain = out_.squeeze.chain;
-  noise_.update(F_hat, out_.transient || out_.quasi_static || suspected);
+  noise_.update(F_hat, out_.transient || out_.quasi_static || suspected, armed);
   return out_;
 }
 

@@ -326,7 +326,7 @@ Outcome Planner::brake_back(double t, const ModelState& st, const ReactionPlan& 
   start_state(st, p0_desired, v0_desired, a0_desired, p0, v0, a0);
   const MotionLimits limits = motor_limited(s.limits, st, robot_->p.torque_limit, s.torque_margin, v0);
   Trajectory back;
-  if (!return_on_line(p0, v0, a0, limits, t, back)) {  // no line to brake on: the plan from the moving state
+  if (!return_on_line(p0, v0, a0, limits, t, back, s.return_share)) {  // no line to brake on: the plan from the moving state
     events_.n_history -= 1;
     if (plan.zero_g) return enter_zero_g(t, st, ZeroGReason::kStrategy, int(s.strategy));
     events_.add_history(plan.name);
@@ -373,7 +373,8 @@ Outcome Planner::plan_at_rest(double t, const Vec3& F_hat, const ModelState& st,
     }
     ev.add_history(Executed::kRetrace);
     note(t, NoteCode::kRetraces, 0, std::hypot(target[0] - st.x[0], target[1] - st.x[1]));
-    return start(t, st, target, p0, Vec3::Zero(), Vec3::Zero());
+    // a move away after the stop: the impedance terms get the room (ReactionSettings.return_share)
+    return start(t, st, target, p0, Vec3::Zero(), Vec3::Zero(), config_.return_share);
   }
   if (plan.zero_g) return enter_zero_g(t, st, ZeroGReason::kStrategy, int(config_.strategy));
   ev.add_history(plan.name);
@@ -497,11 +498,12 @@ Outcome Planner::release(double t, const Vec3& F_hat, const ModelState& st, cons
 }
 
 Outcome Planner::start(double t, const ModelState& st, const Vec3& target, const Vec3& p0_desired,
-                       const Vec3& v0_desired, const Vec3& a0_desired) {
+                       const Vec3& v0_desired, const Vec3& a0_desired, double margin_share) {
   const ReactionConfig& s = config_;
   Vec3 p0, v0, a0;
   start_state(st, p0_desired, v0_desired, a0_desired, p0, v0, a0);
-  const MotionLimits limits = motor_limited(s.limits, st, robot_->p.torque_limit, s.torque_margin, target - p0);
+  const MotionLimits limits =
+      motor_limited(s.limits, st, robot_->p.torque_limit, margin_share * s.torque_margin, target - p0);
   Trajectory reaction;
   if (!reaction_trajectory(p0, v0, a0, target, limits, t, reaction))  // line 21
     return enter_zero_g(t, st, ZeroGReason::kNoTrajectory);

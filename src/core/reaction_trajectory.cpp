@@ -57,9 +57,10 @@ void start(Trajectory& tr, double t0, double duration, const Vec3& p0, const Vec
 }
 
 // One jerk-limited profile of ``length`` (m, may be 0) along the unit direction u from p0, the
-// limits the tightest of limit_k / |u_k|; v0 and a0 are taken along u
+// limits the tightest of limit_k / |u_k|; v0 and a0 are taken along u. ``forward_share`` scales the
+// acceleration along +u only (the jerk with it), what a return to p0 uses to arrive.
 bool line_profile(const Vec3& p0, const Vec3& u, const Vec3& v0, const Vec3& a0, double length,
-                  const MotionLimits& limits, double t0, Trajectory& out) {
+                  const MotionLimits& limits, double t0, Trajectory& out, double forward_share = 1.0) {
   const double inf = std::numeric_limits<double>::infinity();
   double v = inf, a = inf, j = inf;
   for (int k = 0; k < 3; ++k) {
@@ -81,6 +82,10 @@ bool line_profile(const Vec3& p0, const Vec3& u, const Vec3& v0, const Vec3& a0,
   inp.max_velocity = {v};
   inp.max_acceleration = {a};
   inp.max_jerk = {j};
+  if (forward_share < 1.0) {
+    inp.max_acceleration = {forward_share * a};
+    inp.min_acceleration = std::array<double, 1>{-a};
+  }
   if (!succeeded(otg.calculate(inp, traj))) return false;
   start(out, t0, traj.get_duration(), p0, v0.dot(u) * u, a0.dot(u) * u, p0 + length * u);
   out.n_dof = 1;
@@ -129,11 +134,11 @@ bool reaction_trajectory(const Vec3& p0, const Vec3& v0, const Vec3& a0, const V
 }
 
 bool return_on_line(const Vec3& p0, const Vec3& v0, const Vec3& a0, const MotionLimits& limits, double t0,
-                    Trajectory& out) {
+                    Trajectory& out, double return_share) {
   const double n = v0.norm();
   if (!(n > 0.0) || !std::isfinite(n)) return false;
   Trajectory line;
-  if (!line_profile(p0, v0 / n, v0, a0, 0.0, limits, t0, line)) return false;
+  if (!line_profile(p0, v0 / n, v0, a0, 0.0, limits, t0, line, return_share)) return false;
   out = line;
   return true;
 }

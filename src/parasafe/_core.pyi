@@ -938,7 +938,7 @@ def reaction_trajectory(p0: Annotated[NDArray[numpy.float64], dict(shape=(3), or
     Algorithm 1 line 21 by Ruckig's C++ library (trajectory.hpp); None when Ruckig finds no trajectory
     """
 
-def return_on_line(p0: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], v0: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], a0: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], limits: MotionLimits, t0: float) -> Trajectory | None:
+def return_on_line(p0: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], v0: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], a0: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], limits: MotionLimits, t0: float, return_share: float = 1.0) -> Trajectory | None:
     """
     The brake back (trajectory.hpp): on the line of v0 back to rest at p0; None for v0 = 0 or no trajectory
     """
@@ -1329,6 +1329,12 @@ class ThresholdConfig:
     @noise_warn_ratio.setter
     def noise_warn_ratio(self, arg: float, /) -> None: ...
 
+    @property
+    def arm_after_s(self) -> float: ...
+
+    @arm_after_s.setter
+    def arm_after_s(self, arg: float, /) -> None: ...
+
 def eps_r(config: ThresholdConfig, xd_d: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], xdd_d: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
 
 def eps_g(config: ThresholdConfig, eps_r: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
@@ -1548,6 +1554,12 @@ class Detection:
     def quasi_static(self, arg: bool, /) -> None: ...
 
     @property
+    def armed(self) -> bool: ...
+
+    @armed.setter
+    def armed(self, arg: bool, /) -> None: ...
+
+    @property
     def eps_r(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]: ...
 
     @eps_r.setter
@@ -1579,7 +1591,7 @@ class NoiseMonitor:
 
     def __init__(self, config: ThresholdConfig, dt: float) -> None: ...
 
-    def update(self, F_hat: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], detected: bool) -> None: ...
+    def update(self, F_hat: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], detected: bool, gated: bool = True) -> None: ...
 
     @property
     def sigma(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
@@ -2413,6 +2425,12 @@ class ReactionConfig:
 
     @torque_margin.setter
     def torque_margin(self, arg: float, /) -> None: ...
+
+    @property
+    def return_share(self) -> float: ...
+
+    @return_share.setter
+    def return_share(self, arg: float, /) -> None: ...
 
     @property
     def elbow_opening_angle(self) -> float: ...

@@ -630,6 +630,7 @@ def robustness_table(summary: list, title: str) -> Table:
         "max release ms collision / clamping",
         "unreleased",
         "max |F^|/eps_r before contact",
+        "max |tau|/limit",
         "trips",
     ):
         t.add_column(col, justify="left" if col in ("fault", "trips") else "right")
@@ -642,6 +643,7 @@ def robustness_table(summary: list, title: str) -> Table:
             f"{_fmt(s.max_collision_release_ms, 0)} / {_fmt(s.max_clamping_release_ms, 0)}",
             str(s.unreleased),
             _fmt(s.max_free_F_hat_ratio, 2),
+            _fmt(s.max_torque_ratio, 2),
             s.trip_codes or "0",
         )
     return t
@@ -654,12 +656,17 @@ def robustness(
     quick: bool = typer.Option(False, "--quick", help="3 contact scenarios and 1 free motion per fault"),
     workers: Workers = None,
     fault: list[str] | None = typer.Option(None, "--fault", help="run only this fault (repeatable; default: all)"),
+    sets: list[str] = typer.Option(
+        [],
+        "--set",
+        help="KEY=VALUE: a scenario key set in every run (repeat), e.g. controller.reaction.return_share=1",
+    ),  # fmt: skip
 ):
     """Contact scenarios and free motions under seeded faults (sensor noise, torque constant, mass and
     friction error, delay, lost frames): table, robustness.csv/.json, robustness.png and report.md."""
     from .studies.robustness import robustness as run_robustness
 
-    res = run_robustness(out, quick=quick, workers=workers, faults=fault or None)
+    res = run_robustness(out, quick=quick, workers=workers, faults=fault or None, settings=_key_values(sets))
     console.print(robustness_table(res.summary, f"robustness sweep ({len(res.runs)} runs, {res.wall_time_s:.0f} s)"))
     for f, found in res.findings.items():
         if found["breaks"]:

@@ -25,6 +25,7 @@ class Detection:
     eps_g: np.ndarray  # (3,) this cycle's zero-g thresholds
     chain: int | None = None  # 1..3: the chain whose elbow the quasi-static path found loaded
     squeeze: SqueezeReading | None = None  # the quasi-static path's full reading
+    armed: bool = True  # the transient path runs (ThresholdSettings.arm_after_s after the start)
 
     @property
     def detected(self) -> bool:
@@ -34,9 +35,10 @@ class Detection:
 class NoiseMonitor:
     """The estimate's noise, online: per axis, m <- m + a_m (F^ - m) (time constant noise_mean_s)
     and, while no contact is detected, var <- var + a_v ((F^ - m)^2 - var) (noise_window_s) for the
-    samples within noise_gate sigma of m (a contact's onset is left out), a running mean until a
-    window's worth is learned. The variance starts at the calibrated level; ``raise_`` =
-    noise_gain x max(sigma - noise, 0), zero on an axis whose calibrated noise is 0."""
+    samples within noise_gate sigma of m (a contact's onset is left out; every sample until the
+    detector arms), a running mean until a window's worth is learned. The variance starts at the
+    calibrated level; ``raise_`` = noise_gain x max(sigma - noise, 0), zero on an axis whose
+    calibrated noise is 0."""
 
     def __init__(self, thresholds: ThresholdSettings, dt: float):
         th = self.thresholds = thresholds
@@ -58,7 +60,7 @@ class NoiseMonitor:
     def sigma(self) -> np.ndarray:
         return np.sqrt(self.var)
 
-    def update(self, t: float, F_hat: np.ndarray, detected: bool) -> None:
+    def update(self, t: float, F_hat: np.ndarray, detected: bool, gated: bool = True) -> None:
         th = self.thresholds
         if self.mean is None:
             self.mean = np.array(F_hat, float)
@@ -66,7 +68,7 @@ class NoiseMonitor:
         d = F_hat - self.mean
         self.mean = self.mean + self.a_mean * d
         if not detected:
-            ok = (self.noise > 0.0) & (d * d <= th.noise_gate * th.noise_gate * self.var)
+            ok = (self.noise > 0.0) & ((not gated) | (d * d <= th.noise_gate * th.noise_gate * self.var))
             # until a window's worth is learned, the running mean of the samples so far (the
             # calibrated level counting as one): the floor follows within cycles, not a window
             a = np.maximum(self.a_var, 1.0 / (self.learned + 2.0))
@@ -94,12 +96,15 @@ class Detector:
         self.thresholds = settings.thresholds if settings.thresholds is not None else ThresholdSettings()
         self.squeeze = QuasiStaticPath(settings.quasi_static, dt)
         self.noise = NoiseMonitor(self.thresholds, dt)
+        self.dt = dt
         self.last: Detection | None = None
+        self.since_start_s = 0.0
 
     def reset(self) -> None:
         self.last = None
         self.squeeze.reset()
         self.noise.reset()
+        self.since_start_s = 0.0
 
     def update(
         self,
@@ -116,7 +121,10 @@ class Detector:
         eps_r = th.eps_r(xd_d, xdd_d) + self.noise.raise_  # the floor raised by the online noise
         eps_g = th.eps_g(eps_r)
         sq = self.squeeze.update(F_hat, st, xdd_d)
-        det = Detection(exceeds(F_hat, eps_r), exceeds(F_hat, eps_g), sq.loaded, eps_r, eps_g, sq.chain, sq)
-        self.noise.update(t, np.asarray(F_hat, float), det.detected or suspected)
+        armed = self.since_start_s >= th.arm_after_s - 1e-12  # the estimator's start (arm_after_s)
+        self.since_start_s += self.dt
+        transient, gross = armed and exceeds(F_hat, eps_r), armed and exceeds(F_hat, eps_g)
+        det = Detection(transient, gross, sq.loaded, eps_r, eps_g, sq.chain, sq, armed)
+        self.noise.update(t, np.asarray(F_hat, float), det.detected or suspected, gated=armed)
         self.last = det
         return det

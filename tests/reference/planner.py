@@ -404,7 +404,7 @@ class ReactivePlanner:
         s = self.settings
         p0, v0, a0 = self._start_state(st, desired)
         limits = motor_limited(s.limits, st, self.robot.params.torque_limit, s.torque_margin, v0)
-        back = return_on_line(p0, v0, a0, limits, t0=t)
+        back = return_on_line(p0, v0, a0, limits, t0=t, return_share=s.return_share)
         if back is None:
             return False
         self.trajectory, self.mode, self._braking_back = back, Mode.REACTION, True
@@ -440,7 +440,7 @@ class ReactivePlanner:
                 return
             ev.reactions += (Strategy.RETRACE,)
             ev.notes.append(f"{t:.3f} s: retraces its path by {np.hypot(*(target[:2] - st.x[:2])) * 1e3:.0f} mm")
-            self._start(t, st, target, rest)
+            self._start(t, st, target, rest, self.settings.return_share)  # a move away after the stop
             return
         if plan.target is None:
             self._enter_zero_g(t, st, f"strategy {self.strategy.name}")
@@ -489,13 +489,19 @@ class ReactivePlanner:
         return st.x.copy(), st.xd.copy(), np.zeros(3)
 
     def _start(
-        self, t: float, st: ModelState, target: np.ndarray, desired: tuple[np.ndarray, np.ndarray, np.ndarray]
+        self,
+        t: float,
+        st: ModelState,
+        target: np.ndarray,
+        desired: tuple[np.ndarray, np.ndarray, np.ndarray],
+        margin_share: float = 1.0,
     ) -> None:
         """The reaction trajectory to the plan's ``target`` (line 21), from the ``desired`` state (the
         paper) or the measured one (``start_from``)."""
         s = self.settings
         p0, v0, a0 = self._start_state(st, desired)
-        limits = motor_limited(s.limits, st, self.robot.params.torque_limit, s.torque_margin, target - p0)
+        margin = margin_share * s.torque_margin
+        limits = motor_limited(s.limits, st, self.robot.params.torque_limit, margin, target - p0)
         self.trajectory = plan_reaction(p0, v0, a0, target, limits, t0=t)  # line 21
         self.mode = Mode.REACTION
         self.events.target = target

@@ -120,13 +120,13 @@ void bind_control(nb::module_& m) {
       "Algorithm 1 line 21 by Ruckig's C++ library (trajectory.hpp); None when Ruckig finds no trajectory");
   m.def(
       "return_on_line",
-      [](const Vec3& p0, const Vec3& v0, const Vec3& a0, const MotionLimits& limits,
-         double t0) -> std::optional<Trajectory> {
+      [](const Vec3& p0, const Vec3& v0, const Vec3& a0, const MotionLimits& limits, double t0,
+         double return_share) -> std::optional<Trajectory> {
         Trajectory tr;
-        if (!return_on_line(p0, v0, a0, limits, t0, tr)) return std::nullopt;
+        if (!return_on_line(p0, v0, a0, limits, t0, tr, return_share)) return std::nullopt;
         return tr;
       },
-      "p0"_a, "v0"_a, "a0"_a, "limits"_a, "t0"_a,
+      "p0"_a, "v0"_a, "a0"_a, "limits"_a, "t0"_a, "return_share"_a = 1.0,
       "The brake back (trajectory.hpp): on the line of v0 back to rest at p0; None for v0 = 0 or no trajectory");
   m.def(
       "transitions",

@@ -36,7 +36,8 @@ void bind_thresholds(nb::module_& m) {
       .def_rw("noise_mean_s", &ThresholdConfig::noise_mean_s)
       .def_rw("noise_window_s", &ThresholdConfig::noise_window_s)
       .def_rw("noise_gate", &ThresholdConfig::noise_gate)
-      .def_rw("noise_warn_ratio", &ThresholdConfig::noise_warn_ratio);
+      .def_rw("noise_warn_ratio", &ThresholdConfig::noise_warn_ratio)
+      .def_rw("arm_after_s", &ThresholdConfig::arm_after_s);
   m.def("eps_r", &eps_r, "config"_a, "xd_d"_a, "xdd_d"_a);
   m.def("eps_g", &eps_g, "config"_a, "eps_r"_a);
   m.def("exceeds", &exceeds, "F"_a, "eps"_a);
@@ -102,6 +103,7 @@ void bind_detector(nb::module_& m) {
       .def_rw("transient", &Detection::transient)
       .def_rw("gross", &Detection::gross)
       .def_rw("quasi_static", &Detection::quasi_static)
+      .def_rw("armed", &Detection::armed)
       .def_rw("eps_r", &Detection::eps_r)
       .def_rw("eps_g", &Detection::eps_g)
       .def_rw("chain", &Detection::chain)
@@ -109,7 +111,7 @@ void bind_detector(nb::module_& m) {
       .def_prop_ro("detected", &Detection::detected);
   nb::class_<NoiseMonitor>(m, "NoiseMonitor", "The estimate's noise, online (detection.hpp)")
       .def(nb::init<const ThresholdConfig&, double>(), "config"_a, "dt"_a)
-      .def("update", &NoiseMonitor::update, "F_hat"_a, "detected"_a)
+      .def("update", &NoiseMonitor::update, "F_hat"_a, "detected"_a, "gated"_a = true)
       .def_prop_ro("sigma", &NoiseMonitor::sigma, "N, N, Nm: 1 sigma")
       .def_prop_ro("raise_", [](const NoiseMonitor& n) { return n.raise(); })
       .def_prop_ro("warned", &NoiseMonitor::warned);

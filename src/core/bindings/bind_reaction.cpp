@@ -309,6 +309,7 @@ void bind_reaction(nb::module_& m) {
       .def_rw("eps_g_grace_s", &ReactionConfig::eps_g_grace_s)
       .def_rw("zero_g_settle_s", &ReactionConfig::zero_g_settle_s)
       .def_rw("torque_margin", &ReactionConfig::torque_margin)
+      .def_rw("return_share", &ReactionConfig::return_share)
       .def_rw("elbow_opening_angle", &ReactionConfig::elbow_opening_angle)
       .def_rw("elbow_opening_max", &ReactionConfig::elbow_opening_max)
       .def_rw("rest_speed", &ReactionConfig::rest_speed)

@@ -18,6 +18,7 @@ inline ReactionConfig reaction_defaults(Strategy strategy, int max_releases) {
   c.eps_g_grace_s = 0.02;
   c.zero_g_settle_s = 0.1;
   c.torque_margin = 0.6;
+  c.return_share = 0.5;
   c.elbow_opening_angle = 3.0 * deg;
   c.elbow_opening_max = 15.0 * deg;
   c.rest_speed = 0.05;

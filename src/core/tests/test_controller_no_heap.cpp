@@ -59,6 +59,7 @@ ControllerConfig defaults() {
   th.noise_window_s = 0.2;
   th.noise_gate = 4.0;
   th.noise_warn_ratio = 3.0;
+  th.arm_after_s = 0.01;
   QuasiStaticConfig& qs = c.detection.quasi_static;
   qs.enabled = true;
   qs.squeeze_N = 15.0;

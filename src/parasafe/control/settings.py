@@ -369,6 +369,13 @@ class ThresholdSettings:
         positive=True,
         high=1000.0,
     )
+    # The estimator starts from one sample (the fusion takes its first IMU sample as the offsets),
+    # and the floor raised by the noise needs samples of it (docs/estimators.md, "The detector's
+    # start"). From rest a task has barely moved the robot in these cycles, and Controller.reset
+    # is allowed from rest only.
+    arm_after_s: float = param(
+        0.01, "the transient path arms this long after the detector's start (or reset)", unit="s", low=0.0, high=1.0
+    )
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "floor", _vec3("detection", "floor (eps_r)", self.floor, positive=True))
@@ -642,6 +649,16 @@ class ReactionSettings:
     # control.reactions.motor_limited. 1.0 would let the supervisor trip on the torque limit.
     torque_margin: float = param(
         0.6, "share of the motors' torque limit the reaction's acceleration may use", low=0.05, high=1.0
+    )
+    # After the stop the robot moves away from a contact that no longer approaches (the brake back's
+    # return, the retrace): it needs no full braking, and the impedance terms need the room. A
+    # measurement 3 ms late adds ~10 Nm to them at the retrace's start (docs/clamping.md, "The brake back").
+    return_share: float = param(
+        0.5,
+        "share of torque_margin the moves away after a stop may use: the brake back's return to the "
+        "detection pose, and the retrace",
+        low=0.05,
+        high=1.0,
     )
     elbow_opening_angle: float = param(
         float(np.deg2rad(3.0)),

@@ -433,16 +433,25 @@ def plan_reaction(
 
 
 def return_on_line(
-    p0: ArrayLike, v0: ArrayLike, a0: ArrayLike, limits: MotionLimits = REACTION_LIMITS_DEFAULT, t0: float = 0.0
+    p0: ArrayLike,
+    v0: ArrayLike,
+    a0: ArrayLike,
+    limits: MotionLimits = REACTION_LIMITS_DEFAULT,
+    t0: float = 0.0,
+    return_share: float = 1.0,
 ) -> PlannedTrajectory | None:
     """The brake back (``_core.return_on_line``): from the state ``(p0, v0, a0)`` at ``t0`` on the
     line of ``v0`` back to rest at ``p0``, time-optimal and jerk-limited within ``limits`` (as
-    ``plan_reaction``'s on a line; ``a0`` taken along ``v0``). None when ``v0`` is zero or Ruckig
-    finds no trajectory."""
+    ``plan_reaction``'s on a line; ``a0`` taken along ``v0``), the acceleration along ``v0`` (the
+    return's arrival) at ``return_share`` of them. None when ``v0`` is zero or Ruckig finds no
+    trajectory."""
     p0, v0, a0 = _vec3("p0", p0), _vec3("v0", v0), _vec3("a0", a0)
     if not isinstance(limits, MotionLimits):
         raise InputError(f"limits = {limits!r}: must be a MotionLimits")
-    core = _core.return_on_line(p0, v0, a0, core_limits(limits), _finite("t0", t0))
+    share = _finite("return_share", return_share)
+    if not 0 < share <= 1:
+        raise InputError(f"return_share = {return_share!r}: must be in (0, 1]")
+    core = _core.return_on_line(p0, v0, a0, core_limits(limits), _finite("t0", t0), share)
     return None if core is None else PlannedTrajectory.from_core(core)
 
 

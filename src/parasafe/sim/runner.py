@@ -124,8 +124,8 @@ class ClosedLoop:
 
         Logged: t, x and xd (true pose and velocity), x_est and q_est (controller's FK), x_d,
         F_hat, eps_r_t (the detector's reaction thresholds of the cycle: they follow the commanded
-        motion; NaN where no detection ran, e.g. in a safe state), F_true (true external wrench on
-        the platform coordinates), f_contact (per obstacle:
+        motion; NaN where no detection ran: in a safe state, or before the detector armed), F_true
+        (true external wrench on the platform coordinates), f_contact (per obstacle:
         the force sensor's reading), squeeze (per clamped object), f_body (per obstacle and robot body
         of ``bodies``: the force that body exerts on it), tau, mode (index into MODES),
         closure (loop-closure error, m), the bodies touched and when, and the first contact's
@@ -158,7 +158,7 @@ class ClosedLoop:
             log["x_d"][k] = cmd.x_d
             log["F_hat"][k] = cmd.F_hat
             det = controller.cycle.detection
-            if det is not None and not cmd.mode.is_safe_state:
+            if det is not None and det.armed and not cmd.mode.is_safe_state:
                 log["eps_r_t"][k] = det.eps_r
             log["mode"][k] = cmd.mode.index
             log["tau"][k] = twin.tau_applied

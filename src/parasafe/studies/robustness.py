@@ -25,6 +25,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..experiments.batch import parallel_map, write_csv
+from ..experiments.build import robot_models
 from ..experiments.scenario import Scenario, load_scenario
 from .tables import rows_table
 
@@ -147,6 +148,7 @@ class RobustnessRun:
     trip_s: float | None
     tripped_before_contact: bool
     free_F_hat_ratio: float  # the largest |F^_j| / eps_r,j(t) before any contact
+    max_torque_ratio: float  # the largest applied |tau_j| / the motors' torque limit (1: at the limit)
 
 
 @dataclass(frozen=True)
@@ -171,6 +173,7 @@ class FaultSummary:
     zero_g_runs: int
     max_collision_detection_ms: float | None
     max_free_F_hat_ratio: float | None
+    max_torque_ratio: float | None
     supervisor_trips: int
     trip_codes: str
 
@@ -238,9 +241,12 @@ def scenario_names(quick: bool = False) -> tuple[tuple[str, ...], tuple[str, ...
     return (QUICK_CONTACT, QUICK_FREE) if quick else (CONTACT_SCENARIOS, FREE_SCENARIOS)
 
 
-def cases(quick: bool = False, faults=None) -> list[Case]:
+def cases(quick: bool = False, faults=None, settings: tuple[tuple[str, object], ...] = ()) -> list[Case]:
     contact, free = scenario_names(quick)
-    base = {name: load_scenario(name) for name in contact + free}
+    base = {
+        name: load_scenario(name).replace(dict(settings)) if settings else load_scenario(name)
+        for name in contact + free
+    }
     out = []
     for f in fault_names(faults):
         for name in contact + free:
@@ -269,6 +275,7 @@ def run_case(case: Case) -> RobustnessRun:
     ok = np.all(np.isfinite(eps_t), axis=1)
     ratio = float((np.abs(log["F_hat"][free][ok]) / eps_t[ok]).max()) if ok.any() else 0.0
     kind = _kind(sc)
+    torque_limit = robot_models(sc)[1].torque_limit
     return RobustnessRun(
         fault=case.fault,
         scenario=sc.name,
@@ -291,6 +298,7 @@ def run_case(case: Case) -> RobustnessRun:
         and m.fault_s is not None
         and (m.contact_start_s is None or m.fault_s <= m.contact_start_s),
         free_F_hat_ratio=round(ratio, 3),
+        max_torque_ratio=round(float(np.abs(log["tau"]).max()) / torque_limit, 3),
     )
 
 
@@ -332,6 +340,7 @@ def summarize(rows: list[RobustnessRun]) -> list[FaultSummary]:
                 zero_g_runs=sum(bool(r.zero_g_triggered) for r in rs),
                 max_collision_detection_ms=max(coll_det) if coll_det else None,
                 max_free_F_hat_ratio=max((r.free_F_hat_ratio for r in rs), default=None),
+                max_torque_ratio=max((r.max_torque_ratio for r in rs), default=None),
                 supervisor_trips=len(trips),
                 trip_codes=_trip_codes(trips, len(rs)),
             )
@@ -430,13 +439,20 @@ def _fmt(v, digits=0, unit=""):
 
 
 def _report(
-    summary: list[FaultSummary], rows: list[RobustnessRun], quick: bool, faults: list[str], wall_s: float, path: Path
+    summary: list[FaultSummary],
+    rows: list[RobustnessRun],
+    quick: bool,
+    faults: list[str],
+    wall_s: float,
+    path: Path,
+    settings: tuple[tuple[str, object], ...] = (),
 ) -> None:
     found = findings(summary, rows)
     cmd = (
         "parasafe robustness"
         + (" --quick" if quick else "")
         + ("" if faults == list(FAULTS) else "".join(f" --fault {f}" for f in faults))
+        + "".join(f" --set {k}={json.dumps(v)}" for k, v in settings)
     )
     contact, free = scenario_names(quick)
     lines = [
@@ -461,6 +477,7 @@ def _report(
                 ),
                 ("unreleased", lambda s: s.unreleased),
                 ("max \\|F^\\| / threshold before contact", lambda s: _fmt(s.max_free_F_hat_ratio, 2)),
+                ("max \\|tau\\| / limit", lambda s: _fmt(s.max_torque_ratio, 2)),
                 ("trips", lambda s: s.trip_codes or 0),
             ],
         ),
@@ -585,17 +602,23 @@ def _plot(summary: list[FaultSummary], rows: list[RobustnessRun], path: Path) ->
 
 
 def robustness(
-    out: str | Path, quick: bool = False, workers: int | None = None, faults=None, show: bool = True
+    out: str | Path,
+    quick: bool = False,
+    workers: int | None = None,
+    faults=None,
+    show: bool = True,
+    settings: tuple[tuple[str, object], ...] = (),
 ) -> RobustnessResult:
     """Run the sweep; writes robustness.csv, robustness_runs.csv, robustness.json, robustness.png and
     report.md to ``out`` and returns the result (per fault, per run, the findings).
 
-    ``faults``: names from FAULTS (default: all); ``quick``: 3 contact scenarios and 1 free motion."""
+    ``faults``: names from FAULTS (default: all); ``quick``: 3 contact scenarios and 1 free motion;
+    ``settings``: (scenario key, value) pairs set in every run (the controller's, to compare)."""
     out = Path(out)
     names = fault_names(faults)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    cs = cases(quick, names)
+    cs = cases(quick, names, settings)
     rows = parallel_map(run_case, cs, "robustness runs", workers, show=show)
     summary = summarize(rows)
     wall = time.perf_counter() - t0
@@ -613,5 +636,5 @@ def robustness(
     )
     (out / "robustness.json").write_text(json.dumps(result.as_dict(), indent=2) + "\n")
     _plot(summary, rows, out / "robustness.png")
-    _report(summary, rows, quick, names, wall, out / "report.md")
+    _report(summary, rows, quick, names, wall, out / "report.md", settings)
     return result

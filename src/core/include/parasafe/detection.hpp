@@ -19,6 +19,7 @@ struct Detection {
   bool transient = false;     // any |F^_j| >= eps_r,j: a reaction (Algorithm 1 line 4)
   bool gross = false;         // any |F^_j| >= eps_g,j: zero-g (line 1)
   bool quasi_static = false;  // a chain's elbow is loaded (the squeeze path)
+  bool armed = false;         // the transient path runs (ThresholdConfig::arm_after_s after the start)
   Vec3 eps_r = Vec3::Zero();  // this cycle's reaction thresholds
   Vec3 eps_g = Vec3::Zero();  // this cycle's zero-g thresholds
   int chain = 0;              // 1..3: the chain whose elbow the quasi-static path found loaded (0: none)
@@ -28,14 +29,14 @@ struct Detection {
 
 // The estimate's noise, online (control.detection.NoiseMonitor): per axis m <- m + a_m (F^ - m)
 // and, while no contact is detected, var <- var + a_v ((F^ - m)^2 - var) for the samples within
-// noise_gate sigma of m (a running mean until a window's worth is learned); the variance starts
-// at the calibrated level. raise = noise_gain x
-// max(sigma - noise, 0), zero on an axis whose calibrated noise is 0.
+// noise_gate sigma of m (a running mean until a window's worth is learned; ``gated`` false: every
+// sample, while the noise is not known yet); the variance starts at the calibrated level.
+// raise = noise_gain x max(sigma - noise, 0), zero on an axis whose calibrated noise is 0.
 class NoiseMonitor {
  public:
   NoiseMonitor(const ThresholdConfig& config, double dt);
   void reset();
-  void update(const Vec3& F_hat, bool detected);
+  void update(const Vec3& F_hat, bool detected, bool gated = true);
   const Vec3& raise() const { return raise_; }
   Vec3 sigma() const { return var_.cwiseSqrt(); }
   const Vec3& mean() const { return mean_; }
@@ -68,6 +69,8 @@ class Detector {
   QuasiStaticPath squeeze_;
   NoiseMonitor noise_;
   Detection out_;
+  double dt_;
+  double since_start_s_ = 0.0;
 };
 
 }  // namespace parasafe

@@ -82,7 +82,8 @@ class Planner {
   Outcome correct(double t, const Vec3& F_hat, const ModelState& st, const Detection& det, int chain);
   Outcome stop(double t, const ModelState& st);
   Outcome release(double t, const Vec3& F_hat, const ModelState& st, const Detection& det, int chain);
-  Outcome start(double t, const ModelState& st, const Vec3& target, const Vec3& p0, const Vec3& v0, const Vec3& a0);
+  Outcome start(double t, const ModelState& st, const Vec3& target, const Vec3& p0, const Vec3& v0, const Vec3& a0,
+                double margin_share = 1.0);
   Outcome brake_back(double t, const ModelState& st, const ReactionPlan& plan, const Vec3& p0, const Vec3& v0,
                      const Vec3& a0);
   Outcome plan_at_rest(double t, const Vec3& F_hat, const ModelState& st, const Detection& det);

@@ -54,6 +54,7 @@ struct ReactionConfig {
   double eps_g_grace_s = 0.0;
   double zero_g_settle_s = 0.0;
   double torque_margin = 0.0;  // share of the motors' torque limit the reaction's acceleration may use
+  double return_share = 0.0;   // share of torque_margin for the moves away after a stop (brake back's return, retrace)
   double elbow_opening_angle = 0.0;  // rad
   double elbow_opening_max = 0.0;    // rad
   double rest_speed = 0.0;

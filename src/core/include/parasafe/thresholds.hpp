@@ -22,6 +22,7 @@ struct ThresholdConfig {
   double noise_window_s = 0.2;    // s: the variance's time constant
   double noise_gate = 4.0;        // a sample farther than this x sigma from the mean is left out
   double noise_warn_ratio = 3.0;  // warn once sigma stays above this x noise for noise_window_s
+  double arm_after_s = 0.0;       // s: the transient path arms this long after the detector's start
 };
 
 // eps_r = floor + accel_gain |xdd_d| + velocity_gain |xd_d| (per axis)

@@ -62,9 +62,10 @@ bool reaction_trajectory(const Vec3& p0, const Vec3& v0, const Vec3& a0, const V
 // From (p0, v0, a0) at t0, the time-optimal jerk-limited motion on the line of v0 back to rest at
 // p0: it brakes the motion and retraces it, so every point of the robot backs out along the way it
 // came, to first order (a0 is taken along v0: the part across it, a curved path's, is dropped).
-// The limits as reaction_trajectory's on a line. False (``out`` untouched) when v0 is zero or not
-// finite, or Ruckig finds no trajectory.
+// The limits as reaction_trajectory's on a line; the return (the acceleration along v0, which arrives
+// at p0) at ``return_share`` of them. False (``out`` untouched) when v0 is zero or not finite, or
+// Ruckig finds no trajectory.
 bool return_on_line(const Vec3& p0, const Vec3& v0, const Vec3& a0, const MotionLimits& limits, double t0,
-                    Trajectory& out);
+                    Trajectory& out, double return_share = 1.0);
 
 }  // namespace parasafe
