@@ -238,6 +238,18 @@ class ObstacleRecord:
     planned_bodies: tuple[str, ...]
 
 
+def check_keys(cls: type, d: dict[str, Any], source: str) -> None:
+    """InputError naming ``source`` and the first key of ``d`` that dataclass ``cls`` does not have, or
+    the first field without a default that ``d`` lacks: a table read back must be the one written."""
+    names = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(d) - set(names))
+    if unknown:
+        raise InputError(f"{source}: unknown key {unknown[0]!r}")
+    missing = [n for n, f in names.items() if n not in d and f.default is dataclasses.MISSING]
+    if missing:
+        raise InputError(f"{source}: no key {missing[0]!r}")
+
+
 _OMIT = {"omit_none": True}  # metrics.json has no such key when the value is None
 
 
@@ -330,13 +342,7 @@ class RunMetrics:
     @classmethod
     def from_json(cls, d: dict[str, Any], source: str = "metrics.json") -> RunMetrics:
         """The metrics of a metrics.json table; InputError naming ``source`` and the key that does not fit."""
-        names = {f.name: f for f in dataclasses.fields(cls)}
-        unknown = sorted(set(d) - set(names))
-        if unknown:
-            raise InputError(f"{source}: unknown key {unknown[0]!r}")
-        missing = [n for n, f in names.items() if n not in d and f.default is dataclasses.MISSING]
-        if missing:
-            raise InputError(f"{source}: no key {missing[0]!r}")
+        check_keys(cls, d, source)
         v: dict[str, Any] = {k: tuple(x) if isinstance(x, list) else x for k, x in d.items()}
         if v.get("iso_ts_15066") is not None:
             v["iso_ts_15066"] = IsoCheck(**v["iso_ts_15066"])
