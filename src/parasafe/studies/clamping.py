@@ -20,13 +20,14 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ..experiments.batch import parallel_map, write_csv
 from ..experiments.bounds import contact_bounds
 from ..experiments.build import robot_models
-from ..experiments.metrics import CONTACT_EPS_N
+from ..experiments.metrics import CONTACT_EPS_N, check_keys
 from ..experiments.run import run
 from ..experiments.scenario import Scenario, load_scenario
 from ..model.robot import Robot
@@ -95,7 +96,58 @@ def passive_bound(robot: Robot, obstacle: Obstacle, log: dict) -> dict:
     return {"v_c_m_s": b["approach_speed_m_s"], "m_c_kg": b["impact_mass_kg"], "passive_bound_N": b["passive_peak_N"]}
 
 
-def run_case(case: ClampingCase) -> dict:
+@dataclass(frozen=True)
+class ClampingRow:
+    """One clamping run (``run_case``): a row of clamping_*.csv and of summary.json's clamping_iso
+    and clamping_arm_range; the metrics keep their metrics.json names and units (docs/results.md)."""
+
+    label: str
+    model: str  # a key of MODELS
+    mount: str  # "fixed" | "held"
+    region: str
+    chain: int
+    speed_m_s: float
+    strategy: str
+    start_from: str
+    reaction_stiffness_N_per_mm: float
+    seed: int
+    classifier: str
+    detected: bool
+    detection_path: str | None
+    decided_as: str | None
+    decided_chain: int | None
+    detection_delay_ms: float | None
+    squeeze_at_detection_N: float | None
+    max_squeeze_N: float
+    max_link_force_N: float  # the larger link's f_C
+    max_force_on_person_N: float
+    v_c_m_s: float | None  # passive_bound
+    m_c_kg: float | None
+    passive_bound_N: float | None
+    reaction: str
+    reaction_to_release_ms: float | None
+    released: bool | None
+    released_by_reaction: bool  # the hand free before any fallback acted
+    pressed_harder: bool | None
+    max_force_after_release_N: float | None
+    force_on_person_at_end_N: float
+    zero_g: bool
+    releases: int  # of the never-trapped logic
+    fault: str | None
+    squeeze_held_at_end: bool
+    contact_ms: float  # every contact interval summed
+    iso_limit_N: float  # the region's quasi-static limit
+    iso_ok: bool | None
+    failures: str  # the classes of studies.failures, ";"-joined
+
+    @classmethod
+    def from_json(cls, d: dict[str, Any], source: str) -> ClampingRow:
+        """A row as written to ``source`` (e.g. "summary.json clamping_iso"); InputError on a key that does not fit."""
+        check_keys(cls, d, source)
+        return cls(**d)
+
+
+def run_case(case: ClampingCase) -> tuple[ClampingRow, dict]:
     """One case: its table row and its (reduced) log."""
     sc = scenario(case)
     # a supervisor's warning names its run (a batch interleaves many)
@@ -111,50 +163,50 @@ def run_case(case: ClampingCase) -> dict:
     fallbacks = [s for s in (m.zero_g_s, m.never_trapped_release_s) if s is not None]
     rel = m.release_s
     by_reaction = bool(m.released and rel is not None and (not fallbacks or rel <= min(fallbacks)))
-    row = {
-        "label": case.label,
-        "model": case.model,
-        "mount": obstacle.mount,
-        "region": case.region,
-        "chain": case.chain,
-        "speed_m_s": case.speed,
-        "strategy": case.strategy,
-        "start_from": case.start_from,
-        "reaction_stiffness_N_per_mm": case.reaction_stiffness,
-        "seed": case.seed,
-        "classifier": case.classifier,
-        "detected": m.detected,
-        "detection_path": m.detection_path,
-        "decided_as": m.decided_as,
-        "decided_chain": m.decided_chain,
-        "detection_delay_ms": m.detection_delay_ms,
-        "squeeze_at_detection_N": None if k_det is None else round(float(sq[min(k_det, len(sq) - 1)]), 1),
-        "max_squeeze_N": round(float(sq.max()), 1),
-        "max_link_force_N": round(float(data["f_contact"].max()), 1),
-        "max_force_on_person_N": m.max_force_on_person_N,
+    row = ClampingRow(
+        label=case.label,
+        model=case.model,
+        mount=obstacle.mount,
+        region=case.region,
+        chain=case.chain,
+        speed_m_s=case.speed,
+        strategy=case.strategy,
+        start_from=case.start_from,
+        reaction_stiffness_N_per_mm=case.reaction_stiffness,
+        seed=case.seed,
+        classifier=case.classifier,
+        detected=m.detected,
+        detection_path=m.detection_path,
+        decided_as=m.decided_as,
+        decided_chain=m.decided_chain,
+        detection_delay_ms=m.detection_delay_ms,
+        squeeze_at_detection_N=None if k_det is None else round(float(sq[min(k_det, len(sq) - 1)]), 1),
+        max_squeeze_N=round(float(sq.max()), 1),
+        max_link_force_N=round(float(data["f_contact"].max()), 1),
+        max_force_on_person_N=m.max_force_on_person_N,
         **passive_bound(Robot(robot_models(sc)[0]), obstacle, data),
-        "reaction": m.reaction,
-        "reaction_to_release_ms": m.reaction_to_release_ms,
-        "released": m.released,
-        "released_by_reaction": by_reaction,
-        "pressed_harder": m.pressed_harder,
-        "max_force_after_release_N": m.max_force_after_release_N,
-        "force_on_person_at_end_N": m.force_on_person_at_end_N,
-        "zero_g": m.zero_g_triggered,
-        "releases": m.never_trapped_releases,
-        "fault": None if m.fault is None else str(m.fault),
-        "squeeze_held_at_end": bool(sq[-1] > CONTACT_EPS_N),
-        "contact_ms": _contact_ms(t, data["f_contact"][:, 0]),
+        reaction=m.reaction,
+        reaction_to_release_ms=m.reaction_to_release_ms,
+        released=m.released,
+        released_by_reaction=by_reaction,
+        pressed_harder=m.pressed_harder,
+        max_force_after_release_N=m.max_force_after_release_N,
+        force_on_person_at_end_N=m.force_on_person_at_end_N,
+        zero_g=m.zero_g_triggered,
+        releases=m.never_trapped_releases,
+        fault=None if m.fault is None else str(m.fault),
+        squeeze_held_at_end=bool(sq[-1] > CONTACT_EPS_N),
+        contact_ms=_contact_ms(t, data["f_contact"][:, 0]),
         # the metrics' one ISO/TS 15066 check: a clamping against the region's quasi-static limit
-        "iso_limit_N": iso.limit_N,
-        "iso_ok": iso.ok,
+        iso_limit_N=iso.limit_N,
+        iso_ok=iso.ok,
         # the failure classes of studies.failures (the one definition of each)
-        "failures": ";".join(failures(row_of(m, data, sc, "clamping", case.label, case.model))),
-    }
+        failures=";".join(failures(row_of(m, data, sc, "clamping", case.label, case.model))),
+    )
     log = {k: data[k] for k in LOG_KEYS}
     log["reaction_start_s"] = m.reaction_start_s
     log["contact_start_s"] = m.contact_start_s
-    return {"row": row, "log": log}
+    return row, log
 
 
 def _contact_ms(t: np.ndarray, f: np.ndarray) -> float:
@@ -176,11 +228,11 @@ def comparison_cases(
     ]
 
 
-def compare_strategies(cases=None, workers: int | None = None, show: bool = True) -> list[dict]:
+def compare_strategies(cases=None, workers: int | None = None, show: bool = True) -> list[ClampingRow]:
     """Every case (default: both mounts x every chain x 0.05/0.25/0.4 m/s x every clamping
     strategy), rows only."""
     cases = comparison_cases() if cases is None else cases
-    return [r["row"] for r in parallel_map(run_case, cases, "clamping runs", workers, show=show)]
+    return [row for row, _ in parallel_map(run_case, cases, "clamping runs", workers, show=show)]
 
 
 @dataclass(frozen=True)
@@ -204,38 +256,41 @@ class StrategySummary:
     median_contact_ms: float  # ms
 
 
-def summarise(rows: list[dict]) -> list[StrategySummary]:
+def summarise(rows: list[ClampingRow]) -> list[StrategySummary]:
     """Per (model, start_from, strategy): how many runs meet each target, and the worst figures."""
     out = []
     order = {s: i for i, s in enumerate(STRATEGIES)}
-    keys = sorted(
-        {(r["model"], r["start_from"], r["strategy"]) for r in rows}, key=lambda k: (k[0], k[1], order.get(k[2], 99))
-    )
+    keys = sorted({(r.model, r.start_from, r.strategy) for r in rows}, key=lambda k: (k[0], k[1], order.get(k[2], 99)))
     for model, start, strategy in keys:
-        sel = [r for r in rows if (r["model"], r["start_from"], r["strategy"]) == (model, start, strategy)]
-        rel = [r["reaction_to_release_ms"] for r in sel if r["released_by_reaction"]]
+        sel = [r for r in rows if (r.model, r.start_from, r.strategy) == (model, start, strategy)]
+        rel = [r.reaction_to_release_ms for r in sel if r.released_by_reaction and r.reaction_to_release_ms is not None]
         out.append(
             StrategySummary(
                 model=model,
                 start_from=start,
                 strategy=strategy,
                 runs=len(sel),
-                released_by_reaction=sum(r["released_by_reaction"] for r in sel),
-                release_within_110ms=sum(r["released_by_reaction"] and r["reaction_to_release_ms"] <= 110 for r in sel),
+                released_by_reaction=sum(r.released_by_reaction for r in sel),
+                release_within_110ms=sum(_released_within(r, 110) for r in sel),
                 median_release_ms=float(np.median(rel)) if rel else None,
                 max_release_ms=max(rel) if rel else None,
-                max_squeeze_N=max(r["max_squeeze_N"] for r in sel),
-                max_link_force_N=max(r["max_link_force_N"] for r in sel),
-                zero_g=sum(r["zero_g"] for r in sel),
-                faults=sum(r["fault"] is not None for r in sel),
-                squeeze_held_at_end=sum(r["squeeze_held_at_end"] for r in sel),
-                median_contact_ms=float(np.median([r["contact_ms"] for r in sel])),
+                max_squeeze_N=max(r.max_squeeze_N for r in sel),
+                max_link_force_N=max(r.max_link_force_N for r in sel),
+                zero_g=sum(r.zero_g for r in sel),
+                faults=sum(r.fault is not None for r in sel),
+                squeeze_held_at_end=sum(r.squeeze_held_at_end for r in sel),
+                median_contact_ms=float(np.median([r.contact_ms for r in sel])),
             )
         )
     return out
 
 
-def targets_met(rows: list[dict]) -> list[tuple[str, float | None, str, int]]:
+def _released_within(r: ClampingRow, ms: float) -> bool:
+    """Released by the reaction itself within ``ms``."""
+    return r.released_by_reaction and r.reaction_to_release_ms is not None and r.reaction_to_release_ms <= ms
+
+
+def targets_met(rows: list[ClampingRow]) -> list[tuple[str, float | None, str, int]]:
     """(what, bound, unit, how many of ``rows`` meet it) for each clamping target (``TARGETS``), the
     quasi-static limit and no squeeze held at the end."""
     T = TARGETS
@@ -249,23 +304,18 @@ def targets_met(rows: list[dict]) -> list[tuple[str, float | None, str, int]]:
             "detected at a squeeze <=",
             detected,
             "N",
-            count(lambda r: r["detected"] and (r["squeeze_at_detection_N"] or 0) <= detected),
+            count(lambda r: r.detected and (r.squeeze_at_detection_N or 0) <= detected),
         ),
-        ("max squeeze <=", T["max_squeeze_N"], "N", count(lambda r: r["max_squeeze_N"] <= T["max_squeeze_N"])),
-        (
-            "max link force <=",
-            T["max_link_force_N"],
-            "N",
-            count(lambda r: r["max_link_force_N"] <= T["max_link_force_N"]),
-        ),
+        ("max squeeze <=", T["max_squeeze_N"], "N", count(lambda r: r.max_squeeze_N <= T["max_squeeze_N"])),
+        ("max link force <=", T["max_link_force_N"], "N", count(lambda r: r.max_link_force_N <= T["max_link_force_N"])),
         (
             "released by the reaction itself within",
             T["release_ms"],
             "ms",
-            count(lambda r: r["released_by_reaction"] and r["reaction_to_release_ms"] <= T["release_ms"]),
+            count(lambda r: _released_within(r, T["release_ms"])),
         ),
-        ("within the quasi-static limit", None, "", count(lambda r: r["iso_ok"])),
-        ("no squeeze held at the end", None, "", count(lambda r: not r["squeeze_held_at_end"])),
+        ("within the quasi-static limit", None, "", count(lambda r: r.iso_ok)),
+        ("no squeeze held at the end", None, "", count(lambda r: not r.squeeze_held_at_end)),
     ]
 
 
@@ -314,29 +364,30 @@ ARM_TARGETS = (
 )
 
 
-def arm_range_table(rows: list[dict]) -> list[dict]:
+def arm_range_table(rows: list[ClampingRow]) -> list[dict]:
     """Per mount of ``ARM_RANGE``: how many runs meet each clamping target (``ARM_TARGETS``), all of
     them, and the largest force on the hand."""
     out = []
     for mdl in ARM_RANGE:
-        sel = [r for r in rows if r["model"] == mdl]
+        sel = [r for r in rows if r.model == mdl]
         if not sel:
             continue
         k = (MODELS[mdl].get("anchor_stiffness") or 1.0) if mdl != "fixed" else None
         row: dict = {"mount": "fixed" if k is None else f"held, {k:g} N/mm arm", "runs": len(sel)}
-        shown = [set(str(r["failures"] or "").split(";")) for r in sel]
+        shown = [set(r.failures.split(";")) for r in sel]
         for name, cls in ARM_TARGETS:
             row[name] = sum(cls not in f for f in shown)
         row["all targets"] = sum(not any(cls in f for _, cls in ARM_TARGETS) for f in shown)
-        row["max force (N)"] = max(r["max_force_on_person_N"] or 0.0 for r in sel)
+        row["max force (N)"] = max(r.max_force_on_person_N or 0.0 for r in sel)
         out.append(row)
     return out
 
 
-def arm_range_section(rows: list[dict]) -> list[str]:
+def arm_range_section(rows: list[ClampingRow]) -> list[str]:
     """The report's table of the clamping targets over the person's arm (``arm_range_table``)."""
-    speeds = sorted({r["speed_m_s"] for r in rows})
-    chains = sorted({r["chain"] for r in rows})
+    speeds = sorted({r.speed_m_s for r in rows})
+    chains = sorted({r.chain for r in rows})
+    counts = arm_range_table(rows)
     return [
         "Algorithm 1 as shipped (`auto`, the shipped networks) on the ISO/TS 15066 hand held by a 1, 5 and 20 N/mm "
         "arm and fixed on ground; chains "
@@ -348,7 +399,7 @@ def arm_range_section(rows: list[dict]) -> list[str]:
         "the end, released (every force <= 0.5 N for 200 ms, nothing again), not pressed harder after the "
         "reaction started (1.5 x its value then + 5 N, or the braked bound).",
         "",
-        markdown_table(arm_range_table(rows), list(arm_range_table(rows)[0]) if rows else []),
+        "\n".join(dict_table(counts, list(counts[0]) if rows else [])),
     ]
 
 
@@ -375,19 +426,19 @@ def paper_cases(quick: bool = False):
     return cases
 
 
-def markdown_table(rows: list[dict], columns: list[str]) -> str:
-    return "\n".join(dict_table(rows, columns))
+def markdown_table(rows: list[Any], columns: list[str]) -> str:
+    """A markdown table of typed rows (``ClampingRow``, ``StrategySummary``)."""
+    return "\n".join(dict_table([asdict(r) for r in rows], columns))
 
 
-def figure(results: list[dict], path: Path, title: str, normalize: bool) -> None:
+def figure(results: list[tuple[ClampingRow, dict]], path: Path, title: str, normalize: bool) -> None:
     """Link force (the sensor's f_C) after the reaction starts, per run, as the paper's Figs. 8b,
     10d and 11d plot it (normalised to its maximum after the reaction's start for 8b)."""
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(7.0, 4.0), constrained_layout=True)
     ax = fig.subplots()
-    for r in results:
-        log, row = r["log"], r["row"]
+    for row, log in results:
         t0 = log["reaction_start_s"] if log["reaction_start_s"] is not None else log["contact_start_s"]
         if t0 is None:
             continue
@@ -395,7 +446,7 @@ def figure(results: list[dict], path: Path, title: str, normalize: bool) -> None
         w = (t >= t0 - 0.02) & (t <= t0 + 0.3)
         after = t >= t0
         scale = f[after].max() if normalize and f[after].max() > 0 else 1.0
-        ax.plot((t[w] - t0) * 1e3, f[w] / scale, lw=1.4, label=row["label"].split(" ", 1)[1])
+        ax.plot((t[w] - t0) * 1e3, f[w] / scale, lw=1.4, label=row.label.split(" ", 1)[1])
     ax.axvline(0.0, color="tab:blue", lw=0.8, ls=":")
     ax.set_xlabel("time from the reaction's start (ms)")
     ax.set_ylabel("normalized link force" if normalize else "link force $f_C$ (N)")
@@ -446,24 +497,25 @@ def clamping_study(out: str | Path, quick: bool = False, workers: int | None = N
     comp = compare_strategies(comparison_cases(speeds=speeds, starts=("desired", "actual")), workers, show)
     summary = summarise(comp)
     best = best_strategy(summary, "desired")
-    iso = [r["row"] for r in parallel_map(run_case, iso_cases(speeds=speeds), "ISO/TS 15066 runs", workers, show=show)]
+    iso = [row for row, _ in parallel_map(run_case, iso_cases(speeds=speeds), "ISO/TS 15066 runs", workers, show=show)]
     paper = parallel_map(run_case, paper_cases(quick), "paper figures (fixed mount)", workers, show=show)
-    write_csv(out / "clamping_comparison.csv", comp)
-    write_csv(out / "clamping_iso.csv", iso)
-    write_csv(out / "clamping_paper.csv", [r["row"] for r in paper])
+    paper_rows = [row for row, _ in paper]
+    write_csv(out / "clamping_comparison.csv", [asdict(r) for r in comp])
+    write_csv(out / "clamping_iso.csv", [asdict(r) for r in iso])
+    write_csv(out / "clamping_paper.csv", [asdict(r) for r in paper_rows])
     for fig, normalize, title in (
         ("fig8b", True, "Fig. 8b: clamping at 0.05 m/s, fixed mount, every reaction"),
         ("fig10d", False, "Fig. 10d: clamping at 0.4 m/s, reaction stiffness, fixed mount"),
         ("fig11d", False, "Fig. 11d: clamping, platform speed, fixed mount"),
     ):
-        sel = [r for r in paper if r["row"]["label"].startswith(fig)]
+        sel = [(row, log) for row, log in paper if row.label.startswith(fig)]
         figure(sel, out / f"{fig}_clamping_fixed.png", title, normalize)
     md = [
         "### Clamping reactions compared (same runs: chains 1-3, "
         + ", ".join(f"{v}" for v in speeds)
         + " m/s, the ISO/TS 15066 hand fixed and held, oracle chain)",
         "",
-        markdown_table([asdict(r) for r in summary], COMPARISON_COLUMNS),
+        markdown_table(summary, COMPARISON_COLUMNS),
         "",
         f"Best measured (every mount, the paper's start from the desired pose; `best_strategy`): `{best}`; "
         f"from the measured pose: `{best_strategy(summary, 'actual')}`.",
@@ -474,11 +526,11 @@ def clamping_study(out: str | Path, quick: bool = False, workers: int | None = N
         "",
         "### Paper Figs. 8b, 10d, 11d with the fixed mount",
         "",
-        markdown_table([r["row"] for r in paper], PAPER_COLUMNS),
+        markdown_table(paper_rows, PAPER_COLUMNS),
         "",
     ]
     (out / "clamping.md").write_text("\n".join(md))
-    return {"summary": summary, "best": best, "comparison": comp, "iso": iso, "paper": [r["row"] for r in paper]}
+    return {"summary": summary, "best": best, "comparison": comp, "iso": iso, "paper": paper_rows}
 
 
 def main(argv=None) -> None:

@@ -736,8 +736,8 @@ def estimators_section(s: dict) -> list[str]:
 
 def clamping_section(s: dict) -> list[str]:
     summary = [clamping.StrategySummary(**r) for r in s["clamping_summary"]]
-    iso = s["clamping_iso"]  # the study's rows (studies.clamping.run_case)
-    speeds = sorted({r["speed_m_s"] for r in iso})
+    iso = _clamping_rows(s, "clamping_iso")
+    speeds = sorted({r.speed_m_s for r in iso})
     lines = [
         "### The clamping reactions compared on the same runs",
         "",
@@ -748,7 +748,7 @@ def clamping_section(s: dict) -> list[str]:
         + " m/s, the ISO/TS 15066 hand on the fixed and the held mount), parasafe's defaults otherwise, the chain "
         "given (oracle). released_by_reaction: the squeeze ended before any zero-g or release fallback acted.",
         "",
-        clamping.markdown_table(s["clamping_summary"], clamping.COMPARISON_COLUMNS),
+        clamping.markdown_table(summary, clamping.COMPARISON_COLUMNS),
         "",
     ]
     for start in sorted({r.start_from for r in summary}):
@@ -773,6 +773,11 @@ def clamping_section(s: dict) -> list[str]:
         + "."
     )
     return lines
+
+
+def _clamping_rows(s: dict, key: str) -> list[clamping.ClampingRow]:
+    """The clamping study's rows of summary.json's ``key`` (``studies.clamping.run_case``)."""
+    return [clamping.ClampingRow.from_json(r, f"summary.json {key}") for r in s[key]]
 
 
 def figure_gallery(names: list[str]) -> list[str]:
@@ -846,7 +851,12 @@ def write_report(path: Path, rows: list[RunRow], s: dict) -> None:
         "",
         # the clamping targets over the person's arm (studies.clamping builds the table)
         *(
-            ["### Clamping targets over the person's arm", "", *clamping.arm_range_section(s["clamping_arm_range"]), ""]
+            [
+                "### Clamping targets over the person's arm",
+                "",
+                *clamping.arm_range_section(_clamping_rows(s, "clamping_arm_range")),
+                "",
+            ]
             if s.get("clamping_arm_range")
             else []
         ),

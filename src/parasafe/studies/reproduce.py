@@ -278,7 +278,7 @@ def _job(item):
     """One run of the parallel map: a Case (RunResult, its bounds) or a clamping case (its row)."""
     if isinstance(item, Case):
         return _run_case(item)
-    return clamping.run_case(item)["row"]
+    return clamping.run_case(item)[0]
 
 
 def _row(case: Case, m: RunMetrics, extra: dict) -> RunRow:
@@ -411,16 +411,17 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, scale:
     for i, r in zip(order, done):
         results[i] = r
     n_comp, n_iso, n_arm = len(comparison), len(iso), len(arm)
-    comparison_rows: list[dict] = results[:n_comp]
-    iso_rows: list[dict] = results[n_comp : n_comp + n_iso]
-    arm_rows: list[dict] = results[n_comp + n_iso : n_comp + n_iso + n_arm]
+    comparison_rows: list[clamping.ClampingRow] = results[:n_comp]
+    # the ISO and arm-range rows as the CSV files and summary.json hold them (report.py reads them back typed)
+    iso_rows = [asdict(r) for r in results[n_comp : n_comp + n_iso]]
+    arm_rows = [asdict(r) for r in results[n_comp + n_iso : n_comp + n_iso + n_arm]]
     runs: list[tuple[RunResult, dict]] = results[n_comp + n_iso + n_arm :]  # (the run, its physics bounds)
     pairs = [(res, c) for (res, _), c in zip(runs, cs)]
     rows = [_row(c, res.metrics, bounds) for (res, bounds), c in zip(runs, cs)]
     write_csv(out / "all_runs.csv", [asdict(r) for r in rows], ROW_KEYS)
     for fig in FIGURE_TABLES:
         write_csv(out / f"{fig}.csv", [asdict(r) for r in rows if r.figure.startswith(fig)], ROW_KEYS)
-    write_csv(out / "clamping_comparison.csv", comparison_rows)
+    write_csv(out / "clamping_comparison.csv", [asdict(r) for r in comparison_rows])
     write_csv(out / "clamping_iso.csv", iso_rows)
     if arm_rows:
         write_csv(out / "clamping_arm_range.csv", arm_rows)
