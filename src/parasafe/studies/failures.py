@@ -14,7 +14,7 @@ Four families of runs, each a scenario built and run the package's one way (``ex
 - ``free``: free motions up to 1.5 m/s (the shipped ones and random ones) at 1x, 2x and 3x sensor
   noise (``twin.sensors.noise_scale``).
 
-Every run becomes one row (``ROW_KEYS``, rows.csv) and its failure classes (``failures``, the
+Every run becomes one row (``FailureRow``, rows.csv) and its failure classes (``failures``, the
 definitions in ``FAILURES``); ``summary.md`` counts each class per family and mount.
 """
 
@@ -23,9 +23,9 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -256,55 +256,61 @@ def study_cases(sizes: Sizes) -> list[StudyCase]:
 
 
 # ------------------------------------------------------------------------------------------ running
-ROW_KEYS = (
-    "family",
-    "label",
-    "scenario",
-    "kind",
-    "chain",
-    "mount",
-    "speed_m_s",
-    "noise_scale",
-    "detected",
-    "detection_delay_ms",
-    "detection_path",
-    "decided_as",
-    "decided_chain",
-    "reaction",
-    "fault",
-    "max_force_on_person_N",
-    "limit_N",
-    "max_squeeze_N",
-    "squeeze_at_end_N",
-    "force_on_person_at_end_N",
-    "released",
-    "release_s",
-    "reaction_to_release_ms",
-    "max_force_after_release_N",
-    "force_at_reaction_start_N",
-    "max_force_after_reaction_N",
-    "braked_bound_N",
-    "allowed_force_after_reaction_N",
-    "pressed_harder",
-    "halvings",
-    "no_opening",
-    "max_reaction_excursion_mm",
-    "max_reaction_excursion_deg",
-    "false_detection",
-    "max_threshold_share_before_contact",
-    "rest_s",
-    "settled_squeeze_N",
-    "failures",
-)
+@dataclass(frozen=True)
+class FailureRow:
+    """One run of the study (``measure``): a row of rows.csv; the metrics keep their metrics.json
+    names and units (docs/results.md)."""
+
+    family: str  # "random" | "library" | "slow_squeeze" | "free"
+    label: str
+    scenario: str
+    kind: str  # "free" | "collision" | "clamping"
+    chain: int | None  # a clamping's
+    mount: str  # a key of MOUNTS (clampings), else ""
+    speed_m_s: float
+    noise_scale: float
+    detected: bool
+    detection_delay_ms: float | None
+    detection_path: str | None
+    decided_as: str | None
+    decided_chain: int | None
+    reaction: str
+    fault: str | None
+    max_force_on_person_N: float
+    limit_N: float | None  # the region's ISO/TS 15066 limit
+    max_squeeze_N: float | None
+    squeeze_at_end_N: float
+    force_on_person_at_end_N: float
+    released: bool | None
+    release_s: float | None
+    reaction_to_release_ms: float | None
+    max_force_after_release_N: float | None
+    force_at_reaction_start_N: float | None
+    max_force_after_reaction_N: float | None
+    braked_bound_N: float | None
+    allowed_force_after_reaction_N: float | None
+    pressed_harder: bool | None
+    halvings: int  # elbow-opening steps halved
+    no_opening: bool
+    max_reaction_excursion_mm: float | None
+    max_reaction_excursion_deg: float | None
+    false_detection: bool
+    max_threshold_share_before_contact: float | None
+    rest_s: float | None  # when the task ends (slow squeezes)
+    settled_squeeze_N: float | None  # where a slow squeeze settles in a blind run
+    failures: str  # the classes (``failures``), ";"-joined
+
+
+ROW_KEYS = tuple(f.name for f in fields(FailureRow))
 
 
 def row_of(
     m: RunMetrics, log: dict, sc: Scenario, family: str, label: str = "", mount: str = "", rest_s: float | None = None
-) -> dict:
-    """The study's row of one run (``ROW_KEYS``, failures still empty) from its metrics and log."""
+) -> FailureRow:
+    """The study's row of one run (failures still empty) from its metrics and log."""
     ob = sc.obstacle
     notes = m.notes
-    row = {k: getattr(m, k, None) for k in ROW_KEYS}  # the metrics' own keys, the rest below
+    row: dict[str, Any] = {k: getattr(m, k, None) for k in ROW_KEYS}  # the metrics' own keys, the rest below
     row.update(
         family=family,
         label=label,
@@ -324,10 +330,10 @@ def row_of(
         settled_squeeze_N=None,
         failures="",
     )
-    return row
+    return FailureRow(**row)
 
 
-def measure(case: StudyCase) -> dict:
+def measure(case: StudyCase) -> FailureRow:
     """One case's row (with its failure classes); a slow squeeze runs blind first for its settled squeeze."""
     res = run(case.scenario, warn=False)
     row = row_of(res.metrics, res.log, case.scenario, case.family, case.label, case.mount, case.rest_s)
@@ -337,68 +343,66 @@ def measure(case: StudyCase) -> dict:
         )
         log = run(blind, warn=False).log
         end = log["t"] >= log["t"][-1] - 0.1  # the last 100 ms, at rest
-        row["settled_squeeze_N"] = round(float(log["squeeze"][end].max(axis=1).mean()), 3)
-    row["failures"] = ";".join(failures(row))
-    return row
+        row = replace(row, settled_squeeze_N=round(float(log["squeeze"][end].max(axis=1).mean()), 3))
+    return replace(row, failures=";".join(failures(row)))
 
 
-def failures(row: dict) -> list[str]:
+def failures(row: FailureRow) -> list[str]:
     """The failure classes of one row (``FAILURES``)."""
-    if row["family"] == "free" or row["kind"] == "free":
-        return ["false_detection"] if row["detected"] else []
-    if row["family"] == "slow_squeeze":
+    if row.family == "free" or row.kind == "free":
+        return ["false_detection"] if row.detected else []
+    if row.family == "slow_squeeze":
         lo, hi = SETTLE_N
-        settled = row["settled_squeeze_N"]
+        settled = row.settled_squeeze_N
         if settled is None or not lo <= settled <= hi:
             return []  # not a squeeze the target is about
-        on_time = row["released"] is True and row["release_s"] <= row["rest_s"] + SLOW_RELEASE_S
+        assert row.rest_s is not None, "a slow squeeze has its rest time"
+        on_time = row.released is True and row.release_s is not None and row.release_s <= row.rest_s + SLOW_RELEASE_S
         return [] if on_time else ["slow_squeeze_held"]
     out = []
-    if not row["detected"]:
+    if not row.detected:
         out.append("not_detected")
-    clamping = row["kind"] == "clamping"
-    if clamping and row["detected"] and row["decided_as"] is not None:
-        if row["decided_as"] != "clamping" or row["decided_chain"] != row["chain"]:
+    clamping = row.kind == "clamping"
+    if clamping and row.detected and row.decided_as is not None:
+        if row.decided_as != "clamping" or row.decided_chain != row.chain:
             out.append("wrong_decision")
-    if row["pressed_harder"]:
+    if row.pressed_harder:
         out.append("pressed_harder")
-    if row["limit_N"] is not None and row["max_force_on_person_N"] > row["limit_N"]:
+    if row.limit_N is not None and row.max_force_on_person_N > row.limit_N:
         out.append("above_limit")
-    if row["fault"] is not None:
+    if row.fault is not None:
         out.append("supervisor_trip")
-    if row["released"] is not True or row["force_on_person_at_end_N"] > RELEASE_FORCE_N:
+    if row.released is not True or row.force_on_person_at_end_N > RELEASE_FORCE_N:
         out.append("not_released")
-    if clamping and RELEASE_FORCE_N < row["squeeze_at_end_N"] <= SQUEEZE_FLOOR_N:
+    if clamping and RELEASE_FORCE_N < row.squeeze_at_end_N <= SQUEEZE_FLOOR_N:
         out.append("trapped_low_squeeze")
-    if clamping and row["halvings"]:
+    if clamping and row.halvings:
         out.append("opening_halved")
-    if clamping and row["no_opening"]:
+    if clamping and row.no_opening:
         out.append("no_opening")
     # an elbow opening's own step: judged where the reaction starts with it, or with it after the
     # brake back (a retraction before it would add its distance; the brake back's is a few mm)
     if (
         clamping
-        and str(row["reaction"]).removeprefix("brake_back->").startswith("elbow_opening")
-        and (
-            (row["max_reaction_excursion_mm"] or 0.0) > STEP_MM or (row["max_reaction_excursion_deg"] or 0.0) > STEP_DEG
-        )
+        and str(row.reaction).removeprefix("brake_back->").startswith("elbow_opening")
+        and ((row.max_reaction_excursion_mm or 0.0) > STEP_MM or (row.max_reaction_excursion_deg or 0.0) > STEP_DEG)
     ):
         out.append("large_step")
     return out
 
 
 # ------------------------------------------------------------------------------------------ summary
-def _classes(r: dict) -> set[str]:
-    return set(r["failures"].split(";")) - {""} if isinstance(r["failures"], str) else set(r["failures"])
+def _classes(r: FailureRow) -> set[str]:
+    return set(r.failures.split(";")) - {""}
 
 
-def count_table(rows: list[dict]) -> list[dict]:
+def count_table(rows: list[FailureRow]) -> list[dict]:
     """Per failure class of a clamping: how many runs of each group show it (random clampings by mount,
     all random, the shipped clampings)."""
-    clamp = [r for r in rows if r["kind"] == "clamping" and r["family"] in ("random", "library")]
-    groups = [(f"random, {m}", [r for r in clamp if r["family"] == "random" and r["mount"] == m]) for m in MOUNTS]
-    groups.append(("random, all", [r for r in clamp if r["family"] == "random"]))
-    groups.append(("shipped clampings", [r for r in clamp if r["family"] == "library"]))
+    clamp = [r for r in rows if r.kind == "clamping" and r.family in ("random", "library")]
+    groups = [(f"random, {m}", [r for r in clamp if r.family == "random" and r.mount == m]) for m in MOUNTS]
+    groups.append(("random, all", [r for r in clamp if r.family == "random"]))
+    groups.append(("shipped clampings", [r for r in clamp if r.family == "library"]))
     out = []
     for cls in CLAMPING_CLASSES + ("any",):
         row: dict = {"class": cls, "criterion": FAILURES.get(cls, "at least one of the above")}
@@ -409,9 +413,9 @@ def count_table(rows: list[dict]) -> list[dict]:
     return out
 
 
-def other_tables(rows: list[dict]) -> dict[str, list[dict]]:
+def other_tables(rows: list[FailureRow]) -> dict[str, list[dict]]:
     """The shipped collisions, the slow squeezes and the free motions per noise, counted."""
-    coll = [r for r in rows if r["family"] == "library" and r["kind"] == "collision"]
+    coll = [r for r in rows if r.family == "library" and r.kind == "collision"]
     collisions = [
         {
             "class": c,
@@ -420,28 +424,28 @@ def other_tables(rows: list[dict]) -> dict[str, list[dict]]:
         }
         for c in COLLISION_CLASSES
     ]
-    slow = [r for r in rows if r["family"] == "slow_squeeze"]
+    slow = [r for r in rows if r.family == "slow_squeeze"]
     lo, hi = SETTLE_N
-    settled = [r for r in slow if r["settled_squeeze_N"] is not None and lo <= r["settled_squeeze_N"] <= hi]
+    settled = [r for r in slow if r.settled_squeeze_N is not None and lo <= r.settled_squeeze_N <= hi]
     held = sum("slow_squeeze_held" in _classes(r) for r in settled)
     squeezes = [
         {
             "runs": len(slow),
             f"settled at {lo:g}-{hi:g} N": len(settled),
-            "settled squeeze (N)": _range([r["settled_squeeze_N"] for r in settled]),
+            "settled squeeze (N)": _range([r.settled_squeeze_N for r in settled]),
             f"released within {SLOW_RELEASE_S:g} s of rest": len(settled) - held,
             "held (slow_squeeze_held)": held,
         }
     ]
     free = []
-    for noise in sorted({r["noise_scale"] for r in rows if r["family"] == "free"}):
-        sel = [r for r in rows if r["family"] == "free" and r["noise_scale"] == noise]
-        shares = [r["max_threshold_share_before_contact"] for r in sel if r["max_threshold_share_before_contact"]]
+    for noise in sorted({r.noise_scale for r in rows if r.family == "free"}):
+        sel = [r for r in rows if r.family == "free" and r.noise_scale == noise]
+        shares = [r.max_threshold_share_before_contact for r in sel if r.max_threshold_share_before_contact]
         free.append(
             {
                 "noise": f"{noise:g}x",
                 "free motions": len(sel),
-                "speeds (m/s)": _range([r["speed_m_s"] for r in sel], 2),
+                "speeds (m/s)": _range([r.speed_m_s for r in sel], 2),
                 "false detections": sum("false_detection" in _classes(r) for r in sel),
                 "largest \\|F^\\|/eps_r": f"{max(shares):.3f}" if shares else "-",
             }
@@ -458,10 +462,10 @@ def markdown(rows: list[dict]) -> list[str]:
     return dict_table(rows, list(rows[0]) if rows else [], lambda v: "-" if v is None else str(v))
 
 
-def summary_markdown(rows: list[dict], command: str) -> str:
+def summary_markdown(rows: list[FailureRow], command: str) -> str:
     """summary.md: the counts per failure class (``count_table``) and the other families' tables."""
     other = other_tables(rows)
-    n = {f: sum(r["family"] == f for r in rows) for f in ("random", "library", "slow_squeeze", "free")}
+    n = {f: sum(r.family == f for r in rows) for f in ("random", "library", "slow_squeeze", "free")}
     lines = [
         f"# Failure classes on the twin (`{command}`)",
         "",
@@ -489,21 +493,21 @@ def summary_markdown(rows: list[dict], command: str) -> str:
     return "\n".join(lines)
 
 
-def figure(rows: list[dict], path: Path) -> None:
+def figure(rows: list[FailureRow], path: Path) -> None:
     """Left: the largest force on the person after the reaction start against its value at the start
     (every clamping), with the pressed-harder line 1.5 x + 5 N; right: the count of each class."""
     import matplotlib.pyplot as plt
 
     from ..experiments.metrics import PRESS_ALLOWANCE_N, PRESS_FACTOR
 
-    clamp = [r for r in rows if r["kind"] == "clamping" and r["family"] in ("random", "library") and r["detected"]]
+    clamp = [r for r in rows if r.kind == "clamping" and r.family in ("random", "library") and r.detected]
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12.0, 4.8), constrained_layout=True)
     for i, mount in enumerate(MOUNTS):
-        sel = [r for r in clamp if r["mount"] == mount and r["force_at_reaction_start_N"] is not None]
-        x = [r["force_at_reaction_start_N"] for r in sel]
-        y = [r["max_force_after_reaction_N"] for r in sel]
+        sel = [r for r in clamp if r.mount == mount and r.force_at_reaction_start_N is not None]
+        x = [r.force_at_reaction_start_N for r in sel]
+        y = [r.max_force_after_reaction_N for r in sel]
         ax.scatter(x, y, s=18, color=f"C{i}", label=mount, alpha=0.8)
-    hi = max([r["force_at_reaction_start_N"] or 0.0 for r in clamp] + [10.0])
+    hi = max([r.force_at_reaction_start_N or 0.0 for r in clamp] + [10.0])
     xs = np.linspace(0.0, hi, 50)
     ax.plot(xs, PRESS_FACTOR * xs + PRESS_ALLOWANCE_N, "k--", lw=1.0, label="1.5 x + 5 N (allowed)")
     ax.plot(xs, xs, color="0.6", lw=0.8, label="no rise")
@@ -532,7 +536,7 @@ def figure(rows: list[dict], path: Path) -> None:
 
 def clamping_failure_study(
     out: str | Path, sizes: Sizes = Sizes(), workers: int | None = None, show: bool = True
-) -> list[dict]:
+) -> list[FailureRow]:
     """Every case of ``sizes``, in parallel with a progress bar; writes ``out``/rows.csv, summary.md,
     summary.json and failures.png; returns the rows."""
     import matplotlib
@@ -544,10 +548,8 @@ def clamping_failure_study(
     # the longest runs first, so that the last worker does not finish alone
     order = sorted(range(len(cases)), key=lambda i: -cases[i].scenario.duration * (2 if cases[i].rest_s else 1))
     done = parallel_map(measure, [cases[i] for i in order], "study runs", workers, show=show)
-    rows: list[dict] = [{}] * len(cases)
-    for i, r in zip(order, done):
-        rows[i] = r
-    write_csv(out / "rows.csv", rows, ROW_KEYS)
+    rows = [r for _, r in sorted(zip(order, done), key=lambda p: p[0])]
+    write_csv(out / "rows.csv", [asdict(r) for r in rows], ROW_KEYS)
     command = (
         f"parasafe study clamping --poses {sizes.poses} --squeezes {sizes.squeezes} --free {sizes.free} "
         f"--seed {sizes.seed}"
