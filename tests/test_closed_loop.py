@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from typer.testing import CliRunner
 
 import parasafe
 from parasafe.cli import app
-from parasafe.learn.closed_loop import REGIONS, SIZES, UNSEEN, run_case, summarise, unseen_specs
+from parasafe.learn.closed_loop import REGIONS, SIZES, UNSEEN, ClosedLoopRow, run_case, summarise, unseen_specs
 from parasafe.learn.dataset import CONFIGURATIONS, run_specs, start_pose
 from parasafe.learn.dataset import SIZES as DATASET_SIZES
 
@@ -27,21 +29,25 @@ def test_unseen_poses_and_draws_are_in_no_data_set(robot):
     assert not train_seeds & {s.seed for s in specs}
 
 
+TRUTH = {"run": 0, "pose": "", "body": "", "region": "", "mount": "", "speed_m_s": 0.0}  # not counted
+
+
 def _row(kind, answer, decided=None, chain=None, answered_chain=None, path="transient"):
-    return {
-        "status": "ok",
-        "detected": True,
-        "kind": kind,
-        "chain": chain,
-        "classified_as": answer,
-        "classified_chain": answered_chain,
-        "decided_as": decided or answer,
-        "decided_chain": answered_chain,
-        "detection_path": path,
-        "released": True,
-        "zero_g_triggered": False,
-        "fault": None,
-    }
+    return ClosedLoopRow(
+        **TRUTH,
+        status="ok",
+        detected=True,
+        kind=kind,
+        chain=chain,
+        classified_as=answer,
+        classified_chain=answered_chain,
+        decided_as=decided or answer,
+        decided_chain=answered_chain,
+        detection_path=path,
+        released=True,
+        zero_g_triggered=False,
+        fault=None,
+    )
 
 
 def test_summary_counts_the_confusion_and_the_collision_to_clamping_error_on_its_own():
@@ -52,9 +58,9 @@ def test_summary_counts_the_confusion_and_the_collision_to_clamping_error_on_its
         _row("clamping", "clamping", chain=1, answered_chain=1),
         _row("clamping", "clamping", chain=3, answered_chain=2),
         _row("clamping", "collision", decided="clamping", chain=2, path="quasi_static"),
-        {"status": "discarded: no motion"},
+        ClosedLoopRow(**TRUTH, kind="collision", chain=None, status="discarded: no motion"),
     ]
-    rows[5]["decided_chain"] = 2
+    rows[5] = replace(rows[5], decided_chain=2)
     s = summarise(rows)
     assert s["runs"] == 7 and s["discarded"] == 1
     c = s["classified"]
@@ -77,12 +83,12 @@ def test_a_closed_loop_run_acts_on_what_it_decided():
     picked = [next(s for s in specs if s.body == "chain2_elbow"), next(s for s in specs if s.body == "platform")]
     for spec in picked:
         r = run_case(spec)
-        assert r["status"] == "ok" and r["detected"], r
-        assert (r["kind"], r["chain"]) == (spec.kind, spec.chain if spec.kind == "clamping" else None)
-        decided = "elbow_opening" if r["decided_as"] == "clamping" else "retraction"
-        assert r["reaction"] in (f"brake_back->{decided}", "brake_back->retrace"), r
-        assert (r["decided_chain"] is None) == (r["decided_as"] == "collision")
-        assert r["released"] and r["fault"] is None, r
+        assert r.status == "ok" and r.detected, r
+        assert (r.kind, r.chain) == (spec.kind, spec.chain if spec.kind == "clamping" else None)
+        decided = "elbow_opening" if r.decided_as == "clamping" else "retraction"
+        assert r.reaction in (f"brake_back->{decided}", "brake_back->retrace"), r
+        assert (r.decided_chain is None) == (r.decided_as == "collision")
+        assert r.released and r.fault is None, r
 
 
 def test_closed_loop_command_rejects_what_is_not_a_model(tmp_path):

@@ -6,6 +6,7 @@ import functools
 import json
 import logging
 import sys
+from dataclasses import asdict
 from pathlib import Path
 from typing import Annotated
 
@@ -977,7 +978,7 @@ def closed_loop_cmd(
         raise InputError(f"{model_dir} is not a model directory (no model.json): train one with `parasafe train`")
     rows, summ = closed_loop_study(model_dir, size, workers)
     out.mkdir(parents=True, exist_ok=True)
-    write_csv(out / "closed_loop.csv", rows, list(dict.fromkeys(k for r in rows for k in r)))
+    write_csv(out / "closed_loop.csv", [asdict(r) for r in rows])
     (out / "closed_loop.json").write_text(json.dumps(summ, indent=1, default=json_default) + "\n")
     for what in ("classified", "decided"):
         c = summ[what]

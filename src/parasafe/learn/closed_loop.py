@@ -20,7 +20,8 @@ accuracy. ``parasafe evaluate MODEL --closed-loop`` runs it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from typing import Any
 
 import numpy as np
 
@@ -64,12 +65,47 @@ def unseen_specs(params: ClosedLoopParameters = ClosedLoopParameters()) -> list[
     return specs_at(UNSEEN, gen, params.seed)
 
 
-def run_case(spec: RunSpec, model: str = "default") -> dict:
+@dataclass(frozen=True)
+class ClosedLoopRow:
+    """One closed-loop run (``run_case``): the truth, the status, and the run's metrics under their
+    metrics.json names (None where the run was discarded); a row of closed_loop.csv."""
+
+    run: int
+    pose: str  # a name of ALL_CONFIGURATIONS
+    body: str
+    kind: str  # the truth: "collision" | "clamping"
+    chain: int | None  # a clamping's
+    region: str
+    mount: str
+    speed_m_s: float
+    status: str  # "ok", or why the run was discarded
+    detected: bool | None = None
+    detection_path: str | None = None
+    detection_delay_ms: float | None = None
+    classified_as: str | None = None
+    classified_chain: int | None = None
+    p_clamping: float | None = None
+    decided_as: str | None = None
+    decided_chain: int | None = None
+    reaction: str | None = None
+    released: bool | None = None
+    reaction_to_release_ms: float | None = None
+    zero_g_triggered: bool | None = None
+    fault: str | None = None
+    max_contact_force_N: float | None = None
+    max_squeeze_N: float | None = None
+
+
+# the run's metrics: the fields a discarded run leaves None
+METRIC_KEYS = tuple(f.name for f in fields(ClosedLoopRow) if f.default is None)
+
+
+def run_case(spec: RunSpec, model: str = "default") -> ClosedLoopRow:
     """One closed-loop run with strategy auto and the classifiers ``model`` ("default": the shipped
     ones, or a model directory): the truth next to the answer and the decision."""
     from ..experiments.run import run
 
-    truth = {
+    truth: dict[str, Any] = {
         "run": spec.run,
         "pose": ALL_CONFIGURATIONS[spec.config][0],
         "body": spec.body,
@@ -81,46 +117,29 @@ def run_case(spec: RunSpec, model: str = "default") -> dict:
     }
     motion = motion_for(spec)
     if motion is None:
-        return {**truth, "status": "discarded: no motion on which the intended body is hit first"}
+        return ClosedLoopRow(**truth, status="discarded: no motion on which the intended body is hit first")
     goal, t_first = motion
     changes = {"controller.reaction.strategy": "auto", "classifier": model}
     sc = scenario_for(spec, goal, t_first, changes, after=AFTER_S)
     m = run(sc).metrics
     wrong = wrong_first_touch(spec, list(m.touched_bodies))
     if wrong is not None:
-        return {**truth, "status": wrong}
-    keys = (
-        "detected",
-        "detection_path",
-        "detection_delay_ms",
-        "classified_as",
-        "classified_chain",
-        "p_clamping",
-        "decided_as",
-        "decided_chain",
-        "reaction",
-        "released",
-        "reaction_to_release_ms",
-        "zero_g_triggered",
-        "fault",
-        "max_contact_force_N",
-        "max_squeeze_N",
-    )
-    return {**truth, "status": "ok", **{k: getattr(m, k) for k in keys}}
+        return ClosedLoopRow(**truth, status=wrong)
+    return ClosedLoopRow(**truth, status="ok", **{k: getattr(m, k) for k in METRIC_KEYS})
 
 
-def _confusion(rows: list[dict], answer: str) -> dict:
+def _confusion(rows: list[ClosedLoopRow], answer: str) -> dict:
     """{truth: {answer: count}} over collision/clamping, and the chain accuracy of the clampings
     answered as such (``answer``: "classified" or "decided")."""
     kinds = ("collision", "clamping")
     table = {t: {a: 0 for a in (*kinds, "none")} for t in kinds}
     chain_ok = chain_n = 0
     for r in rows:
-        a = r[f"{answer}_as"] or "none"
-        table[r["kind"]][a] += 1
-        if r["kind"] == "clamping" and a == "clamping":
+        a = getattr(r, f"{answer}_as") or "none"
+        table[r.kind][a] += 1
+        if r.kind == "clamping" and a == "clamping":
             chain_n += 1
-            chain_ok += int(r[f"{answer}_chain"] == r["chain"])
+            chain_ok += int(getattr(r, f"{answer}_chain") == r.chain)
     n = {t: sum(table[t].values()) for t in kinds}
     correct = sum(table[t][t] for t in kinds)
     return {
@@ -134,21 +153,21 @@ def _confusion(rows: list[dict], answer: str) -> dict:
     }
 
 
-def summarise(rows: list[dict]) -> dict:
+def summarise(rows: list[ClosedLoopRow]) -> dict:
     """The confusions of the classifiers' answers and of Algorithm 1's decisions, per detection path."""
-    ok = [r for r in rows if r["status"] == "ok" and r["detected"]]
+    ok = [r for r in rows if r.status == "ok" and r.detected]
     out = {
         "runs": len(rows),
-        "discarded": sum(1 for r in rows if r["status"] != "ok"),
-        "not_detected": sum(1 for r in rows if r["status"] == "ok" and not r["detected"]),
+        "discarded": sum(1 for r in rows if r.status != "ok"),
+        "not_detected": sum(1 for r in rows if r.status == "ok" and not r.detected),
         "classified": _confusion(ok, "classified"),
         "decided": _confusion(ok, "decided"),
         "per_path": {
-            p: _confusion([r for r in ok if r["detection_path"] == p], "decided") for p in ("transient", "quasi_static")
+            p: _confusion([r for r in ok if r.detection_path == p], "decided") for p in ("transient", "quasi_static")
         },
-        "released": sum(1 for r in ok if r["released"]),
-        "zero_g": sum(1 for r in ok if r["zero_g_triggered"]),
-        "faults": sum(1 for r in ok if r["fault"]),
+        "released": sum(1 for r in ok if r.released),
+        "zero_g": sum(1 for r in ok if r.zero_g_triggered),
+        "faults": sum(1 for r in ok if r.fault),
         "poses": [name for name, _ in UNSEEN_CONFIGURATIONS],
         "regions": list(REGIONS),
     }
@@ -161,7 +180,7 @@ def closed_loop_study(
     workers: int | None = None,
     show: bool = True,
     specs: list[RunSpec] | None = None,
-) -> tuple[list[dict], dict]:
+) -> tuple[list[ClosedLoopRow], dict]:
     """Run every unseen scenario of ``size`` ("small": 30 runs, "full": 78) in parallel with the
     classifiers ``model``. Returns (rows, summary)."""
     if size not in SIZES:
@@ -177,5 +196,5 @@ class _Case:
 
     model: str
 
-    def __call__(self, spec: RunSpec) -> dict:
+    def __call__(self, spec: RunSpec) -> ClosedLoopRow:
         return run_case(spec, self.model)
