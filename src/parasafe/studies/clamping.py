@@ -298,7 +298,7 @@ def targets_met(rows: list[ClampingRow]) -> list[tuple[str, float | None, str, i
     def count(ok) -> int:
         return sum(1 for r in rows if ok(r))
 
-    detected = T["detected_squeeze_N"]
+    detected, ms = T["detected_squeeze_N"], T["release_ms"]
     return [
         (
             "detected at a squeeze <=",
@@ -308,12 +308,7 @@ def targets_met(rows: list[ClampingRow]) -> list[tuple[str, float | None, str, i
         ),
         ("max squeeze <=", T["max_squeeze_N"], "N", count(lambda r: r.max_squeeze_N <= T["max_squeeze_N"])),
         ("max link force <=", T["max_link_force_N"], "N", count(lambda r: r.max_link_force_N <= T["max_link_force_N"])),
-        (
-            "released by the reaction itself within",
-            T["release_ms"],
-            "ms",
-            count(lambda r: _released_within(r, T["release_ms"])),
-        ),
+        ("released by the reaction itself within", T["release_ms"], "ms", count(lambda r: _released_within(r, ms))),
         ("within the quasi-static limit", None, "", count(lambda r: r.iso_ok)),
         ("no squeeze held at the end", None, "", count(lambda r: not r.squeeze_held_at_end)),
     ]

@@ -793,6 +793,7 @@ def write_report(path: Path, rows: list[RunRow], s: dict) -> None:
     command = "parasafe reproduce" + (" --quick" if s["scale"] == "quick" else "")
     if s["scale"] not in ("quick", "full"):
         command = f"reproduce(scale={s['scale'].upper()})"
+    arm = _clamping_rows(s, "clamping_arm_range") if s.get("clamping_arm_range") else []
     lines = [
         "# parasafe reproduce: the paper's claims on the twin, with the paper's configuration and with "
         "parasafe's defaults",
@@ -850,16 +851,7 @@ def write_report(path: Path, rows: list[RunRow], s: dict) -> None:
         *clamping_section(s),
         "",
         # the clamping targets over the person's arm (studies.clamping builds the table)
-        *(
-            [
-                "### Clamping targets over the person's arm",
-                "",
-                *clamping.arm_range_section(_clamping_rows(s, "clamping_arm_range")),
-                "",
-            ]
-            if s.get("clamping_arm_range")
-            else []
-        ),
+        *(["### Clamping targets over the person's arm", "", *clamping.arm_range_section(arm), ""] if arm else []),
         "## ISO/TS 15066: every contact against its body region",
         "",
         "Force: collisions against the region's transient limit (the quasi-static one where the standard allows no "
