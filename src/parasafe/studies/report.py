@@ -736,8 +736,8 @@ def estimators_section(s: dict) -> list[str]:
 
 def clamping_section(s: dict) -> list[str]:
     summary = [clamping.StrategySummary(**r) for r in s["clamping_summary"]]
-    iso = s["clamping_iso"]  # the study's rows (studies.clamping.run_case)
-    speeds = sorted({r["speed_m_s"] for r in iso})
+    iso = _clamping_rows(s, "clamping_iso")
+    speeds = sorted({r.speed_m_s for r in iso})
     lines = [
         "### The clamping reactions compared on the same runs",
         "",
@@ -748,7 +748,7 @@ def clamping_section(s: dict) -> list[str]:
         + " m/s, the ISO/TS 15066 hand on the fixed and the held mount), parasafe's defaults otherwise, the chain "
         "given (oracle). released_by_reaction: the squeeze ended before any zero-g or release fallback acted.",
         "",
-        clamping.markdown_table(s["clamping_summary"], clamping.COMPARISON_COLUMNS),
+        clamping.markdown_table(summary, clamping.COMPARISON_COLUMNS),
         "",
     ]
     for start in sorted({r.start_from for r in summary}):
@@ -775,6 +775,11 @@ def clamping_section(s: dict) -> list[str]:
     return lines
 
 
+def _clamping_rows(s: dict, key: str) -> list[clamping.ClampingRow]:
+    """The clamping study's rows of summary.json's ``key`` (``studies.clamping.run_case``)."""
+    return [clamping.ClampingRow.from_json(r, f"summary.json {key}") for r in s[key]]
+
+
 def figure_gallery(names: list[str]) -> list[str]:
     """The figures, the paper's configuration and parasafe's defaults side by side (``*_parasafe.png``)."""
     pairs = [(n, n.replace(".png", "_parasafe.png")) for n in names if not n.endswith("_parasafe.png")]
@@ -788,6 +793,7 @@ def write_report(path: Path, rows: list[RunRow], s: dict) -> None:
     command = "parasafe reproduce" + (" --quick" if s["scale"] == "quick" else "")
     if s["scale"] not in ("quick", "full"):
         command = f"reproduce(scale={s['scale'].upper()})"
+    arm = _clamping_rows(s, "clamping_arm_range") if s.get("clamping_arm_range") else []
     lines = [
         "# parasafe reproduce: the paper's claims on the twin, with the paper's configuration and with "
         "parasafe's defaults",
@@ -845,11 +851,7 @@ def write_report(path: Path, rows: list[RunRow], s: dict) -> None:
         *clamping_section(s),
         "",
         # the clamping targets over the person's arm (studies.clamping builds the table)
-        *(
-            ["### Clamping targets over the person's arm", "", *clamping.arm_range_section(s["clamping_arm_range"]), ""]
-            if s.get("clamping_arm_range")
-            else []
-        ),
+        *(["### Clamping targets over the person's arm", "", *clamping.arm_range_section(arm), ""] if arm else []),
         "## ISO/TS 15066: every contact against its body region",
         "",
         "Force: collisions against the region's transient limit (the quasi-static one where the standard allows no "
