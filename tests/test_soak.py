@@ -9,11 +9,12 @@ import numpy as np
 import pytest
 
 import parasafe
+from parasafe.control.settings import ReactionSettings
 from parasafe.model.params import read_params
 from parasafe.sim.obstacles import PAPER_FIXTURE, Obstacle
 from parasafe.sim.twin import Twin
 from parasafe.studies import soak as soak_module
-from parasafe.studies.soak import SoakSettings, soak
+from parasafe.studies.soak import SoakSettings, soak, soak_scenario
 
 pytestmark = pytest.mark.slow
 
@@ -103,3 +104,13 @@ def test_soak_settings_are_validated():
     ):
         with pytest.raises(parasafe.ParasafeError):
             SoakSettings(**bad)
+
+
+def test_soak_scenario_takes_scenario_keys():
+    """`parasafe soak --set KEY=VALUE`: the key reaches the controllers of every episode; an unknown
+    key is one error naming it."""
+    sc = soak_scenario(SoakSettings(settings=(("controller.reaction.return_share", 1.0),)))
+    assert sc.controller.reaction.return_share == 1.0
+    assert soak_scenario(SoakSettings()).controller.reaction.return_share == ReactionSettings().return_share
+    with pytest.raises(parasafe.ParasafeError, match="return_shar"):
+        soak_scenario(SoakSettings(settings=(("controller.reaction.return_shar", 1.0),)))

@@ -691,6 +691,11 @@ def soak(
         "and in lock-step; also writes bridge.json",
     ),
     fault: list[str] = typer.Option([], "--fault", help="with --bridge: faults to inject (as for run --bridge)"),
+    sets: list[str] = typer.Option(
+        [],
+        "--set",
+        help="KEY=VALUE: a scenario key set on the soak's scenario (repeat), e.g. controller.reaction.return_share=1",
+    ),  # fmt: skip
 ):
     """Endurance: random task motions with random contacts on one continuously running twin. Exit
     status 1 if the supervisor tripped, F^ reached the detector's threshold (in motion) or its floor
@@ -700,13 +705,15 @@ def soak(
     bridged episode tripped, detected falsely, missed or did not release a contact, or differs from
     its lock-step run by more than 2 ms (detection, release) or 10 % (largest force)."""
     if bridge:
+        if sets:
+            raise InputError("--set: not with --bridge (its episodes are shipped scenarios)")
         _soak_bridged(minutes, seed, out, estimator, fault)
         return
     if fault:
         raise InputError("--fault: only with --bridge")
     from .studies.soak import soak as run_soak
 
-    s = run_soak(minutes, seed, out, estimator=estimator)
+    s = run_soak(minutes, seed, out, estimator=estimator, settings=_key_values(sets))
     rows = [
         ("cycles", f"{s['cycles']}"),
         ("wall time", f"{s['wall_s']:.1f} s"),

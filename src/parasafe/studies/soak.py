@@ -85,6 +85,7 @@ class SoakSettings:
     # controller.estimator.kind of the soak's scenario (None: the scenario default); another estimator
     # runs with its tuned thresholds and the reaction from the measured state (docs/estimators.md)
     estimator: str | None = None
+    settings: tuple = ()  # (scenario key, value) pairs set on the soak's scenario (the controller's, to compare)
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.minutes) and round(self.minutes * 60.0 / CONTROL_DT) >= 1):
@@ -106,7 +107,7 @@ def soak_scenario(s: SoakSettings) -> Scenario:
     """The scenario the soak's twin and controllers are built from (``experiments.build``): the
     defaults of every table, the soak's seed, its obstacles and the retraction strategy. Its
     motion only supplies the task limits; each episode plans its own start, goal and speed."""
-    return scenario_from_dict(
+    sc = scenario_from_dict(
         {
             "name": f"soak (seed {s.seed})",
             "seed": s.seed,
@@ -125,6 +126,7 @@ def soak_scenario(s: SoakSettings) -> Scenario:
         },
         source="<soak>",
     )
+    return sc.replace(dict(s.settings)) if s.settings else sc
 
 
 DRIFT_GROWTH = 1.5  # the largest estimate at rest in the run's second half vs its first: more is drift
