@@ -326,7 +326,8 @@ Outcome Planner::brake_back(double t, const ModelState& st, const ReactionPlan& 
   start_state(st, p0_desired, v0_desired, a0_desired, p0, v0, a0);
   const MotionLimits limits = motor_limited(s.limits, st, robot_->p.torque_limit, s.torque_margin, v0);
   Trajectory back;
-  if (!return_on_line(p0, v0, a0, limits, t, back, s.return_share)) {  // no line to brake on: the plan from the moving state
+  // no line to brake on: the plan from the moving state
+  if (!return_on_line(p0, v0, a0, limits, t, back, s.return_share)) {
     events_.n_history -= 1;
     if (plan.zero_g) return enter_zero_g(t, st, ZeroGReason::kStrategy, int(s.strategy));
     events_.add_history(plan.name);

@@ -58,7 +58,7 @@ void start(Trajectory& tr, double t0, double duration, const Vec3& p0, const Vec
 
 // One jerk-limited profile of ``length`` (m, may be 0) along the unit direction u from p0, the
 // limits the tightest of limit_k / |u_k|; v0 and a0 are taken along u. ``forward_share`` scales the
-// acceleration along +u only (the jerk with it), what a return to p0 uses to arrive.
+// acceleration along +u only (Ruckig's min_acceleration keeps -u's): what a return to p0 arrives with.
 bool line_profile(const Vec3& p0, const Vec3& u, const Vec3& v0, const Vec3& a0, double length,
                   const MotionLimits& limits, double t0, Trajectory& out, double forward_share = 1.0) {
   const double inf = std::numeric_limits<double>::infinity();
