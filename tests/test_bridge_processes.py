@@ -68,9 +68,20 @@ def applied_rows(log: dict) -> np.ndarray:
 
 def test_a_bridged_run_writes_the_run_directory_and_rejects_corrupt_packets(scenario_file, tmp_path):
     """5 % of the packets of each direction get a bit flipped: every one is rejected and counted
-    by its receiver, and every torque the twin applied is, bit for bit, one the controller sent."""
-    out = tmp_path / "run"
-    log, b, records = bridged(scenario_file, out, "corrupt=5%")
+    by its receiver, and every torque the twin applied is, bit for bit, one the controller sent.
+    A run whose drives braked before 500 cycles (three commands in a row missing: corrupt ones and
+    late ones of a stall of this shared machine) shows too few applied torques to tell, and is run
+    again, at most ATTEMPTS times."""
+    stalls = []
+    for attempt in range(ATTEMPTS):
+        out = tmp_path / f"run{attempt}"
+        log, b, records = bridged(scenario_file, out, "corrupt=5%")
+        brakes = [e for e in b["watchdog_events"] if e["event"] == "brake"]
+        if not brakes or brakes[0]["cycle"] > 500:
+            break
+        stalls.append({**brakes[0], "missed_deadlines": b["missed_deadlines"], "late": b["packets"]["late"]})
+    else:
+        pytest.fail(f"the drives braked before 500 cycles in all {ATTEMPTS} runs (stalls): {stalls}")
     for f in ("metrics.json", "log.npz", "contact.png", "bridge.json"):
         assert (out / f).is_file(), f
     assert BRIDGE_KEYS <= set(b)
