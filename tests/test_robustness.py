@@ -117,6 +117,10 @@ def test_unknown_fault_is_an_error(tmp_path):
         rob.robustness(tmp_path, faults=["nominal", "noise_x7"], show=False)
     res = CliRunner().invoke(app, ["robustness", "--out", str(tmp_path), "--fault", "nope"])
     assert res.exit_code == 2
+    # --set: a malformed item and an unknown key are one line each, before any run
+    for item, says in (("x", "must be KEY=VALUE"), ("controller.reaction.return_shar=1", "return_shar")):
+        res = CliRunner().invoke(app, ["robustness", "--out", str(tmp_path), "--fault", "nominal", "--set", item])
+        assert res.exit_code == 2 and says in res.output and "Traceback" not in res.output, res.output
 
 
 def test_findings_say_where_it_breaks():

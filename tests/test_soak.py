@@ -7,8 +7,10 @@ import json
 
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
 import parasafe
+from parasafe.cli import app
 from parasafe.control.settings import ReactionSettings
 from parasafe.model.params import read_params
 from parasafe.sim.obstacles import PAPER_FIXTURE, Obstacle
@@ -114,3 +116,8 @@ def test_soak_scenario_takes_scenario_keys():
     assert soak_scenario(SoakSettings()).controller.reaction.return_share == ReactionSettings().return_share
     with pytest.raises(parasafe.ParasafeError, match="return_shar"):
         soak_scenario(SoakSettings(settings=(("controller.reaction.return_shar", 1.0),)))
+
+
+def test_soak_set_is_refused_with_the_bridge():
+    res = CliRunner().invoke(app, ["soak", "--bridge", "--set", "controller.reaction.return_share=1"])
+    assert res.exit_code == 2 and "--set: not with --bridge" in res.output, res.output
