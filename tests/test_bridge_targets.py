@@ -41,13 +41,14 @@ def run_cli_bridged(name: str, out: Path, *faults: str) -> tuple[dict, dict]:
 def deadline_trouble(b: dict, lost_runs_trip: bool = False, after_s: float | None = None) -> str | None:
     """What kept a bridged run from being the scenario's run (a brake or a controller fault), with
     the deadline statistics; None if neither happened. ``lost_runs_trip``: a stale trip on the
-    fourth cycle of a run of lost measurements is the supervisor's rule, not trouble, in a run with
-    nothing to show (no ``after_s``). ``after_s``: what happens after this robot time (s) does not
-    count (the run has shown what it is for); before it any trip is trouble. A loaded machine's late
+    fourth cycle of a run of lost measurements is the supervisor's rule, not trouble (the caller
+    says so only for a run with nothing to show, a free motion). ``after_s``: what happens after
+    this robot time (s) does not count (the run has shown what it is for); before it any trip is
+    trouble. A loaded machine's late
     packets count as lost too: a stale trip 1 ms into a collision, before its detection, is the
     machine's, and the run is tried again."""
     lost = {e["cycle"] for e in b["controller_events"] if e["event"] == "measurements_lost"}
-    excused = lost_runs_trip and after_s is None
+    excused = lost_runs_trip
     stale = [
         e
         for e in b["controller_events"]
@@ -84,7 +85,9 @@ def conclusive_run(name: str, tmp_path: Path, *faults: str) -> tuple[dict, dict,
         out = tmp_path / f"run{attempt}"
         m, b = run_cli_bridged(name, out, *faults)
         after = m["release_s"] if m["released"] else None
-        trouble = deadline_trouble(b, lost_runs_trip=bool(faults), after_s=after)
+        # a contact run not released has shown nothing yet: any trip before its release is trouble
+        free = load_scenario(name).obstacle is None
+        trouble = deadline_trouble(b, lost_runs_trip=bool(faults) and free, after_s=after)
         if trouble is None:
             return m, b, out
         troubles.append(trouble)
