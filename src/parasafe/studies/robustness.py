@@ -243,15 +243,13 @@ def scenario_names(quick: bool = False) -> tuple[tuple[str, ...], tuple[str, ...
 
 def cases(quick: bool = False, faults=None, settings: tuple[tuple[str, object], ...] = ()) -> list[Case]:
     contact, free = scenario_names(quick)
-    base = {
-        name: load_scenario(name).replace(dict(settings)) if settings else load_scenario(name)
-        for name in contact + free
-    }
+    base = {name: load_scenario(name) for name in contact + free}
     out = []
     for f in fault_names(faults):
         for name in contact + free:
             twin = {f"twin.{k}": v for k, v in FAULTS[f].twin.items()}
-            sc = base[name].replace({**twin, "classifier": "oracle"})
+            # the caller's keys first: a fault's twin keys stay the fault's
+            sc = base[name].replace({**dict(settings), **twin, "classifier": "oracle"})
             out.append(Case(f, sc))
     return out
 
