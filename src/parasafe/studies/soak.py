@@ -195,6 +195,7 @@ class Soak:
         self.robot = self.setup.controller.robot  # the controller's model
         self.settings = self.setup.controller.settings
         self.loop: ClosedLoop | None = None
+        self.on_step = None  # ClosedLoop.run's on_step for every phase (scripts/soak_episode.py)
         th = self.settings.detection.thresholds
         assert th is not None, "the scenario's controller carries its thresholds"
         self.eps_r = np.asarray(th.floor, float)
@@ -225,7 +226,7 @@ class Soak:
     def _run(self, controller: Controller, duration: float, episode: int, phase: str) -> dict:
         with scenario_logging(f"{self.scenario.name}, episode {episode} ({phase})"):
             assert self.loop is not None, "_controller makes the loop"
-            log = self.loop.run(duration)
+            log = self.loop.run(duration, on_step=self.on_step)
         self.cycles += len(log["t"])
         sup = controller.supervisor
         self.overruns += sup.overruns
