@@ -204,5 +204,5 @@ def core_planner(robot, task, reaction=None, classifier=None, K=None):
     return _core.Planner(
         robot.core, task.core, np.asarray(s.stiffness if K is None else K, float),
         reaction_config(s.reaction if reaction is None else reaction), classifier, s.supervisor.margins().core(),
-        qs.lever_m, qs.max_distance_m, STIFFNESS_BLEND_S,
+        qs.lever_m, qs.max_distance_m, qs.rest_torque_Nm, STIFFNESS_BLEND_S,
     )  # fmt: skip

@@ -80,6 +80,7 @@ class PlannerMirror:
             s.supervisor.margins().core(),
             py.squeeze_lever_m,
             py.squeeze_distance_m,
+            py.rest_floor_Nm,
             STIFFNESS_BLEND_S,
         )
         self.worst: Counter[str] = Counter()
@@ -142,6 +143,7 @@ def same_events(py, core: _core.Events, classifier: str | None) -> dict[str, flo
     for name in ("detection_path", "reactions", "squeeze_chain", "decided_as", "decided_chain", "releases"):
         assert getattr(py, name) == getattr(c, name), (name, getattr(py, name), getattr(c, name))
     assert py.press_stops == c.press_stops and py.classifier == c.classifier
+    assert (py.rest_probes, py.rest_probes_free) == (c.rest_probes, c.rest_probes_free)
     for name in ("pressed_seen_N", "pressed_allowed_N"):
         assert _same(getattr(py, name), getattr(c, name), VALUE_TOL), name
     pc, cc = py.classification, c.classification
@@ -172,7 +174,25 @@ def _executed(reaction: str):
 
 # label: (scenario, preset, overrides, s to run (None: the scenario's), the collision oracle, what it
 # reaches: a check of the Python planner's events, so that each case covers what it is here for)
+def _settled_squeeze():
+    """The slow squeeze that settles at 5-7 N when the task ends (test_squeeze), 0.8 s past its end."""
+    from test_squeeze import _settled_slow_squeeze
+
+    sc, rest_s = _settled_slow_squeeze()
+    return sc.replace(duration=round(rest_s + 0.8, 3))
+
+
 CASES = {
+    # the paper's observer: a squeeze below every threshold at the task's end, above the at-rest floor
+    # only: the probe's turn still reads it, and the elbow opening releases it
+    "settled_squeeze/probe": (
+        _settled_squeeze,
+        None,
+        {},
+        None,
+        False,
+        lambda ev: _noted("still loaded: a squeeze")(ev) and ev.releases >= 1 and ev.detection_path == "at_rest",
+    ),
     # the transient path, Algorithm 1's FNN (the IMU fusion): the brake back, then at rest, the contact
     # still showing, the retraction's plan along F^ retraces the task's path instead
     "link2_collision_chain2_0.4": (
@@ -298,7 +318,7 @@ CASES = {
 
 def _run(label: str) -> PlannerMirror:
     name, preset, overrides, duration, collision, _ = CASES[label]
-    sc = load_scenario(name)
+    sc = name() if callable(name) else load_scenario(name)
     sc = with_preset(sc, preset) if preset else sc
     setup = build(sc, overrides or None, warn=False)
     mirror = PlannerMirror(setup.controller, OracleClassifier("collision") if collision else None)
@@ -336,7 +356,7 @@ def test_a_core_planner_without_a_trajectory_goes_to_zero_g_from_the_measured_po
     qs = s.detection.quasi_static
     core = _core.Planner(
         robot.core, task.core, np.asarray(s.stiffness, float), cfg, None, s.supervisor.margins().core(),
-        qs.lever_m, qs.max_distance_m, STIFFNESS_BLEND_S,
+        qs.lever_m, qs.max_distance_m, qs.rest_torque_Nm, STIFFNESS_BLEND_S,
     )  # fmt: skip
     st = robot.update_unchecked(robot.inverse_kinematics(x)[0::3], np.zeros(3), x)
     det = _core.Detector(detection_config(s.detection, armed=True), s.dt)
@@ -388,7 +408,8 @@ def test_the_compiled_planner_refuses_more_releases_than_its_records_hold(robot)
     s = ControllerSettings()
     cfg = reaction_config(dataclasses.replace(s.reaction, max_releases=_core.MAX_RELEASES + 1))
     qs = s.detection.quasi_static
-    args = (np.asarray(s.stiffness, float), cfg, None, s.supervisor.margins().core(), qs.lever_m, qs.max_distance_m)
+    margins = s.supervisor.margins().core()
+    args = (np.asarray(s.stiffness, float), cfg, None, margins, qs.lever_m, qs.max_distance_m, qs.rest_torque_Nm)
     with pytest.raises(ValueError, match="max_releases"):
         _core.Planner(robot.core, hold(np.zeros(3)).core, *args, STIFFNESS_BLEND_S)
     cfg.max_releases = _core.MAX_RELEASES

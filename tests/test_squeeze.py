@@ -8,6 +8,7 @@ import types
 import numpy as np
 import pytest
 
+import helpers
 import parasafe
 from parasafe import _core
 from parasafe.contact.iso_ts_15066 import body_region
@@ -134,11 +135,14 @@ def test_a_release_without_an_elbow_opening_inside_the_limits_yields(robot, chai
     from parasafe.contact.elbow_opening import within
     from parasafe.control.controller import ControllerSettings
     from parasafe.control.events import from_core, note_line
+    from parasafe.control.settings import ReactionSettings
     from parasafe.control.trajectory import hold
-    from test_transitions import F_SQUEEZE, core_planner, detection, measured
+    from test_transitions import F_SQUEEZE, detection, measured
 
     st = measured(robot, 35.6)
-    p = core_planner(robot, "retraction", hold(st.x))
+    # released at once, without the probe that would first turn the platform away from this pose
+    # (the probe: test_rest_probe.py)
+    p = helpers.core_planner(robot, hold(st.x), ReactionSettings(strategy="retraction", rest_probe_angle=0.0))
     det = detection()
     sq = detection(loaded_chain=chain).squeeze
     sq.loaded, sq.chain = False, 0  # above the at-rest floor, undetected
@@ -159,7 +163,7 @@ def test_a_release_without_an_elbow_opening_inside_the_limits_yields(robot, chai
     assert all(within(robot, x + s * (target - x), room) is None for s in np.linspace(0, 1, 51))
 
 
-# clamping_chain2_0.4: the shipped networks name the wrong chain (tests/test_classifier.py KNOWN_WRONG);
+# clamping_chain2_0.4: the shipped networks name the wrong chain (tests/test_classifier.py WRONG_AT_DETECTION);
 # chain 1's elbow opening presses harder and is stopped, zero-g yields and an elbow opening at rest
 # releases the hand (control.planner), where zero-g used to drift into the workspace limit
 @pytest.mark.slow
@@ -220,8 +224,8 @@ def _settled_slow_squeeze():
 def test_a_squeeze_settled_below_the_threshold_at_the_tasks_end_is_released_at_rest():
     """The hand squeezed at 5-7 N when the task ends, below the squeeze path's 15 N threshold and
     eps_r: blind (no reaction), nothing ever detects it and it is still on the hand 3 s later. With
-    the reaction, the elbow loaded above the floor at rest (``rest_squeeze_N``) opens: released
-    within 0.5 s of the robot coming to rest (the study's SLOW_RELEASE_S), nothing left on the hand."""
+    the reaction, the elbow loaded above the floor at rest (``rest_squeeze_N``) is probed and opens:
+    released within 0.5 s of the robot coming to rest (the study's SLOW_RELEASE_S), nothing left on the hand."""
     sc, rest_s = _settled_slow_squeeze()
     blind = run(sc.replace({"controller.reaction.strategy": "none"}), warn=False)
     sq = blind.log["squeeze"][:, 0]
@@ -230,6 +234,8 @@ def test_a_squeeze_settled_below_the_threshold_at_the_tasks_end_is_released_at_r
     assert sq[-1] > 5.0  # held to the end of the run
     res = run(sc, warn=False)
     m = res.metrics
+    # the probe at rest (test_rest_probe.py) keeps it: the reading stays up while the other drives slide
+    assert any("still loaded: a squeeze" in n for n in m.notes), m.notes
     assert m.released is True and m.release_s <= rest_s + SLOW_RELEASE_S, m.release_s
     assert m.force_on_person_at_end_N <= RELEASE_FORCE_N and res.log["squeeze"][-1, 0] == 0.0
     assert m.fault is None

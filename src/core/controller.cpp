@@ -50,7 +50,7 @@ Controller::Controller(const Robot& robot, const Trajectory& task, const Control
       supervisor_(robot_, config.supervisor),
       release_(config.release),
       planner_(robot_, task, config.K, config.reaction, classifier, config.margins, config.squeeze_lever_m,
-               config.squeeze_distance_m, config.stiffness_blend_s) {
+               config.squeeze_distance_m, config.squeeze_rest_floor_Nm, config.stiffness_blend_s) {
   restart(task);
 }
 

@@ -28,13 +28,14 @@ Classification ClassifierRef::classify(const Features& z) const {
 
 Planner::Planner(const Robot& robot, const Trajectory& task, const Vec3& K_task, const ReactionConfig& config,
                  const ClassifierRef& classifier, const Margins& margins, double squeeze_lever_m,
-                 double squeeze_distance_m, double stiffness_blend_s)
+                 double squeeze_distance_m, double squeeze_rest_floor_Nm, double stiffness_blend_s)
     : robot_(&robot),
       config_(config),
       classifier_(classifier),
       margins_(margins),
       squeeze_lever_m_(squeeze_lever_m),
       squeeze_distance_m_(squeeze_distance_m),
+      rest_floor_Nm_(squeeze_rest_floor_Nm),
       K_task_(K_task),
       stiffness_(StiffnessScheduleConfig{stiffness_blend_s}, K_task) {
   // the supervisor's limits, which a reaction stays inside, and the elbow-opening step's bounds
@@ -60,6 +61,9 @@ void Planner::reset(const Trajectory& task) {
   braking_back_ = false;
   decided_chain_ = 0;
   decided_squeeze_ = false;
+  probe_chain_ = probe_n_ = 0;
+  probe_t0_ = probe_sum_Nm_ = 0.0;
+  for (bool& f : probed_free_) f = false;
 }
 
 void Planner::desired(double t, Vec3& x_d, Vec3& xd_d, Vec3& xdd_d) const { traj_.at(t, x_d, xd_d, xdd_d); }
@@ -105,12 +109,18 @@ const PlannerOutput& Planner::step(double t, const Vec3& F_hat, const Detection&
     } else if ((mode_ == Mode::kTask || mode_ == Mode::kReaction) && t >= traj_.end_time() + s.release_settle_s &&
                ev.releases < s.max_releases && at_rest(st) &&
                ((chain = loaded_chain(det)) != 0 || (chain = above_floor(det, clamped_)) != 0)) {
-      // never a trapped hand: holding still (the task or a reaction has ended) with a loaded elbow
-      if (std::isnan(ev.detection_s)) {
-        ev.detection_s = t;
-        ev.detection_path = DetectionPath::kAtRest;
+      // never a trapped hand: holding still (the task or a reaction has ended) with a loaded elbow;
+      // the floor alone, after a task, is probed first (the drives' static friction reads as it)
+      const bool floor_only = mode_ == Mode::kTask && loaded_chain(det) == 0 && std::isnan(ev.detection_s);
+      if (!(floor_only && start_probe(t, st, chain))) {
+        if (std::isnan(ev.detection_s)) {
+          ev.detection_s = t;
+          ev.detection_path = DetectionPath::kAtRest;
+        }
+        mode_ = next_mode(from, Trigger::kLoadedAtRest, release(t, F_hat, st, det, chain));
       }
-      mode_ = next_mode(from, Trigger::kLoadedAtRest, release(t, F_hat, st, det, chain));
+    } else if (mode_ == Mode::kTask && probe_chain_ != 0) {
+      mode_ = end_probe(from, t, F_hat, st, det);
     } else if (mode_ == Mode::kReaction && det.detected() && t >= traj_.end_time() + s.persist_s) {
       mode_ = next_mode(from, Trigger::kContactPersists, enter_zero_g(t, st, ZeroGReason::kPersists));
     } else if (mode_ == Mode::kZeroG && ev.releases < s.max_releases && at_rest(st)) {
@@ -125,6 +135,7 @@ const PlannerOutput& Planner::step(double t, const Vec3& F_hat, const Detection&
       }
     }
   }
+  if (mode_ != Mode::kTask) probe_chain_ = 0;
   // the chain last seen loaded, until its elbow torque is back below the squeeze's onset level at
   // rest; in zero-g only a reading under power clears it
   if (det.quasi_static) {
@@ -211,16 +222,16 @@ int Planner::above_floor(const Detection& det, int chain) const {
   const SqueezeReading& sq = det.squeeze;
   if (!sq.above_floor.any()) return 0;
   if (mode_ != Mode::kTask) return chain != 0 && sq.above_floor[chain - 1] ? chain : 0;
-  int best = 0;  // np.argmax: the first of equal maxima
-  double best_torque = sq.above_floor[0] ? sq.opening_torque[0] : -kInf;
-  for (int i = 1; i < kChains; ++i) {
-    const double v = sq.above_floor[i] ? sq.opening_torque[i] : -kInf;
+  int best = -1;  // np.argmax: the first of equal maxima
+  double best_torque = -kInf;
+  for (int i = 0; i < kChains; ++i) {
+    const double v = sq.above_floor[i] && !probed_free_[i] ? sq.opening_torque[i] : -kInf;
     if (v > best_torque) {
       best = i;
       best_torque = v;
     }
   }
-  return best + 1;
+  return best + 1;  // 0: every chain above the floor was found free by a probe
 }
 
 ReactionContext Planner::context(double t, const Vec3& F_hat, const ModelState& st, const Detection& det,
@@ -550,6 +561,74 @@ bool Planner::yield_target(const ReactionContext& ctx, const ModelState& st, Vec
     }
   }
   return false;
+}
+
+bool Planner::probe_motion(double t, const Vec3& p0, const Vec3& target, Trajectory& out) const {
+  // the reaction's limits with the turn's speed and acceleration: the other drives move well above
+  // the friction model's smoothing while the reading is taken, gently enough for the transient path
+  MotionLimits limits = config_.limits;
+  limits.velocity[2] = std::min(limits.velocity[2], config_.rest_probe_speed);
+  limits.acceleration[2] = std::min(limits.acceleration[2], config_.rest_probe_acceleration);
+  return reaction_trajectory(p0, Vec3::Zero(), Vec3::Zero(), target, limits, t, out);
+}
+
+bool Planner::start_probe(double t, const ModelState& st, int chain) {
+  const double angle = config_.rest_probe_angle;
+  if (!(angle > 0.0)) return false;
+  // a turn of the platform about chain i's coupling joint leaves chain i's links where they are (a
+  // squeeze in its elbow neither grows nor eases) and moves the other two drives: the static
+  // friction they hold, which reads as an opening torque at elbow i, becomes the sliding friction
+  // the model has; a straight line in (x, y, phi) to the turned pose, within 25 um of the arc
+  const Vec2 C = st.chains.C.row(chain - 1).transpose();
+  Vec3 p0, v0, a0;
+  traj_.at(t, p0, v0, a0);
+  for (const double d : {angle, -angle}) {
+    const double c = std::cos(d), s = std::sin(d);
+    const double rx = p0[0] - C[0], ry = p0[1] - C[1];
+    const Vec3 target(C[0] + c * rx - s * ry, C[1] + s * rx + c * ry, p0[2] + d);
+    Trajectory turn;
+    if (!path_inside(p0, target) || !probe_motion(t, p0, target, turn)) continue;
+    traj_ = turn;
+    probe_chain_ = chain;
+    probe_t0_ = t;
+    probe_sum_Nm_ = 0.0;
+    probe_n_ = 0;
+    note(t, NoteCode::kProbes, chain, d, rest_floor_Nm_);
+    events_.rest_probes += 1;
+    return true;
+  }
+  return false;  // no turn fits: released at once
+}
+
+Mode Planner::end_probe(Mode from, double t, const Vec3& F_hat, const ModelState& st, const Detection& det) {
+  const int i = probe_chain_ - 1;
+  // the turn's first half still carries the reading at rest through the estimator's lag
+  if (t >= probe_t0_ + 0.5 * (traj_.end_time() - probe_t0_)) {
+    probe_sum_Nm_ += det.squeeze.opening_torque[i];
+    probe_n_ += 1;
+  }
+  if (t < traj_.end_time()) return mode_;
+  const int chain = probe_chain_;
+  probe_chain_ = 0;
+  const double mean = probe_n_ > 0 ? probe_sum_Nm_ / probe_n_ : 0.0;
+  const double keep = config_.rest_probe_share * rest_floor_Nm_;
+  if (mean >= keep) {  // still loaded with the other drives sliding: a squeeze
+    note(t, NoteCode::kProbeLoaded, chain, mean, keep);
+    events_.detection_s = t;
+    events_.detection_path = DetectionPath::kAtRest;
+    return next_mode(from, Trigger::kLoadedAtRest, release(t, F_hat, st, det, chain));
+  }
+  // the other drives' static friction: back to the task's goal, chain i free for this rest (its
+  // links never moved, so nothing can have closed on it since)
+  note(t, NoteCode::kProbeFree, chain, mean, keep);
+  events_.rest_probes_free += 1;
+  probed_free_[i] = true;
+  Vec3 p0, v0, a0, goal, vg, ag;
+  traj_.at(t, p0, v0, a0);
+  task_.at(task_.end_time(), goal, vg, ag);
+  Trajectory back;
+  traj_ = probe_motion(t, p0, goal, back) ? back : hold(p0, t);
+  return mode_;
 }
 
 }  // namespace parasafe

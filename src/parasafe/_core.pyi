@@ -2236,6 +2236,12 @@ class NoteCode(enum.IntEnum):
 
     RETRACES = 12
 
+    PROBES = 13
+
+    PROBE_LOADED = 14
+
+    PROBE_FREE = 15
+
 class Note:
     """A note for the log: a code and its numbers (events.hpp)"""
 
@@ -2431,6 +2437,30 @@ class ReactionConfig:
 
     @return_share.setter
     def return_share(self, arg: float, /) -> None: ...
+
+    @property
+    def rest_probe_angle(self) -> float: ...
+
+    @rest_probe_angle.setter
+    def rest_probe_angle(self, arg: float, /) -> None: ...
+
+    @property
+    def rest_probe_speed(self) -> float: ...
+
+    @rest_probe_speed.setter
+    def rest_probe_speed(self, arg: float, /) -> None: ...
+
+    @property
+    def rest_probe_acceleration(self) -> float: ...
+
+    @rest_probe_acceleration.setter
+    def rest_probe_acceleration(self, arg: float, /) -> None: ...
+
+    @property
+    def rest_probe_share(self) -> float: ...
+
+    @rest_probe_share.setter
+    def rest_probe_share(self, arg: float, /) -> None: ...
 
     @property
     def elbow_opening_angle(self) -> float: ...
@@ -2709,6 +2739,12 @@ class Events:
     def corrected_s(self) -> float: ...
 
     @property
+    def rest_probes(self) -> int: ...
+
+    @property
+    def rest_probes_free(self) -> int: ...
+
+    @property
     def notes(self) -> list[Note]: ...
 
     @property
@@ -2740,7 +2776,7 @@ class Planner:
     The reactive motion planner, Algorithm 1 with our additions (planner.hpp)
     """
 
-    def __init__(self, robot: Robot, task: Trajectory, K_task: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], config: ReactionConfig, classifier: object | None, margins: Margins, squeeze_lever_m: float, squeeze_distance_m: float, stiffness_blend_s: float) -> None: ...
+    def __init__(self, robot: Robot, task: Trajectory, K_task: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], config: ReactionConfig, classifier: object | None, margins: Margins, squeeze_lever_m: float, squeeze_distance_m: float, squeeze_rest_floor_Nm: float, stiffness_blend_s: float) -> None: ...
 
     def reset(self, task: Trajectory) -> None: ...
 
@@ -2872,6 +2908,12 @@ class ControllerConfig:
 
     @squeeze_distance_m.setter
     def squeeze_distance_m(self, arg: float, /) -> None: ...
+
+    @property
+    def squeeze_rest_floor_Nm(self) -> float: ...
+
+    @squeeze_rest_floor_Nm.setter
+    def squeeze_rest_floor_Nm(self, arg: float, /) -> None: ...
 
     @property
     def stiffness_blend_s(self) -> float: ...

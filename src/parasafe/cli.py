@@ -730,6 +730,7 @@ def soak(
         ),
         ("false detections", f"{s['false_detections']}"),
         ("zero-g episodes", f"{s['zero_g_episodes']}"),
+        ("probes at rest: turns / found the drives' friction", f"{s['rest_probes']} / {s['rest_probes_free']}"),
         ("max contact force", _fmt(s["max_contact_force_N"]) + " N"),
         ("max reaction to release", _fmt(s["max_reaction_to_release_ms"], 0) + " ms"),
         (

@@ -95,6 +95,7 @@ class Controller:
             s.supervisor.margins(),
             s.detection.quasi_static.lever_m,
             s.detection.quasi_static.max_distance_m,
+            s.detection.quasi_static.rest_torque_Nm,
         )
         self.supervisor.reset()
         self.cycle = CycleState(x_d=task.at(task.start_time)[0])

@@ -57,6 +57,7 @@ class ReactivePlanner:
         margins: Margins | None = None,
         squeeze_lever: float = _SQUEEZE.lever_m,
         squeeze_distance: float = _SQUEEZE.max_distance_m,
+        rest_floor_Nm: float = _SQUEEZE.rest_torque_Nm,
     ):
         self.strategy: ReactionStrategy = make_strategy(settings.strategy)
         margins = SupervisorSettings().margins() if margins is None else margins
@@ -71,6 +72,7 @@ class ReactivePlanner:
         self.squeeze_lever_m = squeeze_lever
         # m, a wrench whose line of action passes this close to C_i is chain i's (control.squeeze)
         self.squeeze_distance_m = squeeze_distance
+        self.rest_floor_Nm = rest_floor_Nm  # Nm, the squeeze path's at-rest floor (the probe's reference)
         if self.strategy.needs_chain and classifier is None:
             raise InputError(
                 f"strategy {settings.strategy!r} needs a classifier (an FNN model or the scenario oracle) for the chain"
@@ -95,6 +97,9 @@ class ReactivePlanner:
         self._stopped = False  # braking after a reaction pressed harder (then zero-g)
         self._braking_back = False  # the reaction's first part: back on the line of the motion
         self._decided: tuple[int | None, bool] = (None, False)  # the detection's chain, and if a squeeze
+        # the at-rest probe: (chain, its turn's start, the opening torques read over its second half)
+        self._probe: tuple[int, float, list[float]] | None = None
+        self._probed_free: set[int] = set()  # chains a probe found free at this rest
 
     def desired(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(x_d, xd_d, xdd_d) of the trajectory being followed at t (before this cycle's decision)."""
@@ -134,9 +139,14 @@ class ReactivePlanner:
                 and np.all(np.abs(st.xd) < s.rest_speed)
                 and (loaded := self._loaded_chain(det) or self._above_floor(det, self._clamped)) is not None
             ):  # never a trapped hand: holding still (the task or a reaction has ended) with a loaded elbow
-                if ev.detection_s is None:
-                    ev.detection_s, ev.detection_path = t, "at_rest"
-                self._release(t, F_hat, st, det, loaded)
+                # the floor alone, after a task, is probed first (the drives' static friction reads as it)
+                floor_only = self.mode == Mode.TASK and self._loaded_chain(det) is None and ev.detection_s is None
+                if not (floor_only and self._start_probe(t, st, loaded)):
+                    if ev.detection_s is None:
+                        ev.detection_s, ev.detection_path = t, "at_rest"
+                    self._release(t, F_hat, st, det, loaded)
+            elif self.mode == Mode.TASK and self._probe is not None:
+                self._end_probe(t, F_hat, st, det)
             elif self.mode == Mode.REACTION and det.detected and t >= self.trajectory.end_time + s.persist_s:
                 self._enter_zero_g(t, st, "contact persists after the reaction")
             elif self.mode == Mode.ZERO_G and ev.releases < s.max_releases and np.all(np.abs(st.xd) < s.rest_speed):
@@ -147,6 +157,8 @@ class ReactivePlanner:
                 if chain is not None:
                     self._squeeze_seen = self._squeeze_suspect = None
                     self._release(t, F_hat, st, det, chain)
+        if self.mode != Mode.TASK:
+            self._probe = None
         # the chain last seen loaded, until its elbow torque is back below the squeeze's onset level at
         # rest (the threshold itself rises while a reaction accelerates); in zero-g the motors no longer
         # show a squeeze the drives' friction holds, so only a reading under power clears it
@@ -303,7 +315,82 @@ class ReactivePlanner:
             return None
         if self.mode != Mode.TASK:
             return chain if chain is not None and sq.above_floor[chain - 1] else None
-        return 1 + int(np.argmax(np.where(sq.above_floor, sq.opening_torque, -np.inf)))
+        free = np.array([i + 1 in self._probed_free for i in range(3)])
+        candidates = np.asarray(sq.above_floor) & ~free
+        if not np.any(candidates):
+            return None  # every chain above the floor was found free by a probe
+        return 1 + int(np.argmax(np.where(candidates, sq.opening_torque, -np.inf)))
+
+    def _probe_motion(self, t: float, p0: np.ndarray, target: np.ndarray) -> PlannedTrajectory | None:
+        """The probe's turn: the reaction's limits with the rotation at most ``rest_probe_speed`` and
+        ``rest_probe_acceleration``."""
+        s = self.settings
+        lim = s.limits
+        v = (*lim.velocity[:2], min(lim.velocity[2], s.rest_probe_speed))
+        a = (*lim.acceleration[:2], min(lim.acceleration[2], s.rest_probe_acceleration))
+        try:
+            return plan_reaction(p0, np.zeros(3), np.zeros(3), target, replace(lim, velocity=v, acceleration=a), t0=t)
+        except InputError:
+            return None
+
+    def _start_probe(self, t: float, st: ModelState, chain: int) -> bool:
+        """Turn the platform by ``rest_probe_angle`` about chain ``chain``'s coupling joint (that
+        chain's links stay still, the other drives slide); False where no turn fits the limits."""
+        angle = self.settings.rest_probe_angle
+        if not angle > 0.0:
+            return False
+        C = np.asarray(st.chains.C)[chain - 1]
+        p0 = self.trajectory.at(t)[0]
+        for d in (angle, -angle):
+            c, s = math.cos(d), math.sin(d)
+            r = p0[:2] - C
+            target = np.array([C[0] + c * r[0] - s * r[1], C[1] + s * r[0] + c * r[1], p0[2] + d])
+            if not self._path_inside(p0, target):
+                continue
+            turn = self._probe_motion(t, p0, target)
+            if turn is None:
+                continue
+            self.trajectory = turn
+            self._probe = (chain, t, [])
+            self.events.rest_probes += 1
+            self.events.notes.append(
+                f"{t:.3f} s: chain {chain}'s elbow above the floor ({self.rest_floor_Nm:.2f} Nm) at rest: the "
+                f"platform turns {math.degrees(d):.1f} deg about chain {chain}'s coupling joint "
+                "(the other drives slide)"
+            )
+            return True
+        return False
+
+    def _end_probe(self, t: float, F_hat: np.ndarray, st: ModelState, det: Detection) -> None:
+        """Read the probed elbow over the turn's second half; at its end: released if the mean
+        reading stays at or above ``rest_probe_share`` x the floor, else back to the task's goal."""
+        assert self._probe is not None
+        chain, t0, readings = self._probe
+        end = self.trajectory.end_time
+        if t >= t0 + 0.5 * (end - t0) and det.squeeze is not None:
+            readings.append(float(det.squeeze.opening_torque[chain - 1]))
+        if t < end:
+            return
+        self._probe = None
+        mean = sum(readings) / len(readings) if readings else 0.0
+        keep = self.settings.rest_probe_share * self.rest_floor_Nm
+        if mean >= keep:
+            self.events.notes.append(
+                f"{t:.3f} s: the turn read chain {chain}'s elbow at {mean:.2f} Nm (>= {keep:.2f}): "
+                "still loaded: a squeeze"
+            )
+            self.events.detection_s, self.events.detection_path = t, "at_rest"
+            self._release(t, F_hat, st, det, chain)
+            return
+        self.events.notes.append(
+            f"{t:.3f} s: the turn read chain {chain}'s elbow at {mean:.2f} Nm (< {keep:.2f}): "
+            "the drives' static friction: back to the goal"
+        )
+        self._probed_free.add(chain)
+        self.events.rest_probes_free += 1
+        p0 = self.trajectory.at(t)[0]
+        back = self._probe_motion(t, p0, self.task.at(self.task.end_time)[0])
+        self.trajectory = back if back is not None else hold(p0, t)
 
     def _loaded_chain(self, det: Detection) -> int | None:
         """The chain whose elbow is loaded now, or was last seen loaded and has not been seen free."""

@@ -35,6 +35,7 @@ void bind_controller(nb::module_& m) {
       .def_rw("margins", &C::margins)
       .def_rw("squeeze_lever_m", &C::squeeze_lever_m)
       .def_rw("squeeze_distance_m", &C::squeeze_distance_m)
+      .def_rw("squeeze_rest_floor_Nm", &C::squeeze_rest_floor_Nm)
       .def_rw("stiffness_blend_s", &C::stiffness_blend_s);
 
   nb::class_<Controller, Cycle>(m, "Controller", "the whole 1 kHz cycle, compiled (controller.hpp)")

@@ -78,6 +78,8 @@ void bind_planner(nb::module_& m) {
       .def_ro("pressed_seen_N", &Events::pressed_seen_N)
       .def_ro("pressed_allowed_N", &Events::pressed_allowed_N)
       .def_ro("corrected_s", &Events::corrected_s)
+      .def_ro("rest_probes", &Events::rest_probes)
+      .def_ro("rest_probes_free", &Events::rest_probes_free)
       .def_prop_ro("notes", [](const Events& e) { return std::vector<Note>(e.notes, e.notes + e.n_notes); })
       .def_ro("notes_dropped", &Events::notes_dropped);
 
@@ -94,17 +96,17 @@ void bind_planner(nb::module_& m) {
           "__init__",
           [](Planner* p, const Robot& robot, const Trajectory& task, const Vec3& K_task, const ReactionConfig& config,
              nb::handle classifier, const Margins& margins, double squeeze_lever_m, double squeeze_distance_m,
-             double stiffness_blend_s) {
+             double squeeze_rest_floor_Nm, double stiffness_blend_s) {
             if (config.max_releases < 0 || config.max_releases > kMaxReleases)
               throw nb::value_error(("reaction max_releases must be in 0.." + std::to_string(kMaxReleases) +
                                      " (ReactionSettings' bound; events.hpp sizes the records by it), got " +
                                      std::to_string(config.max_releases))
                                         .c_str());
             new (p) Planner(robot, task, K_task, config, classifier_from(classifier), margins, squeeze_lever_m,
-                            squeeze_distance_m, stiffness_blend_s);
+                            squeeze_distance_m, squeeze_rest_floor_Nm, stiffness_blend_s);
           },
           "robot"_a, "task"_a, "K_task"_a, "config"_a, "classifier"_a.none(), "margins"_a, "squeeze_lever_m"_a,
-          "squeeze_distance_m"_a, "stiffness_blend_s"_a, nb::keep_alive<1, 2>(), nb::keep_alive<1, 6>())
+          "squeeze_distance_m"_a, "squeeze_rest_floor_Nm"_a, "stiffness_blend_s"_a, nb::keep_alive<1, 2>(), nb::keep_alive<1, 6>())
       .def("reset", &Planner::reset, "task"_a)
       .def(
           "desired",

@@ -211,7 +211,10 @@ void bind_reaction(nb::module_& m) {
       .value("PRESSED_HARDER", NoteCode::kPressedHarder)
       .value("CORRECTED", NoteCode::kCorrected)
       .value("BRAKED_BACK", NoteCode::kBrakedBack)
-      .value("RETRACES", NoteCode::kRetraces);
+      .value("RETRACES", NoteCode::kRetraces)
+      .value("PROBES", NoteCode::kProbes)
+      .value("PROBE_LOADED", NoteCode::kProbeLoaded)
+      .value("PROBE_FREE", NoteCode::kProbeFree);
   nb::class_<Note>(m, "Note", "A note for the log: a code and its numbers (events.hpp)")
       .def_ro("t", &Note::t)
       .def_ro("code", &Note::code)
@@ -310,6 +313,10 @@ void bind_reaction(nb::module_& m) {
       .def_rw("zero_g_settle_s", &ReactionConfig::zero_g_settle_s)
       .def_rw("torque_margin", &ReactionConfig::torque_margin)
       .def_rw("return_share", &ReactionConfig::return_share)
+      .def_rw("rest_probe_angle", &ReactionConfig::rest_probe_angle)
+      .def_rw("rest_probe_speed", &ReactionConfig::rest_probe_speed)
+      .def_rw("rest_probe_acceleration", &ReactionConfig::rest_probe_acceleration)
+      .def_rw("rest_probe_share", &ReactionConfig::rest_probe_share)
       .def_rw("elbow_opening_angle", &ReactionConfig::elbow_opening_angle)
       .def_rw("elbow_opening_max", &ReactionConfig::elbow_opening_max)
       .def_rw("rest_speed", &ReactionConfig::rest_speed)

@@ -19,6 +19,10 @@ inline ReactionConfig reaction_defaults(Strategy strategy, int max_releases) {
   c.zero_g_settle_s = 0.1;
   c.torque_margin = 0.6;
   c.return_share = 0.5;
+  c.rest_probe_angle = 0.034906585039886591;  // 2 deg
+  c.rest_probe_speed = 0.3;
+  c.rest_probe_acceleration = 6.0;
+  c.rest_probe_share = 0.5;
   c.elbow_opening_angle = 3.0 * deg;
   c.elbow_opening_max = 15.0 * deg;
   c.rest_speed = 0.05;

@@ -106,6 +106,7 @@ ControllerConfig defaults() {
                       s.chain_distance_min, r.elbow_opening_step_max, r.elbow_opening_rotation_max};
   c.squeeze_lever_m = qs.lever_m;
   c.squeeze_distance_m = qs.max_distance_m;
+  c.squeeze_rest_floor_Nm = qs.rest_torque_Nm();
   c.stiffness_blend_s = 0.010;  // impedance.STIFFNESS_BLEND_S
   return c;
 }

@@ -46,7 +46,7 @@ int main() {
       ClassifierRef ref;
       ref.oracle = oracle;
       const ReactionConfig config = reaction_defaults(Strategy(s), kMaxReleases);
-      Planner planner(r, task, Vec3(2000.0, 2000.0, 85.0), config, ref, m, 0.07, 0.03, 0.01);
+      Planner planner(r, task, Vec3(2000.0, 2000.0, 85.0), config, ref, m, 0.07, 0.03, 0.45, 0.01);
       for (int run = 0; run < 5; ++run) {
         planner.reset(task);
         Detection det;

@@ -118,6 +118,7 @@ def controller_config(
     c.margins = margins.core()
     c.squeeze_lever_m = s.detection.quasi_static.lever_m
     c.squeeze_distance_m = s.detection.quasi_static.max_distance_m
+    c.squeeze_rest_floor_Nm = s.detection.quasi_static.rest_torque_Nm
     c.stiffness_blend_s = STIFFNESS_BLEND_S
     return c
 

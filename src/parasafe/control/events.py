@@ -60,6 +60,16 @@ def note_text(note: _core.Note) -> str:
         return f"braked back to the pose of the detection ({note.a:.1f} N seen, {seen}): the reaction planned from rest"
     if code == _core.NoteCode.RETRACES:
         return f"retraces its path by {note.a * 1e3:.0f} mm"
+    if code == _core.NoteCode.PROBES:
+        return (
+            f"chain {note.i}'s elbow above the floor ({note.b:.2f} Nm) at rest: the platform turns "
+            f"{math.degrees(note.a):.1f} deg about chain {note.i}'s coupling joint (the other drives slide)"
+        )
+    if code in (_core.NoteCode.PROBE_LOADED, _core.NoteCode.PROBE_FREE):
+        loaded = code == _core.NoteCode.PROBE_LOADED
+        verdict = "still loaded: a squeeze" if loaded else "the drives' static friction: back to the goal"
+        sign = ">=" if loaded else "<"
+        return f"the turn read chain {note.i}'s elbow at {note.a:.2f} Nm ({sign} {note.b:.2f}): {verdict}"
     return plan_note_text(note)
 
 
@@ -105,5 +115,7 @@ def from_core(ev: _core.Events, classifier: str | None = None) -> PlannerEvents:
         pressed_seen_N=_time(ev.pressed_seen_N),
         pressed_allowed_N=_time(ev.pressed_allowed_N),
         corrected_s=_time(ev.corrected_s),
+        rest_probes=int(ev.rest_probes),
+        rest_probes_free=int(ev.rest_probes_free),
         notes=[note_line(n) for n in ev.notes],
     )

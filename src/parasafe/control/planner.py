@@ -48,7 +48,13 @@ releases it with an elbow opening of that chain (``elbow_opening_plan``, src/cor
 whatever the strategy, up to ``max_releases`` times; a squeeze still loaded after them is a
 contact that persists (zero-g, as above). Where no elbow opening fits the limits, the robot
 yields to the squeeze instead (along F^, by the retraction distance) and goes to zero-g only when that does not fit
-either. Zero-g at rest (below ``rest_speed``) with a loaded elbow is holding too (the drives'
+either. After a task, an elbow above the floor alone (nothing detected) is probed first: the
+platform turns ``rest_probe_angle`` about that chain's coupling joint, which leaves the chain's
+links still and makes the other drives slide off their static friction (which reads as the same
+opening torque at rest); released at the turn's end if the elbow's mean reading over its second
+half stays at ``rest_probe_share`` of the floor, else back to the task's goal, that chain's floor
+off until the next task (docs/clamping.md, "The probe at rest"). Zero-g at rest (below
+``rest_speed``) with a loaded elbow is holding too (the drives'
 friction holds the squeeze: the paper's Fig. 8b zero-g never released its clamping), and is
 released the same way. An elbow opening opens the clamping angle back to where the squeeze began
 (the squeeze path's ``closed_since_onset``) and ``elbow_opening_angle`` beyond, at most
@@ -125,6 +131,9 @@ class PlannerEvents:
     pressed_allowed_N: float | None = None
     # the closed loop turned a "collision" (or another chain's clamping) into the clamping of decided_chain
     corrected_s: float | None = None
+    # the probe at rest (control.planner): its turns, and how many found the drives' static friction
+    rest_probes: int = 0
+    rest_probes_free: int = 0
     notes: list[str] = field(default_factory=list)
 
     @property

@@ -701,6 +701,32 @@ class ReactionSettings:
         0.1, "after a reaction's end, how long before a loaded elbow is released again", unit="s", low=0.0, high=10.0
     )
     max_releases: int = param(3, "elbow openings after a reaction while a squeeze stays loaded", low=0, high=20)
+    # An elbow above the at-rest floor alone, after a task (nothing detected), may be the drives'
+    # static friction: at rest the motors' currents cannot tell a held squeeze from a held error of
+    # the impedance (docs/clamping.md, "The probe at rest"). The planner first turns the platform
+    # about that chain's coupling joint, which leaves the chain's links still and makes the other
+    # drives slide; the elbow counts as loaded if its reading stays up meanwhile.
+    rest_probe_angle: float = param(
+        float(np.deg2rad(2.0)),
+        "at rest, before an elbow above the floor alone is released: the platform turns this far about "
+        "the chain's coupling joint (0: released at once)",
+        unit="deg",
+        low=0.0,
+        high=10.0,
+    )
+    # gentle: the reaction's own 60 rad/s^2 put the turn's model error above the transient threshold
+    # (a false detection where the probe should have cleared one)
+    rest_probe_speed: float = param(0.3, "the probe's turn at most this fast", unit="rad/s", positive=True, high=3.0)
+    rest_probe_acceleration: float = param(
+        6.0, "the probe's turn accelerates at most this much", unit="rad/s^2", positive=True, high=60.0
+    )
+    rest_probe_share: float = param(
+        0.5,
+        "the elbow counts as loaded if its mean opening torque over the turn's second half is at least "
+        "this share of the at-rest floor",
+        positive=True,
+        high=1.0,
+    )
     # A reaction never presses harder (control.planner, ReactivePlanner._pressing_harder): what the
     # controller sees of the force on the person may rise to press_factor x its value at the
     # reaction's start + press_allowance_N (the impedance's own spring, the estimate's noise and the

@@ -302,6 +302,8 @@ class RunMetrics:
     never_trapped_release_s: float | None  # s
     press_stops: int
     press_stop_s: float | None  # s
+    rest_probes: int
+    rest_probes_free: int
     corrected_s: float | None  # s
     zero_g_triggered: bool
     zero_g_s: float | None  # s
@@ -436,6 +438,8 @@ def run_metrics(
         never_trapped_release_s=events.release_s,
         press_stops=events.press_stops,
         press_stop_s=events.pressed_harder_s,
+        rest_probes=events.rest_probes,
+        rest_probes_free=events.rest_probes_free,
         corrected_s=events.corrected_s,
         zero_g_triggered=events.zero_g_s is not None,
         zero_g_s=events.zero_g_s,

@@ -149,6 +149,8 @@ def _outcome(m: RunMetrics, log: dict, estimator, eps_r: np.ndarray, detectable_
         "max_contact_force_N": m.max_contact_force_N,
         "zero_g": m.zero_g_triggered,
         "fault": m.fault,
+        "rest_probes": m.rest_probes,
+        "rest_probes_free": m.rest_probes_free,
     }
 
 

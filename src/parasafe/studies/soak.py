@@ -169,6 +169,8 @@ def episode_counts(eps: list[dict]) -> dict:
         "placed_not_touched": sum(1 for e in placed if not e["touched"]),
         "false_detections": sum(1 for e in eps if e["false_detection"]),
         "zero_g_episodes": sum(1 for e in eps if e["zero_g"]),
+        "rest_probes": sum(e["rest_probes"] for e in eps),
+        "rest_probes_free": sum(e["rest_probes_free"] for e in eps),
         "max_contact_force_N": max(forces) if forces else None,
         "max_reaction_to_release_ms": max(release) if release else None,
     }
@@ -387,6 +389,8 @@ class Soak:
             "fault": ctl.supervisor.reason,
             "free_F_hat_ratio": round(max(free_ratio, settle_ratio), 4),
             "rest_F_hat_ratio": round(settle_ratio, 4),
+            "rest_probes": m.rest_probes,
+            "rest_probes_free": m.rest_probes_free,
         }
 
     # ---------------------------------------------------------------- run

@@ -38,6 +38,7 @@ struct ControllerConfig {
   Margins margins;                 // the supervisor's limits the reactions stay inside
   double squeeze_lever_m = 0.0;    // QuasiStaticSettings.lever_m
   double squeeze_distance_m = 0.0; // QuasiStaticSettings.max_distance_m
+  double squeeze_rest_floor_Nm = 0.0;  // QuasiStaticSettings.rest_torque_Nm
   double stiffness_blend_s = 0.0;  // the stiffness schedule's blend
 };
 

@@ -47,6 +47,9 @@ enum class NoteCode : std::uint8_t {
   kCorrected,                 // chain i's elbow loaded while reacting to a collision (a = 0) or to chain a's clamping
   kBrakedBack,                // braked back to the detection pose (a = the seen force, N): the reaction planned from rest
   kRetraces,                  // the contact no longer shows: retraces the path by a (m)
+  kProbes,                    // chain i's elbow above the floor (b Nm) at rest: the platform turns a (rad) about C_i
+  kProbeLoaded,               // the probe read chain i's elbow at a Nm (>= b): a squeeze, released
+  kProbeFree,                 // the probe read chain i's elbow at a Nm (< b): the drives' friction, back to the goal
 };
 
 enum class ZeroGReason : std::uint8_t {
@@ -98,6 +101,8 @@ struct Events {
   int press_stops = 0;
   double pressed_seen_N = kNaN, pressed_allowed_N = kNaN;
   double corrected_s = kNaN;  // the closed loop turned the decision into the clamping of decided_chain
+  int rest_probes = 0;       // the probe's turns at rest, and how many found the drives' friction
+  int rest_probes_free = 0;
   int history_dropped = 0;
   Note notes[kMaxNotes];
   int n_notes = 0;  // notes beyond kMaxNotes are counted, not kept

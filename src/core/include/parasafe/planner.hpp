@@ -45,11 +45,12 @@ class Planner {
  public:
   // ``robot`` and the classifiers must outlive the planner. ``config``: the reaction settings;
   // ``margins``: the supervisor's (the elbow-opening step's bounds are taken from ``config``);
-  // ``squeeze_lever_m``, ``squeeze_distance_m``: QuasiStaticSettings.lever_m and max_distance_m;
+  // ``squeeze_lever_m``, ``squeeze_distance_m``, ``squeeze_rest_floor_Nm``: QuasiStaticSettings.lever_m,
+  // max_distance_m and rest_torque_Nm;
   // ``stiffness_blend_s``: impedance.STIFFNESS_BLEND_S
   Planner(const Robot& robot, const Trajectory& task, const Vec3& K_task, const ReactionConfig& config,
           const ClassifierRef& classifier, const Margins& margins, double squeeze_lever_m, double squeeze_distance_m,
-          double stiffness_blend_s);
+          double squeeze_rest_floor_Nm, double stiffness_blend_s);
 
   void reset(const Trajectory& task);  // as constructed anew with this task (events cleared)
   // (x_d, xd_d, xdd_d) of the trajectory being followed at t (before this cycle's decision)
@@ -71,6 +72,11 @@ class Planner {
   int corrected_chain(const Vec3& F_hat, const Detection& det, const ModelState& st) const;
   int suspected_chain(const Vec3& F_hat, const ModelState& st) const;
   int above_floor(const Detection& det, int chain) const;
+  // the at-rest probe (ReactionConfig.rest_probe_angle): started, false where no turn fits the limits
+  bool start_probe(double t, const ModelState& st, int chain);
+  // its turn's end: the chain loaded (released), or the other drives' friction (back to the task's goal)
+  Mode end_probe(Mode from, double t, const Vec3& F_hat, const ModelState& st, const Detection& det);
+  bool probe_motion(double t, const Vec3& p0, const Vec3& target, Trajectory& out) const;
   int loaded_chain(const Detection& det) const { return det.quasi_static ? det.chain : squeeze_seen_; }
   bool at_rest(const ModelState& st) const;
 
@@ -103,7 +109,7 @@ class Planner {
   ReactionConfig config_;
   ClassifierRef classifier_;
   Margins margins_;
-  double squeeze_lever_m_, squeeze_distance_m_;
+  double squeeze_lever_m_, squeeze_distance_m_, rest_floor_Nm_;
   Vec3 K_task_;
   StiffnessSchedule stiffness_;
   Trajectory task_, traj_;
@@ -124,6 +130,12 @@ class Planner {
   bool braking_back_ = false;  // the reaction's first part: back on the line of the motion (brake_back)
   int decided_chain_ = 0;         // the detection's decision, which the plan at rest keeps: its chain,
   bool decided_squeeze_ = false;  // and whether the squeeze path found it
+  // the at-rest probe: the chain being probed (0: none), when its turn started, the sum and count of
+  // its opening torque over the turn's second half; the chains a probe found free at this rest
+  int probe_chain_ = 0;
+  double probe_t0_ = 0.0, probe_sum_Nm_ = 0.0;
+  int probe_n_ = 0;
+  bool probed_free_[kChains] = {false, false, false};
 };
 
 }  // namespace parasafe

@@ -63,6 +63,14 @@ struct ReactionConfig {
   double elbow_opening_rotation_max = 0.0;  // rad, its rotation at most (Margins)
   double release_settle_s = 0.0;
   int max_releases = 0;
+  // an elbow above the at-rest floor alone (the task ended, nothing detected) is first probed: the
+  // platform turns rest_probe_angle (rad) about that chain's coupling joint at rest_probe_speed
+  // (rad/s) and rest_probe_acceleration (rad/s^2), and the elbow counts as loaded if its mean opening torque over the turn's second half
+  // stays at or above rest_probe_share x the floor (control.planner); angle 0: released at once
+  double rest_probe_angle = 0.0;
+  double rest_probe_speed = 0.0;
+  double rest_probe_acceleration = 0.0;
+  double rest_probe_share = 0.0;
   double press_factor = 0.0;       // a reaction never presses harder (control.planner); 0: not watched
   double press_allowance_N = 0.0;  // N
   double press_hold_s = 0.0;       // s: eps_r's growth held at its peak, decaying with this
