@@ -21,6 +21,7 @@ from parasafe.contact.classify import OracleClassifier
 from parasafe.contact.features import FEATURE_NAMES, FEATURE_SETS, contact_features
 from parasafe.contact.fnn import FNNClassifier, default_model_dir, load_classifier, write_core_weights
 from parasafe.control.settings import Strategy
+from parasafe.experiments.metrics import RELEASE_FORCE_N
 from parasafe.experiments.run import make_classifier, run
 from parasafe.experiments.scenario import load_scenario
 from parasafe.learn.dataset import load_dataset
@@ -274,19 +275,21 @@ def test_shipped_model_provenance():
 
 
 # scenarios the shipped networks answer wrongly at detection, measured with `parasafe run NAME
-# --strategy auto` (README, "Classifiers"): strict, so a model that gets them right shows here
-KNOWN_WRONG: dict[str, str] = {
+# --strategy auto` (README, "Classifiers"). Of these the test asserts what the closed loop must make
+# of a wrong answer (the safety targets for a clamping answered as a collision: released, at most
+# the region's limit, no trip, no push after the reaction's start beyond its bound, nothing on the
+# hand at the end), not the answer itself; the networks' accuracy has its own tests above
+WRONG_AT_DETECTION: dict[str, str] = {
     "clamping_chain1_0.4": "answered a collision (p_clamping 0.48); the brake back frees the hand, the retrace "
     "follows (11.0 N, released 12 ms after the reaction's start)",
     "clamping_chain2_0.4": "answered a chain-1 clamping (p_clamping 0.77); the brake back frees the hand, the "
     "retrace follows (11.0 N, released 12 ms after the reaction's start)",
 }
-CLOSED_LOOP = [
-    pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=KNOWN_WRONG[n])) if n in KNOWN_WRONG else n
-    for n in [f"clamping_chain{c}_{v}" for c in (1, 2, 3) for v in ("0.05", "0.4")]
+CLOSED_LOOP = (
+    [f"clamping_chain{c}_{v}" for c in (1, 2, 3) for v in ("0.05", "0.4")]
     + ["platform_collision_0.25", "platform_collision_0.4"]
     + [f"link{k}_collision_chain{c}_0.4" for k in (1, 2) for c in (1, 2, 3)]
-]
+)
 
 
 def executed(reaction: str) -> str:
@@ -301,11 +304,16 @@ def test_shipped_model_classifies_the_shipped_scenarios_in_closed_loop(name):
     auto): what it acted on is the class and chain of the scenario's obstacle (a squeeze the
     quasi-static path detected first names its chain itself), and the contact ends released. A
     reaction at speed starts with the brake back; the decided reaction follows at rest, or the
-    retrace where the brake back freed the contact."""
+    retrace where the brake back freed the contact. Where the networks answer wrongly
+    (WRONG_AT_DETECTION) the closed loop's outcome is asserted instead of the answer."""
     sc = load_scenario(name).replace({"controller.reaction.strategy": "auto", "classifier": "default"})
     m = run(sc).metrics
     assert m.classifier == "fnn:classifier" and m.detected
-    if name.startswith("clamping"):
+    if name in WRONG_AT_DETECTION:  # the loop makes up for the answer
+        assert m.iso_ts_15066 is not None and m.max_force_on_person_N <= m.iso_ts_15066.limit_N, m
+        assert m.pressed_harder is False and m.force_on_person_at_end_N <= RELEASE_FORCE_N, m
+        assert executed(m.reaction) in (Strategy.ELBOW_OPENING, Strategy.RETRACE), m.reaction
+    elif name.startswith("clamping"):
         assert (m.decided_as, m.decided_chain) == ("clamping", int(name[len("clamping_chain")])), m
         # Algorithm 1's clamping reaction (auto)
         assert executed(m.reaction) in (Strategy.ELBOW_OPENING, Strategy.RETRACE), m.reaction
