@@ -236,6 +236,12 @@ def test_a_squeeze_settled_below_the_threshold_at_the_tasks_end_is_released_at_r
     m = res.metrics
     # the probe at rest (test_rest_probe.py) keeps it: the reading stays up while the other drives slide
     assert any("still loaded: a squeeze" in n for n in m.notes), m.notes
+    # and its turn leaves the chain's links still: the squeeze grows by less than the ~1 N of impedance
+    # force the drives' friction held off the hand at rest (measured: 5.92 -> 6.00 N)
+    turn = [float(n.split(" s:")[0]) for n in m.notes if "the platform turns" in n or "still loaded" in n]
+    t, squeeze = res.log["t"], res.log["squeeze"][:, 0]
+    before, during = squeeze[(t > turn[0] - 0.1) & (t < turn[0])], squeeze[(t >= turn[0]) & (t < turn[1])]
+    assert during.max() <= before.max() + 1.0, (before.max(), during.max())
     assert m.released is True and m.release_s <= rest_s + SLOW_RELEASE_S, m.release_s
     assert m.force_on_person_at_end_N <= RELEASE_FORCE_N and res.log["squeeze"][-1, 0] == 0.0
     assert m.fault is None

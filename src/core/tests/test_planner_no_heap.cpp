@@ -3,7 +3,8 @@
 // estimate, the detector's verdicts and squeeze reading, the robot at rest or moving into the
 // contact) for every strategy with a clamping and a collision oracle, reset every 2000 cycles (the
 // reset is the construction's: it may allocate, it is not counted). Fails on one allocation, or
-// unless the runs reached every action: reactions, zero-g, releases, stops and a correction.
+// unless the runs reached every action: reactions, zero-g, releases, stops, a correction and a probe
+// at rest.
 //
 //   test_planner_no_heap
 #include <cmath>
@@ -39,7 +40,7 @@ int main() {
   const Trajectory task = hold(x0, 0.0);
   unsigned seed = 7;
   long during = 0;
-  int reactions = 0, zero_gs = 0, releases = 0, stops = 0, corrections = 0, brake_backs = 0, cycles = 0;
+  int reactions = 0, zero_gs = 0, releases = 0, stops = 0, corrections = 0, brake_backs = 0, probes = 0, cycles = 0;
   double sink = 0.0;
   for (int s = 1; s < kStrategies; ++s)
     for (const OracleClassifier* oracle : {&clamping, &collision}) {
@@ -97,15 +98,17 @@ int main() {
         releases += ev.releases;
         stops += ev.press_stops;
         corrections += !std::isnan(ev.corrected_s);
+        probes += ev.rest_probes;
       }
     }
   const long checked = heap_allocations();
   ::operator delete(::operator new(sizeof(double)));  // the counter counts: this one must show (a call, never elided)
   const long shown = heap_allocations() - checked;
   std::printf(
-      "%d cycles: %d reactions, %d brake backs, %d zero-g, %d releases, %d stops, %d corrections; %ld heap allocations "
-      "(%g)\n",
-      cycles, reactions, brake_backs, zero_gs, releases, stops, corrections, during, sink);
-  const bool all_paths = reactions > 0 && brake_backs > 0 && zero_gs > 0 && releases > 0 && stops > 0 && corrections > 0;
+      "%d cycles: %d reactions, %d brake backs, %d zero-g, %d releases, %d stops, %d corrections, %d probes at rest; "
+      "%ld heap allocations (%g)\n",
+      cycles, reactions, brake_backs, zero_gs, releases, stops, corrections, probes, during, sink);
+  const bool all_paths =
+      reactions > 0 && brake_backs > 0 && zero_gs > 0 && releases > 0 && stops > 0 && corrections > 0 && probes > 0;
   return during == 0 && shown == 1 && all_paths ? 0 : 1;
 }
