@@ -296,6 +296,8 @@ class FailureRow:
     max_reaction_excursion_deg: float | None
     false_detection: bool
     max_threshold_share_before_contact: float | None
+    rest_probes: int  # the probe's turns at rest (control.planner), and how many found friction
+    rest_probes_free: int
     rest_s: float | None  # when the task ends (slow squeezes)
     settled_squeeze_N: float | None  # where a slow squeeze settles in a blind run
     failures: str  # the classes (``failures``), ";"-joined
@@ -435,6 +437,8 @@ def other_tables(rows: list[FailureRow]) -> dict[str, list[dict]]:
             "settled squeeze (N)": _range([r.settled_squeeze_N for r in settled]),
             f"released within {SLOW_RELEASE_S:g} s of rest": len(settled) - held,
             "held (slow_squeeze_held)": held,
+            "probed at rest / found friction": f"{sum(bool(r.rest_probes) for r in slow)} / "
+            f"{sum(bool(r.rest_probes_free) for r in slow)}",
         }
     ]
     free = []
