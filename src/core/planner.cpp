@@ -112,13 +112,7 @@ const PlannerOutput& Planner::step(double t, const Vec3& F_hat, const Detection&
       // never a trapped hand: holding still (the task or a reaction has ended) with a loaded elbow;
       // the floor alone, after a task, is probed first (the drives' static friction reads as it)
       const bool floor_only = mode_ == Mode::kTask && loaded_chain(det) == 0 && std::isnan(ev.detection_s);
-      if (!(floor_only && start_probe(t, st, chain))) {
-        if (std::isnan(ev.detection_s)) {
-          ev.detection_s = t;
-          ev.detection_path = DetectionPath::kAtRest;
-        }
-        mode_ = next_mode(from, Trigger::kLoadedAtRest, release(t, F_hat, st, det, chain));
-      }
+      if (!(floor_only && start_probe(t, st, chain))) mode_ = release_at_rest(from, t, F_hat, st, det, chain);
     } else if (mode_ == Mode::kTask && probe_chain_ != 0) {
       mode_ = end_probe(from, t, F_hat, st, det);
     } else if (mode_ == Mode::kReaction && det.detected() && t >= traj_.end_time() + s.persist_s) {
@@ -563,6 +557,15 @@ bool Planner::yield_target(const ReactionContext& ctx, const ModelState& st, Vec
   return false;
 }
 
+Mode Planner::release_at_rest(Mode from, double t, const Vec3& F_hat, const ModelState& st, const Detection& det,
+                              int chain) {
+  if (std::isnan(events_.detection_s)) {  // a squeeze nothing else detected: found at rest
+    events_.detection_s = t;
+    events_.detection_path = DetectionPath::kAtRest;
+  }
+  return next_mode(from, Trigger::kLoadedAtRest, release(t, F_hat, st, det, chain));
+}
+
 bool Planner::probe_motion(double t, const Vec3& p0, const Vec3& target, Trajectory& out) const {
   // the reaction's limits with the turn's speed and acceleration: the other drives slide (on the bench
   // 0.04-0.11 rad/s in the turn's middle, above the friction model's 0.02 rad/s smoothing), gently
@@ -615,9 +618,7 @@ Mode Planner::end_probe(Mode from, double t, const Vec3& F_hat, const ModelState
   const double keep = config_.rest_probe_share * rest_floor_Nm_;
   if (mean >= keep) {  // still loaded with the other drives sliding: a squeeze
     note(t, NoteCode::kProbeLoaded, chain, mean, keep);
-    events_.detection_s = t;
-    events_.detection_path = DetectionPath::kAtRest;
-    return next_mode(from, Trigger::kLoadedAtRest, release(t, F_hat, st, det, chain));
+    return release_at_rest(from, t, F_hat, st, det, chain);
   }
   // the other drives' static friction: back to the task's goal, chain i free for this rest (its
   // links never moved, so nothing can have closed on it since)

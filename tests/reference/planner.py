@@ -142,9 +142,7 @@ class ReactivePlanner:
                 # the floor alone, after a task, is probed first (the drives' static friction reads as it)
                 floor_only = self.mode == Mode.TASK and self._loaded_chain(det) is None and ev.detection_s is None
                 if not (floor_only and self._start_probe(t, st, loaded)):
-                    if ev.detection_s is None:
-                        ev.detection_s, ev.detection_path = t, "at_rest"
-                    self._release(t, F_hat, st, det, loaded)
+                    self._release_at_rest(t, F_hat, st, det, loaded)
             elif self.mode == Mode.TASK and self._probe is not None:
                 self._end_probe(t, F_hat, st, det)
             elif self.mode == Mode.REACTION and det.detected and t >= self.trajectory.end_time + s.persist_s:
@@ -321,6 +319,13 @@ class ReactivePlanner:
             return None  # every chain above the floor was found free by a probe
         return 1 + int(np.argmax(np.where(candidates, sq.opening_torque, -np.inf)))
 
+    def _release_at_rest(self, t: float, F_hat: np.ndarray, st: ModelState, det: Detection, chain: int) -> None:
+        """Never a trapped hand: release chain ``chain``'s elbow while holding still (the detection at
+        rest if nothing else detected it)."""
+        if self.events.detection_s is None:
+            self.events.detection_s, self.events.detection_path = t, "at_rest"
+        self._release(t, F_hat, st, det, chain)
+
     def _probe_motion(self, t: float, p0: np.ndarray, target: np.ndarray) -> PlannedTrajectory | None:
         """The probe's turn: the reaction's limits with the rotation at most ``rest_probe_speed`` and
         ``rest_probe_acceleration``."""
@@ -379,8 +384,7 @@ class ReactivePlanner:
                 f"{t:.3f} s: the turn read chain {chain}'s elbow at {mean:.2f} Nm (>= {keep:.2f}): "
                 "still loaded: a squeeze"
             )
-            self.events.detection_s, self.events.detection_path = t, "at_rest"
-            self._release(t, F_hat, st, det, chain)
+            self._release_at_rest(t, F_hat, st, det, chain)
             return
         self.events.notes.append(
             f"{t:.3f} s: the turn read chain {chain}'s elbow at {mean:.2f} Nm (< {keep:.2f}): "

@@ -72,6 +72,8 @@ class Planner {
   int corrected_chain(const Vec3& F_hat, const Detection& det, const ModelState& st) const;
   int suspected_chain(const Vec3& F_hat, const ModelState& st) const;
   int above_floor(const Detection& det, int chain) const;
+  // never a trapped hand: chain's elbow released while holding still (the detection at rest if none yet)
+  Mode release_at_rest(Mode from, double t, const Vec3& F_hat, const ModelState& st, const Detection& det, int chain);
   // the at-rest probe (ReactionConfig.rest_probe_angle): started, false where no turn fits the limits
   bool start_probe(double t, const ModelState& st, int chain);
   // its turn's end: the chain loaded (released), or the other drives' friction (back to the task's goal)
