@@ -14,6 +14,7 @@ from parasafe import _core
 from parasafe.control.events import note_line
 from parasafe.control.settings import QuasiStaticSettings, ReactionSettings
 from parasafe.control.trajectory import hold
+from parasafe.model.robot import COULOMB_SMOOTHING
 from parasafe.studies.soak import Soak, SoakSettings
 from test_transitions import F_SQUEEZE, detection, measured
 
@@ -68,6 +69,12 @@ def test_the_probe_turns_the_platform_about_the_chains_coupling_joint(robot, cha
     assert np.all(np.abs(q1[others] - q0[others]) > 0.1 * angle)  # the other drives move
     v = np.array([p.trajectory.at(t)[1] for t in np.linspace(1.0, p.trajectory.end_time, 200)])
     assert np.abs(v[:, 2]).max() <= ReactionSettings().rest_probe_speed + 1e-9
+    # in the turn's middle the other drives slide: the model's smoothed Coulomb friction there,
+    # tanh(qd / COULOMB_SMOOTHING), is within 5 % of the sliding friction
+    mid, h = 0.5 * (1.0 + p.trajectory.end_time), 1e-4
+    qa = [robot.inverse_kinematics(p.trajectory.at(mid + e)[0])[0::3] for e in (-h, h)]
+    speed = np.abs(qa[1] - qa[0]) / (2 * h)
+    assert np.all(np.tanh(speed[[j for j in range(3) if j != chain - 1]] / COULOMB_SMOOTHING) >= 0.95), speed
     # on the way (a straight line in x, y, phi, not the arc) the chain's elbow and coupling joint
     # stay within 25 um of where they were
     for t in np.linspace(1.0, p.trajectory.end_time, 21):

@@ -568,7 +568,7 @@ Mode Planner::release_at_rest(Mode from, double t, const Vec3& F_hat, const Mode
 
 bool Planner::probe_motion(double t, const Vec3& p0, const Vec3& target, Trajectory& out) const {
   // the reaction's limits with the turn's speed and acceleration: the other drives slide (on the bench
-  // 0.04-0.11 rad/s in the turn's middle, above the friction model's 0.02 rad/s smoothing), gently
+  // 0.04-0.12 rad/s in the turn's middle, above the friction model's 0.02 rad/s smoothing), gently
   // enough for the transient path
   MotionLimits limits = config_.limits;
   limits.velocity[2] = std::min(limits.velocity[2], config_.rest_probe_speed);
