@@ -13,7 +13,7 @@ from parasafe.contact.classify import OracleClassifier
 from parasafe.contact.features import FEATURE_NAMES
 from parasafe.control.controller import Controller, ControllerSettings
 from parasafe.control.core_fill import fill
-from parasafe.control.detection import DetectionSettings, ThresholdSettings
+from parasafe.control.detection import DetectionSettings, ThresholdSettings, eps_r_series
 from parasafe.control.events import from_core, note_line
 from parasafe.control.impedance import (
     STIFFNESS_BLEND_S,
@@ -265,11 +265,8 @@ def test_threshold_settings_reject_bad_values(bad, name):
 
 def test_thresholds_grow_with_the_commanded_motion():
     th = ThresholdSettings(floor=(2.0, 2.0, 0.2), accel_gain=(0.5, 0.5, 0.01), velocity_gain=(3.0, 3.0, 0.1))
-    np.testing.assert_allclose(th.eps_r(np.zeros(3), np.zeros(3)), [2.0, 2.0, 0.2])
-    np.testing.assert_allclose(
-        th.eps_r(np.array([0.4, -0.2, 1.0]), np.array([-2.0, 4.0, 10.0])),
-        [2.0 + 1.0 + 1.2, 2.0 + 2.0 + 0.6, 0.2 + 0.1 + 0.1],
-    )
+    eps = eps_r_series(th, [np.zeros(3), [0.4, -0.2, 1.0]], [np.zeros(3), [-2.0, 4.0, 10.0]], 1e-3)
+    np.testing.assert_allclose(eps, [[2.0, 2.0, 0.2], [2.0 + 1.0 + 1.2, 2.0 + 2.0 + 0.6, 0.2 + 0.1 + 0.1]])
 
 
 def test_auto_needs_a_classifier(robot):

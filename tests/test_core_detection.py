@@ -40,6 +40,8 @@ from parasafe.control.supervisor import (
 from parasafe.experiments.build import build
 from parasafe.experiments.scenario import load_scenario
 from reference.controller import Controller, reference_build
+from reference.detection import eps_g as reference_eps_g
+from reference.detection import eps_r as reference_eps_r
 from reference.squeeze import QuasiStaticPath
 from reference.supervisor import Supervisor
 
@@ -174,9 +176,9 @@ class Mirror:
         self.detector = _core.Detector(detection_config(detector.settings), self.ctl.settings.dt)
         update = detector.update
 
-        def update_hook(t, F_hat, st, xd_d, xdd_d, suspected=False):
-            det = update(t, F_hat, st, xd_d, xdd_d, suspected)
-            c = self.detector.update(F_hat, st.core, xd_d, xdd_d, suspected)
+        def update_hook(t, F_hat, st, xd_d, xdd_d, suspected=False, task=True):
+            det = update(t, F_hat, st, xd_d, xdd_d, suspected, task)
+            c = self.detector.update(F_hat, st.core, xd_d, xdd_d, suspected, task)
             self.detection = c
             assert (det.transient, det.gross, det.quasi_static, det.chain or 0) == (
                 c.transient,
@@ -629,7 +631,7 @@ def test_the_config_fields_are_the_settings_fields():
         _core.SupervisorConfig().overrun = "panic"
 
 
-def test_thresholds_are_the_python_ones():
+def test_thresholds_are_the_reference_ones():
     """eps_r, eps_g and exceeds on random commanded motions with gains, and the test's boundary
     (|F_j| = eps_j is a detection, Algorithm 1's >=)."""
     rng = np.random.default_rng(1)
@@ -639,14 +641,15 @@ def test_thresholds_are_the_python_ones():
     c = fill(_core.ThresholdConfig(), th)
     for _ in range(300):
         xd, xdd = rng.normal(size=3) * 0.5, rng.normal(size=3) * 10.0
-        e_r, e_g = th.eps_r(xd, xdd), th.eps_g(th.eps_r(xd, xdd))
+        e_r = reference_eps_r(th, xd, xdd)
+        e_g = reference_eps_g(th, e_r)
         assert np.array_equal(_core.eps_r(c, xd, xdd), e_r) and np.array_equal(_core.eps_g(c, e_r), e_g)
         F = rng.normal(size=3) * e_r
         assert _core.exceeds(F, e_r) == exceeds(F, e_r)
     eps = np.array([10.0, 10.0, 1.0])
     assert _core.exceeds(np.array([0.0, -10.0, 0.0]), eps) and not _core.exceeds(np.array([9.99, -9.99, 0.99]), eps)
     nan = np.array([np.nan, 0.0, 0.0])  # NaN propagates into eps_g as in np.maximum
-    assert np.isnan(_core.eps_g(c, nan)[0]) and np.isnan(th.eps_g(nan)[0])
+    assert np.isnan(_core.eps_g(c, nan)[0]) and np.isnan(reference_eps_g(th, nan)[0])
 
 
 @pytest.mark.parametrize(

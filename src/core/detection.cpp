@@ -49,9 +49,14 @@ void NoiseMonitor::update(const Vec3& F_hat, bool detected, bool gated) {
 }
 
 Detector::Detector(const DetectionConfig& config, double dt)
-    : thresholds_(config.thresholds), squeeze_(config.quasi_static, dt), noise_(config.thresholds, dt), dt_(dt) {}
+    : thresholds_(config.thresholds),
+      eps_r_(config.thresholds, dt),
+      squeeze_(config.quasi_static, dt),
+      noise_(config.thresholds, dt),
+      dt_(dt) {}
 
 void Detector::reset() {
+  eps_r_.reset();
   squeeze_.reset();
   noise_.reset();
   out_ = Detection();
@@ -59,8 +64,8 @@ void Detector::reset() {
 }
 
 const Detection& Detector::update(const Vec3& F_hat, const ModelState& st, const Vec3& xd_d, const Vec3& xdd_d,
-                                  bool suspected) {
-  out_.eps_r = eps_r(thresholds_, xd_d, xdd_d) + noise_.raise();  // the floor raised by the online noise
+                                  bool suspected, bool task) {
+  out_.eps_r = eps_r_.update(xd_d, xdd_d, task) + noise_.raise();  // the floor raised by the online noise
   out_.eps_g = eps_g(thresholds_, out_.eps_r);
   out_.squeeze = squeeze_.update(F_hat, st, xdd_d);
   // the estimator starts from one sample, and a floor raised by the noise needs samples of it: the

@@ -7,6 +7,7 @@
 #include "parasafe/chain.hpp"
 #include "parasafe/features.hpp"
 #include "parasafe/line_of_action.hpp"
+#include "parasafe/peak_hold.hpp"
 #include "parasafe/transitions.hpp"
 
 namespace parasafe {
@@ -84,8 +85,7 @@ const PlannerOutput& Planner::step(double t, const Vec3& F_hat, const Detection&
   eps_N_ = std::max(det.eps_r[0], det.eps_r[1]);
   // held over the estimator's lag: where the commanded acceleration drops, F^ still carries the
   // model error of the cycles before (ReactionSettings.press_hold_s)
-  const double decay = s.press_hold_s > 0.0 && t >= t_eps_ ? std::exp(-(t - t_eps_) / s.press_hold_s) : 0.0;
-  eps_held_N_ = std::max(eps_N_, eps_held_N_ * decay);
+  eps_held_N_ = peak_hold(eps_N_, eps_held_N_, hold_decay(t - t_eps_, s.press_hold_s));
   t_eps_ = t;
   if (reacts(s.strategy)) {
     const Mode from = mode_;

@@ -1,15 +1,32 @@
 #include "parasafe/thresholds.hpp"
 
+#include "parasafe/peak_hold.hpp"
+
 #include <cmath>
 #include <limits>
 
 namespace parasafe {
 
-Vec3 eps_r(const ThresholdConfig& c, const Vec3& xd_d, const Vec3& xdd_d) {
-  Vec3 e;
-  for (int j = 0; j < 3; ++j)
-    e[j] = c.floor[j] + c.accel_gain[j] * std::abs(xdd_d[j]) + c.velocity_gain[j] * std::abs(xd_d[j]);
-  return e;
+namespace {
+
+Vec3 motion_term(const ThresholdConfig& c, const Vec3& xd_d, const Vec3& xdd_d) {
+  Vec3 m;
+  for (int j = 0; j < 3; ++j) m[j] = c.accel_gain[j] * std::abs(xdd_d[j]) + c.velocity_gain[j] * std::abs(xd_d[j]);
+  return m;
+}
+
+}  // namespace
+
+Vec3 eps_r(const ThresholdConfig& c, const Vec3& xd_d, const Vec3& xdd_d) { return c.floor + motion_term(c, xd_d, xdd_d); }
+
+HeldThreshold::HeldThreshold(const ThresholdConfig& config, double dt) : c_(config) {
+  for (int j = 0; j < 3; ++j) decay_[j] = hold_decay(dt, c_.motion_hold_s[j]);
+}
+
+Vec3 HeldThreshold::update(const Vec3& xd_d, const Vec3& xdd_d, bool hold) {
+  const Vec3 m = motion_term(c_, xd_d, xdd_d);
+  for (int j = 0; j < 3; ++j) held_[j] = hold ? peak_hold(m[j], held_[j], decay_[j]) : m[j];
+  return c_.floor + held_;
 }
 
 Vec3 eps_g(const ThresholdConfig& c, const Vec3& eps_r) {

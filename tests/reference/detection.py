@@ -14,6 +14,35 @@ from parasafe.model.robot import ModelState
 from reference.squeeze import QuasiStaticPath, SqueezeReading
 
 
+def eps_r(th: ThresholdSettings, xd_d: np.ndarray, xdd_d: np.ndarray) -> np.ndarray:
+    """floor + accel_gain |xdd_d| + velocity_gain |xd_d|, the motion term not held."""
+    return np.asarray(th.floor) + motion_term(th, xd_d, xdd_d)
+
+
+def motion_term(th: ThresholdSettings, xd_d: np.ndarray, xdd_d: np.ndarray) -> np.ndarray:
+    return np.asarray(th.accel_gain) * np.abs(xdd_d) + np.asarray(th.velocity_gain) * np.abs(xd_d)
+
+
+def eps_g(th: ThresholdSettings, eps_r: np.ndarray) -> np.ndarray:
+    """max(eps_g_factor eps_r, eps_g_min), NaN-propagating."""
+    return np.maximum(th.eps_g_factor * eps_r, np.asarray(th.eps_g_min))
+
+
+class HeldThreshold:
+    """eps_r with its motion term held in a task: held <- max(m, held exp(-dt / motion_hold_s))."""
+
+    def __init__(self, th: ThresholdSettings, dt: float):
+        self.th = th
+        tau = np.asarray(th.motion_hold_s, float)
+        self.decay = np.where(tau > 0.0, np.exp(-dt / np.where(tau > 0.0, tau, 1.0)), 0.0)
+        self.held = np.zeros(3)
+
+    def update(self, xd_d: np.ndarray, xdd_d: np.ndarray, hold: bool = True) -> np.ndarray:
+        m = motion_term(self.th, xd_d, xdd_d)
+        self.held = np.maximum(m, self.held * self.decay) if hold else m
+        return np.asarray(self.th.floor) + self.held
+
+
 @dataclass
 class Detection:
     """What the detector says in one cycle."""
@@ -96,12 +125,14 @@ class Detector:
         self.thresholds = settings.thresholds if settings.thresholds is not None else ThresholdSettings()
         self.squeeze = QuasiStaticPath(settings.quasi_static, dt)
         self.noise = NoiseMonitor(self.thresholds, dt)
+        self.held = HeldThreshold(self.thresholds, dt)
         self.dt = dt
         self.last: Detection | None = None
         self.since_start_s = 0.0
 
     def reset(self) -> None:
         self.last = None
+        self.held.held = np.zeros(3)
         self.squeeze.reset()
         self.noise.reset()
         self.since_start_s = 0.0
@@ -114,17 +145,19 @@ class Detector:
         xd_d: np.ndarray,
         xdd_d: np.ndarray,
         suspected: bool = False,
+        task: bool = True,
     ) -> Detection:
         """One cycle. ``suspected``: the caller already suspects a contact (the robot reacts to one,
-        or is in a safe state): the noise monitor then learns nothing, as while a contact is detected."""
+        or is in a safe state): the noise monitor then learns nothing, as while a contact is detected.
+        ``task``: the robot follows its task (the motion term is held)."""
         th = self.thresholds
-        eps_r = th.eps_r(xd_d, xdd_d) + self.noise.raise_  # the floor raised by the online noise
-        eps_g = th.eps_g(eps_r)
+        eps_r = self.held.update(xd_d, xdd_d, task) + self.noise.raise_  # the floor raised by the online noise
+        eps_g_ = eps_g(th, eps_r)
         sq = self.squeeze.update(F_hat, st, xdd_d)
         armed = self.since_start_s >= th.arm_after_s - 1e-12  # the estimator's start (arm_after_s)
         self.since_start_s += self.dt
-        transient, gross = armed and exceeds(F_hat, eps_r), armed and exceeds(F_hat, eps_g)
-        det = Detection(transient, gross, sq.loaded, eps_r, eps_g, sq.chain, sq, armed)
+        transient, gross = armed and exceeds(F_hat, eps_r), armed and exceeds(F_hat, eps_g_)
+        det = Detection(transient, gross, sq.loaded, eps_r, eps_g_, sq.chain, sq, armed)
         self.noise.update(t, np.asarray(F_hat, float), det.detected or suspected, gated=armed)
         self.last = det
         return det

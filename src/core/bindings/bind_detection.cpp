@@ -37,8 +37,13 @@ void bind_thresholds(nb::module_& m) {
       .def_rw("noise_window_s", &ThresholdConfig::noise_window_s)
       .def_rw("noise_gate", &ThresholdConfig::noise_gate)
       .def_rw("noise_warn_ratio", &ThresholdConfig::noise_warn_ratio)
-      .def_rw("arm_after_s", &ThresholdConfig::arm_after_s);
+      .def_rw("arm_after_s", &ThresholdConfig::arm_after_s)
+      .def_rw("motion_hold_s", &ThresholdConfig::motion_hold_s);
   m.def("eps_r", &eps_r, "config"_a, "xd_d"_a, "xdd_d"_a);
+  nb::class_<HeldThreshold>(m, "HeldThreshold", "eps_r cycle by cycle, its motion term held in a task (thresholds.hpp)")
+      .def(nb::init<const ThresholdConfig&, double>(), "config"_a, "dt"_a)
+      .def("reset", &HeldThreshold::reset)
+      .def("update", &HeldThreshold::update, "xd_d"_a, "xdd_d"_a, "hold"_a = true);
   m.def("eps_g", &eps_g, "config"_a, "eps_r"_a);
   m.def("exceeds", &exceeds, "F"_a, "eps"_a);
 }
@@ -121,8 +126,8 @@ void bind_detector(nb::module_& m) {
       .def(
           "update",
           [](Detector& d, const Vec3& F_hat, const ModelState& st, const Vec3& xd_d, const Vec3& xdd_d,
-             bool suspected) { return d.update(F_hat, st, xd_d, xdd_d, suspected); },
-          "F_hat"_a, "st"_a, "xd_d"_a, "xdd_d"_a, "suspected"_a = false)
+             bool suspected, bool task) { return d.update(F_hat, st, xd_d, xdd_d, suspected, task); },
+          "F_hat"_a, "st"_a, "xd_d"_a, "xdd_d"_a, "suspected"_a = false, "task"_a = true)
       .def_prop_ro("squeeze_threshold", [](const Detector& d) { return d.squeeze().threshold(); })
       .def_prop_ro("noise_raise", [](const Detector& d) { return d.noise().raise(); },
                    "N, N, Nm: how far the online noise raises the floor")

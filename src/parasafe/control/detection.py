@@ -32,6 +32,19 @@ from .settings import DetectionSettings, ThresholdSettings
 __all__ = ["CONTACT_RAMP_PER_S", "DetectionSettings", "ThresholdSettings", "exceeds", "noise_level", "noise_warning"]
 
 
+def eps_r_series(thresholds: ThresholdSettings, xd_d: np.ndarray, xdd_d: np.ndarray, dt: float) -> np.ndarray:
+    """(n, 3) eps_r over a task's commanded velocities and accelerations (n, 3), sampled every ``dt``
+    s, as the detector computes it while the robot follows the task (the motion terms held), without
+    the online noise's raise."""
+    held = _core.HeldThreshold(fill(_core.ThresholdConfig(), thresholds), dt)
+    return np.array([held.update(v, a) for v, a in zip(np.asarray(xd_d, float), np.asarray(xdd_d, float))])
+
+
+def eps_g(thresholds: ThresholdSettings, eps_r: np.ndarray) -> np.ndarray:
+    """The zero-g thresholds that go with the reaction thresholds ``eps_r`` (3,)."""
+    return np.asarray(_core.eps_g(fill(_core.ThresholdConfig(), thresholds), np.asarray(eps_r, float)))
+
+
 def exceeds(F: np.ndarray, eps: np.ndarray) -> bool:
     """Algorithm 1's test: |F_j| >= eps_j on any axis j."""
     return bool(np.any(np.abs(F) >= eps))

@@ -312,8 +312,9 @@ EPS_G_MIN_DEFAULT = (
 @dataclass(frozen=True)
 class ThresholdSettings:
     """eps_r(t) = floor + accel_gain * |xdd_d(t)| + velocity_gain * |xd_d(t)|, per axis, with xd_d,
-    xdd_d the commanded velocity and acceleration of the trajectory being followed;
-    eps_g(t) = max(eps_g_factor * eps_r(t), eps_g_min)."""
+    xdd_d the commanded velocity and acceleration of the trajectory being followed, the motion terms
+    held at their peak in a task (``motion_hold_s``); eps_g(t) = max(eps_g_factor * eps_r(t),
+    eps_g_min). The core computes them (control.detection.eps_r_series, eps_g)."""
 
     floor: Vec3 = param(EPS_R_DEFAULT, "eps_r's floor: the reaction thresholds at rest", unit="N, N, Nm", positive=True)
     accel_gain: Vec3 = param(
@@ -376,6 +377,18 @@ class ThresholdSettings:
     arm_after_s: float = param(
         0.01, "the transient path arms this long after the detector's start (or reset)", unit="s", low=0.0, high=1.0
     )
+    # The robot follows a drop of the commanded acceleration with the task impedance's lag, and the
+    # model error with it, so while it follows its task the motion terms are held at their peak and
+    # decay. phi: the impedance's 1 / omega = sqrt(M_x,phiphi / K_phi) at the home pose; x, y: not
+    # held, their floors hold the lag's error, and a hold there detects later (docs/estimators.md,
+    # "The threshold's hold"; tests/test_threshold_hold.py derives it).
+    motion_hold_s: Vec3 = param(
+        (0.0, 0.0, 0.025),
+        "in a task, eps_r's motion terms are held at their peak and decay with this (0: not held)",
+        unit="s, s, s",
+        low=0.0,
+        high=1.0,
+    )
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "floor", _vec3("detection", "floor (eps_r)", self.floor, positive=True))
@@ -385,23 +398,15 @@ class ThresholdSettings:
         )
         object.__setattr__(self, "eps_g_min", _vec3("detection", "eps_g_min", self.eps_g_min, positive=False))
         object.__setattr__(self, "noise", _vec3("detection", "noise", self.noise, positive=False))
+        object.__setattr__(
+            self, "motion_hold_s", _vec3("detection", "motion_hold_s", self.motion_hold_s, positive=False)
+        )
         for name in ("noise_gain", "noise_mean_s", "noise_window_s", "noise_gate", "noise_warn_ratio"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0 and (v > 0 or name == "noise_gain")):
                 raise InputError(f"detection {name} must be finite and > 0, got {v!r}")
         if not (np.isfinite(self.eps_g_factor) and self.eps_g_factor > 1.0):
             raise InputError(f"eps_g_factor must be > 1 (eps_r < eps_g), got {self.eps_g_factor!r}")
-
-    def eps_g(self, eps_r: np.ndarray) -> np.ndarray:
-        """The zero-g thresholds that go with the reaction thresholds ``eps_r``."""
-        return np.maximum(self.eps_g_factor * eps_r, np.asarray(self.eps_g_min))
-
-    def eps_r(self, xd_d: np.ndarray, xdd_d: np.ndarray) -> np.ndarray:
-        return (
-            np.asarray(self.floor)
-            + np.asarray(self.accel_gain) * np.abs(xdd_d)
-            + np.asarray(self.velocity_gain) * np.abs(xd_d)
-        )
 
 
 # Thresholds each estimator was tuned for on the twin (floor N, N, Nm; accel_gain N per m/s^2 and

@@ -30,6 +30,7 @@ from numpy.typing import ArrayLike
 from ..config import settings_from
 from ..contact.classify import Classifier, OracleClassifier
 from ..control.controller import Controller
+from ..control.detection import eps_g
 from ..control.io import Command
 from ..control.planner import PlannerEvents
 from ..control.reactions import needs_chain
@@ -347,7 +348,7 @@ class Setup:
         data["reaction_start_s"] = np.array(np.nan if ev.reaction_start_s is None else ev.reaction_start_s)
         th = outcome.thresholds
         data["eps_r"] = np.asarray(th.floor, float)
-        data["eps_g"] = th.eps_g(data["eps_r"])
+        data["eps_g"] = eps_g(th, data["eps_r"])
         data["modes"] = np.array(MODES)
         return RunResult(sc, data, metrics, self.obstacle)
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..config import json_default
 from ..control.controller import Controller, ControllerSettings
-from ..control.detection import ThresholdSettings, exceeds
+from ..control.detection import ThresholdSettings, eps_r_series, exceeds
 from ..control.estimators import EstimatorSettings, default_thresholds
 from ..control.settings import ReactionSettings, Strategy
 from ..control.trajectory import plan_point_to_point
@@ -142,7 +142,7 @@ def free_run(
 
 def false_alarms(log: dict, th: ThresholdSettings) -> int:
     """Rising edges of Algorithm 1's test |F^_j| >= eps_r,j(t) in a contact-free log."""
-    eps = th.eps_r(np.abs(log["xd_d"]), np.abs(log["xdd_d"]))
+    eps = eps_r_series(th, log["xd_d"], log["xdd_d"], CONTROL_DT)
     hit = np.array([exceeds(f, e) for f, e in zip(log["F_hat"], eps)])
     return int(np.count_nonzero(hit[1:] & ~hit[:-1]) + int(hit[0]))
 

@@ -220,7 +220,8 @@ def defaults_text() -> str:
     floor = ", ".join(f"{v:g}" for v in th.floor)
     return (
         f"estimator {estimator_kind(sc)}, reaction thresholds eps_r = [{floor}] N, N, Nm + "
-        f"{', '.join(f'{v:g}' for v in th.accel_gain)} x the commanded acceleration"
+        f"{', '.join(f'{v:g}' for v in th.accel_gain)} x the commanded acceleration, held in a task "
+        f"(decaying with {', '.join(f'{1e3 * v:g}' for v in th.motion_hold_s)} ms)"
     )
 
 

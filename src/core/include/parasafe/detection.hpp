@@ -57,15 +57,17 @@ class Detector {
   Detector(const DetectionConfig& config, double dt);
   void reset();
   // xd_d, xdd_d: the commanded velocity and acceleration of the trajectory being followed;
-  // suspected: the caller already suspects a contact (a reaction, a safe state): no noise is learned
+  // suspected: the caller already suspects a contact (a reaction, a safe state): no noise is learned;
+  // task: the robot follows its task (eps_r's motion term is held, HeldThreshold)
   const Detection& update(const Vec3& F_hat, const ModelState& st, const Vec3& xd_d, const Vec3& xdd_d,
-                          bool suspected = false);
+                          bool suspected = false, bool task = true);
   const Detection& last() const { return out_; }
   const QuasiStaticPath& squeeze() const { return squeeze_; }
   const NoiseMonitor& noise() const { return noise_; }
 
  private:
   ThresholdConfig thresholds_;
+  HeldThreshold eps_r_;
   QuasiStaticPath squeeze_;
   NoiseMonitor noise_;
   Detection out_;
