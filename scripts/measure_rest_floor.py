@@ -39,8 +39,7 @@ def rest_torque(name: str, rest_s: float, noise: float, estimator: str) -> tuple
         if not np.all(np.abs(st.xd) < reaction.rest_speed):
             return
         sq = det.squeeze
-        f = math.hypot(*ctl.detector.squeeze._force)  # the path's filtered force, as it tests it
-        near = np.abs(sq.residual) <= qs.rest_distance_m * f
+        near = np.asarray(sq.rest_near)  # the line of action within rest_distance_m, as the path tests it
         worst[0] = max(worst[0], float(np.max(np.where(near, sq.opening_torque, -math.inf))))
         worst[1] = max(worst[1], float(np.max(sq.opening_torque)))
 

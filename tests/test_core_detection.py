@@ -99,7 +99,7 @@ def same_squeeze(sq, cs: _core.SqueezeReading) -> dict[str, float]:
     core SqueezeReading; the largest differences of its values."""
     assert (sq.loaded, sq.chain or 0) == (cs.loaded, cs.chain)
     assert np.array_equal(sq.consistent, cs.consistent) and np.array_equal(sq.free, cs.free)
-    assert np.array_equal(sq.above_floor, cs.above_floor)
+    assert np.array_equal(sq.above_floor, cs.above_floor) and np.array_equal(sq.rest_near, cs.rest_near)
     return {
         "opening torque (Nm)": close(sq.opening_torque, cs.opening_torque),
         "residual (Nm)": close(sq.residual, cs.residual),

@@ -94,7 +94,8 @@ const SqueezeReading& QuasiStaticPath::step(const Vec3& F, const ModelState& st)
     torque_[i] += a * (opening - torque_[i]);
     residual_[i] += a * (ri - residual_[i]);
     r.consistent[i] = std::abs(residual_[i]) <= allowed;
-    const bool over = std::abs(residual_[i]) <= rest_allowed && torque_[i] >= rest_floor;
+    r.rest_near[i] = std::abs(residual_[i]) <= rest_allowed;
+    const bool over = r.rest_near[i] && torque_[i] >= rest_floor;
     rest_held_s_[i] = over ? rest_held_s_[i] + dt_ : 0.0;
     r.above_floor[i] = over && rest_held_s_[i] >= c_.rest_dwell_s - kDwellTol;
     // the clamping angle when the squeeze began: how far the elbow has closed on the object since

@@ -25,6 +25,8 @@ class SqueezeReading:
     squeeze_N: float = 0.0  # the loaded chain's opening torque / lever_m (0 when none is loaded)
     closed_since_onset: np.ndarray = field(default_factory=lambda: np.zeros(3))  # rad per chain, >= 0
     free: np.ndarray = field(default_factory=lambda: np.ones(3, bool))  # per chain: torque below the onset level
+    # per chain: the line of action within rest_distance_m of C_i (the test at rest)
+    rest_near: np.ndarray = field(default_factory=lambda: np.zeros(3, bool))
     # per chain: above the floor for a robot at rest (rest_torque_Nm, the line of action within rest_distance_m)
     above_floor: np.ndarray = field(default_factory=lambda: np.zeros(3, bool))
 
@@ -87,6 +89,7 @@ class QuasiStaticPath:
             self._q_cl_onset = np.pi - qp
         torque, residual, loaded, held = self._torque, self._residual, self._loaded, self._held_s
         consistent, free, closed, above = np.zeros(3, bool), np.ones(3, bool), np.zeros(3), np.zeros(3, bool)
+        near = np.zeros(3, bool)
         best, best_torque = -1, -math.inf
         for i in range(3):
             tp, res = float(tau_p_all[i]), float(res_all[i])
@@ -98,7 +101,8 @@ class QuasiStaticPath:
             torque[i] += a * (opening - torque[i])
             residual[i] += a * (res - residual[i])
             consistent[i] = abs(residual[i]) <= allowed
-            over = abs(residual[i]) <= rest_allowed and torque[i] >= rest_floor
+            near[i] = abs(residual[i]) <= rest_allowed
+            over = near[i] and torque[i] >= rest_floor
             self._rest_held_s[i] = self._rest_held_s[i] + self.dt if over else 0.0
             above[i] = over and self._rest_held_s[i] >= s.rest_dwell_s - 1e-12
             # the clamping angle when the squeeze began: how far the elbow has closed on the object since
@@ -115,7 +119,10 @@ class QuasiStaticPath:
             if loaded[i] and torque[i] > best_torque:
                 best, best_torque = i, torque[i]
         if best < 0:
-            return SqueezeReading(False, None, torque.copy(), residual.copy(), consistent, 0.0, closed, free, above)
+            return SqueezeReading(
+                False, None, torque.copy(), residual.copy(), consistent, 0.0, closed, free, near, above
+            )
+        squeeze_N = best_torque / s.lever_m
         return SqueezeReading(
-            True, best + 1, torque.copy(), residual.copy(), consistent, best_torque / s.lever_m, closed, free, above
+            True, best + 1, torque.copy(), residual.copy(), consistent, squeeze_N, closed, free, near, above
         )

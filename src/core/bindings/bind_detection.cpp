@@ -79,6 +79,7 @@ void bind_squeeze(nb::module_& m) {
       .def_rw("squeeze_N", &SqueezeReading::squeeze_N)
       .def_rw("closed_since_onset", &SqueezeReading::closed_since_onset)
       .def_rw("free", &SqueezeReading::free)
+      .def_rw("rest_near", &SqueezeReading::rest_near)
       .def_rw("above_floor", &SqueezeReading::above_floor);
   nb::class_<QuasiStaticPath>(m, "QuasiStaticPath")
       .def(nb::init<const QuasiStaticConfig&, double>(), "config"_a, "dt"_a)

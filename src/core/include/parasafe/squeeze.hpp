@@ -48,6 +48,8 @@ struct SqueezeReading {
   double squeeze_N = 0.0;                    // the loaded chain's opening torque / lever_m (0: none loaded)
   Vec3 closed_since_onset = Vec3::Zero();    // rad per chain, >= 0: how far the elbow closed since the onset
   Eigen::Matrix<bool, 3, 1> free = Eigen::Matrix<bool, 3, 1>::Constant(true);  // torque at most the onset level
+  // the line of action within rest_distance_m of C_i (the test at rest, before the floor and its dwell)
+  Eigen::Matrix<bool, 3, 1> rest_near = Eigen::Matrix<bool, 3, 1>::Constant(false);
   // above the floor for a robot at rest (rest_torque_Nm, the line of action within rest_distance_m)
   Eigen::Matrix<bool, 3, 1> above_floor = Eigen::Matrix<bool, 3, 1>::Constant(false);
 };
