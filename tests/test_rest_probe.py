@@ -119,19 +119,23 @@ def test_without_the_probe_the_floor_releases_at_once(robot):
 
 
 @pytest.mark.slow
-def test_the_soaks_false_release_at_rest_is_the_drives_friction_and_the_probe_clears_it():
-    """Episode 385 of the 10-minute soak (seed 0, contact-free): the task ends at a pose where the
-    drives' static friction holds an estimate that reads 0.5-0.7 Nm at chain 1's elbow for 0.3 s,
-    above the 0.45 Nm floor; released at once, the robot opened the elbow in free space (a false
-    detection; docs/clamping.md). The probe's turn reads the elbow at 0.00 Nm: no detection, and the
-    robot ends where the task ends."""
+def test_the_soaks_elbow_above_the_floor_at_rest_is_the_drives_friction_and_the_probe_clears_it():
+    """Episode 98 of the 10-minute soak (seed 0, contact-free): the task ends at a pose where the
+    drives' static friction holds an estimate that reads 0.21-0.24 Nm at chain 3's elbow, above the
+    0.15 Nm floor; released at once, the robot would open the elbow in free space (a false
+    detection; docs/clamping.md). The probe's turn reads the elbow at -0.22 Nm: no detection, and
+    the robot ends where the task ends."""
+    at_once = Soak(SoakSettings(seed=0, settings=(("controller.reaction.rest_probe_angle", 0.0),)))
+    for k in range(98):
+        at_once.episode(k)
+    assert at_once.episode(98)["false_detection"]
     soak = Soak(SoakSettings(seed=0))
-    for k in range(385):
+    for k in range(98):
         soak.episode(k)
-    row = soak.episode(385)
+    row = soak.episode(98)
     notes = "\n".join(soak.last_events.notes)
     assert row["obstacle"] is None and not row["touched"]
-    assert "chain 1's elbow above the floor" in notes, notes
+    assert "chain 3's elbow above the floor" in notes, notes
     assert "the drives' static friction: back to the goal" in notes, notes
     assert not row["detected"] and not row["false_detection"], (row, notes)
     assert soak.loop is not None

@@ -252,7 +252,8 @@ def test_free_motions_at_rest_stay_below_the_floor():
     """The shipped free motions at 1x and 2x sensor noise, with the default estimator and the paper's
     observer, 1.5 s at rest after the task: from release_settle_s after the task's end, at rest (where the
     planner reads it), no chain's elbow reads above the at-rest floor, and
-    nothing is detected or released (the floor sits above the estimate's noise at rest)."""
+    nothing is detected or released (the estimate at rest crosses the floor for moments, never for
+    rest_dwell_s within rest_distance_m of C_i)."""
     for noise in (1.0, 2.0):
         for kind in ("auto", "momentum"):
             for name in [n for n in library() if n.startswith("free_motion")]:

@@ -60,6 +60,7 @@ ControllerConfig defaults() {
   th.noise_gate = 4.0;
   th.noise_warn_ratio = 3.0;
   th.arm_after_s = 0.01;
+  th.motion_hold_s = Vec3(0.0, 0.0, 0.025);
   QuasiStaticConfig& qs = c.detection.quasi_static;
   qs.enabled = true;
   qs.squeeze_N = 15.0;
@@ -74,7 +75,7 @@ ControllerConfig defaults() {
   qs.rotation_lever_m = 0.107;
   qs.accel_hold_s = 0.1;
   qs.inertia_error = 0.2;
-  qs.rest_squeeze_N = 3.0;
+  qs.rest_squeeze_N = 1.0;
   qs.rest_distance_m = 0.01;
   qs.rest_dwell_s = 0.1;
   SupervisorConfig& s = c.supervisor;

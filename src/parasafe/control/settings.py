@@ -501,14 +501,15 @@ class QuasiStaticSettings:
     # is released above a floor, not the threshold: the floor torque is rest_squeeze_N x REST_LEVER_M
     # (the far end of the stretch where an object touches link 2, contact.elbow_opening.LEVERS), so a
     # squeeze of rest_squeeze_N anywhere on that stretch reads at most this far below it, and 3x it
-    # at the near end (5 cm). Measured on the shipped free motions at rest (docs/clamping.md,
-    # scripts/measure_rest_floor.py): the opening torque of a chain whose line of action passes
-    # within rest_distance_m of C_i stays below 0.39 Nm (1x noise), 0.44 Nm (2x); the soak's random
-    # tasks cross it for moments (rest_dwell_s).
+    # at the near end (5 cm). The floor is below the free motions' friction-held estimate at rest
+    # (up to 0.39 Nm at 1x noise, scripts/measure_rest_floor.py): after a task an elbow above it
+    # alone is probed before it opens (ReactionSettings.rest_probe_angle), so the floor can be as low
+    # as the slowest squeeze it must free: 3 N settled at 9.2 cm reads 0.28 Nm at the task's end and
+    # less while the drives' friction holds part of it (docs/clamping.md, "The floor at rest").
     rest_squeeze_N: float = param(
-        3.0,
+        1.0,
         "at rest: the squeeze at 15 cm from the elbow (the far end of where an object touches) above which "
-        "an elbow is released (the floor torque rest_squeeze_N x 0.15 m: 9 N at 5 cm)",
+        "an elbow is released (the floor torque rest_squeeze_N x 0.15 m: 3 N at 5 cm)",
         unit="N",
         positive=True,
         high=100.0,

@@ -40,7 +40,7 @@ One torque, several squeezes: the torque a squeeze gives depends on where along 
 touches, which the motor torques do not tell (a force on link 2 reaches the platform through C_i
 wherever it acts). The elbow opening's stretch (``contact.elbow_opening.LEVERS``, 5-15 cm) bounds
 it: the threshold 1.05 Nm is a squeeze of 7.0 N at 15 cm, 10.5 N at 10 cm and 21 N at 5 cm, the
-floor 0.45 Nm one of 3.0, 4.5 and 9.0 N (docs/clamping.md). ``squeeze_N`` reads the loaded torque
+floor 0.15 Nm one of 1.0, 1.5 and 3.0 N (docs/clamping.md). ``squeeze_N`` reads the loaded torque
 at ``lever_m``.
 
 Defaults (measured on the twin, see docs/clamping.md): the filtered opening torque of a free
