@@ -24,7 +24,7 @@ from parasafe import _core
 from parasafe.control import core_config
 from parasafe.control.core_config import clock_config, release_config, supervisor_config
 from parasafe.control.core_fill import fill, writable
-from parasafe.control.detection import DetectionSettings, ThresholdSettings, exceeds
+from parasafe.control.detection import DetectionSettings, ThresholdSettings
 from parasafe.control.io import Command, ImuSample, Measurement, core_measurement
 from parasafe.control.modes import MODE_LIST, Mode
 from parasafe.control.settings import ControllerSettings
@@ -42,6 +42,7 @@ from parasafe.experiments.scenario import load_scenario
 from reference.controller import Controller, reference_build
 from reference.detection import eps_g as reference_eps_g
 from reference.detection import eps_r as reference_eps_r
+from reference.detection import exceeds
 from reference.squeeze import QuasiStaticPath
 from reference.supervisor import Supervisor
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from parasafe.control.detection import exceeds, noise_warning
+from parasafe.control.detection import noise_warning
 from parasafe.control.settings import DetectionSettings, ThresholdSettings
 from parasafe.model.robot import ModelState
 from reference.squeeze import QuasiStaticPath, SqueezeReading
@@ -21,6 +21,11 @@ def eps_r(th: ThresholdSettings, xd_d: np.ndarray, xdd_d: np.ndarray) -> np.ndar
 
 def motion_term(th: ThresholdSettings, xd_d: np.ndarray, xdd_d: np.ndarray) -> np.ndarray:
     return np.asarray(th.accel_gain) * np.abs(xdd_d) + np.asarray(th.velocity_gain) * np.abs(xd_d)
+
+
+def exceeds(F: np.ndarray, eps: np.ndarray) -> bool:
+    """Algorithm 1's test: |F_j| >= eps_j on any axis j."""
+    return bool(np.any(np.abs(F) >= eps))
 
 
 def eps_g(th: ThresholdSettings, eps_r: np.ndarray) -> np.ndarray:

@@ -46,8 +46,8 @@ def eps_g(thresholds: ThresholdSettings, eps_r: np.ndarray) -> np.ndarray:
 
 
 def exceeds(F: np.ndarray, eps: np.ndarray) -> bool:
-    """Algorithm 1's test: |F_j| >= eps_j on any axis j."""
-    return bool(np.any(np.abs(F) >= eps))
+    """Algorithm 1's test: |F_j| >= eps_j on any axis j (the core's, as the cycle runs it)."""
+    return bool(_core.exceeds(np.asarray(F, float), np.asarray(eps, float)))
 
 
 # The slowest contact onset the delay a raised floor costs is stated for: a force ramping at 1 N/ms
