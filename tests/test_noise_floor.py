@@ -111,3 +111,25 @@ def test_the_monitor_measures_white_noise_and_ignores_a_contact_onset():
     F = rng.normal(0.0, s, size=(3000, 3))
     np.testing.assert_allclose(noise_level(F, dt), s, rtol=0.25)
     assert np.all(noise_level(F, dt) >= s * 0.95)  # the largest the monitor reached, not its mean
+
+
+def test_the_floor_is_never_below_six_online_sigmas():
+    """White noise on F^ just below the calibrated level (phi's sigma 0.094 Nm against 0.097, the
+    fusion at 2x sensor noise in the soak): noise_gain x what exceeds the level raises nothing, and
+    the 0.46 Nm floor would be 4.9 sigma; noise_sigmas keeps floor + raise at 6 sigma of the online
+    noise. An axis without a calibrated level (0) is never raised."""
+    th = default_thresholds("fusion")
+    assert th.noise_sigmas == 6.0
+    rng = np.random.default_rng(3)
+    sigma = np.array([0.30, 0.30, 0.094])  # N, N, Nm: below the calibrated 0.55, 0.55, 0.097
+    for noise, expect_raised in ((th.noise, True), ((0.0, 0.0, 0.0), False)):
+        monitor = _core.NoiseMonitor(fill(_core.ThresholdConfig(), th, noise=np.asarray(noise, float)), 1e-3)
+        for _ in range(3000):
+            monitor.update(rng.normal(size=3) * sigma, False)
+        online = monitor.sigma
+        if expect_raised:
+            assert online[2] < th.noise[2]  # below the calibrated level: the old rule raised nothing
+            assert th.floor[2] + monitor.raise_[2] == pytest.approx(6.0 * online[2], rel=1e-9)
+            assert np.all(np.asarray(th.floor[:2]) >= 6.0 * online[:2]) and np.all(monitor.raise_[:2] == 0.0)
+        else:
+            assert np.all(monitor.raise_ == 0.0)

@@ -41,7 +41,9 @@ void NoiseMonitor::update(const Vec3& F_hat, bool detected, bool gated) {
       learned_[j] = learned_[j] + 1.0;
     }
     const double sigma = std::sqrt(var_[j]);
-    raise_[j] = c_.noise_gain * std::max(sigma - c_.noise[j], 0.0);
+    const double above_calibrated = c_.noise_gain * std::max(sigma - c_.noise[j], 0.0);
+    const double to_sigmas = c_.noise[j] > 0.0 ? c_.noise_sigmas * sigma - c_.floor[j] : 0.0;
+    raise_[j] = std::max(std::max(above_calibrated, to_sigmas), 0.0);
     if (c_.noise[j] > 0.0 && sigma > c_.noise_warn_ratio * c_.noise[j]) above = true;
   }
   above_ = above ? above_ + 1 : 0;

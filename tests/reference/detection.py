@@ -71,7 +71,8 @@ class NoiseMonitor:
     and, while no contact is detected, var <- var + a_v ((F^ - m)^2 - var) (noise_window_s) for the
     samples within noise_gate sigma of m (a contact's onset is left out; every sample until the
     detector arms), a running mean until a window's worth is learned. The variance starts at the
-    calibrated level; ``raise_`` = noise_gain x max(sigma - noise, 0), zero on an axis whose
+    calibrated level; ``raise_`` = max(noise_gain x max(sigma - noise, 0), noise_sigmas x sigma -
+    floor, 0), zero on an axis whose
     calibrated noise is 0."""
 
     def __init__(self, thresholds: ThresholdSettings, dt: float):
@@ -108,7 +109,9 @@ class NoiseMonitor:
             a = np.maximum(self.a_var, 1.0 / (self.learned + 2.0))
             self.var = np.where(ok, self.var + a * (d * d - self.var), self.var)
             self.learned = np.where(ok, self.learned + 1.0, self.learned)
-        self.raise_ = th.noise_gain * np.maximum(np.sqrt(self.var) - self.noise, 0.0)
+        sigma = np.sqrt(self.var)
+        to_sigmas = np.where(self.noise > 0.0, th.noise_sigmas * sigma - np.asarray(th.floor), 0.0)
+        self.raise_ = np.maximum(np.maximum(th.noise_gain * np.maximum(sigma - self.noise, 0.0), to_sigmas), 0.0)
         self._watch(t)
 
     def _watch(self, t: float) -> None:

@@ -33,6 +33,7 @@ void bind_thresholds(nb::module_& m) {
       .def_rw("eps_g_min", &ThresholdConfig::eps_g_min)
       .def_rw("noise", &ThresholdConfig::noise)
       .def_rw("noise_gain", &ThresholdConfig::noise_gain)
+      .def_rw("noise_sigmas", &ThresholdConfig::noise_sigmas)
       .def_rw("noise_mean_s", &ThresholdConfig::noise_mean_s)
       .def_rw("noise_window_s", &ThresholdConfig::noise_window_s)
       .def_rw("noise_gate", &ThresholdConfig::noise_gate)

@@ -55,6 +55,7 @@ ControllerConfig defaults() {
   th.eps_g_min = Vec3(40.0, 40.0, 4.0);
   th.noise = Vec3::Zero();
   th.noise_gain = 6.0;
+  th.noise_sigmas = 6.0;
   th.noise_mean_s = 0.01;
   th.noise_window_s = 0.2;
   th.noise_gate = 4.0;

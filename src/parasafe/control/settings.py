@@ -352,6 +352,15 @@ class ThresholdSettings:
         low=0.0,
         high=100.0,
     )
+    # A floor fitted at 1x keeps only a few sigmas of margin once the noise nears the calibrated level
+    # (phi at 2x noise: 0.46 Nm against sigma 0.094 Nm, 4.9 sigma, one false detection in the 10-minute
+    # soak); six sigmas: 2e-9 of a normal sample per axis beyond, against the soak's 1.8e6 samples.
+    noise_sigmas: float = param(
+        6.0,
+        "the floor plus its raise is never below this x the online noise (1 sigma), on a calibrated axis",
+        low=0.0,
+        high=100.0,
+    )
     noise_mean_s: float = param(
         0.01, "the online noise is F^ about its low-pass of this time constant", unit="s", positive=True, high=1.0
     )
@@ -401,9 +410,9 @@ class ThresholdSettings:
         object.__setattr__(
             self, "motion_hold_s", _vec3("detection", "motion_hold_s", self.motion_hold_s, positive=False)
         )
-        for name in ("noise_gain", "noise_mean_s", "noise_window_s", "noise_gate", "noise_warn_ratio"):
+        for name in ("noise_gain", "noise_sigmas", "noise_mean_s", "noise_window_s", "noise_gate", "noise_warn_ratio"):
             v = getattr(self, name)
-            if not (np.isfinite(v) and v >= 0 and (v > 0 or name == "noise_gain")):
+            if not (np.isfinite(v) and v >= 0 and (v > 0 or name in ("noise_gain", "noise_sigmas"))):
                 raise InputError(f"detection {name} must be finite and > 0, got {v!r}")
         if not (np.isfinite(self.eps_g_factor) and self.eps_g_factor > 1.0):
             raise InputError(f"eps_g_factor must be > 1 (eps_r < eps_g), got {self.eps_g_factor!r}")

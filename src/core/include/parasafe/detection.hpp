@@ -31,7 +31,8 @@ struct Detection {
 // and, while no contact is detected, var <- var + a_v ((F^ - m)^2 - var) for the samples within
 // noise_gate sigma of m (a running mean until a window's worth is learned; ``gated`` false: every
 // sample, while the noise is not known yet); the variance starts at the calibrated level.
-// raise = noise_gain x max(sigma - noise, 0), zero on an axis whose calibrated noise is 0.
+// raise = max(noise_gain x max(sigma - noise, 0), noise_sigmas x sigma - floor, 0), zero on an axis
+// whose calibrated noise is 0.
 class NoiseMonitor {
  public:
   NoiseMonitor(const ThresholdConfig& config, double dt);

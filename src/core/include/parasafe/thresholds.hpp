@@ -20,6 +20,7 @@ struct ThresholdConfig {
   // the floor raised by the estimate's online noise (detection.hpp NoiseMonitor)
   Vec3 noise = Vec3::Zero();      // N, N, Nm: the calibrated noise (1 sigma); 0: that axis not raised
   double noise_gain = 0.0;        // the floor grows by this x the noise above the calibrated level
+  double noise_sigmas = 0.0;      // ... and is never below this x the online noise (a calibrated axis)
   double noise_mean_s = 0.01;     // s: the noise is F^ about its low-pass of this time constant
   double noise_window_s = 0.2;    // s: the variance's time constant
   double noise_gate = 4.0;        // a sample farther than this x sigma from the mean is left out
