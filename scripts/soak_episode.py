@@ -28,8 +28,7 @@ def main() -> None:
     a = ap.parse_args()
     sets = tuple((k, tomllib.loads(f"v = {v}")["v"]) for k, _, v in (s.partition("=") for s in a.sets))
     soak = Soak(SoakSettings(seed=a.seed, settings=sets))
-    for k in range(a.episode):
-        soak.episode(k)
+    soak.run_to(a.episode)
     rows: list[list[float]] = []
 
     def record(_k, twin, cmd) -> None:

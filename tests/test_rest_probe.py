@@ -126,12 +126,10 @@ def test_the_soaks_elbow_above_the_floor_at_rest_is_the_drives_friction_and_the_
     detection; docs/clamping.md). The probe's turn reads the elbow at -0.22 Nm: no detection, and
     the robot ends where the task ends."""
     at_once = Soak(SoakSettings(seed=0, settings=(("controller.reaction.rest_probe_angle", 0.0),)))
-    for k in range(98):
-        at_once.episode(k)
+    at_once.run_to(98)
     assert at_once.episode(98)["false_detection"]
     soak = Soak(SoakSettings(seed=0))
-    for k in range(98):
-        soak.episode(k)
+    soak.run_to(98)
     row = soak.episode(98)
     notes = "\n".join(soak.last_events.notes)
     assert row["obstacle"] is None and not row["touched"]

@@ -80,8 +80,7 @@ def test_the_core_holds_as_the_reference_every_cycle():
 def _episode(seed: int, episode: int, settings: tuple = ()):
     """The soak to ``episode``; that episode's row, its notes and (t, |F^|/eps_r per axis) per cycle."""
     soak = Soak(SoakSettings(seed=seed, settings=settings))
-    for k in range(episode):
-        soak.episode(k)
+    soak.run_to(episode)
     ratio: list[list[float]] = []
 
     def record(_k, twin, cmd) -> None:

@@ -316,6 +316,11 @@ class Soak:
         return None
 
     # ------------------------------------------------------------- episode
+    def run_to(self, k: int) -> None:
+        """Episodes 0 .. k-1 as the soak runs them: episode ``k`` then starts where the soak's does."""
+        for j in range(k):
+            self.episode(j)
+
     def episode(self, k: int) -> dict:
         s = self.s
         # 1. settle under a hold at the measured pose (the previous episode ended at rest)
