@@ -1,6 +1,7 @@
 """One episode of `parasafe soak`, cycle by cycle: the soak (seed, minutes, --set keys as the CLI
 takes them) runs to episode K, whose every cycle then records the estimate F^ and each chain's
-opening torque and residual as the squeeze path reads them (src/core/squeeze.cpp), and the true
+opening torque and residual as the squeeze path reads them (src/core/squeeze.cpp), the detector's
+eps_r and online noise, and the true
 platform pose and speed. Prints the episode's row, the planner's notes and a line every ``--every``
 cycles of the last ``--tail`` seconds (docs/clamping.md, "Where the floor is below the estimate at
 rest").
@@ -35,17 +36,25 @@ def main() -> None:
         assert soak.loop is not None
         det = soak.loop.controller.cycle.detection
         if det is not None:
-            sq = det.squeeze
-            rows.append([twin.time, *cmd.F_hat, *sq.opening_torque, *sq.residual, *twin.true_x(), *twin.true_xd()])
+            sq, noise = det.squeeze, soak.loop.controller.core.detector.noise_sigma
+            rows.append(
+                [twin.time, *cmd.F_hat, *det.eps_r, *noise, *sq.opening_torque, *sq.residual]
+                + [*twin.true_x(), *twin.true_xd()]
+            )
 
     soak.on_step = record
     print(soak.episode(a.episode))
     print("\n".join(soak.last_events.notes))
     r = np.array(rows)
-    print("t (s) | F^ (N, N, Nm) | opening torque per chain (Nm) | residual per chain (Nm) | x (m, m, rad) | xd")
+    print(
+        "t (s) | F^ (N, N, Nm) | eps_r | online noise (1 sigma) | opening torque per chain (Nm) "
+        "| residual per chain (Nm) | x (m, m, rad) | xd"
+    )
     for row in r[r[:, 0] >= r[-1, 0] - a.tail][:: a.every]:
-        t, F, tau, res, x, xd = row[0], row[1:4], row[4:7], row[7:10], row[10:13], row[13:16]
-        cols = (np.round(F, 2), np.round(tau, 3), np.round(res, 3), np.round(x, 4), np.round(xd, 3))
+        t, F, eps, noise = row[0], row[1:4], row[4:7], row[7:10]
+        tau, res, x, xd = row[10:13], row[13:16], row[16:19], row[19:22]
+        cols = (np.round(F, 3), np.round(eps, 3), np.round(noise, 3), np.round(tau, 3), np.round(res, 3))
+        cols += (np.round(x, 4), np.round(xd, 3))
         print(f"{t:.3f} | " + " | ".join(str(c) for c in cols))
 
 
