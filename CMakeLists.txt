@@ -58,10 +58,22 @@ endif()
 # the C++ tests of src/core/tests (make cpp-test; tests/test_bridge_realtime.py builds them too)
 option(PARASAFE_CPP_TESTS "build the C++ tests in src/core/tests" OFF)
 if(PARASAFE_CPP_TESTS)
+  # their configuration is parasafe's defaults, written by Python at each build (a default is
+  # declared once, in control.settings and the robot file; the script rewrites an unchanged file not)
+  if(NOT Python_EXECUTABLE)
+    message(FATAL_ERROR "the C++ tests need -DPython_EXECUTABLE=<the python with parasafe installed>")
+  endif()
+  set(TEST_CONFIG "${CMAKE_CURRENT_BINARY_DIR}/generated/parasafe_test_config.hpp")
+  add_custom_target(parasafe_test_config
+    COMMAND "${Python_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/scripts/core_test_config.py" "${TEST_CONFIG}"
+    BYPRODUCTS "${TEST_CONFIG}"
+    COMMENT "the C++ tests' configuration from parasafe's defaults")
   file(GLOB CPP_TESTS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/core/tests/test_*.cpp")
   foreach(test_source ${CPP_TESTS})
     get_filename_component(test_name "${test_source}" NAME_WE)
     add_executable(${test_name} "${test_source}")
     target_link_libraries(${test_name} PRIVATE parasafe_core)
+    target_include_directories(${test_name} PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")
+    add_dependencies(${test_name} parasafe_test_config)
   endforeach()
 endif()

@@ -23,47 +23,15 @@
 #include "parasafe/trajectory.hpp"
 #include "parasafe/udp_robot.hpp"
 #include "count_new.hpp"
+#include "parasafe_test_config.hpp"
 
 using namespace parasafe;
+using parasafe::test_config::bench;
 
 namespace {
 
 constexpr int kCycles = 10000;
 constexpr int kWarmup = 100;
-
-// The planar 3-RRR bench of src/parasafe/data/planar_3rrr_testbench.toml, enough for IK and FK.
-Robot bench() {
-  RobotParams p;
-  const double r_base[3] = {0.6877, 0.6922, 0.6666};
-  const double a_base[3] = {0.0, 120.7631, 240.4901};
-  const double psi[3] = {90.0, 210.7631, 330.4901};
-  for (int i = 0; i < 3; ++i) {
-    const double a = a_base[i] * kPi / 180.0, b = (120.0 * i) * kPi / 180.0;
-    p.base_joints.row(i) << r_base[i] * std::cos(a), r_base[i] * std::sin(a);
-    p.platform_joints.row(i) << 0.107 * std::cos(b), 0.107 * std::sin(b);
-    p.psi[i] = psi[i] * kPi / 180.0;
-  }
-  p.l1 << 0.58152, 0.58121, 0.58215;
-  p.l2 << 0.62002, 0.61964, 0.61975;
-  p.elbow << 1, 1, 1;
-  p.m1.setConstant(2.272);
-  p.m2.setConstant(0.75);
-  p.c1.setConstant(0.29);
-  p.c2.setConstant(0.311);
-  p.i1.setConstant(0.06404);
-  p.i2.setConstant(0.02401);
-  p.m_platform = 0.642;
-  p.i_platform = 0.003675;
-  p.gravity << 0.0, 0.0, -9.81;
-  p.active_viscous.setZero();
-  p.active_coulomb.setZero();
-  p.passive_viscous.setZero();
-  p.passive_coulomb.setZero();
-  p.qa_min = -150.0 * kPi / 180.0;
-  p.qa_max = 150.0 * kPi / 180.0;
-  p.torque_limit = 50.0;
-  return make_robot(p);
-}
 
 Measurement sample(const Robot& r, std::int64_t seq) {
   Measurement m;

@@ -6,8 +6,8 @@
 // detection, the reaction (Algorithm 1 with the elbow opening, planned by Ruckig in the cycle), a
 // push beyond eps_g (zero-g), lost frames bridged by the last command, and one non-finite encoder
 // sample late in the run that trips the supervisor into a safe state, which keeps tracking the
-// robot. The configuration is control.settings' defaults (core_config.py fills the same fields);
-// the Kalman and fusion gains are designed here as control/estimators designs them. The plant is
+// robot. The configuration is control.settings' defaults with the gains control.estimators designs
+// (scripts/core_test_config.py writes them as core_config.py fills them). The plant is
 // the model itself under the commanded torque and the contact's wrench (in a safe state it is
 // moved by hand), the drives read back the command. Construction may allocate; only step() is
 // counted. Fails on one allocation, or unless each run reached a detection, a reaction, an elbow
@@ -26,217 +26,14 @@
 
 #include "parasafe/controller.hpp"
 #include "parasafe/trajectory.hpp"
-#include "bench_robot.hpp"
 #include "count_new.hpp"
-#include "reaction_defaults.hpp"
+#include "parasafe_test_config.hpp"
 
 using namespace parasafe;
+using namespace parasafe::test_config;
 
 namespace {
 const double deg = kPi / 180.0;
-
-// control.settings.ControllerSettings' defaults, as control/core_config.py fills them (the
-// momentum observer with the paper's fixed thresholds, DEFAULT_THRESHOLDS["momentum"])
-ControllerConfig defaults() {
-  ControllerConfig c;
-  c.dt = 1e-3;
-  c.K = Vec3(2000.0, 2000.0, 85.0);  // STIFFNESS_DEFAULT
-  c.D_xi = Vec3::Ones();
-  c.velocity = VelocityEstimatorConfig{c.dt, 30.0};  // filters.VELOCITY_CUTOFF_HZ
-  c.clock = SampleClockConfig{c.dt, 3};
-  c.estimator = EstimatorKind::kMomentum;
-  c.momentum.gain = Vec3::Constant(20.0);  // OBSERVER_GAIN_DEFAULT
-  c.momentum.dt = c.dt;
-  ThresholdConfig& th = c.detection.thresholds;  // DEFAULT_THRESHOLDS["momentum"]: the paper's
-  th.floor = Vec3(10.0, 10.0, 1.0);
-  th.accel_gain = Vec3::Zero();
-  th.velocity_gain = Vec3::Zero();
-  th.eps_g_factor = 4.0;
-  th.eps_g_min = Vec3(40.0, 40.0, 4.0);
-  th.noise = Vec3::Zero();
-  th.noise_gain = 6.0;
-  th.noise_sigmas = 6.0;
-  th.noise_mean_s = 0.01;
-  th.noise_window_s = 0.2;
-  th.noise_gate = 4.0;
-  th.noise_warn_ratio = 3.0;
-  th.arm_after_s = 0.01;
-  th.motion_hold_s = Vec3(0.0, 0.0, 0.025);
-  QuasiStaticConfig& qs = c.detection.quasi_static;
-  qs.enabled = true;
-  qs.squeeze_N = 15.0;
-  qs.lever_m = 0.07;
-  qs.time_constant_s = 0.02;
-  qs.residual_floor_Nm = 0.05;
-  qs.max_distance_m = 0.03;
-  qs.release_fraction = 0.7;
-  qs.dwell_s = 0.01;
-  qs.onset_fraction = 0.3;
-  qs.accel_gain_Nm = 0.1;
-  qs.rotation_lever_m = 0.107;
-  qs.accel_hold_s = 0.1;
-  qs.inertia_error = 0.2;
-  qs.rest_squeeze_N = 1.0;
-  qs.rest_distance_m = 0.01;
-  qs.rest_dwell_s = 0.1;
-  SupervisorConfig& s = c.supervisor;
-  s.type1_min = 0.2;
-  s.type2_min = 0.05;
-  s.joint_limit_margin = 2.0 * deg;
-  s.workspace_xy = 0.25;
-  s.workspace_phi = 40.0 * deg;
-  s.chain_distance_min = 0.05;
-  s.encoder_jump = 0.05;
-  s.max_stale_cycles = 3;
-  s.torque_readback_factor = 1.5;
-  s.brake_damping = 5.0;
-  s.release_damping = 1.0;
-  s.zero_g_damping_s = 0.1;
-  s.wall_band_xy = 0.02;
-  s.wall_band_phi = 3.0 * deg;
-  s.wall_band_joint = 3.0 * deg;
-  s.wall_stiffness = Vec3(2.0e4, 2.0e4, 300.0);
-  s.wall_joint_stiffness = 300.0;
-  s.cycle_budget_s = 1e-3;
-  s.overrun = OverrunPolicy::kCount;
-  s.imu_max_age_s = 0.01;
-  s.release_max = Vec3(20.0, 20.0, 2.0);  // supervisor.RELEASE_MAX
-  c.release = BrakeReleaseConfig{0.05, 0.05, 0.05};  // core_config.RELEASE_FILTER_S, RELEASE_DONE_N; rest_speed
-  c.reaction = reaction_defaults(Strategy::kAuto, 3);
-  const ReactionConfig& r = c.reaction;
-  c.margins = Margins{s.type1_min, s.type2_min, s.joint_limit_margin, s.workspace_xy, s.workspace_phi,
-                      s.chain_distance_min, r.elbow_opening_step_max, r.elbow_opening_rotation_max};
-  c.squeeze_lever_m = qs.lever_m;
-  c.squeeze_distance_m = qs.max_distance_m;
-  c.squeeze_rest_floor_Nm = qs.rest_torque_Nm();
-  c.stiffness_blend_s = 0.010;  // impedance.STIFFNESS_BLEND_S
-  return c;
-}
-
-// The steady-state gain K = P C' (C P C' + R)^-1 of x+ = A x + w (cov Q), y = C x + v (cov R), with
-// P the a-priori covariance the filter converges to: the fixed point of its own recursion (the
-// update in Joseph form, kept symmetric: the pose's variance is ~1e-12 beside the acceleration's),
-// the solution of the DARE that Python's steady_state.steady_state_gain gets from SciPy.
-template <int N, int M>
-Eigen::Matrix<double, N, M> steady_state_gain(const Eigen::Matrix<double, N, N>& A,
-                                              const Eigen::Matrix<double, M, N>& C,
-                                              const Eigen::Matrix<double, N, N>& Q,
-                                              const Eigen::Matrix<double, M, M>& R) {
-  using MatN = Eigen::Matrix<double, N, N>;
-  MatN P = Q;
-  for (int it = 0; it < 1000000; ++it) {
-    const Eigen::Matrix<double, N, M> K = P * C.transpose() * (C * P * C.transpose() + R).inverse();
-    const MatN I = MatN::Identity() - K * C;
-    MatN next = A * (I * P * I.transpose() + K * R * K.transpose()) * A.transpose() + Q;
-    next = 0.5 * (next + next.transpose()).eval();
-    const bool done = ((next - P).array().abs() <= 1e-13 * next.array().abs()).all();  // every entry
-    P = next;
-    if (done) break;
-  }
-  return P * C.transpose() * (C * P * C.transpose() + R).inverse();
-}
-
-// white_jerk_q(h, q, n): the process noise of n integrators driven by white noise of density q
-template <int N>
-Eigen::Matrix<double, N, N> white_jerk_q(double h, double q) {
-  Eigen::Matrix<double, N, N> Q;
-  const double fact[] = {1.0, 1.0, 2.0, 6.0};
-  for (int i = 0; i < N; ++i)
-    for (int j = 0; j < N; ++j) {
-      const int a = N - 1 - i, b = N - 1 - j;
-      Q(i, j) = q * std::pow(h, a + b + 1) / (fact[a] * fact[b] * (a + b + 1));
-    }
-  return Q;
-}
-
-// The momentum Kalman filter instead, as make_estimator builds it (control/estimators/kalman.py):
-// per axis the steady-state gain of (p, F) with dp = F dt, F a random walk of density q
-// (KalmanSettings.wrench_rate_density) and the momentum measured with 1 sigma inertia x
-// velocity_noise, the inertia M_x's diagonal at home. Python solves the filter's DARE with SciPy
-// (steady_state.steady_state_gain); here the Riccati recursion runs to its fixed point.
-// Its thresholds: DEFAULT_THRESHOLDS["kalman"].
-bool use_kalman(const Robot& r, ControllerConfig& c) {
-  Vec9 q;
-  int failed = -1;
-  ModelState home;
-  if (inverse_kinematics(r, Vec3::Zero(), q, failed) != Status::kOk) return false;
-  model_update(r, Vec3(q[0], q[3], q[6]), Vec3::Zero(), Vec3::Zero(), home);
-  if (home.status != Status::kOk) return false;
-  const Vec3 velocity_noise(1.0e-3, 1.0e-3, 7.0e-3), density(2.8e1, 2.8e1, 1.6);  // KalmanSettings' defaults
-  const double h = c.dt;
-  for (int j = 0; j < 3; ++j) {
-    Eigen::Matrix2d A;
-    A << 1.0, h, 0.0, 1.0;
-    const Eigen::Matrix<double, 1, 2> C(1.0, 0.0);
-    const Eigen::Matrix<double, 1, 1> R =
-        Eigen::Matrix<double, 1, 1>::Constant(std::pow(home.M(j, j) * velocity_noise[j], 2));
-    const Eigen::Matrix2d Q = white_jerk_q<2>(h, density[j] * density[j]);
-    c.kalman_gains.gain.row(j) = steady_state_gain<2, 1>(A, C, Q, R).transpose();
-  }
-  c.estimator = EstimatorKind::kKalman;
-  c.kalman.dt = h;
-  ThresholdConfig& th = c.detection.thresholds;
-  th.floor = Vec3(5.63, 5.86, 0.62);
-  th.accel_gain = Vec3(1.896, 1.989, 0.0);
-  th.velocity_gain = Vec3::Zero();
-  th.noise = Vec3(1.41, 1.40, 0.086);
-  return c.kalman_gains.gain.allFinite();
-}
-
-// The IMU fusion instead, as control/estimators/fusion.py designs it (_axis_filter): per axis the
-// state (p, v, a, offset), three integrators driven by white jerk (FusionSettings.jerk_density) and
-// the offset a random walk; measured: the FK pose and the accelerometer a + b (x, y) or the gyro
-// omega + b (phi); without an IMU sample the pose alone filters (p, v, a) and the offset is held.
-// FusionSettings' defaults: the BMI088 data sheet's noise at 1 kHz, the mount at the platform's
-// origin. Its thresholds: DEFAULT_THRESHOLDS["fusion"].
-bool use_fusion(ControllerConfig& c) {
-  const double h = c.dt, g0 = 9.80665, odr = 1000.0;
-  const double accel_noise = 160e-6 * g0 * std::sqrt(0.5 * odr), gyro_noise = 0.014 * deg * std::sqrt(0.5 * odr);
-  const Vec3 pose_noise(1.0e-6, 1.0e-6, 6.0e-6), jerk_density(5.0, 5.0, 30.0);
-  const double accel_offset_density = 0.01, gyro_offset_density = 1e-3;
-  using Mat4d = Eigen::Matrix4d;
-  Mat4d A = Mat4d::Identity();
-  A.topLeftCorner<3, 3>() << 1.0, h, h * h / 2.0, 0.0, 1.0, h, 0.0, 0.0, 1.0;
-  Mat24 C_xy, C_phi;
-  C_xy << 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0;
-  C_phi << 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0;
-  Mat42 K[3];
-  Vec4 K_pose[3];
-  for (int j = 0; j < 3; ++j) {
-    const Mat24& Cj = j < 2 ? C_xy : C_phi;
-    const double rate_sigma = j < 2 ? accel_noise : gyro_noise;
-    const double offset_q = std::pow(j < 2 ? accel_offset_density : gyro_offset_density, 2);
-    Mat4d Q = Mat4d::Zero();
-    Q.topLeftCorner<3, 3>() = white_jerk_q<3>(h, jerk_density[j] * jerk_density[j]);
-    Q(3, 3) = offset_q * h;
-    const Eigen::Matrix2d R = Eigen::Vector2d(pose_noise[j] * pose_noise[j], rate_sigma * rate_sigma).asDiagonal();
-    K[j] = steady_state_gain<4, 2>(A, Eigen::Matrix<double, 2, 4>(Cj), Q, R);
-    const Eigen::Matrix3d A3 = A.topLeftCorner<3, 3>(), Q3 = Q.topLeftCorner<3, 3>();
-    const Eigen::Matrix<double, 1, 3> C3(1.0, 0.0, 0.0);
-    const Eigen::Matrix<double, 1, 1> R3 = Eigen::Matrix<double, 1, 1>::Constant(pose_noise[j] * pose_noise[j]);
-    K_pose[j] << steady_state_gain<3, 1>(A3, C3, Q3, R3), 0.0;
-  }
-  FusionGains& g = c.fusion_gains;
-  g.C_xy = C_xy;
-  g.C_phi = C_phi;
-  g.K_x = K[0];
-  g.K_y = K[1];
-  g.K_phi = K[2];
-  g.K_x_pose = K_pose[0];
-  g.K_y_pose = K_pose[1];
-  g.K_phi_pose = K_pose[2];
-  c.estimator = EstimatorKind::kFusion;
-  c.fusion.dt = h;
-  c.fusion.mount = ImuMountConfig{};
-  c.fusion.max_wait_cycles = 5;
-  ThresholdConfig& th = c.detection.thresholds;
-  th.floor = Vec3(4.02, 4.56, 0.46);
-  th.accel_gain = Vec3(2.261, 1.672, 0.291);
-  th.velocity_gain = Vec3::Zero();
-  th.noise = Vec3(0.55, 0.55, 0.097);
-  return g.K_x.allFinite() && g.K_y.allFinite() && g.K_phi.allFinite() && g.K_x_pose.allFinite() &&
-         g.K_phi_pose.allFinite();
-}
 
 double ramp(double t, double t0, double rise) { return t < t0 ? 0.0 : (t < t0 + rise ? (t - t0) / rise : 1.0); }
 
@@ -429,26 +226,9 @@ bool run(const char* name, const Robot& robot, const ControllerConfig& config) {
 
 int main() {
   const Robot robot = bench();
-  const ControllerConfig momentum = defaults();
-  ControllerConfig kalman = defaults();
-  if (!use_kalman(robot, kalman)) {
-    std::fprintf(stderr, "no steady-state Kalman gain\n");
-    return 2;
-  }
-  const Mat32& g = kalman.kalman_gains.gain;
-  std::printf("kalman gains (p, F): x (%.6g, %.6g), y (%.6g, %.6g), phi (%.6g, %.6g)\n", g(0, 0), g(0, 1), g(1, 0),
-              g(1, 1), g(2, 0), g(2, 1));
-  ControllerConfig fusion = defaults();
-  if (!use_fusion(fusion)) {
-    std::fprintf(stderr, "no steady-state fusion gains\n");
-    return 2;
-  }
-  const FusionGains& fg = fusion.fusion_gains;
-  std::printf("fusion gains: K_x (%.6g, %.6g; %.6g, %.6g; %.6g, %.6g; %.6g, %.6g), K_phi_pose (%.6g, %.6g, %.6g)\n",
-              fg.K_x(0, 0), fg.K_x(0, 1), fg.K_x(1, 0), fg.K_x(1, 1), fg.K_x(2, 0), fg.K_x(2, 1), fg.K_x(3, 0),
-              fg.K_x(3, 1), fg.K_phi_pose[0], fg.K_phi_pose[1], fg.K_phi_pose[2]);
-  std::printf("  K_phi (%.6g, %.6g; %.6g, %.6g; %.6g, %.6g; %.6g, %.6g)\n", fg.K_phi(0, 0), fg.K_phi(0, 1),
-              fg.K_phi(1, 0), fg.K_phi(1, 1), fg.K_phi(2, 0), fg.K_phi(2, 1), fg.K_phi(3, 0), fg.K_phi(3, 1));
+  // control.settings' defaults per estimator, their gains designed by control.estimators
+  // (parasafe_test_config.hpp, written from Python at each build)
+  const ControllerConfig momentum = momentum_defaults(), kalman = kalman_defaults(), fusion = fusion_defaults();
   const bool ok_momentum = run("momentum", robot, momentum);
   const bool ok_kalman = run("kalman", robot, kalman);
   const bool ok_fusion = run("fusion", robot, fusion);

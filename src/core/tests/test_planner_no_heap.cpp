@@ -13,11 +13,11 @@
 #include <new>
 
 #include "parasafe/planner.hpp"
-#include "bench_robot.hpp"
-#include "reaction_defaults.hpp"
 #include "count_new.hpp"
+#include "parasafe_test_config.hpp"
 
 using namespace parasafe;
+using namespace parasafe::test_config;
 
 namespace {
 double uniform(unsigned& s, double lo, double hi) {  // a small LCG: no <random> state to construct
@@ -28,7 +28,7 @@ double uniform(unsigned& s, double lo, double hi) {  // a small LCG: no <random>
 
 int main() {
   const Robot r = bench();
-  const Margins m{0.2, 0.05, 2.0 * kPi / 180.0, 0.25, 40.0 * kPi / 180.0, 0.05};
+  const ControllerConfig d = momentum_defaults();  // the controller's margins, stiffness and squeeze path
   const OracleClassifier clamping{true, 1}, collision{false, 0};
   const Vec3 x0(0.01, -0.02, 0.05);
   Vec9 q;
@@ -47,7 +47,8 @@ int main() {
       ClassifierRef ref;
       ref.oracle = oracle;
       const ReactionConfig config = reaction_defaults(Strategy(s), kMaxReleases);
-      Planner planner(r, task, Vec3(2000.0, 2000.0, 85.0), config, ref, m, 0.07, 0.03, 0.45, 0.01);
+      Planner planner(r, task, d.K, config, ref, d.margins, d.squeeze_lever_m, d.squeeze_distance_m,
+                      d.squeeze_rest_floor_Nm, d.stiffness_blend_s);
       for (int run = 0; run < 5; ++run) {
         planner.reset(task);
         Detection det;

@@ -11,10 +11,11 @@
 #include "parasafe/classifier.hpp"
 #include "parasafe/features.hpp"
 #include "parasafe/reactions.hpp"
-#include "bench_robot.hpp"
 #include "count_new.hpp"
+#include "parasafe_test_config.hpp"
 
 using namespace parasafe;
+using namespace parasafe::test_config;
 
 namespace {
 double uniform(unsigned& s, double lo, double hi) {  // a small LCG: no <random> state to construct
@@ -35,8 +36,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   const Robot r = bench();
-  Margins m{0.2, 0.05, 2.0 * kPi / 180.0, 0.25, 40.0 * kPi / 180.0, 0.05};
-  MotionLimits limits{Vec3(0.5, 0.5, 2.0), Vec3(25.0, 25.0, 100.0), Vec3(2000.0, 2000.0, 8000.0)};
+  const ControllerConfig d = momentum_defaults();  // the controller's margins and reaction settings
+  const ReactionConfig& rc = d.reaction;
   unsigned seed = 1;
   int states = 0, found = 0;
   double sink = 0.0;
@@ -57,21 +58,21 @@ int main(int argc, char** argv) {
     ctx.t = 0.001 * k;
     ctx.F_hat = F;
     ctx.task_pose = x;
-    ctx.distance = 0.05;
-    ctx.opening_angle = 5.0 * kPi / 180.0;
+    ctx.distance = rc.distance;
+    ctx.opening_angle = rc.opening_angle;
     ctx.has_classification = true;
     ctx.classification = fnn.classify(z);
     ctx.chain = ctx.classification.chain != 0 ? ctx.classification.chain : 1 + k % 3;
-    ctx.elbow_opening_angle = 3.0 * kPi / 180.0;
-    ctx.clearance = 0.008;
-    ctx.margins = m;
+    ctx.elbow_opening_angle = rc.elbow_opening_angle;
+    ctx.clearance = rc.clearance;
+    ctx.margins = d.margins;
     sink += OracleClassifier{true, 2}.classify().p_clamping;
     for (int s = 0; s < kStrategies; ++s) {
       const ReactionPlan plan = plan_reaction(Strategy(s), r, st, ctx);
       sink += plan.target[0] + plan.notes.size;
       found += plan.name == Executed::kElbowOpening;
     }
-    sink += motor_limited(limits, st, r.p.torque_limit, 0.6, F).acceleration[0];
+    sink += motor_limited(rc.limits, st, r.p.torque_limit, rc.torque_margin, F).acceleration[0];
   }
   const long during = heap_allocations() - before;
   ::operator delete(::operator new(sizeof(double)));  // the counter counts: this one must show (a call, never elided)

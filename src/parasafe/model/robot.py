@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -66,6 +67,35 @@ class ModelState:
         )
 
 
+def core_params(params: RobotParams) -> dict[str, Any]:
+    """The compiled model's parameters (model.hpp ``RobotParams``, by its field names, in the order
+    of ``_core.Robot``'s arguments) from a robot file's."""
+    return {
+        "base_joints": params.base_joints,
+        "platform_joints": params.platform_joints_local,
+        "psi": params.base_frame_angle,
+        "l1": params.l1,
+        "l2": params.l2,
+        "elbow": np.asarray(params.elbow, float),
+        "m1": params.m1,
+        "m2": params.m2,
+        "c1": params.c1,
+        "c2": params.c2,
+        "i1": params.i1,
+        "i2": params.i2,
+        "m_platform": params.m_platform,
+        "i_platform": params.i_platform,
+        "gravity": params.gravity,
+        "active_viscous": params.active_viscous,
+        "active_coulomb": params.active_coulomb,
+        "passive_viscous": params.passive_viscous,
+        "passive_coulomb": params.passive_coulomb,
+        "qa_min": float(params.active_limits[0]),
+        "qa_max": float(params.active_limits[1]),
+        "torque_limit": params.torque_limit,
+    }
+
+
 class Robot:
     """A planar 3-RRR parallel robot. Immutable; create it with ``parasafe.load_robot``.
 
@@ -89,30 +119,7 @@ class Robot:
         if not isinstance(params, RobotParams):
             raise InputError(f"params must be RobotParams (see parasafe.load_robot), got {params!r}")
         self.params = params
-        self.core = _core.Robot(
-            params.base_joints,
-            params.platform_joints_local,
-            params.base_frame_angle,
-            params.l1,
-            params.l2,
-            np.asarray(params.elbow, float),
-            params.m1,
-            params.m2,
-            params.c1,
-            params.c2,
-            params.i1,
-            params.i2,
-            params.m_platform,
-            params.i_platform,
-            params.gravity,
-            params.active_viscous,
-            params.active_coulomb,
-            params.passive_viscous,
-            params.passive_coulomb,
-            float(params.active_limits[0]),
-            float(params.active_limits[1]),
-            params.torque_limit,
-        )
+        self.core = _core.Robot(*core_params(params).values())
         self.home_x = np.zeros(3)
         self.home_x.setflags(write=False)
         try:
