@@ -12,10 +12,12 @@ the contact point moving as squarely as possible into the obstacle:
     1 N/mm arm), and, as the arm's range, held by 5 and 20 N/mm arms and fixed on
     ground (ARMS); collisions stand against the paper's 10 N/mm fixture (PAPER_FIXTURE).
 Run: python scripts/make_scenarios.py  (rewrites the files; review the diff)
+     python scripts/make_scenarios.py --check  (exit 1 when the shipped files are not what it authors)
 """
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +41,7 @@ ARMS = (
 )
 robot = parasafe.load_robot()
 HOME = np.zeros(3)
+LIBRARY: dict[str, str] = {}  # file name -> text, as write() authors them
 
 
 def fmt(v):
@@ -58,8 +61,7 @@ def write(name, description, start, goal, speed, duration, obstacle: dict | None
     if obstacle:
         lines += ["", "[obstacle]"] + [f"{k} = {v!r}".replace("'", '"') for k, v in obstacle.items()]
     lines += ["", "[controller.reaction]"] + [f"{k} = {v!r}".replace("'", '"') for k, v in reaction.items()]
-    (OUT / f"{name}.toml").write_text("\n".join(lines) + "\n")
-    print("wrote", name)
+    LIBRARY[f"{name}.toml"] = "\n".join(lines) + "\n"
 
 
 def link_motion(chain, link, s, speed, length=0.12, at=0.5):
@@ -102,9 +104,7 @@ def fraction_before_goal(start, goal, speed, remaining):
     return float((ts[k] - task.start_time) / task.duration)
 
 
-if __name__ == "__main__":
-    for f in OUT.glob("*.toml"):
-        f.unlink()
+def author() -> None:
     for speed in (0.05, 0.25, 0.42):
         write(
             f"free_motion_{speed}",
@@ -219,3 +219,24 @@ if __name__ == "__main__":
                     {"kind": "clamping", "chain": chain, "at": 0.3, "region": "hand_fingers", **mount},
                     {"strategy": "auto"},
                 )
+
+
+def main(argv: list[str]) -> int:
+    author()
+    shipped = {f.name: f.read_text() for f in OUT.glob("*.toml")}
+    if "--check" in argv:
+        stale = sorted(n for n in LIBRARY.keys() | shipped.keys() if LIBRARY.get(n) != shipped.get(n))
+        if stale:
+            print(f"{OUT}: not what python scripts/make_scenarios.py authors: {', '.join(stale)}", file=sys.stderr)
+            return 1
+        return 0
+    for name in shipped.keys() - LIBRARY.keys():
+        (OUT / name).unlink()
+    for name, text in LIBRARY.items():
+        (OUT / name).write_text(text)
+        print("wrote", name)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

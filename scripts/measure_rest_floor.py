@@ -58,8 +58,9 @@ def main() -> None:
         for est in a.estimator:
             for n in names:
                 near, anyc, floor = rest_torque(n, a.rest, noise, est)
+                near_text = f"{near:.3f} Nm" if math.isfinite(near) else "none"  # no line of action came near
                 print(
-                    f"{n:26s} {est:8s} {noise:g}x noise: at rest {near:.3f} Nm within rest_distance_m "
+                    f"{n:26s} {est:8s} {noise:g}x noise: at rest {near_text} within rest_distance_m "
                     f"({anyc:.3f} Nm any chain), floor {floor:.3f} Nm"
                 )
 
