@@ -1,5 +1,5 @@
 # parasafe._core: the compiled real-time core (docs/core.md). Built by scikit-build-core from
-# `pip install`. src/core/tests holds C++ pieces the Python tests compile themselves.
+# `pip install`. src/core/tests holds the C++ tests (PARASAFE_CPP_TESTS below), which the Python tests build.
 cmake_minimum_required(VERSION 3.18...3.31)
 project(parasafe_core LANGUAGES CXX)
 

@@ -174,10 +174,10 @@ def sklearn_pipeline(arrays, spec: dict, name: str):
 CPP_BUILD = Path(__file__).resolve().parents[1] / "build" / "cpp-tests"
 
 
-def run_cpp_test(target: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
+def run_cpp_test(target: str, *args: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
     """Build src/core/tests/``target``.cpp against the core's sources (one CMake build directory for
     every C++ test, so the core compiles once; a file lock serialises the builds of parallel test
-    workers) and run it: its exit status and output."""
+    workers) and run it with ``args``: its exit status and output."""
     CPP_BUILD.mkdir(parents=True, exist_ok=True)
     with open(CPP_BUILD / ".build.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
@@ -187,7 +187,7 @@ def run_cpp_test(target: str, timeout: float = 300.0) -> subprocess.CompletedPro
             check=True, capture_output=True,
         )  # fmt: skip
         subprocess.run(["cmake", "--build", str(CPP_BUILD), "--target", target], check=True, capture_output=True)
-    return subprocess.run([str(CPP_BUILD / target)], capture_output=True, text=True, timeout=timeout)
+    return subprocess.run([str(CPP_BUILD / target), *args], capture_output=True, text=True, timeout=timeout)
 
 
 def core_planner(robot, task, reaction=None, classifier=None, K=None):

@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import subprocess
 import zlib
 from dataclasses import fields, replace
 from pathlib import Path
@@ -26,7 +24,7 @@ import pytest
 
 import parasafe
 import reaction_reference as ref
-from helpers import random_poses, sklearn_pipeline
+from helpers import random_poses, run_cpp_test, sklearn_pipeline
 from parasafe import _core
 from parasafe.contact.classify import Classification, OracleClassifier
 from parasafe.contact.elbow_opening import Margins, note_text, opening_step, within
@@ -567,21 +565,10 @@ def test_an_absurd_opening_is_refused_within_the_bound(robot, poses):
     assert step.work.linear_steps <= MAX_LINEAR_STEPS and step.work.inverse_kinematics <= MAX_IK
 
 
-def test_the_per_detection_functions_allocate_nothing(tmp_path):
-    """src/core/tests/test_reaction_no_heap.cpp, compiled here with the core's sources: a replaced
+def test_the_per_detection_functions_allocate_nothing():
+    """src/core/tests/test_reaction_no_heap.cpp, built against the core's sources: a replaced
     operator new counts the heap allocations of the features, both classifiers, every strategy's
     plan, the elbow-opening step and motor_limited at 500 poses of the bench (none), and counts
     one it makes itself (the counter works)."""
-    import cmeel  # the Eigen headers of the cmeel-eigen wheel, as CMakeLists.txt finds them
-
-    eigen = Path(cmeel.__file__).resolve().parent.parent / "cmeel.prefix" / "include" / "eigen3"
-    core = ROOT / "src" / "core"
-    parts = ("model", "chain", "features", "line_of_action", "crc32", "classifier", "elbow_opening", "reactions")
-    sources = [core / "tests" / "test_reaction_no_heap.cpp", *(core / f"{p}.cpp" for p in parts)]
-    exe = tmp_path / "test_reaction_no_heap"
-    cxx = os.environ.get("CXX", "c++")
-    flags = ["-std=c++17", "-O1", "-DNDEBUG", f"-I{core / 'include'}", f"-I{eigen}"]
-    built = subprocess.run([cxx, *flags, *map(str, sources), "-o", str(exe)], capture_output=True, text=True)
-    assert built.returncode == 0, built.stderr
-    done = subprocess.run([str(exe), str(default_model_dir() / CORE_WEIGHTS)], capture_output=True, text=True)
+    done = run_cpp_test("test_reaction_no_heap", str(default_model_dir() / CORE_WEIGHTS))
     assert done.returncode == 0 and " 0 heap allocations" in done.stdout, done.stdout + done.stderr
