@@ -85,7 +85,7 @@ def _step(p, t, F, st):
     """One cycle of the compiled planner with the default detector (the paper's fixed thresholds, armed) on F."""
     F = np.asarray(F, float)
     det = _core.Detector(detection_config(DetectionSettings(), armed=True), 1e-3).update(
-        F, st.core, np.zeros(3), np.zeros(3)
+        F, st.core, np.zeros(3), np.zeros(3), h=1e-3
     )
     return p.step(t, F, det, st.core)
 

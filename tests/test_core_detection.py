@@ -177,9 +177,9 @@ class Mirror:
         self.detector = _core.Detector(detection_config(detector.settings), self.ctl.settings.dt)
         update = detector.update
 
-        def update_hook(t, F_hat, st, xd_d, xdd_d, suspected=False, task=True):
-            det = update(t, F_hat, st, xd_d, xdd_d, suspected, task)
-            c = self.detector.update(F_hat, st.core, xd_d, xdd_d, suspected, task)
+        def update_hook(t, F_hat, st, xd_d, xdd_d, suspected=False, task=True, h=None):
+            det = update(t, F_hat, st, xd_d, xdd_d, suspected, task, h)
+            c = self.detector.update(F_hat, st.core, xd_d, xdd_d, suspected, task, h=h)
             self.detection = c
             assert (det.transient, det.gross, det.quasi_static, det.chain or 0) == (
                 c.transient,
@@ -676,13 +676,14 @@ def test_the_squeeze_path_is_the_python_one_through_a_squeeze_and_its_release(ro
     seen = Counter()
     for chain in (1, 2, 3):
         W = elbow_squeeze(robot, q, x, chain, 30.0, 0.07)
-        py, core = QuasiStaticPath(settings), _core.QuasiStaticPath(fill(_core.QuasiStaticConfig(), settings), 1e-3)
+        py, core = QuasiStaticPath(settings), _core.QuasiStaticPath(fill(_core.QuasiStaticConfig(), settings))
         for k in range(600):
             scale = min(k / 150, 1.0) if k < 300 else max(1.0 - (k - 300) / 150, 0.0)
             F = scale * W + rng.normal(size=3) * [0.3, 0.3, 0.03]
             xdd = np.array([8.0, -4.0, 2.0]) if 100 <= k < 130 else np.zeros(3)
-            r = py.update(F, st, xdd) if with_accel else py.update(F, st)
-            c = core.update(F, st.core, xdd) if with_accel else core.update(F, st.core)
+            h = 3e-3 if k % 37 == 0 else 1e-3  # now and then a sample after two lost frames
+            r = py.update(F, st, xdd, h) if with_accel else py.update(F, st, h=h)
+            c = core.update(F, st.core, xdd, h=h) if with_accel else core.update(F, st.core, h=h)
             assert max(same_squeeze(r, c).values()) <= TOL, (chain, k)
             assert core.threshold() == py.threshold()
             seen["loaded"] += r.loaded
@@ -690,7 +691,8 @@ def test_the_squeeze_path_is_the_python_one_through_a_squeeze_and_its_release(ro
             seen["above floor"] += int(np.sum(r.above_floor))
         core.reset()  # as new
         assert core.threshold() == settings.elbow_torque_Nm
-        assert max(same_squeeze(QuasiStaticPath(settings).update(W, st), core.update(W, st.core)).values()) == 0.0
+        fresh = QuasiStaticPath(settings).update(W, st)
+        assert max(same_squeeze(fresh, core.update(W, st.core, h=1e-3)).values()) == 0.0
     assert (seen["loaded"] > 300 and seen["not free"] > 300 and seen["above floor"] > 300) == settings.enabled, seen
 
 

@@ -361,7 +361,7 @@ def test_a_core_planner_without_a_trajectory_goes_to_zero_g_from_the_measured_po
     st = robot.update_unchecked(robot.inverse_kinematics(x)[0::3], np.zeros(3), x)
     det = _core.Detector(detection_config(s.detection, armed=True), s.dt)
     F = np.array([30.0, 0.0, 0.0])
-    out = core.step(0.5, F, det.update(F, st.core, np.zeros(3), np.zeros(3)), st.core)
+    out = core.step(0.5, F, det.update(F, st.core, np.zeros(3), np.zeros(3), h=s.dt), st.core)
     assert core.mode == _core.Mode.ZERO_G and out.zero_g and np.array_equal(out.x_d, st.x)
     assert [note_line(n) for n in core.events.notes] == ["0.500 s: zero-g (no reaction trajectory: Ruckig found none)"]
     assert from_core(core.events).reactions == ("retraction", "zero_g")

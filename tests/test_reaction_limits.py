@@ -87,13 +87,13 @@ def test_zero_g_settles_only_once_no_contact_is_detected(robot):
     det = _core.Detector(detection_config(DetectionSettings(), armed=True), 1e-3)
     F, zero = np.array([0.0, 15.0, 0.0]), np.zeros(3)
     p = planner(0.1)
-    out = p.step(0.1, F, det.update(F, st, zero, zero), st)
+    out = p.step(0.1, F, det.update(F, st, zero, zero, h=1e-3), st)
     assert p.mode == _core.Mode.ZERO_G and out.zero_g and out.settle_s == 0.0  # yielding to the contact
-    out = p.step(0.2, zero, det.update(zero, st, zero, zero), st)
+    out = p.step(0.2, zero, det.update(zero, st, zero, zero, h=1e-3), st)
     assert out.zero_g and out.settle_s == pytest.approx(0.1)  # contact over: settle
     paper = planner(0.0)
-    paper.step(0.1, F, det.update(F, st, zero, zero), st)
-    assert paper.step(0.2, zero, det.update(zero, st, zero, zero), st).settle_s == 0
+    paper.step(0.1, F, det.update(F, st, zero, zero, h=1e-3), st)
+    assert paper.step(0.2, zero, det.update(zero, st, zero, zero, h=1e-3), st).settle_s == 0
 
 
 @pytest.mark.slow

@@ -291,10 +291,10 @@ def test_the_quasi_static_path_sees_a_squeeze_on_its_chain_and_not_a_platform_pu
     s = QuasiStaticSettings()
 
     def hold(F, n=500):  # the compiled cycle's path; each reading's verdict as it was that cycle
-        path = _core.QuasiStaticPath(fill(_core.QuasiStaticConfig(), s), 1e-3)
+        path = _core.QuasiStaticPath(fill(_core.QuasiStaticConfig(), s))
         return [
             types.SimpleNamespace(loaded=r.loaded, chain=r.chain, squeeze_N=r.squeeze_N)
-            for r in (path.update(F, st.core, np.zeros(3)) for _ in range(n))
+            for r in (path.update(F, st.core, np.zeros(3), h=1e-3) for _ in range(n))
         ]
 
     for chain in (1, 2, 3):
@@ -314,6 +314,29 @@ def test_the_quasi_static_path_sees_a_squeeze_on_its_chain_and_not_a_platform_pu
         pushes += 1
         assert not any(r.loaded for r in hold(np.array([f[0], f[1], _cross(P - x[:2], f)])))
     assert pushes >= 10
+
+
+def test_the_quasi_static_path_counts_time_not_samples(robot):
+    """The same 20 N squeeze sampled every 1 ms and every 3 ms (two frames lost each time): the low-pass
+    reads the same torque at the same instants, and the elbow is loaded at the same time to within one
+    3 ms sample. Counting samples instead, the 3 ms path would load three times later."""
+    from test_chain import elbow_squeeze
+
+    x = np.array([0.02, -0.01, 0.05])
+    q = robot.inverse_kinematics(x)
+    st = robot.update(q[0::3], np.zeros(3), x_guess=x)
+    F = elbow_squeeze(robot, q, x, 1, 20.0, 0.07)
+    s = QuasiStaticSettings()
+    loaded_at, torque_at = {}, {}
+    for h in (1e-3, 3e-3):
+        path = _core.QuasiStaticPath(fill(_core.QuasiStaticConfig(), s))
+        n = round(0.3 / h)
+        readings = [path.update(F, st.core, np.zeros(3), h=h) for _ in range(n)]
+        loaded_at[h] = h * (1 + [r.loaded for r in readings].index(True))
+        torque_at[h] = {round(h * (k + 1), 6): float(r.opening_torque[0]) for k, r in enumerate(readings)}
+    assert abs(loaded_at[3e-3] - loaded_at[1e-3]) <= 3e-3
+    for t, torque in torque_at[3e-3].items():
+        assert torque == pytest.approx(torque_at[1e-3][t], rel=1e-9), t
 
 
 def test_free_motions_never_load_an_elbow():

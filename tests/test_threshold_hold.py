@@ -57,24 +57,42 @@ def test_after_the_commanded_acceleration_drops_the_motion_term_decays_exponenti
 def test_outside_a_task_the_threshold_is_the_cycles_own():
     """After a held peak, one cycle with ``hold`` false (a reaction, a safe state) gives the unheld
     threshold, and the hold starts again from there."""
-    h = _core.HeldThreshold(fill(_core.ThresholdConfig(), TH), DT)
+    h = _core.HeldThreshold(fill(_core.ThresholdConfig(), TH))
     big, none = np.array([5.0, 5.0, 5.0]), np.zeros(3)
-    h.update(none, big)
-    assert np.all(h.update(none, none) > np.asarray(TH.floor))
-    np.testing.assert_array_equal(h.update(none, none, False), TH.floor)
-    np.testing.assert_array_equal(h.update(none, none), TH.floor)
+    h.update(none, big, h=DT)
+    assert np.all(h.update(none, none, h=DT) > np.asarray(TH.floor))
+    np.testing.assert_array_equal(h.update(none, none, False, h=DT), TH.floor)
+    np.testing.assert_array_equal(h.update(none, none, h=DT), TH.floor)
+
+
+def test_after_lost_frames_the_hold_decays_with_the_time_that_passed():
+    """A sample 3 cycles after the last (two frames lost) decays the held term by exp(-3 dt / tau),
+    as three samples one cycle apart do: the hold counts time, not samples."""
+    big, none = np.array([5.0, 5.0, 5.0]), np.zeros(3)
+    late, steady = (_core.HeldThreshold(fill(_core.ThresholdConfig(), TH)) for _ in range(2))
+    for h in (late, steady):
+        h.update(none, big, h=DT)
+    after_loss = late.update(none, none, h=3 * DT)
+    for _ in range(3):
+        every_cycle = steady.update(none, none, h=DT)
+    np.testing.assert_allclose(after_loss, every_cycle, rtol=1e-12)
+    peak = np.asarray(TH.accel_gain) * 5.0
+    np.testing.assert_allclose(after_loss, np.asarray(TH.floor) + peak * np.exp(-3 * DT / np.asarray(TH.motion_hold_s)))
 
 
 def test_the_core_holds_as_the_reference_every_cycle():
     """Random commanded motions, the task flag switching: the core's HeldThreshold and the test's
     reference agree to rounding."""
     rng = np.random.default_rng(4)
-    core = _core.HeldThreshold(fill(_core.ThresholdConfig(), TH), DT)
-    ref = HeldThreshold(TH, DT)
+    core = _core.HeldThreshold(fill(_core.ThresholdConfig(), TH))
+    ref = HeldThreshold(TH)
     for k in range(3000):
         xd, xdd = rng.normal(size=3) * (k % 97 < 40), rng.normal(size=3) * 10.0 * (k % 61 < 20)
         task = k % 500 < 400
-        np.testing.assert_allclose(core.update(xd, xdd, task), ref.update(xd, xdd, task), rtol=1e-12, atol=1e-12)
+        h = DT * (1 + k % 3) if k % 11 == 0 else DT  # now and then a sample after lost frames
+        np.testing.assert_allclose(
+            core.update(xd, xdd, task, h=h), ref.update(xd, xdd, task, h), rtol=1e-12, atol=1e-12
+        )
 
 
 def _episode(seed: int, episode: int, settings: tuple = ()):

@@ -148,7 +148,7 @@ void Controller::step(const Measurement& m, Command& c) {
   planner_.desired(m.t, x_d, xd_d, xdd_d);
   // eps_r's motion term is held while the robot follows its task: a reaction is judged with the
   // planner's own allowances (ReactionSettings.press_hold_s, persist_s)
-  const Detection& det = detector_.update(F_hat, st_, xd_d, xdd_d, false, planner_.mode() == Mode::kTask);
+  const Detection& det = detector_.update(F_hat, st_, xd_d, xdd_d, false, planner_.mode() == Mode::kTask, h);
   if (detector_.noise().warned() && !noise_warned_) {  // once, with the numbers the log states
     noise_warned_ = true;
     noise_t_ = m.t;
@@ -203,7 +203,7 @@ bool Controller::tracking(const Measurement& m, bool have_st) {
   const Vec3 F_m_measured = inv3(st_.J_xqa.transpose()) * m.tau;
   const Vec3& F_hat = estimator_.update(st_, F_m_measured, h, m.has_imu ? &m.imu : nullptr, m.t);
   const Vec3 zero = Vec3::Zero();
-  const Detection& det = detector_.update(F_hat, st_, zero, zero, true, false);  // a safe state learns no noise
+  const Detection& det = detector_.update(F_hat, st_, zero, zero, true, false, h);  // a safe state learns no noise
   cycle_.F_hat = F_hat;
   cycle_.detection = det;
   cycle_.has_detection = true;

@@ -52,10 +52,9 @@ void NoiseMonitor::update(const Vec3& F_hat, bool detected, bool gated) {
 
 Detector::Detector(const DetectionConfig& config, double dt)
     : thresholds_(config.thresholds),
-      eps_r_(config.thresholds, dt),
-      squeeze_(config.quasi_static, dt),
-      noise_(config.thresholds, dt),
-      dt_(dt) {}
+      eps_r_(config.thresholds),
+      squeeze_(config.quasi_static),
+      noise_(config.thresholds, dt) {}
 
 void Detector::reset() {
   eps_r_.reset();
@@ -66,16 +65,16 @@ void Detector::reset() {
 }
 
 const Detection& Detector::update(const Vec3& F_hat, const ModelState& st, const Vec3& xd_d, const Vec3& xdd_d,
-                                  bool suspected, bool task) {
-  out_.eps_r = eps_r_.update(xd_d, xdd_d, task) + noise_.raise();  // the floor raised by the online noise
+                                  bool suspected, bool task, double h) {
+  out_.eps_r = eps_r_.update(xd_d, xdd_d, task, h) + noise_.raise();  // the floor raised by the online noise
   out_.eps_g = eps_g(thresholds_, out_.eps_r);
-  out_.squeeze = squeeze_.update(F_hat, st, xdd_d);
+  out_.squeeze = squeeze_.update(F_hat, st, xdd_d, h);
   // the estimator starts from one sample, and a floor raised by the noise needs samples of it: the
   // transient path arms after arm_after_s (from rest, the robot has barely moved by then). Until
   // then the noise is learned from every sample: a gate at the calibrated level would leave out the
   // very noise that is above it.
   const bool armed = since_start_s_ >= thresholds_.arm_after_s - 1e-12;
-  since_start_s_ += dt_;
+  since_start_s_ += h;
   out_.armed = armed;
   out_.transient = armed && exceeds(F_hat, out_.eps_r);
   out_.gross = armed && exceeds(F_hat, out_.eps_g);

@@ -11,12 +11,10 @@ namespace {
 constexpr double kDwellTol = 1e-12;  // s: the dwell counts as reached within rounding of the summed dt
 }
 
-QuasiStaticPath::QuasiStaticPath(const QuasiStaticConfig& config, double dt)
-    : c_(config),
-      dt_(dt),
-      alpha_(config.time_constant_s <= 0.0 ? 1.0 : 1.0 - std::exp(-dt / config.time_constant_s)),
-      hold_(config.accel_hold_s <= 0.0 ? 0.0 : std::exp(-dt / config.accel_hold_s)) {
-  reset();
+QuasiStaticPath::QuasiStaticPath(const QuasiStaticConfig& config) : c_(config) { reset(); }
+
+double QuasiStaticPath::alpha(double h) const {
+  return c_.time_constant_s <= 0.0 ? 1.0 : 1.0 - std::exp(-h / c_.time_constant_s);
 }
 
 void QuasiStaticPath::reset() {
@@ -40,30 +38,32 @@ double QuasiStaticPath::threshold(int i) const {
   return c_.elbow_torque_Nm() + (inertia_allow_[i] > accel ? inertia_allow_[i] : accel);
 }
 
-const SqueezeReading& QuasiStaticPath::update(const Vec3& F_hat, const ModelState& st, const Vec3& xdd_d) {
+const SqueezeReading& QuasiStaticPath::update(const Vec3& F_hat, const ModelState& st, const Vec3& xdd_d,
+                                              double h) {
   if (!c_.enabled) return out_ = SqueezeReading();
   const double acc = std::hypot(xdd_d[0], xdd_d[1]) + c_.rotation_lever_m * std::abs(xdd_d[2]);
-  const double decayed = accel_ * hold_;
+  const double decayed = accel_ * (c_.accel_hold_s <= 0.0 ? 0.0 : std::exp(-h / c_.accel_hold_s));
   accel_ = decayed > acc ? decayed : acc;  // Python's max(acc, decayed)
   Vec3 tau_a, tau_p, res;
   chain_hypotheses(st.J_qx, c_.inertia_error * (st.M * xdd_d), tau_a, tau_p, res);
+  const double a = alpha(h);
   for (int i = 0; i < kChains; ++i) {
     const double allow = std::isfinite(tau_p[i]) ? std::abs(tau_p[i]) : 0.0;
-    const double held = inertia_allow_[i] * (1.0 - alpha_);  // forgotten as the low-pass forgets the error
+    const double held = inertia_allow_[i] * (1.0 - a);  // forgotten as the low-pass forgets the error
     inertia_allow_[i] = held > allow ? held : allow;  // Python's max(allow, held)
   }
-  return step(F_hat, st);
+  return step(F_hat, st, h);
 }
 
-const SqueezeReading& QuasiStaticPath::update(const Vec3& F_hat, const ModelState& st) {
+const SqueezeReading& QuasiStaticPath::update(const Vec3& F_hat, const ModelState& st, double h) {
   if (!c_.enabled) return out_ = SqueezeReading();
-  return step(F_hat, st);
+  return step(F_hat, st, h);
 }
 
-const SqueezeReading& QuasiStaticPath::step(const Vec3& F, const ModelState& st) {
+const SqueezeReading& QuasiStaticPath::step(const Vec3& F, const ModelState& st, double h) {
   Vec3 tau_a, tau_p, res;
   chain_hypotheses(st.J_qx, F, tau_a, tau_p, res);
-  const double a = alpha_;
+  const double a = alpha(h);
   force_[0] = force_[0] + a * (F[0] - force_[0]);
   force_[1] = force_[1] + a * (F[1] - force_[1]);
   const double by_distance = c_.max_distance_m * std::hypot(force_[0], force_[1]);
@@ -96,7 +96,7 @@ const SqueezeReading& QuasiStaticPath::step(const Vec3& F, const ModelState& st)
     r.consistent[i] = std::abs(residual_[i]) <= allowed;
     r.rest_near[i] = std::abs(residual_[i]) <= rest_allowed;
     const bool over = r.rest_near[i] && torque_[i] >= rest_floor;
-    rest_held_s_[i] = over ? rest_held_s_[i] + dt_ : 0.0;
+    rest_held_s_[i] = over ? rest_held_s_[i] + h : 0.0;
     r.above_floor[i] = over && rest_held_s_[i] >= c_.rest_dwell_s - kDwellTol;
     // the clamping angle when the squeeze began: how far the elbow has closed on the object since
     const double q_cl = kPi - qp;
@@ -107,7 +107,7 @@ const SqueezeReading& QuasiStaticPath::step(const Vec3& F, const ModelState& st)
     const double on = threshold(i);
     const double level = loaded_[i] ? c_.release_fraction * on : on;
     const bool condition = r.consistent[i] && torque_[i] >= level;
-    held_s_[i] = condition ? held_s_[i] + dt_ : 0.0;
+    held_s_[i] = condition ? held_s_[i] + h : 0.0;
     loaded_[i] = condition && (loaded_[i] || held_s_[i] >= c_.dwell_s - kDwellTol);
     if (loaded_[i] && torque_[i] > best_torque) {
       best = i;

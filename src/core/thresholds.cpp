@@ -19,13 +19,9 @@ Vec3 motion_term(const ThresholdConfig& c, const Vec3& xd_d, const Vec3& xdd_d) 
 
 Vec3 eps_r(const ThresholdConfig& c, const Vec3& xd_d, const Vec3& xdd_d) { return c.floor + motion_term(c, xd_d, xdd_d); }
 
-HeldThreshold::HeldThreshold(const ThresholdConfig& config, double dt) : c_(config) {
-  for (int j = 0; j < 3; ++j) decay_[j] = hold_decay(dt, c_.motion_hold_s[j]);
-}
-
-Vec3 HeldThreshold::update(const Vec3& xd_d, const Vec3& xdd_d, bool hold) {
+Vec3 HeldThreshold::update(const Vec3& xd_d, const Vec3& xdd_d, bool hold, double h) {
   const Vec3 m = motion_term(c_, xd_d, xdd_d);
-  for (int j = 0; j < 3; ++j) held_[j] = hold ? peak_hold(m[j], held_[j], decay_[j]) : m[j];
+  for (int j = 0; j < 3; ++j) held_[j] = hold ? peak_hold(m[j], held_[j], hold_decay(h, c_.motion_hold_s[j])) : m[j];
   return c_.floor + held_;
 }
 

@@ -204,7 +204,7 @@ class Controller:
         F_m_measured = _core.solve3(st.J_xqa.T, np.asarray(meas.tau, float))  # J_xqa^-T tau
         F_hat = estimator.update(st, F_m_measured, h, getattr(meas, "imu", None), meas.t)
         _, xd_d, xdd_d = self.planner.desired(meas.t)
-        det = detector.update(meas.t, F_hat, st, xd_d, xdd_d, task=self.planner.mode == Mode.TASK)
+        det = detector.update(meas.t, F_hat, st, xd_d, xdd_d, task=self.planner.mode == Mode.TASK, h=h)
         if detector.noise.warning is not None and not self._noise_warned:
             self._noise_warned = True  # once: the noise is above the calibrated level, the thresholds rise
             log.warning("%s", detector.noise.warning)
@@ -272,7 +272,7 @@ class Controller:
         F_m_measured = _core.solve3(st.J_xqa.T, np.asarray(meas.tau, float))
         F_hat = estimator.update(st, F_m_measured, h, getattr(meas, "imu", None), meas.t)
         zero = np.zeros(3)
-        det = detector.update(meas.t, F_hat, st, zero, zero, True, False)  # a safe state learns no noise
+        det = detector.update(meas.t, F_hat, st, zero, zero, True, False, h)  # a safe state learns no noise
         self.cycle.F_hat, self.cycle.detection = F_hat, det
         return st, det, h
 

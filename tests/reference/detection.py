@@ -34,17 +34,17 @@ def eps_g(th: ThresholdSettings, eps_r: np.ndarray) -> np.ndarray:
 
 
 class HeldThreshold:
-    """eps_r with its motion term held in a task: held <- max(m, held exp(-dt / motion_hold_s))."""
+    """eps_r with its motion term held in a task: held <- max(m, held exp(-h / motion_hold_s)), h the
+    s since the last update."""
 
-    def __init__(self, th: ThresholdSettings, dt: float):
+    def __init__(self, th: ThresholdSettings):
         self.th = th
-        tau = np.asarray(th.motion_hold_s, float)
-        self.decay = np.where(tau > 0.0, np.exp(-dt / np.where(tau > 0.0, tau, 1.0)), 0.0)
         self.held = np.zeros(3)
 
-    def update(self, xd_d: np.ndarray, xdd_d: np.ndarray, hold: bool = True) -> np.ndarray:
+    def update(self, xd_d: np.ndarray, xdd_d: np.ndarray, hold: bool, h: float) -> np.ndarray:
         m = motion_term(self.th, xd_d, xdd_d)
-        self.held = np.maximum(m, self.held * self.decay) if hold else m
+        decay = [math.exp(-h / tau) if tau > 0.0 else 0.0 for tau in self.th.motion_hold_s]
+        self.held = np.maximum(m, self.held * np.array(decay)) if hold else m
         return np.asarray(self.th.floor) + self.held
 
 
@@ -133,7 +133,7 @@ class Detector:
         self.thresholds = settings.thresholds if settings.thresholds is not None else ThresholdSettings()
         self.squeeze = QuasiStaticPath(settings.quasi_static, dt)
         self.noise = NoiseMonitor(self.thresholds, dt)
-        self.held = HeldThreshold(self.thresholds, dt)
+        self.held = HeldThreshold(self.thresholds)
         self.dt = dt
         self.last: Detection | None = None
         self.since_start_s = 0.0
@@ -154,16 +154,19 @@ class Detector:
         xdd_d: np.ndarray,
         suspected: bool = False,
         task: bool = True,
+        h: float | None = None,
     ) -> Detection:
-        """One cycle. ``suspected``: the caller already suspects a contact (the robot reacts to one,
-        or is in a safe state): the noise monitor then learns nothing, as while a contact is detected.
-        ``task``: the robot follows its task (the motion term is held)."""
+        """One new sample, ``h`` s after the last (default: dt). ``suspected``: the caller already
+        suspects a contact (the robot reacts to one, or is in a safe state): the noise monitor then
+        learns nothing, as while a contact is detected. ``task``: the robot follows its task (the
+        motion term is held)."""
         th = self.thresholds
-        eps_r = self.held.update(xd_d, xdd_d, task) + self.noise.raise_  # the floor raised by the online noise
+        h = self.dt if h is None else h
+        eps_r = self.held.update(xd_d, xdd_d, task, h) + self.noise.raise_  # the floor raised by the online noise
         eps_g_ = eps_g(th, eps_r)
-        sq = self.squeeze.update(F_hat, st, xdd_d)
+        sq = self.squeeze.update(F_hat, st, xdd_d, h)
         armed = self.since_start_s >= th.arm_after_s - 1e-12  # the estimator's start (arm_after_s)
-        self.since_start_s += self.dt
+        self.since_start_s += h
         transient, gross = armed and exceeds(F_hat, eps_r), armed and exceeds(F_hat, eps_g_)
         det = Detection(transient, gross, sq.loaded, eps_r, eps_g_, sq.chain, sq, armed)
         self.noise.update(t, np.asarray(F_hat, float), det.detected or suspected, gated=armed)

@@ -36,10 +36,7 @@ class QuasiStaticPath:
 
     def __init__(self, settings: QuasiStaticSettings, dt: float = 1e-3):
         self.settings = settings
-        self.dt = dt
-        s = settings
-        self._alpha = 1.0 if s.time_constant_s <= 0 else 1.0 - math.exp(-dt / s.time_constant_s)
-        self._hold = 0.0 if s.accel_hold_s <= 0 else math.exp(-dt / s.accel_hold_s)
+        self.dt = dt  # s, the nominal time between samples (update's default h)
         self.reset()
 
     def reset(self) -> None:
@@ -60,23 +57,28 @@ class QuasiStaticPath:
         extra = accel if chain is None else max(float(self._inertia_allow[chain]), accel)
         return self.settings.elbow_torque_Nm + extra
 
-    def update(self, F_hat: np.ndarray, st: ModelState, xdd_d: np.ndarray | None = None) -> SqueezeReading:
-        """One cycle: F^ (3,) the estimate, st the model state, xdd_d (3,) the commanded acceleration.
-        Scalar code per chain (a few tens of us; NumPy on 3-vectors cost 85 us a cycle)."""
+    def update(
+        self, F_hat: np.ndarray, st: ModelState, xdd_d: np.ndarray | None = None, h: float | None = None
+    ) -> SqueezeReading:
+        """One sample, h s after the last (default: dt): F^ (3,) the estimate, st the model state,
+        xdd_d (3,) the commanded acceleration. Scalar code per chain (a few tens of us; NumPy on
+        3-vectors cost 85 us a cycle)."""
         s = self.settings
         if not s.enabled:
             return SqueezeReading(False)
+        h = self.dt if h is None else h
+        a = 1.0 if s.time_constant_s <= 0 else 1.0 - math.exp(-h / s.time_constant_s)
         if xdd_d is not None:
             acc = math.hypot(xdd_d[0], xdd_d[1]) + s.rotation_lever_m * abs(xdd_d[2])
-            self._accel = max(acc, self._accel * self._hold)
+            hold = 0.0 if s.accel_hold_s <= 0 else math.exp(-h / s.accel_hold_s)
+            self._accel = max(acc, self._accel * hold)
             F_err = np.ascontiguousarray(s.inertia_error * (st.M @ np.asarray(xdd_d, float)))
             tau_err = _core.chain_hypotheses(st.J_qx, F_err)[1]
             for i in range(3):
                 allow = abs(float(tau_err[i])) if math.isfinite(tau_err[i]) else 0.0
-                self._inertia_allow[i] = max(allow, self._inertia_allow[i] * (1.0 - self._alpha))
+                self._inertia_allow[i] = max(allow, self._inertia_allow[i] * (1.0 - a))
         F = np.ascontiguousarray(F_hat, dtype=float)
         tau_p_all, res_all = _core.chain_hypotheses(st.J_qx, F)[1:]
-        a = self._alpha
         fx = self._force[0] + a * (F[0] - self._force[0])
         fy = self._force[1] + a * (F[1] - self._force[1])
         self._force[0], self._force[1] = fx, fy
@@ -103,7 +105,7 @@ class QuasiStaticPath:
             consistent[i] = abs(residual[i]) <= allowed
             near[i] = abs(residual[i]) <= rest_allowed
             over = near[i] and torque[i] >= rest_floor
-            self._rest_held_s[i] = self._rest_held_s[i] + self.dt if over else 0.0
+            self._rest_held_s[i] = self._rest_held_s[i] + h if over else 0.0
             above[i] = over and self._rest_held_s[i] >= s.rest_dwell_s - 1e-12
             # the clamping angle when the squeeze began: how far the elbow has closed on the object since
             q_cl = math.pi - qp[i]
@@ -114,7 +116,7 @@ class QuasiStaticPath:
             on = self.threshold(i)
             level = s.release_fraction * on if loaded[i] else on
             condition = consistent[i] and torque[i] >= level
-            held[i] = held[i] + self.dt if condition else 0.0
+            held[i] = held[i] + h if condition else 0.0
             loaded[i] = condition and (loaded[i] or held[i] >= s.dwell_s - 1e-12)
             if loaded[i] and torque[i] > best_torque:
                 best, best_torque = i, torque[i]

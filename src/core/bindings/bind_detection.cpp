@@ -42,9 +42,10 @@ void bind_thresholds(nb::module_& m) {
       .def_rw("motion_hold_s", &ThresholdConfig::motion_hold_s);
   m.def("eps_r", &eps_r, "config"_a, "xd_d"_a, "xdd_d"_a);
   nb::class_<HeldThreshold>(m, "HeldThreshold", "eps_r cycle by cycle, its motion term held in a task (thresholds.hpp)")
-      .def(nb::init<const ThresholdConfig&, double>(), "config"_a, "dt"_a)
+      .def(nb::init<const ThresholdConfig&>(), "config"_a)
       .def("reset", &HeldThreshold::reset)
-      .def("update", &HeldThreshold::update, "xd_d"_a, "xdd_d"_a, "hold"_a = true);
+      .def("update", &HeldThreshold::update, "xd_d"_a, "xdd_d"_a, "hold"_a = true, nb::kw_only(), "h"_a,
+           "h: s since the last update");
   m.def("eps_g", &eps_g, "config"_a, "eps_r"_a);
   m.def("exceeds", &exceeds, "F"_a, "eps"_a);
 }
@@ -83,14 +84,14 @@ void bind_squeeze(nb::module_& m) {
       .def_rw("rest_near", &SqueezeReading::rest_near)
       .def_rw("above_floor", &SqueezeReading::above_floor);
   nb::class_<QuasiStaticPath>(m, "QuasiStaticPath")
-      .def(nb::init<const QuasiStaticConfig&, double>(), "config"_a, "dt"_a)
+      .def(nb::init<const QuasiStaticConfig&>(), "config"_a)
       .def("reset", &QuasiStaticPath::reset)
       .def(
           "update",
-          [](QuasiStaticPath& q, const Vec3& F_hat, const ModelState& st, std::optional<Vec3> xdd_d) {
-            return xdd_d ? q.update(F_hat, st, *xdd_d) : q.update(F_hat, st);
+          [](QuasiStaticPath& q, const Vec3& F_hat, const ModelState& st, std::optional<Vec3> xdd_d, double h) {
+            return xdd_d ? q.update(F_hat, st, *xdd_d, h) : q.update(F_hat, st, h);
           },
-          "F_hat"_a, "st"_a, "xdd_d"_a = nb::none())
+          "F_hat"_a, "st"_a, "xdd_d"_a = nb::none(), nb::kw_only(), "h"_a, "h: s since the last sample")
       .def(
           "threshold",
           [](const QuasiStaticPath& q, std::optional<int> chain) {
@@ -128,8 +129,9 @@ void bind_detector(nb::module_& m) {
       .def(
           "update",
           [](Detector& d, const Vec3& F_hat, const ModelState& st, const Vec3& xd_d, const Vec3& xdd_d,
-             bool suspected, bool task) { return d.update(F_hat, st, xd_d, xdd_d, suspected, task); },
-          "F_hat"_a, "st"_a, "xd_d"_a, "xdd_d"_a, "suspected"_a = false, "task"_a = true)
+             bool suspected, bool task, double h) { return d.update(F_hat, st, xd_d, xdd_d, suspected, task, h); },
+          "F_hat"_a, "st"_a, "xd_d"_a, "xdd_d"_a, "suspected"_a = false, "task"_a = true, nb::kw_only(), "h"_a,
+          "h: s since the last sample")
       .def_prop_ro("squeeze_threshold", [](const Detector& d) { return d.squeeze().threshold(); })
       .def_prop_ro("noise_raise", [](const Detector& d) { return d.noise().raise(); },
                    "N, N, Nm: how far the online noise raises the floor")

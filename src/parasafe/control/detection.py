@@ -36,8 +36,8 @@ def eps_r_series(thresholds: ThresholdSettings, xd_d: np.ndarray, xdd_d: np.ndar
     """(n, 3) eps_r over a task's commanded velocities and accelerations (n, 3), sampled every ``dt``
     s, as the detector computes it while the robot follows the task (the motion terms held), without
     the online noise's raise."""
-    held = _core.HeldThreshold(fill(_core.ThresholdConfig(), thresholds), dt)
-    return np.array([held.update(v, a) for v, a in zip(np.asarray(xd_d, float), np.asarray(xdd_d, float))])
+    held = _core.HeldThreshold(fill(_core.ThresholdConfig(), thresholds))
+    return np.array([held.update(v, a, h=dt) for v, a in zip(np.asarray(xd_d, float), np.asarray(xdd_d, float))])
 
 
 def eps_g(thresholds: ThresholdSettings, eps_r: np.ndarray) -> np.ndarray:

@@ -59,9 +59,10 @@ class Detector {
   void reset();
   // xd_d, xdd_d: the commanded velocity and acceleration of the trajectory being followed;
   // suspected: the caller already suspects a contact (a reaction, a safe state): no noise is learned;
-  // task: the robot follows its task (eps_r's motion term is held, HeldThreshold)
+  // task: the robot follows its task (eps_r's motion term is held, HeldThreshold); h: s since the
+  // last new sample (the cycle, or more after lost frames: the holds, filters and dwells count time)
   const Detection& update(const Vec3& F_hat, const ModelState& st, const Vec3& xd_d, const Vec3& xdd_d,
-                          bool suspected = false, bool task = true);
+                          bool suspected, bool task, double h);
   const Detection& last() const { return out_; }
   const QuasiStaticPath& squeeze() const { return squeeze_; }
   const NoiseMonitor& noise() const { return noise_; }
@@ -72,7 +73,6 @@ class Detector {
   QuasiStaticPath squeeze_;
   NoiseMonitor noise_;
   Detection out_;
-  double dt_;
   double since_start_s_ = 0.0;
 };
 

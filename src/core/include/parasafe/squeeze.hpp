@@ -56,22 +56,23 @@ struct SqueezeReading {
 
 class QuasiStaticPath {
  public:
-  QuasiStaticPath(const QuasiStaticConfig& config, double dt);
+  explicit QuasiStaticPath(const QuasiStaticConfig& config);
   void reset();
-  // One cycle: F^ the estimate, st this cycle's model, xdd_d the commanded acceleration (raises the
-  // threshold); the overload without xdd_d leaves the held acceleration as it is.
-  const SqueezeReading& update(const Vec3& F_hat, const ModelState& st, const Vec3& xdd_d);
-  const SqueezeReading& update(const Vec3& F_hat, const ModelState& st);
+  // One new sample, h s after the last (the cycle, or more after lost frames: the filters and the
+  // dwells count time): F^ the estimate, st this cycle's model, xdd_d the commanded acceleration
+  // (raises the threshold); the overload without xdd_d leaves the held acceleration as it is.
+  const SqueezeReading& update(const Vec3& F_hat, const ModelState& st, const Vec3& xdd_d, double h);
+  const SqueezeReading& update(const Vec3& F_hat, const ModelState& st, double h);
   double threshold() const;  // Nm, this cycle's threshold on the opening torque, before the inertia term
   double threshold(int i) const;  // Nm, chain i's (0-based), with the inertia term
   const QuasiStaticConfig& config() const { return c_; }
   const SqueezeReading& last() const { return out_; }
 
  private:
-  const SqueezeReading& step(const Vec3& F_hat, const ModelState& st);
+  const SqueezeReading& step(const Vec3& F_hat, const ModelState& st, double h);
+  double alpha(double h) const;  // the low-pass's weight of a new sample after h s
 
   QuasiStaticConfig c_;
-  double dt_, alpha_, hold_;
   Vec3 torque_, residual_;  // Nm per chain, filtered
   Vec2 force_;              // N, filtered force of F^
   Eigen::Matrix<bool, 3, 1> loaded_;

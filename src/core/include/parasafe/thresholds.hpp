@@ -33,18 +33,18 @@ struct ThresholdConfig {
 Vec3 eps_r(const ThresholdConfig& c, const Vec3& xd_d, const Vec3& xdd_d);
 
 // eps_r cycle by cycle, its motion term m = accel_gain |xdd_d| + velocity_gain |xd_d| held while the
-// robot follows its task: held <- max(m, held exp(-dt / motion_hold_s)), per axis; otherwise (a
-// reaction, a safe state) m of the cycle.
+// robot follows its task: held <- max(m, held exp(-h / motion_hold_s)), per axis, over the h s since
+// the last update (the cycle, or more after lost frames); otherwise (a reaction, a safe state) m of
+// the cycle.
 class HeldThreshold {
  public:
-  HeldThreshold(const ThresholdConfig& config, double dt);
+  explicit HeldThreshold(const ThresholdConfig& config) : c_(config) {}
   void reset() { held_.setZero(); }
   // -> eps_r = floor + the held motion term
-  Vec3 update(const Vec3& xd_d, const Vec3& xdd_d, bool hold);
+  Vec3 update(const Vec3& xd_d, const Vec3& xdd_d, bool hold, double h);
 
  private:
   ThresholdConfig c_;
-  Vec3 decay_ = Vec3::Zero();
   Vec3 held_ = Vec3::Zero();
 };
 // eps_g = max(eps_g_factor eps_r, eps_g_min), NaN-propagating like np.maximum
