@@ -8,7 +8,7 @@
 namespace parasafe {
 
 namespace {
-constexpr double kDwellTol = 1e-12;  // s: the dwell counts as reached within rounding of the summed dt
+constexpr double kDwellTol = 1e-12;  // s: the dwell counts as reached within rounding of the summed h
 }
 
 QuasiStaticPath::QuasiStaticPath(const QuasiStaticConfig& config) : c_(config) { reset(); }

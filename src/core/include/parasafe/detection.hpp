@@ -32,7 +32,8 @@ struct Detection {
 // noise_gate sigma of m (a running mean until a window's worth is learned; ``gated`` false: every
 // sample, while the noise is not known yet); the variance starts at the calibrated level.
 // raise = max(noise_gain x max(sigma - noise, 0), noise_sigmas x sigma - floor, 0), zero on an axis
-// whose calibrated noise is 0.
+// whose calibrated noise is 0. Its weights and window count samples of the nominal dt (each sample
+// one draw of the noise), where the detector's holds, filters and dwells count time (h).
 class NoiseMonitor {
  public:
   NoiseMonitor(const ThresholdConfig& config, double dt);
