@@ -87,6 +87,28 @@ def test_a_command_a_cycle_late_in_free_motion_moves_nothing():
     assert float(late[3]) == pytest.approx(float(none[3]), rel=0.01)
 
 
+def test_contact_substeps_sees_what_the_run_logs():
+    """The substeps of platform_collision_0.25 around its detection: every one at a cycle's end has
+    the force the run's 1 kHz log records there, and a substep without a contact has no force."""
+    from parasafe.experiments.run import run
+    from parasafe.experiments.scenario import load_scenario
+
+    out = script("contact_substeps", "platform_collision_0.25", "--from", "-0.002", "--to", "0.005")
+    detection = float(re.search(r"detection at ([\d.]+) s", out)[1])
+    rows = [[c.strip() for c in line.strip("|").split("|")] for line in out.splitlines()[3:]]
+    assert len(rows) >= 14, out
+    log = run(load_scenario("platform_collision_0.25"), warn=False).log
+    at_cycle_ends = 0
+    for ms, force, contacts, _ in rows:
+        t = detection + float(ms) / 1e3
+        assert float(force) >= 0.0 and (int(contacts) > 0 or float(force) == 0.0), (ms, force, contacts)
+        k = int(np.argmin(np.abs(log["t"] - t)))
+        if abs(log["t"][k] - t) < 1e-6:
+            assert float(force) == pytest.approx(float(log["f_contact"][k, 0]), abs=0.05), ms
+            at_cycle_ends += 1
+    assert at_cycle_ends >= 7
+
+
 @pytest.mark.wall_clock
 def test_bridge_vs_lockstep_runs_a_scenario_across_the_bridge():
     out = script("bridge_vs_lockstep", "--repeats", "1", "platform_collision_0.25")
