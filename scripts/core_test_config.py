@@ -5,8 +5,9 @@ Python, so without this they would declare every default a second time.
 
     python scripts/core_test_config.py build/cpp-tests/generated/parasafe_test_config.hpp
 
-`make cpp-test` and tests/helpers.run_cpp_test write it before each build; the file is rewritten
-only when its text changes, so an unchanged default rebuilds nothing.
+CMake runs it before each build of the C++ tests (CMakeLists.txt, PARASAFE_CPP_TESTS: `make
+cpp-test`, tests/helpers.run_cpp_test); the file is rewritten only when its text changes, so an
+unchanged default rebuilds nothing.
 """
 
 from __future__ import annotations
