@@ -102,3 +102,25 @@ def test_importing_every_module_chooses_no_matplotlib_backend():
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
     assert res.stdout.split() == ["False", "True"]
+
+
+def test_no_module_uses_pyplot_or_chooses_a_backend_when_it_writes_a_figure():
+    """The import test above cannot see a function that, once called, imports pyplot or sets the
+    backend (a study's figure did both): the source is read for either, function bodies included."""
+    import ast
+
+    found = []
+    for path in sorted((ROOT / "src" / "parasafe").rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, (ast.Import, ast.ImportFrom)) else []
+            module = node.module if isinstance(node, ast.ImportFrom) else None
+            if (
+                "matplotlib.pyplot" in names
+                or module == "matplotlib.pyplot"
+                or (module == "matplotlib" and "pyplot" in names)
+            ):
+                found.append(f"{path.relative_to(ROOT)}:{node.lineno} imports pyplot")
+            call = node.func if isinstance(node, ast.Call) else None
+            if isinstance(call, ast.Attribute) and call.attr == "use" and getattr(call.value, "id", "") == "matplotlib":
+                found.append(f"{path.relative_to(ROOT)}:{node.lineno} calls matplotlib.use")
+    assert found == []

@@ -500,12 +500,13 @@ def summary_markdown(rows: list[FailureRow], command: str) -> str:
 def figure(rows: list[FailureRow], path: Path) -> None:
     """Left: the largest force on the person after the reaction start against its value at the start
     (every clamping), with the pressed-harder line 1.5 x + 5 N; right: the count of each class."""
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     from ..experiments.metrics import PRESS_ALLOWANCE_N, PRESS_FACTOR
 
     clamp = [r for r in rows if r.kind == "clamping" and r.family in ("random", "library") and r.detected]
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12.0, 4.8), constrained_layout=True)
+    fig = Figure(figsize=(12.0, 4.8), constrained_layout=True)
+    ax, bx = fig.subplots(1, 2)
     for i, mount in enumerate(MOUNTS):
         sel = [r for r in clamp if r.mount == mount and r.force_at_reaction_start_N is not None]
         x = [r.force_at_reaction_start_N for r in sel]
@@ -535,7 +536,6 @@ def figure(rows: list[FailureRow], path: Path) -> None:
     bx.legend(fontsize=8)
     bx.grid(alpha=0.3, axis="x")
     fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def clamping_failure_study(
@@ -543,9 +543,6 @@ def clamping_failure_study(
 ) -> list[FailureRow]:
     """Every case of ``sizes``, in parallel with a progress bar; writes ``out``/rows.csv, summary.md,
     summary.json and failures.png; returns the rows."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     cases = study_cases(sizes)
