@@ -124,3 +124,15 @@ def test_no_module_uses_pyplot_or_chooses_a_backend_when_it_writes_a_figure():
             if isinstance(call, ast.Attribute) and call.attr == "use" and getattr(call.value, "id", "") == "matplotlib":
                 found.append(f"{path.relative_to(ROOT)}:{node.lineno} calls matplotlib.use")
     assert found == []
+
+
+def test_every_study_module_has_its_place_in_the_studies_contract():
+    """A study module the layers contract does not name is checked by nothing: a sibling import
+    (a circle) through it would pass. Every module of parasafe.studies is in one of its layers."""
+    import tomllib
+
+    contracts = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]["contracts"]
+    (studies,) = [c for c in contracts if c.get("containers") == ["parasafe.studies"]]
+    named = {m.strip() for layer in studies["layers"] for m in layer.split("|")}
+    modules = {p.stem for p in (ROOT / "src" / "parasafe" / "studies").glob("*.py")} - {"__init__"}
+    assert modules == named
