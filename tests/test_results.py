@@ -105,6 +105,20 @@ def test_a_gap_shorter_than_200_ms_is_not_a_release():
     assert not release(_log([0, 3, 0, 4, 4, 4])).released  # still pressing at the end
 
 
+def test_a_graze_below_the_release_force_is_not_a_release_of_the_contact_after_it():
+    """A link grazes the hand at 0.3 N for 250 ms (never above 0.5 N: no force on the person to
+    release), then presses with 6 N and lets go: released where the 6 N ends, not at the graze
+    with the 6 N counted as pressing again (a study's slow clamping was judged so)."""
+    f = np.r_[0.0, np.full(250, 0.3), 6.0, 6.0, np.zeros(250)]
+    rel = release(_log(f))
+    assert rel.released is True and rel.release_s == pytest.approx(0.253) and rel.max_force_after_N == 0.0
+    # a graze alone is released at its touch, as before
+    assert release(_log(np.r_[0.0, np.full(250, 0.3), np.zeros(10)])) == Release(True, 0.001, 0.3, 0.0)
+    # a real release before the graze still counts the later press
+    f = np.r_[0.0, 6.0, np.zeros(250), np.full(20, 9.0), np.zeros(30)]
+    assert release(_log(f)).released is False
+
+
 def test_a_run_without_contact_has_nothing_to_release():
     for f in ([0, 0, 0], [0, CONTACT_EPS_N, 0]):  # at the contact threshold: not a contact
         assert release(_log(f)) == Release(None, None, None, 0.0)

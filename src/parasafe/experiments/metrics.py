@@ -6,8 +6,9 @@ docs/results.md documents every key. The definitions live here and nowhere else:
 - the *force on the person* (``person_force``) is, per sample, the largest of every force the robot
   exerts on an obstacle: each body's (the platform, each link), the sensor's f_C and the squeeze;
 - a contact is *released* (``release``) at the first sample at or below RELEASE_FORCE_N of the
-  force on the person from which it stays there for at least RELEASE_HOLD_S, or to the end of
-  the run; it stays released (``released``) if nothing presses above RELEASE_FORCE_N after it.
+  force on the person, after it rose above it, from which it stays there for at least
+  RELEASE_HOLD_S, or to the end of the run (a graze that never rises above it is released at its
+  touch); it stays released (``released``) if nothing presses above RELEASE_FORCE_N after it.
   A run without contact has nothing to release (``released`` None);
 - a reaction *presses harder* (``press_check``) when the force on the person after the reaction
   starts rises above PRESS_FACTOR times its value at the reaction start plus PRESS_ALLOWANCE_N,
@@ -98,12 +99,12 @@ def release(log: dict) -> Release:
     if touched.size == 0:
         return Release(None, None, None, end)  # no contact: nothing to release
     above = p > RELEASE_FORCE_N
-    k0 = int(touched[0])
-    # candidate starts: the touch itself (a graze that never exceeds the force) and every fall to or below it
-    falls = np.nonzero(above[:-1] & ~above[1:])[0] + 1
-    for k in [k0, *falls[falls > k0]]:
-        if above[k]:
-            continue
+    if not above.any():  # a graze that never exceeds the force: released at its touch
+        k0 = int(touched[0])
+        return Release(True, float(t[k0]), float(p[k0:].max()), end)
+    # candidate starts: every fall to or below the force. A graze below it before the first press
+    # is none: nothing on the person had been released yet.
+    for k in np.nonzero(above[:-1] & ~above[1:])[0] + 1:
         again = np.nonzero(above[k:])[0]
         if again.size == 0 or t[k + again[0]] - t[k] >= RELEASE_HOLD_S - 1e-9:
             after = float(p[k:].max())
