@@ -711,6 +711,7 @@ def soak(
         return
     if fault:
         raise InputError("--fault: only with --bridge")
+    from .studies.soak import DRIFT_ALLOWANCE, DRIFT_GROWTH
     from .studies.soak import soak as run_soak
 
     s = run_soak(minutes, seed, out, estimator=estimator, settings=_key_values(sets))
@@ -743,7 +744,7 @@ def soak(
         (
             "drift: at rest, first half / second half of the run",
             f"{s['rest_F_hat_ratio_first_half']:.3f} / {s['rest_F_hat_ratio_second_half']:.3f} "
-            "(limit: second <= 1.5 x first + 0.05)",
+            f"(limit: second <= {DRIFT_GROWTH:g} x first + {DRIFT_ALLOWANCE:g})",
         ),
         (
             "RSS start / after warm-up / end",
@@ -1048,7 +1049,11 @@ def calibrate_cmd(
     robot: str = typer.Option(
         "planar_3rrr_testbench", help="the robot file the logs ran with (the controller's model)"
     ),
-    margin: float = typer.Option(1.5, help="thresholds sit this much above the worst free-motion estimate"),
+    margin: float | None = typer.Option(
+        None,
+        help="thresholds sit this much above the worst free-motion estimate "
+        "(default: the calibration's, experiments.calibrate.MARGIN_DEFAULT)",
+    ),
     corrections: bool = typer.Option(True, help="identify friction and inertia corrections (else thresholds only)"),
 ):
     """Fit detection thresholds (floor + acceleration and velocity gains), and the friction and inertia
@@ -1059,7 +1064,8 @@ def calibrate_cmd(
     from .model.robot import Robot
 
     model = Robot(read_params(None if robot == "planar_3rrr_testbench" else robot))
-    cal = calibrate(list(logs), model, EstimatorSettings(kind=estimator), margin=margin, corrections=corrections)
+    given = {} if margin is None else {"margin": margin}
+    cal = calibrate(list(logs), model, EstimatorSettings(kind=estimator), corrections=corrections, **given)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(cal.to_toml())
     th = cal.thresholds

@@ -60,8 +60,6 @@ SHIPPED_FREE = (
     ((0.0, -0.1, 0.0), (0.0, 0.15, 0.0), 0.42),
     ((-0.1, -0.1, 0.0), (0.1, 0.1, 0.0), 0.42),
 )
-# task limits that reach 1.5 m/s within 0.15 m on the bench (the scenario spec's task defaults)
-TASK_ACCEL, TASK_JERK = 12.0, 200.0  # m/s^2, m/s^3
 
 
 @dataclass(frozen=True)
@@ -125,7 +123,7 @@ def free_run(
     nominal = model_params if model_params is not None else nominal
     start = np.asarray(motion.start, float)
     twin = Twin(true, sensors=SensorSettings(seed=motion.seed), x0=start)
-    task = plan_point_to_point(start, np.asarray(motion.goal, float), motion.speed, accel=TASK_ACCEL, jerk=TASK_JERK)
+    task = plan_point_to_point(start, np.asarray(motion.goal, float), motion.speed)  # the task limits' defaults
     settings = ControllerSettings(estimator=estimator, reaction=ReactionSettings(strategy=Strategy.NONE))
     ctl = Controller(Robot(nominal), task, settings)
     n = int(round((task.duration + tail_s) / CONTROL_DT))

@@ -29,6 +29,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from ..control.settings import QuasiStaticSettings
 from ..errors import InputError, ParasafeError
 from ..experiments.batch import parallel_map, write_csv
 from ..experiments.build import build
@@ -62,7 +63,7 @@ SLOW_RELEASE_S = 0.5  # released within this of the robot coming to rest (the ta
 FREE_SPEEDS_M_S = (0.4, 1.5)  # random free motions: uniform in between, over FREE_PATH_M
 FREE_PATH_M = 0.36
 NOISES = (1.0, 2.0, 3.0)
-SQUEEZE_FLOOR_N = 15.0  # the quasi-static path's default squeeze threshold: "low" below it
+SQUEEZE_FLOOR_N = QuasiStaticSettings().squeeze_N  # the quasi-static path's default threshold: "low" below it
 STEP_MM, STEP_DEG = 50.0, 20.0  # an elbow-opening step larger than the retraction's 50 mm, or 20 deg
 
 FAILURES = {

@@ -129,7 +129,10 @@ def soak_scenario(s: SoakSettings) -> Scenario:
     return sc.replace(dict(s.settings)) if s.settings else sc
 
 
-DRIFT_GROWTH = 1.5  # the largest estimate at rest in the run's second half vs its first: more is drift
+# the largest estimate at rest (a share of the threshold floor) in the run's second half may be
+# DRIFT_GROWTH x the first half's + DRIFT_ALLOWANCE (the noise of a share near zero): more is drift
+DRIFT_GROWTH = 1.5
+DRIFT_ALLOWANCE = 0.05
 
 
 def ideal_estimate(F: np.ndarray, estimator) -> np.ndarray:
@@ -465,7 +468,7 @@ class Soak:
         out["ok"] = bool(
             out["supervisor_trips"] == 0
             and rest_ratio < 1.0  # a robot held at rest is never detected
-            and rest_last <= DRIFT_GROWTH * rest_first + 0.05  # and its estimate does not grow: no drift
+            and rest_last <= DRIFT_GROWTH * rest_first + DRIFT_ALLOWANCE  # and its estimate does not grow: no drift
             and self.free_threshold_ratio < 1.0  # in motion it stays below the detector's threshold
             and out["false_detections"] == 0
             and out["contacts_detected"] == out["contacts_detectable"]
