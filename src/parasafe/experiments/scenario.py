@@ -49,6 +49,7 @@ from ..control.speed_limit import SpeedCap, cap_task_speed
 from ..control.trajectory import PlannedTrajectory, plan_point_to_point
 from ..errors import ConfigError, InputError
 from ..model.robot import Robot
+from ..sim.obstacles import ARM_DAMPING_RATIO, ARM_STIFFNESS_N_PER_M, PAD_DEFAULTS, PAD_MODE_MAX_HZ, Obstacle
 from ..sim.settings import TwinSettings
 
 log = logging.getLogger("parasafe.scenario")
@@ -152,6 +153,12 @@ class MotionSpec:
         )
 
 
+# what the scenario's obstacle shares with the twin's: its defaults are the twin's
+_OBSTACLE = {f.name: f.default for f in dataclasses.fields(Obstacle)}
+_PLATE_KG, _PLATE_ZETA = PAD_DEFAULTS["collision"]
+_PAD_KG, _PAD_ZETA = PAD_DEFAULTS["clamping"]
+
+
 @dataclass(frozen=True)
 class ObstacleSpec:
     """The obstacle: where it is placed (sim.placement) and what it is (sim.obstacles.Obstacle)."""
@@ -165,12 +172,12 @@ class ObstacleSpec:
     s: float = param(0.5, "where along the link, 0 = proximal joint", low=0.0, high=1.0)
     at: float = param(0.5, "placed where the body passes at this fraction of the motion's duration", low=0.0, high=1.0)
     region: str = param(
-        "hand_fingers",
+        _OBSTACLE["region"],
         "ISO/TS 15066 body region: its force limits, and by default its spring and effective mass",
         choices=REGIONS,
     )
     mount: str = param(
-        "held",
+        _OBSTACLE["mount"],
         "held: the region's effective mass held by the person's arm (a person); fixed: the region's spring "
         "against ground (a measuring device, the paper's fixture)",
         choices=("fixed", "held"),
@@ -178,7 +185,7 @@ class ObstacleSpec:
     position: tuple[float, float] | None = param(
         None, "explicit obstacle centre (overrides the placement)", unit="m, m"
     )
-    radius: float = param(0.02, "obstacle radius", unit="m", positive=True, high=0.2)
+    radius: float = param(_OBSTACLE["radius"], "obstacle radius", unit="m", positive=True, high=0.2)
     stiffness: float | None = param(
         None,
         "the body region's spring behind each contact (default: the region's, ISO/TS 15066 Table A.2)",
@@ -188,7 +195,8 @@ class ObstacleSpec:
     )
     anchor_stiffness: float | None = param(
         None,
-        "mount held: the person's arm holding the region (default 1 N/mm, sim.obstacles.ARM_STIFFNESS_N_PER_M)",
+        f"mount held: the person's arm holding the region (default {ARM_STIFFNESS_N_PER_M / 1000:g} N/mm, "
+        "sim.obstacles.ARM_STIFFNESS_N_PER_M)",
         unit="N/mm",
         positive=True,
         high=1000.0,
@@ -196,18 +204,20 @@ class ObstacleSpec:
     mass: float | None = param(
         None,
         "held: the moving mass behind the region's spring (default: the region's effective mass, Table A.3); "
-        "fixed: the contact plate (default 0.02 kg)",
+        f"fixed: each contact pad (default {_PLATE_KG:g} kg for a collision plate; for a clamped object's pads "
+        f"{_PAD_KG:g} kg, raised so that a pad on its spring stays below {PAD_MODE_MAX_HZ:g} Hz: sim.obstacles)",
         unit="kg",
         positive=True,
         high=100.0,
     )
     damping_ratio: float | None = param(
         None,
-        "held: of the region's mass on the arm (default 1.0); fixed: of the contact plate (default 0.3)",
+        f"held: of the region's mass on the arm (default {ARM_DAMPING_RATIO:g}); fixed: of each contact pad "
+        f"(default {_PLATE_ZETA:g} for a collision plate, {_PAD_ZETA:g} for a clamped object's pads)",
         low=0.0,
         high=10.0,
     )
-    friction: float = param(0.0, "robot-obstacle contact friction coefficient", low=0.0, high=2.0)
+    friction: float = param(_OBSTACLE["friction"], "robot-obstacle contact friction coefficient", low=0.0, high=2.0)
 
 
 @dataclass(frozen=True)
