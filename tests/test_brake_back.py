@@ -242,7 +242,7 @@ def test_a_clamping_met_at_speed_is_braked_back_without_pressing_harder(name):
     sc = load_scenario(name)
     assert sc.motion.speed == pytest.approx(0.4)
     m = run(sc).metrics
-    assert m.reaction.startswith(Strategy.BRAKE_BACK), m.reaction
+    assert m.reactions[0] == Strategy.BRAKE_BACK, m.reaction
     assert m.max_force_on_person_N <= m.iso_ts_15066.limit_N == 140.0
     assert m.fault is None and m.released and m.force_on_person_at_end_N <= RELEASE_FORCE_N, m
     assert m.max_force_after_reaction_N <= m.allowed_force_after_reaction_N, (

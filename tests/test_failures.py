@@ -8,6 +8,8 @@ from dataclasses import replace
 
 import pytest
 
+from parasafe.control.settings import Strategy
+from parasafe.experiments.metrics import reaction_history
 from parasafe.studies import failures as study
 
 CLEAN = replace(  # a clamping of chain 2 answered right, released, nothing left on the hand
@@ -159,8 +161,8 @@ def test_the_study_sets_a_scenario_key_in_every_run(tmp_path):
         with (tmp_path / label / "rows.csv").open() as fh:
             runs[label] = next(csv.DictReader(fh))
     assert float(runs["off"]["speed_m_s"]) > 0.05  # moving at the detection: the brake back applies
-    assert runs["default"]["reaction"].startswith("brake_back->")
-    assert not runs["off"]["reaction"].startswith("brake_back")
+    assert reaction_history(runs["default"]["reaction"])[0] == Strategy.BRAKE_BACK
+    assert Strategy.BRAKE_BACK not in reaction_history(runs["off"]["reaction"])
     assert "--set controller.reaction.brake_back=false" in (tmp_path / "off" / "summary.md").read_text()
     bad = CliRunner().invoke(app, [*args, "--set", "brake_back", "--out", str(tmp_path / "bad")])
     assert bad.exit_code != 0 and "KEY=VALUE" in bad.output and "Traceback" not in bad.output

@@ -33,7 +33,7 @@ def test_a_structure_opening_that_drives_a_link_into_the_hand_is_stopped():
     res = run(sc)
     m, log = res.metrics, res.log
     assert m.press_stops >= 1 and m.press_stop_s > m.reaction_start_s, m.notes
-    assert m.reaction.startswith("structure_opening->hold->zero_g"), m.reaction
+    assert m.reactions[:3] == (Strategy.STRUCTURE_OPENING, Strategy.HOLD, Strategy.ZERO_G), m.reaction
     p, t = person_force(log), log["t"]
     k0 = int(np.searchsorted(t, m.reaction_start_s - 1e-9))
     bound = max(PRESS_FACTOR * p[k0] + PRESS_ALLOWANCE_N, m.braked_bound_N or 0.0)
@@ -107,7 +107,7 @@ def test_a_clamping_answered_as_a_collision_is_corrected_in_the_loop(name, loads
     chain = int(name[len("clamping_chain")])
     rs = m.reaction_start_s
     first = Strategy.BRAKE_BACK if brake_back else Strategy.RETRACTION
-    assert m.classified_as == "collision" and m.reaction.startswith(first), m
+    assert m.classified_as == "collision" and m.reactions[0] == first, m
     loaded = [(k, c) for k, (t, c, _) in enumerate(cycles) if t > rs and c is not None]
     assert loaded or not loads or brake_back, "the squeeze path never loaded an elbow during the retraction"
     if loaded:
@@ -117,9 +117,9 @@ def test_a_clamping_answered_as_a_collision_is_corrected_in_the_loop(name, loads
         assert switched and switched[0] - k <= SWITCH_CYCLES, (k, switched[:1])
         assert (m.decided_as, m.decided_chain) == ("clamping", chain) and m.corrected_s is not None
     if brake_back and not loaded:  # the contact released by the brake back, or retracted from at rest
-        assert m.reaction.split("->")[1] in (Strategy.RETRACTION, Strategy.RETRACE), m.reaction
+        assert m.reactions[1] in (Strategy.RETRACTION, Strategy.RETRACE), m.reaction
     else:
-        assert Strategy.ELBOW_OPENING in m.reaction, m.reaction
+        assert Strategy.ELBOW_OPENING in m.reactions, m.reaction
     assert m.max_contact_force_N <= m.iso_ts_15066.limit_N == 140.0, m.max_contact_force_N
     assert m.fault is None, m.fault
     assert m.released and m.force_on_person_at_end_N <= RELEASE_FORCE_N, m

@@ -298,3 +298,20 @@ def test_results_docs_name_every_metric_and_log_array(tmp_path):
         RunMetrics.from_json({**m, "detcted": True})
     log = np.load(out / "log.npz")
     assert not [k for k in log.files if f"`{k}`" not in text]
+
+
+def test_the_reaction_history_reads_back_as_the_strategies_that_ran():
+    """metrics.json writes the history as one string; ``RunMetrics.reactions`` and ``reaction_history``
+    give the Strategy tuple back, and a name that is no strategy is an error naming it."""
+    from parasafe.control.settings import Strategy
+    from parasafe.errors import InputError
+    from parasafe.experiments.metrics import reaction_history
+
+    ev = PlannerEvents()
+    ev.reactions = (Strategy.BRAKE_BACK, Strategy.ELBOW_OPENING, Strategy.ZERO_G)
+    assert reaction_history(ev.reaction) == ev.reactions
+    assert reaction_history("none") == ()
+    with pytest.raises(InputError, match="'brake_back->open'"):
+        reaction_history("brake_back->open")
+    m = run_metrics(_with_contact(_log([0, 5, 0, 0])), ev, None)
+    assert m.reaction == "brake_back->elbow_opening->zero_g" and m.reactions == ev.reactions

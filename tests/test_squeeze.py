@@ -120,7 +120,7 @@ def test_a_slow_squeeze_at_the_tasks_end_is_missed_by_the_transient_path_caught_
     assert at["squeeze"] < end  # before the squeeze had settled
 
     m = run(base.replace({"classifier": "oracle"})).metrics
-    assert m.detected and m.released and m.reaction.startswith("elbow_opening")
+    assert m.detected and m.released and m.reactions[0] == Strategy.ELBOW_OPENING
     assert not m.zero_g_triggered
 
 

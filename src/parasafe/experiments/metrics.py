@@ -26,6 +26,7 @@ import numpy as np
 
 from ..contact.iso_ts_15066 import body_region, permitted_transient_speed
 from ..control.planner import PlannerEvents
+from ..control.settings import Strategy
 from ..errors import InputError
 from ..sim.runner import CONTACT_EPS_N
 from .scenario import ObstacleSpec
@@ -45,6 +46,7 @@ __all__ = [
     "iso_check",
     "person_force",
     "press_check",
+    "reaction_history",
     "release",
     "run_metrics",
 ]
@@ -254,6 +256,17 @@ def check_keys(cls: type, d: dict[str, Any], source: str) -> None:
 _OMIT = {"omit_none": True}  # metrics.json has no such key when the value is None
 
 
+def reaction_history(text: str) -> tuple[Strategy, ...]:
+    """metrics.json's ``reaction`` ("brake_back->retrace"; "none") as the strategies it joins, in the
+    order they ran (``PlannerEvents.reaction`` writes it); InputError for a name that is none."""
+    if text == "none":
+        return ()
+    try:
+        return tuple(Strategy(name) for name in text.split("->"))
+    except ValueError:
+        raise InputError(f"reaction {text!r}: not strategies joined by '->' ({', '.join(Strategy)})") from None
+
+
 @dataclass(frozen=True, kw_only=True)
 class RunMetrics:
     """Every metric of one run: metrics.json, key for key and in its order (docs/results.md gives
@@ -331,6 +344,11 @@ class RunMetrics:
     # a bridged run (``experiments.bridged``)
     bridge: bool | None = field(default=None, metadata=_OMIT)
     controller: str | None = field(default=None, metadata=_OMIT)
+
+    @property
+    def reactions(self) -> tuple[Strategy, ...]:
+        """``reaction`` typed: the strategies executed, in order (``reaction_history``)."""
+        return reaction_history(self.reaction)
 
     def to_json(self) -> dict[str, Any]:
         """metrics.json's table (lists for tuples once ``json.dumps`` writes it)."""

@@ -29,11 +29,11 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from ..control.settings import QuasiStaticSettings
+from ..control.settings import QuasiStaticSettings, Strategy
 from ..errors import InputError, ParasafeError
 from ..experiments.batch import parallel_map, write_csv
 from ..experiments.build import build
-from ..experiments.metrics import RELEASE_FORCE_N, RunMetrics
+from ..experiments.metrics import RELEASE_FORCE_N, RunMetrics, reaction_history
 from ..experiments.run import run
 from ..experiments.scenario import Scenario, library, load_scenario
 from ..model.params import read_params
@@ -385,9 +385,11 @@ def failures(row: FailureRow) -> list[str]:
         out.append("no_opening")
     # an elbow opening's own step: judged where the reaction starts with it, or with it after the
     # brake back (a retraction before it would add its distance; the brake back's is a few mm)
+    steps = reaction_history(row.reaction)
+    first = steps[1:2] if steps[:1] == (Strategy.BRAKE_BACK,) else steps[:1]
     if (
         clamping
-        and str(row.reaction).removeprefix("brake_back->").startswith("elbow_opening")
+        and first == (Strategy.ELBOW_OPENING,)
         and ((row.max_reaction_excursion_mm or 0.0) > STEP_MM or (row.max_reaction_excursion_deg or 0.0) > STEP_DEG)
     ):
         out.append("large_step")
