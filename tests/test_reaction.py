@@ -150,7 +150,7 @@ def test_no_detection_in_free_motion(name):
     detector's own threshold of every cycle (it follows the commanded motion)."""
     res = run(load_scenario(name))
     m, log = res.metrics, res.log
-    assert not m.detected, f"false detection, max |F^| = {m['max_abs_F_hat']}"
+    assert not m.detected, f"false detection, max |F^| = {m.max_abs_F_hat}"
     ok = np.all(np.isfinite(log["eps_r_t"]), axis=1)
     armed = log["t"] >= default_thresholds("fusion").arm_after_s - 1e-9  # thresholds NaN before
     assert ok[armed].all() and not ok[~armed].any()
