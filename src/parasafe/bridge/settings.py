@@ -17,10 +17,8 @@ class LoopSettings:
     - read_timeout: a measurement that has not come 0.3 ms after it was due is missing, and the
       cycle runs with the last one (the controller bridges it, then trips). The stale cycle's
       command must still reach the drives inside their command window (0.6 ms after they sent the
-      measurement): read_timeout + compute + the wire must stay below it. At 0.5 ms the margin was
-      ~40 us, and on a loaded machine every stale cycle's command came late, so that three lost
-      measurements in a row braked the drives; 0.3 ms is above the measurement's own latency on
-      this machine (p99.9 0.24 ms under load);
+      measurement): read_timeout + compute + the wire must stay below it, with a margin for a loaded
+      machine, and read_timeout above the measurement's own latency (docs/protocol.md, "A controller cycle");
     - priority: SCHED_FIFO priority where permitted (the authors' bench runs its EtherLab
       application at 98 on PREEMPT_RT; 80 leaves the kernel's own real-time threads above it).
     """

@@ -15,8 +15,8 @@ src/core/planner.cpp); a scenario names a strategy by ``control.settings.Strateg
   (``contact.elbow_opening``), link 1 turning away from the object;
 - ``auto``: Algorithm 1 with the classifiers: a collision gets the retraction, a clamping the
   elbow opening (lines 14-17), chosen by measurement: of the strategies it is the one that
-  released every one of 36 clampings itself within 110 ms, without a zero-g fallback, a fault or a
-  push on the hand after the release (docs/clamping.md).
+  releases every clamping by itself within the paper's 110 ms, without a zero-g fallback, a fault
+  or a push on the hand after the release (docs/clamping.md, "Measured").
 
 A strategy that needs a chain and gets none (the classifiers said collision): structure opening
 holds the measured pose ("hold"), retraction + structure opening and elbow opening retract. A

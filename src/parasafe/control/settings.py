@@ -485,7 +485,7 @@ class QuasiStaticSettings:
     # The threshold grows with the commanded acceleration, where the model's error lives (like the
     # transient path's): + accel_gain x a, a = |xdd_d,t| + rotation_lever |xdd_d,phi| held at its
     # peak and decaying with accel_hold_s (the observer passes an acceleration's model error on with
-    # its own 50 ms lag). Measured: every free motion stays below 0.71 of it.
+    # its own 50 ms lag). How close free motions come: docs/clamping.md, "The quasi-static path".
     accel_gain_Nm: float = param(
         0.1, "the threshold grows by this per m/s^2 of commanded acceleration", unit="Nm/(m/s^2)", low=0.0, high=10.0
     )
@@ -531,7 +531,7 @@ class QuasiStaticSettings:
         high=0.5,
     )
     # a squeeze at rest stays; the friction-held estimate at rest flickers through the floor test
-    # (measured over four 25 s soaks: at most 13 ms at a time after a task's end)
+    # for moments (docs/clamping.md, "The quasi-static path")
     rest_dwell_s: float = param(
         0.1,
         "at rest: how long the floor condition must hold before the elbow counts as loaded",

@@ -20,10 +20,8 @@ produces. Every cycle, per chain:
    ``elbow_torque_Nm`` = ``squeeze_N`` x ``lever_m`` (the squeeze, in N, that the torque means at
    the stated lever from the elbow) for ``dwell_s``; the threshold is raised while the commanded
    motion accelerates (where the model's error lives; ``accel_gain_Nm``). The dwell leaves fast
-   contacts to the transient path: a link-2 collision at 0.4 m/s that pushes the elbow open
-   loads it too, and is a collision (measured: every shipped collision is detected by the
-   transient path with a 10 ms dwell; without it, the quasi-static path took the link-2 ones
-   3-10 ms earlier and the classifiers, asked on a small F^, called them clampings). It stays
+   contacts to the transient path: a link-2 collision at speed that pushes the elbow open loads
+   it too, and is a collision (docs/clamping.md, "The quasi-static path"). It stays
    loaded until the torque falls below ``release_fraction`` of the threshold (hysteresis), or the
    chain becomes inconsistent.
 
@@ -43,14 +41,10 @@ it: the threshold 1.05 Nm is a squeeze of 7.0 N at 15 cm, 10.5 N at 10 cm and 21
 floor 0.15 Nm one of 1.0, 1.5 and 3.0 N (docs/clamping.md). ``squeeze_N`` reads the loaded torque
 at ``lever_m``.
 
-Defaults (measured on the twin, see docs/clamping.md): the filtered opening torque of a free
-motion reaches 0.5-0.6 Nm at rest and about 2 Nm while the task accelerates at 12 m/s^2, never
-more than 0.71 of the raised threshold (every shipped free motion, seeds 0-2, and ten random
-ones); a held hand squeezed at 13-24 N gives 1.3-2.8 Nm. The threshold 1.05 Nm (15 N at 0.07 m,
-where a 40 mm hand touches link 2 in a 60 deg elbow; the twin's held hand touched it at
-7.9-9.8 cm) sits between. A platform contact whose line of action passes within 3 cm of a
-coupling joint is consistent with that chain: it is the physics' own ambiguity (d_i = 0), and
-the dwell leaves such contacts, which are fast, to the transient path.
+The defaults sit between what a free motion and a squeezed hand give (measured on the twin:
+docs/clamping.md, "The quasi-static path"). A platform contact whose line of action passes close
+to a coupling joint is consistent with that chain: the physics' own ambiguity (d_i = 0), and the
+dwell leaves such contacts, which are fast, to the transient path.
 """
 
 from __future__ import annotations

@@ -59,10 +59,9 @@ ARM_DAMPING_RATIO = 1.0
 PAD_DEFAULTS = {"collision": (0.02, 0.3), "clamping": (0.01, 0.5)}
 # A pad in lasting contact on both sides (a clamped object, a held region) must be a mode the physics
 # resolves: at most PAD_MODE_MAX_HZ (a tenth of the 2 kHz physics rate, ten steps a period), so its
-# default mass is at least k / (2 pi f)^2 (0.047 kg for a hand's 75 N/mm). A 0.01 kg pad on 75 N/mm
-# (436 Hz, 4.6 steps a period) rattles between link and core in a limit cycle of 20-40 N at rest;
-# 0.05 kg settles (measured, clamping_chain1_0.05, held hand). The fixed collision plate keeps its
-# 0.02 kg: its impacts match the closed-form spring-mass model (tests/test_twin.py).
+# default mass is at least k / (2 pi f)^2 (0.047 kg for a hand's 75 N/mm); a lighter pad rattles
+# between link and core at rest (docs/clamping.md, "The clamped object"). The fixed collision plate
+# keeps its 0.02 kg: its impacts match the closed-form spring-mass model (tests/test_twin.py).
 PAD_MODE_MAX_HZ = 200.0
 PAD_RADIUS_FRACTION = 0.5  # clamping: pad radius / object radius
 
