@@ -21,8 +21,9 @@ from parasafe.contact.classify import OracleClassifier
 from parasafe.contact.features import FEATURE_NAMES, FEATURE_SETS, contact_features
 from parasafe.contact.fnn import FNNClassifier, default_model_dir, load_classifier, write_core_weights
 from parasafe.control.settings import Strategy
+from parasafe.experiments.build import make_classifier
 from parasafe.experiments.metrics import RELEASE_FORCE_N
-from parasafe.experiments.run import make_classifier, run
+from parasafe.experiments.run import run
 from parasafe.experiments.scenario import load_scenario
 from parasafe.learn.dataset import load_dataset
 from parasafe.learn.train import (

@@ -158,7 +158,7 @@ def test_missing_opengl_is_one_clear_error(monkeypatch):
 
 
 def test_a_run_calls_on_step_after_every_cycle():
-    from parasafe.experiments.run import build
+    from parasafe.experiments.build import build
     from parasafe.experiments.scenario import load_scenario
 
     setup = build(load_scenario(SCENARIO))

@@ -11,7 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from parasafe.cli import app
-from parasafe.experiments.run import build
+from parasafe.experiments.build import build
 from parasafe.experiments.scenario import load_scenario
 from parasafe.model.params import read_params
 from parasafe.sim.settings import ParameterPerturbation

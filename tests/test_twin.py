@@ -15,7 +15,8 @@ import pytest
 from helpers import random_poses, rel_err
 from parasafe.control.impedance import impedance_force
 from parasafe.control.trajectory import plan_point_to_point
-from parasafe.experiments.run import build, run
+from parasafe.experiments.build import build
+from parasafe.experiments.run import run
 from parasafe.experiments.scenario import library, load_scenario
 from parasafe.model.params import RobotParams
 from parasafe.model.robot import Robot

@@ -24,8 +24,8 @@ from ..config import json_default
 from ..control.planner import PlannerEvents
 from ..errors import InputError
 from ..model.robot import Robot
-from .build import Outcome, build, controller_settings, make_controller, plan_task, robot_models, thresholds
-from .run import RunResult, write
+from .build import Outcome, RunResult, build, controller_settings, make_controller, plan_task, robot_models, thresholds
+from .run import write
 from .scenario import Scenario, load_scenario
 
 TWIN_LOG, TWIN_JSON = "twin.npz", "twin.json"

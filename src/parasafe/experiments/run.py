@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 
 from ..config import json_default
-from .build import RunResult, build, make_classifier
+from .build import RunResult, build
 from .scenario import Scenario
 
-__all__ = ["RunResult", "build", "make_classifier", "run", "write"]  # build pieces live in experiments.build
+__all__ = ["run", "write"]  # the pieces of a run (build, RunResult) live in experiments.build
 
 
 def run(

@@ -30,11 +30,11 @@ from matplotlib.figure import Figure
 
 from ..experiments.batch import default_workers, parallel_map, write_csv
 from ..experiments.bounds import contact_bounds
-from ..experiments.build import robot_models
+from ..experiments.build import RunResult, robot_models
 from ..experiments.metrics import IsoCheck, RunMetrics
 from ..experiments.plots import compare_plot
 from ..experiments.presets import with_preset
-from ..experiments.run import RunResult, run
+from ..experiments.run import run
 from ..experiments.scenario import Scenario, load_scenario
 from ..learn.evaluate import plot_confusion_from_model
 from ..model.robot import Robot
