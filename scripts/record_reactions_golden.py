@@ -134,9 +134,9 @@ def measure(case: Case) -> dict:
         "first_touched": (m.touched_bodies or [None])[0],
         # the bounds at the first contact (None: no contact): what physics allows the peak to be
         "bounds": {
-            "passive_peak_N": b["passive_peak_N"],
-            "braked_peak_N": b["braked_peak_N"],
-            "quarter_period_ms": b["quarter_period_ms"],
+            "passive_peak_N": b.passive_peak_N,
+            "braked_peak_N": b.braked_peak_N,
+            "quarter_period_ms": b.quarter_period_ms,
         },
     }
     return out

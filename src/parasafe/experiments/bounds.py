@@ -24,6 +24,7 @@ The person's arm holding the region (1 N/mm against 40-75 N/mm) is left out, as 
 from __future__ import annotations
 
 import math
+from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -34,20 +35,28 @@ from ..model.robot import Robot
 from ..sim.obstacles import Obstacle
 from ..sim.runner import CONTACT_EPS_N, point_jacobian
 
-BOUND_KEYS = (
-    "bound_body",  # the robot body of the bounding touch
-    "approach_speed_m_s",  # m/s, the touched point's speed along the contact normal
-    "reflected_mass_kg",  # kg, m_R there
-    "impact_mass_kg",  # kg, mu = (1/m_R + 1/m_H)^-1 (m_R on a fixed mount)
-    "quarter_period_ms",  # ms, touch to the passive peak
-    "passive_peak_N",  # N, v sqrt(k mu)
-    "brake_force_N",  # N, the largest braking force of the motors at the point, along the normal
-    "braked_peak_N",  # N, the peak with that brake from the measured detection on (None: not detected)
-)
+
+@dataclass(frozen=True)
+class ContactBounds:
+    """What physics allows at a run's first contact (``contact_bounds``); every field None without
+    a contact."""
+
+    bound_body: str | None = None  # the robot body of the bounding touch
+    approach_speed_m_s: float | None = None  # m/s, the touched point's speed along the contact normal
+    reflected_mass_kg: float | None = None  # kg, m_R there
+    impact_mass_kg: float | None = None  # kg, mu = (1/m_R + 1/m_H)^-1 (m_R on a fixed mount)
+    quarter_period_ms: float | None = None  # ms, touch to the passive peak
+    passive_peak_N: float | None = None  # N, v sqrt(k mu)
+    brake_force_N: float | None = None  # N, the largest braking force of the motors at the point, along the normal
+    braked_peak_N: float | None = (
+        None  # N, the peak with that brake from the measured detection on (None: not detected)
+    )
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
 
 
-def _empty() -> dict:
-    return dict.fromkeys(BOUND_KEYS)
+BOUND_KEYS = tuple(f.name for f in fields(ContactBounds))  # the columns a table of runs gives them
 
 
 def _candidates(robot: Robot, obstacle: Obstacle, log: dict) -> list[tuple[int, str, np.ndarray, np.ndarray]]:
@@ -86,8 +95,10 @@ def braked_relative_peak(v: float, k: float, m_R: float, m_H: float, t_brake: fl
     return braked_peak_force(v, k, mu, t_brake, F_brake * mu / m_R)
 
 
-def contact_bounds(robot: Robot, obstacle: Obstacle | None, log: dict, detection_s: float | None = None) -> dict:
-    """The physics bounds of a run's first contact (module docstring), as ``BOUND_KEYS``.
+def contact_bounds(
+    robot: Robot, obstacle: Obstacle | None, log: dict, detection_s: float | None = None
+) -> ContactBounds:
+    """The physics bounds of a run's first contact (module docstring).
 
     ``robot``: the twin's true robot (``Twin.robot``, or ``Robot(experiments.build.robot_models(sc)[0])``);
     ``obstacle``: the obstacle as built (its spring, mount and held mass); ``log``: the run's log
@@ -95,7 +106,7 @@ def contact_bounds(robot: Robot, obstacle: Obstacle | None, log: dict, detection
     braked bound). For a clamped object the touch with the largest passive peak is taken. Every
     value None without a contact."""
     if obstacle is None or obstacle.stiffness is None:  # a built Obstacle always has its spring
-        return _empty()
+        return ContactBounds()
     spring = obstacle.stiffness
     best: dict[str, Any] | None = None
     for k, body, J_c, n in _candidates(robot, obstacle, log):
@@ -122,8 +133,9 @@ def contact_bounds(robot: Robot, obstacle: Obstacle | None, log: dict, detection
                 "braked_peak_N": braked,
             }
     if best is None:
-        return _empty()
+        return ContactBounds()
     digits = {"approach_speed_m_s": 4, "reflected_mass_kg": 3, "impact_mass_kg": 3}
-    return {
+    rounded: dict[str, Any] = {
         k: (round(v, digits.get(k, 1)) if isinstance(v, float) and math.isfinite(v) else v) for k, v in best.items()
     }
+    return ContactBounds(**rounded)

@@ -317,7 +317,7 @@ class Setup:
         sc = self.scenario
         ev = outcome.events
         # the pressed-harder check allows what braking from the measured detection cannot stop
-        braked = contact_bounds(self.twin.robot, self.obstacle, data, ev.detection_s)["braked_peak_N"]
+        braked = contact_bounds(self.twin.robot, self.obstacle, data, ev.detection_s).braked_peak_N
         ob = self.obstacle
         metrics = dataclasses.replace(
             run_metrics(data, ev, sc.obstacle, outcome.reason, outcome.trip_s, braked),

@@ -93,7 +93,7 @@ def passive_bound(robot: Robot, obstacle: Obstacle, log: dict) -> dict:
     touch and at the squeeze's onset (``experiments.bounds.contact_bounds``, the one home of the bound).
     ``robot``: the twin's true robot."""
     b = contact_bounds(robot, obstacle, log)
-    return {"v_c_m_s": b["approach_speed_m_s"], "m_c_kg": b["impact_mass_kg"], "passive_bound_N": b["passive_peak_N"]}
+    return {"v_c_m_s": b.approach_speed_m_s, "m_c_kg": b.impact_mass_kg, "passive_bound_N": b.passive_peak_N}
 
 
 @dataclass(frozen=True)

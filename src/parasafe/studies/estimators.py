@@ -204,7 +204,7 @@ def frontier(log: dict, robot: Robot, obstacle: Obstacle | None, detection_s: fl
     true robot ``robot`` and the obstacle as built): the passive peak v sqrt(k m), and the peak when
     the motors brake with all the torque they have left from the detection (s) on."""
     b = contact_bounds(robot, obstacle, log, detection_s)
-    return {k: b[k] for k in ("passive_peak_N", "braked_peak_N", "brake_force_N")}
+    return {"passive_peak_N": b.passive_peak_N, "braked_peak_N": b.braked_peak_N, "brake_force_N": b.brake_force_N}
 
 
 @dataclass

@@ -29,7 +29,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..experiments.batch import default_workers, parallel_map, write_csv
-from ..experiments.bounds import contact_bounds
+from ..experiments.bounds import ContactBounds, contact_bounds
 from ..experiments.build import RunResult, robot_models
 from ..experiments.metrics import IsoCheck, RunMetrics
 from ..experiments.plots import compare_plot
@@ -281,7 +281,7 @@ def _job(item):
     return clamping.run_case(item)[0]
 
 
-def _row(case: Case, m: RunMetrics, extra: dict) -> RunRow:
+def _row(case: Case, m: RunMetrics, bounds: ContactBounds) -> RunRow:
     sc = case.scenario
     row = {
         "figure": case.figure,
@@ -297,7 +297,7 @@ def _row(case: Case, m: RunMetrics, extra: dict) -> RunRow:
         "obstacle_chain": sc.obstacle.chain if sc.obstacle and sc.obstacle.kind == "clamping" else None,
         # the ISO/TS 15066 check (None: no obstacle); RunRow keeps the ones it names
         **{f"iso_{f.name}": getattr(m.iso_ts_15066, f.name, None) for f in fields(IsoCheck)},
-        **extra,
+        **bounds.as_dict(),
     }
     values: dict[str, Any] = {k: row[k] if k in row else getattr(m, k) for k in ROW_KEYS}
     return RunRow(**values)
@@ -415,7 +415,7 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, scale:
     # the ISO and arm-range rows as the CSV files and summary.json hold them (report.py reads them back typed)
     iso_rows = [asdict(r) for r in results[n_comp : n_comp + n_iso]]
     arm_rows = [asdict(r) for r in results[n_comp + n_iso : n_comp + n_iso + n_arm]]
-    runs: list[tuple[RunResult, dict]] = results[n_comp + n_iso + n_arm :]  # (the run, its physics bounds)
+    runs: list[tuple[RunResult, ContactBounds]] = results[n_comp + n_iso + n_arm :]  # (the run, its physics bounds)
     pairs = [(res, c) for (res, _), c in zip(runs, cs)]
     rows = [_row(c, res.metrics, bounds) for (res, bounds), c in zip(runs, cs)]
     write_csv(out / "all_runs.csv", [asdict(r) for r in rows], ROW_KEYS)
