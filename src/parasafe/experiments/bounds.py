@@ -48,9 +48,7 @@ class ContactBounds:
     quarter_period_ms: float | None = None  # ms, touch to the passive peak
     passive_peak_N: float | None = None  # N, v sqrt(k mu)
     brake_force_N: float | None = None  # N, the largest braking force of the motors at the point, along the normal
-    braked_peak_N: float | None = (
-        None  # N, the peak with that brake from the measured detection on (None: not detected)
-    )
+    braked_peak_N: float | None = None  # N, the peak with that brake from the detection on (None: not detected)
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)

@@ -186,7 +186,7 @@ class Twin:
 
     def loop_closure_error(self) -> float:
         """m, largest distance between a leg's end and its coupling joint on the platform."""
-        xs = self.data.site_xpos.tolist()  # three distances of plain floats: a fifth of NumPy's per-call cost
+        xs = self.data.site_xpos.tolist()  # plain floats: on three 3-vectors NumPy's per-call cost is the cost
         return max(math.dist(xs[a], xs[b]) for a, b in zip(self._site_leg, self._site_cpl))
 
     def joint_mass_matrix(self) -> np.ndarray:
