@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 
 import mujoco
-import numpy as np
 
 from parasafe.experiments.build import build
 from parasafe.experiments.scenario import load_scenario
@@ -30,9 +29,7 @@ def substeps(name: str, start: float, end: float) -> tuple[float, list[tuple[flo
     rows: list[tuple[float, float, list[float]]] = []
 
     def step(tau_cmd):  # Twin.step, one substep at a time
-        lim = twin.params.torque_limit
-        twin.tau_applied = np.minimum(np.maximum(np.asarray(tau_cmd, float) * twin.torque_scale, -lim), lim)
-        twin.data.ctrl[:] = twin.tau_applied
+        twin.apply_torque(tau_cmd)
         for _ in range(twin.n_sub):
             mujoco.mj_step(twin.model, twin.data)
             t = float(twin.data.time)

@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "parasafe/chain.hpp"
+#include "parasafe/peak_hold.hpp"
 
 namespace parasafe {
 
@@ -42,15 +43,13 @@ const SqueezeReading& QuasiStaticPath::update(const Vec3& F_hat, const ModelStat
                                               double h) {
   if (!c_.enabled) return out_ = SqueezeReading();
   const double acc = std::hypot(xdd_d[0], xdd_d[1]) + c_.rotation_lever_m * std::abs(xdd_d[2]);
-  const double decayed = accel_ * (c_.accel_hold_s <= 0.0 ? 0.0 : std::exp(-h / c_.accel_hold_s));
-  accel_ = decayed > acc ? decayed : acc;  // Python's max(acc, decayed)
+  accel_ = peak_hold(acc, accel_, hold_decay(h, c_.accel_hold_s));
   Vec3 tau_a, tau_p, res;
   chain_hypotheses(st.J_qx, c_.inertia_error * (st.M * xdd_d), tau_a, tau_p, res);
   const double a = alpha(h);
   for (int i = 0; i < kChains; ++i) {
     const double allow = std::isfinite(tau_p[i]) ? std::abs(tau_p[i]) : 0.0;
-    const double held = inertia_allow_[i] * (1.0 - a);  // forgotten as the low-pass forgets the error
-    inertia_allow_[i] = held > allow ? held : allow;  // Python's max(allow, held)
+    inertia_allow_[i] = peak_hold(allow, inertia_allow_[i], 1.0 - a);  // forgotten as the low-pass forgets the error
   }
   return step(F_hat, st, h);
 }

@@ -231,14 +231,19 @@ class Twin:
 
         Torques are saturated at the motor limit (MuJoCo ctrlrange), like a drive does.
         """
+        self.apply_torque(tau_cmd)
+        mujoco.mj_step(self.model, self.data, nstep=self.n_sub)
+        self.last_measurement = self._measure()
+        return self.last_measurement
+
+    def apply_torque(self, tau_cmd) -> None:
+        """Set the drives' torque for the physics steps to come: the command times the torque
+        constant's error, saturated at the motor limit (``tau_applied``)."""
         tau_cmd = as_vector(tau_cmd, 3, "tau_cmd (Nm)")
         lim = self.params.torque_limit
         # np.clip's result by two ufuncs, cheaper than np.clip's own call on a 3-vector
         self.tau_applied = np.minimum(np.maximum(tau_cmd * self.torque_scale, -lim), lim)
         self.data.ctrl[:] = self.tau_applied
-        mujoco.mj_step(self.model, self.data, nstep=self.n_sub)
-        self.last_measurement = self._measure()
-        return self.last_measurement
 
     def imu_reading(self) -> tuple[float, np.ndarray, np.ndarray]:
         """The ideal IMU reading (t_sample s, specific force (3,) m/s^2, angular velocity (3,)
