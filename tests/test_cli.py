@@ -5,6 +5,7 @@ import os
 import subprocess
 import sys
 
+import mujoco
 import pytest
 from typer.testing import CliRunner
 
@@ -220,7 +221,13 @@ def test_bench_reports_the_yardstick_and_marks_each_target_met_or_missed(tmp_pat
     assert "MISSED" in res.output and "65.0" in res.output  # 260 us = 65 yardsticks
     assert "elbow_opening_us whole" in res.output and "elbow_opening_us slice" in res.output
     assert "1350.0" in res.output  # the cycle's max (3 x 450 us), a column of its own
-    assert json.loads((tmp_path / "b.json").read_text())["targets_missed"] == ["controller_cycle_us"]
+    written = json.loads((tmp_path / "b.json").read_text())
+    assert written["targets_missed"] == ["controller_cycle_us"]
+    # where and when: without the machine's load and CPU a run cannot be set beside another
+    m = written["machine"]
+    assert m["logical_cpus"] == os.cpu_count() and m["mujoco"] == mujoco.__version__
+    assert m["load_average_1min"] >= 0 and m["load_average_1min_after"] >= 0 and m["date_utc"][:2] == "20"
+    assert f"{m['logical_cpus']} logical CPUs" in res.output
     assert runner.invoke(app, ["bench", "--no-reproduce", "--cycles", "10"]).exit_code == 2  # below 100
     assert runner.invoke(app, ["bench", "--no-reproduce", "--strict"]).exit_code == 1
     assert "median <= 3 yardsticks" in res.output

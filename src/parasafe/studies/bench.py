@@ -6,6 +6,9 @@ machines here are shared, so compare ratios measured in one run.
 
 from __future__ import annotations
 
+import datetime
+import os
+import platform
 import time
 from collections.abc import Callable
 from functools import cache, partial
@@ -234,6 +237,33 @@ def bench_reproduce_quick() -> float:
         t0 = time.perf_counter()
         reproduce(Path(tmp), quick=True)
         return round(time.perf_counter() - t0, 1)
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def machine() -> dict:
+    """Where and when the figures were measured: a run's JSON is only comparable to another's with
+    this beside it (the load average says how many other jobs shared the cores)."""
+    from .. import _core
+
+    return {
+        "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "load_average_1min": round(os.getloadavg()[0], 2),
+        "cpu": _cpu_model(),
+        "logical_cpus": os.cpu_count(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "mujoco": mujoco.__version__,
+        "core_compiler": _core.compiler,
+    }
 
 
 def bench_reference(n: int = 20000) -> dict:
