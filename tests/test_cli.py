@@ -33,6 +33,25 @@ def test_run_by_name_writes_outputs(tmp_path):
     assert m["detected"] is False and m["scenario"] == "free_motion_0.25"
 
 
+def test_run_set_changes_a_key_of_the_run_and_names_a_bad_one(tmp_path):
+    """--set on one run: the collision under zero-g instead of its file's strategy (the reaction
+    metrics.json records says so); an unknown key or a bad value is one line naming key and value,
+    and --set with --bridge is refused (both processes read the file as it is)."""
+    out = tmp_path / "o"
+    res = runner.invoke(
+        app, ["run", "platform_collision_0.25", "--set", "controller.reaction.strategy=zero_g", "--out", str(out)]
+    )
+    assert res.exit_code == 0, res.output
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["strategy"] == "zero_g" and m["reaction"].startswith("zero_g"), (m["strategy"], m["reaction"])
+    bad = runner.invoke(app, ["run", "free_motion_0.25", "--set", "controller.reaction.no_such_key=1"])
+    assert bad.exit_code == 2 and "no_such_key" in bad.output
+    value = runner.invoke(app, ["run", "free_motion_0.25", "--set", "controller.reaction.torque_margin=7"])
+    assert value.exit_code == 2 and "torque_margin" in value.output and "7" in value.output
+    bridged = runner.invoke(app, ["run", "free_motion_0.25", "--bridge", "--set", "duration=1"])
+    assert bridged.exit_code == 2 and "--set" in bridged.output and "not with --bridge" in bridged.output
+
+
 def test_bad_scenario_file_is_one_line_and_exit_2(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[obstacle]\nstiffness = -5.0\n")

@@ -42,6 +42,14 @@ Scenarios = Annotated[
 Model = Annotated[Path | None, typer.Option(help="classifier model directory for strategy auto")]
 Strategy = Annotated[str | None, typer.Option(help="override the scenario's controller.reaction.strategy")]
 Workers = Annotated[int | None, typer.Option(min=1, help="parallel workers (default: all cores)")]
+Sets = Annotated[
+    list[str],
+    typer.Option(
+        "--set",
+        help="KEY=VALUE: a scenario key set in every run (repeat; the value as TOML), e.g. "
+        "controller.reaction.brake_back=false",
+    ),
+]
 Workers8 = Annotated[int | None, typer.Option(min=1, help="parallel workers (default: all cores, at most 8)")]
 
 
@@ -151,14 +159,16 @@ def demo(
     console.print(f"plots and logs in {out}/ (platform_collision.png, clamping.png, */contact.png)")
 
 
-def _load(names: list[str], strategy: str | None, preset: str | None = None):
+def _load(names: list[str], strategy: str | None, preset: str | None = None, sets: tuple = ()):
+    """The scenarios, with the preset, then --strategy, then the --set keys on top."""
     from .experiments.presets import with_preset
     from .experiments.scenario import load_scenario, scenario_files
 
     scs = [load_scenario(f) for f in scenario_files(names)]
     if preset is not None:
         scs = [with_preset(sc, preset) for sc in scs]
-    return [sc.replace({STRATEGY_KEY: strategy}) for sc in scs] if strategy is not None else scs
+    changes = {**({STRATEGY_KEY: strategy} if strategy is not None else {}), **dict(sets)}
+    return [sc.replace(changes) for sc in scs] if changes else scs
 
 
 @app.command("run")
@@ -190,6 +200,7 @@ def run_cmd(
     stand_in: bool = typer.Option(
         False, "--stand-in", help="with --bridge: the joint-PD stand-in cycle (C++) instead of the controller"
     ),
+    sets: Sets = [],  # Typer reads the default, never mutates it
     verbose: bool = False,
 ):
     """Run scenarios on the twin; each writes metrics.json, log.npz and contact.png, several also a
@@ -211,9 +222,10 @@ def run_cmd(
             strategy=strategy,
             preset=preset,
             workers=workers,
+            set=sets or None,
         )
         return
-    scs = _load(scenarios, strategy, preset)
+    scs = _load(scenarios, strategy, preset, _key_values(sets))
     if len(scs) == 1:
         sc = scs[0]
         res = run(sc, model_dir=model)
@@ -666,11 +678,7 @@ def robustness(
     quick: bool = typer.Option(False, "--quick", help="3 contact scenarios and 1 free motion per fault"),
     workers: Workers = None,
     fault: list[str] | None = typer.Option(None, "--fault", help="run only this fault (repeatable; default: all)"),
-    sets: list[str] = typer.Option(
-        [],
-        "--set",
-        help="KEY=VALUE: a scenario key set in every run (repeat), e.g. controller.reaction.return_share=1",
-    ),  # fmt: skip
+    sets: Sets = [],  # Typer reads the default, never mutates it
 ):
     """Contact scenarios and free motions under seeded faults (sensor noise, torque constant, mass and
     friction error, delay, lost frames): table, robustness.csv/.json, robustness.png and report.md."""
@@ -700,11 +708,7 @@ def soak(
         "and in lock-step; also writes bridge.json",
     ),
     fault: list[str] = typer.Option([], "--fault", help="with --bridge: faults to inject (as for run --bridge)"),
-    sets: list[str] = typer.Option(
-        [],
-        "--set",
-        help="KEY=VALUE: a scenario key set on the soak's scenario (repeat), e.g. controller.reaction.return_share=1",
-    ),  # fmt: skip
+    sets: Sets = [],  # Typer reads the default, never mutates it
 ):
     """Endurance: random task motions with random contacts on one continuously running twin. Exit
     status 1 if the supervisor tripped, F^ reached the detector's threshold (in motion) or its floor
@@ -1142,11 +1146,7 @@ def study_clamping(
         Path("out/study_clamping"), help="writes rows.csv, summary.md, summary.json, failures.png"
     ),
     workers: Workers = None,
-    sets: list[str] = typer.Option(
-        [],
-        "--set",
-        help="KEY=VALUE: a scenario key set in every run (repeat), e.g. controller.reaction.brake_back=false",
-    ),  # fmt: skip
+    sets: Sets = [],  # Typer reads the default, never mutates it
 ):
     """Random clampings, the shipped scenarios, slow squeezes and free motions at 1x-3x noise, each run
     classed by its failures (pressed harder, above 140 N, supervisor trip, not released, trapped at low

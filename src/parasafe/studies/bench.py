@@ -255,7 +255,7 @@ def machine() -> dict:
     from .. import _core
 
     return {
-        "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "date_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "load_average_1min": round(os.getloadavg()[0], 2),
         "cpu": _cpu_model(),
         "logical_cpus": os.cpu_count(),
