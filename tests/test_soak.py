@@ -68,30 +68,30 @@ def test_move_obstacle_relocates_it_at_rest_and_parks_it():
 
 def test_short_soak_no_trip_no_drift_every_contact_detected_and_released(tmp_path):
     """25 simulated seconds of random tasks with random contacts on one twin."""
-    s = soak(minutes=25 / 60, seed=3, out=tmp_path, show=False)
-    episodes = s.pop("episode_log")
-    assert s["cycles"] >= 25_000 and s["episodes"] >= 8
-    assert s["supervisor_trips"] == 0, s["trips"]  # every motion is inside the limits
-    assert s["max_rest_F_hat_ratio"] < 1.0, s["max_rest_F_hat"]  # held at rest: never detected
+    s, episodes = soak(minutes=25 / 60, seed=3, out=tmp_path, show=False)
+    assert s.cycles >= 25_000 and s.episodes >= 8
+    assert s.supervisor_trips == 0, s.trips  # every motion is inside the limits
+    assert s.max_rest_F_hat_ratio < 1.0, s.max_rest_F_hat  # held at rest: never detected
     # and what it shows at rest is within the drives' Coulomb band seen on the platform (no model
     # predicts where in the band a joint at rest sits: README, "Two bounds on the estimate")
-    assert np.all(np.asarray(s["max_rest_F_hat"]) <= _coulomb_band(SoakSettings())), s["max_rest_F_hat"]
+    assert np.all(np.asarray(s.max_rest_F_hat) <= _coulomb_band(SoakSettings())), s.max_rest_F_hat
     # no drift: the estimate at rest does not grow over the run
-    assert s["rest_F_hat_ratio_second_half"] <= soak_module.DRIFT_GROWTH * s["rest_F_hat_ratio_first_half"] + 0.05
-    assert s["max_free_threshold_ratio"] < 1.0  # in motion below the detector's own threshold
-    assert s["contacts_detectable"] >= 3 and s["contact_free_episodes"] >= 2, s
-    assert s["placed_not_touched"] == 0
-    assert s["contacts_detected"] == s["contacts_detectable"], [e for e in episodes if e["detectable"]]
-    assert s["contacts_released"] == s["contacts_detectable"], [e for e in episodes if e["detectable"]]
-    assert s["false_detections"] == 0
+    allowed = soak_module.DRIFT_GROWTH * s.rest_F_hat_ratio_first_half + soak_module.DRIFT_ALLOWANCE
+    assert s.rest_F_hat_ratio_second_half <= allowed
+    assert s.max_free_threshold_ratio < 1.0  # in motion below the detector's own threshold
+    assert s.contacts_detectable >= 3 and s.contact_free_episodes >= 2, s
+    assert s.placed_not_touched == 0
+    assert s.contacts_detected == s.contacts_detectable, [e for e in episodes if e["detectable"]]
+    assert s.contacts_released == s.contacts_detectable, [e for e in episodes if e["detectable"]]
+    assert s.false_detections == 0
     # a step's CPU time never exceeds its wall time: the cycle's own overruns are a part of the wall-clock ones
-    assert 0 <= s["cpu_overruns"] <= s["overruns"] and 0 < s["largest_cycle_cpu_us"] <= s["largest_cycle_us"]
+    assert 0 <= s.cpu_overruns <= s.overruns and 0 < s.largest_cycle_cpu_us <= s.largest_cycle_us
     # only a contact an ideal observer would not see clearly above eps_r may go undetected
     assert all(e["detected"] or not e["detectable"] for e in episodes if e["touched"])
-    assert s["rss_growth_after_warmup_MB"] < RSS_GROWTH_MAX_MB, s
-    assert s["ok"]
+    assert s.rss_growth_after_warmup_MB < RSS_GROWTH_MAX_MB, s
+    assert s.ok
     saved = json.loads((tmp_path / "soak.json").read_text())
-    assert saved["summary"]["cycles"] == s["cycles"] and len(saved["episodes"]) == s["episodes"]
+    assert saved["summary"] == json.loads(json.dumps(s.as_dict())) and len(saved["episodes"]) == s.episodes
 
 
 def test_soak_settings_are_validated():

@@ -200,7 +200,7 @@ def run_cmd(
     stand_in: bool = typer.Option(
         False, "--stand-in", help="with --bridge: the joint-PD stand-in cycle (C++) instead of the controller"
     ),
-    sets: Sets = [],  # Typer reads the default, never mutates it
+    sets: Sets = [],  # noqa: B006 (Typer reads the default, never mutates it)
     verbose: bool = False,
 ):
     """Run scenarios on the twin; each writes metrics.json, log.npz and contact.png, several also a
@@ -678,7 +678,7 @@ def robustness(
     quick: bool = typer.Option(False, "--quick", help="3 contact scenarios and 1 free motion per fault"),
     workers: Workers = None,
     fault: list[str] | None = typer.Option(None, "--fault", help="run only this fault (repeatable; default: all)"),
-    sets: Sets = [],  # Typer reads the default, never mutates it
+    sets: Sets = [],  # noqa: B006 (Typer reads the default, never mutates it)
 ):
     """Contact scenarios and free motions under seeded faults (sensor noise, torque constant, mass and
     friction error, delay, lost frames): table, robustness.csv/.json, robustness.png and report.md."""
@@ -708,7 +708,7 @@ def soak(
         "and in lock-step; also writes bridge.json",
     ),
     fault: list[str] = typer.Option([], "--fault", help="with --bridge: faults to inject (as for run --bridge)"),
-    sets: Sets = [],  # Typer reads the default, never mutates it
+    sets: Sets = [],  # noqa: B006 (Typer reads the default, never mutates it)
 ):
     """Endurance: random task motions with random contacts on one continuously running twin. Exit
     status 1 if the supervisor tripped, F^ reached the detector's threshold (in motion) or its floor
@@ -727,58 +727,58 @@ def soak(
     from .studies.soak import DRIFT_ALLOWANCE, DRIFT_GROWTH
     from .studies.soak import soak as run_soak
 
-    s = run_soak(minutes, seed, out, estimator=estimator, settings=_key_values(sets))
+    s, _ = run_soak(minutes, seed, out, estimator=estimator, settings=_key_values(sets))
     rows = [
-        ("cycles", f"{s['cycles']}"),
-        ("wall time", f"{s['wall_s']:.1f} s"),
-        ("cycles per second", f"{s['cycles_per_s']:.0f} (x{s['realtime_factor']:.2f} real time)"),
-        ("episodes (contact-free)", f"{s['episodes']} ({s['contact_free_episodes']})"),
+        ("cycles", f"{s.cycles}"),
+        ("wall time", f"{s.wall_s:.1f} s"),
+        ("cycles per second", f"{s.cycles_per_s:.0f} (x{s.realtime_factor:.2f} real time)"),
+        ("episodes (contact-free)", f"{s.episodes} ({s.contact_free_episodes})"),
         (
             "contacts placed / touched / detectable / detected / released",
-            f"{s['contacts_placed']} / {s['contacts_touched']} / {s['contacts_detectable']} / "
-            f"{s['contacts_detected']} / {s['contacts_released']}",
+            f"{s.contacts_placed} / {s.contacts_touched} / {s.contacts_detectable} / "
+            f"{s.contacts_detected} / {s.contacts_released}",
         ),
         (
             "gentle contacts (below eps_r by design): count, max force",
-            f"{s['gentle_contacts']}, " + _fmt(s["gentle_contacts_max_force_N"]) + " N",
+            f"{s.gentle_contacts}, " + _fmt(s.gentle_contacts_max_force_N) + " N",
         ),
-        ("false detections", f"{s['false_detections']}"),
-        ("zero-g episodes", f"{s['zero_g_episodes']}"),
-        ("probes at rest: turns / found the drives' friction", f"{s['rest_probes']} / {s['rest_probes_free']}"),
-        ("max contact force", _fmt(s["max_contact_force_N"]) + " N"),
-        ("max reaction to release", _fmt(s["max_reaction_to_release_ms"], 0) + " ms"),
+        ("false detections", f"{s.false_detections}"),
+        ("zero-g episodes", f"{s.zero_g_episodes}"),
+        ("probes at rest: turns / found the drives' friction", f"{s.rest_probes} / {s.rest_probes_free}"),
+        ("max contact force", _fmt(s.max_contact_force_N) + " N"),
+        ("max reaction to release", _fmt(s.max_reaction_to_release_ms, 0) + " ms"),
         (
             "supervisor trips",
-            f"{s['supervisor_trips']}" + "".join(f"; {x['reason']} (episode {x['episode']})" for x in s["trips"]),
+            f"{s.supervisor_trips}" + "".join(f"; {x['reason']} (episode {x['episode']})" for x in s.trips),
         ),
-        ("max |F^| contact-free (N, N, Nm)", ", ".join(f"{v:.2f}" for v in s["max_free_F_hat"])),
-        ("max |F^| / detector's threshold, contact-free", f"{s['max_free_threshold_ratio']:.3f} (limit 1)"),
-        ("max |F^| at rest / threshold floor", f"{s['max_rest_F_hat_ratio']:.3f} (limit 1)"),
+        ("max |F^| contact-free (N, N, Nm)", ", ".join(f"{v:.2f}" for v in s.max_free_F_hat)),
+        ("max |F^| / detector's threshold, contact-free", f"{s.max_free_threshold_ratio:.3f} (limit 1)"),
+        ("max |F^| at rest / threshold floor", f"{s.max_rest_F_hat_ratio:.3f} (limit 1)"),
         (
             "drift: at rest, first half / second half of the run",
-            f"{s['rest_F_hat_ratio_first_half']:.3f} / {s['rest_F_hat_ratio_second_half']:.3f} "
+            f"{s.rest_F_hat_ratio_first_half:.3f} / {s.rest_F_hat_ratio_second_half:.3f} "
             f"(limit: second <= {DRIFT_GROWTH:g} x first + {DRIFT_ALLOWANCE:g})",
         ),
         (
             "RSS start / after warm-up / end",
-            f"{s['rss_start_MB']:.1f} / {s['rss_after_warmup_MB']:.1f} / {s['rss_end_MB']:.1f} MB",
+            f"{s.rss_start_MB:.1f} / {s.rss_after_warmup_MB:.1f} / {s.rss_end_MB:.1f} MB",
         ),
         (
             "cycles over 1 ms: CPU time (the cycle's own) / wall clock (preemption included)",
-            f"{s['cpu_overruns']} / {s['overruns']}",
+            f"{s.cpu_overruns} / {s.overruns}",
         ),
         (
             "the compiled cycle's largest step: wall clock / CPU time",
-            f"{s['largest_cycle_us']:.1f} / {s['largest_cycle_cpu_us']:.1f} us",
+            f"{s.largest_cycle_us:.1f} / {s.largest_cycle_cpu_us:.1f} us",
         ),
     ]
-    console.print(quantities(f"parasafe soak: {s['minutes']:g} simulated minutes, seed {s['seed']}", rows))
+    console.print(quantities(f"parasafe soak: {s.minutes:g} simulated minutes, seed {s.seed}", rows))
     console.print(
         "soak "
-        + ("[bold green]passed[/]" if s["ok"] else "[bold red]FAILED[/]")
+        + ("[bold green]passed[/]" if s.ok else "[bold red]FAILED[/]")
         + (f"; wrote {out}/soak.json" if out else "")
     )
-    if not s["ok"]:
+    if not s.ok:
         raise typer.Exit(code=1)
 
 
@@ -786,34 +786,34 @@ def _soak_bridged(minutes: float, seed: int, out: Path | None, estimator: str | 
     from .experiments.bridged import faults_from
     from .studies.bridge_soak import bridge_soak
 
-    s, b = bridge_soak(minutes, seed, out, faults=faults_from(fault, seed), estimator=estimator)
-    t = Table(title=f"parasafe soak --bridge: {s['minutes']:g} minutes of wall-clock sessions, seed {s['seed']}")
+    s, b, _ = bridge_soak(minutes, seed, out, faults=faults_from(fault, seed), estimator=estimator)
+    t = Table(title=f"parasafe soak --bridge: {s.minutes:g} minutes of wall-clock sessions, seed {s.seed}")
     t.add_column("quantity")
     t.add_column("value", justify="right")
-    d, ls = s["differences"], s["lockstep"]
+    d, ls = s.differences, s.lockstep
     rows = [
-        ("episodes (contact-free)", f"{s['episodes']} ({s['contact_free_episodes']})"),
-        ("sessions / wall time", f"{s['session_s']:.1f} s / {s['wall_s']:.1f} s"),
+        ("episodes (contact-free)", f"{s.episodes} ({s.contact_free_episodes})"),
+        ("sessions / wall time", f"{s.session_s:.1f} s / {s.wall_s:.1f} s"),
         (
             "contacts placed / touched / detectable / detected / released",
-            f"{s['contacts_placed']} / {s['contacts_touched']} / {s['contacts_detectable']} / "
-            f"{s['contacts_detected']} / {s['contacts_released']}",
+            f"{s.contacts_placed} / {s.contacts_touched} / {s.contacts_detectable} / "
+            f"{s.contacts_detected} / {s.contacts_released}",
         ),
         (
             "lock-step: detectable / detected / released",
-            f"{ls['contacts_detectable']} / {ls['contacts_detected']} / {ls['contacts_released']}",
+            f"{ls.contacts_detectable} / {ls.contacts_detected} / {ls.contacts_released}",
         ),
-        ("false detections (lock-step)", f"{s['false_detections']} ({ls['false_detections']})"),
-        ("max contact force", _fmt(s["max_contact_force_N"]) + " N"),
+        ("false detections (lock-step)", f"{s.false_detections} ({ls.false_detections})"),
+        ("max contact force", _fmt(s.max_contact_force_N) + " N"),
         (
             "vs lock-step: largest detection / release difference",
-            f"{_fmt(d['max_detection_ms'])} / {_fmt(d['max_release_ms'])} ms (target 2 ms)",
+            f"{_fmt(d.max_detection_ms)} / {_fmt(d.max_release_ms)} ms (target 2 ms)",
         ),
-        ("vs lock-step: largest force difference", _fmt(d["max_force_relative"], 3) + " (target 0.1)"),
-        ("episodes beyond the targets", ", ".join(map(str, d["mismatched_episodes"])) or "none"),
+        ("vs lock-step: largest force difference", _fmt(d.max_force_relative, 3) + " (target 0.1)"),
+        ("episodes beyond the targets", ", ".join(map(str, d.mismatched_episodes)) or "none"),
         (
             "supervisor trips",
-            f"{s['supervisor_trips']}" + "".join(f"; {x['reason']} (episode {x['episode']})" for x in s["trips"]),
+            f"{s.supervisor_trips}" + "".join(f"; {x['reason']} (episode {x['episode']})" for x in s.trips),
         ),
     ]
     p = b["packets"]
@@ -838,13 +838,13 @@ def _soak_bridged(minutes: float, seed: int, out: Path | None, estimator: str | 
     for k, v in rows:
         t.add_row(k, v)
     console.print(t)
-    verdict = s["ok"] and s["matches_lockstep"]
+    verdict = s.ok and s.matches_lockstep
     console.print(
         "soak --bridge "
         + ("[bold green]passed[/]" if verdict else "[bold red]FAILED[/]")
         + (
             "; deadline targets met"
-            if s["deadlines_ok"]
+            if s.deadlines_ok
             else "; deadline targets (0.1 %, < 3 in a row, p99 <= 100 us) missed"
         )
         + (f"; wrote {out}/soak.json, bridge.json" if out else "")
@@ -1146,7 +1146,7 @@ def study_clamping(
         Path("out/study_clamping"), help="writes rows.csv, summary.md, summary.json, failures.png"
     ),
     workers: Workers = None,
-    sets: Sets = [],  # Typer reads the default, never mutates it
+    sets: Sets = [],  # noqa: B006 (Typer reads the default, never mutates it)
 ):
     """Random clampings, the shipped scenarios, slow squeezes and free motions at 1x-3x noise, each run
     classed by its failures (pressed harder, above 140 N, supervisor trip, not released, trapped at low

@@ -54,7 +54,7 @@ from ..errors import InputError, ParasafeError
 from ..experiments.bridged import run_bridged
 from ..experiments.build import build
 from ..experiments.metrics import RunMetrics
-from .soak import Soak, SoakSettings, episode_counts, ideal_estimate
+from .soak import EpisodeCounts, Soak, SoakSettings, ideal_estimate
 
 DETECTION_TOLERANCE_S = 2e-3  # bridged vs lock-step detection and release times
 FORCE_TOLERANCE = 0.10  # bridged vs lock-step largest contact force, relative
@@ -181,6 +181,53 @@ def differences(bridged: dict, lockstep: dict) -> dict:
     }
 
 
+@dataclass(frozen=True)
+class LockstepCounts:
+    """The same episodes in lock-step: what the bridged counts are set against."""
+
+    false_detections: int
+    contacts_detectable: int
+    contacts_detected: int
+    contacts_released: int
+    supervisor_trips: int
+
+
+@dataclass(frozen=True)
+class Differences:
+    """Bridged minus lock-step over the episodes (``differences`` of each): the largest, and the
+    episodes beyond the targets."""
+
+    max_detection_ms: float | None  # ms
+    max_release_ms: float | None  # ms
+    max_force_relative: float | None
+    detection_mismatches: int
+    release_mismatches: int
+    force_mismatches: int
+    mismatched_episodes: list[int]
+
+
+@dataclass(frozen=True)
+class BridgeSoakSummary(EpisodeCounts):
+    """``parasafe soak --bridge``'s verdicts and figures: soak.json's ``summary`` (module docstring)."""
+
+    bridge: bool  # always True: tells this summary from the lock-step soak's in soak.json
+    minutes: float
+    seed: int
+    session_s: float  # s, the wall-clock sessions
+    wall_s: float  # s
+    draws_refused: list[str]
+    supervisor_trips: int
+    trips: list[dict]  # episode, reason of each
+    lockstep: LockstepCounts
+    differences: Differences
+    deadlines: dict  # bridge.json's cycles, missed deadlines (fraction, longest run), jitter and compute percentiles
+    watchdog_events: int
+    settings: dict
+    ok: bool  # no trip, every contact handled (EpisodeCounts.every_contact_handled)
+    matches_lockstep: bool  # every episode within the targets of its lock-step run
+    deadlines_ok: bool  # the deadline targets (MISSED_FRACTION_TARGET, MISSED_RUN_TARGET, JITTER_P99_TARGET_US)
+
+
 class BridgeSoak:
     """State of one soak over the bridge; ``run()`` returns (summary, bridge statistics)."""
 
@@ -260,7 +307,7 @@ class BridgeSoak:
             },
         }
 
-    def run(self, progress: Callable[[float, float], object] | None = None) -> tuple[dict, dict]:
+    def run(self, progress: Callable[[float, float], object] | None = None) -> tuple[BridgeSoakSummary, dict]:
         total = self.s.soak.minutes * 60.0
         wall0 = time.perf_counter()
         k = 0
@@ -308,7 +355,7 @@ class BridgeSoak:
             "per_episode": b,
         }
 
-    def summary(self, wall: float, bridge: dict) -> dict:
+    def summary(self, wall: float, bridge: dict) -> BridgeSoakSummary:
         eps = self.episodes
         diffs = [e["differences"] for e in eps]
 
@@ -317,71 +364,56 @@ class BridgeSoak:
             return max(v) if v else None
 
         trips = [{"episode": e["episode"], "reason": e["fault"]} for e in eps if e["fault"] is not None]
-        out: dict[str, Any] = {
-            "bridge": True,
-            "minutes": self.s.soak.minutes,
-            "seed": self.s.soak.seed,
-            "session_s": round(self.session_s, 3),
-            "wall_s": round(wall, 2),
-            **episode_counts(eps),
-            "draws_refused": self.rejected,
-            "supervisor_trips": len(trips),
-            "trips": trips,
-            "lockstep": {
-                "false_detections": sum(1 for e in eps if e["lockstep"]["false_detection"]),
-                "contacts_detectable": sum(1 for e in eps if e["lockstep"]["detectable"]),
-                "contacts_detected": sum(1 for e in eps if e["lockstep"]["detectable"] and e["lockstep"]["detected"]),
-                "contacts_released": sum(1 for e in eps if e["lockstep"]["detectable"] and e["lockstep"]["released"]),
-                "supervisor_trips": sum(1 for e in eps if e["lockstep"]["fault"] is not None),
-            },
-            "differences": {
-                "max_detection_ms": largest("detection_ms"),
-                "max_release_ms": largest("release_ms"),
-                "max_force_relative": largest("max_force_relative"),
-                "detection_mismatches": sum(1 for d in diffs if not d["detection_ok"]),
-                "release_mismatches": sum(1 for d in diffs if not d["release_ok"]),
-                "force_mismatches": sum(1 for d in diffs if not d["force_ok"]),
-                "mismatched_episodes": [
-                    e["episode"]
-                    for e in eps
-                    if not all(e["differences"][k] for k in ("detection_ok", "release_ok", "force_ok"))
-                ],  # fmt: skip
-            },
-            "deadlines": {
-                key: bridge[key]
-                for key in (
-                    "cycles",
-                    "missed_deadlines",
-                    "missed_deadlines_fraction",
-                    "max_consecutive_missed",
-                    "jitter_us",
-                    "compute_us",
-                )
-            },  # fmt: skip
-            "watchdog_events": len(bridge["watchdog_events"]),
-            "settings": {
+        ls = [e["lockstep"] for e in eps]
+        counts = EpisodeCounts.of(eps)
+        oks = ("detection_ok", "release_ok", "force_ok")
+        mismatched = [e["episode"] for e in eps if not all(e["differences"][k] for k in oks)]
+        keys = ("cycles", "missed_deadlines", "missed_deadlines_fraction", "max_consecutive_missed")
+        deadlines: dict[str, Any] = {key: bridge[key] for key in (*keys, "jitter_us", "compute_us")}
+        p99 = deadlines["jitter_us"]["p99"]
+        return BridgeSoakSummary(
+            **asdict(counts),
+            bridge=True,
+            minutes=self.s.soak.minutes,
+            seed=self.s.soak.seed,
+            session_s=round(self.session_s, 3),
+            wall_s=round(wall, 2),
+            draws_refused=self.rejected,
+            supervisor_trips=len(trips),
+            trips=trips,
+            lockstep=LockstepCounts(
+                false_detections=sum(1 for x in ls if x["false_detection"]),
+                contacts_detectable=sum(1 for x in ls if x["detectable"]),
+                contacts_detected=sum(1 for x in ls if x["detectable"] and x["detected"]),
+                contacts_released=sum(1 for x in ls if x["detectable"] and x["released"]),
+                supervisor_trips=sum(1 for x in ls if x["fault"] is not None),
+            ),
+            differences=Differences(
+                max_detection_ms=largest("detection_ms"),
+                max_release_ms=largest("release_ms"),
+                max_force_relative=largest("max_force_relative"),
+                detection_mismatches=sum(1 for d in diffs if not d["detection_ok"]),
+                release_mismatches=sum(1 for d in diffs if not d["release_ok"]),
+                force_mismatches=sum(1 for d in diffs if not d["force_ok"]),
+                mismatched_episodes=mismatched,
+            ),
+            deadlines=deadlines,
+            watchdog_events=len(bridge["watchdog_events"]),
+            settings={
                 **{k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self.s.soak).items()},
                 "hold_s": self.s.hold_s,
                 "faults": self.s.faults.as_dict(),
             },
-        }
-        out["ok"] = bool(
-            out["supervisor_trips"] == 0
-            and out["false_detections"] == 0
-            and out["contacts_detected"] == out["contacts_detectable"]
-            and out["contacts_released"] == out["contacts_detectable"]
-            and out["placed_not_touched"] == 0
+            ok=not trips and counts.every_contact_handled,
+            matches_lockstep=not mismatched,
+            deadlines_ok=bool(
+                deadlines["cycles"]
+                and deadlines["missed_deadlines_fraction"] <= MISSED_FRACTION_TARGET
+                and deadlines["max_consecutive_missed"] <= MISSED_RUN_TARGET
+                and p99 is not None
+                and p99 <= JITTER_P99_TARGET_US
+            ),
         )
-        out["matches_lockstep"] = not out["differences"]["mismatched_episodes"]
-        d: dict[str, Any] = out["deadlines"]
-        out["deadlines_ok"] = bool(
-            d["cycles"]
-            and d["missed_deadlines_fraction"] <= MISSED_FRACTION_TARGET
-            and d["max_consecutive_missed"] <= MISSED_RUN_TARGET
-            and d["jitter_us"]["p99"] is not None
-            and d["jitter_us"]["p99"] <= JITTER_P99_TARGET_US
-        )
-        return out
 
 
 def bridge_soak(
@@ -391,9 +423,10 @@ def bridge_soak(
     show: bool = True,
     faults: BridgeFaults = BridgeFaults(),
     **settings,
-) -> tuple[dict, dict]:
+) -> tuple[BridgeSoakSummary, dict, list[dict]]:
     """Run a soak of ``minutes`` wall-clock minutes of bridged sessions; writes ``out``/soak.json
-    (summary and episodes) and ``out``/bridge.json. Returns (summary, bridge statistics)."""
+    (summary and episodes) and ``out``/bridge.json. Returns (summary, bridge statistics, the
+    episodes' records)."""
     s = BridgeSoakSettings(soak=SoakSettings(minutes=minutes, seed=seed, **settings), faults=faults)
     runner = BridgeSoak(s)
     if show:
@@ -408,8 +441,8 @@ def bridge_soak(
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         (out / "soak.json").write_text(
-            json.dumps({"summary": summary, "episodes": runner.episodes}, indent=2, default=json_default) + "\n"
+            json.dumps({"summary": summary.as_dict(), "episodes": runner.episodes}, indent=2, default=json_default)
+            + "\n"
         )
         (out / "bridge.json").write_text(json.dumps(bridge, indent=2, default=json_default) + "\n")
-    summary["episode_log"] = runner.episodes
-    return summary, bridge
+    return summary, bridge, runner.episodes

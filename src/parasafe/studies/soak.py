@@ -147,36 +147,108 @@ def ideal_estimate(F: np.ndarray, estimator) -> np.ndarray:
     return out
 
 
-def episode_counts(eps: list[dict]) -> dict:
+@dataclass(frozen=True)
+class EpisodeCounts:
     """The soak report's counts over its episodes (``Soak``'s, and the bridged soak's, which records
     the same keys per episode): contacts placed, touched, detectable, detected and released, the
     gentle ones (below eps_r by design: reported only), false detections, zero-g, the largest force
     and the slowest release."""
-    placed = [e for e in eps if e["obstacle"] is not None]
-    touched = [e for e in eps if e["touched"]]
-    detectable = [e for e in touched if e["detectable"]]
-    gentle = [e for e in touched if not e["detectable"]]
-    forces = [e["max_contact_force_N"] for e in touched]
-    release = [e["reaction_to_release_ms"] for e in touched if e["reaction_to_release_ms"] is not None]
-    return {
-        "episodes": len(eps),
-        "contact_free_episodes": len(eps) - len(placed),
-        "contacts_placed": len(placed),
-        "contacts_touched": len(touched),
-        "contacts_detectable": len(detectable),
-        "contacts_detected": sum(1 for e in detectable if e["detected"] and not e["false_detection"]),
-        "contacts_released": sum(1 for e in detectable if e["released"]),
-        "missed_contacts": sum(1 for e in detectable if not e["detected"]),
-        "gentle_contacts": len(gentle),
-        "gentle_contacts_max_force_N": max((e["max_contact_force_N"] for e in gentle), default=None),
-        "placed_not_touched": sum(1 for e in placed if not e["touched"]),
-        "false_detections": sum(1 for e in eps if e["false_detection"]),
-        "zero_g_episodes": sum(1 for e in eps if e["zero_g"]),
-        "rest_probes": sum(e["rest_probes"] for e in eps),
-        "rest_probes_free": sum(e["rest_probes_free"] for e in eps),
-        "max_contact_force_N": max(forces) if forces else None,
-        "max_reaction_to_release_ms": max(release) if release else None,
-    }
+
+    episodes: int
+    contact_free_episodes: int
+    contacts_placed: int
+    contacts_touched: int
+    contacts_detectable: int
+    contacts_detected: int
+    contacts_released: int
+    missed_contacts: int
+    gentle_contacts: int
+    gentle_contacts_max_force_N: float | None  # N
+    placed_not_touched: int
+    false_detections: int
+    zero_g_episodes: int
+    rest_probes: int
+    rest_probes_free: int
+    max_contact_force_N: float | None  # N
+    max_reaction_to_release_ms: float | None  # ms
+
+    @classmethod
+    def of(cls, eps: list[dict]) -> EpisodeCounts:
+        placed = [e for e in eps if e["obstacle"] is not None]
+        touched = [e for e in eps if e["touched"]]
+        detectable = [e for e in touched if e["detectable"]]
+        gentle = [e for e in touched if not e["detectable"]]
+        forces = [e["max_contact_force_N"] for e in touched]
+        release = [e["reaction_to_release_ms"] for e in touched if e["reaction_to_release_ms"] is not None]
+        return EpisodeCounts(
+            episodes=len(eps),
+            contact_free_episodes=len(eps) - len(placed),
+            contacts_placed=len(placed),
+            contacts_touched=len(touched),
+            contacts_detectable=len(detectable),
+            contacts_detected=sum(1 for e in detectable if e["detected"] and not e["false_detection"]),
+            contacts_released=sum(1 for e in detectable if e["released"]),
+            missed_contacts=sum(1 for e in detectable if not e["detected"]),
+            gentle_contacts=len(gentle),
+            gentle_contacts_max_force_N=max((e["max_contact_force_N"] for e in gentle), default=None),
+            placed_not_touched=sum(1 for e in placed if not e["touched"]),
+            false_detections=sum(1 for e in eps if e["false_detection"]),
+            zero_g_episodes=sum(1 for e in eps if e["zero_g"]),
+            rest_probes=sum(e["rest_probes"] for e in eps),
+            rest_probes_free=sum(e["rest_probes_free"] for e in eps),
+            max_contact_force_N=max(forces) if forces else None,
+            max_reaction_to_release_ms=max(release) if release else None,
+        )
+
+    @property
+    def every_contact_handled(self) -> bool:
+        """No false detection, every placed contact touched, every detectable one detected and released."""
+        n = self.contacts_detectable
+        return (
+            self.false_detections == 0
+            and self.contacts_detected == n
+            and self.contacts_released == n
+            and self.placed_not_touched == 0
+        )
+
+    def as_dict(self) -> dict:
+        """soak.json's ``summary`` (the fields in order, nested values as JSON takes them)."""
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class SoakSummary(EpisodeCounts):
+    """``parasafe soak``'s verdict and figures: soak.json's ``summary`` (module docstring)."""
+
+    minutes: float
+    seed: int
+    cycles: int
+    target_cycles: int
+    simulated_s: float  # s
+    wall_s: float  # s
+    cycles_per_s: float | None
+    realtime_factor: float | None
+    gentle_contacts_detected: int
+    supervisor_trips: int
+    trips: list[dict]  # episode, phase, t, reason, message of each
+    overruns: int  # wall-clock steps over the cycle budget (preemption included)
+    cpu_overruns: int  # steps whose own computation exceeded it
+    largest_cycle_us: float  # us, the compiled cycle's largest step, wall clock
+    largest_cycle_cpu_us: float  # us, ... in CPU time
+    eps_r: list[float]  # N, N, Nm: the thresholds' floor
+    max_free_F_hat: list[float]  # N, N, Nm: the largest |F^| per axis, contact-free
+    max_free_F_hat_ratio: float
+    max_rest_F_hat: list[float]  # N, N, Nm: ... while held at rest
+    max_rest_F_hat_ratio: float
+    rest_F_hat_ratio_first_half: float
+    rest_F_hat_ratio_second_half: float
+    max_free_threshold_ratio: float  # the largest |F^_j| / eps_r,j(t) contact-free (1: a false detection)
+    rss_start_MB: float
+    rss_after_warmup_MB: float
+    rss_end_MB: float
+    rss_growth_after_warmup_MB: float
+    settings: dict  # SoakSettings, as JSON
+    ok: bool  # the soak's verdict (``Soak.summary``)
 
 
 def rss_mb() -> float:
@@ -402,7 +474,7 @@ class Soak:
         }
 
     # ---------------------------------------------------------------- run
-    def run(self, progress=None) -> dict:
+    def run(self, progress=None) -> SoakSummary:
         s = self.s
         total = int(round(s.minutes * 60.0 / CONTROL_DT))
         gc.collect()
@@ -424,7 +496,7 @@ class Soak:
         assert rss_warm is not None, "the warm-up episode ran (minutes > 0)"
         return self.summary(total, wall, rss_start, rss_warm, rss_end)
 
-    def summary(self, total: int, wall: float, rss_start: float, rss_warm: float, rss_end: float) -> dict:
+    def summary(self, total: int, wall: float, rss_start: float, rss_warm: float, rss_end: float) -> SoakSummary:
         eps = self.episodes
         gentle = [e for e in eps if e["touched"] and not e["detectable"]]
         ratio = float((self.free_F_hat / self.eps_r).max())
@@ -434,52 +506,53 @@ class Soak:
         half = len(eps) // 2
         rest_first = max((e["rest_F_hat_ratio"] for e in eps[:half]), default=0.0)
         rest_last = max((e["rest_F_hat_ratio"] for e in eps[half:]), default=0.0)
-        out = {
-            "minutes": self.s.minutes,
-            "seed": self.s.seed,
-            "cycles": self.cycles,
-            "target_cycles": total,
-            "simulated_s": round(self.cycles * CONTROL_DT, 3),
-            "wall_s": round(wall, 2),
-            "cycles_per_s": round(self.cycles / wall, 1) if wall > 0 else None,
-            "realtime_factor": round(self.cycles * CONTROL_DT / wall, 2) if wall > 0 else None,
-            **episode_counts(eps),
-            "gentle_contacts_detected": sum(1 for e in gentle if e["detected"]),
-            "supervisor_trips": len(self.trips),
-            "trips": self.trips,
-            "overruns": self.overruns,
-            "cpu_overruns": self.cpu_overruns,
-            "largest_cycle_us": round(self.largest_cycle_s * 1e6, 1),
-            "largest_cycle_cpu_us": round(self.largest_cycle_cpu_s * 1e6, 1),
-            "eps_r": self.eps_r.tolist(),
-            "max_free_F_hat": np.round(self.free_F_hat, 4).tolist(),
-            "max_free_F_hat_ratio": round(ratio, 4),
-            "max_rest_F_hat": np.round(self.rest_F_hat, 4).tolist(),
-            "max_rest_F_hat_ratio": round(rest_ratio, 4),
-            "rest_F_hat_ratio_first_half": round(rest_first, 4),
-            "rest_F_hat_ratio_second_half": round(rest_last, 4),
-            "max_free_threshold_ratio": round(self.free_threshold_ratio, 4),
-            "rss_start_MB": round(rss_start, 1),
-            "rss_after_warmup_MB": round(rss_warm, 1),
-            "rss_end_MB": round(rss_end, 1),
-            "rss_growth_after_warmup_MB": round(rss_end - rss_warm, 1),
-            "settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self.s).items()},
-        }
-        out["ok"] = bool(
-            out["supervisor_trips"] == 0
+        counts = EpisodeCounts.of(eps)
+        ok = bool(
+            not self.trips
             and rest_ratio < 1.0  # a robot held at rest is never detected
             and rest_last <= DRIFT_GROWTH * rest_first + DRIFT_ALLOWANCE  # and its estimate does not grow: no drift
             and self.free_threshold_ratio < 1.0  # in motion it stays below the detector's threshold
-            and out["false_detections"] == 0
-            and out["contacts_detected"] == out["contacts_detectable"]
-            and out["contacts_released"] == out["contacts_detectable"]
-            and out["placed_not_touched"] == 0
+            and counts.every_contact_handled
         )
-        return out
+        return SoakSummary(
+            **asdict(counts),
+            minutes=self.s.minutes,
+            seed=self.s.seed,
+            cycles=self.cycles,
+            target_cycles=total,
+            simulated_s=round(self.cycles * CONTROL_DT, 3),
+            wall_s=round(wall, 2),
+            cycles_per_s=round(self.cycles / wall, 1) if wall > 0 else None,
+            realtime_factor=round(self.cycles * CONTROL_DT / wall, 2) if wall > 0 else None,
+            gentle_contacts_detected=sum(1 for e in gentle if e["detected"]),
+            supervisor_trips=len(self.trips),
+            trips=self.trips,
+            overruns=self.overruns,
+            cpu_overruns=self.cpu_overruns,
+            largest_cycle_us=round(self.largest_cycle_s * 1e6, 1),
+            largest_cycle_cpu_us=round(self.largest_cycle_cpu_s * 1e6, 1),
+            eps_r=self.eps_r.tolist(),
+            max_free_F_hat=np.round(self.free_F_hat, 4).tolist(),
+            max_free_F_hat_ratio=round(ratio, 4),
+            max_rest_F_hat=np.round(self.rest_F_hat, 4).tolist(),
+            max_rest_F_hat_ratio=round(rest_ratio, 4),
+            rest_F_hat_ratio_first_half=round(rest_first, 4),
+            rest_F_hat_ratio_second_half=round(rest_last, 4),
+            max_free_threshold_ratio=round(self.free_threshold_ratio, 4),
+            rss_start_MB=round(rss_start, 1),
+            rss_after_warmup_MB=round(rss_warm, 1),
+            rss_end_MB=round(rss_end, 1),
+            rss_growth_after_warmup_MB=round(rss_end - rss_warm, 1),
+            settings={k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self.s).items()},
+            ok=ok,
+        )
 
 
-def soak(minutes: float = 10.0, seed: int = 0, out: str | Path | None = None, show: bool = True, **settings) -> dict:
-    """Run a soak of ``minutes`` simulated minutes; writes ``out``/soak.json (summary and episodes)."""
+def soak(
+    minutes: float = 10.0, seed: int = 0, out: str | Path | None = None, show: bool = True, **settings
+) -> tuple[SoakSummary, list[dict]]:
+    """Run a soak of ``minutes`` simulated minutes; writes ``out``/soak.json (summary and episodes).
+    Returns (summary, the episodes' records)."""
     s = SoakSettings(minutes=minutes, seed=seed, **settings)
     runner = Soak(s)
     if show:
@@ -493,8 +566,6 @@ def soak(minutes: float = 10.0, seed: int = 0, out: str | Path | None = None, sh
     if out is not None:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
-        (out / "soak.json").write_text(
-            json.dumps({"summary": summary, "episodes": runner.episodes}, indent=2, default=json_default) + "\n"
-        )
-    summary["episode_log"] = runner.episodes
-    return summary
+        doc = {"summary": summary.as_dict(), "episodes": runner.episodes}
+        (out / "soak.json").write_text(json.dumps(doc, indent=2, default=json_default) + "\n")
+    return summary, runner.episodes
