@@ -17,8 +17,8 @@ ESTIMATOR = EstimatorSettings(kind="kalman")
 MOTIONS = StudySettings(speed_range=(0.1, 0.8))
 
 
-def _logs(motions, error: ParameterPerturbation, model_params=None):
-    return [free_run(ESTIMATOR, m, model_error=error, model_params=model_params) for m in motions]
+def _logs(motions, error: ParameterPerturbation, calibration=None):
+    return [free_run(ESTIMATOR, m, model_error=error, calibration=calibration) for m in motions]
 
 
 @pytest.fixture(scope="module")
@@ -47,14 +47,17 @@ def test_calibration_identifies_the_extra_friction(calibrated):
 
 
 @pytest.mark.slow
-def test_calibration_lowers_the_false_alarm_rate_on_new_motions(calibrated):
+def test_calibration_lowers_the_false_alarm_rate_on_new_motions(calibrated, tmp_path):
     """On five new motions of the same robot: the design thresholds with the robot file's model raise
-    false alarms; the calibrated model and thresholds raise fewer. Were the calibration to leave
-    model and thresholds as they were, both counts would be equal and the test would fail."""
+    false alarms; the calibrated model (the scenario's ``calibration`` file) and thresholds raise
+    fewer. Were the calibration to leave model and thresholds as they were, both counts would be
+    equal and the test would fail."""
     robot, design, real, cal = calibrated
     new = random_motions(5, 3, MOTIONS)
+    path = tmp_path / "calibration.toml"
+    path.write_text(cal.to_toml())
     before = sum(false_alarms(lg, design.thresholds) for lg in _logs(new, real))
-    after = sum(false_alarms(lg, cal.thresholds) for lg in _logs(new, real, cal.apply(robot.params)))
+    after = sum(false_alarms(lg, cal.thresholds) for lg in _logs(new, real, path))
     assert before > 0, "the design thresholds must be too tight for this robot, or the test shows nothing"
     assert after < before, (before, after)
 

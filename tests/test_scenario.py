@@ -277,3 +277,21 @@ def test_contact_interval_and_iso_check():
     c = iso_check("hand_fingers", "clamping", 150.0)
     assert c.limit_kind == "quasi_static" and c.limit_N == 140 and not c.ok
     assert iso_check("face", "collision", 10.0).limit_kind == "quasi_static"  # no transient contact allowed
+
+
+def test_a_perturbation_seed_keeps_one_robot_over_scenarios_of_different_seeds():
+    """[twin.perturbation] seed: the model error's own draw. Without it each scenario seed draws its
+    own robot; with it scenarios of different seeds (noise, lost frames) share one robot, as the
+    free-motion logs of one robot that a calibration is fitted on do."""
+    from parasafe.errors import ConfigError
+    from parasafe.experiments.build import robot_models
+
+    base = load_scenario("free_motion_0.42")
+    own = [robot_models(base.replace(seed=s))[0] for s in (1, 2)]
+    assert not np.allclose(own[0].m1, own[1].m1)  # the default: one robot per scenario seed
+    one = [robot_models(base.replace(seed=s, twin={"perturbation": {"seed": 7}}))[0] for s in (1, 2)]
+    for name in ("m1", "m2", "i1", "active_coulomb", "passive_viscous"):
+        np.testing.assert_array_equal(getattr(one[0], name), getattr(one[1], name))
+    assert not np.allclose(one[0].m1, own[0].m1)  # and it is seed 7's robot, not seed 1's
+    with pytest.raises(ConfigError, match=r"twin\.perturbation\.seed"):
+        base.replace(twin={"perturbation": {"seed": -1}})

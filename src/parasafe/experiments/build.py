@@ -67,8 +67,10 @@ def robot_params(scenario: Scenario) -> RobotParams:
 
 
 def perturbation(scenario: Scenario) -> ParameterPerturbation:
-    """The twin's parameter perturbation ([twin.perturbation]), seeded by the scenario."""
-    return dataclasses.replace(scenario.twin.perturbation, seed=scenario.seed)
+    """The twin's parameter perturbation ([twin.perturbation]), seeded by the scenario unless it
+    names its own seed."""
+    p = scenario.twin.perturbation
+    return p if p.seed is not None else dataclasses.replace(p, seed=scenario.seed)
 
 
 def robot_models(scenario: Scenario) -> tuple[RobotParams, RobotParams]:

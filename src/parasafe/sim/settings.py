@@ -118,7 +118,8 @@ class ParameterPerturbation:
     geometry: bool = param(
         False, "the twin uses the per-chain (calibrated) geometry, the controller the symmetric nominal one"
     )
-    seed: int = fixed(0, SEED)
+    # one robot over runs of different seeds (noise, lost frames): a calibration's logs come from one
+    seed: int | None = param(None, "the model error's draw (default: the scenario's seed; 0 outside a scenario)", low=0)
     mass_scale: float = param(
         1.0,
         "systematic: every mass of the twin (links, platform) = the model's x this, after the random part "
@@ -141,7 +142,8 @@ class ParameterPerturbation:
             as_number(getattr(self, name), f"ParameterPerturbation.{name}", low=0, high=1, high_open=True)
         for name in ("mass_scale", "inertia_scale", "friction_scale"):
             as_number(getattr(self, name), f"ParameterPerturbation.{name}", low=0, low_open=True)
-        as_number(self.seed, "ParameterPerturbation.seed", low=0, integer=True)
+        if self.seed is not None:
+            as_number(self.seed, "ParameterPerturbation.seed", low=0, integer=True)
         if not isinstance(self.geometry, (bool, np.bool_)):
             raise InputError(f"ParameterPerturbation.geometry = {self.geometry!r}: must be True or False")
 
@@ -151,7 +153,7 @@ class ParameterPerturbation:
 
     def apply(self, p: RobotParams) -> tuple[RobotParams, RobotParams]:
         """(true parameters for the twin, nominal parameters for the controller)."""
-        rng = np.random.default_rng(self.seed)
+        rng = np.random.default_rng(0 if self.seed is None else self.seed)
         u = lambda e, shape: 1.0 + rng.uniform(-e, e, shape)  # noqa: E731
         # the random draws come first and in a fixed order, so a scale changes no draw
         ks_m, ks_i, ks_f = float(self.mass_scale), float(self.inertia_scale), float(self.friction_scale)

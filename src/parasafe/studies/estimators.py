@@ -12,29 +12,25 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
 
 from ..config import json_default
-from ..control.controller import Controller, ControllerSettings
 from ..control.detection import ThresholdSettings, eps_r_series, exceeds
 from ..control.estimators import EstimatorSettings, default_thresholds
-from ..control.settings import ReactionSettings, Strategy
-from ..control.trajectory import plan_point_to_point
 from ..experiments.batch import parallel_map, write_csv
 from ..experiments.bounds import contact_bounds
 from ..experiments.build import build
 from ..experiments.calibrate import MARGIN_DEFAULT, calibrate
 from ..experiments.replay import recorded_measurements, replay_step_times
-from ..experiments.scenario import load_scenario
+from ..experiments.scenario import Scenario, load_scenario
 from ..model.params import read_params
 from ..model.robot import Robot
 from ..sim.obstacles import Obstacle
-from ..sim.runner import MODES, ClosedLoop
-from ..sim.settings import ParameterPerturbation, SensorSettings
-from ..sim.twin import CONTROL_DT, Twin
+from ..sim.settings import ParameterPerturbation
+from ..sim.twin import CONTROL_DT
 from .tables import table
 
 ESTIMATOR_VARIANTS = {
@@ -106,35 +102,51 @@ def shipped_motions() -> list[Motion]:
     return [Motion(a, (g[0], g[1], np.deg2rad(g[2])), v, 0) for a, g, v in SHIPPED_FREE]
 
 
+def free_scenario(
+    estimator: EstimatorSettings,
+    motion: Motion,
+    model_error: ParameterPerturbation | None = None,
+    calibration: str | Path | None = None,
+) -> Scenario:
+    """A free motion without reaction as a scenario: the motion's path and seed (sensor noise and, by
+    default, the model error's draw), this estimator, ``model_error`` (default: the default error)
+    and a ``calibration`` file for the controller's model."""
+    deg = lambda pose: [pose[0], pose[1], float(np.rad2deg(pose[2]))]  # noqa: E731 (files write phi in deg)
+    error = {} if model_error is None else {f.name: getattr(model_error, f.name) for f in fields(model_error)}
+    error = {k: v for k, v in error.items() if v is not None}  # an unset seed: the scenario's
+    return load_scenario("free_motion_1.5").replace(
+        seed=motion.seed,
+        calibration=None if calibration is None else str(calibration),
+        motion={"start": deg(motion.start), "goal": deg(motion.goal), "speed": motion.speed},
+        controller={
+            "estimator": {"kind": estimator.kind, "gain": list(estimator.gain)},
+            "reaction": {"strategy": "none"},
+        },
+        twin={"perturbation": error} if error else {},
+    )
+
+
 def free_run(
     estimator: EstimatorSettings,
     motion: Motion,
     tail_s: float = 0.3,
     model_error: ParameterPerturbation | None = None,
-    model_params=None,
+    calibration: str | Path | None = None,
 ) -> dict:
-    """One free motion without reaction; the log plus the commanded velocity and acceleration of
-    every cycle (xd_d, xdd_d), which the thresholds follow. The twin has ``model_error`` (default:
-    the default error drawn with the motion's seed); the controller the robot file's parameters,
-    or ``model_params``."""
-    base = read_params()
-    perturbation = model_error if model_error is not None else ParameterPerturbation(seed=motion.seed)
-    true, nominal = perturbation.apply(base)
-    nominal = model_params if model_params is not None else nominal
-    start = np.asarray(motion.start, float)
-    twin = Twin(true, sensors=SensorSettings(seed=motion.seed), x0=start)
-    task = plan_point_to_point(start, np.asarray(motion.goal, float), motion.speed)  # the task limits' defaults
-    settings = ControllerSettings(estimator=estimator, reaction=ReactionSettings(strategy=Strategy.NONE))
-    ctl = Controller(Robot(nominal), task, settings)
-    n = int(round((task.duration + tail_s) / CONTROL_DT))
+    """One free motion without reaction (``free_scenario``), built and run as every scenario is; the
+    log plus the commanded velocity and acceleration of every cycle (xd_d, xdd_d), which the
+    thresholds follow."""
+    setup = build(free_scenario(estimator, motion, model_error, calibration), warn=False)
+    n = int(round((setup.task.duration + tail_s) / CONTROL_DT))
     xd_d, xdd_d = np.zeros((n, 3)), np.zeros((n, 3))
 
     def record(k, tw, cmd):
-        _, xd_d[k], xdd_d[k] = ctl.planner.desired(tw.time - CONTROL_DT)
+        _, xd_d[k], xdd_d[k] = setup.controller.planner.desired(tw.time - CONTROL_DT)
 
-    log = ClosedLoop(twin, ctl).run(n * CONTROL_DT, on_step=record)
-    log["xd_d"], log["xdd_d"], log["modes"] = xd_d, xdd_d, np.array(MODES)
-    log["fault"] = np.array(ctl.supervisor.reason or "")
+    res = setup.run(n * CONTROL_DT, on_step=record)
+    log = res.log
+    log["xd_d"], log["xdd_d"] = xd_d, xdd_d
+    log["fault"] = np.array(res.metrics.fault or "")
     return log
 
 
