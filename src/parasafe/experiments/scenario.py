@@ -236,7 +236,7 @@ class Scenario:
         TESTBENCH, "the shipped test bench, or a robot file (a relative path is relative to the scenario file)"
     )
     duration: float = param(1.5, "simulated time", unit="s", positive=True, high=600.0)
-    seed: int = param(0, "seeds sensor noise, model error and lost frames", low=0)
+    seed: int = param(0, "seeds sensor noise, lost frames and the model error (unless [twin.perturbation] seed)", low=0)
     classifier: str = param(
         "auto",
         "who names collision/clamping and the chain: 'default' (the shipped FNNs), 'oracle' (the scenario's "
