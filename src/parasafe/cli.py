@@ -1108,7 +1108,7 @@ def estimators_cmd(
 
     s = StudySettings(workers=workers) if not quick else StudySettings(8, 0.5, workers=workers)
     res = run_study(s, out=out)
-    console.print(markdown_table(res["summary"]))
+    console.print(markdown_table(res.summary))
     console.print(f"wrote {out}/estimators.csv, runs.csv, thresholds.json, estimators.md")
 
 

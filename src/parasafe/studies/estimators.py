@@ -241,7 +241,19 @@ def _free_stats(logs: list[dict], th: ThresholdSettings) -> dict:
     }
 
 
-def run_study(settings: StudySettings = StudySettings(), out: str | Path | None = None, show: bool = True) -> dict:
+@dataclass(frozen=True)
+class EstimatorStudy:
+    """What ``run_study`` found: a summary per estimator and threshold (estimators.csv), the
+    thresholds fitted per estimator (thresholds.json) and every run behind them."""
+
+    summary: list[EstimatorSummary]
+    thresholds: dict[str, dict[str, dict]]  # estimator -> threshold label -> ThresholdSettings as a dict
+    rows: list[Row]
+
+
+def run_study(
+    settings: StudySettings = StudySettings(), out: str | Path | None = None, show: bool = True
+) -> EstimatorStudy:
     s = settings
     calib_motions = random_motions(s.calibration_motions, s.seed, s)
     n_test = max(1, int(round(s.test_minutes * 60.0 / 0.9)))  # ~0.9 s per random motion
@@ -277,7 +289,7 @@ def run_study(settings: StudySettings = StudySettings(), out: str | Path | None 
     summary = [_summary(r) for r in rows]
     if out is not None:
         write(out, summary, rows, fitted)
-    return {"summary": summary, "thresholds": fitted, "rows": rows}
+    return EstimatorStudy(summary, fitted, rows)
 
 
 @dataclass(frozen=True)

@@ -445,7 +445,7 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, scale:
         "fig7": fig7,
         "paper": PAPER,
         "estimator_settings": {k: v for k, v in vars(est_settings).items() if k != "workers"},
-        "estimators": [asdict(r) for r in est["summary"]],
+        "estimators": [asdict(r) for r in est.summary],
         "clamping_grid": {"chains": list(scale.clamping_chains), "speeds": list(scale.clamping_speeds)},
         "clamping_summary": [asdict(r) for r in clamping.summarise(comparison_rows)],
         "clamping_iso": iso_rows,
