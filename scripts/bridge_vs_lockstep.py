@@ -1,7 +1,8 @@
 """Run scenarios across the bridge (the controller and the twin as two processes at wall-clock
 time) and in lock-step, and print how far the bridged runs are from the lock-step ones: the
 detection and release times (target: within 2 ms), the largest force (within 10 %), the missed
-deadlines and the twin's watchdog events.
+deadlines, the twin's watchdog events and the controller's fault (a run with either is the
+machine's, not the bridge's: docs/protocol.md).
 
     python scripts/bridge_vs_lockstep.py [--repeats N] [SCENARIO ...]
 """
@@ -31,8 +32,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
     print("| scenario | run | detection (ms vs lock-step) | release (ms) | max force (bridge / lock-step, N) "
-          "| missed deadlines (longest run) | watchdog |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|")
+          "| missed deadlines (longest run) | watchdog | controller fault |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|")
     for name in args.scenarios:
         sc = load_scenario(name)
         ref = build(sc, warn=False).run().metrics
@@ -45,7 +46,7 @@ def main() -> None:
                 f"| {name} | {k + 1} | {ms(m.detection_s, ref.detection_s)} | "
                 f"{ms(m.release_s, ref.release_s)} | {m.max_contact_force_N:.1f} / "
                 f"{ref.max_contact_force_N:.1f} | {b['missed_deadlines']} ({b['max_consecutive_missed']}) | "
-                f"{brakes} |",
+                f"{brakes} | {m.fault or 'none'} |",
                 flush=True,
             )
 

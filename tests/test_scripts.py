@@ -111,9 +111,19 @@ def test_contact_substeps_sees_what_the_run_logs():
 
 @pytest.mark.wall_clock
 def test_bridge_vs_lockstep_runs_a_scenario_across_the_bridge():
-    out = script("bridge_vs_lockstep", "--repeats", "1", "platform_collision_0.25")
-    row = next(line for line in out.splitlines() if line.startswith("| platform_collision_0.25 |"))
-    cells = [c.strip() for c in row.strip("|").split("|")]
-    assert cells[2] != "-", "the bridged run detected nothing"  # detection vs lock-step, ms
+    """The script's row for a collision: detected across the bridge, both forces measured. A run in
+    which the drives braked or the controller tripped is the loaded machine's (the bridge's own
+    tests' rule, tests/test_bridge_targets.py): it is run again, at most 3 times."""
+    rows = []
+    for _ in range(3):
+        out = script("bridge_vs_lockstep", "--repeats", "1", "platform_collision_0.25")
+        row = next(line for line in out.splitlines() if line.startswith("| platform_collision_0.25 |"))
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        rows.append(row)
+        if cells[6] == "none" and cells[7] == "none":  # no watchdog brake, no controller fault
+            break
+    else:
+        pytest.fail("no run without a brake or a trip in 3: " + " ".join(rows))
+    assert cells[2] != "-", f"the bridged run detected nothing: {row}"  # detection vs lock-step, ms
     bridged, lockstep = (float(f) for f in cells[4].split(" / "))
     assert lockstep > 0 and bridged > 0
