@@ -492,12 +492,12 @@ def bench(
     wall time of `reproduce --quick`, each beside this machine's yardstick (a NumPy 3x3 solve timed
     in the same run) and its design target (met or missed). The timed pieces take under a minute;
     `reproduce --quick` adds 2-10 min on 2 cores (README, "Benchmarks")."""
-    from .studies.bench import machine, run_bench, target_met, target_text
+    from .studies.bench import load_average, machine, run_bench, target_met, target_text
 
     before = machine()
     # plain progress lines, no live spinner: its refresh thread would take the GIL from the timed loops
     res = run_bench(lambda name: console.print(f"benchmarking {name} ..."), with_reproduce=reproduce, cycles=cycles)
-    after = machine()
+    load_after = load_average()
     yardstick = res["reference_numpy_solve3_us"]["median"]
     t = Table(title="parasafe bench (one core of this machine)")
     for c in ("quantity", "median", "p99", "p99.9", "max", "in yardsticks", "target", "met"):
@@ -521,14 +521,14 @@ def bench(
         f"targets missed: {', '.join(missed) if missed else 'none'}",
         highlight=False,
     )
-    load = f"{before['load_average_1min']:g} -> {after['load_average_1min']:g}"
+    load = f"{before['load_average_1min']:g} -> {load_after:g}"
     console.print(
         f"machine: {before['cpu']}, {before['logical_cpus']} logical CPUs, load average (1 min) {load}; "
         f"{before['date_utc']}; core built by {before['core_compiler']}",
         highlight=False,
     )
     res["targets_missed"] = missed
-    res["machine"] = {**before, "load_average_1min_after": after["load_average_1min"]}
+    res["machine"] = {**before, "load_average_1min_after": load_after}
     if json_out:
         json_out.parent.mkdir(parents=True, exist_ok=True)
         json_out.write_text(json.dumps(res, indent=2) + "\n")

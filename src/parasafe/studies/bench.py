@@ -249,6 +249,11 @@ def _cpu_model() -> str:
     return platform.processor() or platform.machine()
 
 
+def load_average() -> float:
+    """The 1-minute load average: how many other jobs share the cores."""
+    return round(os.getloadavg()[0], 2)
+
+
 def machine() -> dict:
     """Where and when the figures were measured: a run's JSON is only comparable to another's with
     this beside it (the load average says how many other jobs shared the cores)."""
@@ -256,7 +261,7 @@ def machine() -> dict:
 
     return {
         "date_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        "load_average_1min": round(os.getloadavg()[0], 2),
+        "load_average_1min": load_average(),
         "cpu": _cpu_model(),
         "logical_cpus": os.cpu_count(),
         "python": platform.python_version(),

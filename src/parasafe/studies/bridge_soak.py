@@ -368,8 +368,15 @@ class BridgeSoak:
         counts = EpisodeCounts.of(eps)
         oks = ("detection_ok", "release_ok", "force_ok")
         mismatched = [e["episode"] for e in eps if not all(e["differences"][k] for k in oks)]
-        keys = ("cycles", "missed_deadlines", "missed_deadlines_fraction", "max_consecutive_missed")
-        deadlines: dict[str, Any] = {key: bridge[key] for key in (*keys, "jitter_us", "compute_us")}
+        keys = (
+            "cycles",
+            "missed_deadlines",
+            "missed_deadlines_fraction",
+            "max_consecutive_missed",
+            "jitter_us",
+            "compute_us",
+        )
+        deadlines: dict[str, Any] = {key: bridge[key] for key in keys}
         p99 = deadlines["jitter_us"]["p99"]
         return BridgeSoakSummary(
             **asdict(counts),
