@@ -12,10 +12,10 @@ rest").
 from __future__ import annotations
 
 import argparse
-import tomllib
 
 import numpy as np
 
+from parasafe.experiments.scenario import key_values
 from parasafe.studies.soak import Soak, SoakSettings
 
 
@@ -27,7 +27,7 @@ def main() -> None:
     ap.add_argument("--tail", type=float, default=0.6, help="s of the episode's end to print")
     ap.add_argument("--every", type=int, default=20, help="print every this many cycles")
     a = ap.parse_args()
-    sets = tuple((k, tomllib.loads(f"v = {v}")["v"]) for k, _, v in (s.partition("=") for s in a.sets))
+    sets = key_values(a.sets)
     soak = Soak(SoakSettings(seed=a.seed, settings=sets))
     soak.run_to(a.episode)
     rows: list[list[float]] = []

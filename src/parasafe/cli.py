@@ -1116,21 +1116,10 @@ study_app = typer.Typer(no_args_is_help=True, help="Studies that look for failur
 app.add_typer(study_app, name="study")
 
 
-def _key_values(items: list[str]) -> tuple[tuple[str, object], ...]:
-    """KEY=VALUE items as (key, value): the value read as TOML (true, 0.4, [1, 2]) or else as text."""
-    import tomllib
+def _key_values(items: list[str]) -> tuple:
+    from .experiments.scenario import key_values  # on use: the CLI starts without the scenario layer
 
-    out = []
-    for item in items:
-        key, eq, text = item.partition("=")
-        if not eq or not key.strip():
-            raise InputError(f"--set {item!r}: must be KEY=VALUE, e.g. controller.reaction.brake_back=false")
-        try:
-            value = tomllib.loads(f"v = {text}")["v"]
-        except tomllib.TOMLDecodeError:
-            value = text
-        out.append((key.strip(), value))
-    return tuple(out)
+    return key_values(items)
 
 
 @study_app.command("clamping")

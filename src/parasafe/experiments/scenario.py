@@ -441,6 +441,24 @@ def _renamed(
     return raw
 
 
+def key_values(items: Iterable[str]) -> tuple[tuple[str, Any], ...]:
+    """KEY=VALUE items (``--set``) as (key, value) pairs for ``Scenario.replace``: the value read as
+    TOML (true, 0.4, [1, 2]) or else as text; InputError for an item without a key."""
+    import tomllib
+
+    out = []
+    for item in items:
+        key, eq, text = item.partition("=")
+        if not eq or not key.strip():
+            raise InputError(f"--set {item!r}: must be KEY=VALUE, e.g. controller.reaction.brake_back=false")
+        try:
+            value = tomllib.loads(f"v = {text}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text
+        out.append((key.strip(), value))
+    return tuple(out)
+
+
 def with_keys(raw: dict, changes: dict, source: str = "<dict>") -> dict:
     """The scenario table ``raw`` (file form) with ``changes`` set: nested tables or dotted keys in
     file units (old names read as the new ones), tables merged key by key, None removing a key."""
