@@ -6,6 +6,7 @@ import functools
 import json
 import logging
 import sys
+from collections.abc import Collection, Iterable
 from dataclasses import asdict
 from pathlib import Path
 from typing import Annotated
@@ -18,18 +19,14 @@ from rich.table import Table
 from . import __version__
 from .errors import InputError, ParasafeError
 
-app = typer.Typer(
-    add_completion=False,
-    no_args_is_help=True,
-    help="Safe collision and clamping reaction for parallel robots, on a MuJoCo twin of the 3-RRR bench.",
-)
+app = typer.Typer(add_completion=False, no_args_is_help=True)  # its help: the callback's docstring
 # wide enough for the result tables also when the output is not a terminal (CI logs, pipes)
 console = Console(width=None if sys.stdout.isatty() else 150)
 err_console = Console(stderr=True, width=None if sys.stderr.isatty() else 150)
 
 
-# what a user's bad input or a missing/unwritable file raises; anything else is a bug and keeps its traceback
 STRATEGY_KEY = "controller.reaction.strategy"  # what --strategy overrides
+# what a user's bad input or a missing/unwritable file raises; anything else is a bug and keeps its traceback
 EXPECTED_ERRORS = (ParasafeError, FileNotFoundError, PermissionError, IsADirectoryError, NotADirectoryError)
 
 
@@ -68,6 +65,11 @@ def _options(
     """Safe collision and clamping reaction for parallel robots, on a MuJoCo twin of the 3-RRR bench."""
 
 
+def _print_error(exc: Exception) -> None:
+    # escape: a value such as "[name]" in the message is text, not Rich markup
+    err_console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True)
+
+
 def _friendly(fn):
     """Bad input ends with a one-line error and exit status 2, not a traceback."""
 
@@ -76,8 +78,7 @@ def _friendly(fn):
         try:
             return fn(*args, **kwargs)
         except EXPECTED_ERRORS as exc:
-            # escape: a value such as "[name]" in the message is text, not Rich markup
-            err_console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True)
+            _print_error(exc)
             raise typer.Exit(code=2) from None
 
     return wrapper
@@ -99,25 +100,49 @@ def _fmt(v, digits=1):
     return str(v)
 
 
+def _table(
+    title: str,
+    columns: Iterable[str],
+    rows: Iterable[Iterable[str]],
+    *,
+    right: Collection[str] = (),
+    caption: str | None = None,
+    fold: bool = False,
+) -> Table:
+    """A table of text cells; the columns named in ``right`` (figures) right-justified, ``fold``: long
+    cells wrap instead of being cut."""
+    t = Table(title=title, caption=caption)
+    for c in columns:
+        t.add_column(c, justify="right" if c in right else "left", overflow="fold" if fold else "ellipsis")
+    for row in rows:
+        t.add_row(*row)
+    return t
+
+
+def quantities(title: str, rows: Iterable[tuple[str, str]]) -> Table:
+    """A table of quantities and their values."""
+    return _table(title, ("quantity", "value"), rows, right=("value",))
+
+
+RESULT_COLUMNS = (
+    "scenario",
+    "reaction",
+    "detected",
+    "detection delay ms",
+    "max force N",
+    "reaction to release ms",
+    "released",
+    "pressed harder",
+    "on the person at the end N",
+    "zero-g",
+    "ISO/TS 15066",
+    "fault",
+)
+
+
 def results_table(rows: list, title: str) -> Table:
-    t = Table(title=title)
-    for col in (
-        "scenario",
-        "reaction",
-        "detected",
-        "detection delay ms",
-        "max force N",
-        "reaction to release ms",
-        "released",
-        "pressed harder",
-        "on the person at the end N",
-        "zero-g",
-        "ISO/TS 15066",
-        "fault",
-    ):
-        t.add_column(col, justify="right" if "ms" in col or " N" in col else "left", overflow="fold")
-    for m in rows:
-        t.add_row(
+    cells = (
+        (
             m.scenario,
             m.reaction,
             _fmt(m.detected),
@@ -131,7 +156,10 @@ def results_table(rows: list, title: str) -> Table:
             "-" if m.iso_ts_15066 is None else m.iso_ts_15066.status,
             m.fault or "",
         )
-    return t
+        for m in rows
+    )
+    right = [c for c in RESULT_COLUMNS if "ms" in c or " N" in c]
+    return _table(title, RESULT_COLUMNS, cells, right=right, fold=True)
 
 
 @app.command()
@@ -159,16 +187,35 @@ def demo(
     console.print(f"plots and logs in {out}/ (platform_collision.png, clamping.png, */contact.png)")
 
 
-def _load(names: list[str], strategy: str | None, preset: str | None = None, sets: tuple = ()):
-    """The scenarios, with the preset, then --strategy, then the --set keys on top."""
+def _key_values(items: list[str]) -> tuple:
+    from .experiments.scenario import key_values  # on use: the CLI starts without the scenario layer
+
+    return key_values(items)
+
+
+def _load(names: list[str], strategy: str | None, preset: str | None, sets: list[str]):
+    """The scenarios, with the preset, then --strategy, then the --set keys (KEY=VALUE) on top."""
     from .experiments.presets import with_preset
     from .experiments.scenario import load_scenario, scenario_files
 
+    changes = {**({STRATEGY_KEY: strategy} if strategy is not None else {}), **dict(_key_values(sets))}
     scs = [load_scenario(f) for f in scenario_files(names)]
     if preset is not None:
         scs = [with_preset(sc, preset) for sc in scs]
-    changes = {**({STRATEGY_KEY: strategy} if strategy is not None else {}), **dict(sets)}
     return [sc.replace(changes) for sc in scs] if changes else scs
+
+
+def _load_one(name: str, strategy: str | None):
+    """One scenario file or shipped name, with --strategy on top."""
+    from .experiments.scenario import load_scenario
+
+    sc = load_scenario(name)
+    return sc if strategy is None else sc.replace({STRATEGY_KEY: strategy})
+
+
+def _check_duration(duration: float | None) -> None:
+    if duration is not None and not duration > 0:
+        raise InputError(f"--duration must be > 0 s, got {duration}")
 
 
 @app.command("run")
@@ -207,69 +254,60 @@ def run_cmd(
     summary.csv. Every scenario is checked before the first one runs. With --bridge: one scenario,
     the twin and the controller in two processes, plus bridge.json (deadline and packet statistics)."""
     _setup_logging(verbose)
-    from .experiments.build import build
+    if bridge or fault or stand_in:
+        _not_with_bridge(model=model, strategy=strategy, preset=preset, workers=workers, set=sets or None)
+        _run_bridged(scenarios, out, fault, cpu, duration, stand_in)
+        return
+    scs = _load(scenarios, strategy, preset, sets)
+    if len(scs) == 1:
+        _run_one(scs[0], out, model)
+    else:
+        _run_many(scs, out, model, workers)
+
+
+def _run_one(sc, out: Path | None, model: Path | None) -> None:
     from .experiments.run import run, write
 
-    if bridge or fault or stand_in:
-        _run_bridged(
-            scenarios,
-            out,
-            fault,
-            cpu,
-            duration,
-            stand_in,
-            model=model,
-            strategy=strategy,
-            preset=preset,
-            workers=workers,
-            set=sets or None,
-        )
-        return
-    scs = _load(scenarios, strategy, preset, _key_values(sets))
-    if len(scs) == 1:
-        sc = scs[0]
-        res = run(sc, model_dir=model)
-        out = out or Path("out") / sc.name
-        write(res, out)
-        console.print(results_table([res.metrics], sc.name))
-        console.print(f"wrote {out}/metrics.json, log.npz, contact.png")
-        return
+    res = run(sc, model_dir=model)
+    out = out or Path("out") / sc.name
+    write(res, out)
+    console.print(results_table([res.metrics], sc.name))
+    console.print(f"wrote {out}/metrics.json, log.npz, contact.png")
+
+
+def _run_many(scs: list, out: Path | None, model: Path | None, workers: int | None) -> None:
     from .experiments.batch import run_batch
+    from .experiments.build import build
+    from .experiments.metrics import RunMetrics
 
     for sc in scs:  # reject a bad one before any runs
         build(sc, model_dir=model, warn=False)
     out = out or Path("out")
     rows = run_batch(scs, out, model, workers)
-    from .experiments.metrics import RunMetrics
-
     files = [Path(r["out"]) / "metrics.json" for r in rows]
     metrics = [RunMetrics.from_json(json.loads(f.read_text()), str(f)) for f in files]
     console.print(results_table(metrics, f"{len(rows)} runs"))
     console.print(f"wrote {len(rows)} run directories and {out}/summary.csv")
 
 
+def _not_with_bridge(**options) -> None:
+    given = [f"--{k}" for k, v in options.items() if v is not None]
+    if given:
+        raise InputError(f"{', '.join(given)}: not with --bridge (both processes read the scenario file as it is)")
+
+
 def _run_bridged(
-    scenarios: list[str],
-    out: Path | None,
-    fault: list[str],
-    cpu: int,
-    duration: float | None,
-    stand_in: bool,
-    **not_with_bridge,
+    scenarios: list[str], out: Path | None, fault: list[str], cpu: int, duration: float | None, stand_in: bool
 ) -> None:
     from .bridge.control import check_cpu
     from .experiments.bridged import faults_from, run_bridged
     from .experiments.scenario import load_scenario
 
-    given = [f"--{k}" for k, v in not_with_bridge.items() if v is not None]
-    if given:
-        raise InputError(f"{', '.join(given)}: not with --bridge (both processes read the scenario file as it is)")
     if len(scenarios) != 1:
         raise InputError(f"--bridge runs one scenario, got {len(scenarios)}")
     check_cpu(cpu)
     faults = faults_from(fault)
-    if duration is not None and not duration > 0:
-        raise InputError(f"--duration must be > 0 s, got {duration}")
+    _check_duration(duration)
     sc = load_scenario(scenarios[0])
     out = out or Path("out") / f"{sc.name}_bridge"
     res, b = run_bridged(sc, out, faults, cpu, duration=duration, stand_in=stand_in)
@@ -278,39 +316,41 @@ def _run_bridged(
     console.print(f"wrote {out}/metrics.json, log.npz, contact.png, bridge.json")
 
 
-def quantities(title: str, rows: list[tuple[str, str]]) -> Table:
-    """A table of quantities and their values."""
-    t = Table(title=title)
-    t.add_column("quantity")
-    t.add_column("value", justify="right")
-    for k, v in rows:
-        t.add_row(k, v)
-    return t
+PERCENTILES = ("median", "p99", "p99.9", "max")
 
 
-def bridge_table(b: dict) -> Table:
-    def pct(d: dict | None) -> str:
-        if not d or d.get("median") is None:
-            return "-"
-        return " / ".join(f"{d[k]:.1f}" for k in ("median", "p99", "p99.9", "max"))
+def _percentiles(d: dict | None) -> str:
+    if not d or d.get("median") is None:
+        return "-"
+    return " / ".join(f"{d[k]:.1f}" for k in PERCENTILES)
 
-    p = b["packets"]
-    rows = [
+
+def _deadline_rows(b: dict, percentiles=_percentiles) -> list[tuple[str, str]]:
+    """The controller loop's rows of a bridge.json (run --bridge, soak --bridge)."""
+    return [
         ("controller cycles (fresh measurements)", _fmt(b["cycles"])),
         (
             "missed deadlines (fraction, longest run)",
             f"{_fmt(b['missed_deadlines'])} ({_fmt(b['missed_deadlines_fraction'], 5)}, "
             f"{_fmt(b['max_consecutive_missed'])})",
         ),
-        ("cycle start jitter median / p99 / p99.9 / max (us)", pct(b["jitter_us"])),
-        ("compute median / p99 / p99.9 / max (us)", pct(b["compute_us"])),
-        ("twin send to controller start (us)", pct(b["latency_us"])),
-        (
-            "packets lost / late / duplicated / reordered / corrupt",
-            " / ".join(_fmt(p[k]) for k in ("lost", "late", "duplicated", "reordered", "corrupt")),
-        ),
+        ("cycle start jitter median / p99 / p99.9 / max (us)", percentiles(b["jitter_us"])),
+        ("compute median / p99 / p99.9 / max (us)", percentiles(b["compute_us"])),
+    ]
+
+
+def _packets_row(b: dict) -> tuple[str, str]:
+    counts = " / ".join(_fmt(b["packets"][k]) for k in ("lost", "late", "duplicated", "reordered", "corrupt"))
+    return ("packets lost / late / duplicated / reordered / corrupt", counts)
+
+
+def bridge_table(b: dict) -> Table:
+    rows = [
+        *_deadline_rows(b),
+        ("twin send to controller start (us)", _percentiles(b["latency_us"])),
+        _packets_row(b),
         ("watchdog events", ", ".join(f"{e['event']} at {e['t']:.3f} s" for e in b["watchdog_events"]) or "none"),
-        ("twin loop jitter median / p99 / p99.9 / max (us)", pct(b["twin"]["jitter_us"])),
+        ("twin loop jitter median / p99 / p99.9 / max (us)", _percentiles(b["twin"]["jitter_us"])),
         ("real-time set-up: controller / twin", f"{_rt(b['controller'])} / {_rt(b['twin'])}"),
     ]
     return quantities("bridge: the controller's real-time loop and the packets", rows)
@@ -354,8 +394,7 @@ def serve_twin(
 
     faults = faults_from(fault, seed)
     sc = load_scenario(scenario)
-    if duration is not None and not duration > 0:
-        raise InputError(f"--duration must be > 0 s, got {duration}")
+    _check_duration(duration)
     summary = serve(sc, port, out, faults, host=host, announce=lambda line: print(line, flush=True), duration=duration)
     console.print(f"twin ended ({summary['ended']}); wrote {out}/twin.npz, twin.json")
 
@@ -410,7 +449,7 @@ def check(
             _check_one(path)
         except EXPECTED_ERRORS as exc:
             bad += 1
-            err_console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True)
+            _print_error(exc)
     if bad:
         if len(paths) > 1:
             err_console.print(f"{bad} of {len(paths)} scenarios cannot run", highlight=False)
@@ -463,19 +502,11 @@ def scenarios(
         if markdown:
             typer.echo(keys_markdown(), nl=False)
             return
-        t = Table(title="scenario keys (docs/scenario.md)")
-        for c in ("key", "default", "unit", "meaning"):
-            t.add_column(c)
-        for row in schema_rows():
-            t.add_row(*(escape(v) for v in row))
-        console.print(t)
+        rows = ([escape(v) for v in row] for row in schema_rows())
+        console.print(_table("scenario keys (docs/scenario.md)", ("key", "default", "unit", "meaning"), rows))
         return
-    t = Table(title="shipped scenarios (parasafe run NAME; parasafe scenarios --show NAME)")
-    t.add_column("name")
-    t.add_column("description")
-    for name in library():
-        t.add_row(name, load_scenario(name).description)
-    console.print(t)
+    title = "shipped scenarios (parasafe run NAME; parasafe scenarios --show NAME)"
+    console.print(_table(title, ("name", "description"), ((n, load_scenario(n).description) for n in library())))
 
 
 @app.command()
@@ -499,10 +530,7 @@ def bench(
     res = run_bench(lambda name: console.print(f"benchmarking {name} ..."), with_reproduce=reproduce, cycles=cycles)
     load_after = load_average()
     yardstick = res["reference_numpy_solve3_us"]["median"]
-    t = Table(title="parasafe bench (one core of this machine)")
-    for c in ("quantity", "median", "p99", "p99.9", "max", "in yardsticks", "target", "met"):
-        t.add_column(c)
-    missed = []
+    rows, missed = [], []
     for name, v in res.items():
         met = target_met(name, v, yardstick)
         if met is False:
@@ -511,11 +539,12 @@ def bench(
         target = target_text(name) if met is not None else ""
         for label, figure in _parts(name, v):
             if isinstance(figure, dict):
-                cells = [f"{figure[s]:.1f}" for s in ("median", "p99", "p99.9", "max")]
-                t.add_row(label, *cells, f"{figure['median'] / yardstick:.1f}", target, mark)
+                cells = [f"{figure[s]:.1f}" for s in PERCENTILES] + [f"{figure['median'] / yardstick:.1f}"]
             else:
-                t.add_row(label, "-" if figure is None else f"{figure}", "", "", "", "", target, mark)
-    console.print(t)
+                cells = ["-" if figure is None else f"{figure}", "", "", "", ""]
+            rows.append([label, *cells, target, mark])
+    columns = ("quantity", *PERCENTILES, "in yardsticks", "target", "met")
+    console.print(_table("parasafe bench (one core of this machine)", columns, rows))
     console.print(
         f"yardstick: numpy.linalg.solve of a 3x3 system, median {yardstick:.1f} us on this machine now; "
         f"targets missed: {', '.join(missed) if missed else 'none'}",
@@ -582,12 +611,9 @@ def render(
     from .viz.render import prepare_gl_env
 
     prepare_gl_env()  # before anything imports mujoco: a headless OpenGL backend
-    from .experiments.scenario import load_scenario
     from .viz.render import render_scenario
 
-    sc = load_scenario(scenario)
-    if strategy is not None:
-        sc = sc.replace({STRATEGY_KEY: strategy})
+    sc = _load_one(scenario, strategy)
     with console.status(f"rendering {sc.name}") as status:
 
         def progress(done, total):
@@ -630,34 +656,31 @@ def view(
     problem = display_problem()
     if problem:
         raise ParasafeError(problem)
-    from .experiments.scenario import load_scenario
     from .viz.viewer import view as run_viewer
 
-    sc = load_scenario(scenario)
-    if strategy is not None:
-        sc = sc.replace({STRATEGY_KEY: strategy})
+    sc = _load_one(scenario, strategy)
     try:
         run_viewer(sc, model_dir=model, realtime=realtime, report=lambda msg: console.print(msg, highlight=False))
     except KeyboardInterrupt:
         pass
 
 
+ROBUSTNESS_COLUMNS = (
+    "fault",
+    "false det. (free)",
+    "missed",
+    "max force N",
+    "max release ms collision / clamping",
+    "unreleased",
+    "max |F^|/eps_r before contact",
+    "max |tau|/limit",
+    "trips",
+)
+
+
 def robustness_table(summary: list, title: str) -> Table:
-    t = Table(title=title)
-    for col in (
-        "fault",
-        "false det. (free)",
-        "missed",
-        "max force N",
-        "max release ms collision / clamping",
-        "unreleased",
-        "max |F^|/eps_r before contact",
-        "max |tau|/limit",
-        "trips",
-    ):
-        t.add_column(col, justify="left" if col in ("fault", "trips") else "right")
-    for s in summary:
-        t.add_row(
+    cells = (
+        (
             s.fault + (" (stress)" if s.level == "stress" else ""),
             f"{s.false_detections_free}/{s.free_runs}",
             f"{s.missed_contacts}/{s.contact_runs}",
@@ -668,7 +691,9 @@ def robustness_table(summary: list, title: str) -> Table:
             _fmt(s.max_torque_ratio, 2),
             s.trip_codes or "0",
         )
-    return t
+        for s in summary
+    )
+    return _table(title, ROBUSTNESS_COLUMNS, cells, right=ROBUSTNESS_COLUMNS[1:-1])
 
 
 @app.command()
@@ -724,6 +749,10 @@ def soak(
         return
     if fault:
         raise InputError("--fault: only with --bridge")
+    _soak_twin(minutes, seed, out, estimator, sets)
+
+
+def _soak_twin(minutes: float, seed: int, out: Path | None, estimator: str | None, sets: list[str]) -> None:
     from .studies.soak import DRIFT_ALLOWANCE, DRIFT_GROWTH
     from .studies.soak import soak as run_soak
 
@@ -733,11 +762,7 @@ def soak(
         ("wall time", f"{s.wall_s:.1f} s"),
         ("cycles per second", f"{s.cycles_per_s:.0f} (x{s.realtime_factor:.2f} real time)"),
         ("episodes (contact-free)", f"{s.episodes} ({s.contact_free_episodes})"),
-        (
-            "contacts placed / touched / detectable / detected / released",
-            f"{s.contacts_placed} / {s.contacts_touched} / {s.contacts_detectable} / "
-            f"{s.contacts_detected} / {s.contacts_released}",
-        ),
+        _contacts_row(s),
         (
             "gentle contacts (below eps_r by design): count, max force",
             f"{s.gentle_contacts}, " + _fmt(s.gentle_contacts_max_force_N) + " N",
@@ -747,10 +772,7 @@ def soak(
         ("probes at rest: turns / found the drives' friction", f"{s.rest_probes} / {s.rest_probes_free}"),
         ("max contact force", _fmt(s.max_contact_force_N) + " N"),
         ("max reaction to release", _fmt(s.max_reaction_to_release_ms, 0) + " ms"),
-        (
-            "supervisor trips",
-            f"{s.supervisor_trips}" + "".join(f"; {x['reason']} (episode {x['episode']})" for x in s.trips),
-        ),
+        _trips_row(s),
         ("max |F^| contact-free (N, N, Nm)", ", ".join(f"{v:.2f}" for v in s.max_free_F_hat)),
         ("max |F^| / detector's threshold, contact-free", f"{s.max_free_threshold_ratio:.3f} (limit 1)"),
         ("max |F^| at rest / threshold floor", f"{s.max_rest_F_hat_ratio:.3f} (limit 1)"),
@@ -773,12 +795,28 @@ def soak(
         ),
     ]
     console.print(quantities(f"parasafe soak: {s.minutes:g} simulated minutes, seed {s.seed}", rows))
-    console.print(
-        "soak "
-        + ("[bold green]passed[/]" if s.ok else "[bold red]FAILED[/]")
-        + (f"; wrote {out}/soak.json" if out else "")
+    _verdict("soak", s.ok, f"; wrote {out}/soak.json" if out else "")
+
+
+def _contacts_row(s) -> tuple[str, str]:
+    return (
+        "contacts placed / touched / detectable / detected / released",
+        f"{s.contacts_placed} / {s.contacts_touched} / {s.contacts_detectable} / "
+        f"{s.contacts_detected} / {s.contacts_released}",
     )
-    if not s.ok:
+
+
+def _trips_row(s) -> tuple[str, str]:
+    return (
+        "supervisor trips",
+        f"{s.supervisor_trips}" + "".join(f"; {x['reason']} (episode {x['episode']})" for x in s.trips),
+    )
+
+
+def _verdict(what: str, ok: bool, notes: str) -> None:
+    """The soak's last line: passed or FAILED, then the notes; exit status 1 when it failed."""
+    console.print(f"{what} " + ("[bold green]passed[/]" if ok else "[bold red]FAILED[/]") + notes)
+    if not ok:
         raise typer.Exit(code=1)
 
 
@@ -787,18 +825,11 @@ def _soak_bridged(minutes: float, seed: int, out: Path | None, estimator: str | 
     from .studies.bridge_soak import bridge_soak
 
     s, b, _ = bridge_soak(minutes, seed, out, faults=faults_from(fault, seed), estimator=estimator)
-    t = Table(title=f"parasafe soak --bridge: {s.minutes:g} minutes of wall-clock sessions, seed {s.seed}")
-    t.add_column("quantity")
-    t.add_column("value", justify="right")
     d, ls = s.differences, s.lockstep
     rows = [
         ("episodes (contact-free)", f"{s.episodes} ({s.contact_free_episodes})"),
         ("sessions / wall time", f"{s.session_s:.1f} s / {s.wall_s:.1f} s"),
-        (
-            "contacts placed / touched / detectable / detected / released",
-            f"{s.contacts_placed} / {s.contacts_touched} / {s.contacts_detectable} / "
-            f"{s.contacts_detected} / {s.contacts_released}",
-        ),
+        _contacts_row(s),
         (
             "lock-step: detectable / detected / released",
             f"{ls.contacts_detectable} / {ls.contacts_detected} / {ls.contacts_released}",
@@ -811,46 +842,20 @@ def _soak_bridged(minutes: float, seed: int, out: Path | None, estimator: str | 
         ),
         ("vs lock-step: largest force difference", _fmt(d.max_force_relative, 3) + " (target 0.1)"),
         ("episodes beyond the targets", ", ".join(map(str, d.mismatched_episodes)) or "none"),
-        (
-            "supervisor trips",
-            f"{s.supervisor_trips}" + "".join(f"; {x['reason']} (episode {x['episode']})" for x in s.trips),
-        ),
-    ]
-    p = b["packets"]
-    rows += [
-        ("controller cycles (fresh measurements)", _fmt(b["cycles"])),
-        (
-            "missed deadlines (fraction, longest run)",
-            f"{_fmt(b['missed_deadlines'])} ({_fmt(b['missed_deadlines_fraction'], 5)}, "
-            f"{_fmt(b['max_consecutive_missed'])})",
-        ),
-        ("cycle start jitter median / p99 / p99.9 / max (us)", " / ".join(_fmt(v) for v in b["jitter_us"].values())),
-        ("compute median / p99 / p99.9 / max (us)", " / ".join(_fmt(v) for v in b["compute_us"].values())),
-        (
-            "packets lost / late / duplicated / reordered / corrupt",
-            " / ".join(_fmt(p[k]) for k in ("lost", "late", "duplicated", "reordered", "corrupt")),
-        ),
+        _trips_row(s),
+        # every figure of the percentiles, "-" for each when no cycle ran
+        *_deadline_rows(b, lambda d: " / ".join(_fmt(v) for v in d.values())),
+        _packets_row(b),
         (
             "watchdog events",
             ", ".join(f"{e['event']} (episode {e['episode']}, {e['t']:.3f} s)" for e in b["watchdog_events"]) or "none",
         ),
     ]
-    for k, v in rows:
-        t.add_row(k, v)
-    console.print(t)
-    verdict = s.ok and s.matches_lockstep
-    console.print(
-        "soak --bridge "
-        + ("[bold green]passed[/]" if verdict else "[bold red]FAILED[/]")
-        + (
-            "; deadline targets met"
-            if s.deadlines_ok
-            else "; deadline targets (0.1 %, < 3 in a row, p99 <= 100 us) missed"
-        )
-        + (f"; wrote {out}/soak.json, bridge.json" if out else "")
-    )
-    if not verdict:
-        raise typer.Exit(code=1)
+    title = f"parasafe soak --bridge: {s.minutes:g} minutes of wall-clock sessions, seed {s.seed}"
+    console.print(quantities(title, rows))
+    deadlines = "met" if s.deadlines_ok else "(0.1 %, < 3 in a row, p99 <= 100 us) missed"
+    written = f"; wrote {out}/soak.json, bridge.json" if out else ""
+    _verdict("soak --bridge", s.ok and s.matches_lockstep, f"; deadline targets {deadlines}{written}")
 
 
 @app.command()
@@ -870,13 +875,10 @@ def dataset(
     ds.metadata["file"] = str(out)
     path = ds.save(out)
     s = summary(ds)
-    t = Table(title=f"data set {path} (size {size}, seed {seed})")
-    for c in ("configuration", "collision samples", "clamping samples"):
-        t.add_column(c, justify="left" if c == "configuration" else "right")
-    for name, v in s["per_configuration"].items():
-        t.add_row(name, str(v["collision"]), str(v["clamping"]))
-    t.add_row("all", str(s["collision"]), str(s["clamping"]))
-    console.print(t)
+    counts = [*s["per_configuration"].items(), ("all", s)]
+    rows = ((name, str(v["collision"]), str(v["clamping"])) for name, v in counts)
+    columns = ("configuration", "collision samples", "clamping samples")
+    console.print(_table(f"data set {path} (size {size}, seed {seed})", columns, rows, right=columns[1:]))
     console.print(
         f"{s['samples']} samples (chains 1/2/3: {s['chain']['1']}/{s['chain']['2']}/{s['chain']['3']}) from "
         f"{s['runs_with_samples']} of {s['runs']} runs ({s['runs_discarded']} discarded: wrong body hit "
@@ -928,6 +930,7 @@ def train(
     from .learn.train import train as train_model
 
     ds = load_dataset(dataset_file)
+    # model.json records the command: as typed, or (called from Python, tests) the options that matter
     command = (
         " ".join(["parasafe"] + sys.argv[1:])
         if sys.argv and sys.argv[0].endswith("parasafe")
@@ -937,22 +940,25 @@ def train(
     path, nets = train_model(ds, out, settings, command=command, outer_cv=outer_cv)
     res = evaluate(path)
     _print_evaluation(res)
+    _print_training(nets, res.get("outer_cv"))
+    console.print(f"wrote {path}/weights.npz, weights.bin, model.json, confusion.png, evaluation.json")
+
+
+def _print_training(nets: dict, cv: dict | None) -> None:
+    """Each network's grid-search choice, and the held-out configurations of --outer-cv."""
     for name, n in nets.items():
         console.print(
             f"{name} network: {n.best['layers']} x {n.best['neurons']} tanh, alpha {n.best['alpha']:g} "
             f"(grid-search score {n.best['score']:.3f})",
             highlight=False,
         )
-    cv = res.get("outer_cv")
-    if cv:
-        for h, fold in cv["folds"].items():
-            console.print(
-                f"held out configuration {h}: balanced accuracy collision/clamping "
-                f"{100 * fold['clamping']['balanced_accuracy']:.1f} %, chain "
-                f"{100 * fold['chain']['balanced_accuracy']:.1f} %",
-                highlight=False,
-            )
-    console.print(f"wrote {path}/weights.npz, weights.bin, model.json, confusion.png, evaluation.json")
+    for h, fold in (cv["folds"] if cv else {}).items():
+        console.print(
+            f"held out configuration {h}: balanced accuracy collision/clamping "
+            f"{100 * fold['clamping']['balanced_accuracy']:.1f} %, chain "
+            f"{100 * fold['chain']['balanced_accuracy']:.1f} %",
+            highlight=False,
+        )
 
 
 @app.command()
@@ -1005,19 +1011,15 @@ def closed_loop_cmd(
 
     if model_dir != "default" and not (Path(model_dir) / "model.json").is_file():
         raise InputError(f"{model_dir} is not a model directory (no model.json): train one with `parasafe train`")
-    rows, summ = closed_loop_study(model_dir, size, workers)
+    runs, summ = closed_loop_study(model_dir, size, workers)
     out.mkdir(parents=True, exist_ok=True)
-    write_csv(out / "closed_loop.csv", [asdict(r) for r in rows])
+    write_csv(out / "closed_loop.csv", [asdict(r) for r in runs])
     (out / "closed_loop.json").write_text(json.dumps(summ, indent=1, default=json_default) + "\n")
+    answers = ("collision", "clamping", "none")
     for what in ("classified", "decided"):
         c = summ[what]
-        t = Table(title=f"{what} at detection (runs)")
-        t.add_column("true \\ " + what)
-        for a in ("collision", "clamping", "none"):
-            t.add_column(a, justify="right")
-        for kind, row in c["confusion"].items():
-            t.add_row(kind, *[str(v) for v in row.values()])
-        console.print(t)
+        rows = ((kind, *[str(v) for v in row.values()]) for kind, row in c["confusion"].items())
+        console.print(_table(f"{what} at detection (runs)", ("true \\ " + what, *answers), rows, right=answers))
         chain = "-" if c["chain_accuracy"] is None else f"{100 * c['chain_accuracy']:.1f} %"
         console.print(
             f"{what}: accuracy {100 * c['accuracy']:.1f} %, balanced {100 * c['balanced_accuracy']:.1f} %, "
@@ -1037,16 +1039,14 @@ def _print_evaluation(res: dict) -> None:
 
     for name, rep in res["networks"].items():
         labels = [LABELS[name].get(c, str(c)) for c in rep["classes"]]
-        t = Table(
-            title=f"{TITLES[name]} (row-normalised)",
-            caption=f"held-out configuration "
-            f"{res['holdout_configuration']} ({res.get('holdout_name')}), n = {rep['n']}",
+        rows = (
+            (lab, *["-" if v is None else f"{100 * v:.1f} %" for v in row])
+            for lab, row in zip(labels, rep["confusion_normalized"])
         )
-        t.add_column("true \\ predicted")
-        for lab in labels:
-            t.add_column(lab, justify="right")
-        for lab, row in zip(labels, rep["confusion_normalized"]):
-            t.add_row(lab, *["-" if v is None else f"{100 * v:.1f} %" for v in row])
+        caption = f"held-out configuration {res['holdout_configuration']} ({res.get('holdout_name')}), n = {rep['n']}"
+        t = _table(
+            f"{TITLES[name]} (row-normalised)", ("true \\ predicted", *labels), rows, right=labels, caption=caption
+        )
         console.print(t)
         console.print(
             f"accuracy {100 * rep['accuracy']:.1f} %, balanced {100 * rep['balanced_accuracy']:.1f} %", highlight=False
@@ -1114,12 +1114,6 @@ def estimators_cmd(
 
 study_app = typer.Typer(no_args_is_help=True, help="Studies that look for failures on their own.")
 app.add_typer(study_app, name="study")
-
-
-def _key_values(items: list[str]) -> tuple:
-    from .experiments.scenario import key_values  # on use: the CLI starts without the scenario layer
-
-    return key_values(items)
 
 
 @study_app.command("clamping")
