@@ -84,6 +84,11 @@ def _friendly(fn):
     return wrapper
 
 
+def _command(name: str | None = None, group: typer.Typer = app):
+    """Register a command (on ``group``), every one _friendly."""
+    return lambda fn: group.command(name)(_friendly(fn))
+
+
 def _setup_logging(verbose: bool) -> None:
     logging.basicConfig(
         level=logging.INFO if verbose else logging.WARNING, format="%(levelname)s %(name)s: %(message)s"
@@ -98,6 +103,15 @@ def _fmt(v, digits=1):
     if isinstance(v, float):
         return f"{v:.{digits}f}"
     return str(v)
+
+
+def _each(values: Iterable[float], digits: int) -> str:
+    """A vector's components (per axis, per chain), comma-separated."""
+    return ", ".join(f"{v:.{digits}f}" for v in values)
+
+
+def _percent(share: float | None) -> str:
+    return "-" if share is None else f"{100 * share:.1f} %"
 
 
 def _table(
@@ -162,8 +176,7 @@ def results_table(rows: list, title: str) -> Table:
     return _table(title, RESULT_COLUMNS, cells, right=right, fold=True)
 
 
-@app.command()
-@_friendly
+@_command()
 def demo(
     out: Path = typer.Option(Path("out/demo"), help="output directory"),
     model: Path | None = typer.Option(None, help="classifier model directory (default: shipped)"),
@@ -218,8 +231,7 @@ def _check_duration(duration: float | None) -> None:
         raise InputError(f"--duration must be > 0 s, got {duration}")
 
 
-@app.command("run")
-@_friendly
+@_command("run")
 def run_cmd(
     scenarios: Scenarios,
     out: Path | None = typer.Option(
@@ -366,15 +378,7 @@ def _rt(side: dict | None) -> str:
     return ("SCHED_FIFO" if rt["fifo"] else "normal") + (", memory locked" if rt["locked"] else "")
 
 
-def _parts(name: str, v: object) -> list[tuple[str, object]]:
-    """A bench figure as table rows: itself, or each of its parts (a figure of figures)."""
-    if isinstance(v, dict) and "median" not in v:
-        return [(f"{name} {part}", figure) for part, figure in v.items()]
-    return [(name, v)]
-
-
-@app.command("serve-twin")
-@_friendly
+@_command("serve-twin")
 def serve_twin(
     scenario: Scenario,
     port: int = typer.Option(5555, help="UDP port to listen on (0: any free one; the line printed names it)"),
@@ -399,8 +403,7 @@ def serve_twin(
     console.print(f"twin ended ({summary['ended']}); wrote {out}/twin.npz, twin.json")
 
 
-@app.command("control")
-@_friendly
+@_command("control")
 def control_cmd(
     scenario: Scenario,
     robot: str = typer.Option(..., "--robot", help="the robot: udp://HOST:PORT (parasafe serve-twin)"),
@@ -432,11 +435,8 @@ def control_cmd(
     )
 
 
-@app.command()
-@_friendly
-def check(
-    scenarios: Scenarios,
-):
+@_command()
+def check(scenarios: Scenarios):
     """Validate scenarios without running them: the planned motion, its first contact and the bodies
     touched, and every warning. Every file is checked; each that cannot run gets one error line
     (file, key, value), and the exit status is then 2."""
@@ -485,8 +485,7 @@ def _check_one(path: Path) -> None:
         console.print(f"  [yellow]warning:[/] {escape(w)}", highlight=False)
 
 
-@app.command()
-@_friendly
+@_command()
 def scenarios(
     keys: bool = typer.Option(False, "--keys", help="list every scenario key with its default and unit"),
     markdown: bool = typer.Option(False, "--markdown", help="with --keys: the markdown table of docs/scenario.md"),
@@ -509,8 +508,7 @@ def scenarios(
     console.print(_table(title, ("name", "description"), ((n, load_scenario(n).description) for n in library())))
 
 
-@app.command()
-@_friendly
+@_command()
 def bench(
     json_out: Path | None = typer.Option(None, "--json", help="also write the figures as JSON"),
     reproduce: bool = typer.Option(True, help="also time `parasafe reproduce --quick` (see its --help)"),
@@ -523,28 +521,15 @@ def bench(
     wall time of `reproduce --quick`, each beside this machine's yardstick (a NumPy 3x3 solve timed
     in the same run) and its design target (met or missed). The timed pieces take under a minute;
     `reproduce --quick` adds 2-10 min on 2 cores (README, "Benchmarks")."""
-    from .studies.bench import load_average, machine, run_bench, target_met, target_text
+    from .studies.bench import load_average, machine, run_bench, target_met
 
     before = machine()
     # plain progress lines, no live spinner: its refresh thread would take the GIL from the timed loops
     res = run_bench(lambda name: console.print(f"benchmarking {name} ..."), with_reproduce=reproduce, cycles=cycles)
     load_after = load_average()
     yardstick = res["reference_numpy_solve3_us"]["median"]
-    rows, missed = [], []
-    for name, v in res.items():
-        met = target_met(name, v, yardstick)
-        if met is False:
-            missed.append(name)
-        mark = {None: "", True: "yes", False: "[bold red]MISSED[/]"}[met]
-        target = target_text(name) if met is not None else ""
-        for label, figure in _parts(name, v):
-            if isinstance(figure, dict):
-                cells = [f"{figure[s]:.1f}" for s in PERCENTILES] + [f"{figure['median'] / yardstick:.1f}"]
-            else:
-                cells = ["-" if figure is None else f"{figure}", "", "", "", ""]
-            rows.append([label, *cells, target, mark])
-    columns = ("quantity", *PERCENTILES, "in yardsticks", "target", "met")
-    console.print(_table("parasafe bench (one core of this machine)", columns, rows))
+    missed = [name for name, v in res.items() if target_met(name, v, yardstick) is False]
+    console.print(_bench_table(res, yardstick))
     console.print(
         f"yardstick: numpy.linalg.solve of a 3x3 system, median {yardstick:.1f} us on this machine now; "
         f"targets missed: {', '.join(missed) if missed else 'none'}",
@@ -566,8 +551,33 @@ def bench(
         raise typer.Exit(code=1)
 
 
-@app.command()
-@_friendly
+def _parts(name: str, v: object) -> list[tuple[str, object]]:
+    """A bench figure as table rows: itself, or each of its parts (a figure of figures)."""
+    if isinstance(v, dict) and "median" not in v:
+        return [(f"{name} {part}", figure) for part, figure in v.items()]
+    return [(name, v)]
+
+
+def _bench_table(res: dict, yardstick: float) -> Table:
+    """A row per figure (per part of a figure of figures), its percentiles and its target, met or missed."""
+    from .studies.bench import target_met, target_text
+
+    rows = []
+    for name, v in res.items():
+        met = target_met(name, v, yardstick)
+        mark = {None: "", True: "yes", False: "[bold red]MISSED[/]"}[met]
+        target = target_text(name) if met is not None else ""
+        for label, figure in _parts(name, v):
+            if isinstance(figure, dict):
+                cells = [f"{figure[s]:.1f}" for s in PERCENTILES] + [f"{figure['median'] / yardstick:.1f}"]
+            else:
+                cells = ["-" if figure is None else f"{figure}", "", "", "", ""]
+            rows.append([label, *cells, target, mark])
+    columns = ("quantity", *PERCENTILES, "in yardsticks", "target", "met")
+    return _table("parasafe bench (one core of this machine)", columns, rows)
+
+
+@_command()
 def reproduce(
     out: Path = typer.Option(Path("out/reproduce"), help="output directory"),
     quick: bool = typer.Option(
@@ -589,8 +599,7 @@ def reproduce(
     )
 
 
-@app.command()
-@_friendly
+@_command()
 def render(
     scenario: Scenario,
     out: Path = typer.Option(..., "--out", help="video file: .mp4 (H.264) or .gif"),
@@ -639,8 +648,7 @@ def render(
     )
 
 
-@app.command()
-@_friendly
+@_command()
 def view(
     scenario: Scenario,
     model: Model = None,
@@ -696,8 +704,7 @@ def robustness_table(summary: list, title: str) -> Table:
     return _table(title, ROBUSTNESS_COLUMNS, cells, right=ROBUSTNESS_COLUMNS[1:-1])
 
 
-@app.command()
-@_friendly
+@_command()
 def robustness(
     out: Path = typer.Option(Path("out/robustness"), help="output directory"),
     quick: bool = typer.Option(False, "--quick", help="3 contact scenarios and 1 free motion per fault"),
@@ -717,8 +724,7 @@ def robustness(
     console.print(f"wrote {out}/robustness.csv, robustness_runs.csv, robustness.json, robustness.png, report.md")
 
 
-@app.command()
-@_friendly
+@_command()
 def soak(
     minutes: float = typer.Option(10.0, help="simulated minutes (10 = 600k cycles at 1 kHz)"),
     seed: int = typer.Option(0, help="seeds the motions, contacts, sensor noise and model error"),
@@ -773,7 +779,7 @@ def _soak_twin(minutes: float, seed: int, out: Path | None, estimator: str | Non
         ("max contact force", _fmt(s.max_contact_force_N) + " N"),
         ("max reaction to release", _fmt(s.max_reaction_to_release_ms, 0) + " ms"),
         _trips_row(s),
-        ("max |F^| contact-free (N, N, Nm)", ", ".join(f"{v:.2f}" for v in s.max_free_F_hat)),
+        ("max |F^| contact-free (N, N, Nm)", _each(s.max_free_F_hat, 2)),
         ("max |F^| / detector's threshold, contact-free", f"{s.max_free_threshold_ratio:.3f} (limit 1)"),
         ("max |F^| at rest / threshold floor", f"{s.max_rest_F_hat_ratio:.3f} (limit 1)"),
         (
@@ -858,8 +864,7 @@ def _soak_bridged(minutes: float, seed: int, out: Path | None, estimator: str | 
     _verdict("soak --bridge", s.ok and s.matches_lockstep, f"; deadline targets {deadlines}{written}")
 
 
-@app.command()
-@_friendly
+@_command()
 def dataset(
     out: Path = typer.Option(..., "--out", help="data set file (.npz)"),
     size: str = typer.Option("full", help="small (seconds, for tests) | full (>= 80k samples, minutes)"),
@@ -887,8 +892,7 @@ def dataset(
     )
 
 
-@app.command()
-@_friendly
+@_command()
 def train(
     dataset_file: Path | None = typer.Argument(None, metavar="FILE", help="data set from `parasafe dataset`"),
     out: Path | None = typer.Option(None, "--out", help="model directory to write"),
@@ -930,7 +934,7 @@ def train(
     from .learn.train import train as train_model
 
     ds = load_dataset(dataset_file)
-    # model.json records the command: as typed, or (called from Python, tests) the options that matter
+    # model.json records the command: as typed at the parasafe script, else (python -m, tests) the options that matter
     command = (
         " ".join(["parasafe"] + sys.argv[1:])
         if sys.argv and sys.argv[0].endswith("parasafe")
@@ -955,14 +959,12 @@ def _print_training(nets: dict, cv: dict | None) -> None:
     for h, fold in (cv["folds"] if cv else {}).items():
         console.print(
             f"held out configuration {h}: balanced accuracy collision/clamping "
-            f"{100 * fold['clamping']['balanced_accuracy']:.1f} %, chain "
-            f"{100 * fold['chain']['balanced_accuracy']:.1f} %",
+            f"{_percent(fold['clamping']['balanced_accuracy'])}, chain {_percent(fold['chain']['balanced_accuracy'])}",
             highlight=False,
         )
 
 
-@app.command()
-@_friendly
+@_command()
 def evaluate(
     model_dir: Path = typer.Argument(..., metavar="DIR", help="model directory from `parasafe train`"),
     dataset_file: Path | None = typer.Option(
@@ -982,8 +984,7 @@ def evaluate(
     _print_evaluation(res)
     if "by_time_since_detection" in res:
         windows = ", ".join(
-            f"{w['from_ms']:g}-{w['to_ms']:g} ms: "
-            + ("-" if w["balanced_accuracy"] is None else f"{100 * w['balanced_accuracy']:.1f} %")
+            f"{w['from_ms']:g}-{w['to_ms']:g} ms: {_percent(w['balanced_accuracy'])}"
             for w in res["by_time_since_detection"]
         )
         c = res["clampings_at_detection"]
@@ -995,8 +996,7 @@ def evaluate(
     console.print(f"wrote {res['png']} and evaluation.json")
 
 
-@app.command("closed-loop")
-@_friendly
+@_command("closed-loop")
 def closed_loop_cmd(
     model_dir: str = typer.Argument("default", metavar="[DIR]", help="model directory (default: the shipped networks)"),
     out: Path = typer.Option(Path("out/closed_loop"), "--out", help="writes closed_loop.csv and closed_loop.json"),
@@ -1020,10 +1020,9 @@ def closed_loop_cmd(
         c = summ[what]
         rows = ((kind, *[str(v) for v in row.values()]) for kind, row in c["confusion"].items())
         console.print(_table(f"{what} at detection (runs)", ("true \\ " + what, *answers), rows, right=answers))
-        chain = "-" if c["chain_accuracy"] is None else f"{100 * c['chain_accuracy']:.1f} %"
         console.print(
-            f"{what}: accuracy {100 * c['accuracy']:.1f} %, balanced {100 * c['balanced_accuracy']:.1f} %, "
-            f"collision -> clamping {100 * c['collision_to_clamping']:.1f} %, chain {chain} "
+            f"{what}: accuracy {_percent(c['accuracy'])}, balanced {_percent(c['balanced_accuracy'])}, "
+            f"collision -> clamping {_percent(c['collision_to_clamping'])}, chain {_percent(c['chain_accuracy'])} "
             f"({c['chain_runs']} clampings)",
             highlight=False,
         )
@@ -1039,22 +1038,16 @@ def _print_evaluation(res: dict) -> None:
 
     for name, rep in res["networks"].items():
         labels = [LABELS[name].get(c, str(c)) for c in rep["classes"]]
-        rows = (
-            (lab, *["-" if v is None else f"{100 * v:.1f} %" for v in row])
-            for lab, row in zip(labels, rep["confusion_normalized"])
-        )
+        rows = ((lab, *[_percent(v) for v in row]) for lab, row in zip(labels, rep["confusion_normalized"]))
         caption = f"held-out configuration {res['holdout_configuration']} ({res.get('holdout_name')}), n = {rep['n']}"
-        t = _table(
-            f"{TITLES[name]} (row-normalised)", ("true \\ predicted", *labels), rows, right=labels, caption=caption
-        )
-        console.print(t)
+        columns = ("true \\ predicted", *labels)
+        console.print(_table(f"{TITLES[name]} (row-normalised)", columns, rows, right=labels, caption=caption))
         console.print(
-            f"accuracy {100 * rep['accuracy']:.1f} %, balanced {100 * rep['balanced_accuracy']:.1f} %", highlight=False
+            f"accuracy {_percent(rep['accuracy'])}, balanced {_percent(rep['balanced_accuracy'])}", highlight=False
         )
 
 
-@app.command("calibrate")
-@_friendly
+@_command("calibrate")
 def calibrate_cmd(
     logs: list[Path] = typer.Argument(..., help="free-motion logs: log.npz files or `parasafe run` output directories"),
     out: Path = typer.Option(..., "--out", help="calibration file to write (TOML)"),
@@ -1082,21 +1075,20 @@ def calibrate_cmd(
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(cal.to_toml())
     th = cal.thresholds
-    rows = [("inertia scale", f"{cal.inertia_scale:.3f}")]
-    rows += [(f"{key} scale", ", ".join(f"{f:.3f}" for f in factors)) for key, factors in cal.friction_scale.items()]
-    rows += [
-        ("floor (N, N, Nm)", ", ".join(f"{v:.2f}" for v in th.floor)),
-        ("accel_gain (N per m/s^2, Nm per rad/s^2)", ", ".join(f"{v:.3f}" for v in th.accel_gain)),
-        ("velocity_gain (N per m/s, Nm per rad/s)", ", ".join(f"{v:.3f}" for v in th.velocity_gain)),
-        ("largest |F^| in the logs (N, N, Nm)", ", ".join(f"{v:.2f}" for v in cal.free_F_hat_max)),
+    rows = [
+        ("inertia scale", f"{cal.inertia_scale:.3f}"),
+        *[(f"{key} scale", _each(factors, 3)) for key, factors in cal.friction_scale.items()],
+        ("floor (N, N, Nm)", _each(th.floor, 2)),
+        ("accel_gain (N per m/s^2, Nm per rad/s^2)", _each(th.accel_gain, 3)),
+        ("velocity_gain (N per m/s, Nm per rad/s)", _each(th.velocity_gain, 3)),
+        ("largest |F^| in the logs (N, N, Nm)", _each(cal.free_F_hat_max, 2)),
     ]
     title = f"parasafe calibrate: {len(logs)} logs, {cal.samples} samples, estimator {estimator}"
     console.print(quantities(title, rows))
     console.print(f"wrote {out}")
 
 
-@app.command("estimators")
-@_friendly
+@_command("estimators")
 def estimators_cmd(
     out: Path = typer.Option(Path("out/estimators"), help="output directory (estimators.csv, runs.csv, estimators.md)"),
     quick: bool = typer.Option(False, "--quick", help="fewer calibration and free motions (~minutes)"),
@@ -1116,8 +1108,7 @@ study_app = typer.Typer(no_args_is_help=True, help="Studies that look for failur
 app.add_typer(study_app, name="study")
 
 
-@study_app.command("clamping")
-@_friendly
+@_command("clamping", study_app)
 def study_clamping(
     poses: int = typer.Option(60, min=0, help="random clampings (pose, chain, speed 0.05-0.4 m/s, mount)"),
     squeezes: int = typer.Option(12, min=0, help="slow squeezes that settle low at the task's end"),
