@@ -6,7 +6,7 @@ import functools
 import json
 import logging
 import sys
-from collections.abc import Collection, Iterable
+from collections.abc import Callable, Collection, Iterable
 from dataclasses import asdict
 from pathlib import Path
 from typing import Annotated
@@ -96,6 +96,7 @@ def _setup_logging(verbose: bool) -> None:
 
 
 def _fmt(v, digits=1):
+    """A table cell: "-" for nothing, yes or no, a float to ``digits`` decimals."""
     if v is None:
         return "-"
     if isinstance(v, bool):
@@ -155,6 +156,7 @@ RESULT_COLUMNS = (
 
 
 def results_table(rows: list, title: str) -> Table:
+    """A row per run (its RunMetrics)."""
     cells = (
         (
             m.scenario,
@@ -337,7 +339,7 @@ def _percentiles(d: dict | None) -> str:
     return " / ".join(f"{d[k]:.1f}" for k in PERCENTILES)
 
 
-def _deadline_rows(b: dict, percentiles=_percentiles) -> list[tuple[str, str]]:
+def _deadline_rows(b: dict, percentiles: Callable[[dict], str] = _percentiles) -> list[tuple[str, str]]:
     """The controller loop's rows of a bridge.json (run --bridge, soak --bridge)."""
     return [
         ("controller cycles (fresh measurements)", _fmt(b["cycles"])),
