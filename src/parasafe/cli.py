@@ -213,7 +213,7 @@ def _load(names: list[str], strategy: str | None, preset: str | None, sets: list
     from .experiments.presets import with_preset
     from .experiments.scenario import load_scenario, scenario_files
 
-    changes = {**({STRATEGY_KEY: strategy} if strategy is not None else {}), **dict(_key_values(sets))}
+    changes = ({STRATEGY_KEY: strategy} if strategy is not None else {}) | dict(_key_values(sets))
     scs = [load_scenario(f) for f in scenario_files(names)]
     if preset is not None:
         scs = [with_preset(sc, preset) for sc in scs]
