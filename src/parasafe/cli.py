@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import logging
@@ -39,6 +40,7 @@ Scenarios = Annotated[
 Model = Annotated[Path | None, typer.Option(help="classifier model directory for strategy auto")]
 Strategy = Annotated[str | None, typer.Option(help="override the scenario's controller.reaction.strategy")]
 Workers = Annotated[int | None, typer.Option(min=1, help="parallel workers (default: all cores)")]
+Workers8 = Annotated[int | None, typer.Option(min=1, help="parallel workers (default: all cores, at most 8)")]
 Sets = Annotated[
     list[str],
     typer.Option(
@@ -47,7 +49,6 @@ Sets = Annotated[
         "controller.reaction.brake_back=false",
     ),
 ]
-Workers8 = Annotated[int | None, typer.Option(min=1, help="parallel workers (default: all cores, at most 8)")]
 
 
 def _version(value: bool) -> None:
@@ -669,10 +670,8 @@ def view(
     from .viz.viewer import view as run_viewer
 
     sc = _load_one(scenario, strategy)
-    try:
+    with contextlib.suppress(KeyboardInterrupt):  # Ctrl+C in the terminal ends the viewer, as closing it does
         run_viewer(sc, model_dir=model, realtime=realtime, report=lambda msg: console.print(msg, highlight=False))
-    except KeyboardInterrupt:
-        pass
 
 
 ROBUSTNESS_COLUMNS = (
