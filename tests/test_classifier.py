@@ -393,7 +393,9 @@ def test_cli_train_and_evaluate(small_dataset, tmp_path):
     for f in ("weights.npz", "model.json", "confusion.png", "evaluation.json"):
         assert (out / f).is_file(), f
     meta = json.loads((out / "model.json").read_text())
-    assert meta["feature_set"] == "paper" and meta["command"].startswith("parasafe train")
+    assert meta["feature_set"] == "paper"
+    # run outside the parasafe script, the recorded command still names every option that changes the model
+    assert meta["command"] == f"parasafe train {path} --out {out} --features paper --seed 0 --grid quick"
     assert all(meta["networks"][k]["features"] == list(FEATURE_SETS["paper"][k]) for k in ("clamping", "chain"))
     r = CliRunner().invoke(app, ["evaluate", str(out), "--dataset", str(path), "--out", str(tmp_path / "ev")])
     assert r.exit_code == 0, r.output
@@ -422,3 +424,15 @@ def test_cli_train_and_evaluate(small_dataset, tmp_path):
     c = load_classifier(out).classify(np.array(m["features_at_detection"]))
     assert m["classifier"] == "fnn:model" and m["p_clamping"] == pytest.approx(c.p_clamping, abs=1e-4)
     assert (m["classified_as"], m["classified_chain"]) == ("clamping" if c.clamping else "collision", c.chain), m
+
+
+def test_the_recorded_training_command_names_the_held_out_configuration(small_dataset, tmp_path):
+    path = tmp_path / "small.npz"
+    small_dataset.save(path)
+    out = tmp_path / "model"
+    args = ["train", str(path), "--out", str(out), "--grid", "quick", "--features", "paper", "--holdout", "0"]
+    r = CliRunner().invoke(app, [*args, "--workers", "1"])
+    assert r.exit_code == 0, r.output
+    meta = json.loads((out / "model.json").read_text())
+    assert meta["holdout_configuration"] == 0
+    assert meta["command"] == f"parasafe train {path} --out {out} --features paper --seed 0 --grid quick --holdout 0"

@@ -935,11 +935,14 @@ def train(
     from .learn.train import train as train_model
 
     ds = load_dataset(dataset_file)
-    # model.json records the command: as typed at the parasafe script, else (python -m, tests) the options that matter
+    # model.json records the command: as typed at the parasafe script, else (python -m, tests) the options that
+    # change the model (--workers only changes how fast)
     command = (
         " ".join(["parasafe"] + sys.argv[1:])
         if sys.argv and sys.argv[0].endswith("parasafe")
         else f"parasafe train {dataset_file} --out {out} --features {features} --seed {seed} --grid {grid}"
+        + (f" --holdout {holdout}" if holdout is not None else "")
+        + (" --outer-cv" if outer_cv else "")
     )
     settings = grid_settings(grid, features=features, holdout=holdout, seed=seed, workers=workers)
     path, nets = train_model(ds, out, settings, command=command, outer_cv=outer_cv)
