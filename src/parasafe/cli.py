@@ -7,7 +7,7 @@ import functools
 import json
 import logging
 import sys
-from collections.abc import Callable, Collection, Iterable
+from collections.abc import Collection, Iterable
 from dataclasses import asdict
 from pathlib import Path
 from typing import Annotated
@@ -335,12 +335,13 @@ PERCENTILES = ("median", "p99", "p99.9", "max")
 
 
 def _percentiles(d: dict | None) -> str:
+    """median / p99 / p99.9 / max, or one "-" when no cycle gave them."""
     if not d or d.get("median") is None:
         return "-"
-    return " / ".join(f"{d[k]:.1f}" for k in PERCENTILES)
+    return " / ".join(_fmt(d[k]) for k in PERCENTILES)
 
 
-def _deadline_rows(b: dict, percentiles: Callable[[dict], str] = _percentiles) -> list[tuple[str, str]]:
+def _deadline_rows(b: dict) -> list[tuple[str, str]]:
     """The controller loop's rows of a bridge.json (run --bridge, soak --bridge)."""
     return [
         ("controller cycles (fresh measurements)", _fmt(b["cycles"])),
@@ -349,8 +350,8 @@ def _deadline_rows(b: dict, percentiles: Callable[[dict], str] = _percentiles) -
             f"{_fmt(b['missed_deadlines'])} ({_fmt(b['missed_deadlines_fraction'], 5)}, "
             f"{_fmt(b['max_consecutive_missed'])})",
         ),
-        ("cycle start jitter median / p99 / p99.9 / max (us)", percentiles(b["jitter_us"])),
-        ("compute median / p99 / p99.9 / max (us)", percentiles(b["compute_us"])),
+        ("cycle start jitter median / p99 / p99.9 / max (us)", _percentiles(b["jitter_us"])),
+        ("compute median / p99 / p99.9 / max (us)", _percentiles(b["compute_us"])),
     ]
 
 
@@ -850,8 +851,7 @@ def _soak_bridged(minutes: float, seed: int, out: Path | None, estimator: str | 
         ("vs lock-step: largest force difference", _fmt(d.max_force_relative, 3) + " (target 0.1)"),
         ("episodes beyond the targets", ", ".join(map(str, d.mismatched_episodes)) or "none"),
         _trips_row(s),
-        # every figure of the percentiles, "-" for each when no cycle ran
-        *_deadline_rows(b, lambda d: " / ".join(_fmt(v) for v in d.values())),
+        *_deadline_rows(b),
         _packets_row(b),
         (
             "watchdog events",
