@@ -14,7 +14,7 @@ import contextlib
 import json
 import logging
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -207,28 +207,23 @@ def specs_at(configs, params: GenerationParameters, seed: int = 0) -> list[RunSp
                     min_clearance=params.min_clearance,
                 )
                 if clamping:
-                    specs.append(
-                        RunSpec(
-                            **common,
-                            at=_uniform(rng, params.clamping_at),
-                            radius=_uniform(rng, params.clamping_radius),
-                            direction_deg=_uniform(rng, params.clamping_direction_deg),
-                            timeout=params.clamping_timeout,
-                        )
+                    drawn = dict(
+                        at=_uniform(rng, params.clamping_at),
+                        radius=_uniform(rng, params.clamping_radius),
+                        direction_deg=_uniform(rng, params.clamping_direction_deg),
+                        timeout=params.clamping_timeout,
                     )
                 else:
                     if rng.uniform() < params.fixture_share:
                         common.update(mount=PAPER_FIXTURE["mount"], stiffness=PAPER_FIXTURE["stiffness"] / 1e3)
-                    specs.append(
-                        RunSpec(
-                            **common,
-                            at=_uniform(rng, params.collision_at),
-                            radius=_uniform(rng, params.collision_radius),
-                            s=_uniform(rng, params.collision_s),
-                            rotation_deg=_uniform(rng, params.rotation_deg),
-                            timeout=params.collision_timeout,
-                        )
+                    drawn = dict(
+                        at=_uniform(rng, params.collision_at),
+                        radius=_uniform(rng, params.collision_radius),
+                        s=_uniform(rng, params.collision_s),
+                        rotation_deg=_uniform(rng, params.rotation_deg),
+                        timeout=params.collision_timeout,
                     )
+                specs.append(RunSpec(**common, **drawn))
     return specs
 
 
@@ -270,6 +265,39 @@ def clamping_direction(robot, x0: np.ndarray, chain: int) -> np.ndarray:
     return d if p @ d > 0 else -d
 
 
+def _collision_candidate(robot, spec: RunSpec, start: np.ndarray, angle: float):
+    """(normal speed of the contact point at the planned contact, goal, task, obstacle position) of
+    the straight motion in direction ``angle`` (rad), or None where that motion leaves the safe
+    workspace, no obstacle can be placed on it or another body is within ``min_clearance`` at the
+    contact."""
+    link = None if spec.body == "platform" else int(spec.body[-1])
+    goal = start + np.array(
+        [spec.motion_length * np.cos(angle), spec.motion_length * np.sin(angle), np.deg2rad(spec.rotation_deg)]
+    )
+    if not _path_ok(robot, start, goal):
+        return None
+    try:
+        task = plan_point_to_point(start, goal, spec.speed)
+        if link is None:
+            pos = place_collision(robot, task, "platform", spec.radius, at=spec.at)
+        else:
+            pos = place_collision(robot, task, "link", spec.radius, spec.chain, link, spec.s, spec.at)
+    except ParasafeError:
+        return None
+    x_at, xd_at, _ = task.at(task.start_time + spec.at * task.duration)
+    if link is None:
+        vn = float(np.linalg.norm(xd_at[:2]))
+    else:
+        q_at = robot.inverse_kinematics(x_at)
+        point = robot.contact_point(q_at, x_at, spec.chain, link, spec.s)
+        v = robot.contact_jacobian(q_at, x_at, spec.chain, link, spec.s) @ xd_at
+        vn = float((pos - point) @ v / np.linalg.norm(pos - point))
+    gaps = body_gaps(robot, x_at, pos, spec.radius)
+    if min(g for b, g in gaps.items() if b != spec.body) < spec.min_clearance:
+        return None
+    return vn, goal, task, pos
+
+
 def _collision_motion(robot, spec: RunSpec, rng) -> tuple[np.ndarray, float] | None:
     """(goal, planned first contact time) of a straight motion in which the intended body, and no
     other, meets the obstacle squarely. The directions (every 15 deg, jittered) whose contact point
@@ -277,34 +305,7 @@ def _collision_motion(robot, spec: RunSpec, rng) -> tuple[np.ndarray, float] | N
     tried in a seeded random order."""
     start = start_pose(spec.config)
     angles = np.deg2rad((np.arange(24) * 15.0 + rng.uniform(-7.5, 7.5)) % 360.0)
-    link = None if spec.body == "platform" else int(spec.body[-1])
-    candidates = []
-    for ang in angles:
-        goal = start + np.array(
-            [spec.motion_length * np.cos(ang), spec.motion_length * np.sin(ang), np.deg2rad(spec.rotation_deg)]
-        )
-        if not _path_ok(robot, start, goal):
-            continue
-        try:
-            task = plan_point_to_point(start, goal, spec.speed)
-            if link is None:
-                pos = place_collision(robot, task, "platform", spec.radius, at=spec.at)
-            else:
-                pos = place_collision(robot, task, "link", spec.radius, spec.chain, link, spec.s, spec.at)
-        except ParasafeError:
-            continue
-        x_at, xd_at, _ = task.at(task.start_time + spec.at * task.duration)
-        if link is None:
-            vn = float(np.linalg.norm(xd_at[:2]))
-        else:
-            q_at = robot.inverse_kinematics(x_at)
-            point = robot.contact_point(q_at, x_at, spec.chain, link, spec.s)
-            v = robot.contact_jacobian(q_at, x_at, spec.chain, link, spec.s) @ xd_at
-            vn = float((pos - point) @ v / np.linalg.norm(pos - point))
-        gaps = body_gaps(robot, x_at, pos, spec.radius)
-        if min(g for b, g in gaps.items() if b != spec.body) < spec.min_clearance:
-            continue
-        candidates.append((vn, goal, task, pos))
+    candidates = [c for a in angles if (c := _collision_candidate(robot, spec, start, a)) is not None]
     if not candidates:
         return None
     best = max(c[0] for c in candidates)
@@ -436,11 +437,10 @@ def simulate_run(spec: RunSpec) -> dict:
     if motion is None:
         return _discarded(record, "discarded: no motion on which the intended body is hit first")
     goal, t_first = motion
-    scenario = scenario_for(spec, goal, t_first)
     record.update(goal=goal.tolist(), planned_first_contact_s=t_first)
     try:
         with _supervisor_quiet():
-            log, setup = run_until_detected(scenario, spec.window)
+            log, setup = run_until_detected(scenario_for(spec, goal, t_first), spec.window)
     except ConfigError as exc:  # refused before running (experiments.checks), e.g. the object overlaps at the start
         return _discarded(record, f"discarded: {exc.problem}")
     touched, planned = _record_run(record, spec, log, setup)
@@ -450,13 +450,10 @@ def simulate_run(spec: RunSpec) -> dict:
     if wrong is not None:
         return _discarded(record, wrong)
     det = setup.controller.events.detection_s
-    rows, first, on, k_det = _sample_rows(spec, log, det)
-    record["samples"] = int(rows.size)
-    record["first_sample"] = bool(first[k_det]) if k_det >= 0 else False
-    record["wall_s"] = round(time.perf_counter() - t0, 3)
-    if rows.size == 0 or det is None:  # no detection keeps no row
-        reason = "not detected" if det is None else "detected before the contact" if not on[k_det] else "no sample"
-        return _discarded(record, f"ok: {reason}")
+    rows, first, none_kept = _sample_rows(spec, log, det)
+    record.update(samples=int(rows.size), first_sample=bool(first.any()), wall_s=round(time.perf_counter() - t0, 3))
+    if det is None or none_kept is not None:
+        return _discarded(record, f"ok: {none_kept}")
     return {"record": record, "samples": _samples(spec, log, rows, first, det, setup.controller.robot)}
 
 
@@ -499,25 +496,22 @@ def _record_run(record: dict, spec: RunSpec, log: dict, setup) -> tuple[list[str
     return touched, planned
 
 
-def _sample_rows(spec: RunSpec, log: dict, det: float | None):
-    """(rows kept, the detection cycle's mask, contact on, its index or -1). Kept: the intended
-    bodies touch the object and no other body has, from the first detection on (its window), above
-    the detector's own eps_r(t) or the detection cycle itself, task mode."""
+def _sample_rows(spec: RunSpec, log: dict, det: float | None) -> tuple[np.ndarray, np.ndarray, str | None]:
+    """(rows kept, the mask of the detection cycle if kept, why no row is kept or None). Kept: the
+    intended bodies touch the object and no other body has, from the first detection ``det`` on
+    (its window), above the detector's own eps_r(t) or the detection cycle itself, task mode."""
     t = log["t"]
+    if det is None:
+        return np.zeros(0, np.intp), np.zeros(t.size, bool), "not detected"
     t_other = min([tt for b, tt in log["touched"].items() if b not in spec.intended], default=np.inf)
     on = log["f_contact"] > CONTACT_EPS_N
     eps = np.where(np.isnan(log["eps_r_t"]), np.inf, log["eps_r_t"])
     above = np.array([exceeds(F, e) for F, e in zip(log["F_hat"], eps)], dtype=bool)
-    k_det = -1 if det is None else int(np.argmin(np.abs(t - det)))
-    first = np.zeros(t.size, bool)
-    if k_det >= 0:
-        first[k_det] = True
-    keep = on & (above | first) & (log["mode"] == Mode.TASK.index) & (t < t_other)
-    if det is not None:
-        keep &= t >= det - 1e-9
-    else:
-        keep[:] = False
-    return np.nonzero(keep)[0], first & keep, on, k_det
+    first = np.arange(t.size) == np.argmin(np.abs(t - det))
+    keep = on & (above | first) & (log["mode"] == Mode.TASK.index) & (t < t_other) & (t >= det - 1e-9)
+    rows = np.flatnonzero(keep)
+    none_kept = None if rows.size else "no sample" if on[first].any() else "detected before the contact"
+    return rows, first & keep, none_kept
 
 
 def _samples(spec: RunSpec, log: dict, rows: np.ndarray, first: np.ndarray, det: float, nominal) -> dict:
@@ -544,42 +538,24 @@ def _samples(spec: RunSpec, log: dict, rows: np.ndarray, first: np.ndarray, det:
 
 
 # ----------------------------------------------------------------------------- the data set
-COLUMNS = (
-    "X",
-    "F_hat",
-    "F_true",
-    "q",
-    "x",
-    "t",
-    "t_since_detection",
-    "first",
-    "f_contact",
-    "clamping",
-    "chain",
-    "config",
-    "body",
-    "run",
-)
-
-
 @dataclass
 class ContactDataset:
     """Samples (one row per control cycle) and the metadata of how they were made."""
 
     X: np.ndarray  # (n, len(feature_names)) contact_features
+    F_hat: np.ndarray  # (n, 3) the controller's estimate
+    F_true: np.ndarray  # (n, 3) the twin's true contact wrench on the platform coordinates (diagnostics)
+    q: np.ndarray  # (n, 9) the controller's joint angles
+    x: np.ndarray  # (n, 3) the controller's platform pose
+    t: np.ndarray  # (n,) s, time in the run
+    t_since_detection: np.ndarray  # (n,) s since the controller's first detection in that run
+    first: np.ndarray  # (n,) 1 on the first detection cycle of its run: what the planner classifies
+    f_contact: np.ndarray  # (n,) N, the true contact force (sensor reading)
     clamping: np.ndarray  # (n,) 0 collision, 1 clamping
     chain: np.ndarray  # (n,) 1..3 the clamped chain, 0 for a collision
     config: np.ndarray  # (n,) index into metadata["configurations"]
     body: np.ndarray  # (n,) index into metadata["bodies"]
     run: np.ndarray  # (n,) index into metadata["runs"]
-    t: np.ndarray  # (n,) s, time in the run
-    t_since_detection: np.ndarray  # (n,) s since the controller's first detection in that run
-    first: np.ndarray  # (n,) 1 on the first detection cycle of its run: what the planner classifies
-    f_contact: np.ndarray  # (n,) N, the true contact force (sensor reading)
-    F_hat: np.ndarray  # (n, 3) the controller's estimate
-    F_true: np.ndarray  # (n, 3) the twin's true contact wrench on the platform coordinates (diagnostics)
-    q: np.ndarray  # (n, 9) the controller's joint angles
-    x: np.ndarray  # (n, 3) the controller's platform pose
     metadata: dict = field(default_factory=dict)
 
     def __len__(self) -> int:
@@ -598,6 +574,19 @@ class ContactDataset:
 
     def subset(self, mask: np.ndarray) -> ContactDataset:
         return ContactDataset(**{c: getattr(self, c)[mask] for c in COLUMNS}, metadata=self.metadata)
+
+
+def feature_indices(available, wanted) -> np.ndarray:
+    """Indices in ``available`` (a data set's feature names) of the features ``wanted``."""
+    names = list(available)
+    missing = [f for f in wanted if f not in names]
+    if missing:
+        raise InputError(f"the data set has no feature(s) {', '.join(missing)}: regenerate it with this version")
+    return np.array([names.index(f) for f in wanted])
+
+
+COLUMNS = tuple(f.name for f in fields(ContactDataset) if f.name != "metadata")  # its arrays, in the file's order
+_WIDTHS = {"X": len(FEATURE_NAMES), "F_hat": 3, "F_true": 3, "q": 9, "x": 3}  # the 2-D columns' widths
 
 
 def load_dataset(path: str | Path) -> ContactDataset:
@@ -643,18 +632,7 @@ def generate(
     if parts:
         cols = {c: np.concatenate([p[c] for p in parts]) for c in COLUMNS}
     else:
-        cols = {
-            c: np.zeros(
-                (0, len(FEATURE_NAMES))
-                if c == "X"
-                else (0, 3)
-                if c in ("F_hat", "F_true", "x")
-                else (0, 9)
-                if c == "q"
-                else 0
-            )
-            for c in COLUMNS
-        }
+        cols = {c: np.zeros((0, _WIDTHS[c]) if c in _WIDTHS else 0) for c in COLUMNS}
     metadata = {
         "format": "parasafe contact data set 2",
         "parasafe_version": parasafe.__version__,
@@ -689,12 +667,14 @@ def summary(ds: ContactDataset) -> dict:
     """Counts per class, chain, configuration and body; runs kept and discarded."""
     names = [c["name"] for c in ds.metadata.get("configurations", [])]
     runs = ds.metadata.get("runs", [])
-    out: dict[str, Any] = {
+    kinds = {"collision": ds.clamping == 0, "clamping": ds.clamping == 1}
+    return {
         "samples": len(ds),
-        "collision": int((ds.clamping == 0).sum()),
-        "clamping": int((ds.clamping == 1).sum()),
-        "chain": {str(c): int(((ds.clamping == 1) & (ds.chain == c)).sum()) for c in (1, 2, 3)},
-        "per_configuration": {},
+        **{k: int(sel.sum()) for k, sel in kinds.items()},
+        "chain": {str(c): int((kinds["clamping"] & (ds.chain == c)).sum()) for c in (1, 2, 3)},
+        "per_configuration": {
+            name: {k: int((sel & (ds.config == i)).sum()) for k, sel in kinds.items()} for i, name in enumerate(names)
+        },
         "per_body": {b: int((ds.body == i).sum()) for i, b in enumerate(ds.metadata.get("bodies", BODIES))},
         "runs": len(runs),
         "runs_with_samples": sum(1 for r in runs if r.get("samples", 0) > 0),
@@ -702,10 +682,3 @@ def summary(ds: ContactDataset) -> dict:
         "runs_not_detected": sum(1 for r in runs if r.get("status") == "ok: not detected"),
         "first_samples": int(ds.first.sum()),
     }
-    for i, name in enumerate(names):
-        sel = ds.config == i
-        out["per_configuration"][name] = {
-            "collision": int((sel & (ds.clamping == 0)).sum()),
-            "clamping": int((sel & (ds.clamping == 1)).sum()),
-        }
-    return out
