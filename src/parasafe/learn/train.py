@@ -21,9 +21,11 @@ made) and ``weights.bin``, the same weights in the file the compiled core reads
 
 from __future__ import annotations
 
+import contextlib
 import json
 import time
-from dataclasses import asdict, dataclass, field
+import warnings
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +35,8 @@ from ..config import json_default
 from ..contact.features import FEATURE_NAMES, FEATURE_SETS
 from ..contact.fnn import MODEL_FORMAT, NETWORKS, write_core_weights
 from ..errors import InputError
-from .dataset import ContactDataset
+from .dataset import ContactDataset, feature_indices
+from .evaluate import classification_report
 
 
 @dataclass(frozen=True)
@@ -94,12 +97,7 @@ class Network:
 def feature_columns(ds_features, features: str, network: str) -> np.ndarray:
     """Column indices of the inputs of ``network`` in feature set ``features``, in a data set with
     columns ``ds_features``."""
-    names = list(ds_features)
-    wanted = FEATURE_SETS[features][network]
-    missing = [f for f in wanted if f not in names]
-    if missing:
-        raise InputError(f"the data set has no feature(s) {', '.join(missing)}: regenerate it with this version")
-    return np.array([names.index(f) for f in wanted])
+    return feature_indices(ds_features, FEATURE_SETS[features][network])
 
 
 def balanced_indices(y: np.ndarray, rng: np.random.Generator, cap: int | None = None) -> np.ndarray:
@@ -161,9 +159,7 @@ def grid_search(X, y, groups, settings: TrainSettings, seed: int, progress: str 
     configuration), scored by balanced accuracy; X, y already balanced per configuration. No
     refit: the final fit (``train_networks``) uses more samples. Returns the fitted search
     (``progress``: a line shown on stderr while it runs)."""
-    import warnings
-
-    from sklearn.exceptions import ConvergenceWarning
+    from rich.console import Console
     from sklearn.model_selection import GridSearchCV, LeaveOneGroupOut, ParameterGrid
 
     from ..experiments.batch import default_workers
@@ -179,19 +175,24 @@ def grid_search(X, y, groups, settings: TrainSettings, seed: int, progress: str 
         refit=False,
         error_score="raise",
     )
-    with warnings.catch_warnings():
-        # early stopping ends most fits; the rest stop at max_iter, which the grid accepts
-        # (scikit-learn >= 1.7 passes this filter on to its joblib workers)
-        warnings.simplefilter("ignore", ConvergenceWarning)
-        if progress is None:
-            search.fit(X, y, groups=groups)
-        else:
-            from rich.console import Console
-
-            n = len(ParameterGrid(search.param_grid))
-            with Console(stderr=True).status(f"{progress}: {n} candidates x {np.unique(groups).size} folds"):
-                search.fit(X, y, groups=groups)
+    status = (
+        contextlib.nullcontext()
+        if progress is None
+        else Console(stderr=True).status(
+            f"{progress}: {len(ParameterGrid(search.param_grid))} candidates x {np.unique(groups).size} folds"
+        )
+    )
+    with _no_convergence_warnings(), status:
+        search.fit(X, y, groups=groups)
     return search
+
+
+def _no_convergence_warnings():
+    """Early stopping ends most fits; the rest stop at max_iter, which the grid accepts: no warning
+    (scikit-learn >= 1.7 passes this filter on to its joblib workers)."""
+    from sklearn.exceptions import ConvergenceWarning
+
+    return warnings.catch_warnings(action="ignore", category=ConvergenceWarning)
 
 
 def grid_table(search) -> list[dict]:
@@ -226,15 +227,10 @@ def select(grid: list[dict], tolerance: float = 0.002) -> dict:
 
 def fit_network(X: np.ndarray, y: np.ndarray, best: dict, settings: TrainSettings, seed: int):
     """The pipeline with the grid point ``best`` (a row of grid_table) fitted on X, y."""
-    import warnings
-
-    from sklearn.exceptions import ConvergenceWarning
-
     pipe = make_pipeline(settings, seed).set_params(
         mlp__alpha=best["alpha"], mlp__hidden_layer_sizes=(best["neurons"],) * best["layers"]
     )
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ConvergenceWarning)
+    with _no_convergence_warnings():
         return pipe.fit(X, y)
 
 
@@ -255,59 +251,56 @@ def train_networks(
     ds: ContactDataset, settings: TrainSettings = TrainSettings(), show: bool = True
 ) -> tuple[dict[str, Network], dict]:
     """Grid search, final fit and held-out test of both networks. Returns (networks, info)."""
-    from .evaluate import classification_report
-
     test, h = split_holdout(ds, settings.holdout)
-    train = ~test
-    nets: dict[str, Network] = {}
     t0 = time.perf_counter()
-    for name in NETWORKS:
-        X = ds.X[:, feature_columns(ds.feature_names, settings.features, name)]
-        if name == "clamping":
-            sel_tr, sel_te, y = train, test, ds.clamping.astype(int)
-        else:
-            sel_tr, sel_te, y = train & (ds.clamping == 1), test & (ds.clamping == 1), ds.chain.astype(int)
-        if not sel_te.any():
-            raise InputError(f"the held-out configuration {h} has no samples for the {name} network")
-        Xtr, ytr, gtr = X[sel_tr], y[sel_tr], ds.config[sel_tr]
-        n_train = np.unique(gtr).size
-        # balanced per configuration before the search; capped so that a fold's fit (all but one
-        # training configuration) sees about grid_samples, the final fit about final_samples
-        k = NETWORKS.index(name)
-        sel = balanced_per_configuration(
-            ytr, gtr, np.random.default_rng([settings.seed, k]), settings.grid_samples // max(1, n_train - 1)
-        )
-        search = grid_search(
-            Xtr[sel], ytr[sel], gtr[sel], settings, settings.seed, f"grid search: {name} network" if show else None
-        )
-        grid = grid_table(search)
-        best = select(grid)
-        sel = balanced_per_configuration(
-            ytr, gtr, np.random.default_rng([settings.seed, 99, k]), settings.final_samples // n_train
-        )
-        pipe = fit_network(Xtr[sel], ytr[sel], best, settings, settings.seed)
-        classes = [int(c) for c in pipe.classes_]
-        pred = pipe.predict(X[sel_te])
-        report = classification_report(y[sel_te], pred, classes)
-        report["first_detection_per_run"] = _first_per_run(ds, sel_te, y, pred, classes)
-        report["accuracy_per_body"] = _per_body(ds, sel_te, y, pred)
-        nets[name] = Network(
-            name,
-            pipe,
-            classes,
-            grid,
-            {**best, "train_samples": int(sel.size), "epochs": int(pipe["mlp"].n_iter_)},
-            report,
-        )
+    nets = {name: _train_network(ds, name, test, h, settings, show) for name in NETWORKS}
     info = {
         "features": {k: list(v) for k, v in FEATURE_SETS[settings.features].items()},
         "feature_set": settings.features,
         "holdout_configuration": h,
-        "train_configurations": sorted(int(c) for c in np.unique(ds.config[train])),
+        "train_configurations": sorted(int(c) for c in np.unique(ds.config[~test])),
         "train_wall_s": round(time.perf_counter() - t0, 1),
         "settings": asdict(settings),
     }
     return nets, info
+
+
+def _train_network(ds: ContactDataset, name: str, test: np.ndarray, h: int, settings: TrainSettings, show: bool):
+    """Network ``name`` (of NETWORKS) chosen by the grid search on the configurations outside
+    ``test``, refitted, and its report on ``test`` (the configuration ``h``)."""
+    X = ds.X[:, feature_columns(ds.feature_names, settings.features, name)]
+    if name == "clamping":
+        on, y = np.ones(len(ds), bool), ds.clamping.astype(int)
+    else:  # the chain network learns on the clampings
+        on, y = ds.clamping == 1, ds.chain.astype(int)
+    sel_tr, sel_te = ~test & on, test & on
+    if not sel_te.any():
+        raise InputError(f"the held-out configuration {h} has no samples for the {name} network")
+    Xtr, ytr, gtr = X[sel_tr], y[sel_tr], ds.config[sel_tr]
+    n_train = np.unique(gtr).size
+    # balanced per configuration before the search; capped so that a fold's fit (all but one
+    # training configuration) sees about grid_samples, the final fit about final_samples
+    k = NETWORKS.index(name)
+    sel = balanced_per_configuration(
+        ytr, gtr, np.random.default_rng([settings.seed, k]), settings.grid_samples // max(1, n_train - 1)
+    )
+    search = grid_search(
+        Xtr[sel], ytr[sel], gtr[sel], settings, settings.seed, f"grid search: {name} network" if show else None
+    )
+    grid = grid_table(search)
+    best = select(grid)
+    sel = balanced_per_configuration(
+        ytr, gtr, np.random.default_rng([settings.seed, 99, k]), settings.final_samples // n_train
+    )
+    pipe = fit_network(Xtr[sel], ytr[sel], best, settings, settings.seed)
+    classes = [int(c) for c in pipe.classes_]
+    pred = pipe.predict(X[sel_te])
+    report = classification_report(y[sel_te], pred, classes)
+    first = ds.first[sel_te] == 1  # the first detection cycle of each held-out run: what the planner classifies
+    report["first_detection_per_run"] = classification_report(y[sel_te][first], pred[first], classes)
+    report["accuracy_per_body"] = _per_body(ds, sel_te, y, pred)
+    selected = {**best, "train_samples": int(sel.size), "epochs": int(pipe["mlp"].n_iter_)}
+    return Network(name, pipe, classes, grid, selected, report)
 
 
 def _per_body(ds, sel_te, y, pred) -> dict:
@@ -322,8 +315,6 @@ def outer_cross_validation(ds: ContactDataset, settings: TrainSettings = TrainSe
     """Nested leave-one-configuration-out: for every configuration, the whole procedure (grid
     search on the others, final fit) and its test on that configuration. Costs one training per
     configuration; says how much the held-out figures depend on which configuration is held out."""
-    from dataclasses import replace
-
     folds = {}
     for h in np.unique(ds.config):
         nets, _ = train_networks(ds, replace(settings, holdout=int(h)), show=show)
@@ -348,13 +339,18 @@ def outer_cross_validation(ds: ContactDataset, settings: TrainSettings = TrainSe
     return {"feature_set": settings.features, "folds": folds, "mean": mean, "worst_balanced_accuracy": low}
 
 
-def _first_per_run(ds, sel_te, y, pred, classes) -> dict:
-    """Accuracy on the first detection cycle of each held-out run (``ds.first``): what the planner
-    classifies at detection."""
-    from .evaluate import classification_report
-
-    first = ds.first[sel_te] == 1
-    return classification_report(y[sel_te][first], pred[first], classes)
+# what model.json keeps of the data set's metadata: how the data set was made
+_DATASET_KEYS = (
+    "format",
+    "parasafe_version",
+    "size",
+    "seed",
+    "n_samples",
+    "generation_wall_s",
+    "configurations",
+    "parameters",
+    "file",
+)
 
 
 def export(
@@ -404,20 +400,7 @@ def export(
         "outer_cv": info.get("outer_cv"),
     }
     if dataset_meta is not None:
-        meta["dataset"] = {
-            k: dataset_meta.get(k)
-            for k in (
-                "format",
-                "parasafe_version",
-                "size",
-                "seed",
-                "n_samples",
-                "generation_wall_s",
-                "configurations",
-                "parameters",
-            )
-        }
-        meta["dataset"]["file"] = dataset_meta.get("file")
+        meta["dataset"] = {k: dataset_meta.get(k) for k in _DATASET_KEYS}
     (out / "model.json").write_text(json.dumps(meta, indent=1, default=json_default) + "\n")
     write_core_weights(out)
     return out
