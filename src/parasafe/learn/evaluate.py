@@ -50,27 +50,28 @@ def classification_report(y_true, y_pred, classes) -> dict:
     }
 
 
-def heldout_reports(model_dir: str | Path, dataset) -> dict:
-    """Both networks' reports on the held-out configuration of ``dataset``, with contact.fnn."""
+def _heldout_probabilities(model_dir: str | Path, dataset):
+    """(the classifier, the held-out mask of ``dataset``, its collision/clamping and chain
+    probabilities there): the NumPy inference the planner runs (contact.fnn)."""
     from ..contact.features import FEATURE_NAMES
     from ..contact.fnn import load_classifier
-    from ..errors import InputError
+    from .dataset import feature_indices
 
     clf = load_classifier(model_dir)
-    h = clf.meta["holdout_configuration"]
-    test = dataset.config == h
-    missing = [f for f in FEATURE_NAMES if f not in dataset.feature_names]
-    if missing:
-        raise InputError(f"the data set has no feature(s) {', '.join(missing)}: regenerate it with this version")
-    cols = [list(dataset.feature_names).index(f) for f in FEATURE_NAMES]
-    p_clamp, p_chain = clf.predict_proba(dataset.X[test][:, cols])
-    out = {}
-    pred_c = (p_clamp > 0.5).astype(int)
-    out["clamping"] = classification_report(dataset.clamping[test].astype(int), pred_c, [0, 1])
-    sel = dataset.clamping[test] == 1
-    pred_chain = np.asarray(clf.classes["chain"])[np.argmax(p_chain[sel], axis=1)]
-    out["chain"] = classification_report(dataset.chain[test][sel].astype(int), pred_chain, [1, 2, 3])
-    return out
+    test = dataset.config == clf.meta["holdout_configuration"]
+    p_clamp, p_chain = clf.predict_proba(dataset.X[test][:, feature_indices(dataset.feature_names, FEATURE_NAMES)])
+    return clf, test, p_clamp, p_chain
+
+
+def heldout_reports(model_dir: str | Path, dataset) -> dict:
+    """Both networks' reports on the held-out configuration of ``dataset``, with contact.fnn."""
+    clf, test, p_clamp, p_chain = _heldout_probabilities(model_dir, dataset)
+    clamping = dataset.clamping[test] == 1
+    pred_chain = np.asarray(clf.classes["chain"])[np.argmax(p_chain[clamping], axis=1)]
+    return {
+        "clamping": classification_report(clamping.astype(int), (p_clamp > 0.5).astype(int), [0, 1]),
+        "chain": classification_report(dataset.chain[test][clamping].astype(int), pred_chain, [1, 2, 3]),
+    }
 
 
 DELAY_BINS_MS = (0.0, 0.5, 5.0, 10.0, 20.0, 31.0)  # the detection cycle, then windows after it
@@ -82,13 +83,7 @@ def accuracy_by_delay(model_dir: str | Path, dataset) -> list[dict]:
     than the detection cycle would gain."""
     from sklearn.metrics import balanced_accuracy_score
 
-    from ..contact.features import FEATURE_NAMES
-    from ..contact.fnn import load_classifier
-
-    clf = load_classifier(model_dir)
-    test = dataset.config == clf.meta["holdout_configuration"]
-    cols = [list(dataset.feature_names).index(f) for f in FEATURE_NAMES]
-    p_clamp, _ = clf.predict_proba(dataset.X[test][:, cols])
+    _, test, p_clamp, _ = _heldout_probabilities(model_dir, dataset)
     y, t_ms = dataset.clamping[test].astype(int), 1e3 * dataset.t_since_detection[test]
     rows = []
     for lo, hi in zip(DELAY_BINS_MS[:-1], DELAY_BINS_MS[1:]):
@@ -117,24 +112,14 @@ def confusion_figure(reports: dict, path: str | Path, subtitle: str = "") -> Pat
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(4.6 * len(reports), 4.2))
-    axes = fig.subplots(1, len(reports))
-    axes = np.atleast_1d(axes)
+    axes = fig.subplots(1, len(reports), squeeze=False)[0]
     for ax, (name, rep) in zip(axes, reports.items()):
         m = np.array([[np.nan if v is None else v for v in r] for r in rep["confusion_normalized"]], float)
         labels = [LABELS[name].get(c, str(c)) for c in rep["classes"]]
         ax.imshow(m, vmin=0, vmax=1, cmap="Blues")
-        for i in range(m.shape[0]):
-            for j in range(m.shape[1]):
-                v = m[i, j]
-                ax.text(
-                    j,
-                    i,
-                    "-" if np.isnan(v) else f"{100 * v:.1f} %",
-                    ha="center",
-                    va="center",
-                    color="white" if (not np.isnan(v) and v > 0.6) else "black",
-                    fontsize=11,
-                )
+        for (i, j), v in np.ndenumerate(m):
+            text = "-" if np.isnan(v) else f"{100 * v:.1f} %"
+            ax.text(j, i, text, ha="center", va="center", color="white" if v > 0.6 else "black", fontsize=11)
         ax.set_xticks(range(len(labels)), labels)
         ax.set_yticks(range(len(labels)), labels)
         ax.set_xlabel("predicted")
@@ -160,6 +145,11 @@ def model_meta(model_dir: Path) -> dict:
     return json.loads(path.read_text())
 
 
+def _stored_reports(meta: dict) -> dict:
+    """Both networks' held-out reports as training stored them in model.json."""
+    return {name: meta["networks"][name]["held_out"] for name in ("clamping", "chain")}
+
+
 def evaluate(model_dir: str | Path, dataset=None, out: str | Path | None = None) -> dict:
     """Write ``confusion.png`` and ``evaluation.json`` (into ``out``, default the model directory):
     the held-out figures stored at training, or recomputed on ``dataset`` (a ContactDataset)."""
@@ -168,8 +158,7 @@ def evaluate(model_dir: str | Path, dataset=None, out: str | Path | None = None)
     if dataset is not None:
         reports, source = heldout_reports(model_dir, dataset), "recomputed with contact.fnn on the data set given"
     else:
-        reports = {name: meta["networks"][name]["held_out"] for name in ("clamping", "chain")}
-        source = "stored at training (scikit-learn on the held-out configuration)"
+        reports, source = _stored_reports(meta), "stored at training (scikit-learn on the held-out configuration)"
     h = meta["holdout_configuration"]
     names = {c["index"]: c["name"] for c in (meta.get("dataset") or {}).get("configurations") or []}
     out = Path(out) if out is not None else model_dir
@@ -187,11 +176,9 @@ def evaluate(model_dir: str | Path, dataset=None, out: str | Path | None = None)
         "holdout_name": names.get(h),
         "train_configurations": meta["train_configurations"],
         "networks": reports,
-        "first_detection_per_run": {
-            n: meta["networks"][n]["held_out"].get("first_detection_per_run") for n in ("clamping", "chain")
-        }
-        if dataset is None
-        else None,
+        "first_detection_per_run": None
+        if dataset is not None
+        else {name: rep.get("first_detection_per_run") for name, rep in reports.items()},
         "outer_cv": meta.get("outer_cv"),
         "png": str(png),
     }
@@ -211,7 +198,7 @@ def plot_confusion_from_model(model_dir: str | Path | None, path: str | Path) ->
 
     model_dir = Path(default_model_dir() if model_dir is None else model_dir)
     meta = model_meta(model_dir)
-    reports = {name: meta["networks"][name]["held_out"] for name in ("clamping", "chain")}
+    reports = _stored_reports(meta)
     h = meta["holdout_configuration"]
     png = confusion_figure(
         reports,
@@ -222,10 +209,9 @@ def plot_confusion_from_model(model_dir: str | Path | None, path: str | Path) ->
         "png": str(png),
         "holdout_configuration": h,
         "feature_set": meta["feature_set"],
-        "clamping_accuracy": reports["clamping"]["accuracy"],
-        "chain_accuracy": reports["chain"]["accuracy"],
-        "clamping_balanced_accuracy": reports["clamping"]["balanced_accuracy"],
-        "chain_balanced_accuracy": reports["chain"]["balanced_accuracy"],
-        "clamping_accuracy_per_class": reports["clamping"]["accuracy_per_class"],
-        "chain_accuracy_per_class": reports["chain"]["accuracy_per_class"],
+        **{
+            f"{name}_{k}": reports[name][k]
+            for k in ("accuracy", "balanced_accuracy", "accuracy_per_class")
+            for name in reports
+        },
     }
