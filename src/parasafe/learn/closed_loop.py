@@ -15,12 +15,14 @@ at detection (``classified_as``, ``classified_chain``), what Algorithm 1 acted o
 (``decided_as``, ``decided_chain``: a squeeze that the quasi-static path detected first names
 its chain whatever the classifiers say) and how the contact ended (released, zero-g, fault). The
 summary gives both confusions, the collision-to-clamping error on its own, and the chain
-accuracy. ``parasafe evaluate MODEL --closed-loop`` runs it.
+accuracy. ``parasafe closed-loop [MODEL]`` runs it.
 """
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass, fields
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -130,16 +132,14 @@ def run_case(spec: RunSpec, model: str = "default") -> ClosedLoopRow:
 
 def _confusion(rows: list[ClosedLoopRow], answer: str) -> dict:
     """{truth: {answer: count}} over collision/clamping, and the chain accuracy of the clampings
-    answered as such (``answer``: "classified" or "decided")."""
+    answered as such (``answer``: "classified" or "decided"). Counted here rather than with
+    scikit-learn's confusion_matrix: the answers include "none", a detection path may have no run,
+    and a class without runs counts as 0 in the balanced accuracy."""
     kinds = ("collision", "clamping")
-    table = {t: {a: 0 for a in (*kinds, "none")} for t in kinds}
-    chain_ok = chain_n = 0
-    for r in rows:
-        a = getattr(r, f"{answer}_as") or "none"
-        table[r.kind][a] += 1
-        if r.kind == "clamping" and a == "clamping":
-            chain_n += 1
-            chain_ok += int(getattr(r, f"{answer}_chain") == r.chain)
+    pairs = [(r.kind, getattr(r, f"{answer}_as") or "none") for r in rows]
+    count = Counter(pairs)
+    table = {t: {a: count[t, a] for a in (*kinds, "none")} for t in kinds}
+    chains = [getattr(r, f"{answer}_chain") == r.chain for r, (t, a) in zip(rows, pairs) if t == a == "clamping"]
     n = {t: sum(table[t].values()) for t in kinds}
     correct = sum(table[t][t] for t in kinds)
     return {
@@ -148,15 +148,15 @@ def _confusion(rows: list[ClosedLoopRow], answer: str) -> dict:
         "balanced_accuracy": round(float(np.mean([table[t][t] / max(1, n[t]) for t in kinds])), 4),
         "collision_to_clamping": round(table["collision"]["clamping"] / max(1, n["collision"]), 4),
         "clamping_to_collision": round(table["clamping"]["collision"] / max(1, n["clamping"]), 4),
-        "chain_accuracy": None if chain_n == 0 else round(chain_ok / chain_n, 4),
-        "chain_runs": chain_n,
+        "chain_accuracy": round(sum(chains) / len(chains), 4) if chains else None,
+        "chain_runs": len(chains),
     }
 
 
 def summarise(rows: list[ClosedLoopRow]) -> dict:
     """The confusions of the classifiers' answers and of Algorithm 1's decisions, per detection path."""
     ok = [r for r in rows if r.status == "ok" and r.detected]
-    out = {
+    return {
         "runs": len(rows),
         "discarded": sum(1 for r in rows if r.status != "ok"),
         "not_detected": sum(1 for r in rows if r.status == "ok" and not r.detected),
@@ -171,7 +171,6 @@ def summarise(rows: list[ClosedLoopRow]) -> dict:
         "poses": [name for name, _ in UNSEEN_CONFIGURATIONS],
         "regions": list(REGIONS),
     }
-    return out
 
 
 def closed_loop_study(
@@ -186,15 +185,7 @@ def closed_loop_study(
     if size not in SIZES:
         raise InputError(f"size must be one of {', '.join(SIZES)}, got {size!r}")
     specs = unseen_specs(SIZES[size]) if specs is None else specs
-    rows = parallel_map(_Case(model), specs, description="closed-loop runs", workers=workers, show=show)
+    rows = parallel_map(
+        partial(run_case, model=model), specs, description="closed-loop runs", workers=workers, show=show
+    )
     return rows, summarise(rows)
-
-
-@dataclass(frozen=True)
-class _Case:
-    """run_case with its model bound (picklable for the workers)."""
-
-    model: str
-
-    def __call__(self, spec: RunSpec) -> ClosedLoopRow:
-        return run_case(spec, self.model)
