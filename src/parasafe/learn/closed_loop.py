@@ -1,21 +1,12 @@
-"""The classifiers in the closed loop, on scenarios no data set holds.
+"""The classifiers in the closed loop, on scenarios no data set holds (docs/classifiers.md).
 
-A held-out accuracy is measured on samples; what matters on the robot is what Algorithm 1 does
-at the detection, with the classifiers' answer deciding the reaction. This runs whole scenarios
-with strategy ``auto`` and a given model:
-
-- other poses: the start poses ``learn.dataset.UNSEEN_CONFIGURATIONS`` (no data set holds them);
-- other draws: the run parameters of the data set (speeds 0.05-0.4 m/s, positions, sizes, mounts,
-  the held arm's stiffness) drawn with a seed of their own;
-- another body region: the ISO/TS 15066 upper arm (30 N/mm, 3 kg) beside the hand and the lower
-  arm the networks were trained on.
-
-Per run it records the truth (collision or clamping, the chain), what the classifiers answered
-at detection (``classified_as``, ``classified_chain``), what Algorithm 1 acted on
-(``decided_as``, ``decided_chain``: a squeeze that the quasi-static path detected first names
-its chain whatever the classifiers say) and how the contact ended (released, zero-g, fault). The
-summary gives both confusions, the collision-to-clamping error on its own, and the chain
-accuracy. ``parasafe closed-loop [MODEL]`` runs it.
+A held-out accuracy is measured on samples; what matters on the robot is what Algorithm 1 does at
+the detection. This runs whole scenarios with strategy ``auto`` and a given model from the unseen
+start poses (``learn.dataset.UNSEEN_CONFIGURATIONS``), with the data set's draws under a seed of
+their own and also the ISO/TS 15066 upper arm, which no data set holds. A run records the truth,
+the classifiers' answer at detection (``classified_*``) and what Algorithm 1 acted on
+(``decided_*``: a squeeze that the quasi-static path detected first names its chain whatever the
+classifiers say); ``summarise`` gives both confusions. ``parasafe closed-loop [MODEL]`` runs it.
 """
 
 from __future__ import annotations

@@ -187,44 +187,44 @@ def specs_at(configs, params: GenerationParameters, seed: int = 0) -> list[RunSp
     specs: list[RunSpec] = []
     for c in configs:
         for b, body in enumerate(BODIES):
-            clamping = body in CLAMPING_BODIES
-            for rep in range(params.clamping_runs if clamping else params.collision_runs):
-                ss = np.random.SeedSequence([seed, c, b, rep])
-                rng = np.random.default_rng(ss)
-                run_seed = int(ss.generate_state(1)[0] % (2**31 - 1))
-                common = dict(
-                    run=len(specs),
-                    config=c,
-                    body=body,
-                    seed=run_seed,
-                    speed=_log_uniform(rng, params.speed),
-                    region=str(params.regions[rng.integers(len(params.regions))]),
-                    mount=str(params.mounts[rng.integers(len(params.mounts))]),
-                    anchor_stiffness=_log_uniform(rng, params.anchor_stiffness),
-                    window=params.window,
-                    motion_length=params.motion_length,
-                    min_normal_speed=params.min_normal_speed,
-                    min_clearance=params.min_clearance,
-                )
-                if clamping:
-                    drawn = dict(
-                        at=_uniform(rng, params.clamping_at),
-                        radius=_uniform(rng, params.clamping_radius),
-                        direction_deg=_uniform(rng, params.clamping_direction_deg),
-                        timeout=params.clamping_timeout,
-                    )
-                else:
-                    if rng.uniform() < params.fixture_share:
-                        common.update(mount=PAPER_FIXTURE["mount"], stiffness=PAPER_FIXTURE["stiffness"] / 1e3)
-                    drawn = dict(
-                        at=_uniform(rng, params.collision_at),
-                        radius=_uniform(rng, params.collision_radius),
-                        s=_uniform(rng, params.collision_s),
-                        rotation_deg=_uniform(rng, params.rotation_deg),
-                        timeout=params.collision_timeout,
-                    )
-                specs.append(RunSpec(**common, **drawn))
+            for rep in range(params.clamping_runs if body in CLAMPING_BODIES else params.collision_runs):
+                specs.append(_draw_run(params, np.random.SeedSequence([seed, c, b, rep]), len(specs), c, body))
     return specs
+
+
+def _draw_run(params: GenerationParameters, ss: np.random.SeedSequence, run: int, config: int, body: str) -> RunSpec:
+    """Run number ``run``, on ``body`` at configuration ``config``, drawn from ``params`` with the
+    seed sequence ``ss`` (which also gives the run's own seed)."""
+    rng = np.random.default_rng(ss)
+    common = dict(
+        run=run,
+        config=config,
+        body=body,
+        seed=int(ss.generate_state(1)[0] % (2**31 - 1)),
+        speed=_log_uniform(rng, params.speed),
+        region=str(params.regions[rng.integers(len(params.regions))]),
+        mount=str(params.mounts[rng.integers(len(params.mounts))]),
+        anchor_stiffness=_log_uniform(rng, params.anchor_stiffness),
+        **{k: getattr(params, k) for k in ("window", "motion_length", "min_normal_speed", "min_clearance")},
+    )
+    if body in CLAMPING_BODIES:
+        return RunSpec(
+            **common,
+            at=_uniform(rng, params.clamping_at),
+            radius=_uniform(rng, params.clamping_radius),
+            direction_deg=_uniform(rng, params.clamping_direction_deg),
+            timeout=params.clamping_timeout,
+        )
+    if rng.uniform() < params.fixture_share:
+        common.update(mount=PAPER_FIXTURE["mount"], stiffness=PAPER_FIXTURE["stiffness"] / 1e3)
+    return RunSpec(
+        **common,
+        at=_uniform(rng, params.collision_at),
+        radius=_uniform(rng, params.collision_radius),
+        s=_uniform(rng, params.collision_s),
+        rotation_deg=_uniform(rng, params.rotation_deg),
+        timeout=params.collision_timeout,
+    )
 
 
 # ----------------------------------------------------------------------------- motions
@@ -520,7 +520,7 @@ def _samples(spec: RunSpec, log: dict, rows: np.ndarray, first: np.ndarray, det:
     F, q, x, xd = log["F_hat"][rows], log["q_est"][rows], log["x_est"][rows], log["xd_est"][rows]
     n = rows.size
     return {
-        "X": np.array([contact_features(nominal, F[k], q[k], x[k], xd[k]) for k in range(n)]),
+        "X": np.array([contact_features(nominal, *row) for row in zip(F, q, x, xd)]),
         "F_hat": F,
         "F_true": log["F_true"][rows],
         "q": q,

@@ -114,7 +114,7 @@ def confusion_figure(reports: dict, path: str | Path, subtitle: str = "") -> Pat
     fig = Figure(figsize=(4.6 * len(reports), 4.2))
     axes = fig.subplots(1, len(reports), squeeze=False)[0]
     for ax, (name, rep) in zip(axes, reports.items()):
-        m = np.array([[np.nan if v is None else v for v in r] for r in rep["confusion_normalized"]], float)
+        m = np.array(rep["confusion_normalized"], float)  # None (a class without samples): NaN
         labels = [LABELS[name].get(c, str(c)) for c in rep["classes"]]
         ax.imshow(m, vmin=0, vmax=1, cmap="Blues")
         for (i, j), v in np.ndenumerate(m):

@@ -1,22 +1,16 @@
-"""Training of the two FNNs of Algorithm 1 (paper Sec. III-C, IV-B): collision vs clamping, and
-which chain is clamped.
+"""Training of the two FNNs of Algorithm 1 (paper Sec. III-C, IV-B; docs/classifiers.md): collision
+vs clamping on all samples, and which chain is clamped on the clampings.
 
-- each network is a scikit-learn ``Pipeline(StandardScaler, MLPClassifier)``: inputs
-  standardised, tanh hidden units, Adam, an L2 term ``alpha``;
-- training and test on different robot configurations: one configuration is held out for the
-  test; the hyperparameters (alpha, hidden layers x neurons) are chosen by ``GridSearchCV`` with
-  a leave-one-configuration-out split of the remaining ones (``LeaveOneGroupOut``, groups =
-  configuration), scored by ``balanced_accuracy``; among the points within 0.002 of the best
-  score the smallest network is refitted (``select``);
-- every configuration is balanced by undersampling its larger classes before the search (and
-  capped in size, so the grid stays a few minutes on two cores);
-- the collision/clamping network learns on all samples, the chain network on the clampings.
+Each network is a scikit-learn ``Pipeline(StandardScaler, MLPClassifier)`` (tanh, Adam, an L2 term
+``alpha``). One configuration is held out for the test; ``GridSearchCV`` chooses the L2 term and
+the hidden layers x neurons on the others, split leave-one-configuration-out (``LeaveOneGroupOut``)
+and scored by balanced accuracy, on samples balanced (and capped) per configuration; ``select``
+refits the smallest network within 0.002 of the best score.
 
-``train(ds, out_dir)`` writes a model directory that ``contact.fnn.load_classifier`` reads:
+``train(ds, out_dir)`` writes the model directory that ``contact.fnn.load_classifier`` reads:
 ``weights.npz`` (per network: scaler mean and scale, weight matrices, biases), ``model.json``
-(features, classes, architecture, grid-search table, held-out results, and how the model was
-made) and ``weights.bin``, the same weights in the file the compiled core reads
-(``contact.fnn.write_core_weights``, docs/classifiers.md).
+(features, classes, architecture, grid-search table, held-out results, how the model was made) and
+``weights.bin``, the same weights in the core's file (``contact.fnn.write_core_weights``).
 """
 
 from __future__ import annotations
