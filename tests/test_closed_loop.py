@@ -71,6 +71,10 @@ def test_summary_counts_the_confusion_and_the_collision_to_clamping_error_on_its
     d = s["decided"]  # the squeeze path's own chain decided the third clamping
     assert d["confusion"]["clamping"]["clamping"] == 3 and d["chain_accuracy"] == pytest.approx(2 / 3, abs=1e-4)
     assert s["per_path"]["quasi_static"]["confusion"]["clamping"]["clamping"] == 1
+    # balanced: recall averaged over the classes with runs (the squeeze path found no collision here)
+    assert c["balanced_accuracy"] == pytest.approx((2 / 3 + 2 / 3) / 2, abs=1e-4)
+    assert s["per_path"]["quasi_static"]["balanced_accuracy"] == 1.0
+    assert s["per_path"]["transient"]["balanced_accuracy"] == pytest.approx((2 / 3 + 1) / 2, abs=1e-4)
 
 
 @pytest.mark.slow

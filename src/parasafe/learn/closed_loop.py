@@ -124,8 +124,8 @@ def run_case(spec: RunSpec, model: str = "default") -> ClosedLoopRow:
 def _confusion(rows: list[ClosedLoopRow], answer: str) -> dict:
     """{truth: {answer: count}} over collision/clamping, and the chain accuracy of the clampings
     answered as such (``answer``: "classified" or "decided"). Counted here rather than with
-    scikit-learn's confusion_matrix: the answers include "none", a detection path may have no run,
-    and a class without runs counts as 0 in the balanced accuracy."""
+    scikit-learn's confusion_matrix: the answers include "none" and a detection path may have no
+    run. The balanced accuracy is scikit-learn's: the recall averaged over the classes that have runs."""
     kinds = ("collision", "clamping")
     pairs = [(r.kind, getattr(r, f"{answer}_as") or "none") for r in rows]
     count = Counter(pairs)
@@ -133,10 +133,11 @@ def _confusion(rows: list[ClosedLoopRow], answer: str) -> dict:
     chains = [getattr(r, f"{answer}_chain") == r.chain for r, (t, a) in zip(rows, pairs) if t == a == "clamping"]
     n = {t: sum(table[t].values()) for t in kinds}
     correct = sum(table[t][t] for t in kinds)
+    recalls = [table[t][t] / n[t] for t in kinds if n[t]]
     return {
         "confusion": table,
         "accuracy": round(correct / max(1, sum(n.values())), 4),
-        "balanced_accuracy": round(float(np.mean([table[t][t] / max(1, n[t]) for t in kinds])), 4),
+        "balanced_accuracy": round(float(np.mean(recalls)), 4) if recalls else None,
         "collision_to_clamping": round(table["collision"]["clamping"] / max(1, n["collision"]), 4),
         "clamping_to_collision": round(table["clamping"]["collision"] / max(1, n["clamping"]), 4),
         "chain_accuracy": round(sum(chains) / len(chains), 4) if chains else None,
