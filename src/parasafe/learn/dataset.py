@@ -117,7 +117,7 @@ SIZES = {
 }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class RunSpec:
     """One run of the data set: what to simulate (drawn from the parameters, seeded)."""
 
@@ -128,18 +128,19 @@ class RunSpec:
     speed: float
     at: float
     radius: float
-    region: str = "hand_fingers"
+    region: str
     stiffness: float | None = None  # N/mm: the paper's fixture (None: the region's own)
-    mount: str = "held"
-    anchor_stiffness: float = 1.0  # N/mm, held: the arm
-    s: float = 0.5  # collisions on a link
-    rotation_deg: float = 0.0
+    mount: str
+    anchor_stiffness: float  # N/mm, held: the arm
+    s: float = 0.5  # collisions on a link (a clamping has none)
+    rotation_deg: float = 0.0  # collisions (a clamping has none)
     direction_deg: float = 0.0  # clampings: off the elbow-closing direction
-    window: float = 0.03  # s of samples after the first detection
-    timeout: float = 0.4  # s after the planned first contact
-    motion_length: float = 0.12
-    min_normal_speed: float = 0.5
-    min_clearance: float = 0.02
+    # GenerationParameters' values, copied into each run
+    window: float  # s of samples after the first detection
+    timeout: float  # s after the planned first contact
+    motion_length: float
+    min_normal_speed: float
+    min_clearance: float
 
     @property
     def kind(self) -> str:
