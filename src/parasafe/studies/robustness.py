@@ -54,74 +54,46 @@ class TwinFault:
     level: str = "required"  # "required": the levels the robot must pass; "stress": beyond them
 
 
+def _mass_inertia(scale: float) -> dict:
+    return {"perturbation.mass_scale": scale, "perturbation.inertia_scale": scale}
+
+
+# (name, description, [twin] keys): the levels the robot must pass ...
+_REQUIRED: tuple[tuple[str, str, dict], ...] = (
+    ("nominal", "default sensor noise, 5 % mass/inertia and 20 % friction random model error", {}),
+    ("noise_x3", "sensor noise x3 (torque read-back sigma 0.15 Nm, encoders 3x coarser)", {"sensors.noise_scale": 3.0}),
+    (
+        "noise_x10",
+        "sensor noise x10 (torque read-back sigma 0.5 Nm, encoders 10x coarser)",
+        {"sensors.noise_scale": 10.0},
+    ),
+    ("torque+10%", "torque constant +10 %: the drives deliver 1.1 x the commanded torque", {"torque_scale": 1.1}),
+    ("torque-10%", "torque constant -10 %: the drives deliver 0.9 x the commanded torque", {"torque_scale": 0.9}),
+    ("mass_inertia+20%", "masses and inertias of the robot 20 % above the model", _mass_inertia(1.2)),
+    ("mass_inertia-20%", "masses and inertias of the robot 20 % below the model", _mass_inertia(0.8)),
+    ("friction+50%", "all joint friction 50 % above the model", {"perturbation.friction_scale": 1.5}),
+    ("friction-50%", "all joint friction 50 % below the model", {"perturbation.friction_scale": 0.5}),
+    ("delay_1", "measurements arrive one cycle (1 ms) late", {"bus.delay_cycles": 1}),
+    ("delay_3", "measurements arrive three cycles (3 ms) late", {"bus.delay_cycles": 3}),
+    ("drop_2%", "2 % of the measurements are lost (the controller sees the old sample)", {"bus.drop_rate": 0.02}),
+    ("drop_10%", "10 % of the measurements are lost", {"bus.drop_rate": 0.1}),
+)
+# ... and beyond them, to find where the method breaks (described with a "stress: " prefix)
+_STRESS: tuple[tuple[str, str, dict], ...] = (
+    ("noise_x30", "sensor noise x30", {"sensors.noise_scale": 30.0}),
+    ("noise_x100", "sensor noise x100 (torque read-back sigma 5 Nm)", {"sensors.noise_scale": 100.0}),
+    ("torque+30%", "torque constant +30 %", {"torque_scale": 1.3}),
+    ("torque-30%", "torque constant -30 %", {"torque_scale": 0.7}),
+    ("mass_inertia+50%", "masses and inertias 50 % above the model", _mass_inertia(1.5)),
+    ("mass_inertia-50%", "masses and inertias 50 % below the model", _mass_inertia(0.5)),
+    ("friction+200%", "all joint friction 3 x the model", {"perturbation.friction_scale": 3.0}),
+    ("friction-90%", "all joint friction 0.1 x the model", {"perturbation.friction_scale": 0.1}),
+    ("drop_30%", "30 % of the measurements are lost", {"bus.drop_rate": 0.3}),
+)
 FAULTS = {
     f.name: f
-    for f in (
-        TwinFault("nominal", "default sensor noise, 5 % mass/inertia and 20 % friction random model error"),
-        TwinFault(
-            "noise_x3",
-            "sensor noise x3 (torque read-back sigma 0.15 Nm, encoders 3x coarser)",
-            {"sensors.noise_scale": 3.0},
-        ),
-        TwinFault(
-            "noise_x10",
-            "sensor noise x10 (torque read-back sigma 0.5 Nm, encoders 10x coarser)",
-            {"sensors.noise_scale": 10.0},
-        ),
-        TwinFault(
-            "torque+10%", "torque constant +10 %: the drives deliver 1.1 x the commanded torque", {"torque_scale": 1.1}
-        ),
-        TwinFault(
-            "torque-10%", "torque constant -10 %: the drives deliver 0.9 x the commanded torque", {"torque_scale": 0.9}
-        ),
-        TwinFault(
-            "mass_inertia+20%",
-            "masses and inertias of the robot 20 % above the model",
-            {"perturbation.mass_scale": 1.2, "perturbation.inertia_scale": 1.2},
-        ),
-        TwinFault(
-            "mass_inertia-20%",
-            "masses and inertias of the robot 20 % below the model",
-            {"perturbation.mass_scale": 0.8, "perturbation.inertia_scale": 0.8},
-        ),
-        TwinFault("friction+50%", "all joint friction 50 % above the model", {"perturbation.friction_scale": 1.5}),
-        TwinFault("friction-50%", "all joint friction 50 % below the model", {"perturbation.friction_scale": 0.5}),
-        TwinFault("delay_1", "measurements arrive one cycle (1 ms) late", {"bus.delay_cycles": 1}),
-        TwinFault("delay_3", "measurements arrive three cycles (3 ms) late", {"bus.delay_cycles": 3}),
-        TwinFault(
-            "drop_2%", "2 % of the measurements are lost (the controller sees the old sample)", {"bus.drop_rate": 0.02}
-        ),
-        TwinFault("drop_10%", "10 % of the measurements are lost", {"bus.drop_rate": 0.1}),
-        # beyond the required levels, to find where the method breaks
-        TwinFault("noise_x30", "stress: sensor noise x30", {"sensors.noise_scale": 30.0}, "stress"),
-        TwinFault(
-            "noise_x100",
-            "stress: sensor noise x100 (torque read-back sigma 5 Nm)",
-            {"sensors.noise_scale": 100.0},
-            "stress",
-        ),
-        TwinFault("torque+30%", "stress: torque constant +30 %", {"torque_scale": 1.3}, "stress"),
-        TwinFault("torque-30%", "stress: torque constant -30 %", {"torque_scale": 0.7}, "stress"),
-        TwinFault(
-            "mass_inertia+50%",
-            "stress: masses and inertias 50 % above the model",
-            {"perturbation.mass_scale": 1.5, "perturbation.inertia_scale": 1.5},
-            "stress",
-        ),
-        TwinFault(
-            "mass_inertia-50%",
-            "stress: masses and inertias 50 % below the model",
-            {"perturbation.mass_scale": 0.5, "perturbation.inertia_scale": 0.5},
-            "stress",
-        ),
-        TwinFault(
-            "friction+200%", "stress: all joint friction 3 x the model", {"perturbation.friction_scale": 3.0}, "stress"
-        ),
-        TwinFault(
-            "friction-90%", "stress: all joint friction 0.1 x the model", {"perturbation.friction_scale": 0.1}, "stress"
-        ),
-        TwinFault("drop_30%", "stress: 30 % of the measurements are lost", {"bus.drop_rate": 0.3}, "stress"),
-    )
+    for f in [TwinFault(*spec) for spec in _REQUIRED]
+    + [TwinFault(name, f"stress: {text}", twin, "stress") for name, text, twin in _STRESS]
 }
 
 
@@ -247,11 +219,9 @@ def cases(quick: bool = False, faults=None, settings: tuple[tuple[str, object], 
     base = {name: load_scenario(name) for name in contact + free}
     out = []
     for f in fault_names(faults):
-        for name in contact + free:
-            twin = {f"twin.{k}": v for k, v in FAULTS[f].twin.items()}
-            # the caller's keys first: a fault's twin keys stay the fault's
-            sc = base[name].replace({**dict(settings), **twin, "classifier": "oracle"})
-            out.append(Case(f, sc))
+        # the caller's keys first: a fault's twin keys stay the fault's
+        keys = {**dict(settings), **{f"twin.{k}": v for k, v in FAULTS[f].twin.items()}, "classifier": "oracle"}
+        out += [Case(f, base[name].replace(keys)) for name in contact + free]
     return out
 
 
@@ -266,13 +236,6 @@ def run_case(case: Case) -> RobustnessRun:
     res = run(case.scenario)
     m, log, sc = res.metrics, res.log, case.scenario
     contact = m.contact_start_s is not None
-    t = log["t"]
-    free = t < m.contact_start_s if contact else np.ones_like(t, dtype=bool)
-    # the estimate's share of the detector's own threshold of each cycle (it follows the commanded
-    # motion): 1 is a detection
-    eps_t = log["eps_r_t"][free]
-    ok = np.all(np.isfinite(eps_t), axis=1)
-    ratio = float((np.abs(log["F_hat"][free][ok]) / eps_t[ok]).max()) if ok.any() else 0.0
     kind = _kind(sc)
     torque_limit = robot_models(sc)[1].torque_limit
     return RobustnessRun(
@@ -296,7 +259,9 @@ def run_case(case: Case) -> RobustnessRun:
         tripped_before_contact=m.fault is not None
         and m.fault_s is not None
         and (m.contact_start_s is None or m.fault_s <= m.contact_start_s),
-        free_F_hat_ratio=round(ratio, 3),
+        # the estimate's share of the detector's own threshold of each cycle (it follows the commanded
+        # motion): 1 is a detection
+        free_F_hat_ratio=m.max_threshold_share_before_contact or 0.0,
         max_torque_ratio=round(float(np.abs(log["tau"]).max()) / torque_limit, 3),
     )
 
@@ -309,15 +274,12 @@ def summarize(rows: list[RobustnessRun]) -> list[FaultSummary]:
         free = [r for r in rs if r.kind == "free"]
         con = [r for r in rs if r.kind != "free"]
         touched = [r for r in con if r.contact]
-        forces = [r.max_contact_force_N for r in touched]
-        release = [r.reaction_to_release_ms for r in touched if r.reaction_to_release_ms is not None]
-        rel_coll = [
-            r.reaction_to_release_ms for r in touched if r.kind == "collision" and r.reaction_to_release_ms is not None
-        ]
-        rel_clamp = [
-            r.reaction_to_release_ms for r in touched if r.kind == "clamping" and r.reaction_to_release_ms is not None
-        ]
-        coll_det = [r.detection_delay_ms for r in touched if r.kind == "collision" and r.detection_delay_ms is not None]
+
+        def largest(key: str, kind: str | None = None, touched=touched):
+            values = (getattr(r, key) for r in touched if kind in (None, r.kind))
+            return max((v for v in values if v is not None), default=None)
+
+        force = largest("max_contact_force_N")
         trips = [r for r in rs if r.supervisor_fault]
         out.append(
             FaultSummary(
@@ -331,13 +293,13 @@ def summarize(rows: list[RobustnessRun]) -> list[FaultSummary]:
                 contact_runs=len(con),
                 no_contact=len(con) - len(touched),
                 missed_contacts=sum(bool(r.missed) for r in con),
-                max_contact_force_N=round(max(forces), 1) if forces else None,
-                max_reaction_to_release_ms=max(release) if release else None,
-                max_collision_release_ms=max(rel_coll) if rel_coll else None,
-                max_clamping_release_ms=max(rel_clamp) if rel_clamp else None,
+                max_contact_force_N=None if force is None else round(force, 1),
+                max_reaction_to_release_ms=largest("reaction_to_release_ms"),
+                max_collision_release_ms=largest("reaction_to_release_ms", "collision"),
+                max_clamping_release_ms=largest("reaction_to_release_ms", "clamping"),
                 unreleased=sum(1 for r in touched if not r.released),
                 zero_g_runs=sum(bool(r.zero_g_triggered) for r in rs),
-                max_collision_detection_ms=max(coll_det) if coll_det else None,
+                max_collision_detection_ms=largest("detection_delay_ms", "collision"),
                 max_free_F_hat_ratio=max((r.free_F_hat_ratio for r in rs), default=None),
                 max_torque_ratio=max((r.max_torque_ratio for r in rs), default=None),
                 supervisor_trips=len(trips),
@@ -380,14 +342,13 @@ def findings(summary: list[FaultSummary], rows: list[RobustnessRun]) -> dict[str
             )
         if s.missed_contacts:
             after_trip = sum(1 for r in rs if r.missed and r.tripped_before_contact)
-            why = (
-                ""
-                if not after_trip
-                else (
-                    f"; {'all' if after_trip == s.missed_contacts else after_trip} after the supervisor had tripped "
-                    "into its safe state before the contact (no observer, no reaction: the robot coasts into it)"
+            why = ""
+            if after_trip:
+                how_many = "all" if after_trip == s.missed_contacts else after_trip
+                why = (
+                    f"; {how_many} after the supervisor had tripped into its safe state before the contact "
+                    "(no observer, no reaction: the robot coasts into it)"
                 )
-            )
             breaks.append(f"{s.missed_contacts} missed contact(s) ({_names(rs, lambda r: r.missed)}){why}")
         if s.unreleased:
             un = [r for r in rs if r.contact and r.kind != "free" and not r.released]
@@ -403,15 +364,10 @@ def findings(summary: list[FaultSummary], rows: list[RobustnessRun]) -> dict[str
             )
         if s.supervisor_trips:
             zg = sum(1 for r in rs if r.supervisor_fault and r.zero_g_triggered and not r.tripped_before_contact)
-            where = (
-                ""
-                if not zg
-                else (
-                    " (in zero-g after the contact: the robot yields and drifts on)"
-                    if zg == s.supervisor_trips
-                    else f" ({zg} of them in zero-g after the contact: the robot yields and drifts on)"
-                )
-            )
+            where = ""
+            if zg:
+                of_them = "" if zg == s.supervisor_trips else f"{zg} of them "
+                where = f" ({of_them}in zero-g after the contact: the robot yields and drifts on)"
             breaks.append(f"supervisor trip(s): {s.trip_codes}{where}")
         if nominal is not None and s is not nominal:
             fn, f = nominal.max_contact_force_N, s.max_contact_force_N
@@ -535,52 +491,33 @@ def _plot(summary: list[FaultSummary], rows: list[RobustnessRun], path: Path) ->
     w = 0.8 / max(len(groups), 1)
     fig = Figure(figsize=(max(7.0, 0.75 * len(faults) + 2), 7), layout="constrained")
     axes = fig.subplots(2, 1, sharex=True)
-    for k, (key, label) in enumerate(
-        (("max_contact_force_N", "max contact force (N)"), ("reaction_to_release_ms", "max reaction to release (ms)"))
-    ):
-        ax = axes[k]
+    bars = (
+        ("max_contact_force_N", "max contact force (N)"),
+        ("reaction_to_release_ms", "max reaction to release (ms)"),
+    )
+    for ax, (key, label) in zip(axes, bars):
         for gi, g in enumerate(groups):
-            vals = []
-            for f in faults:
-                v = [
-                    getattr(r, key)
-                    for r in rows
-                    if r.fault == f
-                    and r.kind != "free"
-                    and _group(r) == g
-                    and r.contact
-                    and getattr(r, key) is not None
-                ]
-                vals.append(max(v) if v else 0.0)
+            touched = [r for r in rows if r.kind != "free" and r.contact and _group(r) == g]
+            vals = [
+                max((getattr(r, key) for r in touched if r.fault == f and getattr(r, key) is not None), default=0.0)
+                for f in faults
+            ]
             ax.bar(x - 0.4 + w * (gi + 0.5), vals, w, label=g)
         ax.set_ylabel(label)
         ax.grid(axis="y", alpha=0.3)
-    top = axes[0].get_ylim()[1]
-    axes[0].set_ylim(0, top * 1.18)
-    for i, s in enumerate(summary):
-        bad = s.false_detections_free or s.missed_contacts or s.early_detections
-        axes[0].text(
-            x[i],
-            top * 1.03,
-            f"FD {s.false_detections_free}\nM {s.missed_contacts}",
-            ha="center",
-            va="bottom",
-            fontsize=7,
-            color="red" if bad else "black",
-        )
-    top = axes[1].get_ylim()[1]
-    axes[1].set_ylim(0, top * 1.18)
-    for i, s in enumerate(summary):
-        bad = s.unreleased or s.supervisor_trips
-        axes[1].text(
-            x[i],
-            top * 1.03,
-            f"U {s.unreleased}\nT {s.supervisor_trips}",
-            ha="center",
-            va="bottom",
-            fontsize=7,
-            color="red" if bad else "black",
-        )
+    # above each fault's bars its counts, red where the method breaks
+    for ax, text, bad in (
+        (
+            axes[0],
+            lambda s: f"FD {s.false_detections_free}\nM {s.missed_contacts}",
+            lambda s: s.false_detections_free or s.missed_contacts or s.early_detections,
+        ),
+        (axes[1], lambda s: f"U {s.unreleased}\nT {s.supervisor_trips}", lambda s: s.unreleased or s.supervisor_trips),
+    ):
+        top = ax.get_ylim()[1]
+        ax.set_ylim(0, top * 1.18)
+        for i, s in enumerate(summary):
+            ax.text(x[i], top * 1.03, text(s), ha="center", va="bottom", fontsize=7, color="red" if bad(s) else "black")
     levels = [s.level for s in summary]
     if "stress" in levels and "required" in levels:  # the stress tier right of a line
         b = levels.index("stress") - 0.5
