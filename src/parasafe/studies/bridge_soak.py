@@ -1,32 +1,14 @@
-"""``parasafe soak --bridge``: the soak's contact episodes across the bridge (docs/protocol.md), each
-beside its lock-step twin.
+"""``parasafe soak --bridge``: the soak's contact episodes across the bridge (docs/protocol.md, "The soak
+over the bridge": why one bridged run per episode), each beside its lock-step twin.
 
-The episodes are drawn as the lock-step soak (``studies.soak``) draws its own, with its settings
-and seeded generator (``Soak.random_task``, ``Soak.place``): a random rest-to-rest task from where
-the previous one was planned to end and, with the soak's contact probability, a collision
-obstacle on its path. (The lock-step soak starts each task where the robot measured itself, so
-the two soaks of one seed draw different episodes.) Each episode becomes a scenario file (its start, goal,
-speed, the obstacle at its explicit position, the soak's seed, so one model error for the whole
-soak) and runs twice:
-
-- across the bridge (``experiments.bridged.run_bridged``): the twin server and the compiled
-  controller as two processes on this machine at wall-clock time, the controller's real-time loop
-  pacing itself on the twin's measurements;
-- in lock-step (``build(scenario).run()``): the same scenario in one process, the reference.
-
-Why one bridged run per episode rather than one long twin session that plays them: the
-protocol's session carries measurements and torques, nothing else (docs/protocol.md, "The
-session"), so a long session would need the twin to move its obstacles and the controller to take
-a new task mid-session through messages the protocol does not have and a real robot would not
-send. One run per episode keeps each side exactly what ``parasafe run --bridge`` runs and makes
-every episode a scenario with its own lock-step reference, so the report can say per episode how
-far the bridge is from lock-step (detection and release times, the largest force), which is what
-the soak over the bridge is for. The price: every episode starts from rest with a fresh
-observer (no settle phase, no drift across episodes: the lock-step soak measures those), and
-each pays the two processes' start-up (seconds) outside the wall-clock session.
-
-``minutes`` counts the wall-clock sessions (the sum of the episodes' durations: what the
-real-time loops ran), not the start-ups or the lock-step runs.
+The episodes are drawn with the lock-step soak's settings and seeded generator (``Soak.random_task``,
+``Soak.place``), each task from where the previous one was planned to end (the lock-step soak starts
+from where the robot measured itself, so the two soaks of one seed draw different episodes). Each
+becomes a scenario file (the obstacle at its explicit position, the soak's seed: one model error for
+the whole soak) and runs across the bridge (``experiments.bridged.run_bridged``: twin server and
+compiled controller as two processes at wall-clock time) and in lock-step (``build(scenario).run()``,
+the reference). Every episode starts from rest with a fresh observer; ``minutes`` counts the
+wall-clock sessions (the episodes' durations), not the start-ups or the lock-step runs.
 
 Written: soak.json (the summary and every episode, the lock-step soak's keys where they mean the
 same) and bridge.json (the deadline statistics over all the episodes' controller cycles, each
@@ -52,9 +34,18 @@ from ..bridge.merge import percentiles
 from ..config import json_default
 from ..errors import InputError, ParasafeError
 from ..experiments.bridged import run_bridged
-from ..experiments.build import build
+from ..experiments.build import Setup, build
 from ..experiments.metrics import RunMetrics
-from .soak import EpisodeCounts, Soak, SoakSettings, ideal_estimate
+from .soak import (
+    EpisodeCounts,
+    Soak,
+    SoakSettings,
+    floor_share,
+    ideal_estimate,
+    task_record,
+    threshold_floor,
+    with_progress,
+)
 
 DETECTION_TOLERANCE_S = 2e-3  # bridged vs lock-step detection and release times
 FORCE_TOLERANCE = 0.10  # bridged vs lock-step largest contact force, relative
@@ -103,36 +94,10 @@ def scenario_toml(raw: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-class EpisodeDraws:
-    """The lock-step soak's draws without its twin's run: tasks and placements from one seeded
-    generator, each episode planned from rest at t = 0 (a scenario's clock)."""
-
-    def __init__(self, s: SoakSettings):
-        self.soak = Soak(s)  # builds the soak's twin (parked obstacles): its robot places contacts
-        self.start = np.zeros(3)
-
-    def next(self, k: int, hold_s: float) -> tuple[dict, dict]:
-        """(scenario file form, the draw) of episode ``k``."""
-        soak, s = self.soak, self.soak.s
-        goal, speed, task = soak.random_task(self.start)
-        placed = soak.place(task) if soak.rng.random() < s.contact_probability else None
-        raw = {key: value for key, value in soak.scenario.raw.items() if key not in ("name", "obstacle")}
-        raw["duration"] = float(task.duration + s.tail_s + hold_s)
-        raw["motion"] = {**raw.get("motion", {}), "start": list(self.start), "goal": list(goal), "speed": speed}
-        if placed is not None:
-            raw["obstacle"] = {**soak.scenario.raw["obstacle"], "position": list(placed["position"])}
-        draw = {"start": self.start.copy(), "goal": goal, "speed": speed, "placed": placed}
-        return raw, draw
-
-    def accept(self, draw: dict) -> None:
-        self.start = draw["goal"]  # the next task starts where this one was planned to end
-
-
 def _outcome(m: RunMetrics, log: dict, estimator, eps_r: np.ndarray, detectable_margin: float) -> dict:
     """An episode's figures from a run's metrics and log (as the lock-step soak's episode)."""
     touched = m.contact_start_s is not None
-    ideal = ideal_estimate(log["F_true"], estimator)
-    visible = float((np.abs(ideal).max(axis=0) / eps_r).max()) if len(ideal) else 0.0
+    visible = floor_share(ideal_estimate(log["F_true"], estimator), eps_r)
     return {
         "touched": touched,
         "visible_ratio": round(visible, 3),
@@ -191,6 +156,17 @@ class LockstepCounts:
     contacts_released: int
     supervisor_trips: int
 
+    @classmethod
+    def of(cls, ls: list[dict]) -> LockstepCounts:
+        """From the episodes' lock-step figures (``_outcome``)."""
+        return cls(
+            false_detections=sum(1 for x in ls if x["false_detection"]),
+            contacts_detectable=sum(1 for x in ls if x["detectable"]),
+            contacts_detected=sum(1 for x in ls if x["detectable"] and x["detected"]),
+            contacts_released=sum(1 for x in ls if x["detectable"] and x["released"]),
+            supervisor_trips=sum(1 for x in ls if x["fault"] is not None),
+        )
+
 
 @dataclass(frozen=True)
 class Differences:
@@ -204,6 +180,25 @@ class Differences:
     release_mismatches: int
     force_mismatches: int
     mismatched_episodes: list[int]
+
+    @classmethod
+    def of(cls, eps: list[dict]) -> Differences:
+        """From the episodes' records (their ``differences``)."""
+        diffs = [e["differences"] for e in eps]
+
+        def largest(key: str) -> float | None:
+            return max((abs(d[key]) for d in diffs if d[key] is not None), default=None)
+
+        oks = ("detection_ok", "release_ok", "force_ok")
+        return cls(
+            max_detection_ms=largest("detection_ms"),
+            max_release_ms=largest("release_ms"),
+            max_force_relative=largest("max_force_relative"),
+            detection_mismatches=sum(1 for d in diffs if not d["detection_ok"]),
+            release_mismatches=sum(1 for d in diffs if not d["release_ok"]),
+            force_mismatches=sum(1 for d in diffs if not d["force_ok"]),
+            mismatched_episodes=[e["episode"] for e in eps if not all(e["differences"][k] for k in oks)],
+        )
 
 
 @dataclass(frozen=True)
@@ -233,7 +228,10 @@ class BridgeSoak:
 
     def __init__(self, settings: BridgeSoakSettings = BridgeSoakSettings(), work: Path | None = None):
         self.s = settings
-        self.draws = EpisodeDraws(settings.soak)
+        # the lock-step soak's draws without its run: its twin (parked obstacles) places the contacts,
+        # each task planned from rest at t = 0 (a scenario's clock) where the previous one ends
+        self.soak = Soak(settings.soak)
+        self.start = np.zeros(3)
         self.episodes: list[dict] = []
         self.bridges: list[dict] = []
         self.work = Path(work) if work is not None else Path(tempfile.mkdtemp(prefix="parasafe-soak-bridge-"))
@@ -243,23 +241,34 @@ class BridgeSoak:
         self.session_s = 0.0
         self.rejected: list[str] = []  # draws the scenario checks refused (drawn again)
 
-    def episode(self, k: int) -> dict:
-        s = self.s.soak
-        path = self.work / f"soak_bridge_{s.seed}_{k:04d}.toml"
+    def _draw(self, k: int, path: Path) -> tuple[dict, dict, Setup]:
+        """Episode ``k`` written to ``path`` and built: (scenario file form, draw, setup), drawn again
+        while the scenario checks refuse it (at most 100 times)."""
+        soak, s = self.soak, self.s.soak
         for _ in range(100):
-            raw, draw = self.draws.next(k, self.s.hold_s)
+            goal, speed, task = soak.random_task(self.start)
+            placed = soak.place(task) if soak.rng.random() < s.contact_probability else None
+            raw = {key: value for key, value in soak.scenario.raw.items() if key not in ("name", "obstacle")}
+            raw["duration"] = float(task.duration + s.tail_s + self.s.hold_s)
+            raw["motion"] = {**raw.get("motion", {}), "start": list(self.start), "goal": list(goal), "speed": speed}
+            if placed is not None:
+                raw["obstacle"] = {**soak.scenario.raw["obstacle"], "position": list(placed["position"])}
             path.write_text(scenario_toml(raw))
             try:
                 setup = build(path, warn=False)
-                break
             except ParasafeError as exc:  # a placement the scenario checks refuse (e.g. touching at the start)
                 self.rejected.append(str(exc).replace(str(path), f"episode {k}"))
-        else:
-            raise InputError(f"episode {k}: 100 draws in a row refused by the scenario checks: {self.rejected[-1]}")
-        self.draws.accept(draw)
-        th = setup.controller.settings.detection.thresholds
-        assert th is not None, "the scenario's controller carries its thresholds"
-        eps_r = np.asarray(th.floor, float)
+                continue
+            draw = {"start": self.start, "goal": goal, "speed": speed, "placed": placed}
+            self.start = goal  # the next task starts where this one was planned to end
+            return raw, draw, setup
+        raise InputError(f"episode {k}: 100 draws in a row refused by the scenario checks: {self.rejected[-1]}")
+
+    def episode(self, k: int) -> dict:
+        s = self.s.soak
+        path = self.work / f"soak_bridge_{s.seed}_{k:04d}.toml"
+        raw, draw, setup = self._draw(k, path)
+        eps_r = threshold_floor(setup.controller.settings)
         estimator = setup.controller.estimator
         ref = setup.run()  # the lock-step twin of the episode
         run_dir = self.work / f"episode_{k:04d}"
@@ -275,22 +284,9 @@ class BridgeSoak:
         bridged = _outcome(res.metrics, res.log, estimator, eps_r, s.detectable_margin)
         lockstep = _outcome(ref.metrics, ref.log, estimator, eps_r, s.detectable_margin)
         stale = [e for e in bridge["controller_events"] if e["event"] == "fault"]
-        placed = draw["placed"]
         self.bridges.append({"episode": k, **{key: v for key, v in bridge.items() if key != "controller_events"}})
         return {
-            "episode": k,
-            "start": np.round(draw["start"], 5).tolist(),
-            "goal": np.round(draw["goal"], 5).tolist(),
-            "speed_m_s": round(draw["speed"], 4),
-            "duration_s": round(float(raw["duration"]), 3),
-            "obstacle": None
-            if placed is None
-            else {
-                "body": placed["body"],
-                "at": round(placed["at"], 3),
-                "position": np.round(placed["position"], 5).tolist(),
-                "planned_bodies": placed["planned_bodies"],
-            },
+            **task_record(k, draw["start"], draw["goal"], draw["speed"], float(raw["duration"]), draw["placed"]),
             **bridged,
             "lockstep": lockstep,
             "differences": differences(bridged, lockstep),
@@ -357,17 +353,9 @@ class BridgeSoak:
 
     def summary(self, wall: float, bridge: dict) -> BridgeSoakSummary:
         eps = self.episodes
-        diffs = [e["differences"] for e in eps]
-
-        def largest(key: str) -> float | None:
-            v = [abs(d[key]) for d in diffs if d[key] is not None]
-            return max(v) if v else None
-
         trips = [{"episode": e["episode"], "reason": e["fault"]} for e in eps if e["fault"] is not None]
-        ls = [e["lockstep"] for e in eps]
         counts = EpisodeCounts.of(eps)
-        oks = ("detection_ok", "release_ok", "force_ok")
-        mismatched = [e["episode"] for e in eps if not all(e["differences"][k] for k in oks)]
+        differences = Differences.of(eps)
         keys = (
             "cycles",
             "missed_deadlines",
@@ -388,31 +376,17 @@ class BridgeSoak:
             draws_refused=self.rejected,
             supervisor_trips=len(trips),
             trips=trips,
-            lockstep=LockstepCounts(
-                false_detections=sum(1 for x in ls if x["false_detection"]),
-                contacts_detectable=sum(1 for x in ls if x["detectable"]),
-                contacts_detected=sum(1 for x in ls if x["detectable"] and x["detected"]),
-                contacts_released=sum(1 for x in ls if x["detectable"] and x["released"]),
-                supervisor_trips=sum(1 for x in ls if x["fault"] is not None),
-            ),
-            differences=Differences(
-                max_detection_ms=largest("detection_ms"),
-                max_release_ms=largest("release_ms"),
-                max_force_relative=largest("max_force_relative"),
-                detection_mismatches=sum(1 for d in diffs if not d["detection_ok"]),
-                release_mismatches=sum(1 for d in diffs if not d["release_ok"]),
-                force_mismatches=sum(1 for d in diffs if not d["force_ok"]),
-                mismatched_episodes=mismatched,
-            ),
+            lockstep=LockstepCounts.of([e["lockstep"] for e in eps]),
+            differences=differences,
             deadlines=deadlines,
             watchdog_events=len(bridge["watchdog_events"]),
             settings={
-                **{k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self.s.soak).items()},
+                **self.s.soak.as_dict(),
                 "hold_s": self.s.hold_s,
                 "faults": self.s.faults.as_dict(),
             },
             ok=not trips and counts.every_contact_handled,
-            matches_lockstep=not mismatched,
+            matches_lockstep=not differences.mismatched_episodes,
             deadlines_ok=bool(
                 deadlines["cycles"]
                 and deadlines["missed_deadlines_fraction"] <= MISSED_FRACTION_TARGET
@@ -436,14 +410,9 @@ def bridge_soak(
     episodes' records)."""
     s = BridgeSoakSettings(soak=SoakSettings(minutes=minutes, seed=seed, **settings), faults=faults)
     runner = BridgeSoak(s)
-    if show:
-        from ..experiments.batch import progress_bar
-
-        with progress_bar() as bar:
-            task = bar.add_task("soak over the bridge (session s)", total=round(minutes * 60.0, 1))
-            summary, bridge = runner.run(lambda done, total: bar.update(task, completed=round(done, 1)))
-    else:
-        summary, bridge = runner.run()
+    summary, bridge = with_progress(
+        runner.run, "soak over the bridge (session s)", round(minutes * 60.0, 1), show, lambda done: round(done, 1)
+    )
     if out is not None:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)

@@ -1,36 +1,27 @@
 """``parasafe soak``: an endurance run of random task motions with random contacts on ONE twin.
 
-The twin is built once and runs continuously (no reset between episodes): one
-physics, one set of sensors, one noise stream for the whole soak, like the
-bench's real-time computer running for minutes. Each episode
+The twin is built once and never resets (one physics, one set of sensors, one noise stream, like
+the bench's real-time computer running for minutes). Each episode
 
-1. settles for ``settle_s`` under a hold trajectory at the measured pose (a new
-   controller, so the observer starts from rest);
-2. plans a random rest-to-rest task from the measured pose (forward kinematics
-   of the encoders) to a random goal with |x|, |y| <= ``xy_limit`` and
-   |phi| <= ``phi_limit_deg`` at a random peak speed in ``speed_range``;
-3. with probability ``contact_probability`` relocates a collision obstacle onto
-   the path (``sim.placement.place_collision`` on a random body at a random
-   fraction of the motion; ``Twin.move_obstacle``), otherwise parks it 2 m away;
-4. runs a new controller (retraction strategy, fresh observer and planner) for the
-   task and a tail, until the robot is at rest and clear of the obstacle.
+1. settles for ``settle_s`` under a hold at the measured pose (a new controller: the observer
+   starts from rest);
+2. plans a random rest-to-rest task from the measured pose to a random goal within ``xy_limit``
+   and ``phi_limit_deg`` at a random peak speed in ``speed_range``;
+3. with probability ``contact_probability`` moves a collision obstacle onto the path
+   (``sim.placement.place_collision``, ``Twin.move_obstacle``), otherwise parks it 2 m away;
+4. runs a new controller (retraction) for the task and a tail, until the robot is at rest and clear.
 
-Recorded: supervisor trips (there must be none: every motion is inside the
-limits), the largest |F^| in contact-free stretches (the settle phases, contact-free
-episodes, and contact episodes before their first contact) as a share of the detector's
-own threshold of each cycle (it follows the commanded motion; 1 would be a false
-detection), the largest |F^| while holding at rest as a share of the threshold floor (1 would
-be a detection of a robot at rest), drift (that share in the run's second half against its
-first: an estimator that drifts grows there), contacts placed / touched / detected /
-released, RSS, cycles per second.
+Recorded (``SoakSummary``): supervisor trips (there must be none), the largest |F^| contact-free as
+a share of the detector's threshold of each cycle (1 would be a false detection) and at rest as a
+share of the threshold floor, its drift from the run's first half to its second, the contacts,
+RSS and cycles per second.
 
-A contact must be detected and released if it is *detectable*: if the true
-external wrench on the platform coordinates, passed through the estimator's own
-response (what it would estimate with a perfect model, ``ideal_estimate``), exceeds
-``detectable_margin`` x eps_r on some axis. A contact below that ("gentle": a body
-that barely moves on after touching presses a few N) is below the method's
-thresholds by design; it is counted and its force reported. The placement asks
-for a planned penetration of ``min_depth`` so that most contacts are firm.
+A contact must be detected and released if it is *detectable*: the true wrench on the platform
+through the estimator's own response (``ideal_estimate``: what a perfect model would let it see)
+exceeds ``detectable_margin`` x eps_r on some axis. Below that ("gentle": a body that barely moves
+on after touching presses a few N) it is under the thresholds by design, counted and its force
+reported; placements ask for a planned penetration of ``min_depth`` so that most contacts are firm.
+README, "Endurance", has a 10-minute run's figures.
 """
 
 from __future__ import annotations
@@ -46,6 +37,7 @@ import numpy as np
 
 from ..config import json_default
 from ..control.controller import Controller
+from ..control.settings import ControllerSettings
 from ..control.trajectory import hold
 from ..errors import InputError, ParasafeError
 from ..experiments.build import build
@@ -102,6 +94,10 @@ class SoakSettings:
         if not (isinstance(self.n_obstacles, int) and self.n_obstacles >= 1):
             raise InputError(f"n_obstacles must be an integer >= 1, got {self.n_obstacles!r}")
 
+    def as_dict(self) -> dict:
+        """The settings as soak.json's summary writes them (tuples as lists)."""
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}
+
 
 def soak_scenario(s: SoakSettings) -> Scenario:
     """The scenario the soak's twin and controllers are built from (``experiments.build``): the
@@ -147,6 +143,52 @@ def ideal_estimate(F: np.ndarray, estimator) -> np.ndarray:
     return out
 
 
+def threshold_floor(settings: ControllerSettings) -> np.ndarray:
+    """eps_r: the floor of the thresholds of a scenario's controller (N, N, Nm)."""
+    th = settings.detection.thresholds
+    assert th is not None, "the scenario's controller carries its thresholds"
+    return np.asarray(th.floor, float)
+
+
+def floor_share(F: np.ndarray, eps_r: np.ndarray) -> float:
+    """The largest |F_j| of F (n, 3) as a share of the threshold floor eps_r,j (0 for no rows)."""
+    return float((np.abs(F).max(axis=0) / eps_r).max()) if len(F) else 0.0
+
+
+def task_record(k: int, start, goal, speed: float, duration_s: float, placed: dict | None, **index) -> dict:
+    """soak.json's first keys of episode ``k``: its task and obstacle (``Soak.place``'s draw; ``index``:
+    which of the soak's obstacles)."""
+    obstacle = None
+    if placed is not None:
+        obstacle = {
+            **index,
+            "body": placed["body"],
+            "at": round(placed["at"], 3),
+            "position": np.round(placed["position"], 5).tolist(),
+            "planned_bodies": placed["planned_bodies"],
+        }
+    return {
+        "episode": k,
+        "start": np.round(start, 5).tolist(),
+        "goal": np.round(goal, 5).tolist(),
+        "speed_m_s": round(speed, 4),
+        "duration_s": round(duration_s, 3),
+        "obstacle": obstacle,
+    }
+
+
+def with_progress(run, description: str, total: float, show: bool, completed=lambda done: done):
+    """``run(progress)`` under a progress bar to ``total`` (``completed`` maps what ``run`` reports
+    to the bar), or ``run()`` without one."""
+    if not show:
+        return run()
+    from ..experiments.batch import progress_bar
+
+    with progress_bar() as bar:
+        task = bar.add_task(description, total=total)
+        return run(lambda done, _total: bar.update(task, completed=completed(done)))
+
+
 @dataclass(frozen=True)
 class EpisodeCounts:
     """The soak report's counts over its episodes (``Soak``'s, and the bridged soak's, which records
@@ -178,8 +220,6 @@ class EpisodeCounts:
         touched = [e for e in eps if e["touched"]]
         detectable = [e for e in touched if e["detectable"]]
         gentle = [e for e in touched if not e["detectable"]]
-        forces = [e["max_contact_force_N"] for e in touched]
-        release = [e["reaction_to_release_ms"] for e in touched if e["reaction_to_release_ms"] is not None]
         return EpisodeCounts(
             episodes=len(eps),
             contact_free_episodes=len(eps) - len(placed),
@@ -196,8 +236,10 @@ class EpisodeCounts:
             zero_g_episodes=sum(1 for e in eps if e["zero_g"]),
             rest_probes=sum(e["rest_probes"] for e in eps),
             rest_probes_free=sum(e["rest_probes_free"] for e in eps),
-            max_contact_force_N=max(forces) if forces else None,
-            max_reaction_to_release_ms=max(release) if release else None,
+            max_contact_force_N=max((e["max_contact_force_N"] for e in touched), default=None),
+            max_reaction_to_release_ms=max(
+                (e["reaction_to_release_ms"] for e in touched if e["reaction_to_release_ms"] is not None), default=None
+            ),
         )
 
     @property
@@ -273,9 +315,7 @@ class Soak:
         self.settings = self.setup.controller.settings
         self.loop: ClosedLoop | None = None
         self.on_step = None  # ClosedLoop.run's on_step for every phase (scripts/soak_episode.py)
-        th = self.settings.detection.thresholds
-        assert th is not None, "the scenario's controller carries its thresholds"
-        self.eps_r = np.asarray(th.floor, float)
+        self.eps_r = threshold_floor(self.settings)
         self.cycles = 0
         self.episodes: list[dict] = []
         self.trips: list[dict] = []
@@ -398,12 +438,7 @@ class Soak:
 
     def episode(self, k: int) -> dict:
         s = self.s
-        # 1. settle under a hold at the measured pose (the previous episode ended at rest)
-        ctl = self._controller(hold(self.measured_pose(), self.twin.time))
-        log = self._run(ctl, s.settle_s, k, "settle")
-        self._free(log["F_hat"], log["eps_r_t"])
-        self.rest_F_hat = np.maximum(self.rest_F_hat, np.abs(log["F_hat"]).max(axis=0))
-        settle_ratio = float((np.abs(log["F_hat"]).max(axis=0) / self.eps_r).max())
+        settle_ratio = self._settle(k)
         # 2. a random task from the measured pose
         start = self.measured_pose()
         goal, speed, task = self.random_task(start)
@@ -414,47 +449,21 @@ class Soak:
             self.twin.move_obstacle(j, placed["position"])
         # 4. the task with a new controller, then until at rest and clear
         ctl = self._controller(task)
-        logs = [self._run(ctl, task.duration + s.tail_s, k, "task")]
-        extra = 0.0
-        while (
-            extra < s.max_extra_s - 1e-9 and ctl.supervisor.reason is None and (not self._at_rest() or self._touching())
-        ):
-            logs.append(self._run(ctl, 0.1, k, "task"))
-            extra += 0.1
-        log = {
-            key: np.concatenate([lg[key] for lg in logs])
-            for key in ("t", "F_hat", "eps_r_t", "F_true", "f_contact", "squeeze", "x_d", "x", "xd", "closure")
-        }
-        log["touched_bodies"] = logs[0]["touched_bodies"]
-        touching = next((lg for lg in logs if str(lg["contact_body"])), None)  # the first contact's record
-        log.update(no_contact_record() if touching is None else {k: touching[k] for k in no_contact_record()})
+        log = self._task_log(ctl, task, k)
         self.last_log, self.last_events = log, ctl.events  # the latest episode, for inspection
         m = run_metrics(log, ctl.events, self.scenario.obstacle if placed is not None else None)
         t0 = m.contact_start_s
         # what a perfect model would let the observer see: the true wrench through its first-order lag
-        ideal = ideal_estimate(log["F_true"], ctl.estimator)
-        visible = float((np.abs(ideal).max(axis=0) / self.eps_r).max()) if len(ideal) else 0.0
+        visible = floor_share(ideal_estimate(log["F_true"], ctl.estimator), self.eps_r)
         free = log["t"] < t0 if t0 is not None else np.ones(len(log["t"]), dtype=bool)
         self._free(log["F_hat"][free], log["eps_r_t"][free])
-        free_ratio = float((np.abs(log["F_hat"][free]).max(axis=0) / self.eps_r).max()) if free.any() else 0.0
+        free_ratio = floor_share(log["F_hat"][free], self.eps_r)
         still_touching = self._touching()
         if placed is not None:
             self.twin.move_obstacle(j, self.parked[j])
+        duration = float(log["t"][-1] - log["t"][0]) + CONTROL_DT
         return {
-            "episode": k,
-            "start": np.round(start, 5).tolist(),
-            "goal": np.round(goal, 5).tolist(),
-            "speed_m_s": round(speed, 4),
-            "duration_s": round(float(log["t"][-1] - log["t"][0]) + CONTROL_DT, 3),
-            "obstacle": None
-            if placed is None
-            else {
-                "index": j,
-                "body": placed["body"],
-                "at": round(placed["at"], 3),
-                "position": np.round(placed["position"], 5).tolist(),
-                "planned_bodies": placed["planned_bodies"],
-            },
+            **task_record(k, start, goal, speed, duration, placed, index=j),
             "touched": t0 is not None,
             "visible_ratio": round(visible, 3),
             "detectable": t0 is not None and visible >= s.detectable_margin,
@@ -472,6 +481,35 @@ class Soak:
             "rest_probes": m.rest_probes,
             "rest_probes_free": m.rest_probes_free,
         }
+
+    def _settle(self, k: int) -> float:
+        """1. Hold at the measured pose (the previous episode ended at rest); the largest |F^| as a
+        share of the threshold floor."""
+        ctl = self._controller(hold(self.measured_pose(), self.twin.time))
+        log = self._run(ctl, self.s.settle_s, k, "settle")
+        self._free(log["F_hat"], log["eps_r_t"])
+        self.rest_F_hat = np.maximum(self.rest_F_hat, np.abs(log["F_hat"]).max(axis=0))
+        return floor_share(log["F_hat"], self.eps_r)
+
+    def _task_log(self, ctl: Controller, task, k: int) -> dict:
+        """The task and its tail, then 0.1 s more at a time while the robot moves or touches (up to
+        ``max_extra_s``): one log, with the first contact's record."""
+        s = self.s
+        logs = [self._run(ctl, task.duration + s.tail_s, k, "task")]
+        extra = 0.0
+        while (
+            extra < s.max_extra_s - 1e-9 and ctl.supervisor.reason is None and (not self._at_rest() or self._touching())
+        ):
+            logs.append(self._run(ctl, 0.1, k, "task"))
+            extra += 0.1
+        log = {
+            key: np.concatenate([lg[key] for lg in logs])
+            for key in ("t", "F_hat", "eps_r_t", "F_true", "f_contact", "squeeze", "x_d", "x", "xd", "closure")
+        }
+        log["touched_bodies"] = logs[0]["touched_bodies"]
+        touching = next((lg for lg in logs if str(lg["contact_body"])), None)  # the first contact's record
+        log.update(no_contact_record() if touching is None else {key: touching[key] for key in no_contact_record()})
+        return log
 
     # ---------------------------------------------------------------- run
     def run(self, progress=None) -> SoakSummary:
@@ -543,7 +581,7 @@ class Soak:
             rss_after_warmup_MB=round(rss_warm, 1),
             rss_end_MB=round(rss_end, 1),
             rss_growth_after_warmup_MB=round(rss_end - rss_warm, 1),
-            settings={k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self.s).items()},
+            settings=self.s.as_dict(),
             ok=ok,
         )
 
@@ -555,14 +593,7 @@ def soak(
     Returns (summary, the episodes' records)."""
     s = SoakSettings(minutes=minutes, seed=seed, **settings)
     runner = Soak(s)
-    if show:
-        from ..experiments.batch import progress_bar
-
-        with progress_bar() as bar:
-            task = bar.add_task("soak (simulated cycles)", total=int(round(minutes * 60.0 / CONTROL_DT)))
-            summary = runner.run(lambda done, total: bar.update(task, completed=done))
-    else:
-        summary = runner.run()
+    summary = with_progress(runner.run, "soak (simulated cycles)", int(round(minutes * 60.0 / CONTROL_DT)), show)
     if out is not None:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
