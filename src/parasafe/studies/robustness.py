@@ -268,45 +268,43 @@ def run_case(case: Case) -> RobustnessRun:
 
 def summarize(rows: list[RobustnessRun]) -> list[FaultSummary]:
     """One row per fault (in the sweep's order) from the runs' rows."""
-    out = []
-    for f in [f for f in FAULTS if any(r.fault == f for r in rows)]:
-        rs = [r for r in rows if r.fault == f]
-        free = [r for r in rs if r.kind == "free"]
-        con = [r for r in rs if r.kind != "free"]
-        touched = [r for r in con if r.contact]
+    return [_fault_summary(f, [r for r in rows if r.fault == f]) for f in FAULTS if any(r.fault == f for r in rows)]
 
-        def largest(key: str, kind: str | None = None, touched=touched):
-            values = (getattr(r, key) for r in touched if kind in (None, r.kind))
-            return max((v for v in values if v is not None), default=None)
 
-        force = largest("max_contact_force_N")
-        trips = [r for r in rs if r.supervisor_fault]
-        out.append(
-            FaultSummary(
-                fault=f,
-                level=FAULTS[f].level,
-                description=FAULTS[f].description,
-                runs=len(rs),
-                free_runs=len(free),
-                false_detections_free=sum(bool(r.detected) for r in free),
-                early_detections=sum(bool(r.false_detection) for r in con),
-                contact_runs=len(con),
-                no_contact=len(con) - len(touched),
-                missed_contacts=sum(bool(r.missed) for r in con),
-                max_contact_force_N=None if force is None else round(force, 1),
-                max_reaction_to_release_ms=largest("reaction_to_release_ms"),
-                max_collision_release_ms=largest("reaction_to_release_ms", "collision"),
-                max_clamping_release_ms=largest("reaction_to_release_ms", "clamping"),
-                unreleased=sum(1 for r in touched if not r.released),
-                zero_g_runs=sum(bool(r.zero_g_triggered) for r in rs),
-                max_collision_detection_ms=largest("detection_delay_ms", "collision"),
-                max_free_F_hat_ratio=max((r.free_F_hat_ratio for r in rs), default=None),
-                max_torque_ratio=max((r.max_torque_ratio for r in rs), default=None),
-                supervisor_trips=len(trips),
-                trip_codes=_trip_codes(trips, len(rs)),
-            )
-        )
-    return out
+def _fault_summary(f: str, rs: list[RobustnessRun]) -> FaultSummary:
+    free = [r for r in rs if r.kind == "free"]
+    con = [r for r in rs if r.kind != "free"]
+    touched = [r for r in con if r.contact]
+
+    def largest(key: str, kind: str | None = None):
+        values = (getattr(r, key) for r in touched if kind in (None, r.kind))
+        return max((v for v in values if v is not None), default=None)
+
+    force = largest("max_contact_force_N")
+    trips = [r for r in rs if r.supervisor_fault]
+    return FaultSummary(
+        fault=f,
+        level=FAULTS[f].level,
+        description=FAULTS[f].description,
+        runs=len(rs),
+        free_runs=len(free),
+        false_detections_free=sum(bool(r.detected) for r in free),
+        early_detections=sum(bool(r.false_detection) for r in con),
+        contact_runs=len(con),
+        no_contact=len(con) - len(touched),
+        missed_contacts=sum(bool(r.missed) for r in con),
+        max_contact_force_N=None if force is None else round(force, 1),
+        max_reaction_to_release_ms=largest("reaction_to_release_ms"),
+        max_collision_release_ms=largest("reaction_to_release_ms", "collision"),
+        max_clamping_release_ms=largest("reaction_to_release_ms", "clamping"),
+        unreleased=sum(1 for r in touched if not r.released),
+        zero_g_runs=sum(bool(r.zero_g_triggered) for r in rs),
+        max_collision_detection_ms=largest("detection_delay_ms", "collision"),
+        max_free_F_hat_ratio=max((r.free_F_hat_ratio for r in rs), default=None),
+        max_torque_ratio=max((r.max_torque_ratio for r in rs), default=None),
+        supervisor_trips=len(trips),
+        trip_codes=_trip_codes(trips, len(rs)),
+    )
 
 
 def _trip_codes(trips: list[RobustnessRun], n: int) -> str:
@@ -395,14 +393,15 @@ def _fmt(v, digits=0, unit=""):
 
 def _report(
     summary: list[FaultSummary],
-    rows: list[RobustnessRun],
+    found: dict[str, dict],
+    runs: int,
     quick: bool,
     faults: list[str],
     wall_s: float,
     path: Path,
     settings: tuple[tuple[str, object], ...] = (),
 ) -> None:
-    found = findings(summary, rows)
+    """report.md: the table per fault and the findings (``findings``) in words."""
     cmd = (
         "parasafe robustness"
         + (" --quick" if quick else "")
@@ -413,7 +412,7 @@ def _report(
     lines = [
         "# parasafe robustness: where the method breaks",
         "",
-        f"Command: `{cmd}`; {len(rows)} runs, wall time {wall_s:.0f} s. Each fault changes the twin only; the "
+        f"Command: `{cmd}`; {runs} runs, wall time {wall_s:.0f} s. Each fault changes the twin only; the "
         f"controller keeps the nominal robot file and its defaults ({defaults_text()}). "
         f"Contact scenarios: {', '.join(contact)} (their own strategies, clamping classified by the oracle). "
         f"Free motions: {', '.join(free)}. One seed per scenario (its own).",
@@ -441,19 +440,16 @@ def _report(
     degraded = [f for f in found if not found[f]["breaks"] and found[f]["degrades"]]
     holds = [f for f in found if not found[f]["breaks"] and not found[f]["degrades"]]
     lines += ["", "## Where it breaks", ""]
-    if broken:
-        for f in broken:
-            lines.append(
-                f"- **{f}** ({FAULTS[f].description}): "
-                + "; ".join(found[f]["breaks"])
-                + ("; also " + "; ".join(found[f]["degrades"]) if found[f]["degrades"] else "")
-                + "."
-            )
-    else:
-        lines.append(
-            "- Under none of the faults swept: every contact was detected and released, no free motion "
-            "was falsely detected and the supervisor never tripped."
-        )
+    lines += [
+        f"- **{f}** ({FAULTS[f].description}): "
+        + "; ".join(found[f]["breaks"])
+        + ("; also " + "; ".join(found[f]["degrades"]) if found[f]["degrades"] else "")
+        + "."
+        for f in broken
+    ] or [
+        "- Under none of the faults swept: every contact was detected and released, no free motion "
+        "was falsely detected and the supervisor never tripped."
+    ]
     lines += ["", "## Where it degrades (detects and releases, with less margin)", ""]
     lines += [f"- **{f}**: " + "; ".join(found[f]["degrades"]) + "." for f in degraded] or ["- nowhere"]
     lines += [
@@ -572,5 +568,5 @@ def robustness(
     )
     (out / "robustness.json").write_text(json.dumps(result.as_dict(), indent=2) + "\n")
     _plot(summary, rows, out / "robustness.png")
-    _report(summary, rows, quick, names, wall, out / "report.md", settings)
+    _report(summary, found, len(rows), quick, names, wall, out / "report.md", settings)
     return result
