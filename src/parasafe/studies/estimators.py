@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import json
 from dataclasses import asdict, dataclass, field, fields
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -28,7 +29,6 @@ from ..experiments.replay import recorded_measurements, replay_step_times
 from ..experiments.scenario import Scenario, load_scenario
 from ..model.params import read_params
 from ..model.robot import Robot
-from ..sim.obstacles import Obstacle
 from ..sim.settings import ParameterPerturbation
 from ..sim.twin import CONTROL_DT
 from .tables import table
@@ -102,6 +102,11 @@ def shipped_motions() -> list[Motion]:
     return [Motion(a, (g[0], g[1], np.deg2rad(g[2])), v, 0) for a, g, v in SHIPPED_FREE]
 
 
+def _estimator_keys(estimator: EstimatorSettings) -> dict:
+    """The scenario's [controller.estimator] keys of ``estimator``."""
+    return {"kind": estimator.kind, "gain": list(estimator.gain)}
+
+
 def free_scenario(
     estimator: EstimatorSettings,
     motion: Motion,
@@ -118,10 +123,7 @@ def free_scenario(
         seed=motion.seed,
         calibration=None if calibration is None else str(calibration),
         motion={"start": deg(motion.start), "goal": deg(motion.goal), "speed": motion.speed},
-        controller={
-            "estimator": {"kind": estimator.kind, "gain": list(estimator.gain)},
-            "reaction": {"strategy": "none"},
-        },
+        controller={"estimator": _estimator_keys(estimator), "reaction": {"strategy": "none"}},
         twin={"perturbation": error} if error else {},
     )
 
@@ -166,15 +168,10 @@ def fixed(th: ThresholdSettings, F: np.ndarray, margin: float) -> ThresholdSetti
 
 def scenario_for(name: str, estimator: EstimatorSettings, th: ThresholdSettings):
     """A shipped scenario with this estimator and these thresholds, retraction from the measured state."""
+    thresholds = {"floor": list(th.floor), "accel_gain": list(th.accel_gain), "velocity_gain": list(th.velocity_gain)}
     controller = {
-        "estimator": {"kind": estimator.kind, "gain": list(estimator.gain)},
-        "detection": {
-            "thresholds": {
-                "floor": list(th.floor),
-                "accel_gain": list(th.accel_gain),
-                "velocity_gain": list(th.velocity_gain),
-            }
-        },
+        "estimator": _estimator_keys(estimator),
+        "detection": {"thresholds": thresholds},
         "reaction": {"strategy": "retraction", "start_from": "actual"},
     }
     return load_scenario(name).replace(controller=controller)
@@ -182,12 +179,14 @@ def scenario_for(name: str, estimator: EstimatorSettings, th: ThresholdSettings)
 
 def collision_run(name: str, estimator: EstimatorSettings, th: ThresholdSettings) -> dict:
     """A shipped collision with this estimator and threshold, retraction from the measured state; the
-    metrics of the run and the physics bound at its detection delay (``frontier``)."""
-    sc = scenario_for(name, estimator, th)
-    setup = build(sc, warn=False)
+    metrics of the run and the physics bound at the first contact (``experiments.bounds.contact_bounds``,
+    with the twin's true robot and the obstacle as built): the passive peak v sqrt(k m), and the peak
+    when the motors brake with all the torque they have left from the detection on."""
+    setup = build(scenario_for(name, estimator, th), warn=False)
     res = setup.run()
-    log, m, ctl = res.log, res.metrics, setup.controller
-    out = {
+    m, ctl = res.metrics, setup.controller
+    b = contact_bounds(setup.twin.robot, setup.obstacle, res.log, ctl.events.detection_s)
+    return {
         "scenario": name,
         "detected": m.detected,
         "false_detection": m.false_detection,
@@ -196,9 +195,10 @@ def collision_run(name: str, estimator: EstimatorSettings, th: ThresholdSettings
         "reaction_to_release_ms": m.reaction_to_release_ms,
         "contact_point_speed_m_s": m.contact_point_speed_m_s,
         "fault": ctl.supervisor.reason,
+        "passive_peak_N": b.passive_peak_N,
+        "braked_peak_N": b.braked_peak_N,
+        "brake_force_N": b.brake_force_N,
     }
-    out.update(frontier(log, setup.twin.robot, setup.obstacle, ctl.events.detection_s))
-    return out
 
 
 def cycle_time_us(estimator: EstimatorSettings, name: str = "platform_collision_0.4", repeats: int = 3) -> float:
@@ -209,14 +209,6 @@ def cycle_time_us(estimator: EstimatorSettings, name: str = "platform_collision_
     meas = recorded_measurements(sc, warn=False)
     medians = [float(np.median(replay_step_times(sc, meas))) * 1e6 for _ in range(repeats)]
     return round(float(np.median(medians)), 1)
-
-
-def frontier(log: dict, robot: Robot, obstacle: Obstacle | None, detection_s: float | None) -> dict:
-    """The physics bound at the first contact (``experiments.bounds.contact_bounds``, with the twin's
-    true robot ``robot`` and the obstacle as built): the passive peak v sqrt(k m), and the peak when
-    the motors brake with all the torque they have left from the detection (s) on."""
-    b = contact_bounds(robot, obstacle, log, detection_s)
-    return {"passive_peak_N": b.passive_peak_N, "braked_peak_N": b.braked_peak_N, "brake_force_N": b.brake_force_N}
 
 
 @dataclass
@@ -263,14 +255,10 @@ def run_study(
     robot = Robot(read_params())
     for name in s.variants:
         est = ESTIMATOR_VARIANTS[name]
-        train = parallel_map(
-            lambda m, e=est: free_run(e, m), calib_motions, f"{name}: calibration", s.workers, show=show
-        )
+        train = parallel_map(partial(free_run, est), calib_motions, f"{name}: calibration", s.workers, show=show)
         cal = calibrate(train, robot, est, margin=s.margin, corrections=False)
         F_train = np.concatenate([lg["F_hat"] for lg in train])
-        test = parallel_map(
-            lambda m, e=est: free_run(e, m), test_motions, f"{name}: free motions", s.workers, show=show
-        )
+        test = parallel_map(partial(free_run, est), test_motions, f"{name}: free motions", s.workers, show=show)
         variants = {"fixed": fixed(cal.thresholds, F_train, s.margin), "adaptive": cal.thresholds}
         if name == "momentum":
             variants = {"paper": PAPER_THRESHOLDS, **variants}
@@ -278,13 +266,8 @@ def run_study(
         cycle_us = cycle_time_us(est) if s.cycle_time else None
         for label, th in variants.items():
             row = Row(name, label, th, {**_free_stats(test, th), "cycle_us_median": cycle_us})
-            row.runs = parallel_map(
-                lambda c, e=est, t=th: collision_run(c, e, t),
-                s.collisions,
-                f"{name} {label}: collisions",
-                s.workers,
-                show=show,
-            )
+            collisions = partial(collision_run, estimator=est, th=th)
+            row.runs = parallel_map(collisions, s.collisions, f"{name} {label}: collisions", s.workers, show=show)
             rows.append(row)
     summary = [_summary(r) for r in rows]
     if out is not None:
