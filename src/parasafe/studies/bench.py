@@ -42,9 +42,9 @@ def _timed(fn: Callable[[], object], n: int) -> list[float]:
 def _timing(fn: Callable, times: list[float]) -> Callable:
     """``fn``, appending the duration (s) of each call to ``times``."""
 
-    def timed(*args):
+    def timed(*args, **kwargs):
         t0 = time.perf_counter()
-        out = fn(*args)
+        out = fn(*args, **kwargs)
         times.append(time.perf_counter() - t0)
         return out
 
@@ -56,16 +56,15 @@ def bench_model_update(n: int = 5000) -> dict:
     res = run("free_motion_0.42")
     robot = build(res.scenario, warn=False).controller.robot
     xs = res.log["x_est"]
-    qas = [robot.inverse_kinematics(x)[0::3] for x in xs[:: max(1, len(xs) // 200)]]
+    poses = xs[:: max(1, len(xs) // 200)]
+    qas = [robot.inverse_kinematics(x)[0::3] for x in poses]
     rng = np.random.default_rng(0)
-    times = []
+    times: list[float] = []
+    update = _timing(robot.update, times)
     for k in range(n):
         i = k % len(qas)
-        qa, guess = qas[i], xs[min(i * max(1, len(xs) // 200), len(xs) - 1)] + rng.normal(0, 1e-5, 3)
-        qd = rng.normal(0, 0.2, 3)
-        t0 = time.perf_counter()
-        robot.update(qa, qd, x_guess=guess)
-        times.append(time.perf_counter() - t0)
+        guess = poses[i] + rng.normal(0, 1e-5, 3)
+        update(qas[i], rng.normal(0, 0.2, 3), x_guess=guess)
     return _stats(times[50:])
 
 
@@ -218,12 +217,10 @@ def bench_classifier(n: int = 5000) -> dict:
         except ParasafeError:
             continue
         feats.append(contact_features(robot, rng.normal(0, 20, 3) * [1.0, 1.0, 0.1], q, x))
-    times = []
+    times: list[float] = []
+    classify = _timing(clf.classify, times)
     for k in range(n):
-        f = feats[k % len(feats)]
-        t0 = time.perf_counter()
-        clf.classify(f)
-        times.append(time.perf_counter() - t0)
+        classify(feats[k % len(feats)])
     return _stats(times[50:])
 
 
@@ -300,7 +297,7 @@ YARDSTICK_TARGETS: dict[str, tuple[str, str, float]] = {
 
 
 def target_text(name: str) -> str:
-    stat, op, value = TARGETS[name] if name in TARGETS else YARDSTICK_TARGETS[name]
+    stat, op, value = {**TARGETS, **YARDSTICK_TARGETS}[name]
     unit = " yardsticks" if name in YARDSTICK_TARGETS else ""
     return f"{'' if stat == 'value' else stat + ' '}{op} {value:g}{unit}"
 
@@ -310,7 +307,7 @@ def target_met(name: str, measured: dict | float | None, yardstick: float | None
     yardsticks needs the ``yardstick`` (us) of the same run."""
     if measured is None or (name not in TARGETS and (name not in YARDSTICK_TARGETS or yardstick is None)):
         return None
-    stat, op, value = TARGETS[name] if name in TARGETS else YARDSTICK_TARGETS[name]
+    stat, op, value = {**TARGETS, **YARDSTICK_TARGETS}[name]
     if name in YARDSTICK_TARGETS:
         value *= yardstick  # type: ignore[operator]
     v = measured[stat] if isinstance(measured, dict) else measured
