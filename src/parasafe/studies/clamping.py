@@ -31,7 +31,6 @@ from ..experiments.metrics import CONTACT_EPS_N, check_keys
 from ..experiments.run import run
 from ..experiments.scenario import Scenario, load_scenario
 from ..model.robot import Robot
-from ..sim.obstacles import Obstacle
 from .failures import failures, row_of
 from .tables import dict_table
 
@@ -86,16 +85,6 @@ def scenario(case: ClampingCase) -> Scenario:
     )
 
 
-def passive_bound(robot: Robot, obstacle: Obstacle, log: dict) -> dict:
-    """The first peak physics allows without any reaction: v_c sqrt(k m_c) with v_c a link's
-    approach speed along the contact normal, m_c the robot's reflected mass there in series with a
-    held region's mass, k the region's spring; the larger over both links, each taken at the first
-    touch and at the squeeze's onset (``experiments.bounds.contact_bounds``, the one home of the bound).
-    ``robot``: the twin's true robot."""
-    b = contact_bounds(robot, obstacle, log)
-    return {"v_c_m_s": b.approach_speed_m_s, "m_c_kg": b.impact_mass_kg, "passive_bound_N": b.passive_peak_N}
-
-
 @dataclass(frozen=True)
 class ClampingRow:
     """One clamping run (``run_case``): a row of clamping_*.csv and of summary.json's clamping_iso
@@ -121,7 +110,7 @@ class ClampingRow:
     max_squeeze_N: float
     max_link_force_N: float  # the larger link's f_C
     max_force_on_person_N: float
-    v_c_m_s: float | None  # passive_bound
+    v_c_m_s: float | None  # the passive-impact bound v_c sqrt(k m_c) (experiments.bounds.contact_bounds)
     m_c_kg: float | None
     passive_bound_N: float | None
     reaction: str
@@ -163,6 +152,9 @@ def run_case(case: ClampingCase) -> tuple[ClampingRow, dict]:
     fallbacks = [s for s in (m.zero_g_s, m.never_trapped_release_s) if s is not None]
     rel = m.release_s
     by_reaction = bool(m.released and rel is not None and (not fallbacks or rel <= min(fallbacks)))
+    # the first peak physics allows without any reaction (with a held region's mass in series), the
+    # larger over both links at the first touch and at the squeeze's onset; the twin's true robot
+    bound = contact_bounds(Robot(robot_models(sc)[0]), obstacle, data)
     row = ClampingRow(
         label=case.label,
         model=case.model,
@@ -184,7 +176,9 @@ def run_case(case: ClampingCase) -> tuple[ClampingRow, dict]:
         max_squeeze_N=round(float(sq.max()), 1),
         max_link_force_N=round(float(data["f_contact"].max()), 1),
         max_force_on_person_N=m.max_force_on_person_N,
-        **passive_bound(Robot(robot_models(sc)[0]), obstacle, data),
+        v_c_m_s=bound.approach_speed_m_s,
+        m_c_kg=bound.impact_mass_kg,
+        passive_bound_N=bound.passive_peak_N,
         reaction=m.reaction,
         reaction_to_release_ms=m.reaction_to_release_ms,
         released=m.released,
@@ -402,10 +396,7 @@ def paper_cases(quick: bool = False):
     """Figs. 8b, 10d, 11d with the fixed mount (paper Sec. IV-C2, IV-D): 8b every reaction at
     0.05 m/s and 2 N/mm; 10d the reaction stiffness at 0.4 m/s; 11d the speed, both with the
     paper's clamping reaction (structure opening; Sec. IV-D) and with the elbow opening."""
-    cases = [
-        ClampingCase(chain=1, speed=0.05, model="fixed", strategy=s, label=f"fig8b {s}")
-        for s in ("zero_g", "retraction", "structure_opening", "retraction+structure_opening", "elbow_opening")
-    ]
+    cases = [ClampingCase(chain=1, speed=0.05, model="fixed", strategy=s, label=f"fig8b {s}") for s in STRATEGIES]
     stiffnesses = (0.1, 2.0) if quick else (0.1, 0.25, 0.5, 1.0, 2.0)
     speeds = (0.13, 0.42) if quick else (0.05, 0.13, 0.25, 0.37, 0.42)
     for s in ("structure_opening", "elbow_opening"):
@@ -495,9 +486,8 @@ def clamping_study(out: str | Path, quick: bool = False, workers: int | None = N
     iso = [row for row, _ in parallel_map(run_case, iso_cases(speeds=speeds), "ISO/TS 15066 runs", workers, show=show)]
     paper = parallel_map(run_case, paper_cases(quick), "paper figures (fixed mount)", workers, show=show)
     paper_rows = [row for row, _ in paper]
-    write_csv(out / "clamping_comparison.csv", [asdict(r) for r in comp])
-    write_csv(out / "clamping_iso.csv", [asdict(r) for r in iso])
-    write_csv(out / "clamping_paper.csv", [asdict(r) for r in paper_rows])
+    for name, rows in (("comparison", comp), ("iso", iso), ("paper", paper_rows)):
+        write_csv(out / f"clamping_{name}.csv", [asdict(r) for r in rows])
     for fig, normalize, title in (
         ("fig8b", True, "Fig. 8b: clamping at 0.05 m/s, fixed mount, every reaction"),
         ("fig10d", False, "Fig. 10d: clamping at 0.4 m/s, reaction stiffness, fixed mount"),

@@ -11,10 +11,10 @@ the bench's real-time computer running for minutes). Each episode
    (``sim.placement.place_collision``, ``Twin.move_obstacle``), otherwise parks it 2 m away;
 4. runs a new controller (retraction) for the task and a tail, until the robot is at rest and clear.
 
-Recorded (``SoakSummary``): supervisor trips (there must be none), the largest |F^| contact-free as
-a share of the detector's threshold of each cycle (1 would be a false detection) and at rest as a
-share of the threshold floor, its drift from the run's first half to its second, the contacts,
-RSS and cycles per second.
+Recorded (``SoakSummary``): supervisor trips (there must be none), the largest |F^| contact-free
+(settles, and episodes before their first contact) as a share of the detector's threshold of each
+cycle (1 would be a false detection) and at rest as a share of the threshold floor, its drift from
+the run's first half to its second, the contacts, RSS and cycles per second.
 
 A contact must be detected and released if it is *detectable*: the true wrench on the platform
 through the estimator's own response (``ideal_estimate``: what a perfect model would let it see)
