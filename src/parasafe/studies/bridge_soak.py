@@ -380,11 +380,7 @@ class BridgeSoak:
             differences=differences,
             deadlines=deadlines,
             watchdog_events=len(bridge["watchdog_events"]),
-            settings={
-                **self.s.soak.as_dict(),
-                "hold_s": self.s.hold_s,
-                "faults": self.s.faults.as_dict(),
-            },
+            settings={**self.s.soak.as_dict(), "hold_s": self.s.hold_s, "faults": self.s.faults.as_dict()},
             ok=not trips and counts.every_contact_handled,
             matches_lockstep=not differences.mismatched_episodes,
             deadlines_ok=bool(
