@@ -324,67 +324,73 @@ def findings(summary: list[FaultSummary], rows: list[RobustnessRun]) -> dict[str
     """Per fault: what breaks (false/missed/unreleased/trips) and what degrades (force, release
     time, free-motion margin) against the nominal run, as sentences."""
     nominal = next((s for s in summary if s.fault == "nominal"), None)
-    out = {}
-    for s in summary:
-        rs = [r for r in rows if r.fault == s.fault]
-        breaks, degrades = [], []
-        if s.false_detections_free:
-            breaks.append(
-                f"{s.false_detections_free} false detection(s) in free motion "
-                f"({_names(rs, lambda r: r.kind == 'free' and r.detected)})"
+    return {
+        s.fault: {"breaks": _breaks(s, [r for r in rows if r.fault == s.fault]), "degrades": _degrades(s, nominal)}
+        for s in summary
+    }
+
+
+def _breaks(s: FaultSummary, rs: list[RobustnessRun]) -> list[str]:
+    breaks = []
+    if s.false_detections_free:
+        breaks.append(
+            f"{s.false_detections_free} false detection(s) in free motion "
+            f"({_names(rs, lambda r: r.kind == 'free' and r.detected)})"
+        )
+    if s.early_detections:
+        breaks.append(
+            f"{s.early_detections} detection(s) before the contact "
+            f"({_names(rs, lambda r: r.kind != 'free' and r.false_detection)})"
+        )
+    if s.missed_contacts:
+        after_trip = sum(1 for r in rs if r.missed and r.tripped_before_contact)
+        why = ""
+        if after_trip:
+            how_many = "all" if after_trip == s.missed_contacts else after_trip
+            why = (
+                f"; {how_many} after the supervisor had tripped into its safe state before the contact "
+                "(no observer, no reaction: the robot coasts into it)"
             )
-        if s.early_detections:
-            breaks.append(
-                f"{s.early_detections} detection(s) before the contact "
-                f"({_names(rs, lambda r: r.kind != 'free' and r.false_detection)})"
-            )
-        if s.missed_contacts:
-            after_trip = sum(1 for r in rs if r.missed and r.tripped_before_contact)
-            why = ""
-            if after_trip:
-                how_many = "all" if after_trip == s.missed_contacts else after_trip
-                why = (
-                    f"; {how_many} after the supervisor had tripped into its safe state before the contact "
-                    "(no observer, no reaction: the robot coasts into it)"
-                )
-            breaks.append(f"{s.missed_contacts} missed contact(s) ({_names(rs, lambda r: r.missed)}){why}")
-        if s.unreleased:
-            un = [r for r in rs if r.contact and r.kind != "free" and not r.released]
-            breaks.append(
-                f"{s.unreleased} contact(s) never released ("
-                + ", ".join(f"{r.scenario}: {r.final_force_N:.1f} N at the end" for r in un)
-                + ")"
-            )
-        if s.no_contact:
-            breaks.append(
-                f"{s.no_contact} contact scenario(s) without any contact "
-                f"({_names(rs, lambda r: r.kind != 'free' and not r.contact)})"
-            )
-        if s.supervisor_trips:
-            zg = sum(1 for r in rs if r.supervisor_fault and r.zero_g_triggered and not r.tripped_before_contact)
-            where = ""
-            if zg:
-                of_them = "" if zg == s.supervisor_trips else f"{zg} of them "
-                where = f" ({of_them}in zero-g after the contact: the robot yields and drifts on)"
-            breaks.append(f"supervisor trip(s): {s.trip_codes}{where}")
-        if nominal is not None and s is not nominal:
-            fn, f = nominal.max_contact_force_N, s.max_contact_force_N
-            if fn and f and f > 1.1 * fn:
-                degrades.append(f"max contact force {f:.0f} N vs {fn:.0f} N nominal (+{100 * (f / fn - 1):.0f} %)")
-            for key, what in (("max_collision_release_ms", "collision"), ("max_clamping_release_ms", "clamping")):
-                rn, rt = getattr(nominal, key), getattr(s, key)
-                if rn and rt and rt > 1.2 * rn and rt - rn >= 20:
-                    degrades.append(f"slowest {what} release {rt:.0f} ms vs {rn:.0f} ms nominal")
-            dn, dt = nominal.max_collision_detection_ms, s.max_collision_detection_ms
-            if dn and dt and dt > 1.2 * dn and dt - dn >= 5:
-                degrades.append(f"slowest collision detection {dt:.0f} ms vs {dn:.0f} ms nominal")
-        ratio = s.max_free_F_hat_ratio
-        if ratio is not None and ratio >= MARGIN_RATIO and not s.false_detections_free and not s.early_detections:
-            degrades.append(
-                f"|F^| before any contact reaches {100 * ratio:.0f} % of the threshold (little margin left)"
-            )
-        out[s.fault] = {"breaks": breaks, "degrades": degrades}
-    return out
+        breaks.append(f"{s.missed_contacts} missed contact(s) ({_names(rs, lambda r: r.missed)}){why}")
+    if s.unreleased:
+        un = [r for r in rs if r.contact and r.kind != "free" and not r.released]
+        breaks.append(
+            f"{s.unreleased} contact(s) never released ("
+            + ", ".join(f"{r.scenario}: {r.final_force_N:.1f} N at the end" for r in un)
+            + ")"
+        )
+    if s.no_contact:
+        breaks.append(
+            f"{s.no_contact} contact scenario(s) without any contact "
+            f"({_names(rs, lambda r: r.kind != 'free' and not r.contact)})"
+        )
+    if s.supervisor_trips:
+        zg = sum(1 for r in rs if r.supervisor_fault and r.zero_g_triggered and not r.tripped_before_contact)
+        where = ""
+        if zg:
+            of_them = "" if zg == s.supervisor_trips else f"{zg} of them "
+            where = f" ({of_them}in zero-g after the contact: the robot yields and drifts on)"
+        breaks.append(f"supervisor trip(s): {s.trip_codes}{where}")
+    return breaks
+
+
+def _degrades(s: FaultSummary, nominal: FaultSummary | None) -> list[str]:
+    degrades = []
+    if nominal is not None and s is not nominal:
+        fn, f = nominal.max_contact_force_N, s.max_contact_force_N
+        if fn and f and f > 1.1 * fn:
+            degrades.append(f"max contact force {f:.0f} N vs {fn:.0f} N nominal (+{100 * (f / fn - 1):.0f} %)")
+        for key, what in (("max_collision_release_ms", "collision"), ("max_clamping_release_ms", "clamping")):
+            rn, rt = getattr(nominal, key), getattr(s, key)
+            if rn and rt and rt > 1.2 * rn and rt - rn >= 20:
+                degrades.append(f"slowest {what} release {rt:.0f} ms vs {rn:.0f} ms nominal")
+        dn, dt = nominal.max_collision_detection_ms, s.max_collision_detection_ms
+        if dn and dt and dt > 1.2 * dn and dt - dn >= 5:
+            degrades.append(f"slowest collision detection {dt:.0f} ms vs {dn:.0f} ms nominal")
+    ratio = s.max_free_F_hat_ratio
+    if ratio is not None and ratio >= MARGIN_RATIO and not s.false_detections_free and not s.early_detections:
+        degrades.append(f"|F^| before any contact reaches {100 * ratio:.0f} % of the threshold (little margin left)")
+    return degrades
 
 
 def _fmt(v, digits=0, unit=""):
