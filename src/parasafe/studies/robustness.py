@@ -393,8 +393,8 @@ def _degrades(s: FaultSummary, nominal: FaultSummary | None) -> list[str]:
     return degrades
 
 
-def _fmt(v, digits=0, unit=""):
-    return "-" if v is None else f"{v:.{digits}f}{unit}"
+def _fmt(v, digits=0):
+    return "-" if v is None else f"{v:.{digits}f}"
 
 
 def _report(
