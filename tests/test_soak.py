@@ -103,6 +103,7 @@ def test_soak_settings_are_validated():
         dict(speed_range=(0.0, 0.4)),
         dict(contact_probability=1.5),
         dict(n_obstacles=0),
+        dict(xy_limit=0.02, min_path=0.03),  # no goal that far inside the goals' square
     ):
         with pytest.raises(parasafe.ParasafeError):
             SoakSettings(**bad)

@@ -17,7 +17,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from ..errors import ParasafeError
+from ..errors import InputError, ParasafeError
 from ..experiments.build import build, controller_settings
 from ..experiments.replay import recorded_measurements, replay_times
 from ..experiments.run import run
@@ -166,6 +166,9 @@ def bench_lockstep(seconds: float = 1.0, repeats: int = 5, scenario: str = "plat
     factors: list[float] = []
     twin_times: list[float] = []
     mujoco_times: list[float] = []
+    if repeats < 1:
+        raise InputError(f"bench_lockstep: repeats must be >= 1, got {repeats}")
+    n = 0
     for _ in range(repeats):
         loop = build(load_scenario(scenario), warn=False).loop()
         twin = loop.twin

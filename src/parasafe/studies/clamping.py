@@ -265,7 +265,7 @@ def summarise(rows: list[ClampingRow]) -> list[StrategySummary]:
                 strategy=strategy,
                 runs=len(sel),
                 released_by_reaction=sum(r.released_by_reaction for r in sel),
-                release_within_110ms=sum(_released_within(r, 110) for r in sel),
+                release_within_110ms=sum(_released_within(r, TARGETS["release_ms"]) for r in sel),
                 median_release_ms=float(np.median(rel)) if rel else None,
                 max_release_ms=max(rel) if rel else None,
                 max_squeeze_N=max(r.max_squeeze_N for r in sel),

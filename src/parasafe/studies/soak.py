@@ -29,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 import gc
 import json
+import math
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -93,6 +94,12 @@ class SoakSettings:
             raise InputError(f"contact_probability must be in [0, 1], got {self.contact_probability!r}")
         if not (isinstance(self.n_obstacles, int) and self.n_obstacles >= 1):
             raise InputError(f"n_obstacles must be an integer >= 1, got {self.n_obstacles!r}")
+        # from the square's centre no goal inside it lies farther than sqrt(2) xy_limit
+        if not 0 <= self.min_path < math.sqrt(2.0) * self.xy_limit:
+            raise InputError(
+                f"min_path must be >= 0 and below sqrt(2) x xy_limit ({math.sqrt(2.0) * self.xy_limit:g} m), "
+                f"got {self.min_path!r}"
+            )
 
     def as_dict(self) -> dict:
         """The settings as soak.json's summary writes them (tuples as lists)."""
@@ -385,6 +392,11 @@ class Soak:
             )
             if np.linalg.norm(goal[:2] - start[:2]) >= s.min_path:
                 break
+        else:
+            raise InputError(
+                f"soak: no goal {s.min_path:g} m (min_path) from the start within +-{s.xy_limit:g} m (xy_limit) "
+                "in 1000 draws"
+            )
         speed = float(self.rng.uniform(*s.speed_range))
         motion = dataclasses.replace(self.scenario.motion, start=tuple(start), goal=tuple(goal), speed=speed)
         return goal, speed, motion.plan(t0=self.twin.time)
