@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import json
 from dataclasses import dataclass, fields
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -133,50 +134,51 @@ def bound_cell(r: RunRow | None) -> str:
     return f"passive {r.passive_peak_N:.0f} N, braked {braked} at {fmt(r.detection_delay_ms, ' ms')}"
 
 
+def released(r: RunRow, unit: str = "") -> str:
+    return fmt(r.reaction_to_release_ms, unit) if r.released else "not released"
+
+
+def executed(r: RunRow) -> str:
+    """The reaction executed where it is not the strategy asked for (a fallback), in parentheses."""
+    return f" ({r.reaction})" if r.reaction != r.strategy else ""
+
+
 # cells that several tables share
 LABEL: Column = ("run", lambda r: r.label)
 DETECTION: Column = ("detection (ms)", lambda r: fmt(r.detection_delay_ms))
 FORCE: Column = ("max force (N)", lambda r: fmt(r.max_contact_force_N, "", 1))
 PASSIVE: Column = ("passive peak (N)", lambda r: fmt(r.passive_peak_N, "", 1))
 BRAKED: Column = ("braked at the delay (N)", lambda r: fmt(r.braked_peak_N, "", 1))
-RELEASE: Column = (
-    "reaction to release (ms)",
-    lambda r: fmt(r.reaction_to_release_ms) if r.released else "not released",
-)
+RELEASE: Column = ("reaction to release (ms)", released)
 ISO: Column = ("ISO/TS 15066", lambda r: f"{r.iso_limit_N:g} N: {r.iso_status}" if r.iso_limit_N is not None else "n/a")
 
 
-def run_cell(r: RunRow | None, force_digits: int = 1) -> str:
+def run_cell(r: RunRow | None) -> str:
     """detection / max force / release of one run."""
     if r is None:
         return "n/a"
-    return (
-        f"{fmt(r.detection_delay_ms)} / {fmt(r.max_contact_force_N, '', force_digits)} / "
-        f"{fmt(r.reaction_to_release_ms) if r.released else 'not released'}"
-    )
+    return f"{fmt(r.detection_delay_ms)} / {fmt(r.max_contact_force_N, '', 1)} / {released(r)}"
 
 
 # ------------------------------------------------------------------------------------------ claims
-def collision_sweep(rows: list[RunRow], config: str) -> list[RunRow]:
-    """Figs. 10 and 11 collisions (platform, link 1, link 2) of one configuration, the paper's from its own pose."""
-    return [r for r in paper_algorithm(select(rows, ("fig10", "fig11"), config=config)) if kind_of(r) != "clamping"]
-
-
 def sweeps(rows: list[RunRow], config: str) -> list[RunRow]:
+    """Figs. 10 and 11 of one configuration, the paper's from its own pose."""
     return paper_algorithm(select(rows, ("fig10", "fig11"), config=config))
 
 
-def trend(rows: list[RunRow], figure: str, config: str) -> tuple[str, float | None, float | None]:
-    """(reading, release at the softest, at the stiffest reaction stiffness) of a Fig. 10 sweep."""
+def trend(rows: list[RunRow], kind: str, config: str) -> str:
+    """Release at the softest vs the stiffest reaction stiffness of a Fig. 10 sweep, and the reading."""
     sel = sorted(
         (r.reaction_stiffness_N_per_mm, r.reaction_to_release_ms)
-        for r in paper_algorithm(select(rows, figure, config=config))
+        for r in paper_algorithm(select(rows, f"fig10_{kind}", config=config))
         if r.reaction_to_release_ms is not None
     )
     if len(sel) < 2:
-        return "n/a", None, None
+        return f"{kind} n/a vs n/a ms: n/a"
     soft, stiff = sel[0][1], sel[-1][1]
-    return ("faster when softer" if soft < stiff else "not faster when softer"), soft, stiff
+    return f"{kind} {fmt(soft)} vs {fmt(stiff)} ms: " + (
+        "faster when softer" if soft < stiff else "not faster when softer"
+    )
 
 
 def iso_cell(by_config: dict[str, list[RunRow]]) -> str:
@@ -195,12 +197,14 @@ def worst_force(sel: list[RunRow]) -> RunRow | None:
     return max(touched, key=lambda r: r.max_contact_force_N or 0.0, default=None)
 
 
-def force_of(r: RunRow | None) -> float | None:
-    return None if r is None else r.max_contact_force_N
-
-
 def worst_cell(r: RunRow | None) -> str:
     return "n/a" if r is None else f"{r.max_contact_force_N:.0f} N ({kind_of(r)}, {r.label})"
+
+
+def median_release(rows: list[RunRow], **eq) -> float | None:
+    """The median reaction start to release of the Figs. 10 and 11 runs matching ``eq``."""
+    v = vals(select(rows, ("fig10", "fig11"), **eq), "reaction_to_release_ms")
+    return float(np.median(v)) if v else None
 
 
 def _claim(text: str, paper: str, cells: dict, bound: str, by_config: dict, reading: str) -> list:
@@ -209,73 +213,61 @@ def _claim(text: str, paper: str, cells: dict, bound: str, by_config: dict, read
     return [text, paper, cells["paper"], cells["parasafe"], bound, iso_cell(by_config), reading]
 
 
-def _retraction_limits_the_force(rows: list[RunRow], s: dict) -> list[list]:
-    """Retraction limits the force."""
-    P = s["paper"]
-    sel = {c: collision_sweep(rows, c) for c in WHO}
+def _largest_force(text: str, paper: str, limit: float, sel: dict[str, list[RunRow]], note: str = "") -> list:
+    """A claim on the largest force of each configuration's runs ``sel``: the run, its physics bound, and
+    whether it is within the paper's ``limit``."""
     worst = {c: worst_force(sel[c]) for c in WHO}
+    return _claim(
+        text,
+        paper,
+        {c: worst_cell(worst[c]) for c in WHO},
+        "; ".join(f"{c}: {bound_cell(worst[c])}" for c in WHO),
+        sel,
+        "; ".join(f"{c}: {within(w and w.max_contact_force_N, limit)}" for c, w in worst.items())
+        + f" the paper's figure{note}",
+    )
+
+
+def _retraction_limits_the_force(rows: list[RunRow], s: dict) -> list:
+    sel = {c: [r for r in sweeps(rows, c) if kind_of(r) != "clamping"] for c in WHO}  # the collisions
     v_max = max(vals(sel["paper"] + sel["parasafe"], "speed_m_s"), default=None)
-    limit = P["max_force_retraction_N"]
-    return [
-        _claim(
-            f"retraction limits the collision force at <= {fmt(v_max, ' m/s', 2)} (Figs. 10, 11)",
-            f"<= {limit:g} N",
-            {c: worst_cell(worst[c]) for c in WHO},
-            "; ".join(f"{c}: {bound_cell(worst[c])}" for c in WHO),
-            sel,
-            "; ".join(f"{c}: {within(force_of(worst[c]), limit)}" for c in WHO) + " the paper's figure",
-        )
-    ]
+    limit = s["paper"]["max_force_retraction_N"]
+    text = f"retraction limits the collision force at <= {fmt(v_max, ' m/s', 2)} (Figs. 10, 11)"
+    return _largest_force(text, f"<= {limit:g} N", limit, sel)
 
 
-def _every_contact_terminated(rows: list[RunRow], s: dict) -> list[list]:
-    """Every contact terminated."""
-    P = s["paper"]
+def _every_contact_terminated(rows: list[RunRow], s: dict) -> list:
     sel = {c: sweeps(rows, c) for c in WHO}
-    cells = {}
-    for c in WHO:
-        unreleased = sum(1 for r in sel[c] if r.detected and not r.released)
-        slowest = max(vals(sel[c], "reaction_to_release_ms"), default=None)
-        cells[c] = f"{fmt(slowest, ' ms')} ({unreleased} not released)"
-    return [
-        _claim(
-            "every contact terminated (Figs. 10, 11)",
-            f"< {P['max_release_ms']:g} ms",
-            cells,
-            "-",
-            sel,
-            "slowest reaction start to release of the sweeps, clampings included",
-        )
-    ]
+
+    def cell(runs: list[RunRow]) -> str:
+        unreleased = sum(1 for r in runs if r.detected and not r.released)
+        return f"{fmt(max(vals(runs, 'reaction_to_release_ms'), default=None), ' ms')} ({unreleased} not released)"
+
+    return _claim(
+        "every contact terminated (Figs. 10, 11)",
+        f"< {s['paper']['max_release_ms']:g} ms",
+        {c: cell(sel[c]) for c in WHO},
+        "-",
+        sel,
+        "slowest reaction start to release of the sweeps, clampings included",
+    )
 
 
-def _clamping_terminated(rows: list[RunRow], s: dict) -> list[list]:
-    """Clamping released (Fig. 8b)."""
-    P = s["paper"]
+def _clamping_terminated(rows: list[RunRow], s: dict) -> list:
     sel = {c: select(rows, "fig8b", config=c) for c in WHO}
-    cells = {}
-    for c in WHO:
-        parts = []
-        for r in sel[c]:
-            how = f" ({r.reaction})" if r.reaction != r.strategy else ""
-            parts.append(f"{r.label}{how}: {fmt(r.reaction_to_release_ms, ' ms') if r.released else 'not released'}")
-        cells[c] = ", ".join(parts) or "n/a"
-    b = sel["paper"] + sel["parasafe"]
-    where = ", ".join(sorted({f"{r.scenario} at {r.speed_m_s:g} m/s" for r in b})) or "n/a"
-    return [
-        _claim(
-            "clamping terminated (Fig. 8b)",
-            f"< {P['clamping_release_ms']:g} ms",
-            cells,
-            f"first peak: passive {fmt(vals(b, 'passive_peak_N'), ' N', 1)}",
-            sel,
-            f"per strategy, {where}, fixed mount",
-        )
-    ]
+    both = sel["paper"] + sel["parasafe"]
+    where = ", ".join(sorted({f"{r.scenario} at {r.speed_m_s:g} m/s" for r in both})) or "n/a"
+    return _claim(
+        "clamping terminated (Fig. 8b)",
+        f"< {s['paper']['clamping_release_ms']:g} ms",
+        {c: ", ".join(f"{r.label}{executed(r)}: {released(r, ' ms')}" for r in sel[c]) or "n/a" for c in WHO},
+        f"first peak: passive {fmt(vals(both, 'passive_peak_N'), ' N', 1)}",
+        sel,
+        f"per strategy, {where}, fixed mount",
+    )
 
 
-def _platform_contacts_detected(rows: list[RunRow], s: dict) -> list[list]:
-    """Detection of platform contacts."""
+def _platform_contacts_detected(rows: list[RunRow], s: dict) -> list:
     P = s["paper"]
     lo, hi = P["detection_speeds_m_s"]
     sel = {
@@ -283,158 +275,105 @@ def _platform_contacts_detected(rows: list[RunRow], s: dict) -> list[list]:
         for c in WHO
     }
     q = vals(sel["paper"] + sel["parasafe"], "quarter_period_ms")
-    return [
-        _claim(
-            f"platform contacts at {lo:g}-{hi:g} m/s detected (Fig. 11a)",
-            f"within {P['detection_ms']:g} ms",
-            {c: fmt(vals(sel[c], "detection_delay_ms"), " ms") for c in WHO},
-            f"the passive peak comes {fmt(q, ' ms')} after the touch",
-            sel,
-            "first touch to detection",
-        )
-    ]
+    return _claim(
+        f"platform contacts at {lo:g}-{hi:g} m/s detected (Fig. 11a)",
+        f"within {P['detection_ms']:g} ms",
+        {c: fmt(vals(sel[c], "detection_delay_ms"), " ms") for c in WHO},
+        f"the passive peak comes {fmt(q, ' ms')} after the touch",
+        sel,
+        "first touch to detection",
+    )
 
 
-def _classification_accuracy(rows: list[RunRow], s: dict) -> list[list]:
+def _classification_accuracy(key: str, what: str, rel: str, rows: list[RunRow], s: dict) -> list:
     """Fig. 7: the shipped networks' own held-out evaluation (not a run of this command)."""
-    P = s["paper"]
     fig7 = s.get("fig7") or {}
-    out = []
-    for key, what, rel in (
-        ("clamping_accuracy", "collision vs clamping (Fig. 7a)", ""),
-        ("chain_accuracy", "which chain (Fig. 7b)", "> "),
-    ):
-        acc = fig7.get(key)
-        out.append(
-            _claim(
-                f"classification accuracy, {what}",
-                f"{rel}{100 * P[key]:g} %",
-                {"paper": fmt(acc and 100 * acc, " %"), "parasafe": "the same networks"},
-                "-",
-                {},
-                f"the shipped networks' held-out evaluation (configuration {fig7.get('holdout_configuration', 'n/a')}, "
-                "model.json of `parasafe train`); the closed loop below is measured here",
-            )
-        )
-    return out
+    acc = fig7.get(key)
+    return _claim(
+        f"classification accuracy, {what}",
+        f"{rel}{100 * s['paper'][key]:g} %",
+        {"paper": fmt(acc and 100 * acc, " %"), "parasafe": "the same networks"},
+        "-",
+        {},
+        f"the shipped networks' held-out evaluation (configuration {fig7.get('holdout_configuration', 'n/a')}, "
+        "model.json of `parasafe train`); the closed loop below is measured here",
+    )
 
 
-def _zero_g_does_not_release_a_clamping(rows: list[RunRow], s: dict) -> list[list]:
-    """Zero-g and a clamping (Fig. 8b): the paper found zero-g never released it."""
+def _zero_g_does_not_release_a_clamping(rows: list[RunRow], s: dict) -> list:
     sel = {c: select(rows, "fig8b", config=c, strategy="zero_g") for c in WHO}
     cells = {
-        c: ", ".join(
-            ("released" if r.released else "not released") + (f" ({r.reaction})" if r.reaction != "zero_g" else "")
-            for r in sel[c]
-        )
-        or "n/a"
-        for c in WHO
+        c: ", ".join(("released" if r.released else "not released") + executed(r) for r in sel[c]) or "n/a" for c in WHO
     }
-    return [
-        _claim(
-            "zero-g does not release a clamping (Fig. 8b)",
-            "not released",
-            cells,
-            "-",
-            sel,
-            "the paper blames the drives' cogging torques; the twin's drives have friction but no cogging",
-        )
-    ]
+    return _claim(
+        "zero-g does not release a clamping (Fig. 8b)",
+        "not released",
+        cells,
+        "-",
+        sel,
+        "the paper blames the drives' cogging torques; the twin's drives have friction but no cogging",
+    )
 
 
-def _compliant_reactions_release_faster(rows: list[RunRow], s: dict) -> list[list]:
-    """Compliant reactions."""
-    P = s["paper"]
-    sel = {c: paper_algorithm(select(rows, "fig10", config=c)) for c in WHO}
-    cells = {}
-    for c in WHO:
-        parts = []
-        for kind in CONTACT_KINDS:
-            reading, soft, stiff = trend(rows, f"fig10_{kind}", c)
-            parts.append(f"{kind} {fmt(soft)} vs {fmt(stiff)} ms: {reading}")
-        cells[c] = "; ".join(parts)
-    ks = sorted(set(vals(select(rows, "fig10"), "reaction_stiffness_N_per_mm")))
-    return [
-        _claim(
-            "compliant reactions release faster (Fig. 10)",
-            f"platform {P['fig10a_release_ms']['softest']:g} vs {P['fig10a_release_ms']['stiffest']:g} ms",
-            cells,
-            "-",
-            sel,
-            f"release at {fmt(ks[0] if ks else None, ' N/mm', 2)} vs {fmt(ks[-1] if ks else None, ' N/mm', 2)}",
-        )
-    ]
+def _compliant_reactions_release_faster(rows: list[RunRow], s: dict) -> list:
+    P = s["paper"]["fig10a_release_ms"]
+    ks = vals(select(rows, "fig10"), "reaction_stiffness_N_per_mm")
+    return _claim(
+        "compliant reactions release faster (Fig. 10)",
+        f"platform {P['softest']:g} vs {P['stiffest']:g} ms",
+        {c: "; ".join(trend(rows, kind, c) for kind in CONTACT_KINDS) for c in WHO},
+        "-",
+        {c: paper_algorithm(select(rows, "fig10", config=c)) for c in WHO},
+        f"release at {fmt(min(ks, default=None), ' N/mm', 2)} vs {fmt(max(ks, default=None), ' N/mm', 2)}",
+    )
 
 
-def _link2_and_clamping_forces(rows: list[RunRow], s: dict) -> list[list]:
-    """Fig. 11 link 2 and clamping forces."""
-    P = s["paper"]
+def _link2_and_clamping_forces(rows: list[RunRow], s: dict) -> list:
     sel = {c: paper_algorithm(select(rows, ("fig11_link2", "fig11_clamping"), config=c)) for c in WHO}
-    worst = {c: worst_force(sel[c]) for c in WHO}
-    limit = P["fig11_max_force_N"]
-    return [
-        _claim(
-            "largest force of link-2 collisions and clampings (Fig. 11c, d)",
-            f"{limit:g} N",
-            {c: worst_cell(worst[c]) for c in WHO},
-            "; ".join(f"{c}: {bound_cell(worst[c])}" for c in WHO),
-            sel,
-            "; ".join(f"{c}: {within(force_of(worst[c]), limit)}" for c in WHO)
-            + " the paper's figure (clampings: the link force on the fixed mount)",
-        )
-    ]
+    limit = s["paper"]["fig11_max_force_N"]
+    text = "largest force of link-2 collisions and clampings (Fig. 11c, d)"
+    return _largest_force(text, f"{limit:g} N", limit, sel, " (clampings: the link force on the fixed mount)")
 
 
-def _zero_g_sooner_than_retraction(rows: list[RunRow], s: dict) -> list[list]:
-    """Fig. 8a."""
-    P = s["paper"]
+def _zero_g_sooner_than_retraction(rows: list[RunRow], s: dict) -> list:
+    P = s["paper"]["fig8a_release_ms"]
     sel = {c: select(rows, "fig8a", config=c, label=("zero_g", "retraction")) for c in WHO}
-    cells = {}
-    for c in WHO:
-        zg = vals(select(rows, "fig8a", config=c, label="zero_g"), "reaction_to_release_ms")
-        rm = vals(select(rows, "fig8a", config=c, label="retraction"), "reaction_to_release_ms")
-        cells[c] = f"{fmt(zg, ' ms')} vs {fmt(rm, ' ms')}"
-    return [
-        _claim(
-            "zero-g terminates a platform collision sooner than retraction (Fig. 8a)",
-            f"{P['fig8a_release_ms']['zero_g']:g} vs {P['fig8a_release_ms']['retraction']:g} ms",
-            cells,
-            "-",
-            sel,
-            "reaction start to release, over seeds",
-        )
-    ]
+
+    def release(runs: list[RunRow], label: str) -> str:
+        return fmt(vals(select(runs, label=label), "reaction_to_release_ms"), " ms")
+
+    return _claim(
+        "zero-g terminates a platform collision sooner than retraction (Fig. 8a)",
+        f"{P['zero_g']:g} vs {P['retraction']:g} ms",
+        {c: f"{release(sel[c], 'zero_g')} vs {release(sel[c], 'retraction')}" for c in WHO},
+        "-",
+        sel,
+        "reaction start to release, over seeds",
+    )
 
 
-def _measured_pose_is_faster(rows: list[RunRow], s: dict) -> list[list]:
-    """Starting the reaction from the measured pose (the paper proposes it, Sec. IV-C1)."""
-    med = {}
-    for start in ("desired", "actual"):
-        v = vals(select(rows, ("fig10", "fig11"), config="paper", start_from=start), "reaction_to_release_ms")
-        med[start] = float(np.median(v)) if v else None
-    para = vals(select(rows, ("fig10", "fig11"), config="parasafe"), "reaction_to_release_ms")
-    return [
-        _claim(
-            "starting the reaction from the measured pose is faster (Sec. IV-C1, proposed)",
-            "-",
-            {
-                "paper": f"median {fmt(med['actual'], ' ms')} (measured pose) vs "
-                f"{fmt(med['desired'], ' ms')} (desired pose)",
-                "parasafe": f"median {fmt(float(np.median(para)) if para else None, ' ms')} (always the measured pose)",
-            },
-            "-",
-            {},
-            "Figs. 10 and 11 runs",
-        )
-    ]
+def _measured_pose_is_faster(rows: list[RunRow], s: dict) -> list:
+    actual, desired = (median_release(rows, config="paper", start_from=p) for p in ("actual", "desired"))
+    return _claim(
+        "starting the reaction from the measured pose is faster (Sec. IV-C1, proposed)",
+        "-",
+        {
+            "paper": f"median {fmt(actual, ' ms')} (measured pose) vs {fmt(desired, ' ms')} (desired pose)",
+            "parasafe": f"median {fmt(median_release(rows, config='parasafe'), ' ms')} (always the measured pose)",
+        },
+        "-",
+        {},
+        "Figs. 10 and 11 runs",
+    )
 
 
-CLAIMS = (
+CLAIMS = (  # the rows of the claims table, in order: each a function of (rows, summary)
     _retraction_limits_the_force,
     _every_contact_terminated,
     _clamping_terminated,
     _platform_contacts_detected,
-    _classification_accuracy,
+    partial(_classification_accuracy, "clamping_accuracy", "collision vs clamping (Fig. 7a)", ""),
+    partial(_classification_accuracy, "chain_accuracy", "which chain (Fig. 7b)", "> "),
     _zero_g_does_not_release_a_clamping,
     _compliant_reactions_release_faster,
     _link2_and_clamping_forces,
@@ -447,7 +386,7 @@ def claims(rows: list[RunRow], s: dict) -> list[str]:
     """The paper's claims (``s["paper"]``: ``studies.reproduce.PAPER``), each beside the twin's figure with
     either configuration, the physics bound and the ISO/TS 15066 verdict of the same runs."""
     head = ["paper's claim", "paper", "twin: " + WHO["paper"], "twin: " + WHO["parasafe"], "physics bound"]
-    return table(head + ["ISO/TS 15066 force limit", "reading"], [row for claim in CLAIMS for row in claim(rows, s)])
+    return table(head + ["ISO/TS 15066 force limit", "reading"], [claim(rows, s) for claim in CLAIMS])
 
 
 # ------------------------------------------------------------------------------------------ figures
@@ -460,29 +399,24 @@ def iso_count(sel: list[RunRow]) -> str:
 
 
 def fig8a_table(rows: list[RunRow], P: dict) -> list[str]:
+    """One row per reaction and configuration: the ranges over seeds."""
     paper = {k: f"{v:g} ms, max {P['fig8a_max_force_N']:g} N" for k, v in P["fig8a_release_ms"].items()}
+    ranges = (  # (column, key, digits)
+        (DETECTION[0], "detection_delay_ms", 0),
+        (FORCE[0], "max_contact_force_N", 1),
+        (PASSIVE[0], "passive_peak_N", 1),
+        (BRAKED[0], "braked_peak_N", 1),
+        (RELEASE[0], "reaction_to_release_ms", 0),
+    )
     body = []
     for c in WHO:
-        labels = dict.fromkeys(r.label for r in select(rows, "fig8a", config=c))
-        for lab in labels:
-            sel = select(rows, "fig8a", config=c, label=lab)
-            released = sum(bool(r.released) for r in sel)
-            body.append(
-                [
-                    lab,
-                    paper.get(lab, "-"),
-                    WHO[c],
-                    fmt(vals(sel, "detection_delay_ms")),
-                    fmt(vals(sel, "max_contact_force_N"), "", 1),
-                    fmt(vals(sel, "passive_peak_N"), "", 1),
-                    fmt(vals(sel, "braked_peak_N"), "", 1),
-                    fmt(vals(sel, "reaction_to_release_ms")),
-                    f"{released}/{len(sel)}",
-                    iso_count(sel),
-                ]
-            )
-    head = ["reaction", "paper: release, force", "configuration", "detection (ms)", "max force (N)"]
-    head += ["passive peak (N)", "braked at the delay (N)", "reaction to release (ms)", "released", "ISO/TS 15066"]
+        runs = select(rows, "fig8a", config=c)
+        for lab in dict.fromkeys(r.label for r in runs):
+            sel = select(runs, label=lab)
+            spread = [fmt(vals(sel, key), "", digits) for _, key, digits in ranges]
+            n_released = f"{sum(bool(r.released) for r in sel)}/{len(sel)}"
+            body.append([lab, paper.get(lab, "-"), WHO[c], *spread, n_released, iso_count(sel)])
+    head = ["reaction", "paper: release, force", "configuration", *(h for h, _, _ in ranges), "released", ISO[0]]
     return table(head, body)
 
 
@@ -596,16 +530,11 @@ def high_speed(rows: list[RunRow]) -> list[str]:
     for r in sel:
         if r.contact_body is None:
             continue
-        f, lim, vp, vc = (
-            r.max_contact_force_N,
-            r.iso_limit_N,
-            r.iso_permitted_speed_m_s,
-            r.contact_point_speed_m_s,
-        )
+        f, lim = r.max_contact_force_N, r.iso_limit_N
         text = (
             f"- {r.label}, {WHO[r.config]}: {f:.0f} N, {within(f, lim)} the {lim:g} N transient limit; "
-            f"the touched point moved at {vc:.2f} m/s, the permitted speed for the reflected mass "
-            f"{fmt(r.iso_reflected_mass_kg, ' kg', 2)} is {fmt(vp, ' m/s', 2)}"
+            f"the touched point moved at {r.contact_point_speed_m_s:.2f} m/s, the permitted speed for the "
+            f"reflected mass {fmt(r.iso_reflected_mass_kg, ' kg', 2)} is {fmt(r.iso_permitted_speed_m_s, ' m/s', 2)}"
         )
         if r.passive_peak_N is not None:
             text += (
@@ -616,8 +545,7 @@ def high_speed(rows: list[RunRow]) -> list[str]:
             if f is not None and f > r.passive_peak_N:
                 text += (
                     "; the measured maximum is above the passive peak (a one-cycle spike of the contact pad's "
-                    "own mass), "
-                    f"held for 2 ms {r.max_contact_force_2ms_N:.0f} N"
+                    f"own mass), held for 2 ms {r.max_contact_force_2ms_N:.0f} N"
                 )
         notes.append(text + ".")
     return lines + [""] + notes
@@ -703,12 +631,11 @@ def estimators_section(s: dict) -> list[str]:
         and r.detected == r.collisions
         and r.detection_delay_ms_median is not None
     ]
-    best = min(clean, key=lambda r: (r.detection_delay_ms_median, r.max_force_N_median), default=None)
-    no_imu = min(
-        (r for r in clean if r.estimator != "fusion"),
-        key=lambda r: (r.detection_delay_ms_median, r.max_force_N_median),
-        default=None,
-    )
+
+    def fastest(sel: list[EstimatorSummary]) -> EstimatorSummary | None:
+        return min(sel, key=lambda r: (r.detection_delay_ms_median, r.max_force_N_median), default=None)
+
+    best, no_imu = fastest(clean), fastest([r for r in clean if r.estimator != "fusion"])
     with_imu, without = resolve_kind(DEFAULT_ESTIMATOR, True), resolve_kind(DEFAULT_ESTIMATOR, False)
     text = (
         f"**The default** is `{DEFAULT_ESTIMATOR}`: `{with_imu}` on a robot with a platform IMU (the twin has one), "
@@ -734,44 +661,44 @@ def estimators_section(s: dict) -> list[str]:
     return lines + [text]
 
 
+def _listed(values) -> str:
+    return ", ".join(f"{v:g}" for v in values)
+
+
 def clamping_section(s: dict) -> list[str]:
+    """The clamping study's tables: the reactions compared, the held hand's ISO/TS 15066 runs and the
+    targets, over the person's arm where summary.json has those runs."""
     summary = [clamping.StrategySummary(**r) for r in s["clamping_summary"]]
     iso = _clamping_rows(s, "clamping_iso")
-    speeds = sorted({r.speed_m_s for r in iso})
+    grid, speeds = s["clamping_grid"], sorted({r.speed_m_s for r in iso})
+    targets = "; ".join(
+        f"{what}{'' if b is None else f' {b:g} {u}'}: {k}/{len(iso)}" for what, b, u, k in clamping.targets_met(iso)
+    )
     lines = [
         "### The clamping reactions compared on the same runs",
         "",
-        "`studies.clamping`: every clamping strategy on the same runs (chains "
-        + ", ".join(str(c) for c in s["clamping_grid"]["chains"])
-        + " at "
-        + ", ".join(f"{v:g}" for v in s["clamping_grid"]["speeds"])
-        + " m/s, the ISO/TS 15066 hand on the fixed and the held mount), parasafe's defaults otherwise, the chain "
-        "given (oracle). released_by_reaction: the squeeze ended before any zero-g or release fallback acted.",
+        f"`studies.clamping`: every clamping strategy on the same runs (chains {_listed(grid['chains'])} at "
+        f"{_listed(grid['speeds'])} m/s, the ISO/TS 15066 hand on the fixed and the held mount), parasafe's defaults "
+        "otherwise, the chain given (oracle). released_by_reaction: the squeeze ended before any zero-g or release "
+        "fallback acted.",
         "",
         clamping.markdown_table(summary, clamping.COMPARISON_COLUMNS),
         "",
-    ]
-    for start in sorted({r.start_from for r in summary}):
-        lines.append(
+        *(
             f"Best measured from the {start} pose (`studies.clamping.best_strategy`): "
             f"`{clamping.best_strategy(summary, start)}`."
-        )
-    lines += [
+            for start in sorted({r.start_from for r in summary})
+        ),
         "",
-        "### ISO/TS 15066: clampings of the held hand, Algorithm 1 (`auto`), "
-        + ", ".join(f"{v:g}" for v in speeds)
-        + " m/s",
+        f"### ISO/TS 15066: clampings of the held hand, Algorithm 1 (`auto`), {_listed(speeds)} m/s",
         "",
         clamping.markdown_table(iso, clamping.ISO_COLUMNS),
         "",
+        f"Clamping targets: {targets}.",
     ]
-    lines.append(
-        "Clamping targets: "
-        + "; ".join(
-            f"{what}{'' if b is None else f' {b:g} {u}'}: {k}/{len(iso)}" for what, b, u, k in clamping.targets_met(iso)
-        )
-        + "."
-    )
+    if s.get("clamping_arm_range"):  # studies.clamping builds the table
+        arm = _clamping_rows(s, "clamping_arm_range")
+        lines += ["", "### Clamping targets over the person's arm", "", *clamping.arm_range_section(arm)]
     return lines
 
 
@@ -788,13 +715,12 @@ def figure_gallery(names: list[str]) -> list[str]:
 
 
 # ------------------------------------------------------------------------------------------ the report
-def write_report(path: Path, rows: list[RunRow], s: dict) -> None:
-    """report.md from the rows of the runs and the summary (``studies.reproduce``)."""
+def _intro(s: dict) -> list[str]:
+    """The title, the command and its wall time, and what the configurations and the bound are."""
     command = "parasafe reproduce" + (" --quick" if s["scale"] == "quick" else "")
     if s["scale"] not in ("quick", "full"):
         command = f"reproduce(scale={s['scale'].upper()})"
-    arm = _clamping_rows(s, "clamping_arm_range") if s.get("clamping_arm_range") else []
-    lines = [
+    return [
         "# parasafe reproduce: the paper's claims on the twin, with the paper's configuration and with "
         "parasafe's defaults",
         "",
@@ -815,68 +741,44 @@ def write_report(path: Path, rows: list[RunRow], s: dict) -> None:
         "touched point, in series with a held region's mass. For a clamping it bounds the first peak only, not the "
         "squeeze the task builds before detection.",
         "- The clamping figures (8b, 10d, 11d) use the fixed mount, the paper's force-sensor fixture.",
-        "",
-        "## The paper's claims",
-        "",
-        *claims(rows, s),
-        "",
-        "## Fig. 8a: platform collision (ranges over seeds)",
-        "",
-        *fig8a_table(rows, s["paper"]),
-        "",
-        "## Fig. 8b: clamping, every reaction (fixed mount)",
-        "",
-        *fig8b_table(rows, s["paper"]),
-        "",
-        f"## Fig. 10: reaction stiffness at {fmt(vals(select(rows, 'fig10'), 'speed_m_s'), ' m/s', 2)}",
-        "",
-        *sweep_table(rows, s["paper"], "fig10", "reaction_stiffness_N_per_mm", "N/mm"),
-        "",
-        "## Fig. 11: platform speed",
-        "",
-        *sweep_table(rows, s["paper"], "fig11", "speed_m_s", "m/s"),
-        "",
-        "## High speed: a held lower arm and free motions at "
-        + " and ".join(f"{v:g}" for v in sorted(set(vals(select(rows, "high_speed"), "speed_m_s"))))
-        + " m/s",
-        "",
-        *high_speed(rows),
-        "",
-        "## Estimators, with and without the adaptive threshold",
-        "",
-        *estimators_section(s),
-        "",
-        "## Clamping",
-        "",
-        *clamping_section(s),
-        "",
-        # the clamping targets over the person's arm (studies.clamping builds the table)
-        *(["### Clamping targets over the person's arm", "", *clamping.arm_range_section(arm), ""] if arm else []),
-        "## ISO/TS 15066: every contact against its body region",
-        "",
-        "Force: collisions against the region's transient limit (the quasi-static one where the standard allows no "
-        "transient contact), clampings against the quasi-static limit. Speed: the touched point's speed at the first "
-        "contact against the highest permitted transient speed of Annex A.3.2 for the robot's reflected mass there.",
-        "",
-        *iso_summary(rows),
-        "",
+    ]
+
+
+ISO_NOTE = (
+    "Force: collisions against the region's transient limit (the quasi-static one where the standard allows no "
+    "transient contact), clampings against the quasi-static limit. Speed: the touched point's speed at the first "
+    "contact against the highest permitted transient speed of Annex A.3.2 for the robot's reflected mass there."
+)
+
+
+def write_report(path: Path, rows: list[RunRow], s: dict) -> None:
+    """report.md from the rows of the runs and the summary (``studies.reproduce``): the introduction, then
+    one section (title, lines) per table; the limits and the closed loop only where they were run."""
+    P = s["paper"]
+    high_speeds = " and ".join(f"{v:g}" for v in sorted(set(vals(select(rows, "high_speed"), "speed_m_s"))))
+    sections = [
+        ("The paper's claims", claims(rows, s)),
+        ("Fig. 8a: platform collision (ranges over seeds)", fig8a_table(rows, P)),
+        ("Fig. 8b: clamping, every reaction (fixed mount)", fig8b_table(rows, P)),
+        (
+            f"Fig. 10: reaction stiffness at {fmt(vals(select(rows, 'fig10'), 'speed_m_s'), ' m/s', 2)}",
+            sweep_table(rows, P, "fig10", "reaction_stiffness_N_per_mm", "N/mm"),
+        ),
+        ("Fig. 11: platform speed", sweep_table(rows, P, "fig11", "speed_m_s", "m/s")),
+        (f"High speed: a held lower arm and free motions at {high_speeds} m/s", high_speed(rows)),
+        ("Estimators, with and without the adaptive threshold", estimators_section(s)),
+        ("Clamping", clamping_section(s)),
+        ("ISO/TS 15066: every contact against its body region", [ISO_NOTE, "", *iso_summary(rows)]),
     ]
     if select(rows, "limits"):
-        lines += [
-            "## Reaction trajectory limits: release time against force (platform, 0.4 m/s, paper's configuration)",
-            "",
-            *limits_table(rows),
-            "",
-        ]
+        title = "Reaction trajectory limits: release time against force (platform, 0.4 m/s, paper's configuration)"
+        sections.append((title, limits_table(rows)))
     if select(rows, "closed_loop_fnn"):
-        lines += [
-            "## Algorithm 1 with the trained classifiers, closed loop (parasafe's defaults)",
-            "",
-            *closed_loop_table(rows),
-            "",
-        ]
-    lines += ["## Figures", "", *figure_gallery(s["figures"])]
-    path.write_text("\n".join(lines) + "\n")
+        title = "Algorithm 1 with the trained classifiers, closed loop (parasafe's defaults)"
+        sections.append((title, closed_loop_table(rows)))
+    sections.append(("Figures", figure_gallery(s["figures"])))
+    blocks = ["\n".join(_intro(s)), *("\n".join([f"## {title}", "", *body]) for title, body in sections)]
+    path.write_text("\n\n".join(blocks) + "\n")
 
 
 # ------------------------------------------------------------------------------------------ from the files
