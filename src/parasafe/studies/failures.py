@@ -311,9 +311,10 @@ def row_of(
     m: RunMetrics, log: dict, sc: Scenario, family: str, label: str = "", mount: str = "", rest_s: float | None = None
 ) -> FailureRow:
     """The study's row of one run (failures still empty) from its metrics and log."""
-    ob = sc.obstacle
-    notes = m.notes
-    row: dict[str, Any] = {k: getattr(m, k, None) for k in ROW_KEYS}  # the metrics' own keys, the rest below
+    ob, notes = sc.obstacle, m.notes
+    row: dict[str, Any] = {
+        k: getattr(m, k, None) for k in ROW_KEYS
+    }  # the metrics' own keys (None: not one), the rest below
     row.update(
         family=family,
         label=label,
@@ -324,13 +325,11 @@ def row_of(
         speed_m_s=sc.motion.speed,
         noise_scale=sc.twin.sensors.noise_scale,
         limit_N=None if m.iso_ts_15066 is None else m.iso_ts_15066.limit_N,
-        max_squeeze_N=m.max_squeeze_N,
         squeeze_at_end_N=round(float(log["squeeze"][-1].max()), 3) if log["squeeze"].size else 0.0,
         fault=None if m.fault is None else str(m.fault),
         halvings=sum("halved" in n for n in notes),
         no_opening=any("no elbow opening inside the limits" in n for n in notes),
         rest_s=rest_s,
-        settled_squeeze_N=None,
         failures="",
     )
     return FailureRow(**row)
@@ -362,38 +361,34 @@ def failures(row: FailureRow) -> list[str]:
         assert row.rest_s is not None, "a slow squeeze has its rest time"
         on_time = row.released is True and row.release_s is not None and row.release_s <= row.rest_s + SLOW_RELEASE_S
         return [] if on_time else ["slow_squeeze_held"]
-    out = []
-    if not row.detected:
-        out.append("not_detected")
     clamping = row.kind == "clamping"
-    if clamping and row.detected and row.decided_as is not None:
-        if row.decided_as != "clamping" or row.decided_chain != row.chain:
-            out.append("wrong_decision")
-    if row.pressed_harder:
-        out.append("pressed_harder")
-    if row.limit_N is not None and row.max_force_on_person_N > row.limit_N:
-        out.append("above_limit")
-    if row.fault is not None:
-        out.append("supervisor_trip")
-    if row.released is not True or row.force_on_person_at_end_N > RELEASE_FORCE_N:
-        out.append("not_released")
-    if clamping and RELEASE_FORCE_N < row.squeeze_at_end_N <= SQUEEZE_FLOOR_N:
-        out.append("trapped_low_squeeze")
-    if clamping and row.halvings:
-        out.append("opening_halved")
-    if clamping and row.no_opening:
-        out.append("no_opening")
-    # an elbow opening's own step: judged where the reaction starts with it, or with it after the
-    # brake back (a retraction before it would add its distance; the brake back's is a few mm)
+    return [c for c, failed in _CONTACT_CHECKS.items() if (clamping or c in COLLISION_CLASSES) and failed(row)]
+
+
+def _large_step(row: FailureRow) -> bool:
+    """An elbow opening's own step is too large: judged where the reaction starts with it, or with it
+    after the brake back (a retraction before it would add its distance; the brake back's is a few mm)."""
     steps = reaction_history(row.reaction)
     first = steps[1:2] if steps[:1] == (Strategy.BRAKE_BACK,) else steps[:1]
-    if (
-        clamping
-        and first == (Strategy.ELBOW_OPENING,)
-        and ((row.max_reaction_excursion_mm or 0.0) > STEP_MM or (row.max_reaction_excursion_deg or 0.0) > STEP_DEG)
-    ):
-        out.append("large_step")
-    return out
+    too_far = (row.max_reaction_excursion_mm or 0.0) > STEP_MM or (row.max_reaction_excursion_deg or 0.0) > STEP_DEG
+    return first == (Strategy.ELBOW_OPENING,) and too_far
+
+
+# the failure classes of a collision or clamping (FAILURES), in order; only COLLISION_CLASSES judge a collision
+_CONTACT_CHECKS: dict[str, Callable[[FailureRow], bool]] = {
+    "not_detected": lambda r: not r.detected,
+    "wrong_decision": lambda r: (
+        r.detected and r.decided_as is not None and (r.decided_as != "clamping" or r.decided_chain != r.chain)
+    ),
+    "pressed_harder": lambda r: bool(r.pressed_harder),
+    "above_limit": lambda r: r.limit_N is not None and r.max_force_on_person_N > r.limit_N,
+    "supervisor_trip": lambda r: r.fault is not None,
+    "not_released": lambda r: r.released is not True or r.force_on_person_at_end_N > RELEASE_FORCE_N,
+    "trapped_low_squeeze": lambda r: RELEASE_FORCE_N < r.squeeze_at_end_N <= SQUEEZE_FLOOR_N,
+    "opening_halved": lambda r: bool(r.halvings),
+    "no_opening": lambda r: r.no_opening,
+    "large_step": _large_step,
+}
 
 
 # ------------------------------------------------------------------------------------------ summary
@@ -480,23 +475,17 @@ def summary_markdown(rows: list[FailureRow], command: str) -> str:
         f"{n['slow_squeeze']} slow squeezes, {n['free']} free motions (each at every noise scale). Parasafe's "
         "defaults, Algorithm 1 with the shipped networks; rows.csv holds every run.",
         "",
-        "## Clampings: runs with each failure class",
-        "",
-        *markdown(count_table(rows)),
-        "",
-        "## Shipped collisions",
-        "",
-        *markdown(other["collisions"]),
-        "",
-        f"## Slow squeezes (0.05 m/s, the 1 N/mm arm; released within {SLOW_RELEASE_S:g} s of the task's end?)",
-        "",
-        *markdown(other["slow_squeezes"]),
-        "",
-        "## Free motions at 1x-3x sensor noise",
-        "",
-        *markdown(other["free_motions"]),
-        "",
     ]
+    for title, body in (
+        ("Clampings: runs with each failure class", count_table(rows)),
+        ("Shipped collisions", other["collisions"]),
+        (
+            f"Slow squeezes (0.05 m/s, the 1 N/mm arm; released within {SLOW_RELEASE_S:g} s of the task's end?)",
+            other["slow_squeezes"],
+        ),
+        ("Free motions at 1x-3x sensor noise", other["free_motions"]),
+    ):
+        lines += [f"## {title}", "", *markdown(body), ""]
     return "\n".join(lines)
 
 
