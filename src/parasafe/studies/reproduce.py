@@ -22,6 +22,7 @@ from __future__ import annotations
 import json
 import time
 from dataclasses import asdict, dataclass, field, fields, replace
+from itertools import islice
 from pathlib import Path
 from typing import Any
 
@@ -40,7 +41,7 @@ from ..learn.evaluate import plot_confusion_from_model
 from ..model.robot import Robot
 from . import clamping
 from .estimators import StudySettings, run_study
-from .report import ROW_KEYS, RunRow, write_report
+from .report import ROW_KEYS, WHO, RunRow, write_report
 
 CONFIGS = ("paper", "parasafe")
 # the four contact situations of the paper's Figs. 9-11
@@ -168,23 +169,16 @@ def _with_speed(sc: Scenario, speed: float, clamping_: bool) -> Scenario:
     return sc.replace(duration=round(duration, 3))
 
 
-def cases(scale: Scale) -> list[Case]:
-    """The runs of the paper's figures (both configurations), the reaction limits, the closed loop with
-    the FNNs and the high-speed contacts."""
+def _fig8_cases(scale: Scale) -> list[Case]:
+    """Fig. 8a (and Fig. 5 from its runs) over the seeds, Fig. 8b with every clamping reaction."""
     out: list[Case] = []
     plat = load_scenario("platform_collision_0.25")
-    for seed in scale.seeds:  # Fig. 8a (and Fig. 5 from its runs)
+    for seed in scale.seeds:
         for config in CONFIGS:
             base = configured(plat, config).replace(seed=seed)
             for strat in ("none", "zero_g", "retraction"):
-                out.append(
-                    Case(
-                        "fig8a",
-                        strat,
-                        config,
-                        base.replace({"controller.reaction.strategy": strat, "controller.reaction.stiffness": 2.0}),
-                    )
-                )
+                sc = base.replace({"controller.reaction.strategy": strat, "controller.reaction.stiffness": 2.0})
+                out.append(Case("fig8a", strat, config, sc))
             if config == "paper" and "actual" in scale.paper_starts:
                 sc = base.replace(
                     {
@@ -195,7 +189,7 @@ def cases(scale: Scale) -> list[Case]:
                 )
                 out.append(Case("fig8a", "retraction (start from actual)", config, sc))
     # the paper's clamping figures were measured on its force-sensor fixture: the fixed mount
-    clamp = load_scenario("clamping_chain1_0.05").replace(obstacle={"mount": "fixed"})  # Fig. 8b
+    clamp = load_scenario("clamping_chain1_0.05").replace(obstacle={"mount": "fixed"})
     strategies = ("zero_g", "retraction", "structure_opening", "retraction+structure_opening")
     for config in CONFIGS:
         for strat in strategies + (("auto",) if config == "parasafe" else ()):
@@ -203,31 +197,38 @@ def cases(scale: Scale) -> list[Case]:
                 {"controller.reaction.strategy": strat, "controller.reaction.stiffness": 2.0, "classifier": "oracle"}
             )
             out.append(Case("fig8b", strat, config, sc))
+    return out
+
+
+def _sweep_cases(scale: Scale) -> list[Case]:
+    """Figs. 10 (reaction stiffness at 0.4 m/s) and 11 (platform speed) for each contact: the paper's
+    configuration from each of its starts, parasafe's Algorithm 1 as shipped, the chain given (oracle)."""
+    out: list[Case] = []
     for kind, name in CONTACTS.items():
         base = load_scenario(name)
         if kind == "clamping":
             base = base.replace(obstacle={"mount": "fixed"})
         variants = [("paper", start, _paper_strategy(kind)) for start in scale.paper_starts]
-        variants.append(("parasafe", None, "auto"))  # Algorithm 1 as shipped, the chain given (oracle)
+        variants.append(("parasafe", None, "auto"))
         for config, start, strat in variants:
             reaction = {"controller.reaction.strategy": strat, "classifier": "oracle"} | (
                 {"controller.reaction.start_from": start} if start else {}
             )
             suffix = f" ({start})" if config == "paper" else ""
-            for k in scale.stiffnesses:  # Fig. 10: reaction stiffness at 0.4 m/s
+            for k in scale.stiffnesses:
                 sc = configured(base, config).replace({**reaction, "controller.reaction.stiffness": k})
                 out.append(Case(f"fig10_{kind}", f"{k} N/mm{suffix}", config, sc))
-            for v in scale.speeds:  # Fig. 11: platform speed
+            for v in scale.speeds:
                 sc = _with_speed(configured(base, config), v, kind == "clamping")
-                out.append(
-                    Case(
-                        f"fig11_{kind}",
-                        f"{v} m/s{suffix}",
-                        config,
-                        sc.replace({**reaction, "controller.reaction.stiffness": 2.0}),
-                    )
-                )
-    plat4 = with_preset(load_scenario(CONTACTS["platform"]), "paper")  # reaction limits: release time vs force
+                sc = sc.replace({**reaction, "controller.reaction.stiffness": 2.0})
+                out.append(Case(f"fig11_{kind}", f"{v} m/s{suffix}", config, sc))
+    return out
+
+
+def _limits_cases(scale: Scale) -> list[Case]:
+    """The paper's retraction of a platform collision at 0.4 m/s under each reaction limit: release time vs force."""
+    plat = with_preset(load_scenario(CONTACTS["platform"]), "paper")
+    out = []
     for acc in scale.limit_accels:
         for start in scale.paper_starts:
             reaction = {
@@ -236,20 +237,21 @@ def cases(scale: Scale) -> list[Case]:
                 "controller.reaction.limits.acceleration": [acc, acc, 6 * acc],
                 "controller.reaction.limits.jerk": [100 * acc, 100 * acc, 600 * acc],
             }
-            out.append(Case("limits", f"a_max {acc} m/s^2 ({start})", "paper", plat4.replace(reaction)))
-    for name in scale.closed_loop:  # Algorithm 1 with the FNNs, closed loop, parasafe's defaults
-        out.append(
-            Case(
-                "closed_loop_fnn",
-                name,
-                "parasafe",
-                load_scenario(name).replace({"controller.reaction.strategy": "auto", "classifier": "default"}),
-            )
-        )
-    for name in HIGH_SPEED:  # 1.0 and 1.5 m/s, as shipped
-        for config in CONFIGS:
-            out.append(Case("high_speed", name, config, configured(load_scenario(name), config)))
+            out.append(Case("limits", f"a_max {acc} m/s^2 ({start})", "paper", plat.replace(reaction)))
     return out
+
+
+def cases(scale: Scale) -> list[Case]:
+    """The runs of the paper's figures (both configurations), the reaction limits, the closed loop with
+    the FNNs (parasafe's defaults) and the high-speed contacts (as shipped)."""
+    closed_loop = {"controller.reaction.strategy": "auto", "classifier": "default"}
+    return [
+        *_fig8_cases(scale),
+        *_sweep_cases(scale),
+        *_limits_cases(scale),
+        *(Case("closed_loop_fnn", n, "parasafe", load_scenario(n).replace(closed_loop)) for n in scale.closed_loop),
+        *(Case("high_speed", n, c, configured(load_scenario(n), c)) for n in HIGH_SPEED for c in CONFIGS),
+    ]
 
 
 def clamping_jobs(scale: Scale) -> tuple[list, list, list]:
@@ -329,12 +331,6 @@ def _fig5(results, path: Path) -> None:
     fig.savefig(path, dpi=120)
 
 
-def _fig7(out: Path) -> dict:
-    """Confusion matrices of the shipped classifiers on their held-out configuration (paper Fig. 7), from
-    their stored evaluation (model.json of `parasafe train`)."""
-    return plot_confusion_from_model(None, out / "fig7_confusion.png")
-
-
 def _plots(pairs: list, out: Path) -> list[str]:
     """Every figure's PNG, for each configuration (the parasafe ones with the suffix _parasafe);
     returns the file names."""
@@ -347,7 +343,7 @@ def _plots(pairs: list, out: Path) -> list[str]:
 
     for config in CONFIGS:
         tag = "" if config == "paper" else "_parasafe"
-        who = "paper's configuration" if config == "paper" else "parasafe's defaults"
+        who = WHO[config]
         sel = [(r, c) for r, c in pairs if c.figure == "fig8a" and c.config == config and c.scenario.seed == 0]
         if sel:
             ob = sel[0][0].obstacle
@@ -407,15 +403,12 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, scale:
     jobs = list(comparison) + list(iso) + list(arm) + cs
     order = sorted(range(len(jobs)), key=lambda i: -_cost(jobs[i]))
     done = parallel_map(_job, [jobs[i] for i in order], "reproduce runs", workers)
-    results: list[Any] = [None] * len(jobs)
-    for i, r in zip(order, done):
-        results[i] = r
-    n_comp, n_iso, n_arm = len(comparison), len(iso), len(arm)
-    comparison_rows: list[clamping.ClampingRow] = results[:n_comp]
+    results = iter([r for _, r in sorted(zip(order, done), key=lambda p: p[0])])  # in the order of jobs
+    comparison_rows: list[clamping.ClampingRow] = list(islice(results, len(comparison)))
     # the ISO and arm-range rows as the CSV files and summary.json hold them (report.py reads them back typed)
-    iso_rows = [asdict(r) for r in results[n_comp : n_comp + n_iso]]
-    arm_rows = [asdict(r) for r in results[n_comp + n_iso : n_comp + n_iso + n_arm]]
-    runs: list[tuple[RunResult, ContactBounds]] = results[n_comp + n_iso + n_arm :]  # (the run, its physics bounds)
+    iso_rows = [asdict(r) for r in islice(results, len(iso))]
+    arm_rows = [asdict(r) for r in islice(results, len(arm))]
+    runs: list[tuple[RunResult, ContactBounds]] = list(results)  # (the run, its physics bounds)
     pairs = [(res, c) for (res, _), c in zip(runs, cs)]
     rows = [_row(c, res.metrics, bounds) for (res, bounds), c in zip(runs, cs)]
     write_csv(out / "all_runs.csv", [asdict(r) for r in rows], ROW_KEYS)
@@ -426,10 +419,12 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, scale:
     if arm_rows:
         write_csv(out / "clamping_arm_range.csv", arm_rows)
     figures = _plots(pairs, out)
-    fig7 = _fig7(out)
+    # Fig. 7: the shipped classifiers' confusion matrices on their held-out configuration, from their
+    # stored evaluation (model.json of `parasafe train`)
+    fig7 = plot_confusion_from_model(None, out / "fig7_confusion.png")
     figures.append("fig7_confusion.png")
     runs_s = time.perf_counter() - t0
-    est_settings = _with_workers(scale.estimators, workers)
+    est_settings = replace(scale.estimators, workers=workers)
     est = run_study(est_settings, out=out / "estimators")
     wall = time.perf_counter() - t0
     summary = {
@@ -461,7 +456,3 @@ def _cost(job) -> float:
     if isinstance(job, Case):
         return job.scenario.duration
     return clamping.scenario(job).duration
-
-
-def _with_workers(s: StudySettings, workers: int) -> StudySettings:
-    return replace(s, workers=workers)
