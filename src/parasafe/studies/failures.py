@@ -515,13 +515,11 @@ def figure(rows: list[FailureRow], path: Path) -> None:
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     counts = count_table(rows)
-    names = [c["class"] for c in counts]
-    random_all = [int(c["random, all"].split("/")[0]) for c in counts]
-    shipped = [int(c["shipped clampings"].split("/")[0]) for c in counts]
-    yy = np.arange(len(names))
-    bx.barh(yy - 0.2, random_all, height=0.4, label=f"random clampings ({counts[0]['random, all'].split('/')[1]})")
-    bx.barh(yy + 0.2, shipped, height=0.4, label=f"shipped clampings ({counts[0]['shipped clampings'].split('/')[1]})")
-    bx.set_yticks(yy, names, fontsize=8)
+    yy = np.arange(len(counts))
+    for dy, group, what in ((-0.2, "random, all", "random clampings"), (0.2, "shipped clampings", "shipped clampings")):
+        runs = [int(c[group].split("/")[0]) for c in counts]  # the cells are "k/n"
+        bx.barh(yy + dy, runs, height=0.4, label=f"{what} ({counts[0][group].split('/')[1]})")
+    bx.set_yticks(yy, [c["class"] for c in counts], fontsize=8)
     bx.invert_yaxis()
     bx.set_xlabel("runs")
     bx.set_title("Runs with each failure class", fontsize=10)

@@ -181,15 +181,16 @@ def trend(rows: list[RunRow], kind: str, config: str) -> str:
     )
 
 
+def iso_within(sel: list[RunRow]) -> str | None:
+    """ "k/n within": how many of the runs' contacts stayed within their body region's ISO/TS 15066 force
+    limit (None without a touched contact)."""
+    judged = [r for r in sel if r.iso_ok is not None]
+    return f"{sum(bool(r.iso_ok) for r in judged)}/{len(judged)} within" if judged else None
+
+
 def iso_cell(by_config: dict[str, list[RunRow]]) -> str:
-    """How many of a claim's contacts stayed within their body region's ISO/TS 15066 force limit, per
-    configuration ("-" without a touched contact)."""
-    parts = []
-    for c, sel in by_config.items():
-        judged = [r for r in sel if r.iso_ok is not None]
-        if judged:
-            parts.append(f"{c}: {sum(bool(r.iso_ok) for r in judged)}/{len(judged)} within")
-    return "; ".join(parts) or "-"
+    """``iso_within`` per configuration of a claim ("-" without a touched contact)."""
+    return "; ".join(f"{c}: {w}" for c, sel in by_config.items() if (w := iso_within(sel))) or "-"
 
 
 def worst_force(sel: list[RunRow]) -> RunRow | None:
@@ -391,11 +392,10 @@ def claims(rows: list[RunRow], s: dict) -> list[str]:
 
 # ------------------------------------------------------------------------------------------ figures
 def iso_count(sel: list[RunRow]) -> str:
-    judged = [r for r in sel if r.iso_ok is not None]
-    if not judged:
-        return "n/a"
-    limits = sorted({r.iso_limit_N for r in judged if r.iso_limit_N is not None})
-    return f"{sum(bool(r.iso_ok) for r in judged)}/{len(judged)} within {', '.join(f'{v:g}' for v in limits)} N"
+    """``iso_within`` and the limits it was judged against."""
+    counted = iso_within(sel)
+    limits = sorted({r.iso_limit_N for r in sel if r.iso_ok is not None and r.iso_limit_N is not None})
+    return "n/a" if counted is None else f"{counted} {_listed(limits)} N"
 
 
 def fig8a_table(rows: list[RunRow], P: dict) -> list[str]:
@@ -500,6 +500,7 @@ def sweep_table(rows: list[RunRow], P: dict, figure: str, key: str, unit: str) -
 
 
 def high_speed(rows: list[RunRow]) -> list[str]:
+    """The high-speed runs' table, and a note on each touched one."""
     sel = select(rows, "high_speed")
 
     def touched(cell):
@@ -526,29 +527,30 @@ def high_speed(rows: list[RunRow]) -> list[str]:
             ("supervisor fault", lambda r: r.fault or "none"),
         ],
     )
-    notes = []
-    for r in sel:
-        if r.contact_body is None:
-            continue
-        f, lim = r.max_contact_force_N, r.iso_limit_N
-        text = (
-            f"- {r.label}, {WHO[r.config]}: {f:.0f} N, {within(f, lim)} the {lim:g} N transient limit; "
-            f"the touched point moved at {r.contact_point_speed_m_s:.2f} m/s, the permitted speed for the "
-            f"reflected mass {fmt(r.iso_reflected_mass_kg, ' kg', 2)} is {fmt(r.iso_permitted_speed_m_s, ' m/s', 2)}"
+    return lines + ["", *(_high_speed_note(r) for r in sel if r.contact_body is not None)]
+
+
+def _high_speed_note(r: RunRow) -> str:
+    """A touched high-speed run's force against its transient limit, its speed against the permitted one,
+    and the physics bound."""
+    f, lim = r.max_contact_force_N, r.iso_limit_N
+    text = (
+        f"- {r.label}, {WHO[r.config]}: {f:.0f} N, {within(f, lim)} the {lim:g} N transient limit; "
+        f"the touched point moved at {r.contact_point_speed_m_s:.2f} m/s, the permitted speed for the "
+        f"reflected mass {fmt(r.iso_reflected_mass_kg, ' kg', 2)} is {fmt(r.iso_permitted_speed_m_s, ' m/s', 2)}"
+    )
+    if r.passive_peak_N is not None:
+        text += (
+            f"; without a reaction physics gives {r.passive_peak_N:.0f} N "
+            f"({within(r.passive_peak_N, lim)} the limit), braking with the motors' whole torque from the "
+            f"detection at {fmt(r.detection_delay_ms, ' ms')} {fmt(r.braked_peak_N, ' N')}"
         )
-        if r.passive_peak_N is not None:
+        if f is not None and f > r.passive_peak_N:
             text += (
-                f"; without a reaction physics gives {r.passive_peak_N:.0f} N "
-                f"({within(r.passive_peak_N, lim)} the limit), braking with the motors' whole torque from the "
-                f"detection at {fmt(r.detection_delay_ms, ' ms')} {fmt(r.braked_peak_N, ' N')}"
+                "; the measured maximum is above the passive peak (a one-cycle spike of the contact pad's "
+                f"own mass), held for 2 ms {r.max_contact_force_2ms_N:.0f} N"
             )
-            if f is not None and f > r.passive_peak_N:
-                text += (
-                    "; the measured maximum is above the passive peak (a one-cycle spike of the contact pad's "
-                    f"own mass), held for 2 ms {r.max_contact_force_2ms_N:.0f} N"
-                )
-        notes.append(text + ".")
-    return lines + [""] + notes
+    return text + "."
 
 
 def iso_summary(rows: list[RunRow]) -> list[str]:

@@ -76,6 +76,11 @@ CLOSED_LOOP = tuple(n for c in (1, 2, 3) for n in (f"clamping_chain{c}_0.05", f"
 FIGURE_TABLES = ("fig8a", "fig8b", "fig10", "fig11", "limits", "closed_loop_fnn", "high_speed")
 
 
+def _estimator_study(**settings) -> StudySettings:
+    """The estimator comparison of every scale: three estimators, the controller cycle not timed (bench's job)."""
+    return StudySettings(variants=("momentum", "kalman", "fusion"), cycle_time=False, **settings)
+
+
 @dataclass(frozen=True)
 class Scale:
     """How many runs: the grids of every section (``FULL``, ``QUICK``, and ``SMOKE`` for the tests)."""
@@ -94,9 +99,7 @@ class Scale:
     iso_chains: tuple = (1, 2, 3)
     arm_speeds: tuple = clamping.SPEEDS  # the clamping targets over the person's arm (1, 5, 20 N/mm, fixed)
     arm_chains: tuple = (1, 2, 3)
-    estimators: StudySettings = field(
-        default_factory=lambda: StudySettings(variants=("momentum", "kalman", "fusion"), cycle_time=False)
-    )
+    estimators: StudySettings = field(default_factory=_estimator_study)
 
 
 FULL = Scale("full")
@@ -110,9 +113,7 @@ QUICK = Scale(
     clamping_chains=(1,),
     clamping_starts=("actual",),
     arm_speeds=(0.05, 0.4),
-    estimators=StudySettings(
-        calibration_motions=8, test_minutes=0.25, variants=("momentum", "kalman", "fusion"), cycle_time=False
-    ),
+    estimators=_estimator_study(calibration_motions=8, test_minutes=0.25),
 )
 SMOKE = Scale(  # every section with the fewest runs that still make each claim (tests/test_reproduce.py)
     "smoke",
@@ -129,13 +130,7 @@ SMOKE = Scale(  # every section with the fewest runs that still make each claim 
     iso_chains=(1,),
     arm_speeds=(0.4,),
     arm_chains=(1,),
-    estimators=StudySettings(
-        calibration_motions=3,
-        test_minutes=0.05,
-        collisions=("platform_collision_0.4",),
-        variants=("momentum", "kalman", "fusion"),
-        cycle_time=False,
-    ),
+    estimators=_estimator_study(calibration_motions=3, test_minutes=0.05, collisions=("platform_collision_0.4",)),
 )
 SCALES = {s.name: s for s in (FULL, QUICK, SMOKE)}
 
