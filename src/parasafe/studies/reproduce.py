@@ -331,55 +331,40 @@ def _plots(pairs: list, out: Path) -> list[str]:
     returns the file names."""
     names = []
 
-    def plot(sel, labels, name, title, **kw):
+    def plot(sel, name, title, label=lambda c: c.label, **kw):
         if sel:
-            compare_plot([r for r, _ in sel], labels, out / name, title, **kw)
+            compare_plot([r for r, _ in sel], [label(c) for _, c in sel], out / name, title, **kw)
             names.append(name)
 
     for config in CONFIGS:
-        tag = "" if config == "paper" else "_parasafe"
-        who = WHO[config]
-        sel = [(r, c) for r, c in pairs if c.figure == "fig8a" and c.config == config and c.scenario.seed == 0]
-        if sel:
-            ob = sel[0][0].obstacle
-            plot(
-                sel,
-                [c.label for _, c in sel],
-                f"fig8a_collision{tag}.png",
-                f"Platform collision {sel[0][1].scenario.motion.speed:g} m/s, {ob.stiffness / 1e3:g} N/mm, "
-                f"{who} (cf. paper Fig. 8a)",
-            )
+        tag, who = ("" if config == "paper" else "_parasafe"), WHO[config]
+        mine = [(r, c) for r, c in pairs if c.config == config]
+        # the sweeps of the paper's configuration from its own pose only
+        sweeps = [
+            (r, c) for r, c in mine if config != "paper" or c.scenario.controller.reaction.start_from == "desired"
+        ]
+        fig8a = [(r, c) for r, c in mine if c.figure == "fig8a" and c.scenario.seed == 0]
+        if fig8a:
+            speed, k = fig8a[0][1].scenario.motion.speed, fig8a[0][0].obstacle.stiffness / 1e3
+            title = f"Platform collision {speed:g} m/s, {k:g} N/mm, {who} (cf. paper Fig. 8a)"
+            plot(fig8a, f"fig8a_collision{tag}.png", title)
             if config == "paper":
-                _fig5(
-                    [(r, c.label) for r, c in sel if c.label in ("zero_g", "retraction")], out / "fig5_thresholds.png"
-                )
+                fig5 = [(r, c.label) for r, c in fig8a if c.label in ("zero_g", "retraction")]
+                _fig5(fig5, out / "fig5_thresholds.png")
                 names.append("fig5_thresholds.png")
-        sel = [(r, c) for r, c in pairs if c.figure == "fig8b" and c.config == config]
-        plot(
-            sel,
-            [c.label for _, c in sel],
-            f"fig8b_clamping{tag}.png",
-            f"Clamping at chain 1, fixed mount, {who} (cf. paper Fig. 8b)",
-            normalize=True,
-            window_s=2.5,
-        )
+        fig8b = [(r, c) for r, c in mine if c.figure == "fig8b"]
+        title = f"Clamping at chain 1, fixed mount, {who} (cf. paper Fig. 8b)"
+        plot(fig8b, f"fig8b_clamping{tag}.png", title, normalize=True, window_s=2.5)
         for kind in CONTACTS:
             for fig, what in (("fig10", "reaction stiffness"), ("fig11", "platform speed")):
-                sel = [
-                    (r, c)
-                    for r, c in pairs
-                    if c.figure == f"{fig}_{kind}"
-                    and c.config == config
-                    and (config != "paper" or c.scenario.controller.reaction.start_from == "desired")
-                ]
                 plot(
-                    sel,
-                    [c.label.replace(" (desired)", "") for _, c in sel],
+                    [(r, c) for r, c in sweeps if c.figure == f"{fig}_{kind}"],
                     f"{fig}_{kind}{tag}.png",
                     f"{what.capitalize()}, {kind} contact, {who} (cf. paper Fig. {fig[3:]})",
+                    label=lambda c: c.label.replace(" (desired)", ""),
                 )
     sel = [(r, c) for r, c in pairs if c.figure == "high_speed" and r.metrics.contact_start_s is not None]
-    plot(sel, [f"{c.label}, {c.config}" for _, c in sel], "high_speed.png", "Held lower arm at 1.0 and 1.5 m/s")
+    plot(sel, "high_speed.png", "Held lower arm at 1.0 and 1.5 m/s", label=lambda c: f"{c.label}, {c.config}")
     return names
 
 
