@@ -84,6 +84,8 @@ class RunRow:
 
 
 ROW_KEYS = tuple(f.name for f in fields(RunRow))
+# the sections of RunRow.figure (a figure's own CSV file each, <section>.csv)
+FIGURE_TABLES = ("fig8a", "fig8b", "fig10", "fig11", "limits", "closed_loop_fnn", "high_speed")
 WHO = {"paper": "paper's configuration", "parasafe": "parasafe's defaults"}
 
 
@@ -150,6 +152,7 @@ FORCE: Column = ("max force (N)", lambda r: fmt(r.max_contact_force_N, "", 1))
 PASSIVE: Column = ("passive peak (N)", lambda r: fmt(r.passive_peak_N, "", 1))
 BRAKED: Column = ("braked at the delay (N)", lambda r: fmt(r.braked_peak_N, "", 1))
 RELEASE: Column = ("reaction to release (ms)", released)
+RELEASE_MS: Column = ("reaction to release (ms)", lambda r: fmt(r.reaction_to_release_ms))  # n/a if not released
 ISO: Column = ("ISO/TS 15066", lambda r: f"{r.iso_limit_N:g} N: {r.iso_status}" if r.iso_limit_N is not None else "n/a")
 
 
@@ -555,7 +558,7 @@ def _high_speed_note(r: RunRow) -> str:
 
 def iso_summary(rows: list[RunRow]) -> list[str]:
     body = []
-    for g in ("fig8a", "fig8b", "fig10", "fig11", "limits", "closed_loop_fnn", "high_speed"):
+    for g in FIGURE_TABLES:
         for c in WHO:
             touched = [r for r in select(rows, g, config=c) if r.iso_status not in (None, "not touched")]
             if not touched:
@@ -576,10 +579,8 @@ def iso_summary(rows: list[RunRow]) -> list[str]:
 
 
 def limits_table(rows: list[RunRow]) -> list[str]:
-    release = ("reaction to release (ms)", lambda r: fmt(r.reaction_to_release_ms))
-    return rows_table(
-        select(rows, "limits"), [("limits (jerk = 100 a)", LABEL[1]), DETECTION, FORCE, PASSIVE, BRAKED, release]
-    )
+    columns = [("limits (jerk = 100 a)", LABEL[1]), DETECTION, FORCE, PASSIVE, BRAKED, RELEASE_MS]
+    return rows_table(select(rows, "limits"), columns)
 
 
 def closed_loop_table(rows: list[RunRow]) -> list[str]:
@@ -591,7 +592,7 @@ def closed_loop_table(rows: list[RunRow]) -> list[str]:
         ("chain", lambda r: r.classified_chain or "-"),
         ("reaction", lambda r: r.reaction),
         ("released", lambda r: r.released),
-        ("reaction to release (ms)", lambda r: fmt(r.reaction_to_release_ms)),
+        RELEASE_MS,
         FORCE,
         PASSIVE,
         ISO,

@@ -41,7 +41,7 @@ from ..learn.evaluate import plot_confusion_from_model
 from ..model.robot import Robot
 from . import clamping
 from .estimators import StudySettings, run_study
-from .report import ROW_KEYS, WHO, RunRow, write_report
+from .report import FIGURE_TABLES, ROW_KEYS, WHO, RunRow, write_report
 
 CONFIGS = ("paper", "parasafe")
 # the four contact situations of the paper's Figs. 9-11
@@ -73,7 +73,6 @@ PAPER = {
 CLOSED_LOOP = tuple(n for c in (1, 2, 3) for n in (f"clamping_chain{c}_0.05", f"link2_collision_chain{c}_0.4")) + (
     "platform_collision_0.25",
 )
-FIGURE_TABLES = ("fig8a", "fig8b", "fig10", "fig11", "limits", "closed_loop_fnn", "high_speed")
 
 
 def _estimator_study(**settings) -> StudySettings:
