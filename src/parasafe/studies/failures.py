@@ -389,6 +389,7 @@ _CONTACT_CHECKS: dict[str, Callable[[FailureRow], bool]] = {
     "no_opening": lambda r: r.no_opening,
     "large_step": _large_step,
 }
+assert tuple(_CONTACT_CHECKS) == CLAMPING_CLASSES, "one check per failure class of a clamping, in FAILURES' order"
 
 
 # ------------------------------------------------------------------------------------------ summary

@@ -101,6 +101,10 @@ def fmt(v, unit: str = "", digits: int = 0) -> str:
     return "n/a" if v is None else f"{v:.{digits}f}{unit}"
 
 
+def _listed(values) -> str:
+    return ", ".join(f"{v:g}" for v in values)
+
+
 def within(v, bound) -> str:
     return "n/a" if v is None else ("within" if v <= bound else "above")
 
@@ -662,10 +666,6 @@ def estimators_section(s: dict) -> list[str]:
             "The default agrees with this measurement." if agree else "**The default disagrees with this measurement.**"
         )
     return lines + [text]
-
-
-def _listed(values) -> str:
-    return ", ".join(f"{v:g}" for v in values)
 
 
 def clamping_section(s: dict) -> list[str]:
