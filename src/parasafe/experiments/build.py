@@ -220,6 +220,23 @@ def planned_contact(robot: Robot, task: PlannedTrajectory, position: ArrayLike, 
     return PlannedContact(t, tuple(bodies))
 
 
+def _obstacle_record(ob: Obstacle, planned: PlannedContact | None) -> ObstacleRecord:
+    """metrics.json's ``obstacle``: the obstacle as built, and where the planned motion meets it."""
+    return ObstacleRecord(
+        kind=ob.kind,
+        position_m=tuple(ob.position),
+        radius_m=ob.radius,
+        region=ob.region,
+        mount=ob.mount,
+        stiffness_N_per_m=ob.stiffness,
+        mass_kg=ob.mass,
+        hold_stiffness_N_per_m=ob.hold_stiffness,
+        chain=ob.chain,
+        planned_first_contact_s=None if planned is None else planned.time_s,
+        planned_bodies=() if planned is None else planned.bodies,
+    )
+
+
 # ------------------------------------------------------------------------- twin and bus
 def make_twin(
     scenario: Scenario, params: RobotParams, obstacles: Iterable[Obstacle] = (), x0: ArrayLike | None = None
@@ -320,7 +337,6 @@ class Setup:
         ev = outcome.events
         # the pressed-harder check allows what braking from the measured detection cannot stop
         braked = contact_bounds(self.twin.robot, self.obstacle, data, ev.detection_s).braked_peak_N
-        ob = self.obstacle
         metrics = dataclasses.replace(
             run_metrics(data, ev, sc.obstacle, outcome.reason, outcome.trip_s, braked),
             scenario=sc.name,
@@ -330,21 +346,7 @@ class Setup:
             supervisor_overruns=outcome.overruns,
             warnings=(*self.warnings, *outcome.warnings),  # the build's, then the run's
             speed_cap=None if self.speed_cap is None else self.speed_cap.as_dict(),
-            obstacle=None
-            if ob is None
-            else ObstacleRecord(
-                ob.kind,
-                tuple(ob.position),
-                ob.radius,
-                ob.region,
-                ob.mount,
-                ob.stiffness,
-                ob.mass,
-                ob.hold_stiffness,
-                ob.chain,
-                None if self.planned is None else self.planned.time_s,
-                () if self.planned is None else self.planned.bodies,
-            ),
+            obstacle=None if self.obstacle is None else _obstacle_record(self.obstacle, self.planned),
         )
         data["detection_s"] = np.array(np.nan if ev.detection_s is None else ev.detection_s)
         data["reaction_start_s"] = np.array(np.nan if ev.reaction_start_s is None else ev.reaction_start_s)

@@ -1,19 +1,8 @@
 """Metrics of one run, computed once here for metrics.json, the tables, the plots, the report and the tests.
 
-docs/results.md documents every key. The definitions live here and nowhere else:
-
-- a contact is *on* while the force sensor reads more than CONTACT_EPS_N (``contact_interval``);
-- the *force on the person* (``person_force``) is, per sample, the largest of every force the robot
-  exerts on an obstacle: each body's (the platform, each link), the sensor's f_C and the squeeze;
-- a contact is *released* (``release``) at the first sample at or below RELEASE_FORCE_N of the
-  force on the person, after it rose above it, from which it stays there for at least
-  RELEASE_HOLD_S, or to the end of the run (a graze that never rises above it is released at its
-  touch); it stays released (``released``) if nothing presses above RELEASE_FORCE_N after it.
-  A run without contact has nothing to release (``released`` None);
-- a reaction *presses harder* (``press_check``) when the force on the person after the reaction
-  starts rises above PRESS_FACTOR times its value at the reaction start plus PRESS_ALLOWANCE_N,
-  or above the braked bound at the detection (``experiments.bounds``: the approach the motors
-  cannot stop at once) where that is larger.
+docs/results.md documents every key and the definitions this module is the one place of: contact
+(``contact_interval``), the force on the person (``person_force``), released (``release``) and
+pressed harder (``press_check``).
 """
 
 from __future__ import annotations
@@ -60,6 +49,11 @@ PRESS_FACTOR = 1.5
 PRESS_ALLOWANCE_N = 5.0
 
 
+def sample_at(t: np.ndarray, time_s: float) -> int:
+    """The index of the first sample at ``time_s`` (s) or after it (the last sample if none)."""
+    return min(int(np.searchsorted(t, time_s - 1e-9)), len(t) - 1)
+
+
 def contact_interval(t: np.ndarray, f: np.ndarray) -> tuple[float | None, float | None, bool]:
     """(first contact time, last contact time, terminated). A contact still on at the end of the
     run is not terminated and has no end time."""
@@ -85,7 +79,7 @@ def person_force(log: dict) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Release:
-    """When the robot let go of the person (see the module docstring)."""
+    """When the robot let go of the person (``release``)."""
 
     released: bool | None  # released and nothing pressed again; None: no contact
     release_s: float | None  # s, the first sample of the release (None: not released or no contact)
@@ -94,7 +88,10 @@ class Release:
 
 
 def release(log: dict) -> Release:
-    """The one definition of "released", for metrics, titles and plots (module docstring)."""
+    """The one definition of "released", for metrics, titles and plots: at the first sample at or below
+    RELEASE_FORCE_N of the force on the person, after it rose above it, from which it stays there for
+    RELEASE_HOLD_S or to the end of the run (a graze that never rises above it: at its touch); and
+    ``released`` only if nothing presses above RELEASE_FORCE_N after it."""
     p, t = person_force(log), log["t"]
     end = float(p[-1]) if p.size else 0.0
     touched = np.nonzero(p > CONTACT_EPS_N)[0]
@@ -116,7 +113,7 @@ def release(log: dict) -> Release:
 
 @dataclass(frozen=True)
 class PressCheck:
-    """Did the reaction press harder on the person than physics forces (module docstring)?"""
+    """Did the reaction press harder on the person than physics forces (``press_check``)?"""
 
     force_at_reaction_start_N: float  # N, the force on the person at the reaction's start
     max_force_after_reaction_N: float  # N, its largest value from the reaction's start on
@@ -127,10 +124,12 @@ class PressCheck:
 
 
 def press_check(log: dict, reaction_start_s: float, braked_bound_N: float | None = None) -> PressCheck:
-    """The pressed-harder check of a run whose reaction started at ``reaction_start_s`` (s);
-    ``braked_bound_N``: ``experiments.bounds.contact_bounds``' braked_peak_N at the measured detection."""
+    """The pressed-harder check of a run whose reaction started at ``reaction_start_s`` (s): the force on
+    the person after it above PRESS_FACTOR x its value then + PRESS_ALLOWANCE_N, or above ``braked_bound_N``
+    where that is larger (``experiments.bounds.contact_bounds``' braked_peak_N at the measured detection:
+    the approach the motors cannot stop at once)."""
     p, t = person_force(log), log["t"]
-    k0 = min(int(np.searchsorted(t, reaction_start_s - 1e-9)), len(t) - 1)
+    k0 = sample_at(t, reaction_start_s)
     f0 = float(p[k0])
     k_max = k0 + int(np.argmax(p[k0:]))
     allowed = max(PRESS_FACTOR * f0 + PRESS_ALLOWANCE_N, braked_bound_N or 0.0)
@@ -212,7 +211,7 @@ def threshold_share(log: dict, before_s: float | None) -> float | None:
 def reaction_excursion(log: dict, reaction_start_s: float) -> tuple[float, float]:
     """(mm, deg) the farthest the commanded pose x_d went from where the reaction started it: the
     size of the reaction's steps (a retraction's distance, an elbow opening's motion)."""
-    k0 = min(int(np.searchsorted(log["t"], reaction_start_s - 1e-9)), len(log["t"]) - 1)
+    k0 = sample_at(log["t"], reaction_start_s)
     d = log["x_d"][k0:] - log["x_d"][k0]
     return float(np.linalg.norm(d[:, :2], axis=1).max() * 1e3), float(np.rad2deg(np.abs(d[:, 2]).max()))
 
@@ -364,15 +363,17 @@ class RunMetrics:
     def from_json(cls, d: dict[str, Any], source: str = "metrics.json") -> RunMetrics:
         """The metrics of a metrics.json table; InputError naming ``source`` and the key that does not fit."""
         check_keys(cls, d, source)
-        v: dict[str, Any] = {k: tuple(x) if isinstance(x, list) else x for k, x in d.items()}
+        v = _tuples(d)
         if v.get("iso_ts_15066") is not None:
             v["iso_ts_15066"] = IsoCheck(**v["iso_ts_15066"])
         if v.get("obstacle") is not None:
-            ob = dict(v["obstacle"])
-            v["obstacle"] = ObstacleRecord(
-                **{**ob, "position_m": tuple(ob["position_m"]), "planned_bodies": tuple(ob["planned_bodies"])}
-            )
+            v["obstacle"] = ObstacleRecord(**_tuples(v["obstacle"]))
         return cls(**v)
+
+
+def _tuples(d: dict[str, Any]) -> dict[str, Any]:
+    """``d`` with its lists (JSON arrays) as tuples."""
+    return {k: tuple(x) if isinstance(x, list) else x for k, x in d.items()}
 
 
 def run_metrics(
@@ -385,43 +386,37 @@ def run_metrics(
 ) -> RunMetrics:
     """Every metric of one run from its log (``sim.runner.ClosedLoop.run``) and the planner's events;
     ``braked_bound_N``: the braked bound at the detection for the pressed-harder check (``press_check``)."""
-    t = log["t"]
-    f = contact_force(log)
-    start, end, terminated = contact_interval(t, f)
-    kind = None if obstacle is None else obstacle.kind
-    rel = release(log)
-    det = events.detection_s
-    cls = events.classification
-    v_point = log.get("contact_point_velocity")
-    point_speed = float(np.linalg.norm(v_point)) if v_point is not None and np.all(np.isfinite(v_point)) else None
-    m_R = float(log["contact_reflected_mass"]) if "contact_reflected_mass" in log else None
-    max_force = round(float(f.max()), 3) if f.size else 0.0
-    contact_point_speed = None if start is None or point_speed is None else round(point_speed, 4)
-    reacted: dict[str, Any] = {}
-    if events.reaction_start_s is not None:
-        pc = press_check(log, events.reaction_start_s, braked_bound_N)
-        mm, deg = reaction_excursion(log, events.reaction_start_s)
-        reacted = dict(
-            force_at_reaction_start_N=round(pc.force_at_reaction_start_N, 3),
-            max_force_after_reaction_N=round(pc.max_force_after_reaction_N, 3),
-            max_force_after_reaction_s=pc.max_force_after_reaction_s,
-            allowed_force_after_reaction_N=round(pc.allowed_N, 3),
-            pressed_harder=pc.pressed_harder,
-            max_reaction_excursion_mm=round(mm, 2),
-            max_reaction_excursion_deg=round(deg, 2),
-        )
-    iso = None
-    if obstacle is not None:
-        iso = iso_check(
-            obstacle.region,
-            obstacle.kind,
-            max_force,
-            touched=start is not None,
-            contact_speed=contact_point_speed,
-            reflected_mass=m_R,
-        )
+    start, end, terminated = contact_interval(log["t"], contact_force(log))
+    reaction_s = events.reaction_start_s
     return RunMetrics(
-        contact_start_s=start,
+        **_detection(events, start),
+        **_contact(log, obstacle, start, end, terminated),
+        **_release(log, reaction_s, end, terminated),
+        **({} if reaction_s is None else _reaction(log, reaction_s, braked_bound_N)),
+        braked_bound_N=braked_bound_N,
+        never_trapped_releases=events.releases,
+        never_trapped_release_s=events.release_s,
+        press_stops=events.press_stops,
+        press_stop_s=events.pressed_harder_s,
+        rest_probes=events.rest_probes,
+        rest_probes_free=events.rest_probes_free,
+        corrected_s=events.corrected_s,
+        zero_g_triggered=events.zero_g_s is not None,
+        zero_g_s=events.zero_g_s,
+        notes=tuple(events.notes),
+        fault=fault,
+        fault_s=fault_s,
+        max_abs_F_hat=tuple(round(float(v), 3) for v in np.abs(log["F_hat"]).max(axis=0)),
+        max_tracking_error_mm=round(float(np.linalg.norm(log["x_d"][:, :2] - log["x"][:, :2], axis=1).max()) * 1e3, 3),
+        max_loop_closure_error_mm=round(float(log["closure"].max()) * 1e3, 6),
+        max_threshold_share_before_contact=threshold_share(log, start),
+    )
+
+
+def _detection(events: PlannerEvents, start: float | None) -> dict[str, Any]:
+    """When the detector fired against the contact's start, and what the classifiers and the planner made of it."""
+    det, cls = events.detection_s, events.classification
+    return dict(
         detected=det is not None,
         detection_s=det,
         detection_delay_ms=ms(start, det),
@@ -436,40 +431,69 @@ def run_metrics(
         decided_as=events.decided_as,
         decided_chain=events.decided_chain,
         reaction_start_s=events.reaction_start_s,
+    )
+
+
+def _contact(
+    log: dict, obstacle: ObstacleSpec | None, start: float | None, end: float | None, terminated: bool
+) -> dict[str, Any]:
+    """The contact: when, where, how fast and how hard, and its ISO/TS 15066 check."""
+    f = contact_force(log)
+    max_force = round(float(f.max()), 3) if f.size else 0.0
+    v_point = log.get("contact_point_velocity")
+    point_speed = float(np.linalg.norm(v_point)) if v_point is not None and np.all(np.isfinite(v_point)) else None
+    contact_point_speed = None if start is None or point_speed is None else round(point_speed, 4)
+    iso = None
+    if obstacle is not None:
+        iso = iso_check(
+            obstacle.region,
+            obstacle.kind,
+            max_force,
+            touched=start is not None,
+            contact_speed=contact_point_speed,
+            reflected_mass=float(log["contact_reflected_mass"]) if "contact_reflected_mass" in log else None,
+        )
+    clamping = obstacle is not None and obstacle.kind == "clamping"
+    return dict(
+        contact_start_s=start,
         contact_end_s=end,
-        release_s=rel.release_s,
-        released=rel.released,
-        reaction_to_release_ms=ms(events.reaction_start_s, rel.release_s),
-        max_force_after_release_N=None if rel.max_force_after_N is None else round(rel.max_force_after_N, 3),
-        force_on_person_at_end_N=round(rel.force_at_end_N, 3),
-        reaction_to_contact_end_ms=ms(events.reaction_start_s, end) if terminated else None,
+        terminated=terminated,
         contact_total_ms=ms(start, end),
-        max_squeeze_N=round(float(log["squeeze"].max()), 3) if kind == "clamping" else None,
+        max_squeeze_N=round(float(log["squeeze"].max()), 3) if clamping else None,
         max_contact_force_N=max_force,
         max_contact_force_2ms_N=round(float(np.minimum(f[:-1], f[1:]).max()), 3) if f.size > 1 else 0.0,
         max_force_on_person_N=round(float(person_force(log).max()), 3) if f.size else 0.0,
-        braked_bound_N=braked_bound_N,
-        terminated=terminated,
         peak_speed_m_s=round(_speed(log, start), 4),
         contact_body=str(log["contact_body"]) if start is not None and "contact_body" in log else None,
         contact_point_speed_m_s=contact_point_speed,
-        never_trapped_releases=events.releases,
-        never_trapped_release_s=events.release_s,
-        press_stops=events.press_stops,
-        press_stop_s=events.pressed_harder_s,
-        rest_probes=events.rest_probes,
-        rest_probes_free=events.rest_probes_free,
-        corrected_s=events.corrected_s,
-        zero_g_triggered=events.zero_g_s is not None,
-        zero_g_s=events.zero_g_s,
-        fault=fault,
-        fault_s=fault_s,
         touched_bodies=tuple(str(b) for b in log.get("touched_bodies", [])),
-        max_abs_F_hat=tuple(round(float(v), 3) for v in np.abs(log["F_hat"]).max(axis=0)),
-        max_tracking_error_mm=round(float(np.linalg.norm(log["x_d"][:, :2] - log["x"][:, :2], axis=1).max()) * 1e3, 3),
-        max_loop_closure_error_mm=round(float(log["closure"].max()) * 1e3, 6),
-        max_threshold_share_before_contact=threshold_share(log, start),
-        notes=tuple(events.notes),
         iso_ts_15066=iso,
-        **reacted,
+    )
+
+
+def _release(log: dict, reaction_s: float | None, end: float | None, terminated: bool) -> dict[str, Any]:
+    """When the robot let go of the person (``release``), and how long after the reaction started."""
+    rel = release(log)
+    return dict(
+        release_s=rel.release_s,
+        released=rel.released,
+        reaction_to_release_ms=ms(reaction_s, rel.release_s),
+        max_force_after_release_N=None if rel.max_force_after_N is None else round(rel.max_force_after_N, 3),
+        force_on_person_at_end_N=round(rel.force_at_end_N, 3),
+        reaction_to_contact_end_ms=ms(reaction_s, end) if terminated else None,
+    )
+
+
+def _reaction(log: dict, reaction_s: float, braked_bound_N: float | None) -> dict[str, Any]:
+    """The pressed-harder check of the reaction started at ``reaction_s`` (s), and how far it moved."""
+    pc = press_check(log, reaction_s, braked_bound_N)
+    mm, deg = reaction_excursion(log, reaction_s)
+    return dict(
+        force_at_reaction_start_N=round(pc.force_at_reaction_start_N, 3),
+        max_force_after_reaction_N=round(pc.max_force_after_reaction_N, 3),
+        max_force_after_reaction_s=pc.max_force_after_reaction_s,
+        allowed_force_after_reaction_N=round(pc.allowed_N, 3),
+        pressed_harder=pc.pressed_harder,
+        max_reaction_excursion_mm=round(mm, 2),
+        max_reaction_excursion_deg=round(deg, 2),
     )

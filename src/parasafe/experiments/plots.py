@@ -17,7 +17,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from .metrics import RELEASE_FORCE_N, RunMetrics, person_force
+from .metrics import RELEASE_FORCE_N, RunMetrics, person_force, sample_at
 
 BEFORE_S = 0.1  # s shown before the first touch (contact.png)
 AFTER_S = 0.4  # s shown at least after it
@@ -62,7 +62,7 @@ def _mark(ax, t: np.ndarray, y: np.ndarray, t0: float, color, detection_s=None, 
     for at, marker in ((detection_s, DETECT_MARKER), (release_s, RELEASE_MARKER)):
         if at is None:
             continue
-        i = min(int(np.searchsorted(t, at - 1e-9)), len(t) - 1)
+        i = sample_at(t, at)
         ax.plot((t[i] - t0) * 1e3, y[i], marker, color=color, ms=7, mec="k", mew=0.6, zorder=5)
 
 
