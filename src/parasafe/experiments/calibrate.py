@@ -2,30 +2,14 @@
 
 Input: logs of motions without contact in the documented log format (``experiments.robot_log``,
 docs/results.md "log.npz"): a robot's own logger can write them, and ``parasafe run`` does. Only
-the controller's own arrays are read (t, q_est, x_est, tau, x_d, F_hat and, optionally, mode:
-only "task" rows are used).
+the controller's own arrays are read, and only the rows in "task" mode.
 
-Two steps:
-
-1. **Model corrections** by least squares on the inverse dynamics, eq. (4) with F_ext = 0:
-   F_m = s (M_x a + C_x xd + g_x) + J_qx^T tau_fr, with the velocity and acceleration from
-   zero-phase (Savitzky-Golay) derivatives of the FK pose, and tau_fr per joint from the robot
-   file's model scaled by one factor per coefficient (active viscous and Coulomb per chain, passive
-   viscous per chain, passive Coulomb where the file has some). A sample whose active joints are
-   near rest is left out: there the friction is anywhere within its Coulomb band, and no model
-   predicts it. A factor is applied only where the data determine it (``_identify``: a term that
-   matters, a jackknife standard error over the logs below ``max_relative_error``, a factor
-   within [1/2, 2]); the others stay at the file's value and the result says so.
-
-2. **Thresholds** eps_r = floor + accel_gain |xdd_d| + velocity_gain |xd_d| per axis, fitted by
-   linear programming (``scipy.optimize.linprog``): the smallest mean threshold over the samples
-   that stays ``margin`` times above |F^| of every free-motion sample. The estimate the corrected
-   model would give is F^ + H[P_corrected - P_file], H the estimator's own response to an error of
-   the model's wrench (``model_error_response``), P the model's motor wrench: the
-   estimate of the corrected controller is predicted without running it again. Their calibrated
-   noise (``ThresholdSettings.noise``, what the controller raises the floor above online) is
-   ``margin`` times the largest 1 sigma the online monitor reaches on the logs' F^
-   (``control.detection.noise_level``): the noise the fitted floor tolerates.
+The two steps are docs/estimators.md's ("parasafe calibrate"): the model
+corrections by least squares on the inverse dynamics (eq. (4) with F_ext = 0), each factor applied
+only where the data determine it (``_identify``); then the thresholds eps_r = floor + accel_gain
+|xdd_d| + velocity_gain |xd_d| by linear programming, ``margin`` above the estimate the corrected
+model would give (predicted through the estimator's ``model_error_response``, without running it
+again), and the calibrated noise, ``margin`` times the largest 1 sigma the online monitor reaches.
 """
 
 from __future__ import annotations
@@ -236,7 +220,16 @@ def _lstsq(cols: list[np.ndarray], y: np.ndarray) -> np.ndarray:
     return np.linalg.lstsq(X, y.reshape(-1), rcond=None)[0]
 
 
-def _identify(s: _Samples, max_relative_error: float):
+# (inertia factor, friction factors per robot file key, every fitted factor -> (factor, standard error))
+_Fit = tuple[float, dict[str, list[float]], dict[str, tuple[float, float]]]
+
+
+def _uncorrected() -> _Fit:
+    """``_identify``'s answer when nothing is identified: every factor 1.0."""
+    return 1.0, {key: [1.0] * 3 for key, _, _ in _FRICTION}, {}
+
+
+def _identify(s: _Samples, max_relative_error: float) -> _Fit:
     """Least squares for the factors on the moving samples: (inertia, friction factors, table).
 
     A factor is fitted only where its term matters for detection (RMS >= ``MIN_TERM_N`` on the
@@ -247,7 +240,7 @@ def _identify(s: _Samples, max_relative_error: float):
     sel = s.moving
     logs = np.unique(s.log_index[sel])
     if len(logs) < MIN_LOGS:
-        return 1.0, {key: [1.0] * 3 for key, _, _ in _FRICTION}, {}
+        return _uncorrected()
     candidates = {"inertia": s.rigid, **s.columns}
     names = [n for n, c in candidates.items() if np.sqrt(np.mean(c[sel] ** 2)) >= MIN_TERM_N]
     # what the fitted terms must explain: the motor wrench minus the model's other terms
@@ -303,10 +296,7 @@ def calibrate(
     s = _samples(robot, loaded)
     if len(s.F_m) == 0:
         raise InputError("no task-mode samples in the logs")
-    if corrections:
-        inertia, friction, table = _identify(s, max_relative_error)
-    else:
-        inertia, friction, table = 1.0, {key: [1.0] * 3 for key, _, _ in _FRICTION}, {}
+    inertia, friction, table = _identify(s, max_relative_error) if corrections else _uncorrected()
     # the corrected model's motor wrench, minus the file's: what the estimate would change by
     P_file = s.rigid + s.friction
     P_corr = (
@@ -325,13 +315,12 @@ def calibrate(
     # the noise the fitted floor tolerates: its margin over the largest the online monitor sees
     noise = (margin * np.max([noise_level(lg.F_hat[lg.task], dt) for lg in loaded], axis=0)).round(4)
     thresholds = dataclasses.replace(thresholds, noise=(float(noise[0]), float(noise[1]), float(noise[2])))
-    base = estimator.kind
     return Calibration(
-        estimator=base,
+        estimator=estimator.kind,
         inertia_scale=float(inertia),
         friction_scale=friction,
-        identified={k: (v, e) for k, (v, e) in table.items()},
-        thresholds=dataclasses.replace(thresholds),
+        identified=dict(table),
+        thresholds=thresholds,
         samples=int(len(s.F_m)),
         logs=[lg.source for lg in loaded],
         free_F_hat_max=np.abs(s.F_hat).max(axis=0).round(4).tolist(),
