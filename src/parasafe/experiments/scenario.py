@@ -431,13 +431,10 @@ def _renamed(
             f"{source}: key 'twin.model_error' is gone: false is [twin.perturbation] mass = inertia = friction = 0 "
             "(docs/scenario.md); the old key is read until the next release",
         )
-    for table_name in ("reaction",):  # a table that is gone: what is left in it is unknown
-        left = raw.pop(table_name, None)
-        if left:
-            key = next(iter(left))
-            raise ConfigError(
-                source, f"{table_name}.{key}", left[key], "unknown key ([reaction] is now [controller.reaction])"
-            )
+    left = raw.pop("reaction", None)  # a table that is gone: what is left in it is unknown
+    if left:
+        key = next(iter(left))
+        raise ConfigError(source, f"reaction.{key}", left[key], "unknown key ([reaction] is now [controller.reaction])")
     return raw
 
 
@@ -488,30 +485,15 @@ def _merged(raw: dict, changes: dict) -> dict:
 
 def _default(key: str) -> Any:
     """The default of the dotted ``key`` as a file writes it (None: no such key)."""
-    spec = _spec(key)
-    return None if spec is None else spec.default
-
-
-def _spec(key: str) -> Field | None:
     spec: Field | Table = SCHEMA
     for part in key.split("."):
         if not isinstance(spec, Table) or part not in spec.keys:
             return None
         spec = spec.keys[part]
-    return spec if isinstance(spec, Field) else None
+    return spec.default if isinstance(spec, Field) else None
 
 
 # ------------------------------------------------------------------------- reading
-def resolve_robot(robot: str, base_dir: str | Path | None) -> Path | None:
-    """The robot file a scenario names (None: the shipped test bench); relative to ``base_dir``."""
-    if robot == TESTBENCH:
-        return None
-    p = Path(robot).expanduser()
-    if not p.is_absolute() and base_dir is not None:
-        p = Path(base_dir) / p
-    return p
-
-
 def controller_for_twin(values: dict, source: str) -> ControllerSettings:
     """The [controller] keys (``config.read_keys``: SI) on ControllerSettings' defaults, for the twin:
     the estimator "auto" resolved (the twin has a platform IMU), and the thresholds the table does
@@ -543,6 +525,7 @@ def _checks(v: dict, raw: dict, source: str) -> None:
 
 
 def _relative(path: str, base: str | None) -> Path:
+    """``path`` (a file the scenario names), relative to ``base`` (the scenario file's folder) unless absolute."""
     p = Path(path).expanduser()
     return Path(base) / p if not p.is_absolute() and base is not None else p
 
@@ -562,7 +545,7 @@ def scenario_from_dict(
         robot = v.get("robot", TESTBENCH)
         if not robot.strip():
             raise ConfigError(source, "robot", robot, "must name the test bench or a robot file")
-        robot_file = resolve_robot(robot, base)
+        robot_file = None if robot == TESTBENCH else _relative(robot, base)
         if robot_file is not None and not robot_file.is_file():
             raise ConfigError(source, "robot", robot, f"no such robot file ({robot_file})")
         if v.get("calibration") is not None:  # relative to the scenario file, as the robot file
@@ -595,14 +578,10 @@ def scenario_from_dict(
     )
 
 
-def library_dir() -> Path:
-    """The folder of the shipped scenarios."""
-    return Path(str(resources.files("parasafe") / "experiments" / "scenarios"))
-
-
 def library() -> dict[str, Path]:
     """Shipped scenarios by name."""
-    return {p.stem: p for p in sorted(library_dir().glob("*.toml"))}
+    folder = Path(str(resources.files("parasafe") / "experiments" / "scenarios"))
+    return {p.stem: p for p in sorted(folder.glob("*.toml"))}
 
 
 def scenario_path(name_or_path: str | Path) -> Path:
@@ -645,11 +624,11 @@ def scenario_files(paths: Iterable[str | Path]) -> list[Path]:
 # ------------------------------------------------------------------------- documentation
 def schema_rows() -> list[tuple[str, str, str, str]]:
     """(key, default as written in TOML, unit in the file, meaning) of every scenario key."""
-    rows = []
-    for key, spec, default in key_rows(SCHEMA):
-        if isinstance(spec, Field):
-            rows.append((key, default.strip("`"), spec.unit, spec.doc))
-    return rows
+    return [
+        (key, default.strip("`"), spec.unit, spec.doc)
+        for key, spec, default in key_rows(SCHEMA)
+        if isinstance(spec, Field)
+    ]
 
 
 def keys_markdown() -> str:
