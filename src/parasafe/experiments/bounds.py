@@ -1,24 +1,16 @@
 """What physics allows at a run's first contact: the passive peak and the frontier braking can reach.
 
 One place for the bound that `parasafe reproduce`, `parasafe estimators` and the clamping study
-set next to every measured force (``contact_bounds``). The formulas are ``contact.impact``'s 1-D
-model along the contact normal; here they meet a run's log:
-
-- the touched point, its normal and velocity at the first contact (``sim.runner.first_contact_record``:
-  ``contact_point``, ``contact_normal``, ``contact_point_velocity``, ``contact_body``); for a clamped
-  object each link's touch of its pad (the first touch and the squeeze's onset: a clamping's first
-  peak can come at either);
-- the robot's reflected mass m_R there (the twin's true parameters), in series with a held body
-  region's effective mass m_H: the impact's mass is the reduced mass mu = (1/m_R + 1/m_H)^-1
-  (ISO/TS 15066 Annex A.3.2; mu = m_R for a fixed mount);
-- the obstacle's spring k (the region's, or the scenario's).
-
-Passive peak: v sqrt(k mu), a quarter period (pi/2) sqrt(mu/k) after the touch: what any contact
-at that speed reaches if nothing reacts before it. Braked peak: the motors brake with every
-newton-metre they have left (``contact.impact.braking_force_limit``) from the measured detection
-on. For a held region the brake acts on the robot only: in the relative coordinate x = x_R - x_H,
-mu x'' = -k x - F_b mu / m_R, so the relative motion sees the braking force scaled by mu / m_R.
-The person's arm holding the region (1 N/mm against 40-75 N/mm) is left out, as in Annex A.
+set next to every measured force (``contact_bounds``): ``contact.impact``'s 1-D model along the
+contact normal at the touched point of a run's log (for a clamped object each link's touch of its
+pad, at the first touch and at the squeeze's onset: a clamping's first peak can come at either).
+The impact's mass is the robot's reflected mass m_R there in series with a held region's effective
+mass m_H, mu = (1/m_R + 1/m_H)^-1 (ISO/TS 15066 Annex A.3.2; m_R on a fixed mount), on the
+obstacle's spring k. Passive peak: v sqrt(k mu), a quarter period after the touch, if nothing
+reacts. Braked peak: the motors brake with every newton-metre they have left from the measured
+detection on; for a held region the brake acts on the robot only, so the relative coordinate
+x = x_R - x_H sees mu x'' = -k x - F_b mu / m_R. The arm holding the region (1 N/mm against
+40-75 N/mm) is left out, as in Annex A.
 """
 
 from __future__ import annotations

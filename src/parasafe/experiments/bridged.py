@@ -53,8 +53,7 @@ def serve(
     finally:
         server.close()
     out.mkdir(parents=True, exist_ok=True)
-    arrays: dict = result.log
-    np.savez_compressed(out / TWIN_LOG, **arrays)
+    np.savez_compressed(out / TWIN_LOG, **result.log)
     summary = result.summary()
     (out / TWIN_JSON).write_text(json.dumps(summary, indent=2, default=json_default) + "\n")
     return summary
@@ -79,8 +78,7 @@ def control(
     if stand_in:
         return run_control(url, stand_in_cycle(robot, task, pd, settings.dt), settings.dt, loop, out, die_at).__dict__
     controller = make_controller(scenario, robot, task, settings=settings)
-    cycle = controller_cycle(controller)
-    result = run_control(url, cycle, settings.dt, loop, out, die_at=die_at).__dict__
+    result = run_control(url, controller_cycle(controller), settings.dt, loop, out, die_at=die_at).__dict__
     controller.report()  # the loop's thread drove the compiled cycle: its trip and warnings to the log
     (out / OUTCOME).write_bytes(pickle.dumps(Outcome.of(controller)))
     return result
@@ -121,11 +119,10 @@ def run_bridged(
         if not keep_parts:
             shutil.rmtree(work, ignore_errors=True)
     log = merge_logs(twin_log, records)
-    faults_seen = [e for e in events if e["event"] == "fault"]
-    fault = faults_seen[0]["fault"] if faults_seen else None
-    fault_s = faults_seen[0]["t"] if faults_seen else None
     if outcome is None:  # the stand-in (it detects nothing), or a controller killed before it wrote
-        outcome = Outcome(PlannerEvents(), fault, fault_s, 0, thresholds(scenario))
+        fault = next((e for e in events if e["event"] == "fault"), None)
+        reason, trip_s = (None, None) if fault is None else (fault["fault"], fault["t"])
+        outcome = Outcome(PlannerEvents(), reason, trip_s, 0, thresholds(scenario))
     result = build(scenario, warn=False).measure(log, outcome)
     controller = (
         "stand-in joint PD (src/core/pd_cycle.hpp)" if stand_in else "the compiled cycle (src/core/controller.cpp)"

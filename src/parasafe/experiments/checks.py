@@ -28,11 +28,6 @@ PATH_CHECK_DT = 2e-3  # s between checked poses of the planned task
 SPEED_REACHED = 0.99  # the task "reaches" the requested speed if its peak is within 1 % of it
 
 
-def _file_value(scenario: Scenario, key: str):
-    """The value of the dotted ``key`` as the file writes it (for error messages)."""
-    return scenario.file_value(key)
-
-
 def _pose(x: np.ndarray) -> str:
     return f"x = {x[0]:.4f} m, y = {x[1]:.4f} m, phi = {np.rad2deg(x[2]):.2f} deg"
 
@@ -42,12 +37,8 @@ def check_start(scenario: Scenario, robot: Robot) -> None:
     try:
         robot.inverse_kinematics(scenario.start)
     except ParasafeError as exc:
-        raise ConfigError(
-            scenario.source,
-            "motion.start",
-            _file_value(scenario, "motion.start"),
-            f"the robot cannot stand there ({exc})",
-        ) from None
+        value = scenario.file_value("motion.start")
+        raise ConfigError(scenario.source, "motion.start", value, f"the robot cannot stand there ({exc})") from None
 
 
 def check_path(scenario: Scenario, robot: Robot, task: PlannedTrajectory, limits: SupervisorSettings) -> None:
@@ -58,23 +49,22 @@ def check_path(scenario: Scenario, robot: Robot, task: PlannedTrajectory, limits
     times = np.append(np.arange(task.start_time, task.end_time, PATH_CHECK_DT), task.end_time)
     for t in times:
         x = task.at(t)[0]
-        key = "motion.start" if t == task.start_time else "motion.goal"
-        where = (
-            "at motion.start"
-            if key == "motion.start"
-            else ("at the goal" if t == task.end_time else f"{t - task.start_time:.3f} s into the task, at {_pose(x)}")
-        )
+        if t == task.start_time:
+            key, where = "motion.start", "at motion.start"
+        else:
+            key = "motion.goal"
+            where = "at the goal" if t == task.end_time else f"{t - task.start_time:.3f} s into the task, at {_pose(x)}"
         try:
             q = robot.inverse_kinematics(x)
             st = robot.update(q[0::3], np.zeros(3), x_guess=x)
         except ParasafeError as exc:
             problem = f"the planned motion leaves the workspace {where}: no inverse kinematics ({exc})"
-            raise ConfigError(scenario.source, key, _file_value(scenario, key), problem) from None
+            raise ConfigError(scenario.source, key, scenario.file_value(key), problem) from None
         fault, trip = sup.state_violation(st.core)
         if fault != _core.Fault.NONE:
             reason, message = Fault[fault.name], core_trip_message(trip)
             problem = f"the planned motion {where} is beyond the supervisor's limits ({reason}: {message})"
-            raise ConfigError(scenario.source, key, _file_value(scenario, key), problem)
+            raise ConfigError(scenario.source, key, scenario.file_value(key), problem)
 
 
 def planned_peak_speed(task: PlannedTrajectory, dt: float = 1e-3) -> float:
@@ -114,30 +104,24 @@ def check_obstacle_position(scenario: Scenario, robot: Robot, position, radius: 
     joint's motor, or beyond any reach of the robot's bodies (every body of chain i stays within
     l1_i + l2_i + max(link radius, platform radius + platform collision radius) of base joint A_i).
     Raises ConfigError naming the file, ``obstacle.position`` and its value."""
+
+    def rejected(problem: str) -> ConfigError:
+        return ConfigError(scenario.source, "obstacle.position", scenario.file_value("obstacle.position"), problem)
+
     p = robot.params
-    pos = np.asarray(position, float)
-    shown = _file_value(scenario, "obstacle.position")
-    src = scenario.source
     A = robot.base_joints()
-    dist = np.linalg.norm(A - pos, axis=1)
+    dist = np.linalg.norm(A - np.asarray(position, float), axis=1)
     for i in range(3):
         if dist[i] < BASE_JOINT_RADIUS + radius:
-            raise ConfigError(
-                src,
-                "obstacle.position",
-                shown,
-                f"inside the base: overlaps the base joint of chain {i + 1} at "
-                f"{np.round(A[i], 4).tolist()} m (motor radius {BASE_JOINT_RADIUS} m + obstacle "
-                f"radius {radius} m)",
+            raise rejected(
+                f"inside the base: overlaps the base joint of chain {i + 1} at {np.round(A[i], 4).tolist()} m "
+                f"(motor radius {BASE_JOINT_RADIUS} m + obstacle radius {radius} m)"
             )
     reach = p.l1 + p.l2 + np.maximum(LINK_RADIUS, p.platform_radius + PLATFORM_COLLISION_RADIUS)
     if np.all(dist - radius > reach):
-        raise ConfigError(
-            src,
-            "obstacle.position",
-            shown,
+        raise rejected(
             f"out of reach: {np.round(dist, 3).tolist()} m from the base joints, beyond the robot's "
-            f"reach of {np.round(reach, 3).tolist()} m",
+            f"reach of {np.round(reach, 3).tolist()} m"
         )
 
 
@@ -159,6 +143,6 @@ def check_start_overlap(scenario: Scenario, robot: Robot, position, radius: floa
     raise ConfigError(
         scenario.source,
         key,
-        _file_value(scenario, key) if key == "obstacle.position" else ob.at,
+        scenario.file_value(key) if key == "obstacle.position" else ob.at,
         f"{where} overlaps {what} at the start pose (motion.start): the run would begin with the robot inside it",
     )

@@ -1,11 +1,9 @@
 """Figures: the force over time of one run (paper Fig. 8 style) and comparisons of several runs.
 
-Every window covers the first touch, the detection, the release and the whole contact of each run
-shown (a slow clamping may be detected long after its first touch and press on for seconds);
-detection and release are marked on the curve they belong to, in its colour, with the release
-taken from ``metrics.release`` (the one definition of "released": every force on the person at or
-below 0.5 N), on the force on the person. Forces (N) and moments (Nm) never share an axis. Long
-titles wrap instead of running off the figure.
+Every window covers each shown run's first touch, detection, release and whole contact (a slow
+clamping may be detected long after its first touch and press on for seconds). Detection and
+release are marked on their curve, in its colour; the release is ``metrics.release``'s, on the
+force on the person. Forces (N) and moments (Nm) never share an axis; long titles wrap.
 """
 
 from __future__ import annotations
@@ -25,6 +23,7 @@ COMPARE_BEFORE_S = 0.02  # s before the first touch (comparison plots)
 COMPARE_AFTER_S = 0.3  # s at least after it
 MARGIN_S = 0.1  # s shown after the last detection, release or contact
 DETECT_MARKER, RELEASE_MARKER = "o", "s"
+REACTION_LINE = {"color": "0.4", "lw": 0.8, "ls": ":"}  # the reaction start
 TITLE_CHARS = 80  # a title line of a 7-inch figure at 10 pt
 
 
@@ -49,12 +48,28 @@ def wrap(title: str, width: int = TITLE_CHARS) -> str:
     return "\n".join(textwrap.wrap(title, width)) or title
 
 
-def _marker_legend(ax, extra=()):
+def _marker_legend(ax, reaction: bool = False) -> tuple[list, list[str]]:
+    """The axes' legend entries, the detection and release markers and (``reaction``) the reaction start's line."""
     handles, labels = ax.get_legend_handles_labels()
     for marker, label in ((DETECT_MARKER, "detection"), (RELEASE_MARKER, "release")):
         handles.append(Line2D([], [], marker=marker, color="0.3", ls="", ms=6))
         labels.append(label)
-    return handles + list(extra), labels
+    if reaction:
+        handles.append(Line2D([], [], **REACTION_LINE))
+        labels.append("reaction start")
+    return handles, labels
+
+
+def _reaction_start(ax, m: RunMetrics, t0: float) -> None:
+    """The reaction's start, a vertical line at ms from t0 (s)."""
+    if m.reaction_start_s is not None:
+        ax.axvline((m.reaction_start_s - t0) * 1e3, **REACTION_LINE)
+
+
+def _squeeze(ax, tt: np.ndarray, log: dict, w: np.ndarray, label: str) -> None:
+    """The squeeze (a clamped object's smaller link force) in the window ``w``, if there was one."""
+    if log["squeeze"].size and log["squeeze"].max() > 0.0:
+        ax.plot(tt, log["squeeze"].max(axis=1)[w], color="tab:brown", lw=1.0, ls="--", label=label)
 
 
 def _mark(ax, t: np.ndarray, y: np.ndarray, t0: float, color, detection_s=None, release_s=None) -> None:
@@ -113,8 +128,7 @@ def body_forces(log: dict) -> dict[str, np.ndarray]:
 
 def contact_plot(result, path: Path) -> None:
     """contact.png of one run (``contact_figure``)."""
-    fig = contact_figure(result)
-    fig.savefig(path, dpi=120)
+    contact_figure(result).savefig(path, dpi=120)
 
 
 def contact_figure(result):
@@ -136,32 +150,16 @@ def contact_figure(result):
     if len(bodies) > 1:
         for name, f in bodies.items():
             ax.plot(tt, f[w], lw=0.9, label=name.replace("_", " "), **body_style(name))
-    if log["squeeze"].size and log["squeeze"].max() > 0.0:
-        ax.plot(tt, log["squeeze"].max(axis=1)[w], color="tab:brown", lw=1.0, ls="--", label="squeeze (both links)")
-    ax.plot(
-        tt,
-        np.linalg.norm(log["F_true"][w, :2], axis=1),
-        color="tab:orange",
-        lw=1.0,
-        ls="--",
-        label=r"true force on platform, $\|F_{ext,t}\|$",
-    )
-    ax.plot(
-        tt,
-        np.linalg.norm(log["F_hat"][w, :2], axis=1),
-        color="tab:blue",
-        lw=1.2,
-        label=r"estimate $\|\hat F_{ext,t}\|$",
-    )
+    _squeeze(ax, tt, log, w, "squeeze (both links)")
+    true_norm, estimate_norm = (np.linalg.norm(log[k][:, :2], axis=1) for k in ("F_true", "F_hat"))
+    ax.plot(tt, true_norm[w], color="tab:orange", lw=1.0, ls="--", label=r"true force on platform, $\|F_{ext,t}\|$")
+    ax.plot(tt, estimate_norm[w], color="tab:blue", lw=1.2, label=r"estimate $\|\hat F_{ext,t}\|$")
     # detection on the estimate, release on the force on the person
-    _mark(ax, t, np.linalg.norm(log["F_hat"][:, :2], axis=1), t0, "tab:blue", detection_s=m.detection_s)
+    _mark(ax, t, estimate_norm, t0, "tab:blue", detection_s=m.detection_s)
     _mark(ax, t, p, t0, "k", release_s=m.release_s)
-    if m.reaction_start_s is not None:
-        ax.axvline((m.reaction_start_s - t0) * 1e3, color="0.4", lw=0.8, ls=":")
+    _reaction_start(ax, m, t0)
     ax.set_ylabel("force (N)")
-    reaction_line = Line2D([], [], color="0.4", lw=0.8, ls=":")
-    handles, labels = _marker_legend(ax, [reaction_line])
-    ax.legend(handles, labels + ["reaction start"], loc="upper left", fontsize=7)
+    ax.legend(*_marker_legend(ax, reaction=True), loc="upper left", fontsize=7)
     ax.set_title(wrap(title_of(m)), fontsize=10)
     eps_r, eps_g = log["eps_r"], log["eps_g"]
     for ax, axes_j, unit in ((axes[1], (0, 1), "N"), (axes[2], (2,), "Nm")):
@@ -189,14 +187,14 @@ def compare_plot(
     window_s: float = COMPARE_AFTER_S,
 ) -> None:
     """The comparison plot (``compare_figure``) written to ``path``."""
-    fig = compare_figure(results, labels, title, normalize, window_s)
-    fig.savefig(path, dpi=120)
+    compare_figure(results, labels, title, normalize, window_s).savefig(path, dpi=120)
 
 
-def _compare_span(runs: list, window_s: float) -> float:
-    """s after the contact start that covers every run's detection, release and contact; for a
-    contact still on at the end, its last crossing of the release force (where what stays on the
-    person begins) and MARGIN_S after it."""
+def _compared(results: list, labels: list[str], window_s: float) -> tuple[list, float]:
+    """(the (run, label) pairs with a contact, s after the contact start that covers every one's
+    detection, release and contact; for a contact still on at the end, its last crossing of the
+    release force (where what stays on the person begins) and MARGIN_S after it)."""
+    runs = [(r, lab) for r, lab in zip(results, labels) if r.metrics.contact_start_s is not None]
     after = window_s
     for r, _ in runs:
         m, t = r.metrics, r.log["t"]
@@ -207,7 +205,7 @@ def _compare_span(runs: list, window_s: float) -> float:
             cross = np.nonzero(above[1:] != above[:-1])[0]
             if cross.size:
                 after = max(after, min(float(t[cross[-1] + 1]) + 2 * MARGIN_S, float(t[-1])) - m.contact_start_s)
-    return after
+    return runs, after
 
 
 def compare_figure(
@@ -216,8 +214,7 @@ def compare_figure(
     """The force on the person of several runs over time from their contact start, detection and
     release marked in each curve's colour. ``normalize``: absolute force (left) next to the force
     over each run's peak (right). The window covers every run's detection, release and contact."""
-    runs = [(r, lab) for r, lab in zip(results, labels) if r.metrics.contact_start_s is not None]
-    after = _compare_span(runs, window_s)
+    runs, after = _compared(results, labels, window_s)
     ncols = 2 if normalize else 1
     fig = Figure(figsize=(7.0 * ncols, 4.2), constrained_layout=True)
     axes = fig.subplots(1, ncols, squeeze=False)
@@ -249,8 +246,7 @@ def forces_figure(results: list, labels: list[str], title: str, window_s: float 
     """One panel per run, on one time axis from each run's contact start: every body's force on the
     person and the squeeze, the reaction start, detection and release; the panel's title says how
     the contact ended (``outcome``)."""
-    runs = [(r, lab) for r, lab in zip(results, labels) if r.metrics.contact_start_s is not None]
-    after = _compare_span(runs, window_s)
+    runs, after = _compared(results, labels, window_s)
     fig = Figure(figsize=(8.0, 1.9 * len(runs) + 0.8), constrained_layout=True)
     axes = fig.subplots(len(runs), 1, sharex=True, squeeze=False)
     for ax, (res, label) in zip(axes[:, 0], runs):
@@ -260,16 +256,13 @@ def forces_figure(results: list, labels: list[str], title: str, window_s: float 
         tt = (t[w] - t0) * 1e3
         for name, f in body_forces(log).items():
             ax.plot(tt, f[w], lw=1.2, label=name.replace("_", " "), **body_style(name))
-        if log["squeeze"].size and log["squeeze"].max() > 0.0:
-            ax.plot(tt, log["squeeze"].max(axis=1)[w], lw=1.0, ls="--", color="tab:brown", label="squeeze")
+        _squeeze(ax, tt, log, w, "squeeze")
         _mark(ax, t, person_force(log), t0, "k", m.detection_s, m.release_s)
-        if m.reaction_start_s is not None:
-            ax.axvline((m.reaction_start_s - t0) * 1e3, color="0.4", lw=0.8, ls=":")
+        _reaction_start(ax, m, t0)
         ax.set_title(wrap(f"{label}: {m.reaction}, {outcome(m)}", 100), fontsize=8, loc="left")
         ax.set_ylabel("N")
         ax.grid(alpha=0.3)
-    handles, labs = _marker_legend(axes[0, 0], [Line2D([], [], color="0.4", lw=0.8, ls=":")])
-    labs = labs + ["reaction start"]
+    handles, labs = _marker_legend(axes[0, 0], reaction=True)
     for ax in axes[1:, 0]:  # every body and the squeeze in one legend
         for h, lab in zip(*ax.get_legend_handles_labels()):
             if lab not in labs:
