@@ -53,7 +53,8 @@ def serve(
     finally:
         server.close()
     out.mkdir(parents=True, exist_ok=True)
-    np.savez_compressed(out / TWIN_LOG, **result.log)
+    arrays: dict = result.log  # of arrays (typed for savez_compressed's **kwds)
+    np.savez_compressed(out / TWIN_LOG, **arrays)
     summary = result.summary()
     (out / TWIN_JSON).write_text(json.dumps(summary, indent=2, default=json_default) + "\n")
     return summary

@@ -1,19 +1,13 @@
 """The one build path: from a scenario spec (SI) to a twin, a controller and the channel between them.
 
-``build(scenario, overrides)`` checks the scenario and builds everything one run needs (``Setup``);
-``Setup.run()`` runs it and measures it. ``parasafe run``, ``check``, ``render``, ``view``, the
-bench, the soak, the studies and the data-set generator all go through it. A study that needs
-another shape keeps the built pieces: the soak builds once with its obstacles parked
-(``obstacles_at``), keeps the one twin running and asks ``Setup.controller_for(task)`` for a new
-controller per episode; the data set runs ``Setup.loop()`` in pieces until a detection.
-
-The scenario's tables are the settings the pieces take (``experiments.scenario``): the controller
-gets ``scenario.controller`` (with a calibration file's thresholds under the keys the scenario
-writes), the twin ``scenario.twin``'s sensors, IMU and drives, the bus ``scenario.twin.bus``, the
-robot models ``scenario.twin.perturbation``; the seeds are the scenario's.
-
-Before anything runs, ``experiments.checks`` rejects what cannot run (ConfigError naming file, key
-and value) and returns one-line warnings for what runs but will not show what was asked.
+``build(scenario, overrides)`` checks the scenario (``experiments.checks``: ConfigError naming file,
+key and value for what cannot run, one-line warnings for what runs but will not show what was asked)
+and builds everything one run needs (``Setup``); ``Setup.run()`` runs it and measures it. Every
+command, study and the data-set generator go through it. One that needs another shape keeps the built
+pieces: the soak builds once with its obstacles parked (``obstacles_at``), keeps the one twin running
+and asks ``Setup.controller_for(task)`` for a new controller per episode; the data set runs
+``Setup.loop()`` in pieces until a detection. Each piece takes its table of the scenario
+(``experiments.scenario``), seeded by the scenario.
 """
 
 from __future__ import annotations
@@ -43,7 +37,7 @@ from ..model.robot import Robot
 from ..sim.obstacles import Obstacle
 from ..sim.placement import first_contact, place_clamping, place_collision
 from ..sim.runner import MODES, ClosedLoop
-from ..sim.settings import Channel, ParameterPerturbation
+from ..sim.settings import Channel
 from ..sim.twin import Twin
 from . import checks
 from .bounds import contact_bounds
@@ -66,17 +60,14 @@ def robot_params(scenario: Scenario) -> RobotParams:
         raise ConfigError(scenario.source, "robot", scenario.robot, f"robot file: {exc.problem}") from None
 
 
-def perturbation(scenario: Scenario) -> ParameterPerturbation:
-    """The twin's parameter perturbation ([twin.perturbation]), seeded by the scenario unless it
-    names its own seed."""
-    p = scenario.twin.perturbation
-    return p if p.seed is not None else dataclasses.replace(p, seed=scenario.seed)
-
-
 def robot_models(scenario: Scenario) -> tuple[RobotParams, RobotParams]:
-    """(true parameters for the twin, nominal parameters for the controller; with a
-    ``calibration`` file, the controller's carry its corrections)."""
-    true, nominal = perturbation(scenario).apply(robot_params(scenario))
+    """(true parameters for the twin: the robot file under [twin.perturbation], seeded by the scenario
+    unless it names its own seed; nominal parameters for the controller: with a ``calibration`` file,
+    they carry its corrections)."""
+    p = scenario.twin.perturbation
+    if p.seed is None:
+        p = dataclasses.replace(p, seed=scenario.seed)
+    true, nominal = p.apply(robot_params(scenario))
     cal = calibration(scenario)
     return true, (nominal if cal is None else cal.apply(nominal))
 
@@ -153,8 +144,7 @@ def make_controller(
 ) -> Controller:
     """A controller on ``robot`` (the nominal model) following ``task``, configured by the scenario."""
     settings = controller_settings(scenario) if settings is None else settings
-    chain_needed = needs_chain(settings.reaction.strategy)
-    classifier = make_classifier(scenario, model_dir) if chain_needed else None
+    classifier = make_classifier(scenario, model_dir) if needs_chain(settings.reaction.strategy) else None
     return Controller(robot, task, settings, classifier)
 
 
@@ -214,12 +204,6 @@ def place_obstacle(scenario: Scenario, robot: Robot, task: PlannedTrajectory) ->
     return pos, pads
 
 
-def planned_contact(robot: Robot, task: PlannedTrajectory, position: ArrayLike, radius: float) -> PlannedContact:
-    """When and where the planned ``task`` first touches an obstacle of ``radius`` (m) at ``position`` (m)."""
-    t, bodies = first_contact(robot, task, position, radius)
-    return PlannedContact(t, tuple(bodies))
-
-
 def _obstacle_record(ob: Obstacle, planned: PlannedContact | None) -> ObstacleRecord:
     """metrics.json's ``obstacle``: the obstacle as built, and where the planned motion meets it."""
     return ObstacleRecord(
@@ -263,11 +247,6 @@ def plan_task(scenario: Scenario, robot: Robot) -> tuple[PlannedTrajectory, Spee
         return m.speed_cap(robot)
     except InputError as exc:
         raise ConfigError(scenario.source, "motion.body_region", m.body_region, str(exc)) from None
-
-
-def channel(scenario: Scenario) -> Channel:
-    """The bus of the scenario ([twin.bus]), seeded by the scenario."""
-    return dataclasses.replace(scenario.twin.bus, seed=scenario.seed)
 
 
 # ------------------------------------------------------------------------- the whole setup
@@ -418,11 +397,13 @@ def build(
             checks.check_start_overlap(scenario, twin_robot, pos, ob.radius)
             obstacle = obstacle_model(ob, pos, pads)
             obstacles = [obstacle]
-            planned = planned_contact(twin_robot, task, pos, ob.radius)
+            t_contact, bodies = first_contact(twin_robot, task, pos, ob.radius)
+            planned = PlannedContact(t_contact, tuple(bodies))
             warnings += checks.contact_warnings(scenario, planned)
         twin = make_twin(scenario, true_params, obstacles)
         controller = make_controller(scenario, model_robot, task, model_dir, settings)
         if warn:
             for w in warnings:
                 log.warning("%s", w)
-    return Setup(scenario, twin, controller, task, obstacle, planned, channel(scenario), warnings, model_dir, cap)
+    bus = dataclasses.replace(scenario.twin.bus, seed=scenario.seed)
+    return Setup(scenario, twin, controller, task, obstacle, planned, bus, warnings, model_dir, cap)

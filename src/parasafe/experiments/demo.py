@@ -21,11 +21,9 @@ CLAMPING = (
 FREE = "free_motion_0.42"
 
 
-def demo_cases(model_dir=None) -> list[tuple[str, str]]:
-    cases = [(FREE, "auto")]
-    cases += [(COLLISION[0], s) for s in COLLISION[1]]
-    cases += [(CLAMPING[0], s) for s in CLAMPING[1]]
-    return cases
+def demo_cases() -> list[tuple[str, str]]:
+    """(scenario, strategy) of each demo run: the free motion, then every reaction on the collision and the clamping."""
+    return [(FREE, "auto")] + [(name, s) for name, strategies in (COLLISION, CLAMPING) for s in strategies]
 
 
 def _run_case(case, model_dir=None):
@@ -44,6 +42,7 @@ def run_demo(out: Path, model_dir=None, workers: int | None = None) -> list:
     results = parallel_map(lambda c: _run_case(c, model_dir), cases, "demo runs", workers)
     for (name, strategy), res in zip(cases, results):
         write(res, out / f"{name}__{strategy.replace('+', '_')}")
+
     coll = [r for (n, _), r in zip(cases, results) if n == COLLISION[0]]
     compare_plot(
         coll,

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import textwrap
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -23,7 +24,7 @@ COMPARE_BEFORE_S = 0.02  # s before the first touch (comparison plots)
 COMPARE_AFTER_S = 0.3  # s at least after it
 MARGIN_S = 0.1  # s shown after the last detection, release or contact
 DETECT_MARKER, RELEASE_MARKER = "o", "s"
-REACTION_LINE = {"color": "0.4", "lw": 0.8, "ls": ":"}  # the reaction start
+REACTION_LINE: dict[str, Any] = {"color": "0.4", "lw": 0.8, "ls": ":"}  # the reaction start
 TITLE_CHARS = 80  # a title line of a 7-inch figure at 10 pt
 
 

@@ -59,6 +59,11 @@ Vec3 = tuple[float, float, float]
 
 
 # ------------------------------------------------------------------------- the tables (SI)
+def _task_limit(default: float, what: str, unit: str, high: float) -> Any:
+    """A positive limit of the task trajectory, at most ``high`` in ``unit``."""
+    return param(default, f"{what} of the task trajectory", unit=unit, positive=True, high=high)
+
+
 @dataclass(frozen=True)
 class MotionSpec:
     """The preplanned task: a rest-to-rest straight line in (x, y, phi), planned with Ruckig."""
@@ -72,41 +77,17 @@ class MotionSpec:
         positive=True,
         high=2.0,
     )
-    max_acceleration: float = param(
-        TASK_LIMITS_DEFAULT.acceleration[0],
-        "translational acceleration limit of the task trajectory",
-        unit="m/s^2",
-        positive=True,
-        high=100.0,
+    max_acceleration: float = _task_limit(
+        TASK_LIMITS_DEFAULT.acceleration[0], "translational acceleration limit", "m/s^2", 100.0
     )
-    max_jerk: float = param(
-        TASK_LIMITS_DEFAULT.jerk[0],
-        "translational jerk limit of the task trajectory",
-        unit="m/s^3",
-        positive=True,
-        high=1e5,
+    max_jerk: float = _task_limit(TASK_LIMITS_DEFAULT.jerk[0], "translational jerk limit", "m/s^3", 1e5)
+    max_rotation_speed: float = _task_limit(
+        TASK_LIMITS_DEFAULT.velocity[2], "platform rotation speed limit", "rad/s", 100.0
     )
-    max_rotation_speed: float = param(
-        TASK_LIMITS_DEFAULT.velocity[2],
-        "platform rotation speed limit of the task trajectory",
-        unit="rad/s",
-        positive=True,
-        high=100.0,
+    max_rotation_acceleration: float = _task_limit(
+        TASK_LIMITS_DEFAULT.acceleration[2], "platform rotation acceleration limit", "rad/s^2", 1e4
     )
-    max_rotation_acceleration: float = param(
-        TASK_LIMITS_DEFAULT.acceleration[2],
-        "platform rotation acceleration limit of the task trajectory",
-        unit="rad/s^2",
-        positive=True,
-        high=1e4,
-    )
-    max_rotation_jerk: float = param(
-        TASK_LIMITS_DEFAULT.jerk[2],
-        "platform rotation jerk limit of the task trajectory",
-        unit="rad/s^3",
-        positive=True,
-        high=1e6,
-    )
+    max_rotation_jerk: float = _task_limit(TASK_LIMITS_DEFAULT.jerk[2], "platform rotation jerk limit", "rad/s^3", 1e6)
 
     body_region: str | None = param(
         None,
