@@ -511,6 +511,23 @@ def _relative(path: str, base: str | None) -> Path:
     return Path(base) / p if not p.is_absolute() and base is not None else p
 
 
+def _files(v: dict, source: str, base: str | None) -> Path | None:
+    """The robot file the keys ``v`` name (None: the test bench), and ``v``'s calibration file made a
+    path, both relative to ``base`` (the scenario file's folder); ConfigError for one that is not a file."""
+    robot = v.get("robot", TESTBENCH)
+    if not robot.strip():
+        raise ConfigError(source, "robot", robot, "must name the test bench or a robot file")
+    robot_file = None if robot == TESTBENCH else _relative(robot, base)
+    if robot_file is not None and not robot_file.is_file():
+        raise ConfigError(source, "robot", robot, f"no such robot file ({robot_file})")
+    if v.get("calibration") is not None:
+        cal = _relative(v["calibration"], base)
+        if not cal.is_file():
+            raise ConfigError(source, "calibration", v["calibration"], f"no such calibration file ({cal})")
+        v["calibration"] = str(cal)
+    return robot_file
+
+
 def scenario_from_dict(
     raw: dict, source: str = "<dict>", name: str = "", base_dir: str | Path | None = None
 ) -> Scenario:
@@ -523,17 +540,7 @@ def scenario_from_dict(
         v = read_keys(raw, SCHEMA, source)
         _checks(v, raw, source)
         base = None if base_dir is None else str(base_dir)
-        robot = v.get("robot", TESTBENCH)
-        if not robot.strip():
-            raise ConfigError(source, "robot", robot, "must name the test bench or a robot file")
-        robot_file = None if robot == TESTBENCH else _relative(robot, base)
-        if robot_file is not None and not robot_file.is_file():
-            raise ConfigError(source, "robot", robot, f"no such robot file ({robot_file})")
-        if v.get("calibration") is not None:  # relative to the scenario file, as the robot file
-            cal = _relative(v["calibration"], base)
-            if not cal.is_file():
-                raise ConfigError(source, "calibration", v["calibration"], f"no such calibration file ({cal})")
-            v["calibration"] = str(cal)
+        robot_file = _files(v, source, base)
         label = v.get("name") or name or Path(source).stem
         tables = {
             "motion": settings_from(MotionSpec, v.pop("motion", {}), file=source, prefix="motion."),
