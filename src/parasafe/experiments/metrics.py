@@ -1,6 +1,6 @@
 """Metrics of one run, computed once here for metrics.json, the tables, the plots, the report and the tests.
 
-docs/results.md documents every key and the definitions this module is the one place of: contact
+docs/results.md documents every key and the definitions, which live here and nowhere else: contact
 (``contact_interval``), the force on the person (``person_force``), released (``release``) and
 pressed harder (``press_check``).
 """
@@ -38,6 +38,7 @@ __all__ = [
     "reaction_history",
     "release",
     "run_metrics",
+    "sample_at",
 ]
 
 RELEASE_FORCE_N = 0.5  # N: every force on the person at or below this ...
