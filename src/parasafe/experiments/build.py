@@ -3,9 +3,9 @@
 ``build(scenario, overrides)`` checks the scenario (``experiments.checks``: ConfigError naming file,
 key and value for what cannot run, one-line warnings for what runs but will not show what was asked)
 and builds everything one run needs (``Setup``); ``Setup.run()`` runs it and measures it. Every
-command, study and the data-set generator go through it. One that needs another shape keeps the built
-pieces: the soak builds once with its obstacles parked (``obstacles_at``), keeps the one twin running
-and asks ``Setup.controller_for(task)`` for a new controller per episode; the data set runs
+command and study, and the data-set generator, go through it. One that needs another shape keeps the
+built pieces: the soak builds once with its obstacles parked (``obstacles_at``), keeps the one twin
+running and asks ``Setup.controller_for(task)`` for a new controller per episode; the data set runs
 ``Setup.loop()`` in pieces until a detection. Each piece takes its table of the scenario
 (``experiments.scenario``), seeded by the scenario.
 """

@@ -62,7 +62,7 @@ def _marker_legend(ax, reaction: bool = False) -> tuple[list, list[str]]:
 
 
 def _reaction_start(ax, m: RunMetrics, t0: float) -> None:
-    """The reaction's start, a vertical line at ms from t0 (s)."""
+    """A vertical line at the reaction's start, on the axis of ms from t0 (s)."""
     if m.reaction_start_s is not None:
         ax.axvline((m.reaction_start_s - t0) * 1e3, **REACTION_LINE)
 
