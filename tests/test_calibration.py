@@ -1,15 +1,18 @@
 """``parasafe calibrate``: corrections and thresholds fitted on free-motion logs of a robot whose friction is
 20 % above its robot file lower the false-alarm rate on new motions; calibration that does nothing fails."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from typer.testing import CliRunner
 
 import parasafe
 from parasafe.cli import app
-from parasafe.control.detection import noise_level
+from parasafe.control.detection import ThresholdSettings, noise_level
 from parasafe.control.estimators import EstimatorSettings
-from parasafe.experiments.calibrate import calibrate, read_calibration
+from parasafe.errors import ConfigError
+from parasafe.experiments.calibrate import Calibration, calibrate, read_calibration
 from parasafe.sim.settings import ParameterPerturbation
 from parasafe.studies.estimators import StudySettings, false_alarms, free_run, random_motions
 
@@ -146,3 +149,41 @@ def test_a_robots_log_reads_without_any_of_the_twins_arrays(tmp_path):
     np.savez(path, **arrays, mode=mode + 5)
     with pytest.raises(parasafe.ConfigError, match="mode"):
         read_log(path)
+
+
+def _calibration_file(tmp_path, **edits) -> Path:
+    """A calibration file as `parasafe calibrate` writes it, with the lines ``edits`` (key = value) replaced."""
+    cal = Calibration(
+        "kalman",
+        1.1,
+        {"active_viscous": (1.2, 0.9, 1.0)},
+        {},
+        ThresholdSettings(floor=(2.0, 2.5, 0.3), accel_gain=(0.1, 0.1, 0.01), velocity_gain=(1.0, 1.0, 0.1)),
+        10,
+        ["a"],
+        [1.0, 1.0, 0.1],
+        [1.0, 1.0, 0.1],
+        1.5,
+    )
+    lines = cal.to_toml().splitlines()
+    for key, value in edits.items():
+        lines = [f"{key} = {value}" if line.split(" = ")[0] == key else line for line in lines]
+    path = tmp_path / "calibration.toml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_a_calibration_file_reads_back_and_a_bad_value_is_named(tmp_path):
+    cal = read_calibration(_calibration_file(tmp_path))
+    assert cal.friction_scale == {"active_viscous": (1.2, 0.9, 1.0)} and cal.thresholds.floor == (2.0, 2.5, 0.3)
+    # a hand-edited file: a NaN or negative factor or threshold never reaches the controller
+    for key, value in (
+        ("active_viscous_scale", "[1.2, nan, 1]"),
+        ("active_viscous_scale", "[1.2, -0.5, 1]"),
+        ("active_viscous_scale", "[1.2, 1]"),
+        ("floor", "[2, -1, 0.3]"),
+        ("velocity_gain", "[1, nan, 0.1]"),
+    ):
+        with pytest.raises(ConfigError) as exc:
+            read_calibration(_calibration_file(tmp_path, **{key: value}))
+        assert key in exc.value.key and str(tmp_path) in str(exc.value), (key, value, exc.value)

@@ -110,24 +110,26 @@ class Calibration:
 
 def read_calibration(path: str | Path) -> Calibration:
     """A file written by ``parasafe calibrate`` (``Calibration.to_toml``)."""
-    from ..config import load_toml
+    from ..config import load_toml, read_keys, schema_of, settings_from
 
     path = Path(path)
     raw = load_toml(path)
     try:
         model, th = raw["model"], raw["thresholds"]
-        friction = {k: tuple(model[f"{k}_scale"]) for k, _, _ in _FRICTION if f"{k}_scale" in model}
+        friction = {k: _scales(model, f"{k}_scale", path) for k, _, _ in _FRICTION if f"{k}_scale" in model}
+        missing = [k for k in ("floor", "accel_gain", "velocity_gain") if k not in th]  # noise may be absent
+        if missing:
+            raise KeyError(f"thresholds.{missing[0]}")
+        # the thresholds' own bounds and units, as a scenario's [controller.detection.thresholds]
+        thresholds = settings_from(
+            ThresholdSettings, read_keys(th, schema_of(ThresholdSettings), str(path), "thresholds."), None, str(path)
+        )
         cal = Calibration(
             estimator=str(raw["estimator"]),
             inertia_scale=float(model["inertia_scale"]),
             friction_scale=friction,
             identified={k: tuple(v) for k, v in raw.get("identified", {}).items()},
-            thresholds=ThresholdSettings(
-                floor=tuple(th["floor"]),
-                accel_gain=tuple(th["accel_gain"]),
-                velocity_gain=tuple(th["velocity_gain"]),
-                noise=tuple(th.get("noise", (0.0, 0.0, 0.0))),  # a file without it: the floor is not raised
-            ),
+            thresholds=thresholds,
             samples=0,
             logs=[],
             free_F_hat_max=[],
@@ -139,6 +141,18 @@ def read_calibration(path: str | Path) -> Calibration:
     if not (np.isfinite(cal.inertia_scale) and cal.inertia_scale > 0):
         raise ConfigError(str(path), "model.inertia_scale", cal.inertia_scale, "must be > 0")
     return cal
+
+
+def _scales(model: dict, key: str, path: Path) -> tuple[float, ...]:
+    """A friction factor per chain from the file's [model]: three finite numbers > 0."""
+    v = model[key]
+    try:
+        scales = tuple(float(x) for x in v)
+    except (TypeError, ValueError):
+        scales = ()
+    if len(scales) != 3 or not all(np.isfinite(x) and x > 0 for x in scales):
+        raise ConfigError(str(path), f"model.{key}", v, "must be 3 finite numbers > 0 (one per chain)")
+    return scales
 
 
 # ------------------------------------------------------------------------------------ input
