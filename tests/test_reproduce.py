@@ -295,3 +295,16 @@ def test_a_run_row_holds_every_bound_and_reads_back_from_its_csv(tmp_path):
         w.writeheader()
         w.writerow(asdict(row))
     assert read_rows(path) == [row]
+
+
+def test_a_high_speed_run_without_a_limit_or_a_speed_reads_n_a_in_the_report():
+    """A touched high-speed row missing a figure (no ISO/TS 15066 limit, no contact-point speed) is
+    written as n/a, not a TypeError that loses the whole report."""
+    from parasafe.studies.report import ROW_KEYS, RunRow, high_speed
+
+    values = {k: None for k in ROW_KEYS}
+    values.update(figure="high_speed", label="lower_arm 1.5", config="parasafe", scenario="lower_arm_collision_1.5")
+    values.update(strategy="auto", speed_m_s=1.5, seed=0, detected=True, false_detection=False, reaction="retraction")
+    values.update(released=True, zero_g_triggered=False, max_contact_force_N=269.3, contact_body="chain1_link1")
+    text = "\n".join(high_speed([RunRow(**values)]))
+    assert "269 N, n/a the n/a transient limit" in text and "moved at n/a" in text

@@ -106,7 +106,7 @@ def _listed(values) -> str:
 
 
 def within(v, bound) -> str:
-    return "n/a" if v is None else ("within" if v <= bound else "above")
+    return "n/a" if v is None or bound is None else ("within" if v <= bound else "above")
 
 
 def select(rows: list[RunRow], figure: str | tuple | None = None, **eq) -> list[RunRow]:
@@ -542,8 +542,8 @@ def _high_speed_note(r: RunRow) -> str:
     and the physics bound."""
     f, lim = r.max_contact_force_N, r.iso_limit_N
     text = (
-        f"- {r.label}, {WHO[r.config]}: {f:.0f} N, {within(f, lim)} the {lim:g} N transient limit; "
-        f"the touched point moved at {r.contact_point_speed_m_s:.2f} m/s, the permitted speed for the "
+        f"- {r.label}, {WHO[r.config]}: {fmt(f, ' N')}, {within(f, lim)} the {fmt(lim, ' N')} transient limit; "
+        f"the touched point moved at {fmt(r.contact_point_speed_m_s, ' m/s', 2)}, the permitted speed for the "
         f"reflected mass {fmt(r.iso_reflected_mass_kg, ' kg', 2)} is {fmt(r.iso_permitted_speed_m_s, ' m/s', 2)}"
     )
     if r.passive_peak_N is not None:
