@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 import pytest
 
 import parasafe
 from helpers import coupling_joints_from_platform, distance_to_line_of_action, link2_directions
 from parasafe.contact.features import FEATURE_NAMES
+from parasafe.experiments.batch import parallel_map
 from parasafe.learn.dataset import (
     BODIES,
     CLAMPING_BODIES,
@@ -166,3 +169,5 @@ def test_ray_backend_gives_the_same_samples(two_runs):
     on_ray = generate("small", seed=0, workers=2, backend="ray", show=False, specs=specs)
     assert [r["status"] for r in on_ray.metadata["runs"]] == ["ok", "ok"]
     assert np.array_equal(on_ray.X, ds.X) and np.array_equal(on_ray.run, ds.run)
+    # any callable, in order: the closed-loop study maps a functools.partial
+    assert parallel_map(partial(pow, 2), [3, 1, 2], workers=2, backend="ray", show=False) == [8, 2, 4]

@@ -90,15 +90,14 @@ def _joblib_unordered(fn, items, workers):
 def _ray_unordered(fn, items, workers):
     # Ray's joblib backend returns nothing before every task is done, so the runs go to Ray's
     # own task API: results arrive as they finish and the progress bar moves.
+    # the task is a plain function and ``fn`` its argument: ray.remote takes no partial or bound method
     with ray_session(workers) as ray:
-        task = ray.remote(num_cpus=1)(fn)
-        refs = [task.remote(it) for it in items]
-        index = {r: i for i, r in enumerate(refs)}
-        pending = list(refs)
+        task = ray.remote(num_cpus=1)(_indexed)
+        pending = [task.remote(fn, i, it) for i, it in enumerate(items)]
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
             for r in done:
-                yield index[r], ray.get(r)
+                yield ray.get(r)
 
 
 def _indexed(fn, i, item):
