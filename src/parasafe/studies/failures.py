@@ -397,21 +397,29 @@ def _classes(r: FailureRow) -> set[str]:
     return set(r.failures.split(";")) - {""}
 
 
-def count_table(rows: list[FailureRow]) -> list[dict]:
-    """Per failure class of a clamping: how many runs of each group show it (random clampings by mount,
-    all random, the shipped clampings)."""
+def class_counts(rows: list[FailureRow]) -> dict[str, dict[str, tuple[int, int]]]:
+    """Per failure class of a clamping (and "any"): (runs showing it, runs) of each group: random
+    clampings by mount, all random, the shipped clampings."""
     clamp = [r for r in rows if r.kind == "clamping" and r.family in ("random", "library")]
     groups = [(f"random, {m}", [r for r in clamp if r.family == "random" and r.mount == m]) for m in MOUNTS]
     groups.append(("random, all", [r for r in clamp if r.family == "random"]))
     groups.append(("shipped clampings", [r for r in clamp if r.family == "library"]))
-    out = []
-    for cls in CLAMPING_CLASSES + ("any",):
-        row: dict = {"class": cls, "criterion": FAILURES.get(cls, "at least one of the above")}
-        for name, sel in groups:
-            k = sum(1 for r in sel if (cls in _classes(r)) or (cls == "any" and _classes(r)))
-            row[name] = f"{k}/{len(sel)}"
-        out.append(row)
-    return out
+    return {
+        cls: {
+            name: (sum(1 for r in sel if (cls in _classes(r)) or (cls == "any" and _classes(r))), len(sel))
+            for name, sel in groups
+        }
+        for cls in CLAMPING_CLASSES + ("any",)
+    }
+
+
+def count_table(rows: list[FailureRow]) -> list[dict]:
+    """``class_counts`` as summary.md and summary.json write it: "k/n" per group."""
+    return [
+        {"class": cls, "criterion": FAILURES.get(cls, "at least one of the above")}
+        | {name: f"{k}/{n}" for name, (k, n) in groups.items()}
+        for cls, groups in class_counts(rows).items()
+    ]
 
 
 def other_tables(rows: list[FailureRow]) -> dict[str, list[dict]]:
@@ -515,12 +523,12 @@ def figure(rows: list[FailureRow], path: Path) -> None:
     ax.set_title("Does the reaction press harder? (every detected clamping)", fontsize=10)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    counts = count_table(rows)
+    counts = class_counts(rows)
     yy = np.arange(len(counts))
     for dy, group, what in ((-0.2, "random, all", "random clampings"), (0.2, "shipped clampings", "shipped clampings")):
-        runs = [int(c[group].split("/")[0]) for c in counts]  # the cells are "k/n"
-        bx.barh(yy + dy, runs, height=0.4, label=f"{what} ({counts[0][group].split('/')[1]})")
-    bx.set_yticks(yy, [c["class"] for c in counts], fontsize=8)
+        runs = [c[group][0] for c in counts.values()]
+        bx.barh(yy + dy, runs, height=0.4, label=f"{what} ({counts['any'][group][1]})")
+    bx.set_yticks(yy, list(counts), fontsize=8)
     bx.invert_yaxis()
     bx.set_xlabel("runs")
     bx.set_title("Runs with each failure class", fontsize=10)
