@@ -267,3 +267,11 @@ def test_bench_lockstep_times_every_cycle_of_its_runs():
     for key in ("twin_step_us", "mujoco_step_us"):
         f = got[key]
         assert 0 < f["median"] <= f["p99"] <= f["p99.9"] <= f["max"]
+
+
+def test_the_lock_step_bench_refuses_no_repeats_before_it_builds_anything():
+    from parasafe.errors import InputError
+    from parasafe.studies.bench import bench_lockstep
+
+    with pytest.raises(InputError, match="repeats must be >= 1"):
+        bench_lockstep(repeats=0)
