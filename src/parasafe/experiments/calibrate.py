@@ -282,7 +282,9 @@ def _fit_thresholds(F: np.ndarray, xd_d: np.ndarray, xdd_d: np.ndarray, margin: 
         res = linprog(A.mean(axis=0), A_ub=-A, b_ub=-need, bounds=[(1e-6, None), (0, None), (0, None)], method="highs")
         if not res.success:  # pragma: no cover - the floor alone is always feasible
             raise InputError(f"threshold fit failed on axis {j}: {res.message}")
-        fit[j] = np.asarray(res.x, float)  # x is None only when the solve failed (raised above)
+        # x is None only when the solve failed (raised above); held on its bounds, so that the file
+        # written reads back (read_calibration checks them)
+        fit[j] = np.maximum(np.asarray(res.x, float), [1e-6, 0.0, 0.0])
 
     def column(c: int) -> tuple[float, float, float]:
         return (float(fit[0, c]), float(fit[1, c]), float(fit[2, c]))
