@@ -276,15 +276,16 @@ def _identify(s: _Samples, max_relative_error: float) -> _Fit:
 def _fit_thresholds(F: np.ndarray, xd_d: np.ndarray, xdd_d: np.ndarray, margin: float) -> ThresholdSettings:
     """Per axis: min mean(f + ka |xdd_d| + kv |xd_d|) s.t. it is >= margin |F| at every sample."""
     fit = np.zeros((3, 3))  # per axis (x, y, phi): floor, accel gain, velocity gain
+    lowest = np.array([1e-6, 0.0, 0.0])  # a floor > 0 (ThresholdSettings.floor), gains >= 0
     for j in range(3):
         A = np.stack([np.ones(len(F)), np.abs(xdd_d[:, j]), np.abs(xd_d[:, j])], axis=1)
         need = margin * np.abs(F[:, j])
-        res = linprog(A.mean(axis=0), A_ub=-A, b_ub=-need, bounds=[(1e-6, None), (0, None), (0, None)], method="highs")
+        res = linprog(A.mean(axis=0), A_ub=-A, b_ub=-need, bounds=[(lo, None) for lo in lowest], method="highs")
         if not res.success:  # pragma: no cover - the floor alone is always feasible
             raise InputError(f"threshold fit failed on axis {j}: {res.message}")
         # x is None only when the solve failed (raised above); held on its bounds, so that the file
         # written reads back (read_calibration checks them)
-        fit[j] = np.maximum(np.asarray(res.x, float), [1e-6, 0.0, 0.0])
+        fit[j] = np.maximum(np.asarray(res.x, float), lowest)
 
     def column(c: int) -> tuple[float, float, float]:
         return (float(fit[0, c]), float(fit[1, c]), float(fit[2, c]))
